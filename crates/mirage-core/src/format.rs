@@ -1,0 +1,96 @@
+//! Pixel formats a resource can be declared with, and the rounding each implies.
+//!
+//! Precision is a property of the graph, not of the backend: the GPU stores a resource in
+//! its declared format, and the CPU backend rounds its f32 values the same way.
+
+use crate::Rgba;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PixelFormat {
+    Rgba32Float,
+    Rgba16Float,
+    Rgba8Unorm,
+    R32Float,
+}
+
+impl PixelFormat {
+    pub const ALL: [PixelFormat; 4] =
+        [PixelFormat::Rgba32Float, PixelFormat::Rgba16Float, PixelFormat::Rgba8Unorm, PixelFormat::R32Float];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            PixelFormat::Rgba32Float => "Rgba32Float",
+            PixelFormat::Rgba16Float => "Rgba16Float",
+            PixelFormat::Rgba8Unorm => "Rgba8Unorm",
+            PixelFormat::R32Float => "R32Float",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    pub fn bytes_per_pixel(self) -> u64 {
+        match self {
+            PixelFormat::Rgba32Float => 16,
+            PixelFormat::Rgba16Float => 8,
+            PixelFormat::Rgba8Unorm | PixelFormat::R32Float => 4,
+        }
+    }
+
+    /// Rounds one pixel to what this format can hold (round to nearest, as GPUs store).
+    #[inline]
+    pub fn quantize_pixel(self, p: Rgba) -> Rgba {
+        match self {
+            PixelFormat::Rgba32Float => p,
+            PixelFormat::Rgba16Float => p.map(|c| half::f16::from_f32(c).to_f32()),
+            PixelFormat::Rgba8Unorm => p.map(unorm8),
+            PixelFormat::R32Float => [p[0], 0.0, 0.0, 1.0],
+        }
+    }
+
+    /// Rounds a row of pixels in place; a no-op for f32 formats.
+    pub fn quantize(self, pixels: &mut [Rgba]) {
+        if self == PixelFormat::Rgba32Float {
+            return;
+        }
+        for p in pixels {
+            *p = self.quantize_pixel(*p);
+        }
+    }
+}
+
+/// The value an 8-bit UNORM channel stores: clamped, rounded to the nearest 1/255.
+#[inline]
+pub fn unorm8(c: f32) -> f32 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    (c * 255.0).round() / 255.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unorm8_rounds_to_nearest_and_clamps() {
+        assert_eq!(unorm8(0.5), 128.0 / 255.0);
+        assert_eq!(unorm8(-1.0), 0.0);
+        assert_eq!(unorm8(7.0), 1.0);
+        assert_eq!(unorm8(f32::NAN), 0.0);
+    }
+
+    #[test]
+    fn f16_rounding_loses_low_bits() {
+        let p = PixelFormat::Rgba16Float.quantize_pixel([1.0 + 1.0 / 4096.0, 0.1, 65504.0, 1.0]);
+        assert_eq!(p[0], 1.0);
+        assert!((p[1] - 0.1).abs() < 1e-4 && p[1] != 0.1);
+        assert_eq!(p[2], 65504.0);
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for f in PixelFormat::ALL {
+            assert_eq!(PixelFormat::from_name(f.name()), Some(f));
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! Image files: decode into linear, premultiplied RGBA f32; encode atomically (temp + rename).
+
+use crate::color::{Alpha, Transfer, premultiply, srgb_decode, srgb_encode, unpremultiply};
+use crate::{Rgba, RgbaImage};
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    #[error("cannot read image `{path}`: {message}")]
+    Read { path: String, message: String },
+    #[error("cannot write image `{path}`: {message}")]
+    Write { path: String, message: String },
+}
+
+/// The file encodings an output can be written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FileFormat {
+    /// OpenEXR, 32-bit float, linear, premultiplied alpha.
+    Exr,
+    /// PNG, 8 bits per channel, sRGB, straight alpha.
+    Png8,
+    /// PNG, 16 bits per channel, sRGB, straight alpha.
+    Png16,
+}
+
+impl FileFormat {
+    pub fn extension(self) -> &'static str {
+        match self {
+            FileFormat::Exr => "exr",
+            FileFormat::Png8 | FileFormat::Png16 => "png",
+        }
+    }
+}
+
+/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension.
+pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
+    let err = |message: String| IoError::Read { path: path.display().to_string(), message };
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    match ext.as_str() {
+        "exr" => load_exr(path).map_err(err),
+        "png" | "hdr" => {
+            let decoded = image::open(path).map_err(|e| err(e.to_string()))?;
+            let (w, h) = (decoded.width(), decoded.height());
+            let linear_source = ext == "hdr";
+            let pixels: Vec<Rgba> = decoded
+                .into_rgba32f()
+                .pixels()
+                .map(|p| {
+                    let [r, g, b, a] = p.0;
+                    let rgb = if linear_source { [r, g, b] } else { [srgb_decode(r), srgb_decode(g), srgb_decode(b)] };
+                    premultiply([rgb[0], rgb[1], rgb[2], a])
+                })
+                .collect();
+            RgbaImage::from_pixels(w, h, pixels).ok_or_else(|| err("decoded size mismatch".into()))
+        }
+        other => Err(err(format!("unsupported extension `.{other}` (expected .png, .exr or .hdr)"))),
+    }
+}
+
+fn load_exr(path: &Path) -> Result<RgbaImage, String> {
+    use exr::prelude::read_first_rgba_layer_from_file;
+    let image = read_first_rgba_layer_from_file(
+        path,
+        |resolution, _| crate::RgbaImage::filled(resolution.width() as u32, resolution.height() as u32, [0.0, 0.0, 0.0, 1.0]),
+        |img: &mut crate::RgbaImage, pos, (r, g, b, a): (f32, f32, f32, f32)| {
+            let w = img.width() as usize;
+            img.pixels_mut()[pos.y() * w + pos.x()] = [r, g, b, a];
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(image.layer_data.channel_data.pixels)
+}
+
+/// Writes `image` (whose colour is `transfer`-encoded with `alpha` convention) as `format`.
+/// The file appears whole or not at all: it is written beside the target and renamed.
+pub fn write_image(path: &Path, image: &RgbaImage, format: FileFormat, transfer: Transfer, alpha: Alpha) -> Result<(), IoError> {
+    let err = |message: String| IoError::Write { path: path.display().to_string(), message };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let tmp = tempfile::Builder::new().prefix(".mirage-").suffix(".tmp").tempfile_in(dir).map_err(|e| err(e.to_string()))?;
+    match format {
+        FileFormat::Exr => write_exr(tmp.path(), image, transfer, alpha).map_err(err)?,
+        FileFormat::Png8 | FileFormat::Png16 => {
+            let mut w = BufWriter::new(tmp.as_file());
+            write_png(&mut w, image, format == FileFormat::Png16, transfer, alpha).map_err(err)?;
+            w.flush().map_err(|e| err(e.to_string()))?;
+        }
+    }
+    tmp.persist(path).map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+fn write_exr(path: &Path, image: &RgbaImage, transfer: Transfer, alpha: Alpha) -> Result<(), String> {
+    let w = image.width() as usize;
+    let to_linear_premultiplied = |p: Rgba| {
+        let p = if transfer == Transfer::Srgb { [srgb_decode(p[0]), srgb_decode(p[1]), srgb_decode(p[2]), p[3]] } else { p };
+        if alpha == Alpha::Straight { premultiply(p) } else { p }
+    };
+    exr::prelude::write_rgba_file(path, w, image.height() as usize, |x, y| {
+        let p = to_linear_premultiplied(image.pixels()[y * w + x]);
+        (p[0], p[1], p[2], p[3])
+    })
+    .map_err(|e| e.to_string())
+}
+
+fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, transfer: Transfer, alpha: Alpha) -> Result<(), String> {
+    use image::ImageEncoder;
+    let display = |p: Rgba| -> Rgba {
+        let p = if alpha == Alpha::Premultiplied { unpremultiply(p) } else { p };
+        let e = |c: f32| if transfer == Transfer::Linear { srgb_encode(c.max(0.0)) } else { c };
+        [e(p[0]), e(p[1]), e(p[2]), p[3]]
+    };
+    let (w, h) = image.size();
+    let encoder = image::codecs::png::PngEncoder::new(out);
+    if sixteen {
+        let bytes: Vec<u8> = image
+            .pixels()
+            .iter()
+            .flat_map(|p| display(*p).map(|c| quantize_channel(c, 65535.0) as u16))
+            .flat_map(u16::to_ne_bytes)
+            .collect();
+        encoder.write_image(&bytes, w, h, image::ExtendedColorType::Rgba16).map_err(|e| e.to_string())
+    } else {
+        let bytes: Vec<u8> = image.pixels().iter().flat_map(|p| display(*p).map(|c| quantize_channel(c, 255.0) as u8)).collect();
+        encoder.write_image(&bytes, w, h, image::ExtendedColorType::Rgba8).map_err(|e| e.to_string())
+    }
+}
+
+fn quantize_channel(c: f32, max: f32) -> f32 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    (c * max).round()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> RgbaImage {
+        let px = (0..12).map(|i| premultiply([i as f32 / 12.0, 0.5, 1.0 - i as f32 / 12.0, 0.25 + i as f32 / 16.0])).collect();
+        RgbaImage::from_pixels(4, 3, px).unwrap()
+    }
+
+    #[test]
+    fn exr_round_trips_exactly() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.exr");
+        write_image(&path, &sample(), FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
+        assert_eq!(load_image(&path).unwrap(), sample());
+    }
+
+    #[test]
+    fn png16_round_trips_within_quantisation() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.png");
+        write_image(&path, &sample(), FileFormat::Png16, Transfer::Linear, Alpha::Premultiplied).unwrap();
+        let back = load_image(&path).unwrap();
+        let m = crate::metrics::compare(&back, &sample()).unwrap();
+        assert!(m.max_abs < 1e-4, "{m:?}");
+        let path8 = dir.path().join("b.png");
+        write_image(&path8, &sample(), FileFormat::Png8, Transfer::Linear, Alpha::Premultiplied).unwrap();
+        let m8 = crate::metrics::compare(&load_image(&path8).unwrap(), &sample()).unwrap();
+        assert!(m8.max_abs < 1e-2 && m8.max_abs > m.max_abs, "{m8:?}");
+    }
+
+    #[test]
+    fn failed_write_leaves_the_old_file_alone() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("keep.exr");
+        std::fs::write(&path, b"old").unwrap();
+        // A directory that does not exist: the write fails before anything is renamed.
+        let bad = dir.path().join("missing").join("x.exr");
+        assert!(write_image(&bad, &sample(), FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).is_err());
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left behind");
+    }
+
+    #[test]
+    fn unknown_extension_is_an_error() {
+        assert!(load_image(Path::new("x.bmp")).unwrap_err().to_string().contains("unsupported"));
+        assert!(load_image(Path::new("/nonexistent/x.png")).is_err());
+    }
+}

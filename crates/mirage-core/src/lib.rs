@@ -1,0 +1,18 @@
+//! Math and formulas shared by both backends, and the image type with its file IO.
+//!
+//! Everything here is plain Rust over `f32` (glam where vectors help). The CPU kernels call
+//! these functions; the WGSL in `shaders/` mirrors them and tests hold both to the same numbers.
+
+pub mod color;
+pub mod composite;
+pub mod format;
+pub mod image;
+pub mod io;
+pub mod metrics;
+pub mod pattern;
+pub mod subframe;
+pub mod tonemap;
+
+pub use format::PixelFormat;
+pub use image::{Image, Rgba, RgbaImage};
+pub use subframe::{ContextDims, SubframeContext};

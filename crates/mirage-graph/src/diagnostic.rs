@@ -154,12 +154,12 @@ impl Diagnostics {
             if let Some(h) = &d.help {
                 cs = cs.with_notes(vec![format!("help: {h}")]);
             }
-            let mut buf = term::termcolor::NoColor::new(Vec::new());
-            if term::emit(&mut buf, &Config::default(), &files, &cs).is_err() {
-                out.push_str(&d.headline(sources));
-                out.push('\n');
-            } else {
-                out.push_str(&String::from_utf8_lossy(&buf.into_inner()));
+            match term::emit_into_string(&Config::default(), &files, &cs) {
+                Ok(text) => out.push_str(&text),
+                Err(_) => {
+                    out.push_str(&d.headline(sources));
+                    out.push('\n');
+                }
             }
         }
         out

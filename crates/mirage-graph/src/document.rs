@@ -1,0 +1,591 @@
+//! Parsing a graph file into a [`Document`]: nodes by id with their kind, inputs and given
+//! parameters, each with its source span. Parameters are read through their declared types
+//! (serde seeds over the registry), so a wrong kind, field or value type is located by ron.
+
+use crate::diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, suggest};
+use crate::param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};
+use crate::registry::Registry;
+use crate::spec::NodeSpec;
+use mirage_core::io::FileFormat;
+use serde::de::{self, DeserializeSeed, EnumAccess, Error as _, MapAccess, SeqAccess, VariantAccess, Visitor};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A parsed graph file: what it says, before any cross-node validation.
+#[derive(Clone, Debug)]
+pub struct Document {
+    pub source: SourceId,
+    /// Directory that relative paths resolve against.
+    pub dir: PathBuf,
+    /// Span of the whole `Graph(...)` value.
+    pub span: Option<Span>,
+    pub size: Option<((u32, u32), Option<Span>)>,
+    pub scene: Option<(PathBuf, Option<Span>)>,
+    pub nodes: Vec<NodeDecl>,
+    pub outputs: Vec<OutputDecl>,
+}
+
+#[derive(Clone, Debug)]
+pub struct NodeDecl {
+    pub id: String,
+    pub id_span: Option<Span>,
+    pub spec: Arc<NodeSpec>,
+    pub kind_span: Option<Span>,
+    pub inputs: Vec<InputDecl>,
+    /// Only the parameters the file gives; defaults are filled in by `resolve`.
+    pub params: Params,
+}
+
+#[derive(Clone, Debug)]
+pub struct InputDecl {
+    pub port: &'static str,
+    /// `"node"` or `"node.port"`.
+    pub reference: String,
+    pub span: Option<Span>,
+}
+
+#[derive(Clone, Debug)]
+pub struct OutputDecl {
+    pub name: String,
+    pub name_span: Option<Span>,
+    pub reference: String,
+    pub reference_span: Option<Span>,
+    pub format: FileFormat,
+    /// File name for `mirage run --out`, default `<name>.<ext>`.
+    pub file: String,
+}
+
+/// Reads and parses a graph file, adding it to `sources`.
+pub fn parse_file(path: &Path, registry: &Registry, sources: &mut SourceMap) -> Result<Document, Diagnostics> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Diagnostic::new(format!("cannot read graph file `{}`: {e}", path.display())))?;
+    let id = sources.add(path.display().to_string(), text, Some(path));
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse_document(id, &dir, registry, sources)
+}
+
+/// Parses the source `id` of `sources` as a graph document.
+pub fn parse_document(id: SourceId, dir: &Path, registry: &Registry, sources: &SourceMap) -> Result<Document, Diagnostics> {
+    let text = sources.text(id);
+    let seed = DocumentSeed::new(registry, id, text, dir);
+    parse_with(seed, id, sources).map_err(Diagnostics::from)
+}
+
+/// Runs any seed over a whole ron text, turning ron's errors into located diagnostics.
+pub fn parse_with<'de, S: DeserializeSeed<'de>>(seed: S, id: SourceId, sources: &'de SourceMap) -> Result<S::Value, Diagnostic> {
+    let text = sources.text(id);
+    let located = |e: ron::error::SpannedError| {
+        let start = sources.offset(id, e.span.start.line, e.span.start.col);
+        let end = sources.offset(id, e.span.end.line, e.span.end.col).max(start);
+        let message = match e.code {
+            ron::Error::Message(m) => m,
+            other => other.to_string(),
+        };
+        Diagnostic::new(message).at(Some(Span { source: id, start, end }))
+    };
+    let mut de = ron::Deserializer::from_str(text).map_err(located)?;
+    let value = seed.deserialize(&mut de).map_err(|e| located(de.span_error(e)))?;
+    de.end().map_err(|e| located(de.span_error(e)))?;
+    Ok(value)
+}
+
+/// What every seed needs: the registry and the text that borrowed slices point into.
+#[derive(Clone, Copy)]
+pub struct ParseCtx<'a> {
+    pub registry: &'a Registry,
+    pub source: SourceId,
+    pub text: &'a str,
+    pub dir: &'a Path,
+}
+
+impl ParseCtx<'_> {
+    fn span(&self, s: &str) -> Option<Span> {
+        Span::of_slice(self.source, self.text, s)
+    }
+}
+
+/// The seed for a whole `Graph(...)` value; usable inside other files (graph tests).
+#[derive(Clone, Copy)]
+pub struct DocumentSeed<'a> {
+    ctx: ParseCtx<'a>,
+}
+
+impl<'a> DocumentSeed<'a> {
+    pub fn new(registry: &'a Registry, source: SourceId, text: &'a str, dir: &'a Path) -> Self {
+        Self { ctx: ParseCtx { registry, source, text, dir } }
+    }
+}
+
+const GRAPH_FIELDS: &[&str] = &["size", "scene", "nodes", "outputs"];
+
+impl<'de> DeserializeSeed<'de> for DocumentSeed<'_> {
+    type Value = Document;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Document, D::Error> {
+        d.deserialize_struct("Graph", GRAPH_FIELDS, self)
+    }
+}
+
+impl<'de> Visitor<'de> for DocumentSeed<'_> {
+    type Value = Document;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a graph: Graph(size: (w, h), nodes: { ... }, outputs: { ... })")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Document, A::Error> {
+        let ctx = self.ctx;
+        let mut doc = Document {
+            source: ctx.source,
+            dir: ctx.dir.to_path_buf(),
+            span: None,
+            size: None,
+            scene: None,
+            nodes: Vec::new(),
+            outputs: Vec::new(),
+        };
+        let mut seen: Vec<&str> = Vec::new();
+        while let Some((key, key_span)) = map.next_key_seed(KeySeed)? {
+            if seen.contains(&key) {
+                return Err(A::Error::custom(format!("`{key}` is given twice")));
+            }
+            seen.push(key);
+            let key_span = key_span.and_then(|s| ctx.span(s));
+            match key {
+                "size" => {
+                    let (w, h) = map.next_value_seed(SizeSeed)?;
+                    doc.size = Some(((w, h), key_span));
+                }
+                "scene" => {
+                    let (path, span) = map.next_value_seed(StrSeed)?;
+                    doc.scene = Some((ctx.dir.join(path), ctx.span(span.unwrap_or_default()).or(key_span)));
+                }
+                "nodes" => doc.nodes = map.next_value_seed(NodesSeed { ctx })?,
+                "outputs" => doc.outputs = map.next_value_seed(OutputsSeed { ctx })?,
+                other => {
+                    return Err(A::Error::custom(format!(
+                        "unknown graph field `{other}`; {}",
+                        suggest(other, GRAPH_FIELDS.iter().copied())
+                    )));
+                }
+            }
+        }
+        Ok(doc)
+    }
+}
+
+/// A struct field name or identifier, with the borrowed slice for its span.
+struct KeySeed;
+impl<'de> DeserializeSeed<'de> for KeySeed {
+    type Value = (&'de str, Option<&'de str>);
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_identifier(BorrowedStr("an identifier"))
+    }
+}
+
+/// A string value; the slice is `None` when ron had to unescape it.
+struct StrSeed;
+impl<'de> DeserializeSeed<'de> for StrSeed {
+    type Value = (String, Option<&'de str>);
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_str(OwnedStr)
+    }
+}
+
+struct BorrowedStr(&'static str);
+impl<'de> Visitor<'de> for BorrowedStr {
+    type Value = (&'de str, Option<&'de str>);
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(self.0)
+    }
+    fn visit_borrowed_str<E: de::Error>(self, v: &'de str) -> Result<Self::Value, E> {
+        Ok((v, Some(v)))
+    }
+}
+
+struct OwnedStr;
+impl<'de> Visitor<'de> for OwnedStr {
+    type Value = (String, Option<&'de str>);
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a string")
+    }
+    fn visit_borrowed_str<E: de::Error>(self, v: &'de str) -> Result<Self::Value, E> {
+        Ok((v.to_string(), Some(v)))
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+        Ok((v.to_string(), None))
+    }
+}
+
+struct SizeSeed;
+impl<'de> DeserializeSeed<'de> for SizeSeed {
+    type Value = (u32, u32);
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_tuple(2, self)
+    }
+}
+impl<'de> Visitor<'de> for SizeSeed {
+    type Value = (u32, u32);
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("an image size (width, height) in pixels")
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut dims = Vec::new();
+        while let Some(v) = seq.next_element_seed(NumberSeed)? {
+            dims.push(v);
+        }
+        match dims[..] {
+            [Number::Int(w), Number::Int(h)] => {
+                let fit = |v: i128| u32::try_from(v).map_err(|_| A::Error::custom(format!("image size {v} is not a valid pixel count")));
+                Ok((fit(w)?, fit(h)?))
+            }
+            _ => Err(A::Error::custom("expected an image size (width, height) of two whole numbers")),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Number {
+    Int(i128),
+    Float(f64),
+}
+
+struct NumberSeed;
+impl<'de> DeserializeSeed<'de> for NumberSeed {
+    type Value = Number;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Number, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+impl<'de> Visitor<'de> for NumberSeed {
+    type Value = Number;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number")
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Number, E> {
+        Ok(Number::Int(v as i128))
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Number, E> {
+        Ok(Number::Int(v as i128))
+    }
+    fn visit_i128<E: de::Error>(self, v: i128) -> Result<Number, E> {
+        Ok(Number::Int(v))
+    }
+    fn visit_u128<E: de::Error>(self, v: u128) -> Result<Number, E> {
+        Ok(Number::Int(v.min(i128::MAX as u128) as i128))
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Number, E> {
+        Ok(Number::Float(v))
+    }
+}
+
+struct NodesSeed<'a> {
+    ctx: ParseCtx<'a>,
+}
+impl<'de> DeserializeSeed<'de> for NodesSeed<'_> {
+    type Value = Vec<NodeDecl>;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+impl<'de> Visitor<'de> for NodesSeed<'_> {
+    type Value = Vec<NodeDecl>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a map of node ids to nodes: { \"id\": Kind(...), ... }")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut nodes = Vec::new();
+        while let Some((id, id_slice)) = map.next_key_seed(StrSeed)? {
+            let id_span = id_slice.and_then(|s| self.ctx.span(s));
+            let node = map.next_value_seed(NodeSeed { ctx: self.ctx, id: &id })?;
+            nodes.push(NodeDecl { id, id_span, ..node });
+        }
+        Ok(nodes)
+    }
+}
+
+/// One node value: `Kind(field: value, ...)`.
+struct NodeSeed<'a, 'b> {
+    ctx: ParseCtx<'a>,
+    id: &'b str,
+}
+impl<'de> DeserializeSeed<'de> for NodeSeed<'_, '_> {
+    type Value = NodeDecl;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<NodeDecl, D::Error> {
+        d.deserialize_enum("node", &[], self)
+    }
+}
+impl<'de> Visitor<'de> for NodeSeed<'_, '_> {
+    type Value = NodeDecl;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a node: Kind(field: value, ...)")
+    }
+    fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<NodeDecl, A::Error> {
+        let ((kind, kind_slice), variant) = data.variant_seed(KeySeed)?;
+        let Some(spec) = self.ctx.registry.get(kind) else {
+            return Err(A::Error::custom(format!(
+                "node `{}`: unknown node kind `{kind}`; {}",
+                self.id,
+                suggest(kind, self.ctx.registry.kinds())
+            )));
+        };
+        let fields = FieldsSeed { ctx: self.ctx, owner: self.id, kind: spec.kind, inputs: Some(spec), params: &spec.params };
+        let (inputs, params) = struct_or_unit(variant, fields)?;
+        Ok(NodeDecl {
+            id: String::new(),
+            id_span: None,
+            spec: spec.clone(),
+            kind_span: kind_slice.and_then(|s| self.ctx.span(s)),
+            inputs,
+            params,
+        })
+    }
+}
+
+/// `Name(fields...)` or a bare `Name` meaning "all defaults". ron's `struct_variant` fails
+/// without consuming anything when no `(` follows, which is how a bare name is told apart.
+fn struct_or_unit<'de, A: VariantAccess<'de>>(variant: A, fields: FieldsSeed<'_, '_>) -> Result<(Vec<InputDecl>, Params), A::Error> {
+    match variant.struct_variant(&[], fields) {
+        Err(e) if e.to_string().contains("Expected opening `(`") => Ok((Vec::new(), Params::default())),
+        other => other,
+    }
+}
+
+/// The fields of a node (inputs and parameters) or of an enum variant (parameters only).
+#[derive(Clone, Copy)]
+struct FieldsSeed<'a, 'b> {
+    ctx: ParseCtx<'a>,
+    owner: &'b str,
+    kind: &'b str,
+    inputs: Option<&'b NodeSpec>,
+    params: &'b [ParamSpec],
+}
+impl<'de> Visitor<'de> for FieldsSeed<'_, '_> {
+    type Value = (Vec<InputDecl>, Params);
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "the fields of `{}`", self.kind)
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut inputs: Vec<InputDecl> = Vec::new();
+        let mut params = Params::default();
+        while let Some((name, slice)) = map.next_key_seed(KeySeed)? {
+            let key_span = slice.and_then(|s| self.ctx.span(s));
+            if inputs.iter().any(|i| i.port == name) || params.get(name).is_some() {
+                return Err(A::Error::custom(format!("node `{}`: field `{name}` is given twice", self.owner)));
+            }
+            if let Some(input) = self.inputs.and_then(|s| s.find_input(name)) {
+                let (reference, ref_slice) = map.next_value_seed(StrSeed)?;
+                let span = ref_slice.and_then(|s| self.ctx.span(s)).or(key_span);
+                inputs.push(InputDecl { port: input.name, reference, span });
+            } else if let Some(p) = self.params.iter().find(|p| p.name == name) {
+                let (value, value_span) = map.next_value_seed(ValueSeed { ctx: self.ctx, owner: self.owner, spec: p })?;
+                params.set(p.name, value, value_span.or(key_span));
+            } else {
+                let valid: Vec<&str> = match self.inputs {
+                    Some(spec) => spec.field_names().collect(),
+                    None => self.params.iter().map(|p| p.name).collect(),
+                };
+                let help = if valid.is_empty() { format!("`{}` takes no fields", self.kind) } else { suggest(name, valid.iter().copied()) };
+                return Err(A::Error::custom(format!("node `{}`: `{}` has no field `{name}`; {help}", self.owner, self.kind)));
+            }
+        }
+        Ok((inputs, params))
+    }
+}
+
+/// One parameter value, read through its declared type.
+struct ValueSeed<'a, 'b> {
+    ctx: ParseCtx<'a>,
+    owner: &'b str,
+    spec: &'b ParamSpec,
+}
+impl<'de> DeserializeSeed<'de> for ValueSeed<'_, '_> {
+    type Value = (ParamValue, Option<Span>);
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        let wrong = |what: &str| D::Error::custom(format!("node `{}`: `{}` expects {}, found {what}", self.owner, self.spec.name, self.spec.ty));
+        match &self.spec.ty {
+            ParamType::Float { .. } => match NumberSeed.deserialize(d)? {
+                Number::Int(v) => Ok((ParamValue::Float(v as f64), None)),
+                Number::Float(v) => Ok((ParamValue::Float(v), None)),
+            },
+            ParamType::Int { .. } => match NumberSeed.deserialize(d)? {
+                Number::Int(v) => Ok((ParamValue::Int(v.clamp(i64::MIN as i128, i64::MAX as i128) as i64), None)),
+                Number::Float(v) => Err(wrong(&format!("the fraction {v}"))),
+            },
+            ParamType::Bool => Ok((ParamValue::Bool(<bool as serde::Deserialize>::deserialize(d)?), None)),
+            ParamType::Str => {
+                let (s, slice) = StrSeed.deserialize(d)?;
+                Ok((ParamValue::Str(s), slice.and_then(|s| self.ctx.span(s))))
+            }
+            ParamType::Path => {
+                let (s, slice) = StrSeed.deserialize(d)?;
+                Ok((ParamValue::Path(self.ctx.dir.join(s)), slice.and_then(|s| self.ctx.span(s))))
+            }
+            ParamType::Color => {
+                let v = d.deserialize_tuple(4, FloatTuple)?;
+                match v[..] {
+                    [r, g, b] => Ok((ParamValue::Color([r, g, b, 1.0]), None)),
+                    [r, g, b, a] => Ok((ParamValue::Color([r, g, b, a]), None)),
+                    _ => Err(wrong(&format!("{} numbers", v.len()))),
+                }
+            }
+            ParamType::Vec2 => {
+                let v = d.deserialize_tuple(2, FloatTuple)?;
+                match v[..] {
+                    [x, y] => Ok((ParamValue::Vec2([x, y]), None)),
+                    _ => Err(wrong(&format!("{} numbers", v.len()))),
+                }
+            }
+            ParamType::Enum(variants) => d.deserialize_enum("", &[], EnumSeed { ctx: self.ctx, owner: self.owner, spec: self.spec, variants }),
+        }
+    }
+}
+
+struct FloatTuple;
+impl<'de> Visitor<'de> for FloatTuple {
+    type Value = Vec<f32>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a tuple of numbers")
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f32>, A::Error> {
+        let mut v = Vec::new();
+        while let Some(n) = seq.next_element_seed(NumberSeed)? {
+            v.push(match n {
+                Number::Int(i) => i as f32,
+                Number::Float(f) => f as f32,
+            });
+        }
+        Ok(v)
+    }
+}
+
+struct EnumSeed<'a, 'b> {
+    ctx: ParseCtx<'a>,
+    owner: &'b str,
+    spec: &'b ParamSpec,
+    variants: &'b [VariantSpec],
+}
+impl<'de> Visitor<'de> for EnumSeed<'_, '_> {
+    type Value = (ParamValue, Option<Span>);
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "{}", self.spec.ty)
+    }
+    fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<Self::Value, A::Error> {
+        let ((name, slice), variant) = data.variant_seed(KeySeed)?;
+        let span = slice.and_then(|s| self.ctx.span(s));
+        let Some(v) = self.variants.iter().find(|v| v.name == name) else {
+            return Err(A::Error::custom(format!(
+                "node `{}`: `{}` has no variant `{name}`; {}",
+                self.owner,
+                self.spec.name,
+                suggest(name, self.variants.iter().map(|v| v.name))
+            )));
+        };
+        let fields = FieldsSeed { ctx: self.ctx, owner: self.owner, kind: v.name, inputs: None, params: &v.fields };
+        let (_, fields) = struct_or_unit(variant, fields)?;
+        Ok((ParamValue::Enum { variant: v.name.to_string(), fields }, span))
+    }
+}
+
+struct OutputsSeed<'a> {
+    ctx: ParseCtx<'a>,
+}
+impl<'de> DeserializeSeed<'de> for OutputsSeed<'_> {
+    type Value = Vec<OutputDecl>;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+impl<'de> Visitor<'de> for OutputsSeed<'_> {
+    type Value = Vec<OutputDecl>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a map of output names to \"node\" or (from: \"node\", format: Exr | Png8 | Png16, file: \"name\")")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut outputs = Vec::new();
+        while let Some((name, slice)) = map.next_key_seed(StrSeed)? {
+            let mut out = map.next_value_seed(OutputSeed { ctx: self.ctx })?;
+            out.name_span = slice.and_then(|s| self.ctx.span(s));
+            if out.file.is_empty() {
+                out.file = format!("{name}.{}", out.format.extension());
+            }
+            out.name = name;
+            outputs.push(out);
+        }
+        Ok(outputs)
+    }
+}
+
+struct OutputSeed<'a> {
+    ctx: ParseCtx<'a>,
+}
+impl<'de> DeserializeSeed<'de> for OutputSeed<'_> {
+    type Value = OutputDecl;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<OutputDecl, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+impl OutputSeed<'_> {
+    fn decl(&self, reference: String, slice: Option<&str>) -> OutputDecl {
+        OutputDecl {
+            name: String::new(),
+            name_span: None,
+            reference,
+            reference_span: slice.and_then(|s| self.ctx.span(s)),
+            format: FileFormat::Exr,
+            file: String::new(),
+        }
+    }
+}
+const OUTPUT_FIELDS: &[&str] = &["from", "format", "file"];
+impl<'de> Visitor<'de> for OutputSeed<'_> {
+    type Value = OutputDecl;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("\"node\", \"node.port\" or (from: \"node\", format: Exr | Png8 | Png16, file: \"name.ext\")")
+    }
+    fn visit_borrowed_str<E: de::Error>(self, v: &'de str) -> Result<OutputDecl, E> {
+        Ok(self.decl(v.to_string(), Some(v)))
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<OutputDecl, E> {
+        Ok(self.decl(v.to_string(), None))
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<OutputDecl, A::Error> {
+        let mut out = self.decl(String::new(), None);
+        let mut has_from = false;
+        while let Some((key, _)) = map.next_key_seed(KeySeed)? {
+            match key {
+                "from" => {
+                    let (r, slice) = map.next_value_seed(StrSeed)?;
+                    out.reference = r;
+                    out.reference_span = slice.and_then(|s| self.ctx.span(s));
+                    has_from = true;
+                }
+                "format" => {
+                    let (f, _) = map.next_value_seed(KeySeed)?;
+                    out.format = match f {
+                        "Exr" => FileFormat::Exr,
+                        "Png8" => FileFormat::Png8,
+                        "Png16" => FileFormat::Png16,
+                        other => return Err(A::Error::custom(format!("unknown output format `{other}`; {}", suggest(other, ["Exr", "Png8", "Png16"])))),
+                    };
+                }
+                "file" => {
+                    let (f, _) = map.next_value_seed(StrSeed)?;
+                    if f.is_empty() || f.contains('/') || f.contains('\\') || f == "." || f == ".." {
+                        return Err(A::Error::custom(format!("output file `{f}` must be a plain file name inside the output directory")));
+                    }
+                    out.file = f;
+                }
+                other => return Err(A::Error::custom(format!("unknown output field `{other}`; {}", suggest(other, OUTPUT_FIELDS.iter().copied())))),
+            }
+        }
+        if !has_from {
+            return Err(A::Error::custom("an output needs `from: \"node\"`"));
+        }
+        Ok(out)
+    }
+}
+
+/// Parses a `--set NODE.PARAM=VALUE` value through the parameter's declared type.
+pub fn parse_param_value(spec: &ParamSpec, owner: &str, id: SourceId, dir: &Path, registry: &Registry, sources: &SourceMap) -> Result<(ParamValue, Option<Span>), Diagnostic> {
+    let ctx = ParseCtx { registry, source: id, text: sources.text(id), dir };
+    parse_with(ValueSeed { ctx, owner, spec }, id, sources)
+}

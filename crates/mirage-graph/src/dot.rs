@@ -1,0 +1,31 @@
+//! Graphviz export of a graph with its plan: culled nodes dashed, varying nodes shaded.
+
+use crate::graph::Graph;
+use crate::plan::Plan;
+use std::fmt::Write;
+
+pub fn to_dot(graph: &Graph, plan: &Plan) -> String {
+    let mut out = String::from("digraph mirage {\n  rankdir=LR;\n  node [shape=box, fontname=\"monospace\"];\n");
+    let quote = |s: &str| s.replace('\\', "\\\\").replace('"', "\\\"");
+    for n in graph.dag.node_indices() {
+        let node = &graph.dag[n];
+        let style = match plan.step(&node.id) {
+            None => ", style=dashed, color=gray".to_string(),
+            Some(s) if !s.varying.is_empty() => format!(", style=filled, fillcolor=lightyellow, tooltip=\"varies with {}\"", s.varying.names().join("+")),
+            Some(_) => String::new(),
+        };
+        let _ = writeln!(out, "  \"{}\" [label=\"{}\\n{}\"{style}];", quote(&node.id), quote(&node.id), node.spec.kind);
+    }
+    for e in graph.dag.edge_indices() {
+        let (a, b) = graph.dag.edge_endpoints(e).expect("edge exists");
+        let w = graph.dag[e];
+        let label = format!("{} → {}", graph.dag[a].spec.outputs[w.from_port].name, graph.dag[b].spec.inputs[w.to_input].name);
+        let _ = writeln!(out, "  \"{}\" -> \"{}\" [label=\"{}\"];", quote(&graph.dag[a].id), quote(&graph.dag[b].id), quote(&label));
+    }
+    for o in &graph.outputs {
+        let _ = writeln!(out, "  \"out:{0}\" [label=\"{0}\", shape=oval];", quote(&o.name));
+        let _ = writeln!(out, "  \"{}\" -> \"out:{}\";", quote(&graph.dag[o.from.node].id), quote(&o.name));
+    }
+    out.push_str("}\n");
+    out
+}

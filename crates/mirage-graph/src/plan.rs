@@ -1,0 +1,201 @@
+//! The compiled plan: plain data that a backend executes and a person can print.
+
+use crate::param::Params;
+use crate::spec::NodeSpec;
+use crate::types::PortType;
+use mirage_core::io::FileFormat;
+use mirage_core::{ContextDims, PixelFormat};
+use serde::Serialize;
+use std::fmt;
+use std::sync::Arc;
+
+pub type ResourceId = usize;
+
+/// One node to run, in order.
+#[derive(Clone, Debug, Serialize)]
+pub struct Step {
+    pub node: String,
+    pub kind: &'static str,
+    #[serde(skip)]
+    pub spec: Arc<NodeSpec>,
+    #[serde(serialize_with = "serialize_params")]
+    pub params: Params,
+    /// One per declared input; `None` for an unconnected optional input.
+    pub inputs: Vec<Option<ResourceId>>,
+    /// One per declared output.
+    pub outputs: Vec<ResourceId>,
+    /// The parts of the subframe context this step's results depend on.
+    #[serde(serialize_with = "serialize_dims")]
+    pub varying: ContextDims,
+}
+
+/// A logical image: written once by its producer, read until `last_use`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Resource {
+    pub id: ResourceId,
+    /// `node.port` of the producer.
+    pub name: String,
+    #[serde(serialize_with = "serialize_display")]
+    pub ty: PortType,
+    #[serde(serialize_with = "serialize_format")]
+    pub format: PixelFormat,
+    pub size: (u32, u32),
+    pub bytes: u64,
+    /// Step that writes it.
+    pub first_use: usize,
+    /// Last step that reads it (`steps.len()` when a graph output keeps it to the end).
+    pub last_use: usize,
+    /// The physical slot it lives in (resources with disjoint lifetimes share slots).
+    pub slot: usize,
+}
+
+/// A physical allocation shared by resources of one format and size.
+#[derive(Clone, Debug, Serialize)]
+pub struct Slot {
+    #[serde(serialize_with = "serialize_format")]
+    pub format: PixelFormat,
+    pub size: (u32, u32),
+    pub bytes: u64,
+    pub resources: Vec<ResourceId>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub struct MemoryReport {
+    /// Every resource in its own allocation.
+    pub naive_bytes: u64,
+    /// The slots the aliasing plan allocates (all live for the whole execution).
+    pub aliased_bytes: u64,
+    /// The largest total of resources alive at one step: no plan can do better.
+    pub lower_bound_bytes: u64,
+}
+
+/// The steps an accumulating node re-runs per subframe; everything else upstream runs once.
+#[derive(Clone, Debug, Serialize)]
+pub struct SubframeRegion {
+    /// Step index of the node that drives the subframes.
+    pub driver: usize,
+    #[serde(serialize_with = "serialize_dims")]
+    pub driven: ContextDims,
+    /// Steps re-run per subframe, in order.
+    pub varying_steps: Vec<usize>,
+    /// Upstream steps of the driver that do not depend on what it drives: run once.
+    pub invariant_steps: Vec<usize>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PlanOutput {
+    pub name: String,
+    pub resource: ResourceId,
+    #[serde(serialize_with = "serialize_display")]
+    pub ty: PortType,
+    #[serde(serialize_with = "serialize_debug")]
+    pub format: FileFormat,
+    pub file: String,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Plan {
+    pub size: (u32, u32),
+    pub steps: Vec<Step>,
+    /// Ids of nodes no output needs, in file order: never run.
+    pub culled: Vec<String>,
+    pub resources: Vec<Resource>,
+    pub slots: Vec<Slot>,
+    pub memory: MemoryReport,
+    pub regions: Vec<SubframeRegion>,
+    pub outputs: Vec<PlanOutput>,
+}
+
+impl Plan {
+    pub fn step(&self, node: &str) -> Option<&Step> {
+        self.steps.iter().find(|s| s.node == node)
+    }
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("plans serialise")
+    }
+}
+
+fn serialize_params<S: serde::Serializer>(p: &Params, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut m = s.serialize_map(None)?;
+    for (k, v) in p.iter() {
+        m.serialize_entry(k, &v.to_string())?;
+    }
+    m.end()
+}
+fn serialize_dims<S: serde::Serializer>(d: &ContextDims, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(d.names())
+}
+fn serialize_format<S: serde::Serializer>(f: &PixelFormat, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(f.name())
+}
+fn serialize_display<S: serde::Serializer, T: fmt::Display>(t: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(t)
+}
+fn serialize_debug<S: serde::Serializer, T: fmt::Debug>(t: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&format!("{t:?}"))
+}
+
+fn mib(bytes: u64) -> String {
+    format!("{:.2} MiB", bytes as f64 / (1024.0 * 1024.0))
+}
+
+impl fmt::Display for Plan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "size {}×{}", self.size.0, self.size.1)?;
+        writeln!(f, "steps:")?;
+        for (i, s) in self.steps.iter().enumerate() {
+            let ins: Vec<String> = s.inputs.iter().map(|r| r.map_or("-".into(), |r| format!("r{r}"))).collect();
+            let outs: Vec<String> = s.outputs.iter().map(|r| format!("r{r}")).collect();
+            let varying = if s.varying.is_empty() { String::new() } else { format!("  varies with {}", s.varying.names().join("+")) };
+            writeln!(f, "  {i:>3} {:<16} {:<12} [{}] -> [{}]{varying}", s.node, s.kind, ins.join(", "), outs.join(", "))?;
+        }
+        if self.culled.is_empty() {
+            writeln!(f, "culled: none")?;
+        } else {
+            writeln!(f, "culled: {}", self.culled.join(", "))?;
+        }
+        writeln!(f, "resources:")?;
+        for r in &self.resources {
+            writeln!(
+                f,
+                "  r{:<3} {:<22} {:<12} {}×{}  steps {}..={}  slot {}",
+                r.id,
+                r.name,
+                r.format.name(),
+                r.size.0,
+                r.size.1,
+                r.first_use,
+                r.last_use,
+                r.slot
+            )?;
+        }
+        let m = &self.memory;
+        writeln!(
+            f,
+            "memory: naive {}, aliased {} in {} slots, lower bound {}",
+            mib(m.naive_bytes),
+            mib(m.aliased_bytes),
+            self.slots.len(),
+            mib(m.lower_bound_bytes)
+        )?;
+        if self.regions.is_empty() {
+            writeln!(f, "subframe regions: none")?;
+        }
+        for r in &self.regions {
+            let names = |v: &[usize]| v.iter().map(|&i| self.steps[i].node.clone()).collect::<Vec<_>>().join(", ");
+            writeln!(
+                f,
+                "subframe region of `{}` over {}: per subframe [{}], once [{}]",
+                self.steps[r.driver].node,
+                r.driven.names().join("+"),
+                names(&r.varying_steps),
+                names(&r.invariant_steps)
+            )?;
+        }
+        for o in &self.outputs {
+            writeln!(f, "output {} <- r{} as {} ({:?})", o.name, o.resource, o.file, o.format)?;
+        }
+        Ok(())
+    }
+}

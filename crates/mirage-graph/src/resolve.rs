@@ -1,0 +1,300 @@
+//! Validation: a [`Document`] becomes a [`Graph`] or a list of located diagnostics.
+
+use crate::diagnostic::{Diagnostic, Diagnostics, SourceMap, Span, suggest};
+use crate::document::{Document, NodeDecl};
+use crate::graph::{Edge, Graph, GraphNode, GraphOutput, PortRef};
+use crate::param::{ParamSpec, ParamType, ParamValue, Params};
+use crate::spec::OutputFormat;
+use crate::types::PortType;
+use petgraph::graph::{DiGraph, NodeIndex};
+use std::collections::HashMap;
+
+/// What the backend that will run the graph can take.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Largest width or height of an image.
+    pub max_dimension: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        // The smallest max 2D texture size of the adapters mirage targets (lavapipe: 16384).
+        Self { max_dimension: 16384 }
+    }
+}
+
+pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, _sources: &SourceMap) -> Result<Graph, Diagnostics> {
+    let mut errors = Vec::new();
+    let size = check_size(doc, limits, &mut errors);
+    if let Some((path, span)) = &doc.scene
+        && !path.is_file()
+    {
+        errors.push(Diagnostic::new(format!("scene file `{}` does not exist", path.display())).at(*span));
+    }
+
+    // Node ids: unique, then instances with defaults and checked parameters.
+    let mut dag: DiGraph<GraphNode, Edge> = DiGraph::with_capacity(doc.nodes.len(), doc.nodes.len());
+    let mut by_id: HashMap<&str, NodeIndex> = HashMap::with_capacity(doc.nodes.len());
+    for decl in &doc.nodes {
+        if by_id.contains_key(decl.id.as_str()) {
+            errors.push(Diagnostic::new(format!("duplicate node id `{}`", decl.id)).at(decl.id_span).node(&decl.id).help("node ids must be unique"));
+            continue;
+        }
+        let params = check_params(decl, &mut errors);
+        let output_formats = decl
+            .spec
+            .outputs
+            .iter()
+            .map(|o| match o.format {
+                OutputFormat::Fixed(f) => f,
+                OutputFormat::FromParam => params.pixel_format().unwrap_or(mirage_core::PixelFormat::Rgba32Float),
+            })
+            .collect();
+        let node = GraphNode {
+            id: decl.id.clone(),
+            spec: decl.spec.clone(),
+            params,
+            inputs: vec![None; decl.spec.inputs.len()],
+            output_formats,
+            span: decl.kind_span.or(decl.id_span),
+        };
+        by_id.insert(&decl.id, dag.add_node(node));
+    }
+
+    // Edges: every reference names an existing node and port of an accepted type.
+    let mut edge_spans: HashMap<(NodeIndex, NodeIndex), Option<Span>> = HashMap::new();
+    for decl in &doc.nodes {
+        let Some(&to) = by_id.get(decl.id.as_str()) else { continue };
+        if dag[to].id != decl.id || dag[to].span != decl.kind_span.or(decl.id_span) {
+            continue; // a duplicate, already reported
+        }
+        for (i, input) in decl.spec.inputs.iter().enumerate() {
+            let Some(given) = decl.inputs.iter().find(|g| g.port == input.name) else {
+                if input.required {
+                    errors.push(
+                        Diagnostic::new(format!("missing required input `{}` of `{}`", input.name, decl.spec.kind))
+                            .at(decl.kind_span)
+                            .node(&decl.id)
+                            .help(format!("add `{}: \"node\"` (accepts {})", input.name, input.accepts)),
+                    );
+                }
+                continue;
+            };
+            let Some(from) = lookup(&given.reference, given.span, &decl.id, &dag, &by_id, &mut errors) else { continue };
+            let found = dag[from.node].output_type(from.port);
+            if !input.accepts.accepts(found) {
+                errors.push(
+                    Diagnostic::new(format!(
+                        "input `{}` expects {}, but `{}` gives {found}",
+                        input.name, input.accepts, given.reference
+                    ))
+                    .at(given.span)
+                    .node(&decl.id),
+                );
+                continue;
+            }
+            dag[to].inputs[i] = Some(from);
+            dag.add_edge(from.node, to, Edge { from_port: from.port, to_input: i });
+            edge_spans.entry((from.node, to)).or_insert(given.span);
+        }
+    }
+
+    // Outputs: unique names, each naming a real port.
+    let mut outputs = Vec::new();
+    for out in &doc.outputs {
+        if outputs.iter().any(|o: &GraphOutput| o.name == out.name) {
+            errors.push(Diagnostic::new(format!("duplicate output name `{}`", out.name)).at(out.name_span));
+            continue;
+        }
+        let span = out.reference_span.or(out.name_span);
+        let Some(from) = lookup(&out.reference, span, &format!("output {}", out.name), &dag, &by_id, &mut errors) else { continue };
+        let ty = dag[from.node].output_type(from.port);
+        if !matches!(ty, PortType::Color { .. } | PortType::Scalar | PortType::Depth) {
+            errors.push(Diagnostic::new(format!("output `{}` names `{}`, which gives {ty}: only images can be outputs", out.name, out.reference)).at(span));
+            continue;
+        }
+        outputs.push(GraphOutput { name: out.name.clone(), from, ty, format: out.format, file: out.file.clone() });
+    }
+    if doc.outputs.is_empty() {
+        errors.push(Diagnostic::new("the graph has no outputs").at(doc.span).help("add `outputs: { \"name\": \"node\" }`"));
+    }
+
+    if let Some(cycle) = find_cycle(&dag) {
+        let names: Vec<&str> = cycle.iter().map(|&n| dag[n].id.as_str()).collect();
+        let span = cycle.iter().find_map(|&a| cycle.iter().find_map(|&b| edge_spans.get(&(a, b)).copied().flatten()));
+        errors.push(Diagnostic::new(format!("the graph has a cycle: {} → {}", names.join(" → "), names[0])).at(span).node(names[0]));
+    }
+
+    if !errors.is_empty() {
+        return Err(Diagnostics(errors));
+    }
+    Ok(Graph { source: doc.source, size: size.unwrap_or((1, 1)), scene: doc.scene.as_ref().map(|(p, _)| p.clone()), dag, outputs })
+}
+
+fn check_size(doc: &Document, limits: &Limits, errors: &mut Vec<Diagnostic>) -> Option<(u32, u32)> {
+    let Some(((w, h), span)) = doc.size else {
+        errors.push(Diagnostic::new("the graph has no `size`").at(doc.span).help("add `size: (width, height)`"));
+        return None;
+    };
+    if w == 0 || h == 0 {
+        errors.push(Diagnostic::new(format!("image size {w}×{h} has a zero dimension")).at(span).help("width and height must be at least 1"));
+        return None;
+    }
+    if w > limits.max_dimension || h > limits.max_dimension {
+        errors.push(
+            Diagnostic::new(format!("image size {w}×{h} exceeds the backend's limit of {0}×{0}", limits.max_dimension)).at(span),
+        );
+        return None;
+    }
+    Some((w, h))
+}
+
+/// Resolves `"node"` or `"node.port"` to a port.
+fn lookup(
+    reference: &str,
+    span: Option<Span>,
+    owner: &str,
+    dag: &DiGraph<GraphNode, Edge>,
+    by_id: &HashMap<&str, NodeIndex>,
+    errors: &mut Vec<Diagnostic>,
+) -> Option<PortRef> {
+    let (id, port) = match by_id.get(reference) {
+        Some(_) => (reference, None),
+        None => match reference.rsplit_once('.') {
+            Some((id, port)) if by_id.contains_key(id) => (id, Some(port)),
+            _ => (reference, None),
+        },
+    };
+    let Some(&node) = by_id.get(id) else {
+        errors.push(
+            Diagnostic::new(format!("`{reference}` names no node"))
+                .at(span)
+                .node(owner)
+                .help(suggest(id, by_id.keys().copied())),
+        );
+        return None;
+    };
+    let spec = &dag[node].spec;
+    let port = match port {
+        None if spec.outputs.is_empty() => {
+            errors.push(Diagnostic::new(format!("node `{id}` (`{}`) has no outputs", spec.kind)).at(span).node(owner));
+            return None;
+        }
+        None => 0,
+        Some(p) => match spec.find_output(p) {
+            Some((i, _)) => i,
+            None => {
+                errors.push(
+                    Diagnostic::new(format!("`{}` has no output port `{p}`", spec.kind))
+                        .at(span)
+                        .node(owner)
+                        .help(suggest(p, spec.outputs.iter().map(|o| o.name))),
+                );
+                return None;
+            }
+        },
+    };
+    Some(PortRef { node, port })
+}
+
+/// Fills defaults and checks each parameter against its declared type and range.
+fn check_params(decl: &NodeDecl, errors: &mut Vec<Diagnostic>) -> Params {
+    let mut params = Params::default();
+    fill(&decl.spec.params, &decl.params, &mut params, decl, decl.kind_span, errors);
+    if let Some(check) = decl.spec.check
+        && let Err((param, message)) = check(&params)
+    {
+        errors.push(Diagnostic::new(message).at(decl.params.span(param).or(decl.kind_span)).node(&decl.id));
+    }
+    params
+}
+
+fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, owner_span: Option<Span>, errors: &mut Vec<Diagnostic>) {
+    for spec in specs {
+        let (value, span) = match (given.get(spec.name), &spec.default) {
+            (Some(v), _) => (v.clone(), given.span(spec.name)),
+            (None, Some(d)) => (d.clone(), None),
+            (None, None) => {
+                errors.push(
+                    Diagnostic::new(format!("missing required parameter `{}` ({})", spec.name, spec.ty)).at(owner_span).node(&decl.id),
+                );
+                continue;
+            }
+        };
+        let value = match value {
+            ParamValue::Enum { variant, fields } => {
+                let ParamType::Enum(variants) = &spec.ty else { unreachable!("enum values come from enum types") };
+                let vspec = variants.iter().find(|v| v.name == variant).expect("parsed variants are declared");
+                let mut filled = Params::default();
+                fill(&vspec.fields, &fields, &mut filled, decl, span.or(owner_span), errors);
+                ParamValue::Enum { variant, fields: filled }
+            }
+            other => {
+                if let Some(problem) = check_value(spec, &other) {
+                    errors.push(Diagnostic::new(problem).at(span.or(owner_span)).node(&decl.id));
+                }
+                other
+            }
+        };
+        out.set(spec.name, value, span);
+    }
+}
+
+fn check_value(spec: &ParamSpec, value: &ParamValue) -> Option<String> {
+    let name = spec.name;
+    match (&spec.ty, value) {
+        (ParamType::Float { min, max }, ParamValue::Float(v)) => {
+            if !v.is_finite() {
+                Some(format!("`{name}` must be finite, found {v}"))
+            } else if v < min || v > max {
+                Some(format!("`{name}` = {v} is out of range: expected {}", spec.ty))
+            } else {
+                None
+            }
+        }
+        (ParamType::Int { min, max }, ParamValue::Int(v)) => {
+            (v < min || v > max).then(|| format!("`{name}` = {v} is out of range: expected {}", spec.ty))
+        }
+        (ParamType::Color, ParamValue::Color(c)) => {
+            c.iter().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
+        }
+        (ParamType::Vec2, ParamValue::Vec2(c)) => {
+            c.iter().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
+        }
+        (ParamType::Path, ParamValue::Path(p)) => (!p.is_file()).then(|| format!("file `{}` does not exist", p.display())),
+        _ => None,
+    }
+}
+
+/// The nodes along one cycle, in edge order, if the graph has any.
+fn find_cycle(dag: &DiGraph<GraphNode, Edge>) -> Option<Vec<NodeIndex>> {
+    if !petgraph::algo::is_cyclic_directed(dag) {
+        return None;
+    }
+    let scc = petgraph::algo::tarjan_scc(dag).into_iter().find(|c| c.len() > 1 || dag.contains_edge(c[0], c[0]))?;
+    let start = *scc.iter().min()?;
+    // Shortest path start → … → start inside the component (breadth first).
+    let mut parent: HashMap<NodeIndex, NodeIndex> = HashMap::new();
+    let mut queue = std::collections::VecDeque::from([start]);
+    while let Some(n) = queue.pop_front() {
+        for next in dag.neighbors(n) {
+            if next == start {
+                let mut path = vec![n];
+                while let Some(&p) = parent.get(path.last()?) {
+                    path.push(p);
+                }
+                if *path.last()? != start {
+                    path.push(start);
+                }
+                path.reverse();
+                path.dedup();
+                return Some(path);
+            }
+            if scc.contains(&next) && next != start && !parent.contains_key(&next) {
+                parent.insert(next, n);
+                queue.push_back(next);
+            }
+        }
+    }
+    Some(scc)
+}

@@ -1,1 +1,13 @@
+//! The CPU backend: runs a [`Plan`](mirage_graph::Plan) on all cores in f32, rounding each
+//! resource to its declared format so that precision is a property of the graph.
+//!
+//! It knows nothing of techniques: node kinds bring [`CpuNode`] implementations through a
+//! [`CpuNodes`] table, built-ins and plugins alike.
 
+mod execution;
+mod kernel;
+mod node;
+
+pub use execution::{CpuBackend, CpuExecution};
+pub use kernel::{par_rows, par_rows_with};
+pub use node::{CpuFactory, CpuNode, CpuNodes, CpuPass};

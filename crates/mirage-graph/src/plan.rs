@@ -110,6 +110,14 @@ impl Plan {
     pub fn step(&self, node: &str) -> Option<&Step> {
         self.steps.iter().find(|s| s.node == node)
     }
+    /// Storage format of a step's output port.
+    pub fn output_format(&self, step: &Step, port: usize) -> PixelFormat {
+        self.resources[step.outputs[port]].format
+    }
+    /// Type of whatever feeds a step's input, if connected.
+    pub fn input_type(&self, step: &Step, input: usize) -> Option<PortType> {
+        step.inputs[input].map(|r| self.resources[r].ty)
+    }
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("plans serialise")
     }

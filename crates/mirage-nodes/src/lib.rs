@@ -1,1 +1,26 @@
+//! The built-in techniques, one folder each (spec in `mod.rs`, then `cpu.rs` and `gpu.rs`),
+//! registered through [`Registry::register`] — the same call a plugin crate makes.
 
+mod composite;
+mod image_file;
+mod pattern;
+mod registry;
+mod tonemap;
+
+pub use registry::{NodeKind, Registry};
+
+use mirage_core::PixelFormat;
+use mirage_graph::ParamSpec;
+
+/// Registers every built-in node kind.
+pub fn register_builtins(registry: &mut Registry) -> Result<(), mirage_graph::registry::DuplicateKind> {
+    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), tonemap::kind()] {
+        registry.register(kind)?;
+    }
+    Ok(())
+}
+
+/// The `format` parameter of nodes that output colour (f32 unless the graph asks for less).
+pub fn color_format_param() -> ParamSpec {
+    ParamSpec::pixel_format(PixelFormat::Rgba32Float, &[PixelFormat::Rgba32Float, PixelFormat::Rgba16Float, PixelFormat::Rgba8Unorm])
+}

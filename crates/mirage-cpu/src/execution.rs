@@ -1,0 +1,96 @@
+//! Executing a plan: physical slots as the aliasing plan says, steps in order.
+
+use crate::node::{CpuNode, CpuNodes, CpuPass};
+use mirage_core::{RgbaImage, SubframeContext};
+use mirage_graph::{NodeError, Plan};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// The CPU backend: a thread pool and the node implementations it can run.
+pub struct CpuBackend {
+    pool: Arc<rayon::ThreadPool>,
+    nodes: CpuNodes,
+}
+
+impl CpuBackend {
+    /// `threads: None` uses every core.
+    pub fn new(nodes: CpuNodes, threads: Option<usize>) -> Result<Self, NodeError> {
+        let mut b = rayon::ThreadPoolBuilder::new().thread_name(|i| format!("mirage-cpu-{i}"));
+        if let Some(n) = threads {
+            b = b.num_threads(n.max(1));
+        }
+        let pool = b.build().map_err(|e| NodeError::environment("-", format!("cannot start CPU threads: {e}")))?;
+        Ok(Self { pool: Arc::new(pool), nodes })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Creates the node instances and allocates one image per slot of the plan.
+    pub fn prepare(&self, plan: Arc<Plan>) -> Result<CpuExecution, NodeError> {
+        let mut nodes = Vec::with_capacity(plan.steps.len());
+        for step in &plan.steps {
+            let factory = self
+                .nodes
+                .get(step.kind)
+                .ok_or_else(|| NodeError::user(&step.node, format!("node kind `{}` has no CPU implementation", step.kind)))?;
+            nodes.push(self.pool.install(|| factory(step, &plan))?);
+        }
+        let slots = plan.slots.iter().map(|s| RgbaImage::filled(s.size.0, s.size.1, [0.0; 4])).collect();
+        Ok(CpuExecution { plan, pool: self.pool.clone(), nodes, slots })
+    }
+}
+
+/// A prepared plan: run it as often as needed without reallocating.
+pub struct CpuExecution {
+    plan: Arc<Plan>,
+    pool: Arc<rayon::ThreadPool>,
+    nodes: Vec<Box<dyn CpuNode>>,
+    slots: Vec<RgbaImage>,
+}
+
+impl CpuExecution {
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// Runs one step (with `subframe` as its context).
+    pub fn run_step(&mut self, index: usize, subframe: &SubframeContext) -> Result<(), NodeError> {
+        let plan = &*self.plan;
+        let step = &plan.steps[index];
+        // Inputs and outputs never share a slot (the compiler guarantees it), so the outputs
+        // can be moved out while the inputs are borrowed.
+        let mut outputs: Vec<RgbaImage> =
+            step.outputs.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4]))).collect();
+        let result = {
+            let inputs = step.inputs.iter().map(|r| r.map(|r| &self.slots[plan.resources[r].slot])).collect();
+            let mut pass = CpuPass { step, inputs, outputs: &mut outputs, subframe };
+            self.pool.install(|| self.nodes[index].run(&mut pass))
+        };
+        for (out, &r) in outputs.iter_mut().zip(&step.outputs) {
+            let format = plan.resources[r].format;
+            if format != mirage_core::PixelFormat::Rgba32Float {
+                self.pool.install(|| out.pixels_mut().par_chunks_mut(4096).for_each(|c| format.quantize(c)));
+            }
+        }
+        for (out, &r) in outputs.into_iter().zip(&step.outputs) {
+            self.slots[plan.resources[r].slot] = out;
+        }
+        result
+    }
+
+    /// Runs every step once and returns the graph outputs by name.
+    pub fn run(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
+        for i in 0..self.plan.steps.len() {
+            progress(i, &self.plan.steps[i].node);
+            self.run_step(i, subframe)?;
+        }
+        Ok(self.outputs())
+    }
+
+    /// Copies of the graph outputs as they stand.
+    pub fn outputs(&self) -> Vec<(String, RgbaImage)> {
+        self.plan.outputs.iter().map(|o| (o.name.clone(), self.slots[self.plan.resources[o.resource].slot].clone())).collect()
+    }
+}

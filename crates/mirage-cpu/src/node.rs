@@ -1,0 +1,50 @@
+//! What a node kind implements to run on the CPU backend.
+
+use mirage_core::{RgbaImage, SubframeContext};
+use mirage_graph::{NodeError, Plan, Step};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Everything a CPU node sees while it runs.
+pub struct CpuPass<'a> {
+    pub step: &'a Step,
+    /// One per declared input; `None` for an unconnected optional input.
+    pub inputs: Vec<Option<&'a RgbaImage>>,
+    /// One per declared output, already sized; rounded to its format after `run`.
+    pub outputs: &'a mut [RgbaImage],
+    pub subframe: &'a SubframeContext,
+}
+
+impl<'a> CpuPass<'a> {
+    /// A required input (the graph layer guarantees it is connected).
+    pub fn input(&self, i: usize) -> Result<&'a RgbaImage, NodeError> {
+        self.inputs
+            .get(i)
+            .copied()
+            .flatten()
+            .ok_or_else(|| NodeError::internal(&self.step.node, format!("input {i} is not connected")))
+    }
+}
+
+/// A node instance, created once per execution and run once per frame (or subframe).
+pub trait CpuNode: Send {
+    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError>;
+}
+
+/// Creates a node instance for one step of a plan (decode files, precompute tables here).
+pub type CpuFactory = Arc<dyn Fn(&Step, &Plan) -> Result<Box<dyn CpuNode>, NodeError> + Send + Sync>;
+
+/// The CPU implementations by node kind.
+#[derive(Clone, Default)]
+pub struct CpuNodes {
+    factories: HashMap<&'static str, CpuFactory>,
+}
+
+impl CpuNodes {
+    pub fn insert(&mut self, kind: &'static str, factory: CpuFactory) {
+        self.factories.insert(kind, factory);
+    }
+    pub fn get(&self, kind: &str) -> Option<&CpuFactory> {
+        self.factories.get(kind)
+    }
+}

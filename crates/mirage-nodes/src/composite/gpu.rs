@@ -1,0 +1,9 @@
+use mirage_gpu::{GpuContext, GpuNode};
+use mirage_graph::{NodeError, Plan, Step};
+
+pub fn create_mix(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+}
+pub fn create_over(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+}

@@ -1,0 +1,27 @@
+//! Compositing: `Mix` (linear interpolation) and `Over` (Porter-Duff, premultiplied).
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, PortPattern, PortType};
+use std::sync::Arc;
+
+pub fn mix_kind() -> NodeKind {
+    let spec = NodeSpec::new("Mix", "Per-channel linear interpolation `a·(1 − t) + b·t` of premultiplied colour.")
+        .input("a", PortPattern::COLOR, "at t = 0")
+        .input("b", PortPattern::COLOR, "at t = 1")
+        .output("out", PortType::COLOR, OutputFormat::FromParam, "the mix")
+        .param(ParamSpec::float("t", 0.5, 0.0, 1.0, "weight of b"))
+        .param(crate::color_format_param());
+    NodeKind { spec, cpu: Arc::new(cpu::create_mix), gpu: Arc::new(gpu::create_mix) }
+}
+
+pub fn over_kind() -> NodeKind {
+    let spec = NodeSpec::new("Over", "Porter-Duff `src over dst` on premultiplied colour: `src + dst·(1 − src.a)`.")
+        .input("src", PortPattern::COLOR, "the layer in front")
+        .input("dst", PortPattern::COLOR, "the layer behind")
+        .output("out", PortType::COLOR, OutputFormat::FromParam, "the composite")
+        .param(crate::color_format_param());
+    NodeKind { spec, cpu: Arc::new(cpu::create_over), gpu: Arc::new(gpu::create_over) }
+}

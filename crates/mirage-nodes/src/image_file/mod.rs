@@ -1,0 +1,27 @@
+//! `ImageFile`: PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR, resampled to the graph size.
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use mirage_core::RgbaImage;
+use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Plan, PortType, Step};
+use std::sync::Arc;
+
+pub fn kind() -> NodeKind {
+    let spec = NodeSpec::new(
+        "ImageFile",
+        "Loads an image file, decoded to linear premultiplied RGBA and resampled (bilinear) to the graph size. PNG is taken as sRGB with straight alpha; EXR and HDR as linear.",
+    )
+    .output("out", PortType::COLOR, OutputFormat::FromParam, "the decoded image")
+    .param(ParamSpec::path("path", "the file, relative to the graph file (.png, .exr, .hdr)"))
+    .param(crate::color_format_param());
+    NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+/// Decodes the file once per execution, on the host, for either backend.
+pub(crate) fn decode(step: &Step, plan: &Plan) -> Result<RgbaImage, NodeError> {
+    let path = step.params.path("path").map_err(|e| NodeError::param(&step.node, e))?;
+    let image = mirage_core::io::load_image(path).map_err(|e| NodeError::user(&step.node, e.to_string()))?;
+    Ok(image.resized(plan.size.0, plan.size.1))
+}

@@ -1,0 +1,58 @@
+//! `Pattern`: constant, gradient and checker images, so graphs and tests need no files.
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use mirage_core::pattern::Pattern;
+use mirage_graph::param::ParamError;
+use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortType, VariantSpec};
+use std::sync::Arc;
+
+pub fn kind() -> NodeKind {
+    let spec = NodeSpec::new("Pattern", "A procedural image: constant, gradient or checker. Colours are straight alpha; the output is premultiplied.")
+        .output("out", PortType::COLOR, OutputFormat::FromParam, "the pattern")
+        .param(ParamSpec::choice(
+            "pattern",
+            "Constant",
+            vec![
+                VariantSpec::with("Constant", "one colour everywhere", vec![ParamSpec::color("color", [0.5, 0.5, 0.5, 1.0], "")]),
+                VariantSpec::with(
+                    "Gradient",
+                    "linear ramp between pixel centres of the first and last column (row)",
+                    vec![
+                        ParamSpec::color("from", [0.0, 0.0, 0.0, 1.0], "colour at the left (top)"),
+                        ParamSpec::color("to", [1.0, 1.0, 1.0, 1.0], "colour at the right (bottom)"),
+                        ParamSpec::choice(
+                            "direction",
+                            "Horizontal",
+                            vec![VariantSpec::unit("Horizontal", "left to right"), VariantSpec::unit("Vertical", "top to bottom")],
+                            "",
+                        ),
+                    ],
+                ),
+                VariantSpec::with(
+                    "Checker",
+                    "squares of `cell` pixels, `a` at the top-left",
+                    vec![
+                        ParamSpec::color("a", [1.0, 1.0, 1.0, 1.0], ""),
+                        ParamSpec::color("b", [0.0, 0.0, 0.0, 1.0], ""),
+                        ParamSpec::int("cell", 8, 1, 1 << 16, "square size in pixels"),
+                    ],
+                ),
+            ],
+            "what to draw",
+        ))
+        .param(crate::color_format_param());
+    NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+/// The pattern a step's parameters describe (shared by both backends).
+pub(crate) fn pattern_of(params: &Params) -> Result<Pattern, ParamError> {
+    let (variant, f) = params.variant("pattern")?;
+    Ok(match variant {
+        "Gradient" => Pattern::Gradient { from: f.color("from")?, to: f.color("to")?, vertical: f.variant("direction")?.0 == "Vertical" },
+        "Checker" => Pattern::Checker { a: f.color("a")?, b: f.color("b")?, cell: f.int("cell")? as u32 },
+        _ => Pattern::Constant { color: f.color("color")? },
+    })
+}

@@ -1,0 +1,43 @@
+//! `Tonemap`: exposure in stops, a tone curve, and the sRGB encode for display.
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use mirage_core::tonemap::{ToneCurve, exposure_scale};
+use mirage_graph::param::ParamError;
+use mirage_graph::types::{Alpha, Transfer};
+use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortPattern, PortType, VariantSpec};
+use std::sync::Arc;
+
+pub fn kind() -> NodeKind {
+    let spec = NodeSpec::new(
+        "Tonemap",
+        "Exposure (2^stops), a tone curve on the colour channels, then sRGB encode. Takes premultiplied linear colour, gives sRGB-encoded colour with straight alpha, ready for an 8-bit file.",
+    )
+    .input("input", PortPattern::COLOR, "linear premultiplied colour")
+    .output("out", PortType::Color { alpha: Alpha::Straight, transfer: Transfer::Srgb }, OutputFormat::FromParam, "display-encoded colour")
+    .param(ParamSpec::float("exposure", 0.0, -32.0, 32.0, "exposure in stops"))
+    .param(ParamSpec::choice(
+        "curve",
+        "Aces",
+        vec![
+            VariantSpec::unit("Linear", "no curve (values above 1 clip in 8-bit files)"),
+            VariantSpec::unit("Reinhard", "c / (1 + c)"),
+            VariantSpec::unit("Aces", "Narkowicz's ACES filmic fit"),
+        ],
+        "tone curve",
+    ))
+    .param(crate::color_format_param());
+    NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+/// (exposure scale, curve) from a step's parameters, for both backends.
+pub(crate) fn settings(params: &Params) -> Result<(f32, ToneCurve), ParamError> {
+    let curve = match params.variant("curve")?.0 {
+        "Linear" => ToneCurve::Linear,
+        "Reinhard" => ToneCurve::Reinhard,
+        _ => ToneCurve::Aces,
+    };
+    Ok((exposure_scale(params.float("exposure")?), curve))
+}

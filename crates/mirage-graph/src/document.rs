@@ -18,7 +18,7 @@ pub struct Document {
     pub source: SourceId,
     /// Directory that relative paths resolve against.
     pub dir: PathBuf,
-    /// Span of the whole `Graph(...)` value.
+    /// Span of the graph's first field: where errors about the graph as a whole point.
     pub span: Option<Span>,
     pub size: Option<((u32, u32), Option<Span>)>,
     pub scene: Option<(PathBuf, Option<Span>)>,
@@ -149,6 +149,7 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
             }
             seen.push(key);
             let key_span = key_span.and_then(|s| ctx.span(s));
+            doc.span = doc.span.or(key_span);
             match key {
                 "size" => {
                     let (w, h) = map.next_value_seed(SizeSeed)?;

@@ -14,12 +14,14 @@ use std::collections::HashMap;
 pub struct Limits {
     /// Largest width or height of an image.
     pub max_dimension: u32,
+    /// Largest total of image memory a plan may allocate.
+    pub max_bytes: u64,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         // The smallest max 2D texture size of the adapters mirage targets (lavapipe: 16384).
-        Self { max_dimension: 16384 }
+        Self { max_dimension: 16384, max_bytes: 8 << 30 }
     }
 }
 
@@ -121,7 +123,9 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, _so
 
     if let Some(cycle) = find_cycle(&dag) {
         let names: Vec<&str> = cycle.iter().map(|&n| dag[n].id.as_str()).collect();
-        let span = cycle.iter().find_map(|&a| cycle.iter().find_map(|&b| edge_spans.get(&(a, b)).copied().flatten()));
+        // Point at the first node's reference to its predecessor on the cycle.
+        let closing = (cycle[cycle.len() - 1], cycle[0]);
+        let span = edge_spans.get(&closing).copied().flatten().or(dag[cycle[0]].span);
         errors.push(Diagnostic::new(format!("the graph has a cycle: {} → {}", names.join(" → "), names[0])).at(span).node(names[0]));
     }
 

@@ -1,1 +1,22 @@
+//! mirage: render-graph compositing on wgpu and on the CPU.
+//!
+//! The library facade: load a graph file into a [`Plan`], run it on a backend, write its
+//! outputs, and run headless graph tests. Plugin crates depend on this crate alone and add
+//! node kinds with [`Registry::register`], as the built-ins do.
 
+pub mod backend;
+pub mod error;
+pub mod load;
+pub mod output;
+pub mod reference;
+pub mod testing;
+
+pub use backend::{Backend, BackendChoice, Backends, Execution};
+pub use error::MirageError;
+pub use load::{Loaded, Override, load_graph, load_source};
+pub use mirage_core as core;
+pub use mirage_cpu::{CpuNode, CpuPass, par_rows, par_rows_with};
+pub use mirage_gpu::{GpuContext, GpuNode, GpuPass};
+pub use mirage_graph as graph;
+pub use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, Step, VariantSpec};
+pub use mirage_nodes::{NodeKind, Registry};

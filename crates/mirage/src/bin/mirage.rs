@@ -1,0 +1,202 @@
+//! The `mirage` command line. Exit codes: 0 ok, 1 the user's input is at fault, 2 the
+//! environment or an internal error.
+
+use clap::{Parser, Subcommand};
+use mirage::backend::{Backend, BackendChoice, Backends};
+use mirage::testing::{collect_test_files, run_test_file};
+use mirage::{MirageError, Override, Registry, load_graph};
+use mirage_graph::Limits;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "mirage", version, about = "Render-graph compositing on wgpu and on the CPU")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a graph and write its outputs.
+    Run {
+        graph: PathBuf,
+        /// cpu, gpu, or auto (a hardware GPU if there is one, else the CPU backend).
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendChoice,
+        /// Directory for the output files.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
+        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+        set: Vec<Override>,
+    },
+    /// Validate graph files without running them.
+    Check {
+        #[arg(required = true)]
+        graphs: Vec<PathBuf>,
+    },
+    /// Print the compiled plan: order, culled nodes, resources, memory, subframe regions.
+    Plan {
+        graph: PathBuf,
+        #[arg(long, conflicts_with = "dot")]
+        json: bool,
+        /// Graphviz DOT of the graph, culled nodes dashed.
+        #[arg(long)]
+        dot: bool,
+        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+        set: Vec<Override>,
+    },
+    /// The reference of every node kind: ports, parameters, defaults, ranges.
+    Nodes {
+        #[arg(long)]
+        markdown: bool,
+    },
+    /// Error metrics between two images, in linear light.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run headless graph tests (default: tests/graphs and graphs).
+    Test {
+        paths: Vec<PathBuf>,
+        /// Write missing or changed goldens from the CPU backend.
+        #[arg(long)]
+        bless: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn run(command: Command) -> Result<(), MirageError> {
+    let registry = Registry::with_builtins();
+    match command {
+        Command::Run { graph, backend, out, set } => run_graph(&registry, &graph, backend, &out, &set),
+        Command::Check { graphs } => {
+            let mut failed = None;
+            for g in &graphs {
+                match load_graph(g, &registry.specs, &[], &Limits::default()) {
+                    Ok(l) => println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len()),
+                    Err(e) => {
+                        eprintln!("{e}");
+                        failed = Some(e);
+                    }
+                }
+            }
+            match failed {
+                Some(e) if graphs.len() == 1 => Err(e),
+                Some(e) => Err(MirageError::User(format!("{} of {} graphs are invalid (last: {})", graphs.len(), graphs.len(), first_line(&e.to_string())))),
+                None => Ok(()),
+            }
+        }
+        Command::Plan { graph, json, dot, set } => {
+            let loaded = load_graph(&graph, &registry.specs, &set, &Limits::default())?;
+            if json {
+                println!("{}", loaded.plan.to_json());
+            } else if dot {
+                print!("{}", mirage_graph::dot::to_dot(&loaded.graph, &loaded.plan));
+            } else {
+                print!("{}", loaded.plan);
+            }
+            Ok(())
+        }
+        Command::Nodes { markdown } => {
+            print!("{}", mirage::reference::node_reference(&registry.specs, markdown));
+            Ok(())
+        }
+        Command::Compare { a, b, json } => compare(&a, &b, json),
+        Command::Test { paths, bless } => test(registry, paths, bless),
+    }
+}
+
+fn first_line(s: &str) -> &str {
+    s.lines().next().unwrap_or("")
+}
+
+fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override]) -> Result<(), MirageError> {
+    // Validate first (cheap, and the user's mistakes come before the machine's).
+    load_graph(graph, &registry.specs, set, &Limits::default())?;
+    let (backend, note) = Backend::select(choice, registry)?;
+    if let Some(note) = note {
+        eprintln!("note: {note}");
+    }
+    eprintln!("running {} on the {}", graph.display(), backend.description());
+    let loaded = load_graph(graph, &registry.specs, set, &backend.limits())?;
+    let started = Instant::now();
+    let mut execution = backend.prepare(loaded.plan.clone())?;
+    let bar = indicatif::ProgressBar::new(loaded.plan.steps.len() as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let images = execution.run(&Default::default(), |i, node| {
+        bar.set_position(i as u64);
+        bar.set_message(node.to_string());
+    });
+    bar.finish_and_clear();
+    let images = images?;
+    let elapsed = started.elapsed();
+    for path in mirage::output::write_outputs(&loaded.plan, &images, out)? {
+        println!("{}", path.display());
+    }
+    eprintln!("{} steps ({} culled) in {:.1} ms", loaded.plan.steps.len(), loaded.plan.culled.len(), elapsed.as_secs_f64() * 1e3);
+    Ok(())
+}
+
+fn compare(a: &Path, b: &Path, json: bool) -> Result<(), MirageError> {
+    let load = |p: &Path| mirage_core::io::load_image(p).map_err(|e| MirageError::User(e.to_string()));
+    let (ia, ib) = (load(a)?, load(b)?);
+    let m = mirage_core::metrics::compare(&ia, &ib).ok_or_else(|| {
+        MirageError::User(format!("images differ in size: {}×{} and {}×{}", ia.width(), ia.height(), ib.width(), ib.height()))
+    })?;
+    if json {
+        let value = serde_json::json!({
+            "rmse": m.rmse, "max_abs": m.max_abs,
+            "psnr": if m.psnr.is_finite() { serde_json::json!(m.psnr) } else { serde_json::json!("inf") },
+            "non_finite": m.non_finite,
+        });
+        println!("{value}");
+    } else {
+        println!("RMSE {:.6e}\nmax abs {:.6e}\nPSNR {:.2} dB\nnon-finite pixels {}", m.rmse, m.max_abs, m.psnr, m.non_finite);
+    }
+    Ok(())
+}
+
+fn test(registry: Registry, paths: Vec<PathBuf>, bless: bool) -> Result<(), MirageError> {
+    let paths = if paths.is_empty() { vec![PathBuf::from("tests/graphs"), PathBuf::from("graphs")] } else { paths };
+    let files: Vec<PathBuf> = paths.iter().filter(|p| p.exists()).flat_map(|p| collect_test_files(p)).collect();
+    if let Some(missing) = paths.iter().find(|p| !p.exists()) {
+        return Err(MirageError::User(format!("no such test path `{}`", missing.display())));
+    }
+    let mut backends = Backends::new(registry);
+    let (mut passed, mut failed) = (0, 0);
+    for file in &files {
+        let outcome = run_test_file(file, &mut backends, bless);
+        for note in &outcome.notes {
+            println!("  note: {note}");
+        }
+        if outcome.passed() {
+            passed += 1;
+            println!("ok     {}", outcome.name);
+        } else {
+            failed += 1;
+            println!("FAILED {}", outcome.name);
+            for f in &outcome.failures {
+                for line in f.lines() {
+                    println!("    {line}");
+                }
+            }
+        }
+    }
+    println!("{passed} passed, {failed} failed");
+    if failed > 0 { Err(MirageError::User(format!("{failed} graph test(s) failed"))) } else { Ok(()) }
+}

@@ -1,0 +1,97 @@
+//! From a graph file (plus `--set` overrides) to a validated graph and its plan.
+
+use crate::MirageError;
+use mirage_graph::diagnostic::suggest;
+use mirage_graph::document::{DocumentSeed, parse_param_value, parse_with};
+use mirage_graph::{Diagnostic, Document, Graph, Limits, Plan, Registry, SourceId, SourceMap, compile, resolve};
+use std::path::Path;
+use std::sync::Arc;
+
+/// `NODE.PARAM=VALUE`, the value in RON syntax (`0.5`, `Exp2(density: 0.1)`, `"file.png"`).
+#[derive(Clone, Debug)]
+pub struct Override {
+    pub node: String,
+    pub param: String,
+    pub value: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (target, value) = s.split_once('=').ok_or_else(|| format!("`{s}`: expected NODE.PARAM=VALUE"))?;
+        let (node, param) = target.split_once('.').ok_or_else(|| format!("`{target}`: expected NODE.PARAM"))?;
+        if node.is_empty() || param.is_empty() {
+            return Err(format!("`{target}`: expected NODE.PARAM"));
+        }
+        Ok(Override { node: node.into(), param: param.into(), value: value.into() })
+    }
+}
+
+/// A graph ready to run, with the sources its diagnostics point into.
+pub struct Loaded {
+    pub sources: SourceMap,
+    pub graph: Graph,
+    pub plan: Arc<Plan>,
+}
+
+/// Loads a graph file, applies overrides, validates against `limits` and compiles.
+pub fn load_graph(path: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
+    let text = std::fs::read_to_string(path).map_err(|e| MirageError::User(format!("cannot read graph file `{}`: {e}", path.display())))?;
+    let mut sources = SourceMap::default();
+    let id = sources.add(path.display().to_string(), text, Some(path));
+    load_source(sources, id, path.parent().unwrap_or(Path::new("")), registry, overrides, limits)
+}
+
+/// Like [`load_graph`] for a text already in `sources`.
+pub fn load_source(mut sources: SourceMap, id: SourceId, dir: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
+    let doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir), id, &sources)
+        .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))?;
+    finish(doc, &mut sources, dir, registry, overrides, limits).map(|(graph, plan)| Loaded { sources, graph, plan })
+}
+
+/// Overrides, validation and compilation of a parsed document.
+pub fn finish(mut doc: Document, sources: &mut SourceMap, dir: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<(Graph, Arc<Plan>), MirageError> {
+    for o in overrides {
+        apply_override(&mut doc, o, sources, dir, registry).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
+    }
+    let graph = resolve(&doc, registry, limits, sources).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
+    let plan = compile(&graph);
+    check_memory(&plan, &doc, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
+    Ok((graph, Arc::new(plan)))
+}
+
+fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir: &Path, registry: &Registry) -> Result<(), Diagnostic> {
+    let ids: Vec<&str> = doc.nodes.iter().map(|n| n.id.as_str()).collect();
+    let Some(node) = doc.nodes.iter_mut().find(|n| n.id == o.node) else {
+        return Err(Diagnostic::new(format!("--set {}.{}: the graph has no node `{}`", o.node, o.param, o.node)).help(suggest(&o.node, ids)));
+    };
+    let Some(spec) = node.spec.find_param(&o.param) else {
+        let names: Vec<&str> = node.spec.params.iter().map(|p| p.name).collect();
+        return Err(Diagnostic::new(format!("--set {}.{}: `{}` has no parameter `{}`", o.node, o.param, node.spec.kind, o.param))
+            .help(suggest(&o.param, names)));
+    };
+    let id = sources.add(format!("--set {}.{}", o.node, o.param), o.value.clone(), None);
+    let (value, span) = parse_param_value(spec, &node.id, id, dir, registry, sources)?;
+    node.params.set(spec.name, value, span.or(Some(mirage_graph::Span { source: id, start: 0, end: o.value.len() })));
+    Ok(())
+}
+
+/// Refuses plans whose images would not fit in memory, before anything is allocated.
+fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
+    let needed = plan.memory.aliased_bytes;
+    if needed > limits.max_bytes {
+        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+        let span = doc.size.and_then(|(_, s)| s);
+        return Err(Diagnostic::new(format!(
+            "image size {}×{} needs {:.1} GiB of images, more than the limit of {:.1} GiB",
+            plan.size.0,
+            plan.size.1,
+            gib(needed),
+            gib(limits.max_bytes)
+        ))
+        .at(span)
+        .help("use a smaller size or cheaper formats"));
+    }
+    Ok(())
+}
+

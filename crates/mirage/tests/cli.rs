@@ -1,0 +1,147 @@
+//! The `mirage` binary as a user runs it: exit codes, files written, errors located.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn mirage(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mirage")).args(args).current_dir(root()).output().expect("the binary runs")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+#[test]
+fn run_writes_the_outputs_on_each_backend() {
+    for backend in ["cpu", "gpu"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().to_str().unwrap();
+        let o = mirage(&["run", "graphs/checker_over_gradient.ron", "--backend", backend, "--out", out]);
+        assert!(o.status.success(), "{}", text(&o));
+        let png = mirage_core::io::load_image(&dir.path().join("beauty.png")).unwrap();
+        assert_eq!(png.size(), (256, 128));
+        let exr = mirage_core::io::load_image(&dir.path().join("linear.exr")).unwrap();
+        assert_eq!(exr.size(), (256, 128));
+        assert!(text(&o).contains(if backend == "gpu" { "GPU backend on" } else { "CPU backend" }), "{}", text(&o));
+    }
+}
+
+#[test]
+fn auto_says_which_backend_it_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = mirage(&["run", "graphs/checker_over_gradient.ron", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("running graphs/checker_over_gradient.ron on the"), "{}", text(&o));
+}
+
+#[test]
+fn a_bad_graph_is_located_exits_1_and_leaves_old_outputs_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("beauty.png"), b"old").unwrap();
+    let o = mirage(&["run", "tests/graphs/bad/inputs/malformed.ron", "--backend", "cpu", "--out", dir.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("malformed.ron:7:5"), "{}", text(&o));
+    assert_eq!(std::fs::read(dir.path().join("beauty.png")).unwrap(), b"old");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "nothing else written");
+}
+
+#[test]
+fn a_run_that_fails_midway_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = dir.path().join("g.ron");
+    std::fs::write(dir.path().join("broken.png"), b"not a png").unwrap();
+    std::fs::write(
+        &graph,
+        r#"Graph(size: (8, 8), nodes: { "p": ImageFile(path: "broken.png"), "t": Tonemap(input: "p") }, outputs: { "beauty": (from: "t", format: Png8) })"#,
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = mirage(&["run", graph.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("cannot read image"), "{}", text(&o));
+    assert!(!out.join("beauty.png").exists());
+}
+
+#[test]
+fn an_unwritable_output_directory_is_an_environment_error() {
+    let o = mirage(&["run", "graphs/checker_over_gradient.ron", "--backend", "cpu", "--out", "/proc/mirage-cannot-write-here"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
+fn plan_json_lists_the_culled_branch_and_a_sound_memory_report() {
+    let o = mirage(&["plan", "graphs/unused_branch.ron", "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let culled: Vec<&str> = plan["culled"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(culled, ["preview", "preview_tm"]);
+    let m = &plan["memory"];
+    let (naive, aliased, bound) = (m["naive_bytes"].as_u64().unwrap(), m["aliased_bytes"].as_u64().unwrap(), m["lower_bound_bytes"].as_u64().unwrap());
+    assert!(aliased < naive, "{m}");
+    assert!(aliased >= bound, "{m}");
+    let dot = mirage(&["plan", "graphs/unused_branch.ron", "--dot"]);
+    assert!(String::from_utf8_lossy(&dot.stdout).contains("\"preview\" [label=\"preview\\nMix\", style=dashed"), "{}", text(&dot));
+}
+
+#[test]
+fn set_overrides_parameters_and_rejects_bad_ones() {
+    let o = mirage(&["plan", "graphs/checker_over_gradient.ron", "--set", "display.exposure=2.5", "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("\"exposure\": \"2.5\""));
+    let o = mirage(&["plan", "graphs/checker_over_gradient.ron", "--set", "display.curve=Filmic"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("--set display.curve:1:1") && text(&o).contains("no variant `Filmic`"), "{}", text(&o));
+    let o = mirage(&["plan", "graphs/checker_over_gradient.ron", "--set", "dsplay.exposure=1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("did you mean `display`"), "{}", text(&o));
+    let o = mirage(&["plan", "graphs/checker_over_gradient.ron", "--set", "display.exposure=99"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("out of range"), "{}", text(&o));
+}
+
+#[test]
+fn nodes_lists_every_kind_with_defaults() {
+    let o = mirage(&["nodes", "--markdown"]);
+    assert!(o.status.success());
+    let md = String::from_utf8_lossy(&o.stdout);
+    for kind in ["ImageFile", "Mix", "Over", "Pattern", "Tonemap"] {
+        assert!(md.contains(&format!("## `{kind}`")), "{kind} missing");
+    }
+    assert!(md.contains("| `t` | float [0, 1] | `0.5` |"), "{md}");
+}
+
+#[test]
+fn check_and_compare() {
+    let o = mirage(&["check", "graphs/checker_over_gradient.ron", "graphs/unused_branch.ron"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = mirage(&["check", "tests/graphs/bad/inputs/malformed.ron"]);
+    assert_eq!(o.status.code(), Some(1));
+
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    assert!(mirage(&["run", "graphs/checker_over_gradient.ron", "--backend", "cpu", "--out", out]).status.success());
+    let linear = dir.path().join("linear.exr");
+    let o = mirage(&["compare", linear.to_str().unwrap(), linear.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(m["rmse"].as_f64(), Some(0.0));
+    let o = mirage(&["compare", linear.to_str().unwrap(), "graphs/no-such.exr"]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn test_command_reports_and_fails() {
+    let o = mirage(&["test", "tests/graphs/bad"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(" passed, 0 failed"));
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("t.ron");
+    std::fs::write(&t, r#"GraphTest(graph: Graph(size: (4, 4), nodes: { "p": Pattern }, outputs: { "o": "p" }), expect: [Pixel(output: "o", at: (0, 0), value: (1, 0, 0, 1), tolerance: 0.001)])"#).unwrap();
+    let o = mirage(&["test", t.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("cpu: `o` at (0, 0) is [0.5, 0.5, 0.5, 1.0]"), "{}", text(&o));
+}

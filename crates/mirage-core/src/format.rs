@@ -60,11 +60,12 @@ impl PixelFormat {
     }
 }
 
-/// The value an 8-bit UNORM channel stores: clamped, rounded to the nearest 1/255.
+/// The value an 8-bit UNORM channel stores: clamped, rounded to the nearest 1/255, ties to
+/// even (the float-to-UNORM rule of D3D and of lavapipe: 0.3 · 255 = 76.5 stores 76).
 #[inline]
 pub fn unorm8(c: f32) -> f32 {
     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-    (c * 255.0).round() / 255.0
+    (c * 255.0).round_ties_even() / 255.0
 }
 
 #[cfg(test)]
@@ -74,6 +75,8 @@ mod tests {
     #[test]
     fn unorm8_rounds_to_nearest_and_clamps() {
         assert_eq!(unorm8(0.5), 128.0 / 255.0);
+        assert_eq!(unorm8(0.3), 76.0 / 255.0, "76.5 is a tie: to even");
+        assert_eq!(unorm8(0.31), 79.0 / 255.0);
         assert_eq!(unorm8(-1.0), 0.0);
         assert_eq!(unorm8(7.0), 1.0);
         assert_eq!(unorm8(f32::NAN), 0.0);

@@ -89,6 +89,12 @@ pub fn write_image(path: &Path, image: &RgbaImage, format: FileFormat, transfer:
             w.flush().map_err(|e| err(e.to_string()))?;
         }
     }
+    // Temporary files are private (0600); an output is an ordinary file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644)).map_err(|e| err(e.to_string()))?;
+    }
     tmp.persist(path).map_err(|e| err(e.to_string()))?;
     Ok(())
 }

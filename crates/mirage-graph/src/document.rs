@@ -82,12 +82,44 @@ pub fn parse_with<'de, S: DeserializeSeed<'de>>(seed: S, id: SourceId, sources: 
             ron::Error::Message(m) => m,
             other => other.to_string(),
         };
-        Diagnostic::new(message).at(Some(Span { source: id, start, end }))
+        match unmark(&message) {
+            Some((s, e, m)) => Diagnostic::new(m).at(Some(Span { source: id, start: s, end: e })),
+            None => Diagnostic::new(message).at(Some(Span { source: id, start, end })),
+        }
     };
-    let mut de = ron::Deserializer::from_str(text).map_err(located)?;
+    // Implicit `Some` lets optional fields be written plainly (`at: (3, 4)`).
+    let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let mut de = ron::Deserializer::from_str_with_options(text, &options).map_err(located)?;
     let value = seed.deserialize(&mut de).map_err(|e| located(de.span_error(e)))?;
     de.end().map_err(|e| located(de.span_error(e)))?;
     Ok(value)
+}
+
+/// Errors raised inside seeds carry their exact span in the message (ron would otherwise
+/// report wherever its parser stands, often just past the value); `parse_with` strips it.
+const SPAN_MARK: char = '\u{1}';
+
+fn located<E: de::Error>(span: Option<Span>, message: impl fmt::Display) -> E {
+    match span {
+        Some(s) => E::custom(format!("{SPAN_MARK}{}-{}{SPAN_MARK}{message}", s.start, s.end)),
+        None => E::custom(message),
+    }
+}
+
+/// Moves a leaf value's error (wrong type, bad literal) to `span`, with some context.
+fn relocate<E: de::Error>(e: E, span: Option<Span>, context: &str) -> E {
+    let text = e.to_string();
+    if unmark(&text).is_some() {
+        return e;
+    }
+    located(span, format!("{context} ({text})"))
+}
+
+fn unmark(message: &str) -> Option<(usize, usize, String)> {
+    let rest = message.strip_prefix(SPAN_MARK)?;
+    let (range, text) = rest.split_once(SPAN_MARK)?;
+    let (a, b) = range.split_once('-')?;
+    Some((a.parse().ok()?, b.parse().ok()?, text.to_string()))
 }
 
 /// What every seed needs: the registry and the text that borrowed slices point into.
@@ -144,11 +176,11 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
         };
         let mut seen: Vec<&str> = Vec::new();
         while let Some((key, key_span)) = map.next_key_seed(KeySeed)? {
+            let key_span = key_span.and_then(|s| ctx.span(s));
             if seen.contains(&key) {
-                return Err(A::Error::custom(format!("`{key}` is given twice")));
+                return Err(located(key_span, format!("`{key}` is given twice")));
             }
             seen.push(key);
-            let key_span = key_span.and_then(|s| ctx.span(s));
             doc.span = doc.span.or(key_span);
             match key {
                 "size" => {
@@ -162,10 +194,7 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
                 "nodes" => doc.nodes = map.next_value_seed(NodesSeed { ctx })?,
                 "outputs" => doc.outputs = map.next_value_seed(OutputsSeed { ctx })?,
                 other => {
-                    return Err(A::Error::custom(format!(
-                        "unknown graph field `{other}`; {}",
-                        suggest(other, GRAPH_FIELDS.iter().copied())
-                    )));
+                    return Err(located(key_span, format!("unknown graph field `{other}`; {}", suggest(other, GRAPH_FIELDS.iter().copied()))));
                 }
             }
         }
@@ -322,11 +351,8 @@ impl<'de> Visitor<'de> for NodeSeed<'_, '_> {
     fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<NodeDecl, A::Error> {
         let ((kind, kind_slice), variant) = data.variant_seed(KeySeed)?;
         let Some(spec) = self.ctx.registry.get(kind) else {
-            return Err(A::Error::custom(format!(
-                "node `{}`: unknown node kind `{kind}`; {}",
-                self.id,
-                suggest(kind, self.ctx.registry.kinds())
-            )));
+            let span = kind_slice.and_then(|s| self.ctx.span(s));
+            return Err(located(span, format!("node `{}`: unknown node kind `{kind}`; {}", self.id, suggest(kind, self.ctx.registry.kinds()))));
         };
         let fields = FieldsSeed { ctx: self.ctx, owner: self.id, kind: spec.kind, inputs: Some(spec), params: &spec.params };
         let (inputs, params) = struct_or_unit(variant, fields)?;
@@ -370,14 +396,16 @@ impl<'de> Visitor<'de> for FieldsSeed<'_, '_> {
         while let Some((name, slice)) = map.next_key_seed(KeySeed)? {
             let key_span = slice.and_then(|s| self.ctx.span(s));
             if inputs.iter().any(|i| i.port == name) || params.get(name).is_some() {
-                return Err(A::Error::custom(format!("node `{}`: field `{name}` is given twice", self.owner)));
+                return Err(located(key_span, format!("node `{}`: field `{name}` is given twice", self.owner)));
             }
             if let Some(input) = self.inputs.and_then(|s| s.find_input(name)) {
-                let (reference, ref_slice) = map.next_value_seed(StrSeed)?;
+                let (reference, ref_slice) = map.next_value_seed(StrSeed).map_err(|e| {
+                    relocate(e, key_span, &format!("node `{}`: input `{name}` takes a reference, \"node\" or \"node.port\"", self.owner))
+                })?;
                 let span = ref_slice.and_then(|s| self.ctx.span(s)).or(key_span);
                 inputs.push(InputDecl { port: input.name, reference, span });
             } else if let Some(p) = self.params.iter().find(|p| p.name == name) {
-                let (value, value_span) = map.next_value_seed(ValueSeed { ctx: self.ctx, owner: self.owner, spec: p })?;
+                let (value, value_span) = map.next_value_seed(ValueSeed { ctx: self.ctx, owner: self.owner, spec: p, key_span })?;
                 params.set(p.name, value, value_span.or(key_span));
             } else {
                 let valid: Vec<&str> = match self.inputs {
@@ -385,7 +413,7 @@ impl<'de> Visitor<'de> for FieldsSeed<'_, '_> {
                     None => self.params.iter().map(|p| p.name).collect(),
                 };
                 let help = if valid.is_empty() { format!("`{}` takes no fields", self.kind) } else { suggest(name, valid.iter().copied()) };
-                return Err(A::Error::custom(format!("node `{}`: `{}` has no field `{name}`; {help}", self.owner, self.kind)));
+                return Err(located(key_span, format!("node `{}`: `{}` has no field `{name}`; {help}", self.owner, self.kind)));
             }
         }
         Ok((inputs, params))
@@ -397,31 +425,35 @@ struct ValueSeed<'a, 'b> {
     ctx: ParseCtx<'a>,
     owner: &'b str,
     spec: &'b ParamSpec,
+    /// Where leaf errors point when the value itself has no span (numbers, tuples).
+    key_span: Option<Span>,
 }
 impl<'de> DeserializeSeed<'de> for ValueSeed<'_, '_> {
     type Value = (ParamValue, Option<Span>);
     fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
-        let wrong = |what: &str| D::Error::custom(format!("node `{}`: `{}` expects {}, found {what}", self.owner, self.spec.name, self.spec.ty));
+        let context = format!("node `{}`: `{}` expects {}", self.owner, self.spec.name, self.spec.ty);
+        let wrong = |what: &str| located::<D::Error>(self.key_span, format!("{context}, found {what}"));
+        let leaf = |e: D::Error| relocate(e, self.key_span, &context);
         match &self.spec.ty {
-            ParamType::Float { .. } => match NumberSeed.deserialize(d)? {
+            ParamType::Float { .. } => match NumberSeed.deserialize(d).map_err(leaf)? {
                 Number::Int(v) => Ok((ParamValue::Float(v as f64), None)),
                 Number::Float(v) => Ok((ParamValue::Float(v), None)),
             },
-            ParamType::Int { .. } => match NumberSeed.deserialize(d)? {
+            ParamType::Int { .. } => match NumberSeed.deserialize(d).map_err(leaf)? {
                 Number::Int(v) => Ok((ParamValue::Int(v.clamp(i64::MIN as i128, i64::MAX as i128) as i64), None)),
                 Number::Float(v) => Err(wrong(&format!("the fraction {v}"))),
             },
-            ParamType::Bool => Ok((ParamValue::Bool(<bool as serde::Deserialize>::deserialize(d)?), None)),
+            ParamType::Bool => Ok((ParamValue::Bool(<bool as serde::Deserialize>::deserialize(d).map_err(leaf)?), None)),
             ParamType::Str => {
-                let (s, slice) = StrSeed.deserialize(d)?;
+                let (s, slice) = StrSeed.deserialize(d).map_err(leaf)?;
                 Ok((ParamValue::Str(s), slice.and_then(|s| self.ctx.span(s))))
             }
             ParamType::Path => {
-                let (s, slice) = StrSeed.deserialize(d)?;
+                let (s, slice) = StrSeed.deserialize(d).map_err(leaf)?;
                 Ok((ParamValue::Path(self.ctx.dir.join(s)), slice.and_then(|s| self.ctx.span(s))))
             }
             ParamType::Color => {
-                let v = d.deserialize_tuple(4, FloatTuple)?;
+                let v = d.deserialize_tuple(4, FloatTuple).map_err(leaf)?;
                 match v[..] {
                     [r, g, b] => Ok((ParamValue::Color([r, g, b, 1.0]), None)),
                     [r, g, b, a] => Ok((ParamValue::Color([r, g, b, a]), None)),
@@ -429,7 +461,7 @@ impl<'de> DeserializeSeed<'de> for ValueSeed<'_, '_> {
                 }
             }
             ParamType::Vec2 => {
-                let v = d.deserialize_tuple(2, FloatTuple)?;
+                let v = d.deserialize_tuple(2, FloatTuple).map_err(leaf)?;
                 match v[..] {
                     [x, y] => Ok((ParamValue::Vec2([x, y]), None)),
                     _ => Err(wrong(&format!("{} numbers", v.len()))),
@@ -473,7 +505,7 @@ impl<'de> Visitor<'de> for EnumSeed<'_, '_> {
         let ((name, slice), variant) = data.variant_seed(KeySeed)?;
         let span = slice.and_then(|s| self.ctx.span(s));
         let Some(v) = self.variants.iter().find(|v| v.name == name) else {
-            return Err(A::Error::custom(format!(
+            return Err(located(span, format!(
                 "node `{}`: `{}` has no variant `{name}`; {}",
                 self.owner,
                 self.spec.name,
@@ -551,7 +583,7 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<OutputDecl, A::Error> {
         let mut out = self.decl(String::new(), None);
         let mut has_from = false;
-        while let Some((key, _)) = map.next_key_seed(KeySeed)? {
+        while let Some((key, slice_span)) = map.next_key_seed(KeySeed)? {
             match key {
                 "from" => {
                     let (r, slice) = map.next_value_seed(StrSeed)?;
@@ -560,22 +592,29 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
                     has_from = true;
                 }
                 "format" => {
-                    let (f, _) = map.next_value_seed(KeySeed)?;
+                    let (f, slice) = map.next_value_seed(KeySeed)?;
                     out.format = match f {
                         "Exr" => FileFormat::Exr,
                         "Png8" => FileFormat::Png8,
                         "Png16" => FileFormat::Png16,
-                        other => return Err(A::Error::custom(format!("unknown output format `{other}`; {}", suggest(other, ["Exr", "Png8", "Png16"])))),
+                        other => {
+                            let span = slice.and_then(|s| self.ctx.span(s));
+                            return Err(located(span, format!("unknown output format `{other}`; {}", suggest(other, ["Exr", "Png8", "Png16"]))));
+                        }
                     };
                 }
                 "file" => {
-                    let (f, _) = map.next_value_seed(StrSeed)?;
+                    let (f, slice) = map.next_value_seed(StrSeed)?;
                     if f.is_empty() || f.contains('/') || f.contains('\\') || f == "." || f == ".." {
-                        return Err(A::Error::custom(format!("output file `{f}` must be a plain file name inside the output directory")));
+                        let span = slice.and_then(|s| self.ctx.span(s));
+                        return Err(located(span, format!("output file `{f}` must be a plain file name inside the output directory")));
                     }
                     out.file = f;
                 }
-                other => return Err(A::Error::custom(format!("unknown output field `{other}`; {}", suggest(other, OUTPUT_FIELDS.iter().copied())))),
+                other => {
+                    let span = slice_span.and_then(|s| self.ctx.span(s));
+                    return Err(located(span, format!("unknown output field `{other}`; {}", suggest(other, OUTPUT_FIELDS.iter().copied()))));
+                }
             }
         }
         if !has_from {
@@ -588,5 +627,5 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
 /// Parses a `--set NODE.PARAM=VALUE` value through the parameter's declared type.
 pub fn parse_param_value(spec: &ParamSpec, owner: &str, id: SourceId, dir: &Path, registry: &Registry, sources: &SourceMap) -> Result<(ParamValue, Option<Span>), Diagnostic> {
     let ctx = ParseCtx { registry, source: id, text: sources.text(id), dir };
-    parse_with(ValueSeed { ctx, owner, spec }, id, sources)
+    parse_with(ValueSeed { ctx, owner, spec, key_span: None }, id, sources)
 }

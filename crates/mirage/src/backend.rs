@@ -16,6 +16,11 @@ pub enum BackendChoice {
     Auto,
 }
 
+/// A CPU implementation of Vulkan (lavapipe, SwiftShader): slower than the CPU backend.
+fn is_software(gpu: &GpuBackend) -> bool {
+    gpu.context().adapter_info().device_type == mirage_gpu::wgpu::DeviceType::Cpu
+}
+
 pub enum Backend {
     Cpu(CpuBackend),
     Gpu(GpuBackend),
@@ -36,7 +41,7 @@ impl Backend {
             BackendChoice::Cpu => Ok((Self::cpu(registry, None)?, None)),
             BackendChoice::Gpu => Ok((Self::gpu(registry)?, None)),
             BackendChoice::Auto => match GpuBackend::new(registry.gpu.clone()) {
-                Ok(gpu) if !gpu.is_software() => Ok((Backend::Gpu(gpu), None)),
+                Ok(gpu) if !is_software(&gpu) => Ok((Backend::Gpu(gpu), None)),
                 Ok(gpu) => Ok((
                     Self::cpu(registry, None)?,
                     Some(format!("only a software adapter ({}) is available; using the CPU backend (--backend gpu to use it)", gpu.adapter_name())),

@@ -61,8 +61,8 @@ pub fn finish(mut doc: Document, sources: &mut SourceMap, dir: &Path, registry: 
 }
 
 fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir: &Path, registry: &Registry) -> Result<(), Diagnostic> {
-    let ids: Vec<&str> = doc.nodes.iter().map(|n| n.id.as_str()).collect();
     let Some(node) = doc.nodes.iter_mut().find(|n| n.id == o.node) else {
+        let ids: Vec<&str> = doc.nodes.iter().map(|n| n.id.as_str()).collect();
         return Err(Diagnostic::new(format!("--set {}.{}: the graph has no node `{}`", o.node, o.param, o.node)).help(suggest(&o.node, ids)));
     };
     let Some(spec) = node.spec.find_param(&o.param) else {

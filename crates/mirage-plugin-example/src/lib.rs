@@ -1,1 +1,65 @@
+//! An example plugin crate: adds the `Invert` node kind to mirage without touching mirage's
+//! own crates. A program that wants it registers it next to the built-ins:
+//!
+//! ```
+//! let mut registry = mirage::Registry::with_builtins();
+//! registry.register(mirage_plugin_example::invert()).unwrap();
+//! assert!(registry.specs.get("Invert").is_some());
+//! ```
 
+use mirage::core::composite::mix;
+use mirage::gpu::{FullscreenPass, shader_source};
+use mirage::{CpuNode, CpuPass, GpuContext, GpuNode, GpuPass, NodeError, NodeKind, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, Step};
+use std::sync::Arc;
+
+/// `Invert(input, amount)`: blends premultiplied colour towards its inverse under the same
+/// alpha, `(a − r, a − g, a − b, a)`.
+pub fn invert() -> NodeKind {
+    let spec = NodeSpec::new("Invert", "Inverts colour under its alpha, blended by `amount` (an example plugin node).")
+        .input("input", PortPattern::COLOR, "linear premultiplied colour")
+        .output("out", PortType::COLOR, OutputFormat::Fixed(mirage::core::PixelFormat::Rgba32Float), "the inverted colour")
+        .param(ParamSpec::float("amount", 1.0, 0.0, 1.0, "0 keeps the input, 1 inverts fully"));
+    NodeKind { spec, cpu: Arc::new(create_cpu), gpu: Arc::new(create_gpu) }
+}
+
+/// The formula, once: the CPU calls it, `invert.wgsl` mirrors it.
+pub fn inverted(c: [f32; 4], amount: f32) -> [f32; 4] {
+    mix(c, [c[3] - c[0], c[3] - c[1], c[3] - c[2], c[3]], amount)
+}
+
+struct InvertCpu(f32);
+
+fn create_cpu(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
+    Ok(Box::new(InvertCpu(step.params.float("amount").map_err(|e| NodeError::param(&step.node, e))?)))
+}
+
+impl CpuNode for InvertCpu {
+    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
+        let (amount, input) = (self.0, pass.input(0)?);
+        mirage::par_rows_with(&mut pass.outputs[0], [input], |_, row, [src]| {
+            for (o, s) in row.iter_mut().zip(src) {
+                *o = inverted(*s, amount);
+            }
+        });
+        Ok(())
+    }
+}
+
+struct InvertGpu {
+    pass: FullscreenPass,
+    uniforms: [f32; 4],
+}
+
+fn create_gpu(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    let amount = step.params.float("amount").map_err(|e| NodeError::param(&step.node, e))?;
+    let source = shader_source(include_str!("invert.wgsl"));
+    let pass = FullscreenPass::new(gpu, &step.node, &source, "fs_invert", 1, 16, plan.output_format(step, 0))?;
+    Ok(Box::new(InvertGpu { pass, uniforms: [amount, 0.0, 0.0, 0.0] }))
+}
+
+impl GpuNode for InvertGpu {
+    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let (input, target) = (pass.input(0)?, pass.outputs[0]);
+        self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[input], target)
+    }
+}

@@ -15,6 +15,8 @@ pub use backend::{Backend, BackendChoice, Backends, Execution};
 pub use error::MirageError;
 pub use load::{Loaded, Override, load_graph, load_source};
 pub use mirage_core as core;
+pub use mirage_cpu as cpu;
+pub use mirage_gpu as gpu;
 pub use mirage_cpu::{CpuNode, CpuPass, par_rows, par_rows_with};
 pub use mirage_gpu::{GpuContext, GpuNode, GpuPass};
 pub use mirage_graph as graph;

@@ -1,9 +1,26 @@
-//! The wgpu backend (headless). See node.rs for the interface nodes implement.
-mod node;
-pub use node::{GpuFactory, GpuNode, GpuNodes, GpuPass};
+//! The wgpu backend (headless): device, resource pool, pipeline cache, executor.
+//!
+//! It knows nothing of techniques: node kinds bring [`GpuNode`] implementations through a
+//! [`GpuNodes`] table and draw with the helpers here ([`FullscreenPass`], [`shader_source`]).
+//! Every resource of a plan lives in the texture of its slot, so the aliasing plan is honoured;
+//! a frame is recorded into one command encoder and submitted once.
 
-/// The device, queue and caches a GPU node is created against.
-pub struct GpuContext {
-    pub device: wgpu::Device,
-    pub queue: wgpu::Queue,
-}
+mod backend;
+mod context;
+mod execution;
+mod fullscreen;
+mod node;
+mod pipeline;
+mod pool;
+mod readback;
+mod shader;
+
+pub use backend::GpuBackend;
+pub use context::{GpuContext, texture_format};
+pub use execution::GpuExecution;
+pub use fullscreen::FullscreenPass;
+pub use node::{GpuFactory, GpuNode, GpuNodes, GpuPass};
+pub use pipeline::{CacheStats, PipelineCache};
+pub use shader::{COMMON_WGSL, shader_source};
+/// The wgpu this backend is built on, for node crates (one version across the graph).
+pub use wgpu;

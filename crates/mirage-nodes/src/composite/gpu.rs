@@ -1,9 +1,41 @@
-use mirage_gpu::{GpuContext, GpuNode};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source};
 use mirage_graph::{NodeError, Plan, Step};
 
-pub fn create_mix(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
-    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+const SHADER: &str = include_str!("../../../../shaders/composite.wgsl");
+
+/// Mirrors `MixParams` in composite.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct MixUniforms {
+    t: f32,
+    _pad: [f32; 3],
 }
-pub fn create_over(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
-    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+
+/// Both operators: a two-input full-screen pass, with or without uniforms.
+struct CompositeGpu {
+    pass: FullscreenPass,
+    uniforms: Vec<u8>,
+}
+
+pub fn create_mix(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    let t = step.params.float("t").map_err(|e| NodeError::param(&step.node, e))?;
+    let uniforms = bytemuck::bytes_of(&MixUniforms { t, _pad: [0.0; 3] }).to_vec();
+    create(step, plan, gpu, "fs_mix", uniforms)
+}
+
+pub fn create_over(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    create(step, plan, gpu, "fs_over", Vec::new())
+}
+
+fn create(step: &Step, plan: &Plan, gpu: &GpuContext, entry: &str, uniforms: Vec<u8>) -> Result<Box<dyn GpuNode>, NodeError> {
+    let format = plan.output_format(step, 0);
+    let pass = FullscreenPass::new(gpu, &step.node, &shader_source(SHADER), entry, 2, uniforms.len() as u64, format)?;
+    Ok(Box::new(CompositeGpu { pass, uniforms }))
+}
+
+impl GpuNode for CompositeGpu {
+    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let (a, b, target) = (pass.input(0)?, pass.input(1)?, pass.outputs[0]);
+        self.pass.draw(pass, &self.uniforms, &[a, b], target)
+    }
 }

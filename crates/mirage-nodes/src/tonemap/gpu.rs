@@ -1,6 +1,34 @@
-use mirage_gpu::{GpuContext, GpuNode};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source};
 use mirage_graph::{NodeError, Plan, Step};
 
-pub fn create(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
-    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+const SHADER: &str = include_str!("../../../../shaders/tonemap.wgsl");
+
+/// Mirrors `TonemapParams` in tonemap.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Uniforms {
+    scale: f32,
+    curve: u32,
+    _pad: [u32; 2],
+}
+
+struct TonemapGpu {
+    pass: FullscreenPass,
+    uniforms: Uniforms,
+}
+
+pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    let (scale, curve) = super::settings(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
+    let uniforms = Uniforms { scale, curve: curve.index(), _pad: [0; 2] };
+    let format = plan.output_format(step, 0);
+    let size = std::mem::size_of::<Uniforms>() as u64;
+    let pass = FullscreenPass::new(gpu, &step.node, &shader_source(SHADER), "fs_tonemap", 1, size, format)?;
+    Ok(Box::new(TonemapGpu { pass, uniforms }))
+}
+
+impl GpuNode for TonemapGpu {
+    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let (input, target) = (pass.input(0)?, pass.outputs[0]);
+        self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[input], target)
+    }
 }

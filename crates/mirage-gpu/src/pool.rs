@@ -1,0 +1,71 @@
+//! Physical textures: one per slot of the plan, so resources that share a slot share memory.
+
+use mirage_graph::Plan;
+
+pub(crate) struct SlotTexture {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+}
+
+pub(crate) struct TexturePool {
+    slots: Vec<SlotTexture>,
+}
+
+impl TexturePool {
+    pub fn new(device: &wgpu::Device, plan: &Plan) -> Self {
+        let slots = plan
+            .slots
+            .iter()
+            .enumerate()
+            .map(|(i, slot)| {
+                let texture = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(&format!("mirage slot {i}")),
+                    size: wgpu::Extent3d { width: slot.size.0, height: slot.size.1, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: crate::texture_format(slot.format),
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                        | wgpu::TextureUsages::TEXTURE_BINDING
+                        | wgpu::TextureUsages::COPY_SRC
+                        | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                });
+                let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+                SlotTexture { texture, view }
+            })
+            .collect();
+        Self { slots }
+    }
+
+    pub fn slot(&self, index: usize) -> &SlotTexture {
+        &self.slots[index]
+    }
+}
+
+impl crate::GpuContext {
+    /// Uploads a host image once into a sampled Rgba32Float texture (row 0 at the top), for nodes
+    /// whose data comes from the host (files, baked tables).
+    pub fn upload_image(&self, label: &str, image: &mirage_core::RgbaImage) -> wgpu::TextureView {
+        let (width, height) = image.size();
+        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let bytes_per_row = width * mirage_core::PixelFormat::Rgba32Float.bytes_per_pixel() as u32;
+        self.queue.write_texture(
+            texture.as_image_copy(),
+            bytemuck::cast_slice(image.pixels()),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_row), rows_per_image: Some(height) },
+            size,
+        );
+        texture.create_view(&wgpu::TextureViewDescriptor::default())
+    }
+}

@@ -1,0 +1,40 @@
+// tonemap.wgsl: mirage_core::tonemap::tonemap(unpremultiply(p), scale, curve, true).
+
+struct TonemapParams {
+    // 2^exposure (mirage_core::tonemap::exposure_scale).
+    scale: f32,
+    // mirage_core::tonemap::ToneCurve::index: 0 linear, 1 Reinhard, 2 ACES.
+    curve: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+@group(0) @binding(0) var<uniform> tonemap_params: TonemapParams;
+@group(0) @binding(1) var tonemap_input: texture_2d<f32>;
+
+// mirage_core::tonemap::tone_curve.
+fn tone_curve(curve: u32, c: f32) -> f32 {
+    switch curve {
+        case 1u: {
+            return c / (1.0 + c);
+        }
+        case 2u: {
+            // Narkowicz's ACES filmic fit.
+            return clamp((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14), 0.0, 1.0);
+        }
+        default: {
+            return c;
+        }
+    }
+}
+
+fn tonemap_channel(c: f32) -> f32 {
+    let t = tone_curve(tonemap_params.curve, c * tonemap_params.scale);
+    return srgb_encode(max(t, 0.0));
+}
+
+@fragment
+fn fs_tonemap(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = unpremultiply(textureLoad(tonemap_input, pixel_of(position), 0));
+    return vec4<f32>(tonemap_channel(p.r), tonemap_channel(p.g), tonemap_channel(p.b), p.a);
+}

@@ -6,8 +6,9 @@
 //! * Rgba16Float: at most one f16 step (2^-10 of the value: max abs 4.9e-4 on [0, 1], 2e-3 on
 //!   [2, 4)). The CPU rounds to nearest (`half`); lavapipe's f32 → f16 render-target conversion
 //!   truncates toward zero, so about half the texels sit one step lower.
-//! * Rgba8Unorm: max abs ≤ 1/255 (one code where the f32 values straddle a rounding boundary;
-//!   lavapipe rounds to nearest, and the measured difference is usually 0).
+//! * Rgba8Unorm: max abs ≤ 1/255, measured 0: lavapipe rounds to nearest with ties to even, as
+//!   mirage-core's `unorm8` does (Vulkan only bounds this rounding, so other drivers may differ
+//!   by one code where the f32 values straddle a boundary).
 
 use mirage_core::color::{Alpha, Transfer};
 use mirage_core::io::{FileFormat, write_image};
@@ -101,8 +102,10 @@ fn graph(nodes: &str) -> String {
     format!("Graph(size: (64, 64), nodes: {{ {nodes} }}, outputs: {{ \"out\": \"n\" }})")
 }
 
-const PATTERNS: [(&str, &str); 5] = [
+const PATTERNS: [(&str, &str); 6] = [
     ("constant", "Constant(color: (0.9, 0.4, 0.1, 0.6))"),
+    // 0.3 · 255 = 76.5 and 0.7 · 255 = 178.5: 8-bit ties.
+    ("constant on 8-bit ties", "Constant(color: (0.3, 0.7, 0.5, 1))"),
     ("gradient horizontal", "Gradient(from: (0, 0.2, 1, 0.25), to: (1, 0.9, 0, 1))"),
     ("gradient vertical", "Gradient(direction: Vertical, from: (0.1, 0, 0.3, 1), to: (0.7, 1, 0.5, 0.5))"),
     ("checker", "Checker(cell: 5, a: (1, 0.5, 0.25, 0.8), b: (0.1, 0.2, 0.3, 0.4))"),

@@ -7,6 +7,7 @@
 mod execution;
 mod kernel;
 mod node;
+pub mod raster;
 
 pub use execution::{CpuBackend, CpuExecution};
 pub use kernel::{par_rows, par_rows_with};

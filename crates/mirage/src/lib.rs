@@ -6,6 +6,7 @@
 
 pub mod backend;
 pub mod error;
+pub mod flip;
 pub mod load;
 pub mod output;
 pub mod reference;

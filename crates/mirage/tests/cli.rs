@@ -129,6 +129,7 @@ fn check_and_compare() {
     assert!(o.status.success(), "{}", text(&o));
     let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(m["rmse"].as_f64(), Some(0.0));
+    assert_eq!(m["flip_mean"].as_f64(), Some(0.0));
     let o = mirage(&["compare", linear.to_str().unwrap(), "graphs/no-such.exr"]);
     assert_eq!(o.status.code(), Some(1));
 }
@@ -144,4 +145,12 @@ fn test_command_reports_and_fails() {
     let o = mirage(&["test", t.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("cpu: `o` at (0, 0) is [0.5, 0.5, 0.5, 1.0]"), "{}", text(&o));
+}
+
+#[test]
+fn bench_times_both_backends() {
+    let o = mirage(&["bench", "graphs/unused_branch.ron", "--runs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("CPU backend") && out.contains("GPU backend on") && out.contains("cpu/gpu time ratio"), "{out}");
 }

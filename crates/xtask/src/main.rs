@@ -8,16 +8,22 @@ use std::process::{Command, ExitCode};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("test") => match ensure_vulkan_driver().and_then(|()| cargo_test(&args[1..])) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("xtask: {e}");
-                ExitCode::FAILURE
-            }
-        },
+        Some("test") => report(ensure_vulkan_driver().and_then(|()| cargo_test(&args[1..]))),
+        Some("bench") => report(ensure_vulkan_driver().and_then(|()| cargo_bench()).and_then(|()| bench_table())),
+        Some("bench-table") => report(bench_table()),
         _ => {
-            eprintln!("usage: cargo xtask test [-- extra cargo test arguments]");
+            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table");
             ExitCode::from(2)
+        }
+    }
+}
+
+fn report(r: Result<(), String>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
         }
     }
 }
@@ -61,4 +67,48 @@ fn cargo_test(extra: &[String]) -> Result<(), String> {
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("tests failed ({status})")) }
+}
+
+fn cargo_bench() -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo).args(["bench", "-p", "mirage"]).status().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("benchmarks failed ({status})")) }
+}
+
+/// Median of one criterion benchmark, in milliseconds.
+fn median_ms(id: &str) -> Result<f64, String> {
+    let path = Path::new("target/criterion").join(id).join("new/estimates.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e} (run `cargo xtask bench` first)", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    v["median"]["point_estimate"].as_f64().map(|ns| ns / 1e6).ok_or_else(|| format!("{}: no median", path.display()))
+}
+
+/// The README's benchmark table, from the medians of the last `cargo bench -p mirage`.
+fn bench_table() -> Result<(), String> {
+    println!("| benchmark | median | derived |\n|---|---|---|");
+    for n in [100, 1000, 10000] {
+        let c = median_ms(&format!("compile/compile/{n}"))?;
+        let all = median_ms(&format!("compile/parse_validate_compile/{n}"))?;
+        println!("| compile, {n} nodes | {c:.3} ms | parse + validate + compile {all:.2} ms |");
+    }
+    for b in ["cpu", "gpu"] {
+        let t = median_ms(&format!("overhead_per_pass_8x8/{b}"))?;
+        println!("| host overhead per pass, {b} (64 Mix passes at 8×8) | {:.1} µs | {t:.3} ms per 64 |", t * 1e3 / 64.0);
+    }
+    let pixels = 1920.0 * 1080.0;
+    let memcpy = median_ms("fullscreen_1080p/memcpy_rgba32f")?;
+    let memcpy_gbs = 2.0 * pixels * 16.0 / (memcpy * 1e6);
+    println!("| memcpy of a 1080p Rgba32Float image (one thread) | {memcpy:.2} ms | {memcpy_gbs:.1} GB/s read + write |");
+    for b in ["cpu", "gpu"] {
+        let one = median_ms(&format!("fullscreen_1080p/{b}_mix_chain/1"))?;
+        let nine = median_ms(&format!("fullscreen_1080p/{b}_mix_chain/9"))?;
+        let pass = (nine - one) / 8.0;
+        let gbs = 48.0 * pixels / (pass * 1e6);
+        println!(
+            "| one 1080p Rgba32Float Mix pass, {b} | {pass:.2} ms | {:.0} Mpix/s, {gbs:.1} GB/s = {:.0} % of memcpy |",
+            pixels / (pass * 1e3),
+            100.0 * gbs / memcpy_gbs
+        );
+    }
+    Ok(())
 }

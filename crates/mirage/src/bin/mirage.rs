@@ -60,6 +60,16 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Time a graph: median of repeated runs of the prepared plan on each backend, side by side.
+    Bench {
+        graph: PathBuf,
+        /// Timed runs per backend (after one warm-up run).
+        #[arg(long, default_value_t = 10)]
+        runs: usize,
+        /// Backends to time (default: both).
+        #[arg(long, value_enum)]
+        backend: Vec<BackendChoice>,
+    },
     /// Run headless graph tests (default: tests/graphs and graphs).
     Test {
         paths: Vec<PathBuf>,
@@ -118,6 +128,7 @@ fn run(command: Command) -> Result<(), MirageError> {
         }
         Command::Compare { a, b, json } => compare(&a, &b, json),
         Command::Test { paths, bless } => test(registry, paths, bless),
+        Command::Bench { graph, runs, backend } => bench(&registry, &graph, runs, &backend),
     }
 }
 
@@ -152,21 +163,53 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     Ok(())
 }
 
+fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice]) -> Result<(), MirageError> {
+    let loaded = load_graph(graph, &registry.specs, &[], &Limits::default())?;
+    let choices = if choices.is_empty() { vec![BackendChoice::Cpu, BackendChoice::Gpu] } else { choices.to_vec() };
+    let (w, h) = loaded.plan.size;
+    println!("{}: {}×{}, {} steps, {} runs each", graph.display(), w, h, loaded.plan.steps.len(), runs.max(1));
+    let mut medians = Vec::new();
+    for choice in choices {
+        let (backend, note) = Backend::select(choice, registry)?;
+        if let Some(note) = note {
+            eprintln!("note: {note}");
+        }
+        let mut execution = backend.prepare(loaded.plan.clone())?;
+        execution.run(&Default::default(), |_, _| {})?;
+        let mut times: Vec<f64> = (0..runs.max(1))
+            .map(|_| {
+                let t = Instant::now();
+                execution.run(&Default::default(), |_, _| {}).map(|_| t.elapsed().as_secs_f64() * 1e3)
+            })
+            .collect::<Result<_, _>>()?;
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        println!("{:<40} median {median:>9.3} ms  min {:>9.3} ms  {:>8.1} Mpix/s", backend.description(), times[0], (w as f64 * h as f64) / (median * 1e3));
+        medians.push((backend.name(), median));
+    }
+    if let [(a, ta), (b, tb)] = medians[..] {
+        println!("{a}/{b} time ratio {:.2}", ta / tb);
+    }
+    Ok(())
+}
+
 fn compare(a: &Path, b: &Path, json: bool) -> Result<(), MirageError> {
     let load = |p: &Path| mirage_core::io::load_image(p).map_err(|e| MirageError::User(e.to_string()));
     let (ia, ib) = (load(a)?, load(b)?);
     let m = mirage_core::metrics::compare(&ia, &ib).ok_or_else(|| {
         MirageError::User(format!("images differ in size: {}×{} and {}×{}", ia.width(), ia.height(), ib.width(), ib.height()))
     })?;
+    let flip = mirage::flip::flip_mean(&ia, &ib).unwrap_or(f64::NAN);
     if json {
         let value = serde_json::json!({
             "rmse": m.rmse, "max_abs": m.max_abs,
             "psnr": if m.psnr.is_finite() { serde_json::json!(m.psnr) } else { serde_json::json!("inf") },
             "non_finite": m.non_finite,
+            "flip_mean": flip,
         });
         println!("{value}");
     } else {
-        println!("RMSE {:.6e}\nmax abs {:.6e}\nPSNR {:.2} dB\nnon-finite pixels {}", m.rmse, m.max_abs, m.psnr, m.non_finite);
+        println!("RMSE {:.6e}\nmax abs {:.6e}\nPSNR {:.2} dB\nnon-finite pixels {}\nFLIP mean {flip:.6}", m.rmse, m.max_abs, m.psnr, m.non_finite);
     }
     Ok(())
 }

@@ -1,0 +1,281 @@
+//! Triangle rasterisation by the Vulkan rules that wgpu follows, so that CPU and GPU cover
+//! the same pixels: clipping against the near and far planes (and a guard band far outside
+//! the viewport), vertex positions snapped to 1/256 pixel, edge functions in integers, pixel
+//! centres at +0.5, the top-left fill rule, depth interpolated linearly in screen space and
+//! attributes perspective-correctly.
+//!
+//! The rasteriser interpolates only barycentric weights over the *original* triangle; the
+//! caller blends its own vertex attributes with them, so clipping never has to know what the
+//! attributes are.
+
+use glam::{DVec4, Vec4};
+
+/// Sub-pixel precision of snapped vertex positions (lavapipe and most GPUs: 8 bits).
+pub const SUBPIXEL_BITS: u32 = 8;
+const ONE: i64 = 1 << SUBPIXEL_BITS;
+/// Guard band, in multiples of the viewport: geometry beyond it is clipped, which keeps snapped
+/// coordinates small enough for exact i64 edge functions and changes no visible pixel.
+const GUARD_BAND: f32 = 16.0;
+
+/// Which faces to discard. Front faces wind counter-clockwise in NDC (+y up), as wgpu's default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cull {
+    None,
+    Back,
+}
+
+/// One covered pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fragment {
+    pub x: u32,
+    pub y: u32,
+    /// NDC depth in [0, 1].
+    pub depth: f32,
+    /// Perspective-correct barycentric weights of the original triangle's three vertices.
+    pub bary: [f32; 3],
+    /// Whether the triangle faces the viewer.
+    pub front_facing: bool,
+}
+
+/// A clipped, snapped triangle ready to be scanned in any rectangle of the image.
+#[derive(Clone, Debug)]
+pub struct SetupTriangle {
+    /// Snapped screen positions (1/256 pixel), wound so that every edge function is ≥ 0 inside.
+    p: [[i64; 2]; 3],
+    /// Twice the signed area in snapped units (> 0).
+    area: i64,
+    z: [f32; 3],
+    inv_w: [f32; 3],
+    /// Barycentric coordinates of each vertex in the original triangle.
+    bary: [[f32; 3]; 3],
+    /// Per edge (opposite vertex i): whether it is a top or left edge.
+    top_left: [bool; 3],
+    /// Covered pixel bounds, inclusive start, exclusive end.
+    pub bounds: [u32; 4],
+    pub front_facing: bool,
+}
+
+/// Clips a clip-space triangle and sets up the triangles to scan (none if culled, degenerate,
+/// outside, or not finite).
+pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupTriangle>) {
+    if clip.iter().any(|c| !c.is_finite()) {
+        return;
+    }
+    // Clipping in f64: huge coordinates would otherwise lose the clipped vertices' accuracy.
+    let c = clip.map(|v| v.as_dvec4());
+    let mut poly: Vec<(DVec4, [f64; 3])> = vec![(c[0], [1.0, 0.0, 0.0]), (c[1], [0.0, 1.0, 0.0]), (c[2], [0.0, 0.0, 1.0])];
+    const G: f64 = GUARD_BAND as f64;
+    let planes: [fn(DVec4) -> f64; 6] = [
+        |c| c.z,
+        |c| c.w - c.z,
+        |c| G * c.w - c.x,
+        |c| G * c.w + c.x,
+        |c| G * c.w - c.y,
+        |c| G * c.w + c.y,
+    ];
+    for plane in planes {
+        poly = clip_polygon(&poly, plane);
+        if poly.len() < 3 {
+            return;
+        }
+    }
+    let (w, h) = (size.0 as f32, size.1 as f32);
+    // Back to f32 for the projection, as a GPU computes it.
+    let screen: Vec<([i64; 2], f32, f32)> = poly
+        .iter()
+        .map(|(c, _)| {
+            let c = c.as_vec4();
+            let inv_w = 1.0 / c.w;
+            let sx = (c.x * inv_w * 0.5 + 0.5) * w;
+            let sy = (0.5 - c.y * inv_w * 0.5) * h;
+            ([(sx * ONE as f32).round() as i64, (sy * ONE as f32).round() as i64], (c.z * inv_w).clamp(0.0, 1.0), inv_w)
+        })
+        .collect();
+    for i in 1..poly.len() - 1 {
+        let idx = [0, i, i + 1];
+        let p = idx.map(|k| screen[k].0);
+        // Twice the signed area in y-down screen space; CCW in NDC (front) is negative here.
+        let area = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        if area == 0 {
+            continue;
+        }
+        let front_facing = area < 0;
+        if cull == Cull::Back && !front_facing {
+            continue;
+        }
+        // Wind so that the area is positive (clockwise on screen).
+        let order = if area > 0 { [0, 1, 2] } else { [0, 2, 1] };
+        let p = order.map(|k| p[k]);
+        let area = area.abs();
+        let z = order.map(|k| screen[idx[k]].1);
+        let inv_w = order.map(|k| screen[idx[k]].2);
+        let bary = order.map(|k| poly[idx[k]].1.map(|b| b as f32));
+        // Edge i runs from vertex i+1 to i+2 (opposite vertex i). Clockwise on a y-down
+        // screen: a top edge runs right along the top (dy = 0, dx > 0), a left edge runs up (dy < 0).
+        let top_left = [0, 1, 2].map(|i| {
+            let d = sub(p[(i + 2) % 3], p[(i + 1) % 3]);
+            (d[1] == 0 && d[0] > 0) || d[1] < 0
+        });
+        let min_x = p.iter().map(|v| v[0]).min().unwrap_or(0);
+        let max_x = p.iter().map(|v| v[0]).max().unwrap_or(0);
+        let min_y = p.iter().map(|v| v[1]).min().unwrap_or(0);
+        let max_y = p.iter().map(|v| v[1]).max().unwrap_or(0);
+        // Pixel x is sampled at (x + 0.5): the first centre ≥ min is ceil((min − half) / one).
+        let first = |v: i64| ((v - ONE / 2 + ONE - 1).div_euclid(ONE)).max(0);
+        let last = |v: i64, n: u32| ((v - ONE / 2).div_euclid(ONE) + 1).clamp(0, n as i64);
+        let bounds = [first(min_x) as u32, first(min_y) as u32, last(max_x, size.0) as u32, last(max_y, size.1) as u32];
+        if bounds[0] >= bounds[2] || bounds[1] >= bounds[3] {
+            continue;
+        }
+        out.push(SetupTriangle { p, area, z, inv_w, bary, top_left, bounds, front_facing });
+    }
+}
+
+impl SetupTriangle {
+    /// Calls `f` for each covered pixel centre inside the rectangle `[x0, x1) × [y0, y1)`.
+    pub fn scan(&self, rect: [u32; 4], mut f: impl FnMut(Fragment)) {
+        let x0 = self.bounds[0].max(rect[0]);
+        let y0 = self.bounds[1].max(rect[1]);
+        let x1 = self.bounds[2].min(rect[2]);
+        let y1 = self.bounds[3].min(rect[3]);
+        let inv_area = 1.0 / self.area as f64;
+        for y in y0..y1 {
+            let py = ((y as i64) << SUBPIXEL_BITS) + ONE / 2;
+            for x in x0..x1 {
+                let px = ((x as i64) << SUBPIXEL_BITS) + ONE / 2;
+                let mut e = [0i64; 3];
+                let mut inside = true;
+                for i in 0..3 {
+                    let a = self.p[(i + 1) % 3];
+                    let b = self.p[(i + 2) % 3];
+                    e[i] = cross(sub(b, a), [px - a[0], py - a[1]]);
+                    // The top-left rule: a centre exactly on an edge belongs to top and left edges only.
+                    if e[i] < 0 || (e[i] == 0 && !self.top_left[i]) {
+                        inside = false;
+                        break;
+                    }
+                }
+                if !inside {
+                    continue;
+                }
+                let l = e.map(|v| (v as f64 * inv_area) as f32);
+                let depth = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
+                let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
+                let norm = 1.0 / (q[0] + q[1] + q[2]);
+                let m = q.map(|v| v * norm);
+                let bary = std::array::from_fn(|k| m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k]);
+                f(Fragment { x, y, depth, bary, front_facing: self.front_facing });
+            }
+        }
+    }
+}
+
+fn sub(a: [i64; 2], b: [i64; 2]) -> [i64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn cross(a: [i64; 2], b: [i64; 2]) -> i64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+/// Sutherland–Hodgman against `distance ≥ 0`, interpolating clip position and barycentrics.
+fn clip_polygon(poly: &[(DVec4, [f64; 3])], distance: fn(DVec4) -> f64) -> Vec<(DVec4, [f64; 3])> {
+    let mut out = Vec::with_capacity(poly.len() + 2);
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        let (da, db) = (distance(a.0), distance(b.0));
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            let t = da / (da - db);
+            let bary = std::array::from_fn(|k| a.1[k] + (b.1[k] - a.1[k]) * t);
+            out.push((a.0 + (b.0 - a.0) * t, bary));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn covered(clip: [Vec4; 3], size: (u32, u32), cull: Cull) -> Vec<(u32, u32)> {
+        let mut tris = Vec::new();
+        setup(clip, size, cull, &mut tris);
+        let mut px = Vec::new();
+        for t in &tris {
+            t.scan([0, 0, size.0, size.1], |f| px.push((f.x, f.y)));
+        }
+        px.sort();
+        px
+    }
+
+    fn ndc(x: f32, y: f32) -> Vec4 {
+        Vec4::new(x, y, 0.5, 1.0)
+    }
+
+    #[test]
+    fn two_triangles_sharing_an_edge_cover_each_pixel_once() {
+        // A full-screen quad split on its diagonal: every pixel exactly once (top-left rule).
+        let (a, b, c, d) = (ndc(-1.0, 1.0), ndc(1.0, 1.0), ndc(1.0, -1.0), ndc(-1.0, -1.0));
+        let mut all = covered([a, d, c], (8, 8), Cull::None);
+        all.extend(covered([a, c, b], (8, 8), Cull::None));
+        all.sort();
+        let want: Vec<(u32, u32)> = (0..8).flat_map(|x| (0..8).map(move |y| (x, y))).collect();
+        assert_eq!(all, want);
+    }
+
+    #[test]
+    fn centres_on_edges_follow_the_top_left_rule() {
+        // Axis-aligned square from pixel 2.5 to 5.5 in x and y of an 8×8 image: its edges pass
+        // through pixel centres. Left and top edges include them; right and bottom do not.
+        let to_ndc = |sx: f32, sy: f32| ndc(sx / 4.0 - 1.0, 1.0 - sy / 4.0);
+        let (a, b, c, d) = (to_ndc(2.5, 2.5), to_ndc(5.5, 2.5), to_ndc(5.5, 5.5), to_ndc(2.5, 5.5));
+        let mut px = covered([a, d, c], (8, 8), Cull::None);
+        px.extend(covered([a, c, b], (8, 8), Cull::None));
+        px.sort();
+        let want: Vec<(u32, u32)> = (2..5).flat_map(|x| (2..5).map(move |y| (x, y))).collect();
+        assert_eq!(px, want);
+    }
+
+    #[test]
+    fn back_faces_are_culled_and_front_faces_kept() {
+        let ccw = [ndc(-1.0, -1.0), ndc(1.0, -1.0), ndc(0.0, 1.0)];
+        let cw = [ccw[0], ccw[2], ccw[1]];
+        assert!(!covered(ccw, (8, 8), Cull::Back).is_empty());
+        assert!(covered(cw, (8, 8), Cull::Back).is_empty());
+        assert_eq!(covered(cw, (8, 8), Cull::None), covered(ccw, (8, 8), Cull::None));
+    }
+
+    #[test]
+    fn near_plane_clipping_keeps_the_visible_part_and_perspective_weights_sum_to_one() {
+        // One vertex behind the near plane (z < 0): the rest still renders, weights stay sane.
+        let tri = [Vec4::new(-1.0, -1.0, 0.5, 1.0), Vec4::new(1.0, -1.0, 0.5, 1.0), Vec4::new(0.0, 1.0, -1.0, 0.5)];
+        let mut tris = Vec::new();
+        setup(tri, (16, 16), Cull::None, &mut tris);
+        assert!(!tris.is_empty());
+        let mut n = 0;
+        for t in &tris {
+            t.scan([0, 0, 16, 16], |f| {
+                n += 1;
+                assert!((f.bary.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+                assert!(f.bary.iter().all(|b| *b >= -1e-5 && b.is_finite()));
+                assert!((0.0..=1.0).contains(&f.depth));
+            });
+        }
+        assert!(n > 0);
+    }
+
+    #[test]
+    fn degenerate_and_non_finite_triangles_cover_nothing() {
+        assert!(covered([ndc(0.0, 0.0), ndc(0.5, 0.5), ndc(1.0, 1.0)], (8, 8), Cull::None).is_empty());
+        assert!(covered([ndc(f32::NAN, 0.0), ndc(0.5, 0.5), ndc(1.0, 0.0)], (8, 8), Cull::None).is_empty());
+        // Far beyond the viewport: clipped to the guard band, covers the whole image.
+        let big = [Vec4::new(-1e6, -1e6, 0.5, 1.0), Vec4::new(1e6, -1e6, 0.5, 1.0), Vec4::new(0.0, 1e6, 0.5, 1.0)];
+        assert_eq!(covered(big, (8, 8), Cull::None).len(), 64);
+        // Absurd magnitudes: no overflow, no panic, fragments inside the image.
+        let absurd = [Vec4::new(-1e30, -1e30, 0.5, 1.0), Vec4::new(1e30, -1e30, 0.5, 1.0), Vec4::new(0.0, 3e38, 0.5, 1e-30)];
+        assert!(covered(absurd, (8, 8), Cull::None).iter().all(|&(x, y)| x < 8 && y < 8));
+    }
+}

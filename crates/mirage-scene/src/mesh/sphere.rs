@@ -1,0 +1,124 @@
+//! UV sphere: u around the Y axis, v from the north pole (v = 0) down to the south pole.
+
+use super::{MAX_SEGMENTS, Mesh, Sample, push_quad};
+use glam::{Vec2, Vec3};
+use std::f32::consts::{PI, TAU};
+
+/// The sphere's surface at (u, v): φ = 2πu around +Y, θ = πv from +Y. u = 0 is the −X
+/// meridian and u grows towards +Z, so an unmirrored texture reads left to right from outside.
+pub(crate) fn point(radius: f32, u: f32, v: f32) -> Vec3 {
+    radius * direction(u, v)
+}
+
+fn direction(u: f32, v: f32) -> Vec3 {
+    let (sp, cp) = (TAU * u).sin_cos();
+    let (st, ct) = (PI * v).sin_cos();
+    Vec3::new(-cp * st, ct, sp * st)
+}
+
+fn sample(radius: f32, u: f32, v: f32) -> Sample {
+    let (sp, cp) = (TAU * u).sin_cos();
+    let (st, ct) = (PI * v).sin_cos();
+    Sample {
+        p: point(radius, u, v),
+        n: direction(u, v),
+        uv: Vec2::new(u, v),
+        pu: TAU * radius * Vec3::new(sp * st, 0.0, cp * st),
+        pv: PI * radius * Vec3::new(-cp * ct, -st, sp * ct),
+        // ∂P/∂u / |∂P/∂u|, written without the sin θ factor: at the poles P_u is zero and this
+        // is its limit along the meridian of the vertex's u.
+        t: Vec3::new(sp, 0.0, cp),
+    }
+}
+
+impl Mesh {
+    /// A UV sphere of `radius` with `segments` (≥ 3) divisions around Y and `rings` (≥ 2)
+    /// from pole to pole; counts are clamped to [minimum, MAX_SEGMENTS].
+    ///
+    /// Each pole is one vertex per segment with u at the segment's middle (a fan, not a
+    /// row of zero-area triangles); there `dpdu` is exactly zero (the true derivative) and
+    /// the tangent is the limit of the meridian's tangent. The seam at u = 0/1 is duplicated.
+    pub fn sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
+        let s = segments.clamp(3, MAX_SEGMENTS);
+        let r = rings.clamp(2, MAX_SEGMENTS);
+        let mut m = Mesh::default();
+        for i in 0..s {
+            m.push(sample(radius, (i as f32 + 0.5) / s as f32, 0.0));
+        }
+        for j in 1..r {
+            for i in 0..=s {
+                m.push(sample(radius, i as f32 / s as f32, j as f32 / r as f32));
+            }
+        }
+        for i in 0..s {
+            m.push(sample(radius, (i as f32 + 0.5) / s as f32, 1.0));
+        }
+        let at = |i: u32, j: u32| match j {
+            0 => i,
+            j if j == r => s + (r - 1) * (s + 1) + i,
+            j => s + (j - 1) * (s + 1) + i,
+        };
+        for j in 0..r {
+            for i in 0..s {
+                let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+                if j == 0 {
+                    // a is the pole vertex of this segment; (a, d, b) would be degenerate.
+                    m.indices.extend_from_slice(&[a, c, d]);
+                } else if j == r - 1 {
+                    // c is the pole vertex of this segment; (a, c, d) would be degenerate.
+                    m.indices.extend_from_slice(&[a, c, b]);
+                } else {
+                    push_quad(&mut m.indices, a, b, c, d);
+                }
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::checks::*;
+
+    #[test]
+    fn positions_normals_and_frames() {
+        let radius = 2.5;
+        let m = Mesh::sphere(radius, 24, 12);
+        assert_eq!(m.vertex_count(), 24 * 2 + 11 * 25);
+        assert_eq!(m.triangle_count(), 24 * 2 + 24 * 10 * 2);
+        assert_well_formed(&m);
+        assert_frames_follow_derivatives(&m);
+        for i in 0..m.vertex_count() {
+            let p = m.positions[i];
+            assert!((p.length() - radius).abs() < 1e-5);
+            assert!((m.normals[i] - p / radius).length() < 1e-5);
+            // Unmirrored v-down texture from outside.
+            assert_eq!(m.tangents[i].w, -1.0);
+        }
+        assert_derivatives_match(&m, |u, v| point(radius, u, v), radius);
+    }
+
+    #[test]
+    fn uv_layout() {
+        let m = Mesh::sphere(1.0, 8, 4);
+        // Top-left origin: v = 0 is the north pole, v = 1 the south pole.
+        for (p, uv) in m.positions.iter().zip(&m.uvs) {
+            assert!((p.y - (std::f32::consts::PI * uv.y).cos()).abs() < 1e-5);
+        }
+        assert!(m.positions[0].y > 0.999 && m.positions.last().unwrap().y < -0.999);
+        // Pole tangents are finite, unit and orthogonal to the pole normal (checked above),
+        // and pole dpdu is the true derivative, zero.
+        assert!(m.dpdu[0].length() < 1e-5);
+    }
+
+    #[test]
+    fn degenerate_parameters_make_no_nan() {
+        for m in [Mesh::sphere(0.0, 0, 0), Mesh::sphere(1.0, 1, 1), Mesh::sphere(1e-30, 3, 2), Mesh::sphere(1e30, 3, 2)] {
+            assert!(m.is_finite());
+            assert!(m.triangle_count() >= 6);
+            assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 1e-4));
+        }
+        assert_eq!(Mesh::sphere(1.0, u32::MAX, 2).vertex_count(), 2 * 4096 + 4097);
+    }
+}

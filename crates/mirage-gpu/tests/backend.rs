@@ -104,7 +104,7 @@ fn plan(size: (u32, u32), nodes: &str, outputs: &str) -> Arc<Plan> {
     let mut sources = SourceMap::default();
     let id = sources.add("t.ron", text, None);
     let doc = parse_document(id, Path::new("."), &reg, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    let graph = resolve(&doc, &reg, &Limits::default(), &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
+    let graph = resolve(&doc, &reg, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
     Arc::new(compile(&graph))
 }
 

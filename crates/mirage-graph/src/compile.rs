@@ -70,7 +70,7 @@ pub fn compile(graph: &Graph) -> Plan {
     let slots = alias(&mut resources);
     let memory = memory_report(&resources, &slots, steps.len());
     let culled = graph.dag.node_indices().filter(|n| !live[n.index()]).map(|n| graph.dag[n].id.clone()).collect();
-    Plan { size: graph.size, steps, culled, resources, slots, memory, regions, outputs }
+    Plan { size: graph.size, steps, culled, resources, slots, memory, regions, outputs, scene: graph.scene.clone() }
 }
 
 fn bytes_of(format: PixelFormat, (w, h): (u32, u32)) -> u64 {

@@ -7,6 +7,7 @@ use crate::param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};
 use crate::registry::Registry;
 use crate::spec::NodeSpec;
 use mirage_core::io::FileFormat;
+use serde::Deserialize;
 use serde::de::{self, DeserializeSeed, EnumAccess, Error as _, MapAccess, SeqAccess, VariantAccess, Visitor};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -21,9 +22,18 @@ pub struct Document {
     /// Span of the graph's first field: where errors about the graph as a whole point.
     pub span: Option<Span>,
     pub size: Option<((u32, u32), Option<Span>)>,
-    pub scene: Option<(PathBuf, Option<Span>)>,
+    pub scene: Option<(SceneSource, Option<Span>)>,
     pub nodes: Vec<NodeDecl>,
     pub outputs: Vec<OutputDecl>,
+}
+
+/// Where a graph's scene comes from.
+#[derive(Clone, Debug)]
+pub enum SceneSource {
+    /// A scene file, resolved against the graph file's directory (loaded by `resolve`).
+    File(PathBuf),
+    /// `scene: Scene(...)` written in the graph file itself, already checked.
+    Inline(Arc<mirage_scene::Scene>),
 }
 
 #[derive(Clone, Debug)]
@@ -188,8 +198,8 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
                     doc.size = Some(((w, h), key_span));
                 }
                 "scene" => {
-                    let (path, span) = map.next_value_seed(StrSeed)?;
-                    doc.scene = Some((ctx.dir.join(path), ctx.span(span.unwrap_or_default()).or(key_span)));
+                    let (source, slice) = map.next_value_seed(SceneSeed { ctx })?;
+                    doc.scene = Some((source, slice.and_then(|s| ctx.span(s)).or(key_span)));
                 }
                 "nodes" => doc.nodes = map.next_value_seed(NodesSeed { ctx })?,
                 "outputs" => doc.outputs = map.next_value_seed(OutputsSeed { ctx })?,
@@ -200,6 +210,49 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
         }
         Ok(doc)
     }
+}
+
+/// `scene: "file.ron"` or an inline `Scene(...)`.
+struct SceneSeed<'a> {
+    ctx: ParseCtx<'a>,
+}
+impl<'de> DeserializeSeed<'de> for SceneSeed<'_> {
+    type Value = (SceneSource, Option<&'de str>);
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+impl<'de> Visitor<'de> for SceneSeed<'_> {
+    type Value = (SceneSource, Option<&'de str>);
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a scene file path or an inline Scene(...)")
+    }
+    fn visit_borrowed_str<E: de::Error>(self, v: &'de str) -> Result<Self::Value, E> {
+        Ok((SceneSource::File(self.ctx.dir.join(v)), Some(v)))
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+        Ok((SceneSource::File(self.ctx.dir.join(v)), None))
+    }
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+        let desc = mirage_scene::SceneDesc::deserialize(de::value::MapAccessDeserializer::new(map))?;
+        let scene = mirage_scene::Scene::from_desc(desc, self.ctx.text, "", self.ctx.dir).map_err(|e| {
+            let at = (e.line > 0).then(|| offset_of_line_col(self.ctx.text, e.line, e.col));
+            located::<A::Error>(at.map(|o| Span { source: self.ctx.source, start: o, end: o }), e.message)
+        })?;
+        Ok((SceneSource::Inline(Arc::new(scene)), None))
+    }
+}
+
+/// Byte offset of a 1-based line and column (in characters) of `text`.
+pub fn offset_of_line_col(text: &str, line: usize, col: usize) -> usize {
+    let mut offset = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            return offset + l.char_indices().nth(col.saturating_sub(1)).map_or(l.len(), |(b, _)| b);
+        }
+        offset += l.len();
+    }
+    text.len()
 }
 
 /// A struct field name or identifier, with the borrowed slice for its span.
@@ -395,10 +448,21 @@ impl<'de> Visitor<'de> for FieldsSeed<'_, '_> {
         let mut params = Params::default();
         while let Some((name, slice)) = map.next_key_seed(KeySeed)? {
             let key_span = slice.and_then(|s| self.ctx.span(s));
-            if inputs.iter().any(|i| i.port == name) || params.get(name).is_some() {
+            let given_bundle = self.inputs.is_some_and(|s| s.bundle_members(name).any(|m| inputs.iter().any(|i| i.port == m.name)));
+            if given_bundle || inputs.iter().any(|i| i.port == name) || params.get(name).is_some() {
                 return Err(located(key_span, format!("node `{}`: field `{name}` is given twice", self.owner)));
             }
-            if let Some(input) = self.inputs.and_then(|s| s.find_input(name)) {
+            if let Some(spec) = self.inputs
+                && spec.bundle_members(name).next().is_some()
+            {
+                let (node, slice) = map.next_value_seed(StrSeed).map_err(|e| {
+                    relocate(e, key_span, &format!("node `{}`: bundle `{name}` takes a node id, \"node\"", self.owner))
+                })?;
+                let span = slice.and_then(|s| self.ctx.span(s)).or(key_span);
+                for member in spec.bundle_members(name) {
+                    inputs.push(InputDecl { port: member.name, reference: format!("{node}.{}", member.name), span });
+                }
+            } else if let Some(input) = self.inputs.and_then(|s| s.find_input(name)) {
                 let (reference, ref_slice) = map.next_value_seed(StrSeed).map_err(|e| {
                     relocate(e, key_span, &format!("node `{}`: input `{name}` takes a reference, \"node\" or \"node.port\"", self.owner))
                 })?;
@@ -468,7 +532,23 @@ impl<'de> DeserializeSeed<'de> for ValueSeed<'_, '_> {
                 }
             }
             ParamType::Enum(variants) => d.deserialize_enum("", &[], EnumSeed { ctx: self.ctx, owner: self.owner, spec: self.spec, variants }),
+            ParamType::Names => Ok((ParamValue::Names(d.deserialize_seq(NameList).map_err(leaf)?), None)),
         }
+    }
+}
+
+struct NameList;
+impl<'de> Visitor<'de> for NameList {
+    type Value = Vec<String>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a list of names [\"a\", ...]")
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<String>, A::Error> {
+        let mut v = Vec::new();
+        while let Some((name, _)) = seq.next_element_seed(StrSeed)? {
+            v.push(name);
+        }
+        Ok(v)
     }
 }
 

@@ -7,7 +7,6 @@ use crate::types::PortType;
 use mirage_core::PixelFormat;
 use mirage_core::io::FileFormat;
 use petgraph::graph::{DiGraph, NodeIndex};
-use std::path::PathBuf;
 use std::sync::Arc;
 
 /// One output port of one node.
@@ -56,7 +55,7 @@ pub struct GraphOutput {
 pub struct Graph {
     pub source: SourceId,
     pub size: (u32, u32),
-    pub scene: Option<PathBuf>,
+    pub scene: Option<Arc<mirage_scene::Scene>>,
     pub dag: DiGraph<GraphNode, Edge>,
     pub outputs: Vec<GraphOutput>,
 }

@@ -22,6 +22,8 @@ pub enum ParamType {
     Vec2,
     /// One of named variants, each with its own fields: `Exp2(density: 0.1)`, `Linear`.
     Enum(Vec<VariantSpec>),
+    /// A list of names: `["ball", "floor"]` (scene objects, say).
+    Names,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -78,6 +80,10 @@ impl ParamSpec {
         let default = ParamValue::Enum { variant: v.name.to_string(), fields };
         Self { name, ty: ParamType::Enum(variants), default: Some(default), doc }
     }
+    /// A list of names, empty by default.
+    pub fn names(name: &'static str, doc: &'static str) -> Self {
+        Self { name, ty: ParamType::Names, default: Some(ParamValue::Names(Vec::new())), doc }
+    }
     /// An enum over pixel formats, default `default`.
     pub fn pixel_format(default: mirage_core::PixelFormat, allowed: &[mirage_core::PixelFormat]) -> Self {
         let variants = allowed.iter().map(|f| VariantSpec::unit(f.name(), "")).collect();
@@ -97,6 +103,7 @@ pub enum ParamValue {
     Color([f32; 4]),
     Vec2([f32; 2]),
     Enum { variant: String, fields: Params },
+    Names(Vec<String>),
 }
 
 impl fmt::Display for ParamValue {
@@ -109,6 +116,10 @@ impl fmt::Display for ParamValue {
             ParamValue::Path(p) => write!(f, "{:?}", p.display().to_string()),
             ParamValue::Color(c) => write!(f, "({}, {}, {}, {})", c[0], c[1], c[2], c[3]),
             ParamValue::Vec2(v) => write!(f, "({}, {})", v[0], v[1]),
+            ParamValue::Names(names) => {
+                let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+                write!(f, "[{}]", quoted.join(", "))
+            }
             ParamValue::Enum { variant, fields } if fields.is_empty() => f.write_str(variant),
             ParamValue::Enum { variant, fields } => {
                 let inner: Vec<String> = fields.iter().map(|(k, v)| format!("{k}: {v}")).collect();
@@ -139,6 +150,7 @@ impl fmt::Display for ParamType {
                 let names: Vec<&str> = vs.iter().map(|v| v.name).collect();
                 write!(f, "one of {}", names.join(" | "))
             }
+            ParamType::Names => f.write_str("list of names [\"a\", ...]"),
         }
     }
 }
@@ -234,6 +246,12 @@ impl Params {
     pub fn str(&self, name: &str) -> Result<&str, ParamError> {
         match self.get(name) {
             Some(ParamValue::Str(s)) => Ok(s),
+            _ => Err(ParamError(name.into())),
+        }
+    }
+    pub fn names(&self, name: &str) -> Result<&[String], ParamError> {
+        match self.get(name) {
+            Some(ParamValue::Names(v)) => Ok(v),
             _ => Err(ParamError(name.into())),
         }
     }

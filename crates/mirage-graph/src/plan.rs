@@ -104,6 +104,9 @@ pub struct Plan {
     pub memory: MemoryReport,
     pub regions: Vec<SubframeRegion>,
     pub outputs: Vec<PlanOutput>,
+    /// The scene the graph names, shared by the nodes that draw it.
+    #[serde(skip)]
+    pub scene: Option<Arc<mirage_scene::Scene>>,
 }
 
 impl Plan {

@@ -1,7 +1,7 @@
 //! Validation: a [`Document`] becomes a [`Graph`] or a list of located diagnostics.
 
 use crate::diagnostic::{Diagnostic, Diagnostics, SourceMap, Span, suggest};
-use crate::document::{Document, NodeDecl};
+use crate::document::{Document, NodeDecl, SceneSource};
 use crate::graph::{Edge, Graph, GraphNode, GraphOutput, PortRef};
 use crate::param::{ParamSpec, ParamType, ParamValue, Params};
 use crate::spec::OutputFormat;
@@ -25,14 +25,20 @@ impl Default for Limits {
     }
 }
 
-pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, _sources: &SourceMap) -> Result<Graph, Diagnostics> {
+pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sources: &mut SourceMap) -> Result<Graph, Diagnostics> {
     let mut errors = Vec::new();
     let size = check_size(doc, limits, &mut errors);
-    if let Some((path, span)) = &doc.scene
-        && !path.is_file()
-    {
-        errors.push(Diagnostic::new(format!("scene file `{}` does not exist", path.display())).at(*span));
-    }
+    let scene = match &doc.scene {
+        None => None,
+        Some((SceneSource::Inline(scene), _)) => Some(scene.clone()),
+        Some((SceneSource::File(path), span)) => match load_scene(path, *span, sources) {
+            Ok(scene) => Some(scene),
+            Err(d) => {
+                errors.push(d);
+                None
+            }
+        },
+    };
 
     // Node ids: unique, then instances with defaults and checked parameters.
     let mut dag: DiGraph<GraphNode, Edge> = DiGraph::with_capacity(doc.nodes.len(), doc.nodes.len());
@@ -42,7 +48,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, _so
             errors.push(Diagnostic::new(format!("duplicate node id `{}`", decl.id)).at(decl.id_span).node(&decl.id).help("node ids must be unique"));
             continue;
         }
-        let params = check_params(decl, &mut errors);
+        let params = check_params(decl, scene.as_deref(), doc.scene.is_some(), &mut errors);
         let output_formats = decl
             .spec
             .outputs
@@ -70,15 +76,26 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, _so
         if dag[to].id != decl.id || dag[to].span != decl.kind_span.or(decl.id_span) {
             continue; // a duplicate, already reported
         }
+        let mut missing_bundles: Vec<&str> = Vec::new();
         for (i, input) in decl.spec.inputs.iter().enumerate() {
             let Some(given) = decl.inputs.iter().find(|g| g.port == input.name) else {
-                if input.required {
-                    errors.push(
+                match input.bundle {
+                    Some(b) if input.required && !missing_bundles.contains(&b) => {
+                        missing_bundles.push(b);
+                        errors.push(
+                            Diagnostic::new(format!("missing required input `{b}` of `{}`", decl.spec.kind))
+                                .at(decl.kind_span)
+                                .node(&decl.id)
+                                .help(format!("add `{b}: \"node\"` naming a node with outputs {}", bundle_ports(&decl.spec, b))),
+                        );
+                    }
+                    None if input.required => errors.push(
                         Diagnostic::new(format!("missing required input `{}` of `{}`", input.name, decl.spec.kind))
                             .at(decl.kind_span)
                             .node(&decl.id)
                             .help(format!("add `{}: \"node\"` (accepts {})", input.name, input.accepts)),
-                    );
+                    ),
+                    _ => {}
                 }
                 continue;
             };
@@ -132,7 +149,23 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, _so
     if !errors.is_empty() {
         return Err(Diagnostics(errors));
     }
-    Ok(Graph { source: doc.source, size: size.unwrap_or((1, 1)), scene: doc.scene.as_ref().map(|(p, _)| p.clone()), dag, outputs })
+    Ok(Graph { source: doc.source, size: size.unwrap_or((1, 1)), scene, dag, outputs })
+}
+
+fn bundle_ports(spec: &crate::NodeSpec, bundle: &str) -> String {
+    spec.bundle_members(bundle).map(|m| format!("`{}`", m.name)).collect::<Vec<_>>().join(", ")
+}
+
+/// Reads and checks a scene file; its errors point into it (it joins `sources`).
+fn load_scene(path: &std::path::Path, span: Option<Span>, sources: &mut SourceMap) -> Result<std::sync::Arc<mirage_scene::Scene>, Diagnostic> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Diagnostic::new(format!("scene file `{}` cannot be read: {e}", path.display())).at(span))?;
+    let id = sources.add(path.display().to_string(), text, Some(path));
+    let dir = path.parent().unwrap_or(std::path::Path::new(""));
+    mirage_scene::parse_scene(sources.text(id), "", dir).map(std::sync::Arc::new).map_err(|e| {
+        let at = (e.line > 0).then(|| sources.offset(id, e.line, e.col));
+        Diagnostic::new(e.message).at(at.map(|o| Span { source: id, start: o, end: o }).or(span))
+    })
 }
 
 fn check_size(doc: &Document, limits: &Limits, errors: &mut Vec<Diagnostic>) -> Option<(u32, u32)> {
@@ -202,13 +235,25 @@ fn lookup(
 }
 
 /// Fills defaults and checks each parameter against its declared type and range.
-fn check_params(decl: &NodeDecl, errors: &mut Vec<Diagnostic>) -> Params {
+fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_named: bool, errors: &mut Vec<Diagnostic>) -> Params {
     let mut params = Params::default();
+    let before = errors.len();
     fill(&decl.spec.params, &decl.params, &mut params, decl, decl.kind_span, errors);
+    if errors.len() > before {
+        return params;
+    }
+    let locate = |(param, message): (&str, String)| Diagnostic::new(message).at(decl.params.span(param).or(decl.kind_span)).node(&decl.id);
     if let Some(check) = decl.spec.check
-        && let Err((param, message)) = check(&params)
+        && let Err(e) = check(&params)
     {
-        errors.push(Diagnostic::new(message).at(decl.params.span(param).or(decl.kind_span)).node(&decl.id));
+        errors.push(locate(e));
+    }
+    // A scene that failed to load is reported once, not again by every node that needs it.
+    if let Some(check) = decl.spec.scene_check
+        && (scene.is_some() || !scene_named)
+        && let Err(e) = check(&params, scene)
+    {
+        errors.push(locate(e));
     }
     params
 }

@@ -11,6 +11,9 @@ pub struct InputSpec {
     pub accepts: PortPattern,
     pub required: bool,
     pub doc: &'static str,
+    /// For a member of a bundle (`gbuffer: "ras"` binds every member to the same-named output
+    /// port of `ras`), the bundle's field name.
+    pub bundle: Option<&'static str>,
 }
 
 /// How an output's storage format is chosen.
@@ -44,6 +47,8 @@ pub struct NodeSpec {
     pub drives_context: ContextDims,
     /// Extra validation across parameters (e.g. start < end); errors name a parameter.
     pub check: Option<fn(&Params) -> Result<(), (&'static str, String)>>,
+    /// Validation against the graph's scene (camera and object names); errors name a parameter.
+    pub scene_check: Option<fn(&Params, Option<&mirage_scene::Scene>) -> Result<(), (&'static str, String)>>,
 }
 
 impl NodeSpec {
@@ -57,14 +62,22 @@ impl NodeSpec {
             reads_context: ContextDims::NONE,
             drives_context: ContextDims::NONE,
             check: None,
+            scene_check: None,
         }
     }
     pub fn input(mut self, name: &'static str, accepts: PortPattern, doc: &'static str) -> Self {
-        self.inputs.push(InputSpec { name, accepts, required: true, doc });
+        self.inputs.push(InputSpec { name, accepts, required: true, doc, bundle: None });
         self
     }
     pub fn optional_input(mut self, name: &'static str, accepts: PortPattern, doc: &'static str) -> Self {
-        self.inputs.push(InputSpec { name, accepts, required: false, doc });
+        self.inputs.push(InputSpec { name, accepts, required: false, doc, bundle: None });
+        self
+    }
+    /// A required bundle of inputs, bound in one field to the same-named ports of one node.
+    pub fn bundle(mut self, name: &'static str, members: &[(&'static str, PortPattern)], doc: &'static str) -> Self {
+        for &(member, accepts) in members {
+            self.inputs.push(InputSpec { name: member, accepts, required: true, doc, bundle: Some(name) });
+        }
         self
     }
     pub fn output(mut self, name: &'static str, ty: PortType, format: OutputFormat, doc: &'static str) -> Self {
@@ -87,9 +100,18 @@ impl NodeSpec {
         self.check = Some(f);
         self
     }
+    pub fn scene_check(mut self, f: fn(&Params, Option<&mirage_scene::Scene>) -> Result<(), (&'static str, String)>) -> Self {
+        self.scene_check = Some(f);
+        self
+    }
 
+    /// A plain (non-bundle) input by name.
     pub fn find_input(&self, name: &str) -> Option<&InputSpec> {
-        self.inputs.iter().find(|i| i.name == name)
+        self.inputs.iter().find(|i| i.name == name && i.bundle.is_none())
+    }
+    /// The members of the bundle `name` (empty if there is none).
+    pub fn bundle_members(&self, name: &str) -> impl Iterator<Item = &InputSpec> {
+        self.inputs.iter().filter(move |i| i.bundle == Some(name))
     }
     pub fn find_param(&self, name: &str) -> Option<&ParamSpec> {
         self.params.iter().find(|p| p.name == name)
@@ -97,8 +119,13 @@ impl NodeSpec {
     pub fn find_output(&self, name: &str) -> Option<(usize, &OutputSpec)> {
         self.outputs.iter().enumerate().find(|(_, o)| o.name == name)
     }
-    /// Names usable as fields in a graph file: inputs then parameters.
+    /// Names usable as fields in a graph file: plain inputs, bundles, then parameters.
     pub fn field_names(&self) -> impl Iterator<Item = &str> + Clone {
-        self.inputs.iter().map(|i| i.name).chain(self.params.iter().map(|p| p.name))
+        let inputs = self.inputs.iter().enumerate().filter_map(|(i, input)| match input.bundle {
+            None => Some(input.name),
+            // A bundle is named once, at its first member.
+            Some(b) => (!self.inputs[..i].iter().any(|x| x.bundle == Some(b))).then_some(b),
+        });
+        inputs.chain(self.params.iter().map(|p| p.name))
     }
 }

@@ -44,7 +44,7 @@ fn plan(text: &str, dir: &Path) -> Arc<Plan> {
     let mut sources = SourceMap::default();
     let id = sources.add("t.ron", text, None);
     let doc = parse_document(id, dir, &reg.specs, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    let graph = resolve(&doc, &reg.specs, &Limits::default(), &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
+    let graph = resolve(&doc, &reg.specs, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
     Arc::new(compile(&graph))
 }
 

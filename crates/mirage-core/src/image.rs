@@ -89,3 +89,28 @@ impl RgbaImage {
         out
     }
 }
+
+impl RgbaImage {
+    /// Bilinear lookup with repeat wrapping at normalised (u, v), texel centres at +0.5: how
+    /// material textures are sampled (a GPU sampler with `Repeat` and `Linear`, no mipmaps).
+    pub fn bilinear_repeat(&self, u: f32, v: f32) -> Rgba {
+        if self.width == 0 || self.height == 0 || !u.is_finite() || !v.is_finite() {
+            return [0.0; 4];
+        }
+        let (w, h) = (self.width as i64, self.height as i64);
+        let x = u * self.width as f32 - 0.5;
+        let y = v * self.height as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let wrap = |i: f32, n: i64| (i as i64).rem_euclid(n) as u32;
+        let (xa, xb) = (wrap(x0, w), wrap(x0 + 1.0, w));
+        let (ya, yb) = (wrap(y0, h), wrap(y0 + 1.0, h));
+        let p = |x: u32, y: u32| self.data[(y * self.width + x) as usize];
+        let (a, b, c, d) = (p(xa, ya), p(xb, ya), p(xa, yb), p(xb, yb));
+        std::array::from_fn(|i| {
+            let top = a[i] + (b[i] - a[i]) * fx;
+            let bottom = c[i] + (d[i] - c[i]) * fx;
+            top + (bottom - top) * fy
+        })
+    }
+}

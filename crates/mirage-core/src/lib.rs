@@ -10,6 +10,7 @@ pub mod image;
 pub mod io;
 pub mod metrics;
 pub mod pattern;
+pub mod shading;
 pub mod subframe;
 pub mod tonemap;
 

@@ -128,7 +128,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
         let span = out.reference_span.or(out.name_span);
         let Some(from) = lookup(&out.reference, span, &format!("output {}", out.name), &dag, &by_id, &mut errors) else { continue };
         let ty = dag[from.node].output_type(from.port);
-        if !matches!(ty, PortType::Color { .. } | PortType::Scalar | PortType::Depth) {
+        if matches!(ty, PortType::EnvMap) {
             errors.push(Diagnostic::new(format!("output `{}` names `{}`, which gives {ty}: only images can be outputs", out.name, out.reference)).at(span));
             continue;
         }

@@ -4,7 +4,9 @@
 mod composite;
 mod image_file;
 mod pattern;
+mod raster;
 mod registry;
+mod shade;
 mod tonemap;
 
 pub use registry::{NodeKind, Registry};
@@ -14,7 +16,7 @@ use mirage_graph::ParamSpec;
 
 /// Registers every built-in node kind.
 pub fn register_builtins(registry: &mut Registry) -> Result<(), mirage_graph::registry::DuplicateKind> {
-    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), tonemap::kind()] {
+    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), tonemap::kind(), raster::kind(), shade::kind()] {
         registry.register(kind)?;
     }
     Ok(())

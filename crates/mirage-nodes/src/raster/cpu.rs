@@ -1,0 +1,123 @@
+//! The CPU rasteriser: transform, clip and set up every triangle, bin them into bands of
+//! rows, then scan the bands in parallel, each with its own slice of the depth buffer.
+
+use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
+use mirage_core::Rgba;
+use mirage_cpu::raster::{Cull, SetupTriangle, setup};
+use mirage_cpu::{CpuNode, CpuPass};
+use mirage_graph::{NodeError, Plan, Step};
+use rayon::prelude::*;
+
+/// Rows per band: bands are the unit of parallel work and of binning.
+const BAND_ROWS: u32 = 16;
+
+struct RasterCpu {
+    job: RasterJob,
+}
+
+pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
+    Ok(Box::new(RasterCpu { job: RasterJob::new(step, plan)? }))
+}
+
+/// A set-up triangle and where its attributes come from.
+struct Triangle {
+    setup: SetupTriangle,
+    /// Index into `FrameSetup::objects`.
+    object: usize,
+    vertices: [usize; 3],
+}
+
+impl CpuNode for RasterCpu {
+    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
+        let job = &self.job;
+        let frame = FrameSetup::new(job, pass.subframe);
+        let (w, h) = job.size;
+
+        // Vertex stage, per object; then triangle setup in submission order.
+        let varyings: Vec<(Vec<Varyings>, Vec<f32>)> = frame
+            .objects
+            .iter()
+            .map(|o| {
+                let mesh = &job.scene.objects[o.object].mesh;
+                let mut vs = Vec::with_capacity(mesh.positions.len());
+                let mut hand = Vec::with_capacity(mesh.positions.len());
+                for i in 0..mesh.positions.len() {
+                    let (_, v) = transform_vertex(&frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]);
+                    vs.push(v);
+                    hand.push(if mesh.tangents[i].w < 0.0 { -1.0 } else { 1.0 });
+                }
+                (vs, hand)
+            })
+            .collect();
+        let mut triangles = Vec::new();
+        let mut scratch = Vec::new();
+        for (oi, o) in frame.objects.iter().enumerate() {
+            let mesh = &job.scene.objects[o.object].mesh;
+            let cull = if o.cull_back { Cull::Back } else { Cull::None };
+            for tri in mesh.triangles() {
+                let clip = tri.map(|i| frame.clip_from_world * varyings[oi].0[i].position.extend(1.0));
+                scratch.clear();
+                setup(clip, (w, h), cull, &mut scratch);
+                triangles.extend(scratch.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
+            }
+        }
+
+        // Binning: each band keeps the triangles that touch it, in submission order.
+        let bands = h.div_ceil(BAND_ROWS) as usize;
+        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+        for (i, t) in triangles.iter().enumerate() {
+            let (y0, y1) = (t.setup.bounds[1] / BAND_ROWS, (t.setup.bounds[3] - 1) / BAND_ROWS);
+            for bin in &mut bins[y0 as usize..=y1 as usize] {
+                bin.push(i as u32);
+            }
+        }
+
+        // One band of every output image per task.
+        let band_len = (w * BAND_ROWS) as usize;
+        let mut per_band: Vec<Vec<&mut [Rgba]>> = (0..bands).map(|_| Vec::with_capacity(8)).collect();
+        for out in pass.outputs.iter_mut() {
+            for (b, chunk) in out.pixels_mut().chunks_mut(band_len).enumerate() {
+                per_band[b].push(chunk);
+            }
+        }
+        let clear = background(frame.far);
+        per_band.into_par_iter().zip(bins.par_iter()).enumerate().for_each(|(band, (mut outs, bin))| {
+            let y0 = band as u32 * BAND_ROWS;
+            let rows = (outs[0].len() / w as usize) as u32;
+            for (out, value) in outs.iter_mut().zip(clear) {
+                out.fill(value);
+            }
+            let mut depth = vec![1.0f32; outs[0].len()];
+            for &ti in bin {
+                let t = &triangles[ti as usize];
+                let o = &frame.objects[t.object];
+                let object = &job.scene.objects[o.object];
+                let Some(material) = job.scene.materials.get(object.material) else { continue };
+                let (vs, hand) = &varyings[t.object];
+                let [a, b, c] = t.vertices.map(|i| &vs[i]);
+                t.setup.scan([0, y0, w, y0 + rows], |f| {
+                    let i = ((f.y - y0) * w + f.x) as usize;
+                    if !(f.depth < depth[i]) {
+                        return;
+                    }
+                    depth[i] = f.depth;
+                    let [l0, l1, l2] = f.bary;
+                    let mix3 = |p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| p * l0 + q * l1 + r * l2;
+                    let v = Varyings {
+                        position: mix3(a.position, b.position, c.position),
+                        normal: mix3(a.normal, b.normal, c.normal),
+                        tangent: mix3(a.tangent, b.tangent, c.tangent),
+                        bitangent: mix3(a.bitangent, b.bitangent, c.bitangent),
+                        uv: a.uv * l0 + b.uv * l1 + c.uv * l2,
+                    };
+                    let texels = texel(&v, f.depth, f.front_facing, hand[t.vertices[0]], material, object.material, o.object, &frame.eye_from_world);
+                    for (out, value) in outs.iter_mut().zip(texels) {
+                        out[i] = value;
+                    }
+                });
+            }
+        });
+        Ok(())
+    }
+}
+

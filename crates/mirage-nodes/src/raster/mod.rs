@@ -1,0 +1,188 @@
+//! `Raster`: draws scene objects with a camera into a G-buffer, the same on both backends.
+//!
+//! Everything both backends need per frame (the camera matrices for this subframe's jitter,
+//! lens sample and time, each object's world and normal matrices and culling) comes from
+//! [`FrameSetup::new`], and each G-buffer texel from [`texel`]: the CPU rasteriser calls them,
+//! `shaders/raster.wgsl` mirrors `texel`.
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use mirage_core::{ContextDims, PixelFormat, SubframeContext};
+use mirage_graph::types::{Alpha, Transfer};
+use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortType, Step};
+use mirage_scene::{Material, Scene};
+use std::sync::Arc;
+
+pub fn kind() -> NodeKind {
+    let f32x4 = OutputFormat::Fixed(PixelFormat::Rgba32Float);
+    let spec = NodeSpec::new(
+        "Raster",
+        "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0).",
+    )
+    .output("depth", PortType::Depth, f32x4, "r: NDC depth in [0, 1], g: eye-space depth −z, b: eye distance |p|, a: coverage")
+    .output("position", PortType::GBuffer("position"), f32x4, "world position, a: coverage")
+    .output("normal", PortType::GBuffer("normal"), f32x4, "unit world normal, towards the viewer on double-sided back faces; a: coverage")
+    .output("tangent", PortType::GBuffer("tangent"), f32x4, "unit world tangent along +u; a: handedness ±1")
+    .output("bitangent", PortType::GBuffer("bitangent"), f32x4, "unit world bitangent along +v; a: coverage")
+    .output("uv", PortType::GBuffer("uv"), f32x4, "u, v (origin top-left), material index, object index")
+    .output(
+        "albedo",
+        PortType::Color { alpha: Alpha::Premultiplied, transfer: Transfer::Linear },
+        f32x4,
+        "base colour × texture, premultiplied by base alpha × opacity",
+    )
+    .output("material", PortType::GBuffer("material"), f32x4, "specular rgb, shininess")
+    .param(ParamSpec::string("camera", Some("main"), "the scene camera to draw with"))
+    .param(ParamSpec::names("objects", "objects to draw, in order; empty: every opaque object (opacity 1)"))
+    .reads(ContextDims::JITTER.union(ContextDims::LENS).union(ContextDims::TIME))
+    .scene_check(check_scene);
+    NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
+    let Some(scene) = scene else {
+        return Err(("camera", "`Raster` needs a scene: add `scene: \"file.ron\"` (or an inline `Scene(...)`) to the graph".into()));
+    };
+    let camera = params.str("camera").unwrap_or("");
+    if scene.camera(camera).is_none() {
+        let names: Vec<&str> = scene.cameras.iter().map(|c| c.name.as_str()).collect();
+        return Err(("camera", format!("the scene has no camera `{camera}`; {}", mirage_graph::diagnostic::suggest(camera, names))));
+    }
+    for name in params.names("objects").unwrap_or(&[]) {
+        if scene.object(name).is_none() {
+            let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+            return Err(("objects", format!("the scene has no object `{name}`; {}", mirage_graph::diagnostic::suggest(name, names))));
+        }
+    }
+    Ok(())
+}
+
+/// What a Raster step draws: resolved once per execution.
+#[derive(Clone)]
+pub(crate) struct RasterJob {
+    pub scene: Arc<Scene>,
+    pub camera: usize,
+    pub objects: Vec<usize>,
+    pub size: (u32, u32),
+}
+
+impl RasterJob {
+    pub fn new(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+        let scene = plan.scene.clone().ok_or_else(|| NodeError::internal(&step.node, "no scene (validation should have caught this)"))?;
+        let camera_name = step.params.str("camera").map_err(|e| NodeError::param(&step.node, e))?;
+        let camera = scene.camera_index(camera_name).ok_or_else(|| NodeError::internal(&step.node, format!("no camera `{camera_name}`")))?;
+        let names = step.params.names("objects").map_err(|e| NodeError::param(&step.node, e))?;
+        let objects = if names.is_empty() {
+            (0..scene.objects.len()).filter(|&i| scene.material_of(&scene.objects[i]).is_none_or(|m| m.opacity >= 1.0)).collect()
+        } else {
+            names.iter().filter_map(|n| scene.object_index(n)).collect()
+        };
+        Ok(Self { scene, camera, objects, size: plan.size })
+    }
+}
+
+/// One object's transforms for one subframe.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ObjectFrame {
+    pub object: usize,
+    pub world: Mat4,
+    pub normal: Mat3,
+    pub cull_back: bool,
+}
+
+/// The matrices of one subframe.
+#[derive(Clone, Debug)]
+pub(crate) struct FrameSetup {
+    pub clip_from_world: Mat4,
+    /// World → eye of the pinhole camera (no lens shift or shear), for eye depth and distance.
+    pub eye_from_world: Mat4,
+    pub far: f32,
+    pub objects: Vec<ObjectFrame>,
+}
+
+impl FrameSetup {
+    pub fn new(job: &RasterJob, ctx: &SubframeContext) -> Self {
+        let camera = &job.scene.cameras[job.camera];
+        let (w, h) = (job.size.0 as f32, job.size.1 as f32);
+        // Jitter is in pixels with y down the image; NDC y is up.
+        let jitter_ndc = Vec2::new(2.0 * ctx.jitter.x / w, -2.0 * ctx.jitter.y / h);
+        let objects = job
+            .objects
+            .iter()
+            .map(|&i| {
+                let o = &job.scene.objects[i];
+                let cull_back = !job.scene.material_of(o).is_some_and(|m| m.double_sided);
+                ObjectFrame { object: i, world: o.world_matrix(ctx.time), normal: o.normal_matrix(ctx.time), cull_back }
+            })
+            .collect();
+        FrameSetup {
+            clip_from_world: camera.clip_from_world(w / h, jitter_ndc, ctx.lens),
+            eye_from_world: camera.view_matrix(),
+            far: camera.far,
+            objects,
+        }
+    }
+}
+
+/// The interpolated vertex attributes at one fragment (world space).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Varyings {
+    pub position: Vec3,
+    pub normal: Vec3,
+    pub tangent: Vec3,
+    pub bitangent: Vec3,
+    pub uv: Vec2,
+}
+
+/// The eight G-buffer texels of one covered fragment (mirrored by `fs_raster` in WGSL).
+pub(crate) fn texel(
+    v: &Varyings,
+    ndc_depth: f32,
+    front_facing: bool,
+    handedness: f32,
+    material: &Material,
+    material_index: usize,
+    object_index: usize,
+    eye_from_world: &Mat4,
+) -> [[f32; 4]; 8] {
+    let eye = eye_from_world.transform_point3(v.position);
+    // Back faces of double-sided materials are shaded from the side the viewer sees.
+    let facing = if front_facing { 1.0 } else { -1.0 };
+    let n = v.normal.normalize_or_zero() * facing;
+    let t = v.tangent.normalize_or_zero();
+    let b = v.bitangent.normalize_or_zero();
+    let tex = material.texture.as_ref().map_or([1.0; 4], |t| t.bilinear_repeat(v.uv.x, v.uv.y));
+    let k = material.base_color.w * material.opacity;
+    let c = material.base_color;
+    [
+        [ndc_depth, -eye.z, eye.length(), 1.0],
+        [v.position.x, v.position.y, v.position.z, 1.0],
+        [n.x, n.y, n.z, 1.0],
+        [t.x, t.y, t.z, handedness],
+        [b.x, b.y, b.z, 1.0],
+        [v.uv.x, v.uv.y, material_index as f32, object_index as f32],
+        [c.x * tex[0] * k, c.y * tex[1] * k, c.z * tex[2] * k, k * tex[3]],
+        [material.specular.x, material.specular.y, material.specular.z, material.shininess],
+    ]
+}
+
+/// What uncovered pixels hold.
+pub(crate) fn background(far: f32) -> [[f32; 4]; 8] {
+    let mut t = [[0.0; 4]; 8];
+    t[0] = [1.0, far, far, 0.0];
+    t
+}
+
+/// World-space vertex attributes of one object for one subframe (shared by both backends'
+/// vertex stages: the CPU runs it, `vs_raster` mirrors it).
+pub(crate) fn transform_vertex(frame: &FrameSetup, o: &ObjectFrame, position: Vec3, normal: Vec3, tangent: Vec4, uv: Vec2) -> (Vec4, Varyings) {
+    let world = o.world.transform_point3(position);
+    let n = (o.normal * normal).normalize_or_zero();
+    let t = (o.world.transform_vector3(tangent.truncate())).normalize_or_zero();
+    let b = n.cross(t) * tangent.w;
+    let clip = frame.clip_from_world * world.extend(1.0);
+    (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv })
+}

@@ -62,8 +62,14 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
         return;
     }
     // Clipping in f64: huge coordinates would otherwise lose the clipped vertices' accuracy.
+    // Most triangles lie inside every plane and skip it.
     let c = clip.map(|v| v.as_dvec4());
-    let mut poly: Vec<(DVec4, [f64; 3])> = vec![(c[0], [1.0, 0.0, 0.0]), (c[1], [0.0, 1.0, 0.0]), (c[2], [0.0, 0.0, 1.0])];
+    let mut poly = Polygon::default();
+    for (i, v) in c.iter().enumerate() {
+        let mut bary = [0.0; 3];
+        bary[i] = 1.0;
+        poly.push((*v, bary));
+    }
     const G: f64 = GUARD_BAND as f64;
     let planes: [fn(DVec4) -> f64; 6] = [
         |c| c.z,
@@ -74,11 +80,15 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
         |c| G * c.w + c.y,
     ];
     for plane in planes {
+        if c.iter().all(|v| plane(*v) >= 0.0) {
+            continue;
+        }
         poly = clip_polygon(&poly, plane);
-        if poly.len() < 3 {
+        if poly.len < 3 {
             return;
         }
     }
+    let poly = &poly.items[..poly.len];
     let (w, h) = (size.0 as f32, size.1 as f32);
     // Back to f32 for the projection, as a GPU computes it.
     let screen: Vec<([i64; 2], f32, f32)> = poly
@@ -139,32 +149,36 @@ impl SetupTriangle {
         let x1 = self.bounds[2].min(rect[2]);
         let y1 = self.bounds[3].min(rect[3]);
         let inv_area = 1.0 / self.area as f64;
+        // Edge i: e(p) = cross(b − a, p − a), stepping by −dy per pixel in x and dx per pixel in y.
+        let edges = [0, 1, 2].map(|i| {
+            let a = self.p[(i + 1) % 3];
+            let d = sub(self.p[(i + 2) % 3], a);
+            (a, d)
+        });
+        // The top-left rule: a centre exactly on an edge belongs to top and left edges only,
+        // so other edges need e > 0, i.e. e − 1 ≥ 0 in integers.
+        let bias = self.top_left.map(|tl| if tl { 0 } else { -1 });
         for y in y0..y1 {
             let py = ((y as i64) << SUBPIXEL_BITS) + ONE / 2;
+            let px0 = ((x0 as i64) << SUBPIXEL_BITS) + ONE / 2;
+            let mut e = [0, 1, 2].map(|i| {
+                let (a, d) = edges[i];
+                cross(d, [px0 - a[0], py - a[1]])
+            });
+            let step = edges.map(|(_, d)| -d[1] * ONE);
             for x in x0..x1 {
-                let px = ((x as i64) << SUBPIXEL_BITS) + ONE / 2;
-                let mut e = [0i64; 3];
-                let mut inside = true;
+                if e[0] + bias[0] >= 0 && e[1] + bias[1] >= 0 && e[2] + bias[2] >= 0 {
+                    let l = e.map(|v| (v as f64 * inv_area) as f32);
+                    let depth = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
+                    let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
+                    let norm = 1.0 / (q[0] + q[1] + q[2]);
+                    let m = q.map(|v| v * norm);
+                    let bary = std::array::from_fn(|k| m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k]);
+                    f(Fragment { x, y, depth, bary, front_facing: self.front_facing });
+                }
                 for i in 0..3 {
-                    let a = self.p[(i + 1) % 3];
-                    let b = self.p[(i + 2) % 3];
-                    e[i] = cross(sub(b, a), [px - a[0], py - a[1]]);
-                    // The top-left rule: a centre exactly on an edge belongs to top and left edges only.
-                    if e[i] < 0 || (e[i] == 0 && !self.top_left[i]) {
-                        inside = false;
-                        break;
-                    }
+                    e[i] += step[i];
                 }
-                if !inside {
-                    continue;
-                }
-                let l = e.map(|v| (v as f64 * inv_area) as f32);
-                let depth = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
-                let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
-                let norm = 1.0 / (q[0] + q[1] + q[2]);
-                let m = q.map(|v| v * norm);
-                let bary = std::array::from_fn(|k| m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k]);
-                f(Fragment { x, y, depth, bary, front_facing: self.front_facing });
             }
         }
     }
@@ -178,11 +192,34 @@ fn cross(a: [i64; 2], b: [i64; 2]) -> i64 {
     a[0] * b[1] - a[1] * b[0]
 }
 
+/// A clipped triangle: 3 vertices plus at most one more per clipping plane.
+#[derive(Clone, Copy)]
+struct Polygon {
+    items: [(DVec4, [f64; 3]); 9],
+    len: usize,
+}
+
+impl Default for Polygon {
+    fn default() -> Self {
+        Polygon { items: [(DVec4::ZERO, [0.0; 3]); 9], len: 0 }
+    }
+}
+
+impl Polygon {
+    fn push(&mut self, v: (DVec4, [f64; 3])) {
+        if self.len < self.items.len() {
+            self.items[self.len] = v;
+            self.len += 1;
+        }
+    }
+}
+
 /// Sutherland–Hodgman against `distance ≥ 0`, interpolating clip position and barycentrics.
-fn clip_polygon(poly: &[(DVec4, [f64; 3])], distance: fn(DVec4) -> f64) -> Vec<(DVec4, [f64; 3])> {
-    let mut out = Vec::with_capacity(poly.len() + 2);
-    for i in 0..poly.len() {
-        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+fn clip_polygon(poly: &Polygon, distance: fn(DVec4) -> f64) -> Polygon {
+    let mut out = Polygon::default();
+    let n = poly.len;
+    for i in 0..n {
+        let (a, b) = (poly.items[i], poly.items[(i + 1) % n]);
         let (da, db) = (distance(a.0), distance(b.0));
         if da >= 0.0 {
             out.push(a);

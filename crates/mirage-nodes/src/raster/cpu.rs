@@ -10,6 +10,8 @@ use rayon::prelude::*;
 
 /// Rows per band: bands are the unit of parallel work and of binning.
 const BAND_ROWS: u32 = 16;
+/// Triangles per setup task.
+const SETUP_CHUNK: usize = 2048;
 
 struct RasterCpu {
     job: RasterJob,
@@ -33,34 +35,48 @@ impl CpuNode for RasterCpu {
         let frame = FrameSetup::new(job, pass.subframe);
         let (w, h) = job.size;
 
-        // Vertex stage, per object; then triangle setup in submission order.
+        // Vertex stage, per object; then triangle setup in chunks, in parallel, kept in
+        // submission order (the depth test breaks ties by order, as on a GPU).
         let varyings: Vec<(Vec<Varyings>, Vec<f32>)> = frame
             .objects
-            .iter()
+            .par_iter()
             .map(|o| {
                 let mesh = &job.scene.objects[o.object].mesh;
-                let mut vs = Vec::with_capacity(mesh.positions.len());
-                let mut hand = Vec::with_capacity(mesh.positions.len());
-                for i in 0..mesh.positions.len() {
-                    let (_, v) = transform_vertex(&frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]);
-                    vs.push(v);
-                    hand.push(if mesh.tangents[i].w < 0.0 { -1.0 } else { 1.0 });
-                }
+                let vs = (0..mesh.positions.len())
+                    .map(|i| transform_vertex(&frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]).1)
+                    .collect();
+                let hand = mesh.tangents.iter().map(|t| if t.w < 0.0 { -1.0 } else { 1.0 }).collect();
                 (vs, hand)
             })
             .collect();
-        let mut triangles = Vec::new();
-        let mut scratch = Vec::new();
-        for (oi, o) in frame.objects.iter().enumerate() {
-            let mesh = &job.scene.objects[o.object].mesh;
-            let cull = if o.cull_back { Cull::Back } else { Cull::None };
-            for tri in mesh.triangles() {
-                let clip = tri.map(|i| frame.clip_from_world * varyings[oi].0[i].position.extend(1.0));
-                scratch.clear();
-                setup(clip, (w, h), cull, &mut scratch);
-                triangles.extend(scratch.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
-            }
-        }
+        let chunks: Vec<(usize, usize)> = frame
+            .objects
+            .iter()
+            .enumerate()
+            .flat_map(|(oi, o)| {
+                let n = job.scene.objects[o.object].mesh.triangle_count();
+                (0..n).step_by(SETUP_CHUNK).map(move |start| (oi, start))
+            })
+            .collect();
+        let triangles: Vec<Triangle> = chunks
+            .par_iter()
+            .map(|&(oi, start)| {
+                let o = &frame.objects[oi];
+                let mesh = &job.scene.objects[o.object].mesh;
+                let cull = if o.cull_back { Cull::Back } else { Cull::None };
+                let mut out = Vec::new();
+                let mut scratch = Vec::new();
+                let end = (start + SETUP_CHUNK).min(mesh.triangle_count());
+                for t in mesh.indices[start * 3..end * 3].chunks_exact(3) {
+                    let tri = [t[0] as usize, t[1] as usize, t[2] as usize];
+                    let clip = tri.map(|i| frame.clip_from_world * varyings[oi].0[i].position.extend(1.0));
+                    setup(clip, (w, h), cull, &mut scratch);
+                    out.extend(scratch.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
+                }
+                out
+            })
+            .flatten()
+            .collect();
 
         // Binning: each band keeps the triangles that touch it, in submission order.
         let bands = h.div_ceil(BAND_ROWS) as usize;

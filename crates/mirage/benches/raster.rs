@@ -1,0 +1,54 @@
+//! Rasterisation speed: the same scene into the same G-buffer on the CPU backend (1 and 2
+//! threads) and on the GPU backend (lavapipe where there is no GPU), side by side.
+//! Throughput is reported per triangle submitted; pixels per second follow from the size.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use mirage::backend::Backend;
+use mirage::{Registry, load_source};
+use mirage_core::SubframeContext;
+use mirage_graph::{Limits, SourceMap};
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+/// Spheres of 128×64 segments (16,384 triangles each) over a floor, 512×512 pixels.
+const GRAPH: &str = r#"Graph(
+    size: (512, 512),
+    scene: Scene(
+        cameras: { "main": (position: (0, 2, 7), look_at: (0, 0.8, 0), fov_y: 45) },
+        materials: { "m": (base_color: (0.8, 0.3, 0.2)), "floor": (base_color: (0.6, 0.6, 0.6)) },
+        objects: {
+            "a": (mesh: Sphere(radius: 1, segments: 128, rings: 64), material: "m", translate: (-1.5, 1, 0)),
+            "b": (mesh: Sphere(radius: 1, segments: 128, rings: 64), material: "m", translate: (1.5, 1, 0)),
+            "c": (mesh: Sphere(radius: 1, segments: 128, rings: 64), material: "m", translate: (0, 1, -2)),
+            "floor": (mesh: Plane(size: (10, 10)), material: "floor"),
+        },
+    ),
+    nodes: { "gbuf": Raster },
+    outputs: { "depth": "gbuf.depth" },
+)"#;
+
+fn bench(c: &mut Criterion) {
+    let registry = Registry::with_builtins();
+    let mut sources = SourceMap::default();
+    let id = sources.add("raster-bench.ron", GRAPH, None);
+    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("valid");
+    let scene = loaded.plan.scene.clone().expect("a scene");
+    let triangles: usize = scene.objects.iter().map(|o| o.mesh.triangle_count()).sum();
+    let mut group = c.benchmark_group("raster_512");
+    group.sample_size(10).measurement_time(Duration::from_secs(5));
+    group.throughput(Throughput::Elements(triangles as u64));
+    let backends = [
+        ("cpu_1_thread", Backend::cpu(&registry, Some(1)).expect("cpu")),
+        ("cpu_2_threads", Backend::cpu(&registry, Some(2)).expect("cpu")),
+        ("gpu", Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)")),
+    ];
+    for (name, backend) in &backends {
+        let mut exec = backend.prepare(loaded.plan.clone()).expect("prepares");
+        group.bench_function(*name, |b| b.iter(|| black_box(exec.run(&SubframeContext::default(), |_, _| {}).expect("runs"))));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -5,6 +5,7 @@
 
 pub mod color;
 pub mod composite;
+pub mod fog;
 pub mod format;
 pub mod image;
 pub mod io;

@@ -2,6 +2,7 @@
 //! registered through [`Registry::register`] — the same call a plugin crate makes.
 
 mod composite;
+mod fog;
 mod image_file;
 mod pattern;
 mod raster;
@@ -16,7 +17,7 @@ use mirage_graph::ParamSpec;
 
 /// Registers every built-in node kind.
 pub fn register_builtins(registry: &mut Registry) -> Result<(), mirage_graph::registry::DuplicateKind> {
-    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), tonemap::kind(), raster::kind(), shade::kind()] {
+    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), tonemap::kind(), raster::kind(), shade::kind(), fog::fog_kind(), fog::vertex_fog_kind()] {
         registry.register(kind)?;
     }
     Ok(())

@@ -3,7 +3,7 @@
 
 use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
 use mirage_core::Rgba;
-use mirage_cpu::raster::{Cull, SetupTriangle, setup};
+use mirage_cpu::raster::{Cull, Fragment, SetupTriangle, setup};
 use mirage_cpu::{CpuNode, CpuPass};
 use mirage_graph::{NodeError, Plan, Step};
 use rayon::prelude::*;
@@ -33,8 +33,35 @@ impl CpuNode for RasterCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         let job = &self.job;
         let frame = FrameSetup::new(job, pass.subframe);
-        let (w, h) = job.size;
+        let scene = &job.scene;
+        draw(job, &frame, pass.outputs, &background(frame.far), |_| 0.0, |f, v, hit| {
+            let object = &scene.objects[hit.object];
+            let material = &scene.materials[object.material];
+            texel(v, f.depth, f.front_facing, hit.handedness, material, object.material, hit.object, &frame.eye_from_world)
+        });
+        Ok(())
+    }
+}
 
+/// Which object a fragment belongs to.
+pub(crate) struct Hit {
+    /// Index into `Scene::objects`.
+    pub object: usize,
+    /// Tangent handedness of the triangle's first vertex (the provoking vertex on a GPU).
+    pub handedness: f32,
+}
+
+/// Rasterises the job's objects into `outputs` (N images, cleared to `clear`): `extra` gives
+/// each vertex one more value to interpolate, `shade` turns a fragment into N texels.
+pub(crate) fn draw<const N: usize>(
+    job: &RasterJob,
+    frame: &FrameSetup,
+    outputs: &mut [mirage_core::RgbaImage],
+    clear: &[Rgba; N],
+    extra: impl Fn(&Varyings) -> f32 + Sync,
+    shade: impl Fn(&Fragment, &Varyings, &Hit) -> [Rgba; N] + Sync,
+) {
+    let (w, h) = job.size;
         // Vertex stage, per object; then triangle setup in chunks, in parallel, kept in
         // submission order (the depth test breaks ties by order, as on a GPU).
         let varyings: Vec<(Vec<Varyings>, Vec<f32>)> = frame
@@ -43,7 +70,11 @@ impl CpuNode for RasterCpu {
             .map(|o| {
                 let mesh = &job.scene.objects[o.object].mesh;
                 let vs = (0..mesh.positions.len())
-                    .map(|i| transform_vertex(&frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]).1)
+                    .map(|i| {
+                        let mut v = transform_vertex(frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]).1;
+                        v.extra = extra(&v);
+                        v
+                    })
                     .collect();
                 let hand = mesh.tangents.iter().map(|t| if t.w < 0.0 { -1.0 } else { 1.0 }).collect();
                 (vs, hand)
@@ -91,25 +122,23 @@ impl CpuNode for RasterCpu {
         // One band of every output image per task.
         let band_len = (w * BAND_ROWS) as usize;
         let mut per_band: Vec<Vec<&mut [Rgba]>> = (0..bands).map(|_| Vec::with_capacity(8)).collect();
-        for out in pass.outputs.iter_mut() {
+        for out in outputs.iter_mut() {
             for (b, chunk) in out.pixels_mut().chunks_mut(band_len).enumerate() {
                 per_band[b].push(chunk);
             }
         }
-        let clear = background(frame.far);
         per_band.into_par_iter().zip(bins.par_iter()).enumerate().for_each(|(band, (mut outs, bin))| {
             let y0 = band as u32 * BAND_ROWS;
             let rows = (outs[0].len() / w as usize) as u32;
             for (out, value) in outs.iter_mut().zip(clear) {
-                out.fill(value);
+                out.fill(*value);
             }
             let mut depth = vec![1.0f32; outs[0].len()];
             for &ti in bin {
                 let t = &triangles[ti as usize];
                 let o = &frame.objects[t.object];
-                let object = &job.scene.objects[o.object];
-                let Some(material) = job.scene.materials.get(object.material) else { continue };
                 let (vs, hand) = &varyings[t.object];
+                let hit = Hit { object: o.object, handedness: hand[t.vertices[0]] };
                 let [a, b, c] = t.vertices.map(|i| &vs[i]);
                 t.setup.scan([0, y0, w, y0 + rows], |f| {
                     let i = ((f.y - y0) * w + f.x) as usize;
@@ -125,15 +154,12 @@ impl CpuNode for RasterCpu {
                         tangent: mix3(a.tangent, b.tangent, c.tangent),
                         bitangent: mix3(a.bitangent, b.bitangent, c.bitangent),
                         uv: a.uv * l0 + b.uv * l1 + c.uv * l2,
+                        extra: a.extra * l0 + b.extra * l1 + c.extra * l2,
                     };
-                    let texels = texel(&v, f.depth, f.front_facing, hand[t.vertices[0]], material, object.material, o.object, &frame.eye_from_world);
-                    for (out, value) in outs.iter_mut().zip(texels) {
+                    for (out, value) in outs.iter_mut().zip(shade(&f, &v, &hit)) {
                         out[i] = value;
                     }
                 });
             }
         });
-        Ok(())
-    }
 }
-

@@ -1,6 +1,363 @@
-use mirage_gpu::{GpuContext, GpuNode};
-use mirage_graph::{NodeError, Plan, Step};
+//! `Raster` on the GPU: one render pass into the eight G-buffer targets and a depth buffer of
+//! this node's own, with `shaders/raster.wgsl`.
+//!
+//! At creation every drawn object's mesh (once per shared mesh) and every material texture
+//! (once per shared image) is uploaded, and one bind group per object is built. Per frame the
+//! host computes [`FrameSetup`] for the subframe, as the CPU does, and writes the frame's
+//! matrices and one uniform slot per object into buffers this instance owns.
+//!
+//! Multiple targets: the eight Rgba32Float targets take 128 bytes per sample, four times
+//! WebGPU's default `max_color_attachment_bytes_per_sample`. mirage-gpu opens the device with
+//! the adapter's own limit (wgpu's Vulkan backend reports 8 × 16 = 128, lavapipe included), so
+//! the G-buffer is written in a single pass; a device that allows less is refused with a clear
+//! error rather than drawn differently.
+//!
+//! What the hardware decides (and the CPU rasteriser reproduces): clipping, 8-bit sub-pixel
+//! snapping, the top-left rule, CCW front faces, depth LESS against 1.0. Flat handedness comes
+//! from the provoking vertex, which in wgpu (Vulkan) is a triangle's first vertex, as on the
+//! CPU, also for triangles the near plane clips (Vulkan keeps the original provoking vertex).
 
-pub fn create(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
-    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+use super::{FrameSetup, RasterJob, background};
+use mirage_core::{PixelFormat, RgbaImage};
+use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
+use mirage_graph::{NodeError, Plan, Step};
+use mirage_scene::Mesh;
+use std::collections::HashMap;
+use std::num::NonZeroU64;
+use std::sync::Arc;
+
+const SHADER: &str = include_str!("../../../../shaders/raster.wgsl");
+const OUTPUTS: usize = 8;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Mirrors `RasterFrame` in raster.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct FrameUniform {
+    clip_from_world: [f32; 16],
+    eye_from_world: [f32; 16],
+}
+
+/// Mirrors `RasterObject` in raster.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ObjectUniform {
+    world: [f32; 16],
+    normal: [[f32; 4]; 3],
+    base_color: [f32; 4],
+    material: [f32; 4],
+    k: f32,
+    material_index: f32,
+    object_index: f32,
+    texture_mode: u32,
+}
+
+/// One vertex as `vs_raster` reads it: position, normal, uv, tangent.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    uv: [f32; 2],
+    tangent: [f32; 4],
+}
+
+const NO_TEXTURE: u32 = 0;
+const TEXTURE: u32 = 1;
+const EMPTY_TEXTURE: u32 = 2;
+
+struct MeshBuffers {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// One object to draw.
+struct Draw {
+    /// Index into `FrameSetup::objects` (and into the uniform slots).
+    frame_object: usize,
+    mesh: Arc<MeshBuffers>,
+    bind_group: wgpu::BindGroup,
+    /// Everything of the object's uniform slot but its matrices, fixed per execution.
+    uniform: ObjectUniform,
+}
+
+struct RasterGpu {
+    job: RasterJob,
+    label: String,
+    /// By culling: `[none, back]`.
+    pipelines: [wgpu::RenderPipeline; 2],
+    frame_buffer: wgpu::Buffer,
+    object_buffer: wgpu::Buffer,
+    /// Bytes between object slots (the device's uniform offset alignment).
+    slot_size: usize,
+    draws: Vec<Draw>,
+    depth: wgpu::TextureView,
+    /// The object slots of one frame, reused.
+    staging: Vec<u8>,
+}
+
+fn pipeline_desc(cull_back: bool) -> RenderPipelineDesc {
+    let uniform = |size: usize| wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Uniform,
+        has_dynamic_offset: false,
+        min_binding_size: NonZeroU64::new(size as u64),
+    };
+    let stages = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+    let entries = vec![
+        wgpu::BindGroupLayoutEntry { binding: 0, visibility: stages, ty: uniform(size_of::<FrameUniform>()), count: None },
+        wgpu::BindGroupLayoutEntry { binding: 1, visibility: stages, ty: uniform(size_of::<ObjectUniform>()), count: None },
+        wgpu::BindGroupLayoutEntry {
+            binding: 2,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            // Bilinear filtering is done in the shader with textureLoad, as the CPU does it.
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        },
+    ];
+    let attribute = |format, offset, shader_location| wgpu::VertexAttribute { format, offset, shader_location };
+    RenderPipelineDesc {
+        vertex_entry: "vs_raster".into(),
+        fragment_entry: "fs_raster".into(),
+        vertex_buffers: vec![VertexBufferDesc {
+            array_stride: size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: vec![
+                attribute(wgpu::VertexFormat::Float32x3, 0, 0),
+                attribute(wgpu::VertexFormat::Float32x3, 12, 1),
+                attribute(wgpu::VertexFormat::Float32x2, 24, 2),
+                attribute(wgpu::VertexFormat::Float32x4, 32, 3),
+            ],
+        }],
+        bind_groups: vec![entries],
+        targets: vec![PixelFormat::Rgba32Float; OUTPUTS],
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: cull_back.then_some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+    }
+}
+
+pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    let node = step.node.as_str();
+    let job = RasterJob::new(step, plan)?;
+    if step.outputs.len() != OUTPUTS {
+        return Err(NodeError::internal(node, format!("{} outputs; Raster has {OUTPUTS}", step.outputs.len())));
+    }
+    if let Some(i) = (0..OUTPUTS).find(|&i| plan.output_format(step, i) != PixelFormat::Rgba32Float) {
+        return Err(NodeError::internal(node, format!("output {i} is {}, not Rgba32Float", plan.output_format(step, i).name())));
+    }
+    let limits = gpu.device.limits();
+    let needed = OUTPUTS as u32 * PixelFormat::Rgba32Float.bytes_per_pixel() as u32;
+    if limits.max_color_attachments < OUTPUTS as u32 || limits.max_color_attachment_bytes_per_sample < needed {
+        return Err(NodeError::environment(
+            node,
+            format!(
+                "{} allows {} colour attachments of {} bytes per sample in all; the G-buffer needs {OUTPUTS} of {needed}: use the CPU backend",
+                gpu.adapter_name(),
+                limits.max_color_attachments,
+                limits.max_color_attachment_bytes_per_sample
+            ),
+        ));
+    }
+
+    let source = shader_source(SHADER);
+    let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
+        gpu.pipelines()
+            .render(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back))
+            .map_err(|e| NodeError::internal(node, format!("cannot build the raster pipeline: {e}")))
+    };
+    let (none, back) = (build(false)?, build(true)?);
+    let layout = back.bind_group_layouts[0].clone();
+
+    let slot_size = (size_of::<ObjectUniform>() as u32).next_multiple_of(limits.min_uniform_buffer_offset_alignment) as usize;
+    let frame_buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(&format!("{node} frame")),
+        size: size_of::<FrameUniform>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let object_buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(&format!("{node} objects")),
+        size: (slot_size * job.objects.len().max(1)) as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+
+    let scene = job.scene.clone();
+    let white = gpu.upload_image(&format!("{node} white"), &RgbaImage::from_pixels(1, 1, vec![[1.0; 4]]).expect("1×1 image"));
+    let mut meshes: HashMap<*const Mesh, Arc<MeshBuffers>> = HashMap::new();
+    let mut textures: HashMap<*const RgbaImage, wgpu::TextureView> = HashMap::new();
+    let mut draws = Vec::with_capacity(job.objects.len());
+    for (frame_object, &oi) in job.objects.iter().enumerate() {
+        let object = &scene.objects[oi];
+        // The CPU skips an object whose material does not exist; so does the GPU.
+        let Some(material) = scene.materials.get(object.material) else { continue };
+        let mesh = &object.mesh;
+        if mesh.indices.len() < 3 {
+            continue;
+        }
+        let buffers = match meshes.get(&Arc::as_ptr(mesh)) {
+            Some(b) => b.clone(),
+            None => {
+                let b = Arc::new(upload_mesh(gpu, &format!("{node} {}", object.name), mesh));
+                meshes.insert(Arc::as_ptr(mesh), b.clone());
+                b
+            }
+        };
+        let (texture_mode, view) = match &material.texture {
+            None => (NO_TEXTURE, white.clone()),
+            Some(image) if image.width() == 0 || image.height() == 0 => (EMPTY_TEXTURE, white.clone()),
+            Some(image) => {
+                let max = gpu.max_dimension();
+                if image.width() > max || image.height() > max {
+                    return Err(NodeError::user(
+                        node,
+                        format!("the texture of material `{}` is {}×{}; this GPU holds at most {max} per side", material.name, image.width(), image.height()),
+                    ));
+                }
+                let view = textures
+                    .entry(Arc::as_ptr(image))
+                    .or_insert_with(|| gpu.upload_image(&format!("{node} {}", material.name), image))
+                    .clone();
+                (TEXTURE, view)
+            }
+        };
+        let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&format!("{node} {}", object.name)),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &object_buffer,
+                        offset: (frame_object * slot_size) as u64,
+                        size: NonZeroU64::new(size_of::<ObjectUniform>() as u64),
+                    }),
+                },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&view) },
+            ],
+        });
+        let (c, s) = (material.base_color, material.specular);
+        let uniform = ObjectUniform {
+            world: [0.0; 16],
+            normal: [[0.0; 4]; 3],
+            base_color: c.to_array(),
+            material: [s.x, s.y, s.z, material.shininess],
+            // As `texel` computes it.
+            k: material.base_color.w * material.opacity,
+            material_index: object.material as f32,
+            object_index: oi as f32,
+            texture_mode,
+        };
+        draws.push(Draw { frame_object, mesh: buffers, bind_group, uniform });
+    }
+
+    let depth = gpu.depth_texture(&format!("{node} depth"), job.size, DEPTH_FORMAT);
+    let staging = vec![0; slot_size * job.objects.len()];
+    Ok(Box::new(RasterGpu {
+        job,
+        label: node.to_owned(),
+        pipelines: [none.pipeline, back.pipeline],
+        frame_buffer,
+        object_buffer,
+        slot_size,
+        draws,
+        depth,
+        staging,
+    }))
+}
+
+fn upload_mesh(gpu: &GpuContext, label: &str, mesh: &Mesh) -> MeshBuffers {
+    let vertices: Vec<Vertex> = (0..mesh.positions.len())
+        .map(|i| Vertex {
+            position: mesh.positions[i].to_array(),
+            normal: mesh.normals.get(i).copied().unwrap_or_default().to_array(),
+            uv: mesh.uvs.get(i).copied().unwrap_or_default().to_array(),
+            tangent: mesh.tangents.get(i).copied().unwrap_or_default().to_array(),
+        })
+        .collect();
+    // Whole triangles only, as `Mesh::triangles` reads them.
+    let indices = &mesh.indices[..mesh.indices.len() / 3 * 3];
+    MeshBuffers {
+        vertices: gpu.upload_buffer(&format!("{label} vertices"), wgpu::BufferUsages::VERTEX, bytemuck::cast_slice(&vertices)),
+        indices: gpu.upload_buffer(&format!("{label} indices"), wgpu::BufferUsages::INDEX, bytemuck::cast_slice(indices)),
+        index_count: indices.len() as u32,
+    }
+}
+
+impl GpuNode for RasterGpu {
+    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let frame = FrameSetup::new(&self.job, pass.subframe);
+        let queue = &pass.gpu.queue;
+        let frame_uniform =
+            FrameUniform { clip_from_world: frame.clip_from_world.to_cols_array(), eye_from_world: frame.eye_from_world.to_cols_array() };
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame_uniform));
+        for draw in &self.draws {
+            let o = &frame.objects[draw.frame_object];
+            let n = o.normal;
+            let uniform = ObjectUniform {
+                world: o.world.to_cols_array(),
+                normal: [n.x_axis.extend(0.0).to_array(), n.y_axis.extend(0.0).to_array(), n.z_axis.extend(0.0).to_array()],
+                ..draw.uniform
+            };
+            let at = draw.frame_object * self.slot_size;
+            self.staging[at..at + size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&uniform));
+        }
+        if !self.staging.is_empty() {
+            queue.write_buffer(&self.object_buffer, 0, &self.staging);
+        }
+
+        let clear = background(frame.far);
+        let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = pass
+            .outputs
+            .iter()
+            .zip(clear)
+            .map(|(view, c)| {
+                let color = wgpu::Color { r: c[0] as f64, g: c[1] as f64, b: c[2] as f64, a: c[3] as f64 };
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(color), store: wgpu::StoreOp::Store },
+                })
+            })
+            .collect();
+        let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(&self.label),
+            color_attachments: &attachments,
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        // In submission order, as the CPU's bins keep them: ties in depth go to the first.
+        for draw in &self.draws {
+            let cull_back = frame.objects[draw.frame_object].cull_back;
+            rpass.set_pipeline(&self.pipelines[cull_back as usize]);
+            rpass.set_bind_group(0, &draw.bind_group, &[]);
+            rpass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
+            rpass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            rpass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
+        }
+        Ok(())
+    }
 }

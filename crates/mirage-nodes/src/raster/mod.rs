@@ -5,7 +5,7 @@
 //! [`FrameSetup::new`], and each G-buffer texel from [`texel`]: the CPU rasteriser calls them,
 //! `shaders/raster.wgsl` mirrors `texel`.
 
-mod cpu;
+pub(crate) mod cpu;
 mod gpu;
 
 use crate::NodeKind;
@@ -34,17 +34,14 @@ pub fn kind() -> NodeKind {
         f32x4,
         "base colour × texture, premultiplied by base alpha × opacity",
     )
-    .output("material", PortType::GBuffer("material"), f32x4, "specular rgb, shininess")
-    .param(ParamSpec::string("camera", Some("main"), "the scene camera to draw with"))
-    .param(ParamSpec::names("objects", "objects to draw, in order; empty: every opaque object (opacity 1)"))
-    .reads(ContextDims::JITTER.union(ContextDims::LENS).union(ContextDims::TIME))
-    .scene_check(check_scene);
+    .output("material", PortType::GBuffer("material"), f32x4, "specular rgb, shininess");
+    let spec = scene_params(spec);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
-fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
+pub(crate) fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
     let Some(scene) = scene else {
-        return Err(("camera", "`Raster` needs a scene: add `scene: \"file.ron\"` (or an inline `Scene(...)`) to the graph".into()));
+        return Err(("camera", "this node draws the scene, so the graph needs one: add `scene: \"file.ron\"` (or an inline `Scene(...)`) to the graph".into()));
     };
     let camera = params.str("camera").unwrap_or("");
     if scene.camera(camera).is_none() {
@@ -58,6 +55,14 @@ fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static s
         }
     }
     Ok(())
+}
+
+/// The `camera` and `objects` parameters of every node that draws the scene.
+pub(crate) fn scene_params(spec: NodeSpec) -> NodeSpec {
+    spec.param(ParamSpec::string("camera", Some("main"), "the scene camera to draw with"))
+        .param(ParamSpec::names("objects", "objects to draw, in order; empty: every opaque object (opacity 1)"))
+        .reads(ContextDims::JITTER.union(ContextDims::LENS).union(ContextDims::TIME))
+        .scene_check(check_scene)
 }
 
 /// What a Raster step draws: resolved once per execution.
@@ -135,6 +140,8 @@ pub(crate) struct Varyings {
     pub tangent: Vec3,
     pub bitangent: Vec3,
     pub uv: Vec2,
+    /// One more value computed per vertex and interpolated (the fog factor of per-vertex fog).
+    pub extra: f32,
 }
 
 /// The eight G-buffer texels of one covered fragment (mirrored by `fs_raster` in WGSL).
@@ -184,5 +191,5 @@ pub(crate) fn transform_vertex(frame: &FrameSetup, o: &ObjectFrame, position: Ve
     let t = (o.world.transform_vector3(tangent.truncate())).normalize_or_zero();
     let b = n.cross(t) * tangent.w;
     let clip = frame.clip_from_world * world.extend(1.0);
-    (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv })
+    (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv, extra: 0.0 })
 }

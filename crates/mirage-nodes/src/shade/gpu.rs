@@ -1,6 +1,77 @@
-use mirage_gpu::{GpuContext, GpuNode};
-use mirage_graph::{NodeError, Plan, Step};
+//! `Shade` on the GPU: one full-screen pass over the four G-buffer inputs; the settings and
+//! lights are a uniform block written once at creation.
 
-pub fn create(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
-    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+use super::{MAX_LIGHTS, ShadeSettings};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source};
+use mirage_graph::{NodeError, Plan, Step};
+use mirage_scene::Light;
+
+const SHADER: &str = include_str!("../../../../shaders/shade.wgsl");
+
+/// Mirrors `ShadeLight` in shade.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct LightUniform {
+    /// xyz: direction towards the light (directional) or position (point); w: kind.
+    a: [f32; 4],
+    /// rgb: radiance.
+    b: [f32; 4],
+}
+
+/// Mirrors `ShadeParams` in shade.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Uniforms {
+    lit: u32,
+    light_count: u32,
+    _pad: [u32; 2],
+    background: [f32; 4],
+    lights: [LightUniform; MAX_LIGHTS],
+}
+
+const DIRECTIONAL: f32 = 0.0;
+const POINT: f32 = 1.0;
+const AMBIENT: f32 = 2.0;
+
+fn uniforms(s: &ShadeSettings) -> Uniforms {
+    let mut u = Uniforms { lit: s.lit as u32, light_count: 0, _pad: [0; 2], background: s.background, lights: [LightUniform::default(); MAX_LIGHTS] };
+    // Unlit shading reads no light, so a scene with more than the block holds is fine there.
+    if s.lit {
+        for (slot, light) in u.lights.iter_mut().zip(&s.lights) {
+            let r = light.radiance();
+            let (a, kind) = match light {
+                // Light::incident: the direction towards the light is −direction.
+                Light::Directional { direction, .. } => (-*direction, DIRECTIONAL),
+                Light::Point { position, .. } => (*position, POINT),
+                Light::Ambient { .. } => (glam::Vec3::ZERO, AMBIENT),
+            };
+            *slot = LightUniform { a: [a.x, a.y, a.z, kind], b: [r.x, r.y, r.z, 0.0] };
+        }
+        u.light_count = s.lights.len().min(MAX_LIGHTS) as u32;
+    }
+    u
+}
+
+struct ShadeGpu {
+    pass: FullscreenPass,
+    uniforms: Uniforms,
+}
+
+pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    let settings = ShadeSettings::new(&step.params, plan.scene.as_deref()).map_err(|e| NodeError::param(&step.node, e))?;
+    if settings.lit && settings.lights.len() > MAX_LIGHTS {
+        // The scene check rejects this graph; never drop lights silently if it gets here.
+        return Err(NodeError::internal(&step.node, format!("{} lights; Lambert shading takes at most {MAX_LIGHTS}", settings.lights.len())));
+    }
+    let size = std::mem::size_of::<Uniforms>() as u64;
+    let pass = FullscreenPass::new(gpu, &step.node, &shader_source(SHADER), "fs_shade", 4, size, plan.output_format(step, 0))?;
+    Ok(Box::new(ShadeGpu { pass, uniforms: uniforms(&settings) }))
+}
+
+impl GpuNode for ShadeGpu {
+    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let inputs = [pass.input(0)?, pass.input(1)?, pass.input(2)?, pass.input(3)?];
+        let target = pass.outputs[0];
+        self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
+    }
 }

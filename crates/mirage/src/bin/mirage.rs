@@ -70,6 +70,15 @@ enum Command {
         #[arg(long, value_enum)]
         backend: Vec<BackendChoice>,
     },
+    /// Draw a chart as SVG: `fog` (f against distance for the three modes) or `vertex-fog`
+    /// (per-vertex against per-pixel fog error as the mesh gets finer).
+    Chart {
+        #[arg(value_enum)]
+        chart: ChartKind,
+        /// The SVG file to write (default: CHART.svg).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run headless graph tests (default: tests/graphs and graphs).
     Test {
         paths: Vec<PathBuf>,
@@ -77,6 +86,12 @@ enum Command {
         #[arg(long)]
         bless: bool,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ChartKind {
+    Fog,
+    VertexFog,
 }
 
 fn main() -> ExitCode {
@@ -129,6 +144,7 @@ fn run(command: Command) -> Result<(), MirageError> {
         Command::Compare { a, b, json } => compare(&a, &b, json),
         Command::Test { paths, bless } => test(registry, paths, bless),
         Command::Bench { graph, runs, backend } => bench(&registry, &graph, runs, &backend),
+        Command::Chart { chart, out } => chart_command(&registry, chart, out),
     }
 }
 
@@ -190,6 +206,27 @@ fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoic
     if let [(a, ta), (b, tb)] = medians[..] {
         println!("{a}/{b} time ratio {:.2}", ta / tb);
     }
+    Ok(())
+}
+
+fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) -> Result<(), MirageError> {
+    use mirage::chart::{fog_functions, line_chart, vertex_fog_error};
+    let (name, path) = match chart {
+        ChartKind::Fog => ("fog", out.unwrap_or_else(|| PathBuf::from("fog.svg"))),
+        ChartKind::VertexFog => ("vertex-fog", out.unwrap_or_else(|| PathBuf::from("vertex-fog.svg"))),
+    };
+    match chart {
+        ChartKind::Fog => line_chart(&path, "Fog factor f against distance", "distance d", "f (1: no fog)", &fog_functions(60.0), false)?,
+        ChartKind::VertexFog => {
+            let series = vertex_fog_error(registry)?;
+            for s in &series {
+                let row: Vec<String> = s.points.iter().map(|(t, e)| format!("{t:.0} tris: {e:.2e}")).collect();
+                println!("{:<7} {}", s.name, row.join(", "));
+            }
+            line_chart(&path, "Per-vertex against per-pixel fog (RMSE)", "floor triangles", "RMSE, linear light", &series, true)?
+        }
+    }
+    println!("wrote {name} chart to {}", path.display());
     Ok(())
 }
 

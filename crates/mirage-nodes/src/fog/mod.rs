@@ -1,0 +1,127 @@
+//! `Fog` composites colour towards a fog colour by a distance-dependent factor; `VertexFog`
+//! is the classic per-vertex evaluation (f at the vertices, interpolated), feeding `Fog`.
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use mirage_core::PixelFormat;
+use mirage_core::fog::{FogMode, apply_fog, fog_factor};
+use mirage_graph::param::ParamError;
+use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortPattern, PortType, VariantSpec};
+use std::sync::Arc;
+
+fn mode_param() -> ParamSpec {
+    let inf = f64::INFINITY;
+    ParamSpec::choice(
+        "mode",
+        "Exp2",
+        vec![
+            VariantSpec::with(
+                "Linear",
+                "f = (end − d) / (end − start)",
+                vec![
+                    ParamSpec::float("start", 0.0, -1e30, 1e30, "distance where fog begins"),
+                    ParamSpec::float("end", 10.0, -1e30, 1e30, "distance where fog is complete (≠ start)"),
+                ],
+            ),
+            VariantSpec::with("Exp", "f = exp(−density · d)", vec![ParamSpec::float("density", 0.1, 0.0, inf, "")]),
+            VariantSpec::with("Exp2", "f = exp(−(density · d)²), Gaussian", vec![ParamSpec::float("density", 0.1, 0.0, inf, "")]),
+        ],
+        "the fog function of distance d (f = 1: no fog)",
+    )
+}
+
+fn distance_param() -> ParamSpec {
+    ParamSpec::choice(
+        "distance",
+        "EyeZ",
+        vec![VariantSpec::unit("EyeZ", "|z| in eye space (OpenGL's default)"), VariantSpec::unit("Radial", "distance from the eye")],
+        "what d measures",
+    )
+}
+
+/// Linear fog with start = end has no slope: an error naming both values.
+fn check_mode(params: &Params) -> Result<(), (&'static str, String)> {
+    if let Ok(("Linear", f)) = params.variant("mode")
+        && let (Ok(start), Ok(end)) = (f.float("start"), f.float("end"))
+        && start == end
+    {
+        return Err(("mode", format!("linear fog needs start ≠ end, but start = end = {start}")));
+    }
+    Ok(())
+}
+
+pub fn fog_kind() -> NodeKind {
+    let spec = NodeSpec::new(
+        "Fog",
+        "C' = f·Cs + (1 − f)·Cf per pixel, f from the distance in `depth` (or from `factor`, a VertexFog). Alpha is not fogged: premultiplied colour becomes f·Cs + (1 − f)·α·Cf. Pixels no object covers become the fog colour (background: Fog) or keep theirs (Keep).",
+    )
+    .input("color", PortPattern::COLOR, "the image to fog")
+    .input("depth", PortPattern::Exactly(PortType::Depth), "a Raster's depth: eye z, distance, coverage")
+    .optional_input("factor", PortPattern::Exactly(PortType::Scalar), "per-vertex fog factors (VertexFog); replaces `mode`")
+    .output("out", PortType::COLOR, OutputFormat::FromParam, "the fogged image")
+    .param(mode_param())
+    .param(ParamSpec::color("fog_color", [0.7, 0.75, 0.8, 1.0], "Cf, linear RGB"))
+    .param(distance_param())
+    .param(ParamSpec::choice(
+        "background",
+        "Fog",
+        vec![VariantSpec::unit("Fog", "empty pixels become the opaque fog colour"), VariantSpec::unit("Keep", "empty pixels keep their colour")],
+        "what pixels with no geometry get",
+    ))
+    .param(crate::color_format_param())
+    .check(check_mode);
+    NodeKind { spec, cpu: Arc::new(cpu::create_fog), gpu: Arc::new(gpu::create_fog) }
+}
+
+pub fn vertex_fog_kind() -> NodeKind {
+    let spec = NodeSpec::new(
+        "VertexFog",
+        "The classic per-vertex fog: the fog factor f computed at each vertex from its distance and interpolated across triangles (perspective-correct), drawn like a Raster. Feed it to Fog's `factor`; r: f, 1 where nothing is drawn.",
+    )
+    .output("factor", PortType::Scalar, OutputFormat::Fixed(PixelFormat::R32Float), "the interpolated fog factor")
+    .param(mode_param())
+    .param(distance_param())
+    .check(check_mode);
+    let spec = crate::raster::scene_params(spec);
+    NodeKind { spec, cpu: Arc::new(cpu::create_vertex_fog), gpu: Arc::new(gpu::create_vertex_fog) }
+}
+
+/// What both fog nodes compute, from their parameters (shared by both backends).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FogSettings {
+    pub mode: FogMode,
+    pub radial: bool,
+    pub color: [f32; 3],
+    pub fog_background: bool,
+}
+
+impl FogSettings {
+    pub fn new(params: &Params) -> Result<Self, ParamError> {
+        let (variant, f) = params.variant("mode")?;
+        let mode = match variant {
+            "Linear" => FogMode::Linear { start: f.float("start")?, end: f.float("end")? },
+            "Exp" => FogMode::Exp { density: f.float("density")? },
+            _ => FogMode::Exp2 { density: f.float("density")? },
+        };
+        let radial = params.variant("distance")?.0 == "Radial";
+        let c = params.color("fog_color").unwrap_or([0.0; 4]);
+        let fog_background = params.variant("background").map_or(true, |(v, _)| v == "Fog");
+        Ok(Self { mode, radial, color: [c[0], c[1], c[2]], fog_background })
+    }
+
+    /// The distance a depth texel measures: eye z (g) or eye distance (b).
+    pub fn distance(&self, depth: [f32; 4]) -> f32 {
+        if self.radial { depth[2] } else { depth[1] }
+    }
+
+    /// One fogged pixel (mirrored by `fs_fog`); `factor` overrides the computed f.
+    pub fn pixel(&self, color: [f32; 4], depth: [f32; 4], factor: Option<f32>) -> [f32; 4] {
+        if depth[3] <= 0.0 {
+            return if self.fog_background { [self.color[0], self.color[1], self.color[2], 1.0] } else { color };
+        }
+        let f = factor.unwrap_or_else(|| fog_factor(self.mode, self.distance(depth)));
+        apply_fog(color, self.color, f)
+    }
+}

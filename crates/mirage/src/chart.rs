@@ -1,0 +1,141 @@
+//! `mirage chart`: the charts that show a technique's behaviour, as SVG (plotters).
+
+use crate::backend::Backend;
+use crate::{MirageError, Registry, load_source};
+use mirage_core::SubframeContext;
+use mirage_core::fog::{FogMode, fog_factor};
+use mirage_graph::{Limits, SourceMap};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One curve: a name and its points.
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Draws line series into an SVG file (written whole or not at all).
+pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_xy: bool) -> Result<(), MirageError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 440)).into_drawing_area();
+        let fail = |e: &dyn std::fmt::Display| MirageError::Internal(format!("chart: {e}"));
+        root.fill(&WHITE).map_err(|e| fail(&e))?;
+        let all = series.iter().flat_map(|s| s.points.iter());
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for &(x, y) in all {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        if x0 >= x1 || !x0.is_finite() {
+            return Err(MirageError::Internal("chart: no data".into()));
+        }
+        let colors = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+        let mut builder = ChartBuilder::on(&root);
+        builder.caption(title, ("sans-serif", 20)).margin(14).x_label_area_size(40).y_label_area_size(64);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart.configure_mesh().x_desc(x_label).y_desc(y_label).draw().map_err(|e| fail(&e))?;
+                for (i, s) in series.iter().enumerate() {
+                    let c = colors[i % colors.len()];
+                    chart
+                        .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+                        .map_err(|e| fail(&e))?
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+                    // Markers only where there are few samples (measurements, not curves).
+                    if s.points.len() <= 32 {
+                        chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 3, c.filled()))).map_err(|e| fail(&e))?;
+                    }
+                }
+                chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| fail(&e))?;
+            }};
+        }
+        if log_xy {
+            let y0 = y0.max(1e-12);
+            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0 * 0.8..y1 * 1.25).log_scale()).map_err(|e| fail(&e))?);
+        } else {
+            draw!(builder.build_cartesian_2d(x0..x1, y0.min(0.0)..y1 * 1.05).map_err(|e| fail(&e))?);
+        }
+        root.present().map_err(|e| fail(&e))?;
+    }
+    write_atomically(path, svg.as_bytes())
+}
+
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), MirageError> {
+    let env = |e: std::io::Error| MirageError::Environment(format!("cannot write `{}`: {e}", path.display()));
+    let tmp = path.with_extension("svg.tmp");
+    std::fs::write(&tmp, bytes).map_err(env)?;
+    std::fs::rename(&tmp, path).map_err(env)
+}
+
+/// The fog functions the Fog node offers, f against distance (mirage_core::fog::fog_factor).
+pub fn fog_functions(far: f32) -> Vec<Series> {
+    let modes = [
+        ("Linear(start: 4, end: 45)", FogMode::Linear { start: 4.0, end: 45.0 }),
+        ("Exp(density: 0.05)", FogMode::Exp { density: 0.05 }),
+        ("Exp2(density: 0.045)", FogMode::Exp2 { density: 0.045 }),
+    ];
+    modes
+        .iter()
+        .map(|(name, mode)| Series {
+            name: name.to_string(),
+            points: (0..=200).map(|i| {
+                let d = far * i as f32 / 200.0;
+                (d as f64, fog_factor(*mode, d) as f64)
+            })
+            .collect(),
+        })
+        .collect()
+}
+
+/// A floor of `n × 4n` quads receding from the camera, fogged per pixel and per vertex.
+fn vertex_fog_graph(n: u32, mode: &str) -> String {
+    format!(
+        r#"Graph(
+    size: (256, 160),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 1.6, 4), look_at: (0, 1.0, -10), fov_y: 50, near: 0.1, far: 80) }},
+        materials: {{ "floor": (base_color: (0.5, 0.5, 0.5), double_sided: true) }},
+        objects: {{ "floor": (mesh: Plane(size: (16, 64), subdivisions: ({n}, {})), material: "floor", translate: (0, 0, -28)) }},
+        lights: [ Ambient(color: (1, 1, 1), intensity: 1) ],
+    ),
+    nodes: {{
+        "gbuf": Raster,
+        "lit":  Shade(gbuffer: "gbuf", model: Unlit),
+        "vf":   VertexFog(mode: {mode}),
+        "per_vertex": Fog(color: "lit", depth: "gbuf.depth", factor: "vf", fog_color: (1, 1, 1)),
+        "per_pixel":  Fog(color: "lit", depth: "gbuf.depth", mode: {mode}, fog_color: (1, 1, 1)),
+    }},
+    outputs: {{ "per_vertex": "per_vertex", "per_pixel": "per_pixel" }},
+)"#,
+        4 * n
+    )
+}
+
+/// RMSE of per-vertex against per-pixel fog as the floor's mesh gets finer (CPU backend).
+pub fn vertex_fog_error(registry: &Registry) -> Result<Vec<Series>, MirageError> {
+    let backend = Backend::cpu(registry, None)?;
+    let mut out = Vec::new();
+    for (name, mode) in [("Linear", "Linear(start: 4, end: 45)"), ("Exp", "Exp(density: 0.05)"), ("Exp2", "Exp2(density: 0.045)")] {
+        let mut points = Vec::new();
+        for n in [1u32, 2, 4, 8, 16, 32, 64] {
+            let mut sources = SourceMap::default();
+            let id = sources.add(format!("vertex-fog-{n}"), vertex_fog_graph(n, mode), None);
+            let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+            let images = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
+            let get = |k: &str| images.iter().find(|(n, _)| n == k).map(|(_, i)| i);
+            let (Some(v), Some(p)) = (get("per_vertex"), get("per_pixel")) else {
+                return Err(MirageError::Internal("vertex fog chart: missing output".into()));
+            };
+            let m = mirage_core::metrics::compare(v, p).ok_or_else(|| MirageError::Internal("size mismatch".into()))?;
+            let triangles = 2 * n * 4 * n;
+            points.push((triangles as f64, m.rmse));
+        }
+        out.push(Series { name: name.to_string(), points });
+    }
+    Ok(out)
+}

@@ -1,0 +1,67 @@
+// fog.wgsl: mirage_core::fog::{fog_factor, apply_fog} and FogSettings::pixel.
+
+struct FogParams {
+    // rgb: fog colour; a unused.
+    color: vec4<f32>,
+    // Linear: (start, end); Exp, Exp2: (density, 0).
+    p0: f32,
+    p1: f32,
+    // 0 Linear, 1 Exp, 2 Exp2 (FogMode::index).
+    mode: u32,
+    // bit 0: radial distance; bit 1: empty pixels become the fog colour.
+    flags: u32,
+}
+
+@group(0) @binding(0) var<uniform> fog: FogParams;
+@group(0) @binding(1) var color_in: texture_2d<f32>;
+@group(0) @binding(2) var depth_in: texture_2d<f32>;
+@group(0) @binding(3) var factor_in: texture_2d<f32>;
+
+fn fog_factor(d: f32) -> f32 {
+    var f: f32;
+    if fog.mode == 0u {
+        f = (fog.p1 - d) / (fog.p1 - fog.p0);
+    } else if fog.mode == 1u {
+        f = exp(-fog.p0 * d);
+    } else {
+        let x = fog.p0 * d;
+        f = exp(-x * x);
+    }
+    // NaN means no usable distance: no fog (as the CPU does).
+    if f != f {
+        return 1.0;
+    }
+    return clamp(f, 0.0, 1.0);
+}
+
+fn fogged(c: vec4<f32>, depth: vec4<f32>, f: f32) -> vec4<f32> {
+    if depth.a <= 0.0 {
+        if (fog.flags & 2u) != 0u {
+            return vec4<f32>(fog.color.rgb, 1.0);
+        }
+        return c;
+    }
+    let k = (1.0 - f) * c.a;
+    return vec4<f32>(c.rgb * f + fog.color.rgb * k, c.a);
+}
+
+fn distance_of(depth: vec4<f32>) -> f32 {
+    if (fog.flags & 1u) != 0u {
+        return depth.b;
+    }
+    return depth.g;
+}
+
+@fragment
+fn fs_fog(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = pixel_of(position);
+    let depth = textureLoad(depth_in, p, 0);
+    return fogged(textureLoad(color_in, p, 0), depth, fog_factor(distance_of(depth)));
+}
+
+// With per-vertex factors from a VertexFog (r channel).
+@fragment
+fn fs_fog_factor(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = pixel_of(position);
+    return fogged(textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), textureLoad(factor_in, p, 0).r);
+}

@@ -66,7 +66,11 @@ impl TestOutcome {
     }
 }
 
-/// Files a path stands for: a `.ron` file, or every `.ron` below a directory (sorted).
+/// Directories that hold what graphs refer to, not graphs.
+const NOT_GRAPHS: [&str; 4] = ["golden", "inputs", "scenes", "assets"];
+
+/// Files a path stands for: a `.ron` file, or every `.ron` graph or graph test below a
+/// directory (sorted), leaving out scene files and the directories in [`NOT_GRAPHS`].
 pub fn collect_test_files(path: &Path) -> Vec<PathBuf> {
     if path.is_dir() {
         let mut out = Vec::new();
@@ -74,10 +78,12 @@ pub fn collect_test_files(path: &Path) -> Vec<PathBuf> {
         entries.sort();
         for e in entries {
             if e.is_dir() {
-                if e.file_name().is_some_and(|n| n != "golden" && n != "inputs") {
+                if e.file_name().and_then(|n| n.to_str()).is_some_and(|n| !NOT_GRAPHS.contains(&n)) {
                     out.extend(collect_test_files(&e));
                 }
-            } else if e.extension().is_some_and(|x| x == "ron") {
+            } else if e.extension().is_some_and(|x| x == "ron")
+                && std::fs::read_to_string(&e).map_or(true, |t| first_identifier(&t) != Some("Scene"))
+            {
                 out.push(e);
             }
         }

@@ -46,8 +46,12 @@ impl GpuContext {
         } else {
             wgpu::Limits::downlevel_defaults()
         };
+        // Every colour attachment the adapter allows, at full width: a G-buffer pass writes
+        // eight Rgba32Float targets (128 bytes per sample, where WebGPU's default is 32).
         let required_limits = wgpu::Limits {
             max_buffer_size: adapter_limits.max_buffer_size,
+            max_color_attachments: adapter_limits.max_color_attachments,
+            max_color_attachment_bytes_per_sample: adapter_limits.max_color_attachment_bytes_per_sample,
             ..base.using_resolution(adapter_limits)
         };
         let desc = wgpu::DeviceDescriptor { label: Some("mirage"), required_limits, ..Default::default() };

@@ -41,12 +41,117 @@ struct Inner {
     modules: HashMap<String, wgpu::ShaderModule>,
     layouts: HashMap<LayoutKey, (wgpu::BindGroupLayout, wgpu::PipelineLayout)>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    /// Layouts and pipelines of [`RenderPipelineDesc`]s (vertex buffers, several targets, depth).
+    render_layouts: HashMap<Vec<Vec<wgpu::BindGroupLayoutEntry>>, (Vec<wgpu::BindGroupLayout>, wgpu::PipelineLayout)>,
+    render_pipelines: HashMap<(wgpu::ShaderModule, RenderPipelineDesc), wgpu::RenderPipeline>,
+}
+
+/// A render pipeline of any shape (vertex buffers, several colour targets, a depth buffer), as
+/// plain data: the cache key of [`PipelineCache::render`]. Shader entry points, bind-group layouts
+/// and fixed-function state are all in it, so equal descriptions share one pipeline.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct RenderPipelineDesc {
+    pub vertex_entry: String,
+    pub fragment_entry: String,
+    pub vertex_buffers: Vec<VertexBufferDesc>,
+    /// The entries of each bind group, by group index.
+    pub bind_groups: Vec<Vec<wgpu::BindGroupLayoutEntry>>,
+    /// One colour target per fragment output location, in order (no blending, all channels).
+    pub targets: Vec<PixelFormat>,
+    pub primitive: wgpu::PrimitiveState,
+    pub depth_stencil: Option<wgpu::DepthStencilState>,
+}
+
+/// One vertex buffer's layout (an owned `wgpu::VertexBufferLayout`).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct VertexBufferDesc {
+    pub array_stride: u64,
+    pub step_mode: wgpu::VertexStepMode,
+    pub attributes: Vec<wgpu::VertexAttribute>,
+}
+
+/// A cached render pipeline and the layouts of its bind groups (by group index).
+#[derive(Clone, Debug)]
+pub struct CachedPipeline {
+    pub pipeline: wgpu::RenderPipeline,
+    pub bind_group_layouts: Vec<wgpu::BindGroupLayout>,
 }
 
 impl PipelineCache {
     pub fn stats(&self) -> CacheStats {
         let inner = self.lock();
-        CacheStats { modules: inner.modules.len(), layouts: inner.layouts.len(), pipelines: inner.pipelines.len() }
+        CacheStats {
+            modules: inner.modules.len(),
+            layouts: inner.layouts.len() + inner.render_layouts.len(),
+            pipelines: inner.pipelines.len() + inner.render_pipelines.len(),
+        }
+    }
+
+    /// The render pipeline for (module source, `desc`), created on first use. A failure (a
+    /// shader that does not compile, a state the device rejects) is not cached.
+    pub fn render(&self, device: &wgpu::Device, label: &str, source: &str, desc: &RenderPipelineDesc) -> Result<CachedPipeline, String> {
+        let mut inner = self.lock();
+        let module = inner.module(device, label, source)?;
+        let (bind_group_layouts, pipeline_layout) = match inner.render_layouts.get(&desc.bind_groups) {
+            Some(l) => l.clone(),
+            None => {
+                let l = validated(device, || {
+                    let groups: Vec<wgpu::BindGroupLayout> = desc
+                        .bind_groups
+                        .iter()
+                        .enumerate()
+                        .map(|(i, entries)| {
+                            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(&format!("{label} group {i}")), entries })
+                        })
+                        .collect();
+                    let refs: Vec<Option<&wgpu::BindGroupLayout>> = groups.iter().map(Some).collect();
+                    let layout =
+                        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: &refs, immediate_size: 0 });
+                    (groups, layout)
+                })?;
+                inner.render_layouts.insert(desc.bind_groups.clone(), l.clone());
+                l
+            }
+        };
+        let key = (module, desc.clone());
+        if let Some(p) = inner.render_pipelines.get(&key) {
+            return Ok(CachedPipeline { pipeline: p.clone(), bind_group_layouts });
+        }
+        let buffers: Vec<Option<wgpu::VertexBufferLayout<'_>>> = desc
+            .vertex_buffers
+            .iter()
+            .map(|b| Some(wgpu::VertexBufferLayout { array_stride: b.array_stride, step_mode: b.step_mode, attributes: &b.attributes }))
+            .collect();
+        let targets: Vec<Option<wgpu::ColorTargetState>> = desc
+            .targets
+            .iter()
+            .map(|&f| Some(wgpu::ColorTargetState { format: crate::texture_format(f), blend: None, write_mask: wgpu::ColorWrites::ALL }))
+            .collect();
+        let pipeline = validated(device, || {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &key.0,
+                    entry_point: Some(&desc.vertex_entry),
+                    compilation_options: Default::default(),
+                    buffers: &buffers,
+                },
+                primitive: desc.primitive,
+                depth_stencil: desc.depth_stencil.clone(),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &key.0,
+                    entry_point: Some(&desc.fragment_entry),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })?;
+        inner.render_pipelines.insert(key, pipeline.clone());
+        Ok(CachedPipeline { pipeline, bind_group_layouts })
     }
 
     /// The full-screen pipeline for (module source, fragment entry, target format, layout) and
@@ -61,19 +166,7 @@ impl PipelineCache {
         layout: LayoutKey,
     ) -> Result<(wgpu::RenderPipeline, wgpu::BindGroupLayout), String> {
         let mut inner = self.lock();
-        let module = match inner.modules.get(source) {
-            Some(m) => m.clone(),
-            None => {
-                let m = validated(device, || {
-                    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                        label: Some(label),
-                        source: wgpu::ShaderSource::Wgsl(source.into()),
-                    })
-                })?;
-                inner.modules.insert(source.to_owned(), m.clone());
-                m
-            }
-        };
+        let module = inner.module(device, label, source)?;
         let (bind_layout, pipeline_layout) = match inner.layouts.get(&layout) {
             Some(l) => l.clone(),
             None => {
@@ -120,6 +213,20 @@ impl PipelineCache {
     fn lock(&self) -> std::sync::MutexGuard<'_, Inner> {
         // The maps stay consistent even if a holder panicked: entries are inserted whole.
         self.inner.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+impl Inner {
+    /// The module of `source`, compiled on first use.
+    fn module(&mut self, device: &wgpu::Device, label: &str, source: &str) -> Result<wgpu::ShaderModule, String> {
+        if let Some(m) = self.modules.get(source) {
+            return Ok(m.clone());
+        }
+        let m = validated(device, || {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(label), source: wgpu::ShaderSource::Wgsl(source.into()) })
+        })?;
+        self.modules.insert(source.to_owned(), m.clone());
+        Ok(m)
     }
 }
 

@@ -69,3 +69,27 @@ impl crate::GpuContext {
         texture.create_view(&wgpu::TextureViewDescriptor::default())
     }
 }
+
+impl crate::GpuContext {
+    /// A buffer holding `bytes` from creation (vertex, index or constant data uploaded once);
+    /// wgpu pads its size to a multiple of 4 bytes.
+    pub fn upload_buffer(&self, label: &str, usage: wgpu::BufferUsages, bytes: &[u8]) -> wgpu::Buffer {
+        use wgpu::util::DeviceExt;
+        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage })
+    }
+
+    /// A depth attachment of `size` that only its owner renders to (never a plan resource).
+    pub fn depth_texture(&self, label: &str, size: (u32, u32), format: wgpu::TextureFormat) -> wgpu::TextureView {
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width: size.0.max(1), height: size.1.max(1), depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        texture.create_view(&wgpu::TextureViewDescriptor::default())
+    }
+}

@@ -1,6 +1,6 @@
 //! `mirage nodes`: the reference of every node kind, generated from the specs.
 
-use mirage_graph::{NodeSpec, ParamSpec, ParamType, Registry};
+use mirage_graph::{InputSpec, NodeSpec, ParamSpec, ParamType, Registry};
 use std::fmt::Write;
 
 /// Plain text (`markdown: false`) or Markdown.
@@ -30,15 +30,38 @@ fn context_line(spec: &NodeSpec) -> Option<String> {
     (!parts.is_empty()).then(|| parts.join("; "))
 }
 
+/// Inputs as a graph file names them: a bundle once (with its members), plain inputs alone.
+fn inputs(spec: &NodeSpec) -> Vec<(&InputSpec, Option<String>)> {
+    let mut out = Vec::new();
+    for (i, input) in spec.inputs.iter().enumerate() {
+        match input.bundle {
+            None => out.push((input, None)),
+            Some(b) if !spec.inputs[..i].iter().any(|x| x.bundle == Some(b)) => {
+                let members: Vec<String> = spec.bundle_members(b).map(|m| format!("{} {}", m.name, m.accepts)).collect();
+                out.push((input, Some(members.join(", "))));
+            }
+            Some(_) => {}
+        }
+    }
+    out
+}
+
 fn default_of(p: &ParamSpec) -> String {
     p.default.as_ref().map_or("required".into(), |d| d.to_string())
 }
 
 fn write_text(out: &mut String, spec: &NodeSpec) {
     let _ = writeln!(out, "{}\n    {}", spec.kind, spec.doc);
-    for i in &spec.inputs {
-        let req = if i.required { "" } else { " (optional)" };
-        let _ = writeln!(out, "    input  {:<12} {}{req}  {}", i.name, i.accepts, i.doc);
+    for (i, bundle) in inputs(spec) {
+        match bundle {
+            Some(members) => {
+                let _ = writeln!(out, "    input  {:<12} bundle of {members}  {}", i.bundle.unwrap_or(""), i.doc);
+            }
+            None => {
+                let req = if i.required { "" } else { " (optional)" };
+                let _ = writeln!(out, "    input  {:<12} {}{req}  {}", i.name, i.accepts, i.doc);
+            }
+        }
     }
     for o in &spec.outputs {
         let _ = writeln!(out, "    output {:<12} {}  {}", o.name, o.ty, o.doc);
@@ -69,9 +92,16 @@ fn write_markdown(out: &mut String, spec: &NodeSpec) {
     let _ = writeln!(out, "## `{}`\n\n{}\n", spec.kind, spec.doc);
     if !spec.inputs.is_empty() || !spec.outputs.is_empty() {
         out.push_str("| port | direction | type | notes |\n|---|---|---|---|\n");
-        for i in &spec.inputs {
-            let req = if i.required { "" } else { " (optional)" };
-            let _ = writeln!(out, "| `{}` | input{req} | {} | {} |", i.name, i.accepts, i.doc);
+        for (i, bundle) in inputs(spec) {
+            match bundle {
+                Some(members) => {
+                    let _ = writeln!(out, "| `{}` | input | bundle of {members} | {} |", i.bundle.unwrap_or(""), i.doc);
+                }
+                None => {
+                    let req = if i.required { "" } else { " (optional)" };
+                    let _ = writeln!(out, "| `{}` | input{req} | {} | {} |", i.name, i.accepts, i.doc);
+                }
+            }
         }
         for o in &spec.outputs {
             let _ = writeln!(out, "| `{}` | output | {} | {} |", o.name, o.ty, o.doc);

@@ -21,8 +21,8 @@ fn mode_param() -> ParamSpec {
                 "Linear",
                 "f = (end − d) / (end − start)",
                 vec![
-                    ParamSpec::float("start", 0.0, -1e30, 1e30, "distance where fog begins"),
-                    ParamSpec::float("end", 10.0, -1e30, 1e30, "distance where fog is complete (≠ start)"),
+                    ParamSpec::float("start", 0.0, -inf, inf, "distance where fog begins"),
+                    ParamSpec::float("end", 10.0, -inf, inf, "distance where fog is complete (≠ start)"),
                 ],
             ),
             VariantSpec::with("Exp", "f = exp(−density · d)", vec![ParamSpec::float("density", 0.1, 0.0, inf, "")]),

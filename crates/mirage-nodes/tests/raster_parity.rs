@@ -1,0 +1,391 @@
+//! CPU vs GPU parity of `Raster` and `Shade`, on whatever adapter wgpu finds (lavapipe where
+//! there is no GPU). A missing adapter fails these tests; it never skips them.
+//!
+//! Both backends rasterise by the same rules (8-bit sub-pixel snapping, top-left fill,
+//! near/far clipping, depth LESS), so coverage must agree; over pixels both cover, the
+//! interpolated attributes differ only by rounding. Bounds (the numbers each case measures are
+//! printed with `--nocapture`; see the module's report):
+//! * coverage (depth.a) identical on ≥ 99.9 % of pixels;
+//! * depth.r (NDC depth) within 1e-5, normal within 1e-4 (max abs over covered pixels);
+//! * position within 1e-4 · (1 + |p|), uv within 1e-4, eye depth and distance within
+//!   1e-4 · (1 + value): f32 interpolation order, not geometry;
+//! * tangent, bitangent within 1e-4, handedness, material and object index identical;
+//!   albedo and material within 1e-5 (the texture is filtered with the CPU's arithmetic);
+//! * uncovered pixels hold exactly the background on both;
+//! * Shade: RMSE ≤ 1e-4 over pixels both cover, Lambert and Unlit;
+//! * no NaN or infinity in any output of either backend.
+
+use mirage_core::color::{Alpha, Transfer};
+use mirage_core::io::{FileFormat, write_image};
+use mirage_core::{RgbaImage, SubframeContext};
+use mirage_gpu::GpuBackend;
+use mirage_graph::{Limits, Plan, SourceMap, compile, parse_document, resolve};
+use mirage_nodes::Registry;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+
+const COVERAGE: f64 = 0.999;
+const DEPTH: f64 = 1e-5;
+const NORMAL: f64 = 1e-4;
+/// Relative to 1 + |value|.
+const POSITION: f64 = 1e-4;
+const UV: f64 = 1e-4;
+const FRAME: f64 = 1e-4;
+const ALBEDO: f64 = 1e-5;
+const SHADE_RMSE: f64 = 1e-4;
+
+const GBUFFER: [&str; 8] = ["depth", "position", "normal", "tangent", "bitangent", "uv", "albedo", "material"];
+
+fn registry() -> &'static Registry {
+    static REG: OnceLock<Registry> = OnceLock::new();
+    REG.get_or_init(Registry::with_builtins)
+}
+
+/// One device for the whole file: opening one on lavapipe is slow, and tests share it in turn.
+fn gpu() -> MutexGuard<'static, GpuBackend> {
+    static GPU: OnceLock<Result<Mutex<GpuBackend>, String>> = OnceLock::new();
+    match GPU.get_or_init(|| GpuBackend::new(registry().gpu.clone()).map(Mutex::new).map_err(|e| e.to_string())) {
+        Ok(m) => m.lock().unwrap_or_else(|p| p.into_inner()),
+        Err(e) => panic!("the GPU backend is required for these tests: {e}"),
+    }
+}
+
+fn plan(text: &str, dir: &Path) -> Arc<Plan> {
+    let reg = registry();
+    let mut sources = SourceMap::default();
+    let id = sources.add("t.ron", text, None);
+    let doc = parse_document(id, dir, &reg.specs, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
+    let graph = resolve(&doc, &reg.specs, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
+    Arc::new(compile(&graph))
+}
+
+fn graphs_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../graphs")
+}
+
+/// A Raster of `camera` (and `objects`, when given) at `size`, with every G-buffer port and
+/// both shading models as outputs.
+fn graph(size: (u32, u32), scene: &str, camera: &str, objects: Option<&str>) -> String {
+    let objects = objects.map(|o| format!(", objects: [{o}]")).unwrap_or_default();
+    let ports: Vec<String> = GBUFFER.iter().map(|p| format!("\"{p}\": \"g.{p}\"")).collect();
+    format!(
+        r#"Graph(
+            size: ({}, {}),
+            scene: {scene},
+            nodes: {{
+                "g": Raster(camera: "{camera}"{objects}),
+                "lit": Shade(gbuffer: "g", model: Lambert, background: (0.2, 0.3, 0.4, 1)),
+                "flat": Shade(gbuffer: "g", model: Unlit, background: (0.5, 0.3, 0.1, 0.5)),
+            }},
+            outputs: {{ {}, "lit": "lit", "flat": "flat" }},
+        )"#,
+        size.0,
+        size.1,
+        ports.join(", ")
+    )
+}
+
+type Outputs = Vec<(String, RgbaImage)>;
+
+fn run_both(plan: &Arc<Plan>, ctx: &SubframeContext) -> (Outputs, Outputs) {
+    let cpu = mirage_cpu::CpuBackend::new(registry().cpu.clone(), None).expect("CPU backend");
+    let c = cpu.prepare(plan.clone()).and_then(|mut e| e.run(ctx, |_, _| {})).expect("CPU run");
+    let g = gpu().prepare(plan.clone()).and_then(|mut e| e.run(ctx, |_, _| {})).unwrap_or_else(|e| panic!("GPU run: {e}"));
+    (c, g)
+}
+
+fn output<'a>(outputs: &'a Outputs, name: &str) -> &'a RgbaImage {
+    &outputs.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no output `{name}`")).1
+}
+
+/// What one case measured.
+#[derive(Debug, Default)]
+struct Report {
+    pixels: usize,
+    covered_cpu: usize,
+    covered_gpu: usize,
+    covered_both: usize,
+    /// Pixels whose coverage agrees, as a fraction.
+    coverage: f64,
+    depth: f64,
+    /// Eye depth and distance, relative.
+    frame: f64,
+    position: f64,
+    normal: f64,
+    tangent: f64,
+    bitangent: f64,
+    uv: f64,
+    /// Handedness, material or object index that differ.
+    index_mismatches: usize,
+    albedo: f64,
+    material: f64,
+    /// Pixels uncovered on both whose texels are not exactly the background.
+    background_mismatches: usize,
+    non_finite: usize,
+    lit_rmse: f64,
+    flat_rmse: f64,
+}
+
+fn max_abs(p: &[f32; 4], q: &[f32; 4], channels: std::ops::Range<usize>) -> f64 {
+    channels.map(|i| (p[i] as f64 - q[i] as f64).abs()).fold(0.0, f64::max)
+}
+
+fn measure(cpu: &Outputs, gpu: &Outputs, far: f32) -> Report {
+    let mut r = Report::default();
+    for (name, image) in cpu.iter().chain(gpu) {
+        let bad = image.pixels().iter().filter(|p| p.iter().any(|c| !c.is_finite())).count();
+        if bad > 0 {
+            println!("    {bad} non-finite pixels in `{name}`");
+        }
+        r.non_finite += bad;
+    }
+    let [cd, cp, cn, ct, cb, cu, ca, cm] = GBUFFER.map(|n| output(cpu, n).pixels());
+    let [gd, gp, gn, gt, gb, gu, ga, gm] = GBUFFER.map(|n| output(gpu, n).pixels());
+    let (cl, gl) = (output(cpu, "lit").pixels(), output(gpu, "lit").pixels());
+    let (cf, gf) = (output(cpu, "flat").pixels(), output(gpu, "flat").pixels());
+    r.pixels = cd.len();
+    let mut background = [[0.0f32; 4]; 8];
+    background[0] = [1.0, far, far, 0.0];
+    let (mut lit, mut flat) = (0.0f64, 0.0f64);
+    for i in 0..r.pixels {
+        let (a, b) = (cd[i][3] > 0.0, gd[i][3] > 0.0);
+        r.covered_cpu += a as usize;
+        r.covered_gpu += b as usize;
+        if a != b {
+            continue;
+        }
+        if !a {
+            let texels = [cd[i], cp[i], cn[i], ct[i], cb[i], cu[i], ca[i], cm[i]];
+            let gtexels = [gd[i], gp[i], gn[i], gt[i], gb[i], gu[i], ga[i], gm[i]];
+            if texels != background || gtexels != background {
+                r.background_mismatches += 1;
+            }
+            continue;
+        }
+        r.covered_both += 1;
+        r.depth = r.depth.max((cd[i][0] as f64 - gd[i][0] as f64).abs());
+        for k in 1..3 {
+            let d = (cd[i][k] as f64 - gd[i][k] as f64).abs() / (1.0 + (cd[i][k] as f64).abs());
+            r.frame = r.frame.max(d);
+        }
+        for k in 0..3 {
+            let d = (cp[i][k] as f64 - gp[i][k] as f64).abs() / (1.0 + (cp[i][k] as f64).abs());
+            r.position = r.position.max(d);
+        }
+        r.normal = r.normal.max(max_abs(&cn[i], &gn[i], 0..4));
+        r.tangent = r.tangent.max(max_abs(&ct[i], &gt[i], 0..3));
+        r.bitangent = r.bitangent.max(max_abs(&cb[i], &gb[i], 0..4));
+        r.uv = r.uv.max(max_abs(&cu[i], &gu[i], 0..2));
+        if ct[i][3] != gt[i][3] || cu[i][2] != gu[i][2] || cu[i][3] != gu[i][3] {
+            r.index_mismatches += 1;
+        }
+        r.albedo = r.albedo.max(max_abs(&ca[i], &ga[i], 0..4));
+        r.material = r.material.max(max_abs(&cm[i], &gm[i], 0..4));
+        for k in 0..4 {
+            lit += (cl[i][k] as f64 - gl[i][k] as f64).powi(2);
+            flat += (cf[i][k] as f64 - gf[i][k] as f64).powi(2);
+        }
+    }
+    let agree = r.pixels - (r.covered_cpu + r.covered_gpu - 2 * r.covered_both);
+    r.coverage = agree as f64 / r.pixels as f64;
+    let n = (4 * r.covered_both).max(1) as f64;
+    (r.lit_rmse, r.flat_rmse) = ((lit / n).sqrt(), (flat / n).sqrt());
+    r
+}
+
+/// Runs a case on both backends, prints what it measured and checks every bound.
+/// `covered` is the range of the covered fraction a sane picture of this case has.
+fn check(label: &str, text: &str, dir: &Path, ctx: &SubframeContext, far: f32, covered: std::ops::RangeInclusive<f64>) -> Report {
+    let plan = plan(text, dir);
+    let (cpu, gpu) = run_both(&plan, ctx);
+    let r = measure(&cpu, &gpu, far);
+    println!(
+        "{label:<34} covered cpu {:>6} gpu {:>6} of {}; coverage agrees {:.5}; depth {:.2e} eye {:.2e} position {:.2e} normal {:.2e} \
+         tangent {:.2e} bitangent {:.2e} uv {:.2e} albedo {:.2e} material {:.2e}; index mismatches {}; background mismatches {}; \
+         shade rmse lambert {:.2e} unlit {:.2e}",
+        r.covered_cpu,
+        r.covered_gpu,
+        r.pixels,
+        r.coverage,
+        r.depth,
+        r.frame,
+        r.position,
+        r.normal,
+        r.tangent,
+        r.bitangent,
+        r.uv,
+        r.albedo,
+        r.material,
+        r.index_mismatches,
+        r.background_mismatches,
+        r.lit_rmse,
+        r.flat_rmse
+    );
+    assert_eq!(r.non_finite, 0, "{label}: non-finite values");
+    let fraction = r.covered_cpu as f64 / r.pixels as f64;
+    assert!(covered.contains(&fraction), "{label}: the CPU covers {fraction:.4} of the image, expected {covered:?}");
+    assert!(r.coverage >= COVERAGE, "{label}: coverage agrees on {:.5} of the pixels", r.coverage);
+    assert!(r.depth <= DEPTH, "{label}: depth differs by {:e}", r.depth);
+    assert!(r.normal <= NORMAL, "{label}: normal differs by {:e}", r.normal);
+    assert!(r.position <= POSITION, "{label}: position differs by {:e} (relative)", r.position);
+    assert!(r.uv <= UV, "{label}: uv differs by {:e}", r.uv);
+    assert!(r.frame <= FRAME, "{label}: eye depth or distance differs by {:e} (relative)", r.frame);
+    assert!(r.tangent <= NORMAL && r.bitangent <= NORMAL, "{label}: tangent {:e}, bitangent {:e}", r.tangent, r.bitangent);
+    assert_eq!(r.index_mismatches, 0, "{label}: handedness or indices differ");
+    assert!(r.albedo <= ALBEDO && r.material <= ALBEDO, "{label}: albedo {:e}, material {:e}", r.albedo, r.material);
+    assert_eq!(r.background_mismatches, 0, "{label}: uncovered pixels that are not the background");
+    assert!(r.lit_rmse <= SHADE_RMSE, "{label}: Lambert shading rmse {:e}", r.lit_rmse);
+    assert!(r.flat_rmse <= SHADE_RMSE, "{label}: unlit shading rmse {:e}", r.flat_rmse);
+    r
+}
+
+fn still() -> SubframeContext {
+    SubframeContext::default()
+}
+
+#[test]
+fn gallery_matches_from_both_cameras() {
+    let dir = graphs_dir();
+    let scene = "\"scenes/gallery.ron\"";
+    check("gallery main", &graph((256, 256), scene, "main", None), &dir, &still(), 50.0, 0.5..=1.0);
+    check("gallery low", &graph((256, 256), scene, "low", None), &dir, &still(), 30.0, 0.5..=1.0);
+    // A subset in a chosen order, at a size that is neither square nor a multiple of 16.
+    check("gallery low, 3 objects, 203×117", &graph((203, 117), scene, "low", Some("\"donut\", \"ball\", \"ground\"")), &dir, &still(), 30.0, 0.3..=1.0);
+}
+
+#[test]
+fn gallery_moving_with_jitter_and_lens() {
+    let dir = graphs_dir();
+    let scene = "\"scenes/gallery.ron\"";
+    for (label, ctx) in [
+        ("gallery t=0.37 jitter", SubframeContext { time: 0.37, jitter: glam::Vec2::new(0.31, -0.27), ..still() }),
+        ("gallery t=-1.5 jitter", SubframeContext { time: -1.5, jitter: glam::Vec2::new(-0.5, 0.5), ..still() }),
+        ("gallery t=2 jitter lens", SubframeContext { time: 2.0, jitter: glam::Vec2::new(0.125, 0.4), lens: glam::Vec2::new(0.6, -0.3), ..still() }),
+    ] {
+        check(label, &graph((256, 256), scene, "main", None), &dir, &ctx, 50.0, 0.5..=1.0);
+    }
+}
+
+/// Non-uniform scale, rotation, a textured and partly transparent material, a double-sided
+/// plane seen from below, lights of every kind (one point light inside an object).
+fn inline_scene(texture: &str) -> String {
+    format!(
+        r#"Scene(
+            cameras: {{
+                "main": (position: (1.5, 1.2, 4), look_at: (0, 0.4, 0), fov_y: 50, near: 0.2, far: 20, aperture: 0.3),
+                "below": (position: (0.3, -1.5, 2.5), look_at: (0, 0.5, 0), fov_y: 60, near: 0.05, far: 10),
+            }},
+            materials: {{
+                "tex": (base_color: (0.9, 0.8, 0.7, 0.9), texture: "{texture}", opacity: 0.8, specular: (0.2, 0.3, 0.4), shininess: 12),
+                "sheet": (base_color: (0.3, 0.7, 0.4), double_sided: true),
+                "plain": (),
+            }},
+            objects: {{
+                "egg": (mesh: Sphere(radius: 0.6, segments: 40, rings: 20), material: "tex", translate: (-0.6, 0.6, 0),
+                        scale: (1, 1.5, 0.7), rotate: (axis: (1, 0, 1), degrees: 35), spin: (axis: (0, 1, 0), degrees_per_second: 40)),
+                "ring": (mesh: Torus(major: 0.5, minor: 0.15, segments: 64, sides: 24), material: "tex", translate: (0.8, 0.5, 0.2),
+                         scale: (1.2, 0.6, 1.2), rotate: (axis: (1, 0, 0), degrees: 60), velocity: (0.2, 0.1, 0)),
+                "sheet": (mesh: Plane(size: (3, 3), subdivisions: (3, 2)), material: "sheet", rotate: (axis: (1, 0, 0), degrees: 10)),
+                "block": (mesh: Cube(size: 0.5), material: "plain", translate: (0.1, 0.25, -0.9), scale: (2, 1, 0.5)),
+            }},
+            lights: [
+                Directional(direction: (0.3, -1, -0.2), color: (1, 0.9, 0.8), intensity: 1.1),
+                Point(position: (1, 2, 1.5), color: (0.7, 0.8, 1), intensity: 3),
+                Point(position: (-0.6, 0.6, 0), intensity: 2),
+                Ambient(color: (0.2, 0.25, 0.3)),
+            ],
+        )"#
+    )
+}
+
+/// A 5×4 texture with sharp steps (so the bilinear weights matter) and alpha.
+fn write_texture(dir: &Path) -> &'static str {
+    let pixels = (0..20)
+        .map(|i| {
+            let (x, y) = (i % 5, i / 5);
+            let a = if (x + y) % 2 == 0 { 1.0 } else { 0.5 };
+            [(x as f32 / 4.0) * a, (y as f32 / 3.0) * a, if x == 2 { a } else { 0.1 * a }, a]
+        })
+        .collect();
+    let image = RgbaImage::from_pixels(5, 4, pixels).expect("image size");
+    write_image(&dir.join("tex.exr"), &image, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).expect("write exr");
+    "tex.exr"
+}
+
+#[test]
+fn inline_scene_with_texture_scale_and_double_sided_plane() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = inline_scene(write_texture(dir.path()));
+    let objects = "\"egg\", \"ring\", \"sheet\", \"block\"";
+    let moving = SubframeContext { time: 0.8, jitter: glam::Vec2::new(-0.2, 0.35), lens: glam::Vec2::new(-0.4, 0.5), ..still() };
+    check("inline main", &graph((256, 256), &scene, "main", Some(objects)), dir.path(), &still(), 20.0, 0.3..=1.0);
+    check("inline main moving", &graph((256, 256), &scene, "main", Some(objects)), dir.path(), &moving, 20.0, 0.3..=1.0);
+    check("inline below (back of the sheet)", &graph((256, 256), &scene, "below", Some(objects)), dir.path(), &still(), 10.0, 0.3..=1.0);
+}
+
+#[test]
+fn triangles_crossing_the_near_plane() {
+    // The two triangles of a large floor and a wall beside the eye, both reaching behind the
+    // camera; a small double-sided box cut open by the near plane.
+    let scene = r#"Scene(
+        cameras: {
+            "eye": (position: (0, 0.3, 0), look_at: (0.2, 0.25, -1), near: 0.1, far: 40),
+            "grazing": (position: (0, 0.02, 3), look_at: (0, 0, -5), near: 0.01, far: 100),
+        },
+        materials: { "floor": (base_color: (0.5, 0.5, 0.5)), "wall": (base_color: (0.8, 0.2, 0.2), double_sided: true) },
+        objects: {
+            "floor": (mesh: Plane(size: (20, 20)), material: "floor"),
+            "wall": (mesh: Plane(size: (8, 3)), material: "wall", translate: (0.6, 0.5, 0), rotate: (axis: (0, 0, 1), degrees: 90)),
+            "box": (mesh: Cube(size: 0.1), material: "wall", translate: (0.03, 0.28, -0.12)),
+        },
+        lights: [ Directional(direction: (0, -1, -0.5)), Ambient(color: (0.3, 0.3, 0.3)) ],
+    )"#;
+    check("near plane: eye", &graph((256, 256), scene, "eye", None), Path::new("."), &still(), 40.0, 0.3..=1.0);
+    check("near plane: grazing floor", &graph((256, 256), scene, "grazing", None), Path::new("."), &still(), 100.0, 0.2..=1.0);
+    let ctx = SubframeContext { jitter: glam::Vec2::new(0.45, -0.45), ..still() };
+    check("near plane: eye, jittered", &graph((256, 256), scene, "eye", None), Path::new("."), &ctx, 40.0, 0.3..=1.0);
+}
+
+#[test]
+fn camera_inside_a_sphere() {
+    for (label, double_sided, covered) in [("inside double-sided sphere", true, 0.999..=1.0), ("inside single-sided sphere", false, 0.0..=0.0)] {
+        let scene = format!(
+            r#"Scene(
+                cameras: {{ "in": (position: (0.1, 0.2, 0.3), look_at: (1, 0.5, -1), fov_y: 90, near: 0.05, far: 10) }},
+                materials: {{ "m": (base_color: (0.6, 0.5, 0.4), double_sided: {double_sided}) }},
+                objects: {{ "s": (mesh: Sphere(radius: 2, segments: 24, rings: 12), material: "m") }},
+                lights: [ Point(position: (0, 0, 0), intensity: 2), Directional(direction: (0, -1, 0)), Ambient(color: (0.1, 0.1, 0.1)) ],
+            )"#
+        );
+        check(label, &graph((256, 256), &scene, "in", None), Path::new("."), &still(), 10.0, covered);
+    }
+}
+
+#[test]
+fn zero_area_triangles() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A quad, then triangles with a repeated vertex, three collinear points, one vertex three
+    // times, and a sliver far thinner than a sub-pixel step.
+    let obj = "\
+v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv 0 0 0\nv 0.5 0 0.5\nv 0.25 0 0.25\nv 0.25 1e-7 0.2500001\n\
+vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\nvt 0.7 0.7\nvt 0.6 0.6\nvt 0.6 0.6\n\
+f 1/1 4/4 3/3\nf 1/1 3/3 2/2\n\
+f 1/1 1/1 2/2\nf 5/5 6/6 7/7\nf 5/5 5/5 5/5\nf 5/5 6/6 8/8\nf 2/2 3/3 3/3\n";
+    std::fs::write(dir.path().join("degenerate.obj"), obj).expect("write obj");
+    let mesh = mirage_scene::Mesh::from_obj_bytes(obj.as_bytes()).expect("the OBJ parses");
+    assert!(mesh.is_finite(), "degenerate triangles give finite attributes");
+    let scene = r#"Scene(
+        cameras: { "top": (position: (0.2, 2, 1.5), look_at: (0, 0, 0), near: 0.1, far: 10) },
+        materials: { "m": (base_color: (0.7, 0.7, 0.2), double_sided: true) },
+        objects: { "d": (mesh: Obj(path: "degenerate.obj"), material: "m") },
+        lights: [ Directional(direction: (0, -1, 0)) ],
+    )"#;
+    check("zero-area triangles", &graph((256, 256), scene, "top", None), dir.path(), &still(), 10.0, 0.1..=1.0);
+}
+
+#[test]
+fn an_empty_scene_is_all_background() {
+    let scene = r#"Scene(cameras: { "c": (position: (0, 0, 5), look_at: (0, 0, 0), far: 7.5) }, objects: {})"#;
+    let r = check("empty scene", &graph((64, 48), scene, "c", None), Path::new("."), &still(), 7.5, 0.0..=0.0);
+    assert_eq!((r.covered_cpu, r.covered_gpu), (0, 0));
+}

@@ -3,12 +3,14 @@
 //! Everything here is plain Rust over `f32` (glam where vectors help). The CPU kernels call
 //! these functions; the WGSL in `shaders/` mirrors them and tests hold both to the same numbers.
 
+pub mod accum;
 pub mod color;
 pub mod composite;
 pub mod fog;
 pub mod format;
 pub mod image;
 pub mod io;
+pub mod jitter;
 pub mod metrics;
 pub mod pattern;
 pub mod shading;

@@ -1,0 +1,80 @@
+//! The accumulation buffer (glAccum): a high-precision buffer written and read with a scale
+//! factor. Each operation works on one pixel; both backends apply them per texel.
+
+use crate::Rgba;
+
+/// glAccum's operations, with their value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AccumOp {
+    /// acc += value · C
+    Accum(f32),
+    /// acc = value · C
+    Load(f32),
+    /// out = value · acc
+    Return(f32),
+    /// acc *= value
+    Mult(f32),
+    /// acc += value
+    Add(f32),
+}
+
+/// Applies a buffer-changing op (all but `Return`) to one accumulator pixel.
+#[inline]
+pub fn apply(op: AccumOp, acc: Rgba, c: Rgba) -> Rgba {
+    match op {
+        AccumOp::Accum(v) => std::array::from_fn(|i| acc[i] + v * c[i]),
+        AccumOp::Load(v) => c.map(|x| v * x),
+        AccumOp::Mult(v) => acc.map(|x| v * x),
+        AccumOp::Add(v) => acc.map(|x| x + v),
+        AccumOp::Return(_) => acc,
+    }
+}
+
+/// `Return`: what the buffer gives back.
+#[inline]
+pub fn read(acc: Rgba, value: f32) -> Rgba {
+    acc.map(|x| value * x)
+}
+
+/// Kahan-compensated `acc += v · c`: `comp` carries the low-order bits that f32 loses, so
+/// thousands of subframes sum as if in higher precision.
+#[inline]
+pub fn accum_kahan(acc: &mut Rgba, comp: &mut Rgba, v: f32, c: Rgba) {
+    for i in 0..4 {
+        let y = v * c[i] - comp[i];
+        let t = acc[i] + y;
+        comp[i] = (t - acc[i]) - y;
+        acc[i] = t;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ops_do_what_gl_accum_does() {
+        let c = [0.5, 1.0, 2.0, 1.0];
+        let acc = apply(AccumOp::Load(0.5), [9.0; 4], c);
+        assert_eq!(acc, [0.25, 0.5, 1.0, 0.5]);
+        let acc = apply(AccumOp::Accum(0.5), acc, c);
+        assert_eq!(acc, [0.5, 1.0, 2.0, 1.0]);
+        assert_eq!(apply(AccumOp::Mult(2.0), acc, c), [1.0, 2.0, 4.0, 2.0]);
+        assert_eq!(apply(AccumOp::Add(1.0), acc, c), [1.5, 2.0, 3.0, 2.0]);
+        assert_eq!(read(acc, 2.0), [1.0, 2.0, 4.0, 2.0]);
+    }
+
+    #[test]
+    fn kahan_keeps_what_plain_f32_loses() {
+        // 2^20 additions of 1e-4 to 1.0: plain f32 stalls, compensated stays exact to ~1e-7.
+        let (mut plain, mut acc, mut comp) = ([1.0f32; 4], [1.0f32; 4], [0.0f32; 4]);
+        let n = 1 << 20;
+        for _ in 0..n {
+            plain = apply(AccumOp::Accum(1e-4), plain, [1.0; 4]);
+            accum_kahan(&mut acc, &mut comp, 1e-4, [1.0; 4]);
+        }
+        let exact = 1.0 + 1e-4 * n as f64;
+        assert!((plain[0] as f64 - exact).abs() > 1e-2, "plain f32 drifts: {}", plain[0]);
+        assert!((acc[0] as f64 - exact).abs() < 1e-4, "compensated: {}", acc[0]);
+    }
+}

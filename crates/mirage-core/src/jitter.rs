@@ -1,0 +1,152 @@
+//! Sample patterns for accumulation: sub-pixel jitter, lens samples, shutter times, filter taps.
+//! Every pattern yields points in the unit square [0, 1)²; callers map them (jitter: −0.5…0.5
+//! pixels, lens: the unit disk, time: the shutter interval).
+
+/// How the points of N subframes are placed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Pattern {
+    /// A regular k × k grid of cell centres (N must be a square).
+    Grid,
+    /// Halton's low-discrepancy sequence in bases 2 and 3 (skipping 0).
+    Halton,
+    /// Roberts' R2 sequence (the plastic number), offset by ½.
+    R2,
+    /// Independent uniform points from a seeded generator.
+    Random { seed: u64 },
+    /// One uniform point in each cell of a k × k grid (N must be a square).
+    Stratified { seed: u64 },
+}
+
+impl Pattern {
+    /// Whether the pattern needs a square number of points.
+    pub fn needs_square(&self) -> bool {
+        matches!(self, Pattern::Grid | Pattern::Stratified { .. })
+    }
+
+    /// The first `n` points. Square patterns given a non-square `n` use the next square's
+    /// grid and keep the first `n` points (callers validate to avoid that bias).
+    pub fn points(&self, n: usize) -> Vec<[f32; 2]> {
+        match self {
+            Pattern::Grid => grid(n, |_, _| [0.5, 0.5]),
+            Pattern::Stratified { seed } => {
+                let mut rng = SplitMix64(*seed);
+                grid(n, |_, _| [rng.next_f32(), rng.next_f32()])
+            }
+            Pattern::Halton => (1..=n as u64).map(|i| [radical_inverse(i, 2), radical_inverse(i, 3)]).collect(),
+            Pattern::R2 => {
+                // 1/g and 1/g² for the plastic number g, the root of x³ = x + 1.
+                let g = 1.324_717_957_244_746_f64;
+                let (a1, a2) = (1.0 / g, 1.0 / (g * g));
+                (1..=n as u64).map(|i| [((0.5 + a1 * i as f64) % 1.0) as f32, ((0.5 + a2 * i as f64) % 1.0) as f32]).collect()
+            }
+            Pattern::Random { seed } => {
+                let mut rng = SplitMix64(*seed);
+                (0..n).map(|_| [rng.next_f32(), rng.next_f32()]).collect()
+            }
+        }
+    }
+}
+
+/// Points of a k × k grid, k = ⌈√n⌉, each at `offset(cell)` inside its cell.
+fn grid(n: usize, mut offset: impl FnMut(usize, usize) -> [f32; 2]) -> Vec<[f32; 2]> {
+    let k = (n as f64).sqrt().ceil().max(1.0) as usize;
+    let mut out = Vec::with_capacity(n);
+    'rows: for y in 0..k {
+        for x in 0..k {
+            if out.len() == n {
+                break 'rows;
+            }
+            let o = offset(x, y);
+            out.push([(x as f32 + o[0]) / k as f32, (y as f32 + o[1]) / k as f32]);
+        }
+    }
+    out
+}
+
+/// The base-`b` radical inverse of `i`: its digits mirrored about the point.
+pub fn radical_inverse(mut i: u64, b: u64) -> f32 {
+    let (mut inv, mut f) = (0.0f64, 1.0f64 / b as f64);
+    while i > 0 {
+        inv += f * (i % b) as f64;
+        i /= b;
+        f /= b as f64;
+    }
+    inv as f32
+}
+
+/// A small, well-mixed generator (Steele et al.'s SplitMix64): reproducible from the seed.
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1), 24 bits.
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+/// Maps a unit-square point to the unit disk, area-preserving (Shirley–Chiu concentric map).
+pub fn to_disk(p: [f32; 2]) -> [f32; 2] {
+    let (a, b) = (2.0 * p[0] - 1.0, 2.0 * p[1] - 1.0);
+    if a == 0.0 && b == 0.0 {
+        return [0.0, 0.0];
+    }
+    let (r, phi) = if a.abs() > b.abs() {
+        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    } else {
+        (b, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b))
+    };
+    [r * phi.cos(), r * phi.sin()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_is_cell_centres() {
+        assert_eq!(Pattern::Grid.points(4), vec![[0.25, 0.25], [0.75, 0.25], [0.25, 0.75], [0.75, 0.75]]);
+    }
+
+    #[test]
+    fn halton_starts_as_known() {
+        let p = Pattern::Halton.points(3);
+        assert_eq!(p[0], [0.5, 1.0 / 3.0]);
+        assert_eq!(p[1], [0.25, 2.0 / 3.0]);
+        assert_eq!(p[2], [0.75, 1.0 / 9.0]);
+    }
+
+    #[test]
+    fn every_pattern_stays_in_the_unit_square_and_is_reproducible() {
+        for pat in [Pattern::Grid, Pattern::Halton, Pattern::R2, Pattern::Random { seed: 3 }, Pattern::Stratified { seed: 3 }] {
+            let p = pat.points(1024);
+            assert_eq!(p.len(), 1024);
+            assert!(p.iter().flatten().all(|c| (0.0..1.0).contains(c)), "{pat:?}");
+            assert_eq!(p, pat.points(1024), "{pat:?} is deterministic");
+        }
+    }
+
+    #[test]
+    fn stratified_has_one_point_per_cell() {
+        let p = Pattern::Stratified { seed: 9 }.points(16);
+        let mut cells: Vec<(u32, u32)> = p.iter().map(|q| ((q[0] * 4.0) as u32, (q[1] * 4.0) as u32)).collect();
+        cells.sort();
+        cells.dedup();
+        assert_eq!(cells.len(), 16);
+    }
+
+    #[test]
+    fn disk_map_stays_in_the_disk() {
+        for p in Pattern::Halton.points(500) {
+            let d = to_disk(p);
+            assert!(d[0] * d[0] + d[1] * d[1] <= 1.0 + 1e-6);
+        }
+        assert_eq!(to_disk([0.5, 0.5]), [0.0, 0.0]);
+    }
+}

@@ -57,6 +57,17 @@ impl CpuExecution {
 
     /// Runs one step (with `subframe` as its context).
     pub fn run_step(&mut self, index: usize, subframe: &SubframeContext) -> Result<(), NodeError> {
+        self.with_pass(index, subframe, true, |node, pass| node.run(pass))
+    }
+
+    /// Sets up the pass of step `index` and calls `f` with its node.
+    fn with_pass(
+        &mut self,
+        index: usize,
+        subframe: &SubframeContext,
+        writes_outputs: bool,
+        f: impl FnOnce(&mut dyn CpuNode, &mut CpuPass<'_>) -> Result<(), NodeError> + Send,
+    ) -> Result<(), NodeError> {
         let plan = &*self.plan;
         let step = &plan.steps[index];
         // Inputs and outputs never share a slot (the compiler guarantees it), so the outputs
@@ -66,11 +77,12 @@ impl CpuExecution {
         let result = {
             let inputs = step.inputs.iter().map(|r| r.map(|r| &self.slots[plan.resources[r].slot])).collect();
             let mut pass = CpuPass { step, inputs, outputs: &mut outputs, subframe };
-            self.pool.install(|| self.nodes[index].run(&mut pass))
+            let node = &mut *self.nodes[index];
+            self.pool.install(|| f(node, &mut pass))
         };
         for (out, &r) in outputs.iter_mut().zip(&step.outputs) {
             let format = plan.resources[r].format;
-            if format != mirage_core::PixelFormat::Rgba32Float {
+            if writes_outputs && format != mirage_core::PixelFormat::Rgba32Float {
                 self.pool.install(|| out.pixels_mut().par_chunks_mut(4096).for_each(|c| format.quantize(c)));
             }
         }
@@ -80,13 +92,36 @@ impl CpuExecution {
         result
     }
 
-    /// Runs every step once and returns the graph outputs by name.
+    /// Runs the plan once — every top-level step, each driver's region once per subframe —
+    /// and returns the graph outputs by name. `progress(step, what)` is called before each
+    /// top-level step and each subframe.
     pub fn run(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
-        for i in 0..self.plan.steps.len() {
-            progress(i, &self.plan.steps[i].node);
-            self.run_step(i, subframe)?;
-        }
+        let plan = self.plan.clone();
+        self.run_steps(&plan, &plan.top_steps, subframe, &mut progress, true)?;
         Ok(self.outputs())
+    }
+
+    fn run_steps(&mut self, plan: &Plan, steps: &[usize], ctx: &SubframeContext, progress: &mut dyn FnMut(usize, &str), top: bool) -> Result<(), NodeError> {
+        for &s in steps {
+            if top {
+                progress(s, &plan.steps[s].node);
+            }
+            match plan.region_of(s) {
+                Some(region) => {
+                    let subframes = self.nodes[s].subframes(ctx)?;
+                    for (i, sub) in subframes.iter().enumerate() {
+                        if top {
+                            progress(s, &format!("{}: subframe {}/{}", plan.steps[s].node, i + 1, subframes.len()));
+                        }
+                        self.run_steps(plan, &region.direct_steps, sub, progress, false)?;
+                        self.with_pass(s, sub, false, |node, pass| node.accumulate(pass, i))?;
+                    }
+                    self.run_step(s, ctx)?;
+                }
+                None => self.run_step(s, ctx)?,
+            }
+        }
+        Ok(())
     }
 
     /// Copies of the graph outputs as they stand.

@@ -27,8 +27,22 @@ impl<'a> CpuPass<'a> {
 }
 
 /// A node instance, created once per execution and run once per frame (or subframe).
+///
+/// A node that drives subframes (its spec says what it drives) also gives their contexts;
+/// the executor then runs its region once per subframe, calls `accumulate` after each, and
+/// finally `run`, which writes the result.
 pub trait CpuNode: Send {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError>;
+
+    /// The contexts of this driver's subframes, inside the context it runs in.
+    fn subframes(&mut self, _outer: &SubframeContext) -> Result<Vec<SubframeContext>, NodeError> {
+        Ok(Vec::new())
+    }
+
+    /// Takes in the inputs of subframe `index` (its region has just run with that context).
+    fn accumulate(&mut self, _pass: &mut CpuPass<'_>, _index: usize) -> Result<(), NodeError> {
+        Ok(())
+    }
 }
 
 /// Creates a node instance for one step of a plan (decode files, precompute tables here).

@@ -69,8 +69,9 @@ pub fn compile(graph: &Graph) -> Plan {
     lifetimes(&steps, &regions, &outputs, &mut resources);
     let slots = alias(&mut resources);
     let memory = memory_report(&resources, &slots, steps.len());
+    let top_steps = top_level(steps.len(), &regions);
     let culled = graph.dag.node_indices().filter(|n| !live[n.index()]).map(|n| graph.dag[n].id.clone()).collect();
-    Plan { size: graph.size, steps, culled, resources, slots, memory, regions, outputs, scene: graph.scene.clone() }
+    Plan { size: graph.size, steps, top_steps, culled, resources, slots, memory, regions, outputs, scene: graph.scene.clone() }
 }
 
 fn bytes_of(format: PixelFormat, (w, h): (u32, u32)) -> u64 {
@@ -117,11 +118,11 @@ fn regions(steps: &mut [Step], resources: &[Resource]) -> Vec<SubframeRegion> {
     for i in 0..steps.len() {
         let upstream = steps[i].inputs.iter().flatten().fold(ContextDims::NONE, |d, &r| d.union(steps[producer(r)].varying));
         let own = upstream.union(steps[i].spec.reads_context);
-        steps[i].varying = own.minus(steps[i].spec.drives_context);
+        steps[i].varying = own.minus(steps[i].spec.driven(&steps[i].params));
     }
     let mut regions = Vec::new();
     for d in 0..steps.len() {
-        let driven = steps[d].spec.drives_context;
+        let driven = steps[d].spec.driven(&steps[d].params);
         if driven.is_empty() {
             continue;
         }
@@ -133,9 +134,20 @@ fn regions(steps: &mut [Step], resources: &[Resource]) -> Vec<SubframeRegion> {
             }
         }
         let (varying_steps, invariant_steps) = (0..d).filter(|&s| seen[s]).partition(|&s| steps[s].varying.intersects(driven));
-        regions.push(SubframeRegion { driver: d, driven, varying_steps, invariant_steps });
+        regions.push(SubframeRegion { driver: d, driven, varying_steps, invariant_steps, direct_steps: Vec::new() });
+    }
+    // What each driver runs itself per subframe: its varying steps, less those a nested
+    // driver among them runs (that driver runs its own loop inside each outer subframe).
+    for r in 0..regions.len() {
+        let nested: Vec<usize> = regions.iter().filter(|n| regions[r].varying_steps.contains(&n.driver)).flat_map(|n| n.varying_steps.clone()).collect();
+        regions[r].direct_steps = regions[r].varying_steps.iter().copied().filter(|s| !nested.contains(s)).collect();
     }
     regions
+}
+
+/// Steps the top level runs once: every step no subframe region re-runs.
+fn top_level(steps: usize, regions: &[SubframeRegion]) -> Vec<usize> {
+    (0..steps).filter(|s| !regions.iter().any(|r| r.varying_steps.contains(s))).collect()
 }
 
 /// Last use of each resource: its last reader, the end for graph outputs, and the driver for

@@ -80,6 +80,9 @@ pub struct SubframeRegion {
     pub varying_steps: Vec<usize>,
     /// Upstream steps of the driver that do not depend on what it drives: run once.
     pub invariant_steps: Vec<usize>,
+    /// The steps the driver itself runs per subframe, in order: `varying_steps` less those a
+    /// nested driver among them runs in its own loop.
+    pub direct_steps: Vec<usize>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -97,6 +100,8 @@ pub struct PlanOutput {
 pub struct Plan {
     pub size: (u32, u32),
     pub steps: Vec<Step>,
+    /// The steps run once per frame, in order (drivers run their regions from here).
+    pub top_steps: Vec<usize>,
     /// Ids of nodes no output needs, in file order: never run.
     pub culled: Vec<String>,
     pub resources: Vec<Resource>,
@@ -110,6 +115,10 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// The subframe region a step drives, if it drives one.
+    pub fn region_of(&self, driver: usize) -> Option<&SubframeRegion> {
+        self.regions.iter().find(|r| r.driver == driver)
+    }
     pub fn step(&self, node: &str) -> Option<&Step> {
         self.steps.iter().find(|s| s.node == node)
     }

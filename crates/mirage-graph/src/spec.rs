@@ -45,6 +45,8 @@ pub struct NodeSpec {
     pub reads_context: ContextDims,
     /// The parts of the subframe context this node drives over its upstream (accumulation).
     pub drives_context: ContextDims,
+    /// When what it drives depends on its parameters: replaces `drives_context`.
+    pub drives_from: Option<fn(&Params) -> ContextDims>,
     /// Extra validation across parameters (e.g. start < end); errors name a parameter.
     pub check: Option<fn(&Params) -> Result<(), (&'static str, String)>>,
     /// Validation against the graph's scene (camera and object names); errors name a parameter.
@@ -61,6 +63,7 @@ impl NodeSpec {
             params: Vec::new(),
             reads_context: ContextDims::NONE,
             drives_context: ContextDims::NONE,
+            drives_from: None,
             check: None,
             scene_check: None,
         }
@@ -95,6 +98,15 @@ impl NodeSpec {
     pub fn drives(mut self, dims: ContextDims) -> Self {
         self.drives_context = self.drives_context.union(dims);
         self
+    }
+    /// What the node drives, from its parameters (an accumulation that may jitter, blur in time…).
+    pub fn drives_by(mut self, f: fn(&Params) -> ContextDims) -> Self {
+        self.drives_from = Some(f);
+        self
+    }
+    /// What a node with these parameters drives.
+    pub fn driven(&self, params: &Params) -> ContextDims {
+        self.drives_from.map_or(self.drives_context, |f| f(params))
     }
     pub fn check(mut self, f: fn(&Params) -> Result<(), (&'static str, String)>) -> Self {
         self.check = Some(f);

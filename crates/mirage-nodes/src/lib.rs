@@ -1,6 +1,7 @@
 //! The built-in techniques, one folder each (spec in `mod.rs`, then `cpu.rs` and `gpu.rs`),
 //! registered through [`Registry::register`] — the same call a plugin crate makes.
 
+mod accumulate;
 mod composite;
 mod fog;
 mod image_file;
@@ -8,6 +9,7 @@ mod pattern;
 mod raster;
 mod registry;
 mod shade;
+mod shift;
 mod tonemap;
 
 pub use registry::{NodeKind, Registry};
@@ -17,7 +19,7 @@ use mirage_graph::ParamSpec;
 
 /// Registers every built-in node kind.
 pub fn register_builtins(registry: &mut Registry) -> Result<(), mirage_graph::registry::DuplicateKind> {
-    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), tonemap::kind(), raster::kind(), shade::kind(), fog::fog_kind(), fog::vertex_fog_kind()] {
+    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), tonemap::kind(), raster::kind(), shade::kind(), fog::fog_kind(), fog::vertex_fog_kind(), accumulate::kind(), shift::kind()] {
         registry.register(kind)?;
     }
     Ok(())

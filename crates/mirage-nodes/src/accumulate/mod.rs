@@ -1,0 +1,220 @@
+//! `Accumulate`: the accumulation buffer driving jittered subframes of its upstream subgraph
+//! (anti-aliasing, depth of field, motion blur, filtering), returning their weighted mean.
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use glam::Vec2;
+use mirage_core::jitter::{Pattern, to_disk};
+use mirage_core::{ContextDims, SubframeContext};
+use mirage_graph::param::ParamError;
+use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortPattern, PortType, VariantSpec};
+use std::sync::Arc;
+
+pub fn kind() -> NodeKind {
+    let seed = || vec![ParamSpec::int("seed", 1, 0, i64::MAX, "generator seed")];
+    let spec = NodeSpec::new(
+        "Accumulate",
+        "Runs its upstream subgraph once per subframe — only the nodes that depend on what it drives; the rest run once — and returns the weighted mean of the subframes, summed in an accumulation buffer of the chosen precision (glAccum's ACCUM, then RETURN). Drives pixel jitter (anti-aliasing), lens samples (depth of field), shutter time (motion blur) and image offsets (filtering, read by Shift).",
+    )
+    .input("input", PortPattern::COLOR, "the image to accumulate")
+    .output("out", PortType::COLOR, OutputFormat::FromParam, "the weighted mean of the subframes")
+    .param(ParamSpec::int("subframes", 16, 1, 1 << 20, "how many subframes"))
+    .param(ParamSpec::choice(
+        "pattern",
+        "Halton",
+        vec![
+            VariantSpec::unit("Grid", "regular k × k grid of cell centres (a square number of subframes)"),
+            VariantSpec::unit("Halton", "Halton (2, 3) low-discrepancy sequence"),
+            VariantSpec::unit("R2", "Roberts' R2 low-discrepancy sequence"),
+            VariantSpec::with("Random", "independent uniform samples", seed()),
+            VariantSpec::with("Stratified", "one uniform sample per cell of a k × k grid (a square number of subframes)", seed()),
+        ],
+        "where the subframes' samples lie",
+    ))
+    .param(ParamSpec::bool("jitter", true, "jitter the pixel grid (anti-aliasing)"))
+    .param(ParamSpec::float("filter_width", 1.0, 0.0, 16.0, "width in pixels of the box the jitter covers"))
+    .param(ParamSpec::bool("lens", false, "sample the camera's lens (depth of field; needs an aperture)"))
+    .param(ParamSpec::bool("time", false, "sample the shutter interval (motion blur)"))
+    .param(ParamSpec::vec2("shutter", [0.0, 1.0], "shutter open and close times, seconds"))
+    .param(ParamSpec::choice(
+        "offset",
+        "None",
+        vec![
+            VariantSpec::unit("None", "no image-space offset"),
+            VariantSpec::with("Box", "offsets uniform over a square, equal weights", vec![ParamSpec::float("radius", 1.0, 0.0, 64.0, "pixels")]),
+            VariantSpec::with(
+                "Gaussian",
+                "offsets over a square, weighted by a Gaussian",
+                vec![ParamSpec::float("sigma", 1.0, 1e-3, 64.0, "pixels"), ParamSpec::float("radius", 3.0, 0.0, 64.0, "pixels")],
+            ),
+        ],
+        "image-space offsets with kernel weights (filtering by accumulation; Shift reads them)",
+    ))
+    .param(ParamSpec::choice(
+        "buffer",
+        "Rgba32Float",
+        vec![
+            VariantSpec::unit("Rgba8Unorm", "8 bits a channel, rounded after every operation"),
+            VariantSpec::unit("Rgba16Float", "half floats, rounded after every operation"),
+            VariantSpec::unit("Rgba32Float", "f32"),
+            VariantSpec::unit("Kahan", "f32 with Kahan-compensated sums, for long runs"),
+            VariantSpec::unit("Float64", "f64: the reference (CPU backend only)"),
+        ],
+        "accumulation buffer precision",
+    ))
+    .param(crate::color_format_param())
+    .drives_by(driven)
+    .check(check);
+    NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+fn driven(params: &Params) -> ContextDims {
+    let on = |name: &str| params.bool(name).unwrap_or(false);
+    let mut d = ContextDims::NONE;
+    if on("jitter") {
+        d = d.union(ContextDims::JITTER);
+    }
+    if on("lens") {
+        d = d.union(ContextDims::LENS);
+    }
+    if on("time") {
+        d = d.union(ContextDims::TIME);
+    }
+    if params.variant("offset").is_ok_and(|(v, _)| v != "None") {
+        d = d.union(ContextDims::OFFSET);
+    }
+    d
+}
+
+fn check(params: &Params) -> Result<(), (&'static str, String)> {
+    let n = params.int("subframes").unwrap_or(1);
+    let square = |n: i64| ((n as f64).sqrt().round() as i64).pow(2) == n;
+    if let Ok((p @ ("Grid" | "Stratified"), _)) = params.variant("pattern")
+        && !square(n)
+    {
+        let k = (n as f64).sqrt().floor() as i64;
+        return Err(("subframes", format!("pattern {p} needs a square number of subframes, not {n} (try {} or {})", k * k, (k + 1) * (k + 1))));
+    }
+    if let Ok(s) = params.vec2("shutter")
+        && s[0] > s[1]
+    {
+        return Err(("shutter", format!("the shutter closes ({}) before it opens ({})", s[1], s[0])));
+    }
+    Ok(())
+}
+
+/// The accumulation buffer's precision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Buffer {
+    Rgba8,
+    Rgba16,
+    Rgba32,
+    Kahan,
+    Float64,
+}
+
+/// What an Accumulate step does, for both backends.
+#[derive(Clone, Debug)]
+pub(crate) struct AccumSettings {
+    pub subframes: usize,
+    pub pattern: Pattern,
+    pub jitter: Option<f32>,
+    pub lens: bool,
+    pub time: Option<[f32; 2]>,
+    /// (radius, Gaussian sigma or none for a box)
+    pub offset: Option<(f32, Option<f32>)>,
+    pub buffer: Buffer,
+}
+
+impl AccumSettings {
+    pub fn new(p: &Params) -> Result<Self, ParamError> {
+        let pattern = match p.variant("pattern")? {
+            ("Grid", _) => Pattern::Grid,
+            ("R2", _) => Pattern::R2,
+            ("Random", f) => Pattern::Random { seed: f.int("seed")? as u64 },
+            ("Stratified", f) => Pattern::Stratified { seed: f.int("seed")? as u64 },
+            _ => Pattern::Halton,
+        };
+        let offset = match p.variant("offset")? {
+            ("Box", f) => Some((f.float("radius")?, None)),
+            ("Gaussian", f) => Some((f.float("radius")?, Some(f.float("sigma")?))),
+            _ => None,
+        };
+        let buffer = match p.variant("buffer")?.0 {
+            "Rgba8Unorm" => Buffer::Rgba8,
+            "Rgba16Float" => Buffer::Rgba16,
+            "Kahan" => Buffer::Kahan,
+            "Float64" => Buffer::Float64,
+            _ => Buffer::Rgba32,
+        };
+        Ok(Self {
+            subframes: p.int("subframes")?.max(1) as usize,
+            pattern,
+            jitter: p.bool("jitter")?.then_some(p.float("filter_width")?),
+            lens: p.bool("lens")?,
+            time: p.bool("time")?.then_some(p.vec2("shutter")?),
+            offset,
+            buffer,
+        })
+    }
+
+    /// The subframes' contexts inside `outer`: each driven part from the pattern, the rest
+    /// kept. Weights sum to 1 (the mean); Gaussian taps are weighted by their kernel.
+    pub fn subframes(&self, outer: &SubframeContext) -> Vec<SubframeContext> {
+        let n = self.subframes;
+        let points = self.pattern.points(n);
+        // Other dimensions read the same points in another order (a stride coprime with n), so
+        // jitter, lens and time are not correlated.
+        let stride = coprime_stride(n);
+        let at = |i: usize, k: usize| points[(i * stride.pow(k as u32)) % n];
+        let mut subs: Vec<SubframeContext> = (0..n)
+            .map(|i| {
+                let mut c = *outer;
+                if let Some(w) = self.jitter {
+                    let p = points[i];
+                    c.jitter = Vec2::new((p[0] - 0.5) * w, (p[1] - 0.5) * w);
+                }
+                if self.lens {
+                    let d = to_disk(at(i, 1));
+                    c.lens = Vec2::new(d[0], d[1]);
+                }
+                if let Some([open, close]) = self.time {
+                    // Stratified in time: the i-th of n equal slices, at its centre, in a shuffled order.
+                    let slot = (i * stride) % n;
+                    c.time = open + (close - open) * (slot as f32 + 0.5) / n as f32;
+                }
+                c.weight = 1.0;
+                if let Some((radius, sigma)) = self.offset {
+                    let p = at(i, 2);
+                    let o = Vec2::new((2.0 * p[0] - 1.0) * radius, (2.0 * p[1] - 1.0) * radius);
+                    c.offset = o;
+                    c.weight = sigma.map_or(1.0, |s| (-o.length_squared() / (2.0 * s * s)).exp());
+                }
+                c
+            })
+            .collect();
+        let total: f32 = subs.iter().map(|c| c.weight).sum();
+        let scale = if total > 0.0 && total.is_finite() { 1.0 / total } else { 1.0 / n as f32 };
+        for c in &mut subs {
+            c.weight *= scale;
+        }
+        subs
+    }
+}
+
+/// A stride near n/φ that shares no factor with n (1 when n ≤ 2).
+fn coprime_stride(n: usize) -> usize {
+    let gcd = |mut a: usize, mut b: usize| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let mut s = ((n as f64) * 0.618_034).round().max(1.0) as usize;
+    while s > 1 && gcd(s, n) != 1 {
+        s -= 1;
+    }
+    s.max(1)
+}

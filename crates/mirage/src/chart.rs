@@ -8,6 +8,14 @@ use mirage_graph::{Limits, SourceMap};
 use plotters::prelude::*;
 use std::path::Path;
 
+/// Where a chart's legend goes: where its curves leave room.
+#[derive(Clone, Copy, Debug)]
+pub enum Legend {
+    UpperRight,
+    LowerRight,
+    LowerLeft,
+}
+
 /// One curve: a name and its points.
 pub struct Series {
     pub name: String,
@@ -15,7 +23,12 @@ pub struct Series {
 }
 
 /// Draws line series into an SVG file (written whole or not at all).
-pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_xy: bool) -> Result<(), MirageError> {
+pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_xy: bool, legend: Legend) -> Result<(), MirageError> {
+    let position = match legend {
+        Legend::UpperRight => SeriesLabelPosition::UpperRight,
+        Legend::LowerRight => SeriesLabelPosition::LowerRight,
+        Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (720, 440)).into_drawing_area();
@@ -35,10 +48,18 @@ pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series
         let colors = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
         let mut builder = ChartBuilder::on(&root);
         builder.caption(title, ("sans-serif", 20)).margin(14).x_label_area_size(40).y_label_area_size(64);
+        let label = |v: &f64| if log_xy { format!("{v:.0e}") } else { format!("{v:.2}") };
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
-                chart.configure_mesh().x_desc(x_label).y_desc(y_label).draw().map_err(|e| fail(&e))?;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(y_label)
+                    .y_label_formatter(&label)
+                    .x_label_formatter(&|v| if log_xy { format!("{v:.0}") } else { format!("{v:.0}") })
+                    .draw()
+                    .map_err(|e| fail(&e))?;
                 for (i, s) in series.iter().enumerate() {
                     let c = colors[i % colors.len()];
                     chart
@@ -51,7 +72,7 @@ pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series
                         chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 3, c.filled()))).map_err(|e| fail(&e))?;
                     }
                 }
-                chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| fail(&e))?;
+                chart.configure_series_labels().position(position).background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| fail(&e))?;
             }};
         }
         if log_xy {
@@ -136,6 +157,81 @@ pub fn vertex_fog_error(registry: &Registry) -> Result<Vec<Series>, MirageError>
             points.push((triangles as f64, m.rmse));
         }
         out.push(Series { name: name.to_string(), points });
+    }
+    Ok(out)
+}
+
+/// The anti-aliasing test scene: the gallery's objects, small, so a 1,024-subframe reference
+/// stays cheap. `accumulate` is the Accumulate node's fields.
+fn aa_graph(accumulate: &str) -> String {
+    format!(
+        r#"Graph(
+    size: (96, 64),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 2.2, 6), look_at: (0, 0.7, 0), fov_y: 40) }},
+        materials: {{ "red": (base_color: (0.8, 0.12, 0.1)), "blue": (base_color: (0.15, 0.3, 0.8)), "floor": (base_color: (0.6, 0.6, 0.58), double_sided: true) }},
+        objects: {{
+            "ball": (mesh: Sphere(radius: 0.8), material: "red", translate: (-1.3, 0.8, 0)),
+            "box": (mesh: Cube(size: 0.7), material: "blue", translate: (0.6, 0.35, -0.5), rotate: (axis: (0, 1, 0), degrees: 30)),
+            "ground": (mesh: Plane(size: (12, 12)), material: "floor"),
+        }},
+        lights: [ Directional(direction: (-0.4, -1, -0.6), intensity: 1.3), Ambient(color: (0.25, 0.3, 0.4), intensity: 0.5) ],
+    ),
+    nodes: {{
+        "gbuf": Raster,
+        "lit":  Shade(gbuffer: "gbuf", background: (0.55, 0.65, 0.8, 1)),
+        "acc":  Accumulate(input: "lit", {accumulate}),
+    }},
+    outputs: {{ "acc": "acc" }},
+)"#
+    )
+}
+
+fn render_cpu(backend: &Backend, registry: &Registry, text: String) -> Result<mirage_core::RgbaImage, MirageError> {
+    let mut sources = SourceMap::default();
+    let id = sources.add("chart.ron", text, None);
+    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+    let mut images = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
+    images.pop().map(|(_, i)| i).ok_or_else(|| MirageError::Internal("chart graph has no output".into()))
+}
+
+fn rmse(a: &mirage_core::RgbaImage, b: &mirage_core::RgbaImage) -> Result<f64, MirageError> {
+    mirage_core::metrics::compare(a, b).map(|m| m.rmse).ok_or_else(|| MirageError::Internal("size mismatch".into()))
+}
+
+/// Anti-aliasing error against a 1,024-subframe stratified f64 reference, per pattern and N.
+pub fn accumulation_patterns(registry: &Registry) -> Result<Vec<Series>, MirageError> {
+    let backend = Backend::cpu(registry, None)?;
+    let truth = render_cpu(&backend, registry, aa_graph("subframes: 1024, pattern: Stratified(seed: 99), buffer: Float64"))?;
+    let mut out = Vec::new();
+    for (name, pattern) in [("Grid", "Grid"), ("Halton", "Halton"), ("R2", "R2"), ("Stratified", "Stratified(seed: 1)"), ("Random", "Random(seed: 1)")] {
+        let mut points = Vec::new();
+        for n in [1usize, 4, 16, 64, 256] {
+            let img = render_cpu(&backend, registry, aa_graph(&format!("subframes: {n}, pattern: {pattern}")))?;
+            points.push((n as f64, rmse(&img, &truth)?));
+        }
+        out.push(Series { name: name.into(), points });
+    }
+    Ok(out)
+}
+
+/// Accumulation-buffer precision: each buffer against f64 with the same N subframes.
+pub fn accumulation_precision(registry: &Registry) -> Result<Vec<Series>, MirageError> {
+    let backend = Backend::cpu(registry, None)?;
+    let ns = [4usize, 16, 64, 256, 1024];
+    let truths: Vec<_> = ns
+        .iter()
+        .map(|n| render_cpu(&backend, registry, aa_graph(&format!("subframes: {n}, pattern: R2, buffer: Float64"))))
+        .collect::<Result<_, _>>()?;
+    let mut out = Vec::new();
+    for buffer in ["Rgba8Unorm", "Rgba16Float", "Rgba32Float", "Kahan"] {
+        let mut points = Vec::new();
+        for (n, truth) in ns.iter().zip(&truths) {
+            let img = render_cpu(&backend, registry, aa_graph(&format!("subframes: {n}, pattern: R2, buffer: {buffer}")))?;
+            // A floor keeps exact agreement visible on the log scale.
+            points.push((*n as f64, rmse(&img, truth)?.max(1e-9)));
+        }
+        out.push(Series { name: buffer.into(), points });
     }
     Ok(out)
 }

@@ -70,8 +70,10 @@ enum Command {
         #[arg(long, value_enum)]
         backend: Vec<BackendChoice>,
     },
-    /// Draw a chart as SVG: `fog` (f against distance for the three modes) or `vertex-fog`
-    /// (per-vertex against per-pixel fog error as the mesh gets finer).
+    /// Draw a chart as SVG: `fog` (f against distance for the three modes), `vertex-fog`
+    /// (per-vertex against per-pixel fog error as the mesh gets finer), `accum-patterns`
+    /// (anti-aliasing error against N per jitter pattern), `accum-precision` (accumulation
+    /// buffer precision against N).
     Chart {
         #[arg(value_enum)]
         chart: ChartKind,
@@ -92,6 +94,8 @@ enum Command {
 enum ChartKind {
     Fog,
     VertexFog,
+    AccumPatterns,
+    AccumPrecision,
 }
 
 fn main() -> ExitCode {
@@ -210,20 +214,36 @@ fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoic
 }
 
 fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) -> Result<(), MirageError> {
-    use mirage::chart::{fog_functions, line_chart, vertex_fog_error};
-    let (name, path) = match chart {
-        ChartKind::Fog => ("fog", out.unwrap_or_else(|| PathBuf::from("fog.svg"))),
-        ChartKind::VertexFog => ("vertex-fog", out.unwrap_or_else(|| PathBuf::from("vertex-fog.svg"))),
+    use mirage::chart::{Legend, Series, accumulation_patterns, accumulation_precision, fog_functions, line_chart, vertex_fog_error};
+    let name = match chart {
+        ChartKind::Fog => "fog",
+        ChartKind::VertexFog => "vertex-fog",
+        ChartKind::AccumPatterns => "accum-patterns",
+        ChartKind::AccumPrecision => "accum-precision",
+    };
+    let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
+    let table = |series: &[Series], unit: &str| {
+        for s in series {
+            let row: Vec<String> = s.points.iter().map(|(x, e)| format!("{x:.0} {unit}: {e:.2e}")).collect();
+            println!("{:<12} {}", s.name, row.join(", "));
+        }
     };
     match chart {
-        ChartKind::Fog => line_chart(&path, "Fog factor f against distance", "distance d", "f (1: no fog)", &fog_functions(60.0), false)?,
+        ChartKind::Fog => line_chart(&path, "Fog factor f against distance", "distance d", "f (1: no fog)", &fog_functions(60.0), false, Legend::UpperRight)?,
         ChartKind::VertexFog => {
             let series = vertex_fog_error(registry)?;
-            for s in &series {
-                let row: Vec<String> = s.points.iter().map(|(t, e)| format!("{t:.0} tris: {e:.2e}")).collect();
-                println!("{:<7} {}", s.name, row.join(", "));
-            }
-            line_chart(&path, "Per-vertex against per-pixel fog (RMSE)", "floor triangles", "RMSE, linear light", &series, true)?
+            table(&series, "tris");
+            line_chart(&path, "Per-vertex against per-pixel fog (RMSE)", "floor triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::AccumPatterns => {
+            let series = accumulation_patterns(registry)?;
+            table(&series, "subframes");
+            line_chart(&path, "Anti-aliasing error against a 1,024-sample reference", "subframes N", "RMSE, linear light", &series, true, Legend::LowerLeft)?
+        }
+        ChartKind::AccumPrecision => {
+            let series = accumulation_precision(registry)?;
+            table(&series, "subframes");
+            line_chart(&path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
         }
     }
     println!("wrote {name} chart to {}", path.display());

@@ -1,0 +1,152 @@
+//! Subframe regions on the CPU backend: what re-runs per subframe and what runs once, nested
+//! accumulations, and the accumulation buffer's precision as the theory predicts it.
+
+use mirage_core::{ContextDims, PixelFormat, RgbaImage, SubframeContext};
+use mirage_cpu::{CpuNode, CpuPass};
+use mirage_graph::{Limits, NodeError, NodeSpec, OutputFormat, Plan, PortPattern, PortType, SourceMap, Step, compile, parse_document, resolve};
+use mirage_nodes::{NodeKind, Registry};
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+static INVARIANT_RUNS: AtomicUsize = AtomicUsize::new(0);
+static VARYING_RUNS: AtomicUsize = AtomicUsize::new(0);
+
+/// A pass-through node that counts its runs; `reads` says what context it depends on.
+struct Counter(&'static AtomicUsize);
+
+impl CpuNode for Counter {
+    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
+        self.0.fetch_add(1, Ordering::SeqCst);
+        let input = pass.input(0)?;
+        pass.outputs[0].pixels_mut().copy_from_slice(input.pixels());
+        Ok(())
+    }
+}
+
+fn counter(kind: &'static str, reads: ContextDims, runs: &'static AtomicUsize) -> NodeKind {
+    let spec = NodeSpec::new(kind, "test: counts its runs")
+        .input("input", PortPattern::COLOR, "")
+        .output("out", PortType::COLOR, OutputFormat::Fixed(PixelFormat::Rgba32Float), "")
+        .reads(reads);
+    let cpu: mirage_cpu::CpuFactory = Arc::new(move |_: &Step, _: &Plan| Ok(Box::new(Counter(runs)) as Box<dyn CpuNode>));
+    let gpu: mirage_gpu::GpuFactory = Arc::new(|s: &Step, _: &Plan, _: &mirage_gpu::GpuContext| Err(NodeError::internal(&s.node, "CPU-only test node")));
+    NodeKind { spec, cpu, gpu }
+}
+
+fn registry() -> Registry {
+    let mut r = Registry::with_builtins();
+    r.register(counter("Expensive", ContextDims::NONE, &INVARIANT_RUNS)).unwrap();
+    r.register(counter("Jittered", ContextDims::JITTER.union(ContextDims::TIME), &VARYING_RUNS)).unwrap();
+    r
+}
+
+fn plan(reg: &Registry, text: &str) -> Arc<Plan> {
+    let mut sources = SourceMap::default();
+    let id = sources.add("t.ron", text, None);
+    let doc = parse_document(id, Path::new("."), &reg.specs, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
+    let graph = resolve(&doc, &reg.specs, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
+    Arc::new(compile(&graph))
+}
+
+fn run(reg: &Registry, plan: &Arc<Plan>) -> Vec<(String, RgbaImage)> {
+    let cpu = mirage_cpu::CpuBackend::new(reg.cpu.clone(), None).unwrap();
+    cpu.prepare(plan.clone()).and_then(|mut e| e.run(&SubframeContext::default(), |_, _| {})).unwrap()
+}
+
+// The counters are process-wide: one test function keeps their readings unambiguous.
+#[test]
+fn invariant_nodes_run_once_and_varying_ones_once_per_subframe() {
+    let reg = registry();
+    for n in [1, 16, 100] {
+        INVARIANT_RUNS.store(0, Ordering::SeqCst);
+        VARYING_RUNS.store(0, Ordering::SeqCst);
+        let p = plan(
+            &reg,
+            &format!(
+                r#"Graph(size: (8, 8), nodes: {{
+                    "src": Pattern, "big": Expensive(input: "src"), "j": Jittered(input: "big"),
+                    "acc": Accumulate(input: "j", subframes: {n}),
+                }}, outputs: {{ "o": "acc" }})"#
+            ),
+        );
+        let region = &p.regions[0];
+        let names = |v: &[usize]| v.iter().map(|&i| p.steps[i].node.as_str()).collect::<Vec<_>>();
+        assert_eq!(names(&region.varying_steps), ["j"]);
+        assert_eq!(names(&region.invariant_steps), ["src", "big"]);
+        run(&reg, &p);
+        assert_eq!(INVARIANT_RUNS.load(Ordering::SeqCst), 1, "N = {n}");
+        assert_eq!(VARYING_RUNS.load(Ordering::SeqCst), n, "N = {n}");
+    }
+
+    // Nothing driven upstream: the expensive node runs once, the accumulation averages copies.
+    INVARIANT_RUNS.store(0, Ordering::SeqCst);
+    let p = plan(&reg, r#"Graph(size: (8, 8), nodes: { "src": Pattern, "big": Expensive(input: "src"), "acc": Accumulate(input: "big", subframes: 64) }, outputs: { "o": "acc" })"#);
+    assert!(p.regions[0].varying_steps.is_empty());
+    let out = run(&reg, &p);
+    assert_eq!(INVARIANT_RUNS.load(Ordering::SeqCst), 1);
+    assert!(out[0].1.pixels().iter().all(|px| px.iter().zip([0.5, 0.5, 0.5, 1.0]).all(|(a, b)| (a - b).abs() < 1e-6)));
+
+    // Nested: motion blur over anti-aliasing runs the jittered node N_outer × N_inner times.
+    VARYING_RUNS.store(0, Ordering::SeqCst);
+    let p = plan(
+        &reg,
+        r#"Graph(size: (8, 8), nodes: {
+            "src": Pattern, "j": Jittered(input: "src"),
+            "aa": Accumulate(input: "j", subframes: 4),
+            "mb": Accumulate(input: "aa", subframes: 3, jitter: false, time: true),
+        }, outputs: { "o": "mb" })"#,
+    );
+    run(&reg, &p);
+    assert_eq!(VARYING_RUNS.load(Ordering::SeqCst), 12);
+}
+
+fn constant_accumulation(buffer: &str, n: usize, value: f32) -> [f32; 4] {
+    let reg = Registry::with_builtins();
+    // A Shift with a zero-radius offset makes every subframe re-run and add the same colour.
+    let p = plan(
+        &reg,
+        &format!(
+            r#"Graph(size: (4, 4), nodes: {{
+                "c": Pattern(pattern: Constant(color: ({value}, {value}, {value}, 1))),
+                "s": Shift(input: "c"),
+                "acc": Accumulate(input: "s", subframes: {n}, jitter: false, offset: Box(radius: 0), buffer: {buffer}),
+            }}, outputs: {{ "o": "acc" }})"#
+        ),
+    );
+    run(&reg, &p)[0].1.pixels()[5]
+}
+
+#[test]
+fn eight_bit_accumulation_loses_what_the_theory_says_and_never_wraps() {
+    // Each ACCUM of 0.5/N rounds to the nearest 1/255: below half a step it adds nothing.
+    let q = |x: f32| (x * 255.0).round_ties_even() / 255.0;
+    for n in [2usize, 4, 16, 100, 255, 256, 1000] {
+        let mut acc = q(0.5 / n as f32);
+        for _ in 1..n {
+            acc = q(acc + 0.5 / n as f32);
+        }
+        let got = constant_accumulation("Rgba8Unorm", n, 0.5);
+        assert!((got[0] - acc).abs() < 1e-6, "N = {n}: {} against the predicted {acc}", got[0]);
+    }
+    assert_eq!(constant_accumulation("Rgba8Unorm", 1000, 0.5)[0], 0.0, "every 0.0005 rounds away");
+    // White for many subframes: clamped at 1, never wrapped past it.
+    let white = constant_accumulation("Rgba8Unorm", 300, 1.0);
+    assert!(white.iter().all(|c| (0.0..=1.0).contains(c)), "{white:?}");
+    // f16 rounds too: 1,000 adds of 0.0003 stall once the sum's step (2⁻¹² above 0.25)
+    // outgrows twice the increment — exactly as a simulation of the rounding predicts.
+    let h = |x: f32| half::f16::from_f32(x).to_f32();
+    let mut acc = h(0.3 / 1000.0);
+    for _ in 1..1000 {
+        acc = h(acc + 0.3 / 1000.0);
+    }
+    let got = constant_accumulation("Rgba16Float", 1000, 0.3)[0];
+    assert_eq!(got, acc);
+    assert!((got - 0.3).abs() > 0.01, "the loss is real: {got}");
+    // f32 holds the mean of 1,000; Kahan and f64 to the last bit that matters.
+    for (buffer, tol) in [("Rgba32Float", 1e-5), ("Kahan", 1e-7), ("Float64", 1e-7)] {
+        let v = constant_accumulation(buffer, 1000, 0.3);
+        assert!(v.iter().all(|c| c.is_finite()));
+        assert!((v[0] - 0.3).abs() <= tol, "{buffer}: {}", v[0]);
+    }
+}

@@ -533,6 +533,7 @@ impl<'de> DeserializeSeed<'de> for ValueSeed<'_, '_> {
             }
             ParamType::Enum(variants) => d.deserialize_enum("", &[], EnumSeed { ctx: self.ctx, owner: self.owner, spec: self.spec, variants }),
             ParamType::Names => Ok((ParamValue::Names(d.deserialize_seq(NameList).map_err(leaf)?), None)),
+            ParamType::Points => Ok((ParamValue::Points(d.deserialize_seq(PointList).map_err(leaf)?), None)),
         }
     }
 }
@@ -549,6 +550,33 @@ impl<'de> Visitor<'de> for NameList {
             v.push(name);
         }
         Ok(v)
+    }
+}
+
+struct PointList;
+impl<'de> Visitor<'de> for PointList {
+    type Value = Vec<[f32; 3]>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a list of points [(x, y, weight), ...]")
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<[f32; 3]>, A::Error> {
+        let mut v = Vec::new();
+        while let Some(p) = seq.next_element_seed(TupleSeed)? {
+            match p[..] {
+                [x, y] => v.push([x, y, 1.0]),
+                [x, y, w] => v.push([x, y, w]),
+                _ => return Err(A::Error::custom(format!("a point is (x, y) or (x, y, weight), not {} numbers", p.len()))),
+            }
+        }
+        Ok(v)
+    }
+}
+
+struct TupleSeed;
+impl<'de> DeserializeSeed<'de> for TupleSeed {
+    type Value = Vec<f32>;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Vec<f32>, D::Error> {
+        d.deserialize_tuple(3, FloatTuple)
     }
 }
 

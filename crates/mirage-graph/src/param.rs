@@ -24,6 +24,8 @@ pub enum ParamType {
     Enum(Vec<VariantSpec>),
     /// A list of names: `["ball", "floor"]` (scene objects, say).
     Names,
+    /// A list of points with weights: `[(x, y, w), …]` (a weight left out is 1), finite.
+    Points,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -104,6 +106,7 @@ pub enum ParamValue {
     Vec2([f32; 2]),
     Enum { variant: String, fields: Params },
     Names(Vec<String>),
+    Points(Vec<[f32; 3]>),
 }
 
 impl fmt::Display for ParamValue {
@@ -119,6 +122,10 @@ impl fmt::Display for ParamValue {
             ParamValue::Names(names) => {
                 let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
                 write!(f, "[{}]", quoted.join(", "))
+            }
+            ParamValue::Points(points) => {
+                let items: Vec<String> = points.iter().map(|p| format!("({}, {}, {})", p[0], p[1], p[2])).collect();
+                write!(f, "[{}]", items.join(", "))
             }
             ParamValue::Enum { variant, fields } if fields.is_empty() => f.write_str(variant),
             ParamValue::Enum { variant, fields } => {
@@ -151,6 +158,7 @@ impl fmt::Display for ParamType {
                 write!(f, "one of {}", names.join(" | "))
             }
             ParamType::Names => f.write_str("list of names [\"a\", ...]"),
+            ParamType::Points => f.write_str("list of points [(x, y, weight), ...]"),
         }
     }
 }
@@ -252,6 +260,12 @@ impl Params {
     pub fn names(&self, name: &str) -> Result<&[String], ParamError> {
         match self.get(name) {
             Some(ParamValue::Names(v)) => Ok(v),
+            _ => Err(ParamError(name.into())),
+        }
+    }
+    pub fn points(&self, name: &str) -> Result<&[[f32; 3]], ParamError> {
+        match self.get(name) {
+            Some(ParamValue::Points(v)) => Ok(v),
             _ => Err(ParamError(name.into())),
         }
     }

@@ -310,6 +310,9 @@ fn check_value(spec: &ParamSpec, value: &ParamValue) -> Option<String> {
         (ParamType::Vec2, ParamValue::Vec2(c)) => {
             c.iter().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
         }
+        (ParamType::Points, ParamValue::Points(points)) => {
+            points.iter().flatten().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
+        }
         (ParamType::Path, ParamValue::Path(p)) => (!p.is_file()).then(|| format!("file `{}` does not exist", p.display())),
         _ => None,
     }

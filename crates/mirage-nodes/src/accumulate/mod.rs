@@ -30,6 +30,11 @@ pub fn kind() -> NodeKind {
             VariantSpec::unit("R2", "Roberts' R2 low-discrepancy sequence"),
             VariantSpec::with("Random", "independent uniform samples", seed()),
             VariantSpec::with("Stratified", "one uniform sample per cell of a k × k grid (a square number of subframes)", seed()),
+            VariantSpec::with(
+                "Offsets",
+                "an explicit list: one subframe per point, (x, y) in [−0.5, 0.5] (pixels of jitter at filter_width 1), weights normalised; `subframes` is ignored",
+                vec![ParamSpec { name: "points", ty: mirage_graph::ParamType::Points, default: None, doc: "[(x, y, weight), ...]" }],
+            ),
         ],
         "where the subframes' samples lie",
     ))
@@ -97,6 +102,19 @@ fn check(params: &Params) -> Result<(), (&'static str, String)> {
         let k = (n as f64).sqrt().floor() as i64;
         return Err(("subframes", format!("pattern {p} needs a square number of subframes, not {n} (try {} or {})", k * k, (k + 1) * (k + 1))));
     }
+    if let Ok(("Offsets", f)) = params.variant("pattern")
+        && let Ok(points) = f.points("points")
+    {
+        if points.is_empty() {
+            return Err(("pattern", "an Offsets pattern needs at least one point".into()));
+        }
+        if let Some(p) = points.iter().find(|p| p[0].abs() > 0.5 || p[1].abs() > 0.5) {
+            return Err(("pattern", format!("offset ({}, {}) is outside [−0.5, 0.5]²", p[0], p[1])));
+        }
+        if points.iter().any(|p| p[2] < 0.0) || points.iter().map(|p| p[2]).sum::<f32>() <= 0.0 {
+            return Err(("pattern", "offset weights must be ≥ 0 and not all 0".into()));
+        }
+    }
     if let Ok(s) = params.vec2("shutter")
         && s[0] > s[1]
     {
@@ -120,6 +138,8 @@ pub(crate) enum Buffer {
 pub(crate) struct AccumSettings {
     pub subframes: usize,
     pub pattern: Pattern,
+    /// An explicit list of unit-square points with weights, replacing `pattern`.
+    pub explicit: Option<Vec<[f32; 3]>>,
     pub jitter: Option<f32>,
     pub lens: bool,
     pub time: Option<[f32; 2]>,
@@ -130,6 +150,10 @@ pub(crate) struct AccumSettings {
 
 impl AccumSettings {
     pub fn new(p: &Params) -> Result<Self, ParamError> {
+        let explicit = match p.variant("pattern")? {
+            ("Offsets", f) => Some(f.points("points")?.iter().map(|q| [q[0] + 0.5, q[1] + 0.5, q[2]]).collect::<Vec<_>>()),
+            _ => None,
+        };
         let pattern = match p.variant("pattern")? {
             ("Grid", _) => Pattern::Grid,
             ("R2", _) => Pattern::R2,
@@ -150,8 +174,9 @@ impl AccumSettings {
             _ => Buffer::Rgba32,
         };
         Ok(Self {
-            subframes: p.int("subframes")?.max(1) as usize,
+            subframes: explicit.as_ref().map_or(p.int("subframes")?.max(1) as usize, Vec::len),
             pattern,
+            explicit,
             jitter: p.bool("jitter")?.then_some(p.float("filter_width")?),
             lens: p.bool("lens")?,
             time: p.bool("time")?.then_some(p.vec2("shutter")?),
@@ -164,7 +189,10 @@ impl AccumSettings {
     /// kept. Weights sum to 1 (the mean); Gaussian taps are weighted by their kernel.
     pub fn subframes(&self, outer: &SubframeContext) -> Vec<SubframeContext> {
         let n = self.subframes;
-        let points = self.pattern.points(n);
+        let points: Vec<[f32; 2]> = match &self.explicit {
+            Some(list) => list.iter().map(|q| [q[0].min(1.0 - f32::EPSILON), q[1].min(1.0 - f32::EPSILON)]).collect(),
+            None => self.pattern.points(n),
+        };
         // Other dimensions read the same points in another order (a stride coprime with n), so
         // jitter, lens and time are not correlated.
         let stride = coprime_stride(n);
@@ -185,12 +213,12 @@ impl AccumSettings {
                     let slot = (i * stride) % n;
                     c.time = open + (close - open) * (slot as f32 + 0.5) / n as f32;
                 }
-                c.weight = 1.0;
+                c.weight = self.explicit.as_ref().map_or(1.0, |l| l[i][2]);
                 if let Some((radius, sigma)) = self.offset {
                     let p = at(i, 2);
                     let o = Vec2::new((2.0 * p[0] - 1.0) * radius, (2.0 * p[1] - 1.0) * radius);
                     c.offset = o;
-                    c.weight = sigma.map_or(1.0, |s| (-o.length_squared() / (2.0 * s * s)).exp());
+                    c.weight *= sigma.map_or(1.0, |s| (-o.length_squared() / (2.0 * s * s)).exp());
                 }
                 c
             })

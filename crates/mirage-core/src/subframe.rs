@@ -42,7 +42,8 @@ impl ContextDims {
 /// The values of one subframe. The default is the centre sample at time 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SubframeContext {
-    /// Pixel offset in [-0.5, 0.5]².
+    /// Where in each pixel to sample, in pixels from its centre (y down the image), usually
+    /// in [−0.5, 0.5]²: the jitter of 4 subframes at MSAA's sample positions is MSAA's pattern.
     pub jitter: Vec2,
     /// Point on the unit lens disk.
     pub lens: Vec2,

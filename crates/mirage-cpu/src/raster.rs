@@ -50,7 +50,7 @@ pub struct SetupTriangle {
     bary: [[f32; 3]; 3],
     /// Per edge (opposite vertex i): whether it is a top or left edge.
     top_left: [bool; 3],
-    /// Covered pixel bounds, inclusive start, exclusive end.
+    /// Pixels the triangle's box touches (x0, y0, x1, y1), start inclusive, end exclusive.
     pub bounds: [u32; 4],
     pub front_facing: bool,
 }
@@ -130,9 +130,10 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
         let max_x = p.iter().map(|v| v[0]).max().unwrap_or(0);
         let min_y = p.iter().map(|v| v[1]).min().unwrap_or(0);
         let max_y = p.iter().map(|v| v[1]).max().unwrap_or(0);
-        // Pixel x is sampled at (x + 0.5): the first centre ≥ min is ceil((min − half) / one).
-        let first = |v: i64| ((v - ONE / 2 + ONE - 1).div_euclid(ONE)).max(0);
-        let last = |v: i64, n: u32| ((v - ONE / 2).div_euclid(ONE) + 1).clamp(0, n as i64);
+        // Every pixel whose square the triangle's box touches: a superset of the pixels with a
+        // covered centre or sample; the edge functions decide the rest.
+        let first = |v: i64| v.div_euclid(ONE).max(0);
+        let last = |v: i64, n: u32| (v.div_euclid(ONE) + 1).clamp(0, n as i64);
         let bounds = [first(min_x) as u32, first(min_y) as u32, last(max_x, size.0) as u32, last(max_y, size.1) as u32];
         if bounds[0] >= bounds[2] || bounds[1] >= bounds[3] {
             continue;
@@ -179,6 +180,65 @@ impl SetupTriangle {
                 for i in 0..3 {
                     e[i] += step[i];
                 }
+            }
+        }
+    }
+}
+
+/// Vulkan's standard 4× sample locations, in 1/256 pixel from the pixel's top-left corner:
+/// (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875).
+pub const STANDARD_4X: [[i64; 2]; 4] = [[96, 32], [224, 96], [32, 160], [160, 224]];
+
+/// One pixel of a multisampled triangle: which samples it covers, the depth at each, and the
+/// attributes at the pixel centre (evaluated once per pixel, as MSAA shades).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MultiFragment {
+    pub x: u32,
+    pub y: u32,
+    /// Bit i set: sample i is covered.
+    pub mask: u8,
+    pub depth: [f32; 4],
+    /// Perspective-correct barycentrics at the pixel centre (may lie outside the triangle).
+    pub bary: [f32; 3],
+    pub front_facing: bool,
+}
+
+impl SetupTriangle {
+    /// Like `scan` with four samples per pixel at `samples` (see [`STANDARD_4X`]).
+    pub fn scan_multisample(&self, rect: [u32; 4], samples: &[[i64; 2]; 4], mut f: impl FnMut(MultiFragment)) {
+        let x0 = self.bounds[0].max(rect[0]);
+        let y0 = self.bounds[1].max(rect[1]);
+        let x1 = self.bounds[2].min(rect[2]);
+        let y1 = self.bounds[3].min(rect[3]);
+        let inv_area = 1.0 / self.area as f64;
+        let bias = self.top_left.map(|tl| if tl { 0 } else { -1 });
+        let edge = |i: usize, p: [i64; 2]| {
+            let a = self.p[(i + 1) % 3];
+            cross(sub(self.p[(i + 2) % 3], a), [p[0] - a[0], p[1] - a[1]])
+        };
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let corner = [(x as i64) << SUBPIXEL_BITS, (y as i64) << SUBPIXEL_BITS];
+                let (mut mask, mut depth) = (0u8, [1.0f32; 4]);
+                for (s, off) in samples.iter().enumerate() {
+                    let p = [corner[0] + off[0], corner[1] + off[1]];
+                    let e = [edge(0, p), edge(1, p), edge(2, p)];
+                    if (0..3).all(|i| e[i] + bias[i] >= 0) {
+                        mask |= 1 << s;
+                        let l = e.map(|v| (v as f64 * inv_area) as f32);
+                        depth[s] = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
+                    }
+                }
+                if mask == 0 {
+                    continue;
+                }
+                let c = [corner[0] + ONE / 2, corner[1] + ONE / 2];
+                let l = [edge(0, c), edge(1, c), edge(2, c)].map(|v| (v as f64 * inv_area) as f32);
+                let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
+                let norm = 1.0 / (q[0] + q[1] + q[2]);
+                let m = q.map(|v| v * norm);
+                let bary = std::array::from_fn(|k| m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k]);
+                f(MultiFragment { x, y, mask, depth, bary, front_facing: self.front_facing });
             }
         }
     }
@@ -274,6 +334,28 @@ mod tests {
         px.sort();
         let want: Vec<(u32, u32)> = (2..5).flat_map(|x| (2..5).map(move |y| (x, y))).collect();
         assert_eq!(px, want);
+    }
+
+    #[test]
+    fn multisampling_covers_partial_pixels_and_agrees_on_full_ones() {
+        // A half-plane edge through the middle of column 4 (x = 4.5): column 4 is half covered.
+        let to_ndc = |sx: f32, sy: f32| ndc(sx / 4.0 - 1.0, 1.0 - sy / 4.0);
+        let (a, b, c, d) = (to_ndc(0.0, 0.0), to_ndc(4.5, 0.0), to_ndc(4.5, 8.0), to_ndc(0.0, 8.0));
+        let mut tris = Vec::new();
+        setup([a, d, c], (8, 8), Cull::None, &mut tris);
+        setup([a, c, b], (8, 8), Cull::None, &mut tris);
+        let mut masks = std::collections::HashMap::new();
+        for t in &tris {
+            t.scan_multisample([0, 0, 8, 8], &STANDARD_4X, |f| *masks.entry((f.x, f.y)).or_insert(0u8) |= f.mask);
+        }
+        for y in 0..8 {
+            for x in 0..4 {
+                assert_eq!(masks.get(&(x, y)), Some(&0b1111), "({x}, {y}) fully covered");
+            }
+            // Column 4 spans 4.0..5.0: samples at x + 0.375 and x + 0.125 are covered, 0.875 and 0.625 not.
+            assert_eq!(masks.get(&(4, y)), Some(&0b0101), "row {y}");
+            assert_eq!(masks.get(&(5, y)), None);
+        }
     }
 
     #[test]

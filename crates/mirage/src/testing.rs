@@ -10,6 +10,7 @@
 //!     ],
 //! )
 //! ```
+//! `Match(a: "x", b: "y", max_rmse: 1e-6)` holds two outputs of the graph to each other.
 //! A bad graph expects its error instead: `Error(contains: "unknown node kind", at: (4, 16))`.
 //! A plain `Graph(...)` file is run as a parity test with the default bound.
 
@@ -43,6 +44,8 @@ pub enum Expectation {
     Golden { output: String, file: String, max_rmse: f64 },
     /// One pixel on both backends.
     Pixel { output: String, at: (u32, u32), value: (f32, f32, f32, f32), tolerance: f32 },
+    /// Two outputs of the graph agree, on each backend (two techniques for one result).
+    Match { a: String, b: String, max_rmse: f64 },
     /// The graph is rejected with this error (at this line and column of its file).
     Error {
         contains: String,
@@ -321,6 +324,18 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
                     Some(got) if got.iter().zip(want).all(|(g, w)| (g - w).abs() <= *tolerance) => {}
                     Some(got) => outcome.failures.push(format!("{backend}: `{output}` at {at:?} is {got:?}, expected {want:?} ± {tolerance}")),
                     None => outcome.failures.push(format!("{backend}: {at:?} is outside `{output}` ({}×{})", img.width(), img.height())),
+                }
+            }
+        }
+        Expectation::Match { a, b, max_rmse } => {
+            for (backend, images) in results {
+                match (image_of(images, a), image_of(images, b)) {
+                    (Some(x), Some(y)) => match compare(x, y) {
+                        Some(m) if m.rmse <= *max_rmse && m.non_finite == 0 => {}
+                        Some(m) => outcome.failures.push(format!("{backend}: `{a}` against `{b}`: RMSE {:.3e} (bound {max_rmse:.1e}), max abs {:.3e}", m.rmse, m.max_abs)),
+                        None => outcome.failures.push(format!("{backend}: `{a}` and `{b}` differ in size")),
+                    },
+                    _ => outcome.failures.push(format!("the graph lacks output `{a}` or `{b}`")),
                 }
             }
         }

@@ -3,7 +3,7 @@
 
 use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
 use mirage_core::Rgba;
-use mirage_cpu::raster::{Cull, Fragment, SetupTriangle, setup};
+use mirage_cpu::raster::{Cull, Fragment, STANDARD_4X, SetupTriangle, setup};
 use mirage_cpu::{CpuNode, CpuPass};
 use mirage_graph::{NodeError, Plan, Step};
 use rayon::prelude::*;
@@ -129,37 +129,72 @@ pub(crate) fn draw<const N: usize>(
         }
         per_band.into_par_iter().zip(bins.par_iter()).enumerate().for_each(|(band, (mut outs, bin))| {
             let y0 = band as u32 * BAND_ROWS;
-            let rows = (outs[0].len() / w as usize) as u32;
+            let pixels = outs[0].len();
+            let rows = (pixels / w as usize) as u32;
+            let rect = [0, y0, w, y0 + rows];
+            if job.samples == 4 {
+                // Four samples a pixel: depth and texels per sample, averaged at the end.
+                let mut depth = vec![1.0f32; pixels * 4];
+                let mut texels: Vec<[Rgba; N]> = vec![*clear; pixels * 4];
+                for &ti in bin {
+                    let t = &triangles[ti as usize];
+                    let (vs, hand) = &varyings[t.object];
+                    let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
+                    t.setup.scan_multisample(rect, &STANDARD_4X, |m| {
+                        let i = ((m.y - y0) * w + m.x) as usize;
+                        let mut value = None;
+                        for s in 0..4 {
+                            if m.mask & (1 << s) != 0 && m.depth[s] < depth[i * 4 + s] {
+                                depth[i * 4 + s] = m.depth[s];
+                                let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
+                                // Shaded once per pixel and triangle, as MSAA does (depth aside).
+                                let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary), f));
+                                texels[i * 4 + s] = shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit);
+                            }
+                        }
+                    });
+                }
+                for (i, px) in texels.chunks_exact(4).enumerate() {
+                    for (o, out) in outs.iter_mut().enumerate() {
+                        out[i] = std::array::from_fn(|c| (px[0][o][c] + px[1][o][c] + px[2][o][c] + px[3][o][c]) * 0.25);
+                    }
+                }
+                return;
+            }
             for (out, value) in outs.iter_mut().zip(clear) {
                 out.fill(*value);
             }
-            let mut depth = vec![1.0f32; outs[0].len()];
+            let mut depth = vec![1.0f32; pixels];
             for &ti in bin {
                 let t = &triangles[ti as usize];
-                let o = &frame.objects[t.object];
                 let (vs, hand) = &varyings[t.object];
-                let hit = Hit { object: o.object, handedness: hand[t.vertices[0]] };
-                let [a, b, c] = t.vertices.map(|i| &vs[i]);
-                t.setup.scan([0, y0, w, y0 + rows], |f| {
+                let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
+                t.setup.scan(rect, |f| {
                     let i = ((f.y - y0) * w + f.x) as usize;
                     if !(f.depth < depth[i]) {
                         return;
                     }
                     depth[i] = f.depth;
-                    let [l0, l1, l2] = f.bary;
-                    let mix3 = |p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| p * l0 + q * l1 + r * l2;
-                    let v = Varyings {
-                        position: mix3(a.position, b.position, c.position),
-                        normal: mix3(a.normal, b.normal, c.normal),
-                        tangent: mix3(a.tangent, b.tangent, c.tangent),
-                        bitangent: mix3(a.bitangent, b.bitangent, c.bitangent),
-                        uv: a.uv * l0 + b.uv * l1 + c.uv * l2,
-                        extra: a.extra * l0 + b.extra * l1 + c.extra * l2,
-                    };
+                    let v = interpolate(vs, t.vertices, f.bary);
                     for (out, value) in outs.iter_mut().zip(shade(&f, &v, &hit)) {
                         out[i] = value;
                     }
                 });
             }
         });
+}
+
+/// A triangle's vertex attributes blended by barycentric weights.
+fn interpolate(vs: &[Varyings], vertices: [usize; 3], bary: [f32; 3]) -> Varyings {
+    let [a, b, c] = vertices.map(|i| &vs[i]);
+    let [l0, l1, l2] = bary;
+    let mix3 = |p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| p * l0 + q * l1 + r * l2;
+    Varyings {
+        position: mix3(a.position, b.position, c.position),
+        normal: mix3(a.normal, b.normal, c.normal),
+        tangent: mix3(a.tangent, b.tangent, c.tangent),
+        bitangent: mix3(a.bitangent, b.bitangent, c.bitangent),
+        uv: a.uv * l0 + b.uv * l1 + c.uv * l2,
+        extra: a.extra * l0 + b.extra * l1 + c.extra * l2,
+    }
 }

@@ -34,7 +34,12 @@ pub fn kind() -> NodeKind {
         f32x4,
         "base colour × texture, premultiplied by base alpha × opacity",
     )
-    .output("material", PortType::GBuffer("material"), f32x4, "specular rgb, shininess");
+    .output("material", PortType::GBuffer("material"), f32x4, "specular rgb, shininess")
+    .param(ParamSpec::int("samples", 1, 1, 4, "1, or 4 for 4× multisampling at Vulkan's standard sample positions (attributes at the pixel centre, depth per sample, resolved by averaging; coverage becomes the covered fraction)"))
+    .check(|p| match p.int("samples") {
+        Ok(1 | 4) | Err(_) => Ok(()),
+        Ok(n) => Err(("samples", format!("`samples` must be 1 or 4, not {n}"))),
+    });
     let spec = scene_params(spec);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
@@ -72,6 +77,8 @@ pub(crate) struct RasterJob {
     pub camera: usize,
     pub objects: Vec<usize>,
     pub size: (u32, u32),
+    /// 1, or 4 for multisampling.
+    pub samples: u32,
 }
 
 impl RasterJob {
@@ -85,7 +92,8 @@ impl RasterJob {
         } else {
             names.iter().filter_map(|n| scene.object_index(n)).collect()
         };
-        Ok(Self { scene, camera, objects, size: plan.size })
+        let samples = step.params.int("samples").map_or(1, |n| n as u32);
+        Ok(Self { scene, camera, objects, size: plan.size, samples })
     }
 }
 
@@ -112,8 +120,9 @@ impl FrameSetup {
     pub fn new(job: &RasterJob, ctx: &SubframeContext) -> Self {
         let camera = &job.scene.cameras[job.camera];
         let (w, h) = (job.size.0 as f32, job.size.1 as f32);
-        // Jitter is in pixels with y down the image; NDC y is up.
-        let jitter_ndc = Vec2::new(2.0 * ctx.jitter.x / w, -2.0 * ctx.jitter.y / h);
+        // Jitter is where in the pixel to sample (pixels from its centre, y down the image):
+        // sampling at centre + j is drawing the image moved by −j. NDC y is up.
+        let jitter_ndc = Vec2::new(-2.0 * ctx.jitter.x / w, 2.0 * ctx.jitter.y / h);
         let objects = job
             .objects
             .iter()

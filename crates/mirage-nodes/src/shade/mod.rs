@@ -79,15 +79,22 @@ impl ShadeSettings {
         })
     }
 
-    /// One shaded pixel from the G-buffer texels (depth, position, normal, albedo).
+    /// One shaded pixel from the G-buffer texels (depth, position, normal, albedo). Coverage
+    /// (depth.a) below 1 — a multisampled edge — lets the background show through; the resolved
+    /// albedo already carries the coverage, and a resolved normal is renormalised.
     pub fn shade(&self, depth: [f32; 4], position: [f32; 4], normal: [f32; 4], albedo: [f32; 4]) -> [f32; 4] {
-        if depth[3] <= 0.0 {
+        let coverage = depth[3].clamp(0.0, 1.0);
+        if coverage <= 0.0 {
             return self.background;
         }
-        if !self.lit {
-            return albedo;
-        }
-        let e = self.irradiance(Vec3::new(position[0], position[1], position[2]), Vec3::new(normal[0], normal[1], normal[2]));
-        [albedo[0] * e.x, albedo[1] * e.y, albedo[2] * e.z, albedo[3]]
+        let lit = if self.lit {
+            let p = Vec3::new(position[0], position[1], position[2]) / coverage;
+            let e = self.irradiance(p, Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero());
+            [albedo[0] * e.x, albedo[1] * e.y, albedo[2] * e.z, albedo[3]]
+        } else {
+            albedo
+        };
+        let k = 1.0 - coverage;
+        std::array::from_fn(|i| lit[i] + self.background[i] * k)
     }
 }

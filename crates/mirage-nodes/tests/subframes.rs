@@ -150,3 +150,35 @@ fn eight_bit_accumulation_loses_what_the_theory_says_and_never_wraps() {
         assert!((v[0] - 0.3).abs() <= tol, "{buffer}: {}", v[0]);
     }
 }
+
+#[test]
+fn progressive_accumulation_continues_across_frames_and_stops_or_forgets_past_its_maximum() {
+    let reg = Registry::with_builtins();
+    let graph = |acc: &str| {
+        format!(
+            r#"Graph(size: (16, 16), nodes: {{
+                "c": Pattern(pattern: Checker(cell: 3, a: (1, 0.2, 0.1), b: (0.1, 0.3, 0.9))),
+                "s": Shift(input: "c"),
+                "acc": Accumulate(input: "s", jitter: false, offset: Box(radius: 2), pattern: Halton, {acc}),
+            }}, outputs: {{ "o": "acc" }})"#
+        )
+    };
+    let cpu = mirage_cpu::CpuBackend::new(reg.cpu.clone(), None).unwrap();
+    let frames = |acc: &str, n: usize| {
+        let mut exec = cpu.prepare(plan(&reg, &graph(acc))).unwrap();
+        (0..n).map(|_| exec.run(&SubframeContext::default(), |_, _| {}).unwrap().remove(0).1).collect::<Vec<_>>()
+    };
+    let rmse = |a: &RgbaImage, b: &RgbaImage| mirage_core::metrics::compare(a, b).unwrap().rmse;
+    // Two frames of 4 into a running mean are the batch mean of the first 8 samples.
+    let stop = frames("subframes: 4, progressive: Stop(max: 8)", 3);
+    let batch8 = frames("subframes: 8", 1).remove(0);
+    let batch4 = frames("subframes: 4", 1).remove(0);
+    assert!(rmse(&stop[0], &batch4) < 1e-6);
+    assert!(rmse(&stop[1], &batch8) < 1e-6, "{}", rmse(&stop[1], &batch8));
+    assert_eq!(stop[2], stop[1], "past its maximum, Stop holds still");
+    // An exponential moving average keeps moving past its maximum, and stays finite and bounded.
+    let ema = frames("subframes: 4, progressive: Ema(max: 8)", 4);
+    assert!(rmse(&ema[1], &batch8) < 1e-6);
+    assert!(ema[3] != ema[2]);
+    assert!(ema[3].pixels().iter().flatten().all(|c| c.is_finite() && (0.0..=1.0 + 1e-6).contains(c)));
+}

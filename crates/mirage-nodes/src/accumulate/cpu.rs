@@ -16,7 +16,10 @@ enum Storage {
 struct AccumulateCpu {
     settings: AccumSettings,
     storage: Storage,
-    weights: Vec<f32>,
+    /// This frame's (mult, weight) per subframe.
+    ops: Vec<(f32, f32)>,
+    /// Subframes in the buffer so far (progressive runs keep it across frames).
+    done: usize,
 }
 
 pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
@@ -30,35 +33,43 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
         Buffer::Kahan => Storage::Kahan { acc: vec![[0.0; 4]; n], comp: vec![[0.0; 4]; n] },
         Buffer::Float64 => Storage::Float64(vec![[0.0; 4]; n]),
     };
-    Ok(Box::new(AccumulateCpu { settings, storage, weights: Vec::new() }))
+    Ok(Box::new(AccumulateCpu { settings, storage, ops: Vec::new(), done: 0 }))
 }
 
 impl CpuNode for AccumulateCpu {
     fn subframes(&mut self, outer: &SubframeContext) -> Result<Vec<SubframeContext>, NodeError> {
-        let subs = self.settings.subframes(outer);
-        self.weights = subs.iter().map(|s| s.weight).collect();
-        Ok(subs)
+        let done = if self.settings.progressive.is_some() { self.done } else { 0 };
+        let ops = self.settings.ops(outer, done);
+        self.ops = ops.iter().map(|o| (o.mult, o.weight)).collect();
+        Ok(ops.into_iter().map(|o| o.context).collect())
     }
 
     fn accumulate(&mut self, pass: &mut CpuPass<'_>, index: usize) -> Result<(), NodeError> {
         let input = pass.input(0)?.pixels();
-        let w = self.weights.get(index).copied().unwrap_or(0.0);
-        // The first subframe LOADs (no clear needed), the rest ACCUM.
-        let op = if index == 0 { AccumOp::Load(w) } else { AccumOp::Accum(w) };
+        let (mult, w) = self.ops.get(index).copied().unwrap_or((1.0, 0.0));
+        self.done += 1;
+        // LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
+        let load = mult == 0.0;
+        let scale = |a: Rgba, format: PixelFormat| if mult == 1.0 || load { a } else { format.quantize_pixel(apply(AccumOp::Mult(mult), a, a)) };
+        let op = if load { AccumOp::Load(w) } else { AccumOp::Accum(w) };
         const CHUNK: usize = 4096;
         match &mut self.storage {
             Storage::Rounded { acc, format } => acc.par_chunks_mut(CHUNK).zip(input.par_chunks(CHUNK)).for_each(|(a, c)| {
                 for (a, c) in a.iter_mut().zip(c) {
-                    *a = format.quantize_pixel(apply(op, *a, *c));
+                    *a = format.quantize_pixel(apply(op, scale(*a, *format), *c));
                 }
             }),
             Storage::Kahan { acc, comp } => {
                 acc.par_chunks_mut(CHUNK).zip(comp.par_chunks_mut(CHUNK)).zip(input.par_chunks(CHUNK)).for_each(|((a, k), c)| {
                     for ((a, k), c) in a.iter_mut().zip(k.iter_mut()).zip(c) {
-                        if index == 0 {
+                        if load {
                             *a = apply(op, *a, *c);
                             *k = [0.0; 4];
                         } else {
+                            if mult != 1.0 {
+                                *a = a.map(|x| x * mult);
+                                *k = k.map(|x| x * mult);
+                            }
                             accum_kahan(a, k, w, *c);
                         }
                     }
@@ -67,7 +78,7 @@ impl CpuNode for AccumulateCpu {
             Storage::Float64(acc) => acc.par_chunks_mut(CHUNK).zip(input.par_chunks(CHUNK)).for_each(|(a, c)| {
                 for (a, c) in a.iter_mut().zip(c) {
                     for i in 0..4 {
-                        a[i] = if index == 0 { w as f64 * c[i] as f64 } else { a[i] + w as f64 * c[i] as f64 };
+                        a[i] = if load { w as f64 * c[i] as f64 } else { a[i] * mult as f64 + w as f64 * c[i] as f64 };
                     }
                 }
             }),
@@ -76,10 +87,11 @@ impl CpuNode for AccumulateCpu {
     }
 
     /// RETURN with value 1 (the weights sum to 1). With nothing to drive (jitter, lens, time
-    /// and offset all off) there are no subframes: the input passes through.
+    /// and offset all off) there are no subframes: the input passes through. A progressive run
+    /// that has stopped returns its buffer as it stands.
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         let input = pass.input(0)?;
-        if self.weights.is_empty() {
+        if self.done == 0 {
             pass.outputs[0].pixels_mut().copy_from_slice(input.pixels());
             return Ok(());
         }

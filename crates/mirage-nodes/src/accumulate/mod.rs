@@ -69,6 +69,24 @@ pub fn kind() -> NodeKind {
         ],
         "accumulation buffer precision",
     ))
+    .param(ParamSpec::choice(
+        "progressive",
+        "Off",
+        vec![
+            VariantSpec::unit("Off", "each frame returns the mean of its own subframes"),
+            VariantSpec::with(
+                "Stop",
+                "frames add their subframes to a running mean until `max` subframes, then it holds still",
+                vec![ParamSpec::int("max", 1024, 1, 1 << 24, "subframes before the mean stops")],
+            ),
+            VariantSpec::with(
+                "Ema",
+                "a running mean up to `max` subframes, then an exponential moving average with weight 1/max",
+                vec![ParamSpec::int("max", 1024, 1, 1 << 24, "subframes before the average starts to forget")],
+            ),
+        ],
+        "progressive rendering: what repeated frames of one execution do",
+    ))
     .param(crate::color_format_param())
     .drives_by(driven)
     .check(check);
@@ -146,6 +164,17 @@ pub(crate) struct AccumSettings {
     /// (radius, Gaussian sigma or none for a box)
     pub offset: Option<(f32, Option<f32>)>,
     pub buffer: Buffer,
+    /// Progressive accumulation over frames: (max subframes, exponential moving average past it).
+    pub progressive: Option<(usize, bool)>,
+}
+
+/// One subframe to run and how its image enters the buffer: `acc = mult · acc + weight · C`
+/// (LOAD is mult 0, ACCUM mult 1, a running mean or moving average mult 1 − weight).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SubframeOp {
+    pub context: SubframeContext,
+    pub mult: f32,
+    pub weight: f32,
 }
 
 impl AccumSettings {
@@ -182,7 +211,41 @@ impl AccumSettings {
             time: p.bool("time")?.then_some(p.vec2("shutter")?),
             offset,
             buffer,
+            progressive: match p.variant("progressive")? {
+                ("Stop", f) => Some((f.int("max")?.max(1) as usize, false)),
+                ("Ema", f) => Some((f.int("max")?.max(1) as usize, true)),
+                _ => None,
+            },
         })
+    }
+
+    /// This frame's subframes, `done` subframes into a progressive run (0 otherwise).
+    pub fn ops(&self, outer: &SubframeContext, done: usize) -> Vec<SubframeOp> {
+        let Some((max, ema)) = self.progressive else {
+            return self
+                .subframes(outer)
+                .into_iter()
+                .enumerate()
+                .map(|(i, c)| SubframeOp { context: c, mult: if i == 0 { 0.0 } else { 1.0 }, weight: c.weight })
+                .collect();
+        };
+        let n = if ema { self.subframes } else { self.subframes.min(max.saturating_sub(done)) };
+        // Sequences continue where the last frame stopped; grids repeat their cells.
+        let all = self.with_subframes(if self.pattern.needs_square() { n } else { done + n }).subframes(outer);
+        let start = all.len() - n;
+        all[start..]
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let g = done + i;
+                let weight = if g < max { 1.0 / (g + 1) as f32 } else { 1.0 / max as f32 };
+                SubframeOp { context: *c, mult: 1.0 - weight, weight }
+            })
+            .collect()
+    }
+
+    fn with_subframes(&self, n: usize) -> AccumSettings {
+        AccumSettings { subframes: n.max(1), ..self.clone() }
     }
 
     /// The subframes' contexts inside `outer`: each driven part from the pattern, the rest

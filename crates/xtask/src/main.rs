@@ -110,5 +110,20 @@ fn bench_table() -> Result<(), String> {
             100.0 * gbs / memcpy_gbs
         );
     }
+    // Rasterisation: 3 spheres of 16,384 triangles + a floor, 512×512, into the G-buffer.
+    let triangles = 3.0 * 16384.0 + 2.0;
+    let raster_pixels = 512.0 * 512.0;
+    let mut times = Vec::new();
+    for b in ["cpu_1_thread", "cpu_2_threads", "gpu"] {
+        let t = median_ms(&format!("raster_512/{b}"))?;
+        times.push(t);
+        println!("| raster 512×512, 49k triangles, {b} | {t:.2} ms | {:.2} M triangles/s, {:.1} Mpix/s |", triangles / (t * 1e3), raster_pixels / (t * 1e3));
+    }
+    println!("| raster: 2 threads against 1 | | {:.2}× |", times[0] / times[1]);
+    println!("| raster: CPU (2 threads) against GPU on lavapipe | | {:.2}× the GPU's time |", times[1] / times[2]);
+    // Accumulation: N subframes against N × varying + invariant.
+    let (t0, t1, t16) = (median_ms("accumulate_512/cpu/t0")?, median_ms("accumulate_512/cpu/t1")?, median_ms("accumulate_512/cpu/t16")?);
+    let bound = t0 + 16.0 * (t1 - t0);
+    println!("| 16 subframes (invariant {t0:.1} ms, one subframe {t1:.1} ms) | {t16:.1} ms | {:.2} of N × varying + invariant ({bound:.1} ms; target ≤ 1.1) |", t16 / bound);
     Ok(())
 }

@@ -65,8 +65,13 @@ impl RgbaImage {
         let clampx = |x: f32| (x.max(0.0) as u32).min(self.width - 1);
         let clampy = |y: f32| (y.max(0.0) as u32).min(self.height - 1);
         let (xa, xb, ya, yb) = (clampx(x0), clampx(x0 + 1.0), clampy(y0), clampy(y0 + 1.0));
+        self.blend4([xa, xb], [ya, yb], fx, fy)
+    }
+
+    /// The bilinear blend of the four texels at columns `xs` and rows `ys`.
+    fn blend4(&self, xs: [u32; 2], ys: [u32; 2], fx: f32, fy: f32) -> Rgba {
         let p = |x: u32, y: u32| self.data[(y * self.width + x) as usize];
-        let (a, b, c, d) = (p(xa, ya), p(xb, ya), p(xa, yb), p(xb, yb));
+        let (a, b, c, d) = (p(xs[0], ys[0]), p(xs[1], ys[0]), p(xs[0], ys[1]), p(xs[1], ys[1]));
         std::array::from_fn(|i| {
             let top = a[i] + (b[i] - a[i]) * fx;
             let bottom = c[i] + (d[i] - c[i]) * fx;
@@ -105,12 +110,6 @@ impl RgbaImage {
         let wrap = |i: f32, n: i64| (i as i64).rem_euclid(n) as u32;
         let (xa, xb) = (wrap(x0, w), wrap(x0 + 1.0, w));
         let (ya, yb) = (wrap(y0, h), wrap(y0 + 1.0, h));
-        let p = |x: u32, y: u32| self.data[(y * self.width + x) as usize];
-        let (a, b, c, d) = (p(xa, ya), p(xb, ya), p(xa, yb), p(xb, yb));
-        std::array::from_fn(|i| {
-            let top = a[i] + (b[i] - a[i]) * fx;
-            let bottom = c[i] + (d[i] - c[i]) * fx;
-            top + (bottom - top) * fy
-        })
+        self.blend4([xa, xb], [ya, yb], fx, fy)
     }
 }

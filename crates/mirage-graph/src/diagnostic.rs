@@ -57,16 +57,20 @@ impl SourceMap {
 
     /// Byte offset of a 1-based line and column, as ron reports positions.
     pub fn offset(&self, id: SourceId, line: usize, col: usize) -> usize {
-        let text = self.text(id);
-        let mut offset = 0;
-        for (i, l) in text.split_inclusive('\n').enumerate() {
-            if i + 1 == line {
-                return offset + l.char_indices().nth(col.saturating_sub(1)).map_or(l.len(), |(b, _)| b);
-            }
-            offset += l.len();
-        }
-        text.len()
+        offset_of_line_col(self.text(id), line, col)
     }
+}
+
+/// Byte offset of a 1-based line and column (in characters) of `text`.
+pub fn offset_of_line_col(text: &str, line: usize, col: usize) -> usize {
+    let mut offset = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            return offset + l.char_indices().nth(col.saturating_sub(1)).map_or(l.len(), |(b, _)| b);
+        }
+        offset += l.len();
+    }
+    text.len()
 }
 
 /// One user-facing error.

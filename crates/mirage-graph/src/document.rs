@@ -2,7 +2,7 @@
 //! parameters, each with its source span. Parameters are read through their declared types
 //! (serde seeds over the registry), so a wrong kind, field or value type is located by ron.
 
-use crate::diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, suggest};
+use crate::diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, offset_of_line_col, suggest};
 use crate::param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};
 use crate::registry::Registry;
 use crate::spec::NodeSpec;
@@ -241,18 +241,6 @@ impl<'de> Visitor<'de> for SceneSeed<'_> {
         })?;
         Ok((SceneSource::Inline(Arc::new(scene)), None))
     }
-}
-
-/// Byte offset of a 1-based line and column (in characters) of `text`.
-pub fn offset_of_line_col(text: &str, line: usize, col: usize) -> usize {
-    let mut offset = 0;
-    for (i, l) in text.split_inclusive('\n').enumerate() {
-        if i + 1 == line {
-            return offset + l.char_indices().nth(col.saturating_sub(1)).map_or(l.len(), |(b, _)| b);
-        }
-        offset += l.len();
-    }
-    text.len()
 }
 
 /// A struct field name or identifier, with the borrowed slice for its span.

@@ -9,11 +9,22 @@
 //! * depth.r (NDC depth) within 1e-5, normal within 1e-4 (max abs over covered pixels);
 //! * position within 1e-4 · (1 + |p|), uv within 1e-4, eye depth and distance within
 //!   1e-4 · (1 + value): f32 interpolation order, not geometry;
-//! * tangent, bitangent within 1e-4, handedness, material and object index identical;
-//!   albedo and material within 1e-5 (the texture is filtered with the CPU's arithmetic);
+//! * tangent, bitangent within 1e-4; handedness, material and object index and the material
+//!   texel identical; albedo within 1e-4 (the texture is filtered with the CPU's arithmetic in
+//!   the shader, so albedo differs only as uv does);
 //! * uncovered pixels hold exactly the background on both;
 //! * Shade: RMSE ≤ 1e-4 over pixels both cover, Lambert and Unlit;
 //! * no NaN or infinity in any output of either backend.
+//!
+//! Measured on lavapipe (llvmpipe via Vulkan) against a CPU rasteriser that interpolates depth
+//! and attributes with weights from the *unsnapped* screen positions (snapping only for the
+//! coverage edge functions), as lavapipe's triangle setup does: coverage agrees on ≥ 99.998 %
+//! (one pixel in 65536 at worst), depth ≤ 6.4e-7 (1.7e-5 in the one grazing extreme), normal
+//! ≤ 6.1e-5, tangent and bitangent ≤ 7.9e-5, position ≤ 3.5e-5 (relative), uv ≤ 1.4e-5,
+//! albedo ≤ 1.7e-5, shade rmse ≤ 2.4e-7. A CPU that takes the weights from the snapped positions (D3D's rule, and
+//! mirage-cpu's `SetupTriangle::scan` at the time of writing) differs from lavapipe by up to
+//! 1/512 px of vertex position, which on thin or steep triangles is normals off by 4.5e-3 and
+//! depth by 2.2e-5: these bounds then fail, by design.
 
 use mirage_core::color::{Alpha, Transfer};
 use mirage_core::io::{FileFormat, write_image};
@@ -26,12 +37,16 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 const COVERAGE: f64 = 0.999;
 const DEPTH: f64 = 1e-5;
+/// One documented extreme (see `triangles_crossing_the_near_plane`).
+const GRAZING_DEPTH: f64 = 3e-5;
 const NORMAL: f64 = 1e-4;
 /// Relative to 1 + |value|.
 const POSITION: f64 = 1e-4;
 const UV: f64 = 1e-4;
 const FRAME: f64 = 1e-4;
-const ALBEDO: f64 = 1e-5;
+/// The texture is filtered with the CPU's own arithmetic, so albedo differs only through uv:
+/// UV × the test texture's steepest change per unit uv (≈ 5) would allow 5e-4.
+const ALBEDO: f64 = 1e-4;
 const SHADE_RMSE: f64 = 1e-4;
 
 const GBUFFER: [&str; 8] = ["depth", "position", "normal", "tangent", "bitangent", "uv", "albedo", "material"];
@@ -196,6 +211,19 @@ fn measure(cpu: &Outputs, gpu: &Outputs, far: f32) -> Report {
 /// Runs a case on both backends, prints what it measured and checks every bound.
 /// `covered` is the range of the covered fraction a sane picture of this case has.
 fn check(label: &str, text: &str, dir: &Path, ctx: &SubframeContext, far: f32, covered: std::ops::RangeInclusive<f64>) -> Report {
+    check_with(label, text, dir, ctx, far, covered, DEPTH)
+}
+
+/// [`check`] with another bound on NDC depth.
+fn check_with(
+    label: &str,
+    text: &str,
+    dir: &Path,
+    ctx: &SubframeContext,
+    far: f32,
+    covered: std::ops::RangeInclusive<f64>,
+    depth_bound: f64,
+) -> Report {
     let plan = plan(text, dir);
     let (cpu, gpu) = run_both(&plan, ctx);
     let r = measure(&cpu, &gpu, far);
@@ -225,14 +253,15 @@ fn check(label: &str, text: &str, dir: &Path, ctx: &SubframeContext, far: f32, c
     let fraction = r.covered_cpu as f64 / r.pixels as f64;
     assert!(covered.contains(&fraction), "{label}: the CPU covers {fraction:.4} of the image, expected {covered:?}");
     assert!(r.coverage >= COVERAGE, "{label}: coverage agrees on {:.5} of the pixels", r.coverage);
-    assert!(r.depth <= DEPTH, "{label}: depth differs by {:e}", r.depth);
+    assert!(r.depth <= depth_bound, "{label}: depth differs by {:e}", r.depth);
     assert!(r.normal <= NORMAL, "{label}: normal differs by {:e}", r.normal);
     assert!(r.position <= POSITION, "{label}: position differs by {:e} (relative)", r.position);
     assert!(r.uv <= UV, "{label}: uv differs by {:e}", r.uv);
     assert!(r.frame <= FRAME, "{label}: eye depth or distance differs by {:e} (relative)", r.frame);
     assert!(r.tangent <= NORMAL && r.bitangent <= NORMAL, "{label}: tangent {:e}, bitangent {:e}", r.tangent, r.bitangent);
     assert_eq!(r.index_mismatches, 0, "{label}: handedness or indices differ");
-    assert!(r.albedo <= ALBEDO && r.material <= ALBEDO, "{label}: albedo {:e}, material {:e}", r.albedo, r.material);
+    assert!(r.albedo <= ALBEDO, "{label}: albedo differs by {:e}", r.albedo);
+    assert_eq!(r.material, 0.0, "{label}: material texels differ");
     assert_eq!(r.background_mismatches, 0, "{label}: uncovered pixels that are not the background");
     assert!(r.lit_rmse <= SHADE_RMSE, "{label}: Lambert shading rmse {:e}", r.lit_rmse);
     assert!(r.flat_rmse <= SHADE_RMSE, "{label}: unlit shading rmse {:e}", r.flat_rmse);
@@ -323,27 +352,40 @@ fn inline_scene_with_texture_scale_and_double_sided_plane() {
     check("inline below (back of the sheet)", &graph((256, 256), &scene, "below", Some(objects)), dir.path(), &still(), 10.0, 0.3..=1.0);
 }
 
+/// A floor of `quads` × `quads` and a wall beside the eye, both reaching behind the camera, and
+/// a small double-sided box cut open by the near plane.
+fn near_plane_scene(quads: u32) -> String {
+    format!(
+        r#"Scene(
+            cameras: {{
+                "eye": (position: (0, 0.3, 0), look_at: (0.2, 0.25, -1), near: 0.1, far: 40),
+                "grazing": (position: (0, 0.02, 3), look_at: (0, 0, -5), near: 0.01, far: 100),
+            }},
+            materials: {{ "floor": (base_color: (0.5, 0.5, 0.5)), "wall": (base_color: (0.8, 0.2, 0.2), double_sided: true) }},
+            objects: {{
+                "floor": (mesh: Plane(size: (20, 20), subdivisions: ({quads}, {quads})), material: "floor"),
+                "wall": (mesh: Plane(size: (8, 3)), material: "wall", translate: (0.6, 0.5, 0), rotate: (axis: (0, 0, 1), degrees: 90)),
+                "box": (mesh: Cube(size: 0.1), material: "wall", translate: (0.03, 0.28, -0.12)),
+            }},
+            lights: [ Directional(direction: (0, -1, -0.5)), Ambient(color: (0.3, 0.3, 0.3)) ],
+        )"#
+    )
+}
+
 #[test]
 fn triangles_crossing_the_near_plane() {
-    // The two triangles of a large floor and a wall beside the eye, both reaching behind the
-    // camera; a small double-sided box cut open by the near plane.
-    let scene = r#"Scene(
-        cameras: {
-            "eye": (position: (0, 0.3, 0), look_at: (0.2, 0.25, -1), near: 0.1, far: 40),
-            "grazing": (position: (0, 0.02, 3), look_at: (0, 0, -5), near: 0.01, far: 100),
-        },
-        materials: { "floor": (base_color: (0.5, 0.5, 0.5)), "wall": (base_color: (0.8, 0.2, 0.2), double_sided: true) },
-        objects: {
-            "floor": (mesh: Plane(size: (20, 20)), material: "floor"),
-            "wall": (mesh: Plane(size: (8, 3)), material: "wall", translate: (0.6, 0.5, 0), rotate: (axis: (0, 0, 1), degrees: 90)),
-            "box": (mesh: Cube(size: 0.1), material: "wall", translate: (0.03, 0.28, -0.12)),
-        },
-        lights: [ Directional(direction: (0, -1, -0.5)), Ambient(color: (0.3, 0.3, 0.3)) ],
-    )"#;
-    check("near plane: eye", &graph((256, 256), scene, "eye", None), Path::new("."), &still(), 40.0, 0.3..=1.0);
-    check("near plane: grazing floor", &graph((256, 256), scene, "grazing", None), Path::new("."), &still(), 100.0, 0.2..=1.0);
+    let (one, tessellated) = (near_plane_scene(1), near_plane_scene(8));
+    let here = Path::new(".");
+    check("near plane: eye", &graph((256, 256), &one, "eye", None), here, &still(), 40.0, 0.3..=1.0);
     let ctx = SubframeContext { jitter: glam::Vec2::new(0.45, -0.45), ..still() };
-    check("near plane: eye, jittered", &graph((256, 256), scene, "eye", None), Path::new("."), &ctx, 40.0, 0.3..=1.0);
+    check("near plane: eye, jittered", &graph((256, 256), &one, "eye", None), here, &ctx, 40.0, 0.3..=1.0);
+    check("near plane: grazing, 8×8 floor", &graph((256, 256), &tessellated, "grazing", None), here, &still(), 100.0, 0.2..=1.0);
+    // The extreme: the eye 0.02 above one 20×20 quad with the near plane at 0.01. The GPU
+    // clips in f32 (lavapipe's clipper), the CPU in f64, and the clipped vertex of a triangle
+    // this large lands ~0.01 px apart; at the bottom rows depth changes by 1.6e-3 per row, so
+    // NDC depth differs by up to ~1.7e-5 there (eye depth, which is perspective-interpolated,
+    // still agrees to 3e-6). This one case is held to GRAZING_DEPTH instead of DEPTH.
+    check_with("near plane: grazing, one quad", &graph((256, 256), &one, "grazing", None), here, &still(), 100.0, 0.2..=1.0, GRAZING_DEPTH);
 }
 
 #[test]
@@ -381,6 +423,45 @@ f 1/1 1/1 2/2\nf 5/5 6/6 7/7\nf 5/5 5/5 5/5\nf 5/5 6/6 8/8\nf 2/2 3/3 3/3\n";
         lights: [ Directional(direction: (0, -1, 0)) ],
     )"#;
     check("zero-area triangles", &graph((256, 256), scene, "top", None), dir.path(), &still(), 10.0, 0.1..=1.0);
+}
+
+/// Triangles whose vertices disagree on tangent handedness (a texture mirrored across a quad's
+/// diagonal), in each of the three rotations of their index order: the handedness output is
+/// the first vertex's on both backends (wgpu's provoking vertex is the first).
+#[test]
+fn handedness_comes_from_the_first_vertex() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut obj = String::new();
+    for q in 0..3 {
+        let o = 1.2 * q as f32;
+        obj += &format!("v {o} 0 0\nv {} 0 0\nv {} 0 -1\nv {o} 0 -1\n", o + 1.0, o + 1.0);
+    }
+    // The second triangle's uvs wind the other way: its texture is mirrored.
+    obj += "vt 0 1\nvt 1 1\nvt 1 0\nvt 1 1\n";
+    for q in 0..3 {
+        let v = |i: usize| format!("{}/{}", 4 * q + i, i);
+        let rotate = |t: [usize; 3]| [t[q % 3], t[(q + 1) % 3], t[(q + 2) % 3]];
+        for t in [rotate([1, 2, 3]), rotate([1, 3, 4])] {
+            obj += &format!("f {} {} {}\n", v(t[0]), v(t[1]), v(t[2]));
+        }
+    }
+    std::fs::write(dir.path().join("mirrored.obj"), &obj).expect("write obj");
+    let mesh = mirage_scene::Mesh::from_obj_bytes(obj.as_bytes()).expect("the OBJ parses");
+    let mixed = mesh.triangles().filter(|t| t.iter().any(|&i| mesh.tangents[i].w > 0.0) && t.iter().any(|&i| mesh.tangents[i].w < 0.0)).count();
+    assert!(mixed >= 3, "expected triangles of mixed handedness, found {mixed}");
+    let scene = r#"Scene(
+        cameras: { "top": (position: (1.7, 3, 1.2), look_at: (1.7, 0, -0.5), near: 0.1, far: 10) },
+        materials: { "m": () },
+        objects: { "q": (mesh: Obj(path: "mirrored.obj"), material: "m") },
+    )"#;
+    let text = graph((256, 256), scene, "top", None);
+    check("mixed handedness", &text, dir.path(), &still(), 10.0, 0.1..=1.0);
+    // Both signs are in the picture.
+    let (_, gpu) = run_both(&plan(&text, dir.path()), &still());
+    let tangent = output(&gpu, "tangent").pixels();
+    let (plus, minus) = (tangent.iter().filter(|t| t[3] > 0.0).count(), tangent.iter().filter(|t| t[3] < 0.0).count());
+    println!("mixed handedness: {plus} pixels +1, {minus} pixels −1");
+    assert!(plus > 1000 && minus > 1000, "handedness +1 on {plus} pixels, −1 on {minus}");
 }
 
 #[test]

@@ -13,9 +13,17 @@
 //! error rather than drawn differently.
 //!
 //! What the hardware decides (and the CPU rasteriser reproduces): clipping, 8-bit sub-pixel
-//! snapping, the top-left rule, CCW front faces, depth LESS against 1.0. Flat handedness comes
-//! from the provoking vertex, which in wgpu (Vulkan) is a triangle's first vertex, as on the
-//! CPU, also for triangles the near plane clips (Vulkan keeps the original provoking vertex).
+//! snapping, the top-left rule, CCW front faces, depth LESS against 1.0. Depth and attributes
+//! are interpolated by the hardware; lavapipe sets up their planes from the unsnapped vertex
+//! positions (snapping is for coverage only), and the clipper works in f32. Flat handedness
+//! comes from the provoking vertex, which in wgpu (Vulkan) is a triangle's first vertex, as on
+//! the CPU, also for triangles the near plane clips (Vulkan keeps the original provoking vertex):
+//! `tests/raster_parity.rs` checks it on triangles whose vertices disagree.
+//!
+//! Material textures are read with `textureLoad` and filtered in the shader with
+//! `RgbaImage::bilinear_repeat`'s arithmetic, not with a sampler: a sampler's 8-bit sub-texel
+//! weights would differ from the CPU by up to 1/512 of a texel step, and Rgba32Float would need
+//! FLOAT32_FILTERABLE.
 
 use super::{FrameSetup, RasterJob, background};
 use mirage_core::{PixelFormat, RgbaImage};

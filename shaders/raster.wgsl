@@ -1,0 +1,184 @@
+// raster.wgsl: the G-buffer pass of `Raster` (crates/mirage-nodes/src/raster). `vs_raster`
+// mirrors `transform_vertex` and `fs_raster` mirrors `texel`, in the same operation order
+// (matrix products are written out column by column, as glam evaluates them).
+//
+// Bindings, all in group 0 (one bind group per drawn object):
+//   0  the frame: clip_from_world for this subframe, eye_from_world of the pinhole camera
+//   1  the object's slot: world and normal matrices, material parameters, indices
+//   2  the material's colour texture (linear, premultiplied), read with textureLoad
+// Outputs, in the order of Raster's ports: depth, position, normal, tangent, bitangent, uv,
+// albedo, material.
+
+struct RasterFrame {
+    clip_from_world: mat4x4<f32>,
+    eye_from_world: mat4x4<f32>,
+}
+
+struct RasterObject {
+    world: mat4x4<f32>,
+    // The columns of the 3×3 normal matrix (padded to vec4).
+    normal0: vec4<f32>,
+    normal1: vec4<f32>,
+    normal2: vec4<f32>,
+    // Straight-alpha base colour.
+    base_color: vec4<f32>,
+    // Specular rgb, shininess.
+    material: vec4<f32>,
+    // base_color.a × opacity, computed on the host as the CPU computes it.
+    k: f32,
+    material_index: f32,
+    object_index: f32,
+    // 0: no texture (white), 1: sample `raster_texture`, 2: an empty texture (zeros).
+    texture_mode: u32,
+}
+
+@group(0) @binding(0) var<uniform> raster_frame: RasterFrame;
+@group(0) @binding(1) var<uniform> raster_object: RasterObject;
+@group(0) @binding(2) var raster_texture: texture_2d<f32>;
+
+struct RasterVertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+}
+
+struct RasterVaryings {
+    // Invariant: the two pipelines (back faces culled or not) compute the same depth for the
+    // same vertex, so coplanar objects of different materials tie as on the CPU.
+    @builtin(position) @invariant clip: vec4<f32>,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) tangent: vec3<f32>,
+    @location(3) bitangent: vec3<f32>,
+    @location(4) uv: vec2<f32>,
+    // From the provoking vertex, which is a triangle's first vertex in wgpu (Vulkan's default
+    // provoking-vertex mode, and WGSL's `flat, first`): the CPU takes vertex 0 of each triangle.
+    @location(5) @interpolate(flat, first) handedness: f32,
+}
+
+struct GBuffer {
+    @location(0) depth: vec4<f32>,
+    @location(1) position: vec4<f32>,
+    @location(2) normal: vec4<f32>,
+    @location(3) tangent: vec4<f32>,
+    @location(4) bitangent: vec4<f32>,
+    @location(5) uv: vec4<f32>,
+    @location(6) albedo: vec4<f32>,
+    @location(7) material: vec4<f32>,
+}
+
+// Whether x is neither infinite nor NaN, from its bits (no comparison a compiler may fold).
+fn raster_is_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// glam's normalize_or_zero: v · (1/|v|) where that reciprocal is finite and > 0, else 0.
+// 1/|v| is finite and > 0 exactly when |v|² is finite and > 0, so no division by zero is done.
+fn raster_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let d = v.x * v.x + v.y * v.y + v.z * v.z;
+    if d > 0.0 && raster_is_finite(d) {
+        return v * (1.0 / sqrt(d));
+    }
+    return vec3<f32>(0.0);
+}
+
+// glam's Mat4::transform_point3: ((c0·x + c1·y) + c2·z) + c3.
+fn raster_point(m: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
+    return (m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3]).xyz;
+}
+
+@vertex
+fn vs_raster(v: RasterVertex) -> RasterVaryings {
+    let o = raster_object;
+    let world = raster_point(o.world, v.position);
+    // Mat3 · normal, then Mat4::transform_vector3 of the tangent: ((c0·x + c1·y) + c2·z).
+    let n = raster_normalize_or_zero(o.normal0.xyz * v.normal.x + o.normal1.xyz * v.normal.y + o.normal2.xyz * v.normal.z);
+    let t = raster_normalize_or_zero(o.world[0].xyz * v.tangent.x + o.world[1].xyz * v.tangent.y + o.world[2].xyz * v.tangent.z);
+    // glam's Vec3::cross, term by term.
+    let nxt = vec3<f32>(n.y * t.z - t.y * n.z, n.z * t.x - t.z * n.x, n.x * t.y - t.x * n.y);
+    let b = nxt * v.tangent.w;
+    // clip = C · (world, 1): Mat4 · Vec4 as glam evaluates it.
+    let c = raster_frame.clip_from_world;
+    var out: RasterVaryings;
+    out.clip = c[0] * world.x + c[1] * world.y + c[2] * world.z + c[3] * 1.0;
+    out.position = world;
+    out.normal = n;
+    out.tangent = t;
+    out.bitangent = b;
+    out.uv = v.uv;
+    out.handedness = select(1.0, -1.0, v.tangent.w < 0.0);
+    return out;
+}
+
+// (i as i64).rem_euclid(n) for a whole-number i (exact while |i| < 2³¹; WGSL's f32 → i32
+// conversion saturates beyond).
+fn raster_wrap(i: f32, n: i32) -> i32 {
+    let r = i32(i) % n;
+    return select(r, r + n, r < 0);
+}
+
+// mirage_core::RgbaImage::bilinear_repeat: texel centres at +0.5, repeat wrapping, exact f32
+// weights (the same arithmetic as the CPU, not the sampler's 8-bit sub-texel weights).
+fn raster_bilinear_repeat(uv: vec2<f32>) -> vec4<f32> {
+    let size = vec2<i32>(textureDimensions(raster_texture));
+    if !raster_is_finite(uv.x) || !raster_is_finite(uv.y) {
+        return vec4<f32>(0.0);
+    }
+    let x = uv.x * f32(size.x) - 0.5;
+    let y = uv.y * f32(size.y) - 0.5;
+    let x0 = floor(x);
+    let y0 = floor(y);
+    let fx = x - x0;
+    let fy = y - y0;
+    let xa = raster_wrap(x0, size.x);
+    let xb = raster_wrap(x0 + 1.0, size.x);
+    let ya = raster_wrap(y0, size.y);
+    let yb = raster_wrap(y0 + 1.0, size.y);
+    let a = textureLoad(raster_texture, vec2<i32>(xa, ya), 0);
+    let b = textureLoad(raster_texture, vec2<i32>(xb, ya), 0);
+    let c = textureLoad(raster_texture, vec2<i32>(xa, yb), 0);
+    let d = textureLoad(raster_texture, vec2<i32>(xb, yb), 0);
+    let top = a + (b - a) * fx;
+    let bottom = c + (d - c) * fx;
+    return top + (bottom - top) * fy;
+}
+
+fn raster_texel(uv: vec2<f32>) -> vec4<f32> {
+    switch raster_object.texture_mode {
+        case 1u: {
+            return raster_bilinear_repeat(uv);
+        }
+        case 2u: {
+            return vec4<f32>(0.0);
+        }
+        default: {
+            return vec4<f32>(1.0);
+        }
+    }
+}
+
+@fragment
+fn fs_raster(in: RasterVaryings, @builtin(front_facing) front_facing: bool) -> GBuffer {
+    let o = raster_object;
+    let eye = raster_point(raster_frame.eye_from_world, in.position);
+    // Back faces of double-sided materials are shaded from the side the viewer sees.
+    let facing = select(-1.0, 1.0, front_facing);
+    let n = raster_normalize_or_zero(in.normal) * facing;
+    let t = raster_normalize_or_zero(in.tangent);
+    let b = raster_normalize_or_zero(in.bitangent);
+    let tex = raster_texel(in.uv);
+    let k = o.k;
+    let c = o.base_color;
+    var g: GBuffer;
+    // The fragment's depth is the interpolated NDC z the depth test used.
+    g.depth = vec4<f32>(in.clip.z, -eye.z, sqrt(eye.x * eye.x + eye.y * eye.y + eye.z * eye.z), 1.0);
+    g.position = vec4<f32>(in.position, 1.0);
+    g.normal = vec4<f32>(n, 1.0);
+    g.tangent = vec4<f32>(t, in.handedness);
+    g.bitangent = vec4<f32>(b, 1.0);
+    g.uv = vec4<f32>(in.uv, o.material_index, o.object_index);
+    g.albedo = vec4<f32>(c.x * tex.x * k, c.y * tex.y * k, c.z * tex.z * k, k * tex.w);
+    g.material = o.material;
+    return g;
+}

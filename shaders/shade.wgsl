@@ -1,0 +1,81 @@
+// shade.wgsl: `Shade` (crates/mirage-nodes/src/shade): ShadeSettings::shade and irradiance,
+// over the G-buffer textures of a Raster (inputs: depth, position, normal, albedo).
+
+// One light as two vec4s. a.w is the kind: 0 directional, 1 point, 2 ambient.
+//   directional: a.xyz the unit direction towards the light (−direction)
+//   point:       a.xyz the light's position
+// b.rgb is the radiance (colour × intensity, computed on the host as Light::radiance does).
+struct ShadeLight {
+    a: vec4<f32>,
+    b: vec4<f32>,
+}
+
+struct ShadeParams {
+    // 1: Lambert, 0: unlit.
+    lit: u32,
+    light_count: u32,
+    _pad0: u32,
+    _pad1: u32,
+    // Premultiplied.
+    background: vec4<f32>,
+    lights: array<ShadeLight, 16>,
+}
+
+@group(0) @binding(0) var<uniform> shade_params: ShadeParams;
+@group(0) @binding(1) var shade_depth: texture_2d<f32>;
+@group(0) @binding(2) var shade_position: texture_2d<f32>;
+@group(0) @binding(3) var shade_normal: texture_2d<f32>;
+@group(0) @binding(4) var shade_albedo: texture_2d<f32>;
+
+fn shade_is_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// mirage_core::shading::lambert: max(0, n · l), with glam's dot order.
+fn shade_lambert(n: vec3<f32>, l: vec3<f32>) -> f32 {
+    return max(n.x * l.x + n.y * l.y + n.z * l.z, 0.0);
+}
+
+// ShadeSettings::irradiance: the lights in order, with Light::incident's rules.
+fn shade_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < min(shade_params.light_count, 16u); i++) {
+        let light = shade_params.lights[i];
+        let radiance = light.b.xyz;
+        switch u32(light.a.w) {
+            case 0u: {
+                sum = sum + radiance * (shade_lambert(n, light.a.xyz) * 1.0);
+            }
+            case 1u: {
+                let d = light.a.xyz - p;
+                let d2 = d.x * d.x + d.y * d.y + d.z * d.z;
+                // At the light itself (or absurdly far) a point light adds nothing.
+                if d2 > 0.0 && shade_is_finite(d2) {
+                    let l = d / sqrt(d2);
+                    sum = sum + radiance * (shade_lambert(n, l) * (1.0 / d2));
+                }
+            }
+            default: {
+                sum = sum + radiance;
+            }
+        }
+    }
+    return sum;
+}
+
+@fragment
+fn fs_shade(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let px = pixel_of(position);
+    let depth = textureLoad(shade_depth, px, 0);
+    if depth.w <= 0.0 {
+        return shade_params.background;
+    }
+    let albedo = textureLoad(shade_albedo, px, 0);
+    if shade_params.lit == 0u {
+        return albedo;
+    }
+    let p = textureLoad(shade_position, px, 0).xyz;
+    let n = textureLoad(shade_normal, px, 0).xyz;
+    let e = shade_irradiance(p, n);
+    return vec4<f32>(albedo.x * e.x, albedo.y * e.y, albedo.z * e.z, albedo.w);
+}

@@ -63,19 +63,32 @@ fn shade_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return sum;
 }
 
+// glam's normalize_or_zero (as in raster.wgsl): a resolved (multisampled) normal is not unit.
+fn shade_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let d = v.x * v.x + v.y * v.y + v.z * v.z;
+    if d > 0.0 && shade_is_finite(d) {
+        return v * (1.0 / sqrt(d));
+    }
+    return vec3<f32>(0.0);
+}
+
+// ShadeSettings::shade: coverage (depth.a) below 1, a multisampled edge, lets the background
+// show through; the resolved position is divided by the coverage, the normal renormalised.
 @fragment
 fn fs_shade(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let px = pixel_of(position);
-    let depth = textureLoad(shade_depth, px, 0);
-    if depth.w <= 0.0 {
+    let coverage = clamp(textureLoad(shade_depth, px, 0).w, 0.0, 1.0);
+    if coverage <= 0.0 {
         return shade_params.background;
     }
     let albedo = textureLoad(shade_albedo, px, 0);
-    if shade_params.lit == 0u {
-        return albedo;
+    var lit = albedo;
+    if shade_params.lit != 0u {
+        let p = textureLoad(shade_position, px, 0).xyz / coverage;
+        let n = shade_normalize_or_zero(textureLoad(shade_normal, px, 0).xyz);
+        let e = shade_irradiance(p, n);
+        lit = vec4<f32>(albedo.x * e.x, albedo.y * e.y, albedo.z * e.z, albedo.w);
     }
-    let p = textureLoad(shade_position, px, 0).xyz;
-    let n = textureLoad(shade_normal, px, 0).xyz;
-    let e = shade_irradiance(p, n);
-    return vec4<f32>(albedo.x * e.x, albedo.y * e.y, albedo.z * e.z, albedo.w);
+    let k = 1.0 - coverage;
+    return lit + shade_params.background * k;
 }

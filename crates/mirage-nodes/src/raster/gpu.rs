@@ -162,6 +162,10 @@ fn pipeline_desc(cull_back: bool) -> RenderPipelineDesc {
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
     let job = RasterJob::new(step, plan)?;
+    if job.samples != 1 {
+        // Never a single-sampled picture in its place.
+        return Err(NodeError::internal(node, format!("GPU implementation pending for `samples: {}` (multisampling)", job.samples)));
+    }
     if step.outputs.len() != OUTPUTS {
         return Err(NodeError::internal(node, format!("{} outputs; Raster has {OUTPUTS}", step.outputs.len())));
     }

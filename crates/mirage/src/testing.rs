@@ -12,7 +12,8 @@
 //! ```
 //! `Match(a: "x", b: "y", max_rmse: 1e-6)` holds two outputs of the graph to each other.
 //! A bad graph expects its error instead: `Error(contains: "unknown node kind", at: (4, 16))`.
-//! A plain `Graph(...)` file is run as a parity test with the default bound.
+//! A plain `Graph(...)` file is run as a parity test with the default bound, or the one a
+//! comment line in it states: `// parity: 1e-3 (why)`.
 
 use crate::backend::Backends;
 use crate::load::finish;
@@ -120,7 +121,8 @@ pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestO
             }
         }
     } else {
-        (GraphRef::Inline, vec![Expectation::Parity { output: None, max_rmse: DEFAULT_PARITY_RMSE }])
+        let bound = stated_parity(sources.text(id)).unwrap_or(DEFAULT_PARITY_RMSE);
+        (GraphRef::Inline, vec![Expectation::Parity { output: None, max_rmse: bound }])
     };
 
     let registry = backends.registry().specs.clone();
@@ -341,6 +343,11 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
         }
         Expectation::Error { .. } => {}
     }
+}
+
+/// A plain graph's own parity bound, from a comment line `// parity: 1e-3 (why)`.
+fn stated_parity(text: &str) -> Option<f64> {
+    text.lines().find_map(|l| l.trim().strip_prefix("// parity:")?.split_whitespace().next()?.parse().ok())
 }
 
 /// The first identifier after whitespace and comments: `GraphTest` or `Graph`.

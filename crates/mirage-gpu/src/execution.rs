@@ -1,4 +1,14 @@
-//! Executing a plan: every step into one command encoder, one submit, then the outputs read back.
+//! Executing a plan: the steps in order, into as few command encoders as the subframes allow,
+//! then the outputs read back.
+//!
+//! A plan without subframe regions is one encoder and one submit. A driver's subframes are one
+//! submit each: every node instance owns its uniform buffers and writes them with
+//! `queue.write_buffer` while it records, and such writes land before the next submit, so a
+//! node recorded twice into one submission would run twice with its last values. Per subframe
+//! the region's direct steps and the driver's `accumulate` make one submission; what the frame
+//! recorded before the driver is submitted first, and the driver's result (`encode`) and the rest
+//! of the frame go on in a new encoder. Steps outside every region run once per frame whatever
+//! the number of subframes.
 
 use crate::node::{GpuNode, GpuNodes, GpuPass};
 use crate::pool::TexturePool;
@@ -6,7 +16,11 @@ use crate::readback::{MapResult, Readback};
 use crate::GpuContext;
 use mirage_core::{RgbaImage, SubframeContext};
 use mirage_graph::{NodeError, NodeErrorKind, Plan};
+use std::collections::VecDeque;
 use std::sync::{Arc, mpsc};
+
+/// Subframe submissions left running before the executor waits for the oldest.
+const MAX_IN_FLIGHT: usize = 4;
 
 /// A prepared plan: run it as often as needed; nothing is compiled or allocated per run.
 pub struct GpuExecution {
@@ -56,8 +70,9 @@ impl GpuExecution {
         &self.plan
     }
 
-    /// Records every step (with `subframe` as its context) into one encoder, submits it once and
-    /// reads back the graph outputs by name.
+    /// Runs the plan once — every top-level step, each driver's region once per subframe — and
+    /// reads back the graph outputs by name. `progress(step, what)` is called as the CPU
+    /// backend calls it: before each top-level step and each subframe of a top-level driver.
     pub fn run(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
         match self.frame(subframe, &mut progress) {
             // wgpu reports a bad pass when the encoder finishes, with no node to blame: find it.
@@ -66,12 +81,11 @@ impl GpuExecution {
         }
     }
 
-    fn frame(&mut self, subframe: &SubframeContext, progress: &mut impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
-        let mut encoder = self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("mirage frame") });
-        for i in 0..self.plan.steps.len() {
-            progress(i, &self.plan.steps[i].node);
-            self.encode_step(i, &mut encoder, subframe)?;
-        }
+    fn frame(&mut self, subframe: &SubframeContext, progress: &mut dyn FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
+        let plan = self.plan.clone();
+        let mut rec = Recording { encoder: self.encoder("mirage frame"), in_flight: VecDeque::new() };
+        self.run_steps(&plan, &plan.top_steps, subframe, progress, true, &mut rec)?;
+        let mut encoder = rec.encoder;
         let (gpu, readbacks) = (&*self.gpu, &self.readbacks);
         gpu.capture("-", || {
             for r in readbacks {
@@ -99,7 +113,76 @@ impl GpuExecution {
         })
     }
 
-    fn encode_step(&mut self, index: usize, encoder: &mut wgpu::CommandEncoder, subframe: &SubframeContext) -> Result<(), NodeError> {
+    /// Records `steps` (with `ctx` as their context) into `rec`, as the CPU backend's `run_steps`
+    /// runs them. A driver first submits what is recorded so far; then each subframe — its
+    /// direct steps (a nested driver among them runs its own loop here) and the driver's
+    /// `accumulate` — is one submission of its own, since every node owns its uniform buffer
+    /// and may only be recorded once per submission; finally the driver's `encode` (its result)
+    /// is recorded into the encoder that goes on with the frame.
+    fn run_steps(
+        &mut self,
+        plan: &Plan,
+        steps: &[usize],
+        ctx: &SubframeContext,
+        progress: &mut dyn FnMut(usize, &str),
+        top: bool,
+        rec: &mut Recording,
+    ) -> Result<(), NodeError> {
+        for &s in steps {
+            let node = &plan.steps[s].node;
+            if top {
+                progress(s, node);
+            }
+            if let Some(region) = plan.region_of(s) {
+                let subframes = self.nodes[s].subframes(ctx)?;
+                if !subframes.is_empty() {
+                    self.submit(rec)?;
+                }
+                for (i, sub) in subframes.iter().enumerate() {
+                    if top {
+                        progress(s, &format!("{node}: subframe {}/{}", i + 1, subframes.len()));
+                    }
+                    self.run_steps(plan, &region.direct_steps, sub, progress, false, rec)?;
+                    self.record(s, &mut rec.encoder, sub, |n, pass| n.accumulate(pass, i))?;
+                    self.submit(rec)?;
+                }
+            }
+            self.record(s, &mut rec.encoder, ctx, |n, pass| n.encode(pass))?;
+        }
+        Ok(())
+    }
+
+    fn encoder(&self, label: &str) -> wgpu::CommandEncoder {
+        self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) })
+    }
+
+    /// Submits what `rec` holds and starts a new encoder. At most [`MAX_IN_FLIGHT`] of these
+    /// submissions are left running: a frame of thousands of subframes waits for the oldest
+    /// rather than queueing them all (and every write_buffer staging copy with them).
+    fn submit(&self, rec: &mut Recording) -> Result<(), NodeError> {
+        let encoder = std::mem::replace(&mut rec.encoder, self.encoder("mirage subframe"));
+        let gpu = &*self.gpu;
+        let index = gpu.capture("-", || Ok(gpu.queue.submit([encoder.finish()])))?;
+        rec.in_flight.push_back(index);
+        if rec.in_flight.len() > MAX_IN_FLIGHT
+            && let Some(oldest) = rec.in_flight.pop_front()
+        {
+            gpu.device
+                .poll(wgpu::PollType::Wait { submission_index: Some(oldest), timeout: None })
+                .map_err(|e| NodeError::environment("-", format!("waiting for the GPU failed: {e}")))?;
+        }
+        Ok(())
+    }
+
+    /// Sets up the pass of step `index` (with `subframe` as its context) and calls `f` with its
+    /// node, in the step's error scope.
+    fn record(
+        &mut self,
+        index: usize,
+        encoder: &mut wgpu::CommandEncoder,
+        subframe: &SubframeContext,
+        f: impl FnOnce(&mut dyn GpuNode, &mut GpuPass<'_>) -> Result<(), NodeError>,
+    ) -> Result<(), NodeError> {
         let (gpu, plan, pool) = (&*self.gpu, &*self.plan, &self.pool);
         let step = &plan.steps[index];
         let view = |r: usize| &pool.slot(plan.resources[r].slot).view;
@@ -111,23 +194,36 @@ impl GpuExecution {
             outputs: step.outputs.iter().map(|&r| view(r)).collect(),
             subframe,
         };
-        let node = &mut self.nodes[index];
-        gpu.capture(&step.node, || node.encode(&mut pass))
+        let node = &mut *self.nodes[index];
+        gpu.capture(&step.node, || f(node, &mut pass))
     }
 
     /// Records each step into an encoder of its own, finished and never submitted, to find the
-    /// step whose commands fail validation. Only runs after a frame has failed.
+    /// step whose commands fail validation (a driver's first `accumulate` too). Only runs after
+    /// a frame has failed.
     fn diagnose(&mut self, subframe: &SubframeContext) -> Option<NodeError> {
-        let gpu = self.gpu.clone();
-        (0..self.plan.steps.len()).find_map(|i| {
-            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("mirage diagnosis") });
-            let node = self.plan.steps[i].node.clone();
-            gpu.capture(&node, || {
-                self.encode_step(i, &mut encoder, subframe)?;
+        let (gpu, plan) = (self.gpu.clone(), self.plan.clone());
+        (0..plan.steps.len()).find_map(|i| {
+            gpu.capture(&plan.steps[i].node, || {
+                if plan.region_of(i).is_some()
+                    && let Some(first) = self.nodes[i].subframes(subframe)?.first().copied()
+                {
+                    let mut encoder = self.encoder("mirage diagnosis");
+                    self.record(i, &mut encoder, &first, |n, pass| n.accumulate(pass, 0))?;
+                    drop(encoder.finish());
+                }
+                let mut encoder = self.encoder("mirage diagnosis");
+                self.record(i, &mut encoder, subframe, |n, pass| n.encode(pass))?;
                 drop(encoder.finish());
                 Ok(())
             })
             .err()
         })
     }
+}
+
+/// The encoder being recorded and the subframe submissions still running.
+struct Recording {
+    encoder: wgpu::CommandEncoder,
+    in_flight: VecDeque<wgpu::SubmissionIndex>,
 }

@@ -3,17 +3,23 @@
 //! compensation per state), and every operation is a full-screen pass of
 //! `shaders/accumulate.wgsl` that reads one state and writes the other (ping-pong).
 //!
-//! Subframe `i` writes state `i % 2` from state `(i + 1) % 2`: LOAD (`acc = w·C`) for the first,
-//! ACCUM (`acc += w·C`) for the rest, each rounded in the shader to the buffer's format as the
+//! The k-th subframe taken in (counted over the execution, as progressive runs go on across
+//! frames) writes state `k % 2` from state `(k + 1) % 2` with its op `acc = mult·acc + w·C`
+//! from `AccumSettings::ops`, as the CPU does: LOAD (mult 0: `acc = w·C`), ACCUM (mult 1), or a
+//! running mean's MULT then ACCUM, each step rounded in the shader to the buffer's format as the
 //! CPU rounds it (8-bit: clamped, nearest, ties to even; f16: nearest, ties to even), so the
-//! texture store converts nothing. Blending (`Constant`/`One` factors) would round the sum the
-//! same way on paper, but lavapipe truncates f32 → f16 and blends 8-bit targets in fixed point,
-//! where the sum drifts from the CPU's by a step per subframe. Kahan updates the sum and the
-//! compensation together, one pass writing both targets. RETURN (`encode`) draws the last
-//! state into the output, rounded to the output's format. Float64 is the CPU's reference only.
+//! texture store converts nothing. 8-bit texels (the buffer's, and an 8-bit input's) are read
+//! back as the CPU's f32 value of k/255 from a table, not as the device widens them (lavapipe's
+//! differs by an ulp for some codes, which moves a running mean's ties). Blending (`Constant`/`One` factors with the weight as blend
+//! constant) would round the sum the same way on paper, but not on lavapipe: measured over 16
+//! subframes against the CPU's model, its f32 → f16 store truncates, so the sum sinks by up to
+//! 2.4e-3 (5 f16 steps), and its 8-bit blending (in fixed point) lands one code (1/255) off.
+//! Kahan updates the sum and the compensation together, one pass writing both targets. RETURN
+//! (`encode`) draws the last state into the output, rounded to the output's format. Float64 is
+//! the CPU's reference only.
 //!
-//! The executor submits each subframe on its own, so the one uniform block (weight, LOAD or
-//! ACCUM) is written once per submission. Bind groups are built once per input view; nothing is
+//! The executor submits each subframe on its own, so the one uniform block (weight and mult) is
+//! written once per submission. Bind groups are built once per input view; nothing is
 //! created per subframe.
 
 use super::{AccumSettings, Buffer};
@@ -29,14 +35,22 @@ const SHADER: &str = include_str!("../../../../shaders/accumulate.wgsl");
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Uniforms {
     weight: f32,
-    load: u32,
-    format: u32,
+    mult: f32,
     one: f32,
+    input_format: u32,
+    format: u32,
+    _pad: [u32; 3],
+}
+
+impl Uniforms {
+    fn new(weight: f32, mult: f32, input_format: PixelFormat, format: PixelFormat) -> Self {
+        Self { weight, mult, one: 1.0, input_format: format_code(input_format), format: format_code(format), _pad: [0; 3] }
+    }
 }
 
 const UNIFORM_SIZE: u64 = std::mem::size_of::<Uniforms>() as u64;
 
-/// `round_to`'s format code in accumulate.wgsl.
+/// The format codes of accumulate.wgsl (`round_to`, `decode`).
 fn format_code(format: PixelFormat) -> u32 {
     match format {
         PixelFormat::Rgba16Float => 1,
@@ -54,16 +68,23 @@ struct State {
 struct AccumulateGpu {
     label: String,
     settings: AccumSettings,
-    weights: Vec<f32>,
-    /// The format the sum is held in (and `round_to`'s code for it).
+    /// This frame's (mult, weight) per subframe.
+    ops: Vec<(f32, f32)>,
+    /// Subframes in the buffer so far (progressive runs keep it across frames); the last one
+    /// wrote state `(done − 1) % 2`.
+    done: usize,
+    /// The format the sum is held in.
     buffer_format: PixelFormat,
+    /// The input's format (8-bit texels are decoded as the CPU holds them).
+    input_format: PixelFormat,
     states: [State; 2],
     accum: CachedPipeline,
     ret: CachedPipeline,
     /// Weight and operation of the subframe being recorded.
     accum_uniforms: wgpu::Buffer,
-    /// The output's format code: written once.
-    return_uniforms: wgpu::Buffer,
+    /// The pass-through's uniforms (from the input's format): written once. RETURN's (from the
+    /// buffer's) live in `return_groups`.
+    through_uniforms: wgpu::Buffer,
     /// Per written state, the bind group reading the other one, and the input view it was built
     /// for (slots are fixed per execution, so these are built once).
     accum_groups: Option<(wgpu::TextureView, [wgpu::BindGroup; 2])>,
@@ -71,7 +92,6 @@ struct AccumulateGpu {
     return_groups: [wgpu::BindGroup; 2],
     /// The pass-through (no subframes) from the input view.
     through_group: Option<(wgpu::TextureView, wgpu::BindGroup)>,
-    output_format: PixelFormat,
 }
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
@@ -140,23 +160,29 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         usage: uniform_usage,
         mapped_at_creation: false,
     });
-    let ret_u = Uniforms { weight: 1.0, load: 0, format: format_code(output_format), one: 1.0 };
-    let return_uniforms = gpu.upload_buffer(&format!("{label} return"), uniform_usage, bytemuck::bytes_of(&ret_u));
+    let input_format = step.inputs[0].map_or(PixelFormat::Rgba32Float, |r| plan.resources[r].format);
+    let constant = |what: &str, source: PixelFormat| {
+        let u = Uniforms::new(1.0, 1.0, source, output_format);
+        gpu.upload_buffer(&format!("{label} {what}"), uniform_usage, bytemuck::bytes_of(&u))
+    };
+    let return_uniforms = constant("return", buffer_format);
+    let through_uniforms = constant("pass-through", input_format);
     let return_groups = [0, 1].map(|i| bind_group(&gpu.device, &label, &ret, &return_uniforms, &[&states[i].sum]));
     Ok(Box::new(AccumulateGpu {
         label,
         settings,
-        weights: Vec::new(),
+        ops: Vec::new(),
+        done: 0,
         buffer_format,
+        input_format,
         states,
         accum,
         ret,
         accum_uniforms,
-        return_uniforms,
+        through_uniforms,
         accum_groups: None,
         return_groups,
         through_group: None,
-        output_format,
     }))
 }
 
@@ -217,16 +243,17 @@ fn draw(pass: &mut GpuPass<'_>, label: &str, pipeline: &wgpu::RenderPipeline, gr
 
 impl GpuNode for AccumulateGpu {
     fn subframes(&mut self, outer: &SubframeContext) -> Result<Vec<SubframeContext>, NodeError> {
-        let subs = self.settings.subframes(outer);
-        self.weights = subs.iter().map(|s| s.weight).collect();
-        Ok(subs)
+        let done = if self.settings.progressive.is_some() { self.done } else { 0 };
+        let ops = self.settings.ops(outer, done);
+        self.ops = ops.iter().map(|o| (o.mult, o.weight)).collect();
+        Ok(ops.into_iter().map(|o| o.context).collect())
     }
 
     fn accumulate(&mut self, pass: &mut GpuPass<'_>, index: usize) -> Result<(), NodeError> {
         let input = pass.input(0)?;
-        let w = self.weights.get(index).copied().unwrap_or(0.0);
-        // The first subframe LOADs (no clear needed), the rest ACCUM.
-        let uniforms = Uniforms { weight: w, load: u32::from(index == 0), format: format_code(self.buffer_format), one: 1.0 };
+        let (mult, weight) = self.ops.get(index).copied().unwrap_or((1.0, 0.0));
+        // LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
+        let uniforms = Uniforms::new(weight, mult, self.input_format, self.buffer_format);
         pass.gpu.queue.write_buffer(&self.accum_uniforms, 0, bytemuck::bytes_of(&uniforms));
         if self.accum_groups.as_ref().is_none_or(|(view, _)| view != input) {
             let groups = [0, 1].map(|target| {
@@ -237,30 +264,36 @@ impl GpuNode for AccumulateGpu {
             });
             self.accum_groups = Some((input.clone(), groups));
         }
-        let Some((_, groups)) = &self.accum_groups else { unreachable!("built above") };
-        let target = &self.states[index % 2];
+        let Some((_, groups)) = &self.accum_groups else {
+            return Err(NodeError::internal(&self.label, "no accumulation bind groups"));
+        };
+        let written = self.done % 2;
+        let target = &self.states[written];
         let mut targets = vec![&target.sum];
         targets.extend(target.comp.as_ref());
-        draw(pass, &self.label, &self.accum.pipeline, &groups[index % 2], &targets);
+        draw(pass, &self.label, &self.accum.pipeline, &groups[written], &targets);
+        self.done += 1;
         Ok(())
     }
 
     /// RETURN with value 1 (the weights sum to 1). With nothing to drive there are no
-    /// subframes: the input passes through (rounded to the output's format).
+    /// subframes: the input passes through (rounded to the output's format). A progressive run
+    /// that has stopped returns its buffer as it stands.
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let target = pass.outputs[0];
-        let group = if self.weights.is_empty() {
+        let group = if self.done == 0 {
             let input = pass.input(0)?;
             if self.through_group.as_ref().is_none_or(|(view, _)| view != input) {
-                let group = bind_group(&pass.gpu.device, &self.label, &self.ret, &self.return_uniforms, &[input]);
+                let group = bind_group(&pass.gpu.device, &self.label, &self.ret, &self.through_uniforms, &[input]);
                 self.through_group = Some((input.clone(), group));
             }
-            let Some((_, group)) = &self.through_group else { unreachable!("built above") };
+            let Some((_, group)) = &self.through_group else {
+                return Err(NodeError::internal(&self.label, "no pass-through bind group"));
+            };
             group
         } else {
-            &self.return_groups[(self.weights.len() - 1) % 2]
+            &self.return_groups[(self.done - 1) % 2]
         };
-        let _ = self.output_format;
         draw(pass, &self.label, &self.ret.pipeline, group, &[target]);
         Ok(())
     }

@@ -54,7 +54,10 @@ impl GpuContext {
             max_color_attachment_bytes_per_sample: adapter_limits.max_color_attachment_bytes_per_sample,
             ..base.using_resolution(adapter_limits)
         };
-        let desc = wgpu::DeviceDescriptor { label: Some("mirage"), required_limits, ..Default::default() };
+        // The adapter's own format capabilities where it has them: 4× multisampled Rgba32Float
+        // targets (MSAA G-buffers) are not in WebGPU's guaranteed set.
+        let required_features = adapter.features() & wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
+        let desc = wgpu::DeviceDescriptor { label: Some("mirage"), required_limits, required_features, ..Default::default() };
         let (device, queue) = pollster::block_on(adapter.request_device(&desc))
             .map_err(|e| NodeError::environment("-", format!("cannot open the GPU device on {}: {e}", describe(&info))))?;
 

@@ -43,7 +43,8 @@ struct Inner {
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     /// Layouts and pipelines of [`RenderPipelineDesc`]s (vertex buffers, several targets, depth).
     render_layouts: HashMap<Vec<Vec<wgpu::BindGroupLayoutEntry>>, (Vec<wgpu::BindGroupLayout>, wgpu::PipelineLayout)>,
-    render_pipelines: HashMap<(wgpu::ShaderModule, RenderPipelineDesc), wgpu::RenderPipeline>,
+    /// By module, description and multisample count.
+    render_pipelines: HashMap<(wgpu::ShaderModule, RenderPipelineDesc, u32), wgpu::RenderPipeline>,
 }
 
 /// A render pipeline of any shape (vertex buffers, several colour targets, a depth buffer), as
@@ -90,6 +91,19 @@ impl PipelineCache {
     /// The render pipeline for (module source, `desc`), created on first use. A failure (a
     /// shader that does not compile, a state the device rejects) is not cached.
     pub fn render(&self, device: &wgpu::Device, label: &str, source: &str, desc: &RenderPipelineDesc) -> Result<CachedPipeline, String> {
+        self.render_multisampled(device, label, source, desc, 1)
+    }
+
+    /// [`Self::render`] for targets of `samples` samples per pixel (1: single-sampled); the
+    /// count is part of the cache key.
+    pub fn render_multisampled(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+        source: &str,
+        desc: &RenderPipelineDesc,
+        samples: u32,
+    ) -> Result<CachedPipeline, String> {
         let mut inner = self.lock();
         let module = inner.module(device, label, source)?;
         let (bind_group_layouts, pipeline_layout) = match inner.render_layouts.get(&desc.bind_groups) {
@@ -113,7 +127,7 @@ impl PipelineCache {
                 l
             }
         };
-        let key = (module, desc.clone());
+        let key = (module, desc.clone(), samples);
         if let Some(p) = inner.render_pipelines.get(&key) {
             return Ok(CachedPipeline { pipeline: p.clone(), bind_group_layouts });
         }
@@ -139,7 +153,7 @@ impl PipelineCache {
                 },
                 primitive: desc.primitive,
                 depth_stencil: desc.depth_stencil.clone(),
-                multisample: wgpu::MultisampleState::default(),
+                multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
                 fragment: Some(wgpu::FragmentState {
                     module: &key.0,
                     entry_point: Some(&desc.fragment_entry),

@@ -1,6 +1,10 @@
 use super::FogSettings;
-use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source};
+use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_primitive, scene_vertex_buffers};
+use crate::raster::{FrameSetup, RasterJob};
+use mirage_core::PixelFormat;
+use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
+use std::num::NonZeroU64;
 
 const SHADER: &str = include_str!("../../../../shaders/fog.wgsl");
 
@@ -46,6 +50,106 @@ impl GpuNode for FogGpu {
     }
 }
 
-pub fn create_vertex_fog(step: &Step, _plan: &Plan, _gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
-    Err(NodeError::internal(&step.node, "GPU implementation pending"))
+/// `VertexFog`'s module: raster.wgsl (bindings, vertex layout, helpers) then vertex_fog.wgsl.
+const VERTEX_FOG_SHADER: [&str; 2] = [include_str!("../../../../shaders/raster.wgsl"), include_str!("../../../../shaders/vertex_fog.wgsl")];
+
+/// Mirrors `VertexFogParams` in vertex_fog.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct VertexFogUniforms {
+    p0: f32,
+    p1: f32,
+    mode: u32,
+    flags: u32,
+}
+
+/// `VertexFog` on the GPU: the Raster's objects, culling and depth test (a depth buffer of its
+/// own) drawn into one R32Float target cleared to 1, the fog factor computed per vertex and
+/// interpolated by the hardware.
+struct VertexFogGpu {
+    job: RasterJob,
+    label: String,
+    /// By culling: `[none, back]`.
+    pipelines: [wgpu::RenderPipeline; 2],
+    scene: SceneDraws,
+    params: wgpu::BindGroup,
+    depth: wgpu::TextureView,
+}
+
+fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
+    let params = wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::VERTEX,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: NonZeroU64::new(size_of::<VertexFogUniforms>() as u64),
+        },
+        count: None,
+    };
+    RenderPipelineDesc {
+        vertex_entry: "vs_vertex_fog".into(),
+        fragment_entry: "fs_vertex_fog".into(),
+        vertex_buffers: scene_vertex_buffers(),
+        bind_groups: vec![scene_bind_group_entries(), vec![params]],
+        targets: vec![PixelFormat::R32Float],
+        primitive: scene_primitive(cull_back),
+        depth_stencil: Some(scene_depth_state()),
+    }
+}
+
+pub fn create_vertex_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
+    let node = step.node.as_str();
+    let s = FogSettings::new(&step.params).map_err(|e| NodeError::param(node, e))?;
+    let job = RasterJob::new(step, plan)?;
+    if plan.output_format(step, 0) != PixelFormat::R32Float {
+        return Err(NodeError::internal(node, format!("output is {}, not R32Float", plan.output_format(step, 0).name())));
+    }
+    let source = shader_source(&VERTEX_FOG_SHADER.join("\n"));
+    let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
+        gpu.pipelines()
+            .render(&gpu.device, "mirage vertex fog", &source, &vertex_fog_desc(cull_back))
+            .map_err(|e| NodeError::internal(node, format!("cannot build the vertex fog pipeline: {e}")))
+    };
+    let (none, back) = (build(false)?, build(true)?);
+    // No material textures: the factor does not read them.
+    let scene = SceneDraws::new(gpu, node, &job, &back.bind_group_layouts[0], false)?;
+    let [p0, p1] = s.mode.params();
+    let uniforms = VertexFogUniforms { p0, p1, mode: s.mode.index(), flags: u32::from(s.radial) };
+    let buffer = gpu.upload_buffer(&format!("{node} params"), wgpu::BufferUsages::UNIFORM, bytemuck::bytes_of(&uniforms));
+    let params = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(&format!("{node} params")),
+        layout: &back.bind_group_layouts[1],
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+    });
+    let depth = attachment(gpu, &format!("{node} depth"), job.size, DEPTH_FORMAT, 1);
+    Ok(Box::new(VertexFogGpu { job, label: node.to_owned(), pipelines: [none.pipeline, back.pipeline], scene, params, depth }))
+}
+
+impl GpuNode for VertexFogGpu {
+    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let frame = FrameSetup::new(&self.job, pass.subframe);
+        self.scene.write(&pass.gpu.queue, &frame);
+        let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(&self.label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: pass.outputs[0],
+                depth_slice: None,
+                resolve_target: None,
+                // 1 (no fog) where nothing is drawn, as on the CPU.
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 }), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        rpass.set_bind_group(1, &self.params, &[]);
+        self.scene.draw(&mut rpass, &frame, &self.pipelines);
+        Ok(())
+    }
 }

@@ -36,7 +36,7 @@ use std::sync::Arc;
 
 const SHADER: &str = include_str!("../../../../shaders/raster.wgsl");
 const OUTPUTS: usize = 8;
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Mirrors `RasterFrame` in raster.wgsl.
 #[repr(C)]
@@ -90,29 +90,39 @@ struct Draw {
     uniform: ObjectUniform,
 }
 
-struct RasterGpu {
-    job: RasterJob,
-    label: String,
-    /// By culling: `[none, back]`.
-    pipelines: [wgpu::RenderPipeline; 2],
+/// What every node that draws the scene's objects on the GPU owns (Raster, VertexFog): the
+/// uploaded meshes and textures, the frame and per-object uniform buffers, and one bind group
+/// (group 0, [`scene_bind_group_entries`]) per drawn object.
+pub(crate) struct SceneDraws {
     frame_buffer: wgpu::Buffer,
     object_buffer: wgpu::Buffer,
     /// Bytes between object slots (the device's uniform offset alignment).
     slot_size: usize,
     draws: Vec<Draw>,
-    depth: wgpu::TextureView,
     /// The object slots of one frame, reused.
     staging: Vec<u8>,
 }
 
-fn pipeline_desc(cull_back: bool) -> RenderPipelineDesc {
+struct RasterGpu {
+    job: RasterJob,
+    label: String,
+    /// By culling: `[none, back]`.
+    pipelines: [wgpu::RenderPipeline; 2],
+    scene: SceneDraws,
+    depth: wgpu::TextureView,
+    /// With `samples: 4`: the multisampled colour targets, resolved into the outputs.
+    multisampled: Vec<wgpu::TextureView>,
+}
+
+/// Group 0 of every scene-drawing pipeline: the frame, the object's slot, its texture.
+pub(crate) fn scene_bind_group_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     let uniform = |size: usize| wgpu::BindingType::Buffer {
         ty: wgpu::BufferBindingType::Uniform,
         has_dynamic_offset: false,
         min_binding_size: NonZeroU64::new(size as u64),
     };
     let stages = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-    let entries = vec![
+    vec![
         wgpu::BindGroupLayoutEntry { binding: 0, visibility: stages, ty: uniform(size_of::<FrameUniform>()), count: None },
         wgpu::BindGroupLayoutEntry { binding: 1, visibility: stages, ty: uniform(size_of::<ObjectUniform>()), count: None },
         wgpu::BindGroupLayoutEntry {
@@ -126,45 +136,101 @@ fn pipeline_desc(cull_back: bool) -> RenderPipelineDesc {
             },
             count: None,
         },
-    ];
+    ]
+}
+
+/// The vertex buffer `RasterVertex` reads.
+pub(crate) fn scene_vertex_buffers() -> Vec<VertexBufferDesc> {
     let attribute = |format, offset, shader_location| wgpu::VertexAttribute { format, offset, shader_location };
+    vec![VertexBufferDesc {
+        array_stride: size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: vec![
+            attribute(wgpu::VertexFormat::Float32x3, 0, 0),
+            attribute(wgpu::VertexFormat::Float32x3, 12, 1),
+            attribute(wgpu::VertexFormat::Float32x2, 24, 2),
+            attribute(wgpu::VertexFormat::Float32x4, 32, 3),
+        ],
+    }]
+}
+
+/// Triangle lists, CCW front faces, back faces culled or not.
+pub(crate) fn scene_primitive(cull_back: bool) -> wgpu::PrimitiveState {
+    wgpu::PrimitiveState {
+        topology: wgpu::PrimitiveTopology::TriangleList,
+        front_face: wgpu::FrontFace::Ccw,
+        cull_mode: cull_back.then_some(wgpu::Face::Back),
+        ..Default::default()
+    }
+}
+
+/// Depth LESS, written, against a buffer cleared to 1.
+pub(crate) fn scene_depth_state() -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
+fn pipeline_desc(cull_back: bool) -> RenderPipelineDesc {
     RenderPipelineDesc {
         vertex_entry: "vs_raster".into(),
         fragment_entry: "fs_raster".into(),
-        vertex_buffers: vec![VertexBufferDesc {
-            array_stride: size_of::<Vertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: vec![
-                attribute(wgpu::VertexFormat::Float32x3, 0, 0),
-                attribute(wgpu::VertexFormat::Float32x3, 12, 1),
-                attribute(wgpu::VertexFormat::Float32x2, 24, 2),
-                attribute(wgpu::VertexFormat::Float32x4, 32, 3),
-            ],
-        }],
-        bind_groups: vec![entries],
+        vertex_buffers: scene_vertex_buffers(),
+        bind_groups: vec![scene_bind_group_entries()],
         targets: vec![PixelFormat::Rgba32Float; OUTPUTS],
-        primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            front_face: wgpu::FrontFace::Ccw,
-            cull_mode: cull_back.then_some(wgpu::Face::Back),
-            ..Default::default()
-        },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
+        primitive: scene_primitive(cull_back),
+        depth_stencil: Some(scene_depth_state()),
     }
+}
+
+/// A render attachment of this node's own (never a plan resource) with `samples` samples.
+pub(crate) fn attachment(gpu: &GpuContext, label: &str, size: (u32, u32), format: wgpu::TextureFormat, samples: u32) -> wgpu::TextureView {
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: size.0.max(1), height: size.1.max(1), depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: samples,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
+}
+
+/// Whether the device may render Rgba32Float with 4 samples and resolve it: an environment
+/// error naming what is missing where not (never a single-sampled picture in its place).
+fn check_multisampling(node: &str, gpu: &GpuContext) -> Result<(), NodeError> {
+    let feature = wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
+    if !gpu.device.features().contains(feature) {
+        return Err(NodeError::environment(
+            node,
+            format!(
+                "`samples: 4` needs 4× multisampled Rgba32Float targets, which WebGPU does not guarantee; the device on {} was opened without TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES, so the adapter's own format support cannot be used: use the CPU backend",
+                gpu.adapter_name()
+            ),
+        ));
+    }
+    // Try one 1×1 target of each kind: what the adapter does not support fails validation.
+    let made = gpu.capture(node, || {
+        let _ = attachment(gpu, "mirage msaa probe", (1, 1), wgpu::TextureFormat::Rgba32Float, 4);
+        let _ = attachment(gpu, "mirage msaa depth probe", (1, 1), DEPTH_FORMAT, 4);
+        Ok(())
+    });
+    made.map_err(|e| {
+        NodeError::environment(node, format!("{} cannot render 4× multisampled Rgba32Float with Depth32Float ({e}): use the CPU backend", gpu.adapter_name()))
+    })
 }
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
     let job = RasterJob::new(step, plan)?;
-    if job.samples != 1 {
-        // Never a single-sampled picture in its place.
-        return Err(NodeError::internal(node, format!("GPU implementation pending for `samples: {}` (multisampling)", job.samples)));
+    if job.samples != 1 && job.samples != 4 {
+        return Err(NodeError::internal(node, format!("`samples: {}` (validation allows 1 or 4)", job.samples)));
     }
     if step.outputs.len() != OUTPUTS {
         return Err(NodeError::internal(node, format!("{} outputs; Raster has {OUTPUTS}", step.outputs.len())));
@@ -185,113 +251,156 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
             ),
         ));
     }
+    if job.samples == 4 {
+        check_multisampling(node, gpu)?;
+    }
 
     let source = shader_source(SHADER);
     let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
         gpu.pipelines()
-            .render(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back))
+            .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back), job.samples)
             .map_err(|e| NodeError::internal(node, format!("cannot build the raster pipeline: {e}")))
     };
     let (none, back) = (build(false)?, build(true)?);
-    let layout = back.bind_group_layouts[0].clone();
+    let scene = SceneDraws::new(gpu, node, &job, &back.bind_group_layouts[0], true)?;
+    let depth = attachment(gpu, &format!("{node} depth"), job.size, DEPTH_FORMAT, job.samples);
+    let multisampled = if job.samples > 1 {
+        (0..OUTPUTS)
+            .map(|i| attachment(gpu, &format!("{node} samples {i}"), job.size, wgpu::TextureFormat::Rgba32Float, job.samples))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Ok(Box::new(RasterGpu { job, label: node.to_owned(), pipelines: [none.pipeline, back.pipeline], scene, depth, multisampled }))
+}
 
-    let slot_size = (size_of::<ObjectUniform>() as u32).next_multiple_of(limits.min_uniform_buffer_offset_alignment) as usize;
-    let frame_buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(&format!("{node} frame")),
-        size: size_of::<FrameUniform>() as u64,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let object_buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(&format!("{node} objects")),
-        size: (slot_size * job.objects.len().max(1)) as u64,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-
-    let scene = job.scene.clone();
-    let white = gpu.upload_image(&format!("{node} white"), &RgbaImage::from_pixels(1, 1, vec![[1.0; 4]]).expect("1×1 image"));
-    let mut meshes: HashMap<*const Mesh, Arc<MeshBuffers>> = HashMap::new();
-    let mut textures: HashMap<*const RgbaImage, wgpu::TextureView> = HashMap::new();
-    let mut draws = Vec::with_capacity(job.objects.len());
-    for (frame_object, &oi) in job.objects.iter().enumerate() {
-        let object = &scene.objects[oi];
-        // The CPU skips an object whose material does not exist; so does the GPU.
-        let Some(material) = scene.materials.get(object.material) else { continue };
-        let mesh = &object.mesh;
-        if mesh.indices.len() < 3 {
-            continue;
-        }
-        let buffers = match meshes.get(&Arc::as_ptr(mesh)) {
-            Some(b) => b.clone(),
-            None => {
-                let b = Arc::new(upload_mesh(gpu, &format!("{node} {}", object.name), mesh));
-                meshes.insert(Arc::as_ptr(mesh), b.clone());
-                b
-            }
-        };
-        let (texture_mode, view) = match &material.texture {
-            None => (NO_TEXTURE, white.clone()),
-            Some(image) if image.width() == 0 || image.height() == 0 => (EMPTY_TEXTURE, white.clone()),
-            Some(image) => {
-                let max = gpu.max_dimension();
-                if image.width() > max || image.height() > max {
-                    return Err(NodeError::user(
-                        node,
-                        format!("the texture of material `{}` is {}×{}; this GPU holds at most {max} per side", material.name, image.width(), image.height()),
-                    ));
-                }
-                let view = textures
-                    .entry(Arc::as_ptr(image))
-                    .or_insert_with(|| gpu.upload_image(&format!("{node} {}", material.name), image))
-                    .clone();
-                (TEXTURE, view)
-            }
-        };
-        let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(&format!("{node} {}", object.name)),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &object_buffer,
-                        offset: (frame_object * slot_size) as u64,
-                        size: NonZeroU64::new(size_of::<ObjectUniform>() as u64),
-                    }),
-                },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&view) },
-            ],
+impl SceneDraws {
+    /// Uploads the job's meshes (once per shared mesh) and, with `textures`, the material
+    /// textures (once per shared image; without, every object binds a 1×1 white texture), and
+    /// builds one bind group per drawn object against `layout` ([`scene_bind_group_entries`]).
+    pub(crate) fn new(gpu: &GpuContext, node: &str, job: &RasterJob, layout: &wgpu::BindGroupLayout, textures: bool) -> Result<Self, NodeError> {
+        let limits = gpu.device.limits();
+        let slot_size = (size_of::<ObjectUniform>() as u32).next_multiple_of(limits.min_uniform_buffer_offset_alignment) as usize;
+        let frame_buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(&format!("{node} frame")),
+            size: size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
-        let (c, s) = (material.base_color, material.specular);
-        let uniform = ObjectUniform {
-            world: [0.0; 16],
-            normal: [[0.0; 4]; 3],
-            base_color: c.to_array(),
-            material: [s.x, s.y, s.z, material.shininess],
-            // As `texel` computes it.
-            k: material.base_color.w * material.opacity,
-            material_index: object.material as f32,
-            object_index: oi as f32,
-            texture_mode,
-        };
-        draws.push(Draw { frame_object, mesh: buffers, bind_group, uniform });
+        let object_buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(&format!("{node} objects")),
+            size: (slot_size * job.objects.len().max(1)) as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+
+        let scene = job.scene.clone();
+        let white = gpu.upload_image(&format!("{node} white"), &RgbaImage::from_pixels(1, 1, vec![[1.0; 4]]).expect("1×1 image"));
+        let mut meshes: HashMap<*const Mesh, Arc<MeshBuffers>> = HashMap::new();
+        let mut uploaded: HashMap<*const RgbaImage, wgpu::TextureView> = HashMap::new();
+        let mut draws = Vec::with_capacity(job.objects.len());
+        for (frame_object, &oi) in job.objects.iter().enumerate() {
+            let object = &scene.objects[oi];
+            // The CPU skips an object whose material does not exist; so does the GPU.
+            let Some(material) = scene.materials.get(object.material) else { continue };
+            let mesh = &object.mesh;
+            if mesh.indices.len() < 3 {
+                continue;
+            }
+            let buffers = match meshes.get(&Arc::as_ptr(mesh)) {
+                Some(b) => b.clone(),
+                None => {
+                    let b = Arc::new(upload_mesh(gpu, &format!("{node} {}", object.name), mesh));
+                    meshes.insert(Arc::as_ptr(mesh), b.clone());
+                    b
+                }
+            };
+            let (texture_mode, view) = match &material.texture {
+                _ if !textures => (NO_TEXTURE, white.clone()),
+                None => (NO_TEXTURE, white.clone()),
+                Some(image) if image.width() == 0 || image.height() == 0 => (EMPTY_TEXTURE, white.clone()),
+                Some(image) => {
+                    let max = gpu.max_dimension();
+                    if image.width() > max || image.height() > max {
+                        return Err(NodeError::user(
+                            node,
+                            format!("the texture of material `{}` is {}×{}; this GPU holds at most {max} per side", material.name, image.width(), image.height()),
+                        ));
+                    }
+                    let view = uploaded
+                        .entry(Arc::as_ptr(image))
+                        .or_insert_with(|| gpu.upload_image(&format!("{node} {}", material.name), image))
+                        .clone();
+                    (TEXTURE, view)
+                }
+            };
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("{node} {}", object.name)),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &object_buffer,
+                            offset: (frame_object * slot_size) as u64,
+                            size: NonZeroU64::new(size_of::<ObjectUniform>() as u64),
+                        }),
+                    },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&view) },
+                ],
+            });
+            let (c, s) = (material.base_color, material.specular);
+            let uniform = ObjectUniform {
+                world: [0.0; 16],
+                normal: [[0.0; 4]; 3],
+                base_color: c.to_array(),
+                material: [s.x, s.y, s.z, material.shininess],
+                // As `texel` computes it.
+                k: material.base_color.w * material.opacity,
+                material_index: object.material as f32,
+                object_index: oi as f32,
+                texture_mode,
+            };
+            draws.push(Draw { frame_object, mesh: buffers, bind_group, uniform });
+        }
+        let staging = vec![0; slot_size * job.objects.len()];
+        Ok(Self { frame_buffer, object_buffer, slot_size, draws, staging })
     }
 
-    let depth = gpu.depth_texture(&format!("{node} depth"), job.size, DEPTH_FORMAT);
-    let staging = vec![0; slot_size * job.objects.len()];
-    Ok(Box::new(RasterGpu {
-        job,
-        label: node.to_owned(),
-        pipelines: [none.pipeline, back.pipeline],
-        frame_buffer,
-        object_buffer,
-        slot_size,
-        draws,
-        depth,
-        staging,
-    }))
+    /// Writes this subframe's matrices and object slots.
+    pub(crate) fn write(&mut self, queue: &wgpu::Queue, frame: &FrameSetup) {
+        let frame_uniform =
+            FrameUniform { clip_from_world: frame.clip_from_world.to_cols_array(), eye_from_world: frame.eye_from_world.to_cols_array() };
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame_uniform));
+        for draw in &self.draws {
+            let o = &frame.objects[draw.frame_object];
+            let n = o.normal;
+            let uniform = ObjectUniform {
+                world: o.world.to_cols_array(),
+                normal: [n.x_axis.extend(0.0).to_array(), n.y_axis.extend(0.0).to_array(), n.z_axis.extend(0.0).to_array()],
+                ..draw.uniform
+            };
+            let at = draw.frame_object * self.slot_size;
+            self.staging[at..at + size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&uniform));
+        }
+        if !self.staging.is_empty() {
+            queue.write_buffer(&self.object_buffer, 0, &self.staging);
+        }
+    }
+
+    /// Draws every object with `pipelines` (`[none, back]` by culling), binding group 0.
+    pub(crate) fn draw(&self, rpass: &mut wgpu::RenderPass<'_>, frame: &FrameSetup, pipelines: &[wgpu::RenderPipeline; 2]) {
+        // In submission order, as the CPU's bins keep them: ties in depth go to the first.
+        for draw in &self.draws {
+            let cull_back = frame.objects[draw.frame_object].cull_back;
+            rpass.set_pipeline(&pipelines[cull_back as usize]);
+            rpass.set_bind_group(0, &draw.bind_group, &[]);
+            rpass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
+            rpass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            rpass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
+        }
+    }
 }
 
 fn upload_mesh(gpu: &GpuContext, label: &str, mesh: &Mesh) -> MeshBuffers {
@@ -315,37 +424,28 @@ fn upload_mesh(gpu: &GpuContext, label: &str, mesh: &Mesh) -> MeshBuffers {
 impl GpuNode for RasterGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let frame = FrameSetup::new(&self.job, pass.subframe);
-        let queue = &pass.gpu.queue;
-        let frame_uniform =
-            FrameUniform { clip_from_world: frame.clip_from_world.to_cols_array(), eye_from_world: frame.eye_from_world.to_cols_array() };
-        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame_uniform));
-        for draw in &self.draws {
-            let o = &frame.objects[draw.frame_object];
-            let n = o.normal;
-            let uniform = ObjectUniform {
-                world: o.world.to_cols_array(),
-                normal: [n.x_axis.extend(0.0).to_array(), n.y_axis.extend(0.0).to_array(), n.z_axis.extend(0.0).to_array()],
-                ..draw.uniform
-            };
-            let at = draw.frame_object * self.slot_size;
-            self.staging[at..at + size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&uniform));
-        }
-        if !self.staging.is_empty() {
-            queue.write_buffer(&self.object_buffer, 0, &self.staging);
-        }
+        self.scene.write(&pass.gpu.queue, &frame);
 
         let clear = background(frame.far);
+        let multisampled = &self.multisampled;
         let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = pass
             .outputs
             .iter()
             .zip(clear)
-            .map(|(view, c)| {
+            .enumerate()
+            .map(|(i, (view, c))| {
                 let color = wgpu::Color { r: c[0] as f64, g: c[1] as f64, b: c[2] as f64, a: c[3] as f64 };
+                // Multisampled: draw into this node's sample targets, resolved (averaged) into
+                // the outputs at the end of the pass; the samples themselves are not kept.
+                let (view, resolve_target, store) = match multisampled.get(i) {
+                    Some(samples) => (samples, Some(*view), wgpu::StoreOp::Discard),
+                    None => (*view, None, wgpu::StoreOp::Store),
+                };
                 Some(wgpu::RenderPassColorAttachment {
                     view,
                     depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(color), store: wgpu::StoreOp::Store },
+                    resolve_target,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(color), store },
                 })
             })
             .collect();
@@ -361,15 +461,7 @@ impl GpuNode for RasterGpu {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        // In submission order, as the CPU's bins keep them: ties in depth go to the first.
-        for draw in &self.draws {
-            let cull_back = frame.objects[draw.frame_object].cull_back;
-            rpass.set_pipeline(&self.pipelines[cull_back as usize]);
-            rpass.set_bind_group(0, &draw.bind_group, &[]);
-            rpass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
-            rpass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            rpass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
-        }
+        self.scene.draw(&mut rpass, &frame, &self.pipelines);
         Ok(())
     }
 }

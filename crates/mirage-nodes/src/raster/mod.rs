@@ -6,7 +6,7 @@
 //! `shaders/raster.wgsl` mirrors `texel`.
 
 pub(crate) mod cpu;
-mod gpu;
+pub(crate) mod gpu;
 
 use crate::NodeKind;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};

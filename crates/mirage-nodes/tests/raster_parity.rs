@@ -549,3 +549,108 @@ fn an_empty_scene_is_all_background() {
     let r = check("empty scene", &graph((64, 48), scene, "c", None), Path::new("."), &still(), 7.5, 0.0..=0.0);
     assert_eq!((r.covered_cpu, r.covered_gpu), (0, 0));
 }
+
+/// Root-mean-square difference of channels `channels` over the pixels where `keep` holds.
+fn rmse_where(a: &RgbaImage, b: &RgbaImage, channels: std::ops::Range<usize>, keep: impl Fn(usize) -> bool) -> (f64, usize) {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for (i, (p, q)) in a.pixels().iter().zip(b.pixels()).enumerate() {
+        if !keep(i) {
+            continue;
+        }
+        for c in channels.clone() {
+            let e = p[c] as f64 - q[c] as f64;
+            sum += e * e;
+        }
+        n += 1;
+    }
+    ((sum / (n.max(1) * channels.len()) as f64).sqrt(), n)
+}
+
+fn assert_finite(label: &str, outputs: &Outputs) {
+    for (name, image) in outputs {
+        assert!(image.pixels().iter().flatten().all(|v| v.is_finite()), "{label}: `{name}` holds NaN or infinity");
+    }
+}
+
+/// `Raster(samples: 4)`: the covered fraction (depth.a, a multiple of 1/4) agrees on ≥ 99.9 %
+/// of pixels (as single-sampled coverage does: a sample exactly on a shared edge goes either
+/// way), and over the pixels where it agrees the resolved albedo's RMSE is ≤ 1e-4 (the samples
+/// hold the same texels, evaluated once per pixel at its centre on both). Measured on lavapipe:
+/// coverage agrees on all pixels but one sample of one pixel in 4 cases, albedo RMSE 0 there;
+/// the RMSE over all pixels, that pixel included, is 1.2e-3.
+#[test]
+fn multisampled_raster_matches() {
+    let dir = graphs_dir();
+    for (camera, size) in [("main", (256u32, 256u32)), ("low", (203, 117))] {
+        let text = format!(
+            r#"Graph(size: ({}, {}), scene: "scenes/gallery.ron",
+                nodes: {{ "g": Raster(camera: "{camera}", samples: 4) }},
+                outputs: {{ "depth": "g.depth", "albedo": "g.albedo", "uv": "g.uv" }})"#,
+            size.0, size.1
+        );
+        let p = plan(&text, &dir);
+        for (label, ctx) in [("still", still()), ("jittered", SubframeContext { jitter: glam::Vec2::new(0.21, -0.37), ..still() })] {
+            let label = format!("msaa {camera} {label}");
+            let (cpu, gpu) = run_both(&p, &ctx);
+            assert_finite(&label, &cpu);
+            assert_finite(&label, &gpu);
+            let (cd, gd) = (output(&cpu, "depth"), output(&gpu, "depth"));
+            let pixels = cd.pixels().len();
+            let agree = cd.pixels().iter().zip(gd.pixels()).filter(|(c, g)| (c[3] - g[3]).abs() < 1e-6).count();
+            let fractions = cd.pixels().iter().filter(|c| c[3] > 0.0 && c[3] < 1.0).count();
+            let partial_gpu = gd.pixels().iter().filter(|c| c[3] > 0.0 && c[3] < 1.0).count();
+            for c in cd.pixels().iter().chain(gd.pixels()) {
+                assert!((c[3] * 4.0 - (c[3] * 4.0).round()).abs() < 1e-6, "{label}: coverage {} is not a multiple of 1/4", c[3]);
+            }
+            let same = |i: usize| (cd.pixels()[i][3] - gd.pixels()[i][3]).abs() < 1e-6;
+            let (albedo, _) = rmse_where(output(&cpu, "albedo"), output(&gpu, "albedo"), 0..4, same);
+            let (albedo_all, _) = rmse_where(output(&cpu, "albedo"), output(&gpu, "albedo"), 0..4, |_| true);
+            let (coverage_rmse, _) = rmse_where(cd, gd, 3..4, |_| true);
+            let (depth_rmse, n) = rmse_where(cd, gd, 0..1, |i| cd.pixels()[i][3] > 0.0 && gd.pixels()[i][3] > 0.0);
+            println!(
+                "{label}: coverage agrees on {agree}/{pixels} ({fractions} partial on the CPU, {partial_gpu} on the GPU), coverage rmse {coverage_rmse:.3e}, albedo rmse {albedo:.3e} where coverage agrees ({albedo_all:.3e} over all), ndc depth rmse {depth_rmse:.3e} over {n}"
+            );
+            assert!(fractions > 0 && partial_gpu > 0, "{label}: no partially covered pixel: not multisampled");
+            assert!(agree as f64 >= COVERAGE * pixels as f64, "{label}: coverage agrees on only {agree} of {pixels} pixels");
+            assert!(albedo <= 1e-4, "{label}: resolved albedo rmse {albedo:e} where coverage agrees");
+        }
+    }
+}
+
+/// `VertexFog`: the interpolated factor agrees to RMSE ≤ 1e-4 over pixels both backends' Raster
+/// covers, and is exactly 1 where neither does.
+#[test]
+fn vertex_fog_matches() {
+    let dir = graphs_dir();
+    let cases = [
+        ("fog_alley EyeZ Exp2", "scenes/fog_alley.ron", "main", "mode: Exp2(density: 0.045)", (256u32, 160u32)),
+        ("fog_alley Radial Linear", "scenes/fog_alley.ron", "main", "mode: Linear(start: 2, end: 30), distance: Radial", (256, 160)),
+        ("gallery low Exp", "scenes/gallery.ron", "low", "mode: Exp(density: 0.08)", (203, 117)),
+    ];
+    for (label, scene, camera, mode, size) in cases {
+        let text = format!(
+            r#"Graph(size: ({}, {}), scene: "{scene}",
+                nodes: {{ "g": Raster(camera: "{camera}"), "vf": VertexFog(camera: "{camera}", {mode}) }},
+                outputs: {{ "depth": "g.depth", "vf": "vf" }})"#,
+            size.0, size.1
+        );
+        let p = plan(&text, &dir);
+        let (cpu, gpu) = run_both(&p, &still());
+        assert_finite(label, &cpu);
+        assert_finite(label, &gpu);
+        let (cd, gd) = (output(&cpu, "depth"), output(&gpu, "depth"));
+        let (cf, gf) = (output(&cpu, "vf"), output(&gpu, "vf"));
+        let both = |i: usize| cd.pixels()[i][3] > 0.0 && gd.pixels()[i][3] > 0.0;
+        let (rmse, n) = rmse_where(cf, gf, 0..1, both);
+        let max = (0..cf.pixels().len()).filter(|&i| both(i)).map(|i| (cf.pixels()[i][0] - gf.pixels()[i][0]).abs()).fold(0.0f32, f32::max);
+        let range = (0..cf.pixels().len()).filter(|&i| both(i)).map(|i| cf.pixels()[i][0]).fold((1.0f32, 0.0f32), |(lo, hi), f| (lo.min(f), hi.max(f)));
+        println!("{label}: factor rmse {rmse:.3e}, max {max:.3e} over {n} covered pixels (f in {:.3}..{:.3})", range.0, range.1);
+        assert!(n > 0 && range.0 < range.1, "{label}: nothing fogged to compare");
+        assert!(rmse <= 1e-4, "{label}: factor rmse {rmse:e}");
+        for i in 0..cf.pixels().len() {
+            if cd.pixels()[i][3] == 0.0 && gd.pixels()[i][3] == 0.0 {
+                assert_eq!((cf.pixels()[i], gf.pixels()[i]), ([1.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]), "{label}: uncovered pixel {i}");
+            }
+        }
+    }
+}

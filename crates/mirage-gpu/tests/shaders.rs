@@ -1,5 +1,6 @@
 //! Every WGSL file in the top-level `shaders/` parses and validates with naga, composed with
-//! common.wgsl exactly as the nodes compose it.
+//! common.wgsl exactly as the nodes compose it (and after the technique its first line names
+//! with "compiled after X.wgsl", for one that builds on another).
 
 use std::path::Path;
 
@@ -27,6 +28,12 @@ fn every_shader_validates_with_naga() {
         .iter()
         .filter_map(|name| {
             let text = std::fs::read_to_string(dir.join(name)).expect("readable shader");
+            // A technique compiled after another one says so on its first line ("compiled after X.wgsl").
+            let after = text.lines().next().and_then(|l| l.split("compiled after ").nth(1)).and_then(|r| r.split(',').next());
+            let text = match after {
+                Some(base) => format!("{}\n{text}", std::fs::read_to_string(dir.join(base.trim())).expect("readable base shader")),
+                None => text,
+            };
             let source = if name == "common.wgsl" { text } else { mirage_gpu::shader_source(&text) };
             validate(name, &source).err()
         })

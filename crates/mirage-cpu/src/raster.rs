@@ -53,6 +53,8 @@ pub struct SetupTriangle {
     /// Pixels the triangle's box touches (x0, y0, x1, y1), start inclusive, end exclusive.
     pub bounds: [u32; 4],
     pub front_facing: bool,
+    /// Unsnapped screen positions (pixels) and 1 / their doubled area, for the weights.
+    exact: Option<([[f64; 2]; 3], f64)>,
 }
 
 /// Clips a clip-space triangle and sets up the triangles to scan (none if culled, degenerate,
@@ -91,14 +93,18 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
     let poly = &poly.items[..poly.len];
     let (w, h) = (size.0 as f32, size.1 as f32);
     // Back to f32 for the projection, as a GPU computes it.
-    let screen: Vec<([i64; 2], f32, f32)> = poly
+    // Snapped positions decide coverage; the unsnapped ones give the interpolation weights,
+    // as lavapipe's triangle setup does (weights from snapped positions would move every
+    // interpolated value by up to 1/512 px of vertex position).
+    let screen: Vec<([i64; 2], f32, f32, [f64; 2])> = poly
         .iter()
         .map(|(c, _)| {
             let c = c.as_vec4();
             let inv_w = 1.0 / c.w;
             let sx = (c.x * inv_w * 0.5 + 0.5) * w;
             let sy = (0.5 - c.y * inv_w * 0.5) * h;
-            ([(sx * ONE as f32).round() as i64, (sy * ONE as f32).round() as i64], (c.z * inv_w).clamp(0.0, 1.0), inv_w)
+            let snapped = [(sx * ONE as f32).round() as i64, (sy * ONE as f32).round() as i64];
+            (snapped, (c.z * inv_w).clamp(0.0, 1.0), inv_w, [sx as f64, sy as f64])
         })
         .collect();
     for i in 1..poly.len() - 1 {
@@ -119,6 +125,8 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
         let area = area.abs();
         let z = order.map(|k| screen[idx[k]].1);
         let inv_w = order.map(|k| screen[idx[k]].2);
+        let exact = order.map(|k| screen[idx[k]].3);
+        let exact_area = cross_f(sub_f(exact[1], exact[0]), sub_f(exact[2], exact[0]));
         let bary = order.map(|k| poly[idx[k]].1.map(|b| b as f32));
         // Edge i runs from vertex i+1 to i+2 (opposite vertex i). Clockwise on a y-down
         // screen: a top edge runs right along the top (dy = 0, dx > 0), a left edge runs up (dy < 0).
@@ -138,7 +146,9 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
         if bounds[0] >= bounds[2] || bounds[1] >= bounds[3] {
             continue;
         }
-        out.push(SetupTriangle { p, area, z, inv_w, bary, top_left, bounds, front_facing });
+        // A sliver can snap to a positive area while its exact area is ~0: fall back to the snapped weights.
+        let exact = if exact_area.abs() > 1e-12 { Some((exact, 1.0 / exact_area)) } else { None };
+        out.push(SetupTriangle { p, area, z, inv_w, bary, top_left, bounds, front_facing, exact });
     }
 }
 
@@ -149,7 +159,6 @@ impl SetupTriangle {
         let y0 = self.bounds[1].max(rect[1]);
         let x1 = self.bounds[2].min(rect[2]);
         let y1 = self.bounds[3].min(rect[3]);
-        let inv_area = 1.0 / self.area as f64;
         // Edge i: e(p) = cross(b − a, p − a), stepping by −dy per pixel in x and dx per pixel in y.
         let edges = [0, 1, 2].map(|i| {
             let a = self.p[(i + 1) % 3];
@@ -169,7 +178,7 @@ impl SetupTriangle {
             let step = edges.map(|(_, d)| -d[1] * ONE);
             for x in x0..x1 {
                 if e[0] + bias[0] >= 0 && e[1] + bias[1] >= 0 && e[2] + bias[2] >= 0 {
-                    let l = e.map(|v| (v as f64 * inv_area) as f32);
+                    let l = self.weights([x as f64 + 0.5, y as f64 + 0.5], e);
                     let depth = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
                     let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
                     let norm = 1.0 / (q[0] + q[1] + q[2]);
@@ -210,7 +219,6 @@ impl SetupTriangle {
         let y0 = self.bounds[1].max(rect[1]);
         let x1 = self.bounds[2].min(rect[2]);
         let y1 = self.bounds[3].min(rect[3]);
-        let inv_area = 1.0 / self.area as f64;
         let bias = self.top_left.map(|tl| if tl { 0 } else { -1 });
         let edge = |i: usize, p: [i64; 2]| {
             let a = self.p[(i + 1) % 3];
@@ -225,7 +233,7 @@ impl SetupTriangle {
                     let e = [edge(0, p), edge(1, p), edge(2, p)];
                     if (0..3).all(|i| e[i] + bias[i] >= 0) {
                         mask |= 1 << s;
-                        let l = e.map(|v| (v as f64 * inv_area) as f32);
+                        let l = self.weights([p[0] as f64 / ONE as f64, p[1] as f64 / ONE as f64], e);
                         depth[s] = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
                     }
                 }
@@ -233,7 +241,7 @@ impl SetupTriangle {
                     continue;
                 }
                 let c = [corner[0] + ONE / 2, corner[1] + ONE / 2];
-                let l = [edge(0, c), edge(1, c), edge(2, c)].map(|v| (v as f64 * inv_area) as f32);
+                let l = self.weights([x as f64 + 0.5, y as f64 + 0.5], [edge(0, c), edge(1, c), edge(2, c)]);
                 let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
                 let norm = 1.0 / (q[0] + q[1] + q[2]);
                 let m = q.map(|v| v * norm);
@@ -242,6 +250,29 @@ impl SetupTriangle {
             }
         }
     }
+}
+
+impl SetupTriangle {
+    /// Screen-space barycentric weights at pixel position `p` (pixels): from the unsnapped
+    /// positions, or from the snapped edge values `e` when the exact triangle is degenerate.
+    #[inline]
+    fn weights(&self, p: [f64; 2], e: [i64; 3]) -> [f32; 3] {
+        match &self.exact {
+            Some((v, inv_area)) => [0, 1, 2].map(|i| {
+                let (a, b) = (v[(i + 1) % 3], v[(i + 2) % 3]);
+                (cross_f(sub_f(b, a), sub_f(p, a)) * inv_area) as f32
+            }),
+            None => e.map(|v| (v as f64 / self.area as f64) as f32),
+        }
+    }
+}
+
+fn sub_f(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn cross_f(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
 }
 
 fn sub(a: [i64; 2], b: [i64; 2]) -> [i64; 2] {

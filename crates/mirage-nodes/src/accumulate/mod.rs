@@ -133,6 +133,14 @@ fn check(params: &Params) -> Result<(), (&'static str, String)> {
             return Err(("pattern", "offset weights must be ≥ 0 and not all 0".into()));
         }
     }
+    // A progressive running mean weighs every subframe alike, so kernel weights have no place in it.
+    if params.variant("progressive").is_ok_and(|(v, _)| v != "Off") {
+        let weighted_offsets = params.variant("offset").is_ok_and(|(v, _)| v == "Gaussian");
+        let weighted_points = matches!(params.variant("pattern"), Ok(("Offsets", f)) if f.points("points").is_ok_and(|p| p.iter().any(|q| q[2] != p[0][2])));
+        if weighted_offsets || weighted_points {
+            return Err(("progressive", "progressive accumulation weighs subframes equally: use it with equal weights (no Gaussian offsets, equal Offsets weights)".into()));
+        }
+    }
     if let Ok(s) = params.vec2("shutter")
         && s[0] > s[1]
     {

@@ -20,7 +20,7 @@ pub use context::{GpuContext, texture_format};
 pub use execution::GpuExecution;
 pub use fullscreen::FullscreenPass;
 pub use node::{GpuFactory, GpuNode, GpuNodes, GpuPass};
-pub use pipeline::{CacheStats, CachedPipeline, PipelineCache, RenderPipelineDesc, VertexBufferDesc};
+pub use pipeline::{CacheStats, CachedPipeline, PipelineCache, RenderPipelineDesc, VertexBufferDesc, texture_load_entry};
 pub use shader::{COMMON_WGSL, shader_source};
 /// The wgpu this backend is built on, for node crates (one version across the graph).
 pub use wgpu;

@@ -254,19 +254,7 @@ fn create_layout(device: &wgpu::Device, key: LayoutKey) -> (wgpu::BindGroupLayou
             count: None,
         });
     }
-    for i in 0..key.inputs {
-        entries.push(wgpu::BindGroupLayoutEntry {
-            binding: 1 + i,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            // Read with textureLoad: no sampler, so Rgba32Float needs no FLOAT32_FILTERABLE.
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        });
-    }
+    entries.extend((0..key.inputs).map(|i| texture_load_entry(1 + i)));
     let label = format!("mirage fullscreen {}in {}B", key.inputs, key.uniform_size);
     let bind = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(&label), entries: &entries });
     let pipeline = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -284,5 +272,20 @@ fn validated<T>(device: &wgpu::Device, create: impl FnOnce() -> T) -> Result<T, 
     match pollster::block_on(scope.pop()) {
         None => Ok(value),
         Some(e) => Err(crate::context::error_text(&e)),
+    }
+}
+
+/// A fragment-stage 2D float texture read with `textureLoad`: no sampler, so Rgba32Float needs
+/// no FLOAT32_FILTERABLE, and filtering (where a node wants it) is the CPU's arithmetic in WGSL.
+pub fn texture_load_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
     }
 }

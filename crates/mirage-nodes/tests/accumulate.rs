@@ -394,7 +394,10 @@ fn progressive_accumulation_matches_the_cpu_frame_by_frame() {
     let _serial = serial();
     for progressive in ["Stop(max: 40)", "Ema(max: 24)"] {
         for buffer in ["Rgba8Unorm", "Rgba16Float", "Rgba32Float", "Kahan"] {
-            let text = shifted(32, 16, buffer, "Rgba32Float").replace("buffer:", &format!("progressive: {progressive}, buffer:"));
+            // A running mean weighs subframes equally, so progressive runs take box offsets.
+            let text = shifted(32, 16, buffer, "Rgba32Float")
+                .replace("offset: Gaussian(sigma: 1.5, radius: 3)", "offset: Box(radius: 3)")
+                .replace("buffer:", &format!("progressive: {progressive}, buffer:"));
             let plan = plan(&text);
             let cpu = mirage_cpu::CpuBackend::new(registry().cpu.clone(), None).expect("CPU backend");
             let mut cpu = cpu.prepare(plan.clone()).expect("CPU prepare");

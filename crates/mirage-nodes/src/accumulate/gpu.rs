@@ -194,16 +194,7 @@ fn layout_entries(textures: u32) -> Vec<wgpu::BindGroupLayoutEntry> {
         ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: NonZeroU64::new(UNIFORM_SIZE) },
         count: None,
     }];
-    entries.extend((1..=textures).map(|binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }));
+    entries.extend((1..=textures).map(mirage_gpu::texture_load_entry));
     entries
 }
 

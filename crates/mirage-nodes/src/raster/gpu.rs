@@ -125,17 +125,8 @@ pub(crate) fn scene_bind_group_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![
         wgpu::BindGroupLayoutEntry { binding: 0, visibility: stages, ty: uniform(size_of::<FrameUniform>()), count: None },
         wgpu::BindGroupLayoutEntry { binding: 1, visibility: stages, ty: uniform(size_of::<ObjectUniform>()), count: None },
-        wgpu::BindGroupLayoutEntry {
-            binding: 2,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            // Bilinear filtering is done in the shader with textureLoad, as the CPU does it.
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        },
+        // Bilinear filtering is done in the shader with textureLoad, as the CPU does it.
+        mirage_gpu::texture_load_entry(2),
     ]
 }
 

@@ -3,7 +3,8 @@
 //! It knows nothing of techniques: node kinds bring [`GpuNode`] implementations through a
 //! [`GpuNodes`] table and draw with the helpers here ([`FullscreenPass`], [`shader_source`]).
 //! Every resource of a plan lives in the texture of its slot, so the aliasing plan is honoured;
-//! a frame is recorded into one command encoder and submitted once.
+//! a frame is recorded into one command encoder and submitted once, except that each subframe
+//! of an accumulation is its own submission (nodes write their uniforms per encode).
 
 mod backend;
 mod context;

@@ -89,7 +89,11 @@ pub(crate) fn draw<const N: usize>(
                 (0..n).step_by(SETUP_CHUNK).map(move |start| (oi, start))
             })
             .collect();
-        let triangles: Vec<Triangle> = chunks
+        // Kept per setup chunk, each binned as it is set up (in parallel): each band keeps the
+        // triangles that touch it, and chunks in order keep submission order. Flattening would
+        // copy every set-up triangle once more, serially.
+        let bands = h.div_ceil(BAND_ROWS) as usize;
+        let triangles: Vec<(Vec<Triangle>, Vec<Vec<u32>>)> = chunks
             .par_iter()
             .map(|&(oi, start)| {
                 let o = &frame.objects[oi];
@@ -104,20 +108,16 @@ pub(crate) fn draw<const N: usize>(
                     setup(clip, (w, h), cull, &mut scratch);
                     out.extend(scratch.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
                 }
-                out
+                let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+                for (i, t) in out.iter().enumerate() {
+                    let (y0, y1) = (t.setup.bounds[1] / BAND_ROWS, (t.setup.bounds[3] - 1) / BAND_ROWS);
+                    for bin in &mut bins[y0 as usize..=y1 as usize] {
+                        bin.push(i as u32);
+                    }
+                }
+                (out, bins)
             })
-            .flatten()
             .collect();
-
-        // Binning: each band keeps the triangles that touch it, in submission order.
-        let bands = h.div_ceil(BAND_ROWS) as usize;
-        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
-        for (i, t) in triangles.iter().enumerate() {
-            let (y0, y1) = (t.setup.bounds[1] / BAND_ROWS, (t.setup.bounds[3] - 1) / BAND_ROWS);
-            for bin in &mut bins[y0 as usize..=y1 as usize] {
-                bin.push(i as u32);
-            }
-        }
 
         // One band of every output image per task.
         let band_len = (w * BAND_ROWS) as usize;
@@ -127,7 +127,8 @@ pub(crate) fn draw<const N: usize>(
                 per_band[b].push(chunk);
             }
         }
-        per_band.into_par_iter().zip(bins.par_iter()).enumerate().for_each(|(band, (mut outs, bin))| {
+        per_band.into_par_iter().enumerate().for_each(|(band, mut outs)| {
+            let bin = triangles.iter().flat_map(|(chunk, bins)| bins[band].iter().map(move |&i| &chunk[i as usize]));
             let y0 = band as u32 * BAND_ROWS;
             let pixels = outs[0].len();
             let rows = (pixels / w as usize) as u32;
@@ -136,8 +137,7 @@ pub(crate) fn draw<const N: usize>(
                 // Four samples a pixel: depth and texels per sample, averaged at the end.
                 let mut depth = vec![1.0f32; pixels * 4];
                 let mut texels: Vec<[Rgba; N]> = vec![*clear; pixels * 4];
-                for &ti in bin {
-                    let t = &triangles[ti as usize];
+                for t in bin {
                     let (vs, hand) = &varyings[t.object];
                     let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
                     t.setup.scan_multisample(rect, &STANDARD_4X, |m| {
@@ -165,8 +165,7 @@ pub(crate) fn draw<const N: usize>(
                 out.fill(*value);
             }
             let mut depth = vec![1.0f32; pixels];
-            for &ti in bin {
-                let t = &triangles[ti as usize];
+            for t in bin {
                 let (vs, hand) = &varyings[t.object];
                 let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
                 t.setup.scan(rect, |f| {

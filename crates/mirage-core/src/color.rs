@@ -29,22 +29,54 @@ pub fn unpremultiply(p: Rgba) -> Rgba {
 mod tests {
     use super::*;
 
-    #[test]
-    fn srgb_round_trips_and_hits_known_values() {
-        for i in 0..=100 {
-            let c = i as f32 / 100.0;
-            assert!((srgb_decode(srgb_encode(c)) - c).abs() < 1e-6);
-        }
-        assert!((srgb_encode(0.5) - 0.735_356_6).abs() < 1e-6);
-        assert!((srgb_encode(0.001) - 0.012_92).abs() < 1e-7);
+    /// IEC 61966-2-1 in f64, from the standard's constants.
+    fn encode_iec(c: f64) -> f64 {
+        if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    }
+    fn decode_iec(v: f64) -> f64 {
+        if v <= 0.040_45 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }
     }
 
     #[test]
-    fn premultiply_inverts() {
-        let p = [0.2, 0.4, 0.8, 0.5];
-        let q = unpremultiply(premultiply(p));
-        assert!(p.iter().zip(q).all(|(a, b)| (a - b).abs() < 1e-7));
-        assert_eq!(unpremultiply([1.0, 1.0, 1.0, 0.0]), [0.0; 4]);
+    fn srgb_matches_iec_61966_2_1() {
+        let (mut enc, mut dec, mut trip) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 0..=4096 {
+            let c = i as f32 / 4096.0;
+            enc = enc.max((srgb_encode(c) as f64 - encode_iec(c as f64)).abs());
+            dec = dec.max((srgb_decode(c) as f64 - decode_iec(c as f64)).abs());
+            trip = trip.max((srgb_decode(srgb_encode(c)) - c).abs() as f64);
+        }
+        println!("sRGB f32 against f64: encode {enc:.2e}, decode {dec:.2e}, round trip {trip:.2e}");
+        // Measured: encode 1.4e-7, decode 1.9e-7, round trip 2.4e-7 (pow in f32); margin 3×.
+        assert!(enc <= 4.5e-7 && dec <= 6e-7 && trip <= 7.5e-7, "encode {enc:e}, decode {dec:e}, round trip {trip:e}");
+        // The two pieces meet: 12.92 · 0.0031308 = 0.040449936, the standard's 0.04045 to the
+        // 5 digits it gives (6.4e-8 off).
+        assert!((srgb_encode(0.003_130_8) - 0.040_45).abs() <= 1e-7);
+        // The linear segment below 0.0031308 (one f32 rounding of the product: 1 ulp).
+        assert!((srgb_encode(0.001) - 0.012_92).abs() <= 1e-9, "linear segment below 0.0031308");
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() <= 1.2e-7);
+    }
+
+    #[test]
+    fn srgb_gives_the_known_8_bit_codes() {
+        // Linear 0.5 is sRGB code 188, 18 % grey is 118, 0.214 is 127 (127.489), 0.001 is 3;
+        // code 128 decodes to 0.2158605, code 10 (linear segment) to 10/255/12.92 = 0.00303527.
+        let code = |c: f32| (srgb_encode(c) * 255.0).round() as u8;
+        for (linear, want) in [(0.5, 188), (0.18, 118), (0.214, 127), (0.001, 3), (1.0, 255), (0.0, 0)] {
+            assert_eq!(code(linear), want, "sRGB code of linear {linear}");
+        }
+        for (c, want) in [(128u8, 0.215_860_5), (10, 0.003_035_27), (11, 0.003_346_536), (188, 0.502_886_5)] {
+            let got = srgb_decode(c as f32 / 255.0) as f64;
+            assert!((got - want).abs() <= 1e-7, "code {c} decodes to {got}, expected {want}");
+        }
+    }
+
+    #[test]
+    fn premultiply_by_hand() {
+        assert_eq!(premultiply([0.2, 0.4, 0.8, 0.5]), [0.1, 0.2, 0.4, 0.5]);
+        assert_eq!(unpremultiply([0.1, 0.2, 0.4, 0.5]), [0.2, 0.4, 0.8, 0.5]);
+        assert_eq!(unpremultiply([1.0, 1.0, 1.0, 0.0]), [0.0; 4], "transparent black, not NaN");
     }
 }
 

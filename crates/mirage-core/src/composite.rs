@@ -19,19 +19,31 @@ pub fn over(src: Rgba, dst: Rgba) -> Rgba {
 mod tests {
     use super::*;
 
+    /// Within one f32 rounding of values ≤ 1 (each channel is one multiply-add).
+    fn close(a: Rgba, b: [f64; 4]) -> bool {
+        a.iter().zip(b).all(|(x, y)| (*x as f64 - y).abs() <= 1.2e-7)
+    }
+
     #[test]
-    fn over_opaque_source_hides_destination() {
+    fn over_by_hand() {
         assert_eq!(over([0.1, 0.2, 0.3, 1.0], [9.0, 9.0, 9.0, 1.0]), [0.1, 0.2, 0.3, 1.0]);
         assert_eq!(over([0.0; 4], [0.5, 0.5, 0.5, 0.5]), [0.5, 0.5, 0.5, 0.5]);
         // Half-transparent white (premultiplied 0.5) over opaque black.
         assert_eq!(over([0.5, 0.5, 0.5, 0.5], [0.0, 0.0, 0.0, 1.0]), [0.5, 0.5, 0.5, 1.0]);
+        // Straight red at α 0.6 (premultiplied 0.6, 0, 0) over straight blue at α 0.5
+        // (0, 0, 0.5): 0.6 + 0.4·0 = 0.6, 0, 0 + 0.4·0.5 = 0.2, α 0.6 + 0.4·0.5 = 0.8.
+        assert!(close(over([0.6, 0.0, 0.0, 0.6], [0.0, 0.0, 0.5, 0.5]), [0.6, 0.0, 0.2, 0.8]));
+        // Two 50 % layers over nothing: α = 1 − 0.5·0.5 = 0.75 (coverage adds as probabilities).
+        assert_eq!(over([0.25, 0.0, 0.0, 0.5], [0.0, 0.25, 0.0, 0.5]), [0.25, 0.125, 0.0, 0.75]);
     }
 
     #[test]
-    fn mix_endpoints() {
+    fn mix_by_hand() {
         let (a, b) = ([0.0, 1.0, 2.0, 1.0], [4.0, 3.0, 2.0, 0.0]);
         assert_eq!(mix(a, b, 0.0), a);
         assert_eq!(mix(a, b, 1.0), b);
         assert_eq!(mix(a, b, 0.5), [2.0, 2.0, 2.0, 0.5]);
+        // 0.7·(0.2, 0.4, 1, 1) + 0.3·(1, 0, 0.5, 0.5) = (0.44, 0.28, 0.85, 0.85).
+        assert!(close(mix([0.2, 0.4, 1.0, 1.0], [1.0, 0.0, 0.5, 0.5], 0.3), [0.44, 0.28, 0.85, 0.85]));
     }
 }

@@ -83,11 +83,35 @@ mod tests {
     }
 
     #[test]
-    fn f16_rounding_loses_low_bits() {
-        let p = PixelFormat::Rgba16Float.quantize_pixel([1.0 + 1.0 / 4096.0, 0.1, 65504.0, 1.0]);
-        assert_eq!(p[0], 1.0);
-        assert!((p[1] - 0.1).abs() < 1e-4 && p[1] != 0.1);
-        assert_eq!(p[2], 65504.0);
+    fn unorm8_ties_go_to_even_codes() {
+        // c · 255 exactly k + 0.5 in f32 (k/255 + 0.5/255 rounds to it): ties to the even code.
+        for (k, want) in [(0u32, 0u32), (1, 2), (2, 2), (127, 128), (128, 128), (253, 254), (254, 254)] {
+            let c = (k as f32 + 0.5) / 255.0;
+            assert_eq!(c * 255.0, k as f32 + 0.5, "the test needs an exact tie at {k}.5");
+            assert_eq!(unorm8(c), want as f32 / 255.0, "{k}.5 rounds to even {want}");
+        }
+        // Just off a tie rounds to the nearer code.
+        assert_eq!(unorm8(0.5 + 1e-4), 128.0 / 255.0);
+        assert_eq!(unorm8(0.7), 178.0 / 255.0, "0.7 · 255 = 178.5 in f32: to even");
+    }
+
+    #[test]
+    fn f16_rounds_to_nearest_even() {
+        let h = |c: f32| PixelFormat::Rgba16Float.quantize_pixel([c, 0.0, 0.0, 1.0])[0];
+        // Steps of 2⁻¹⁰ on [1, 2): 1 + 2⁻¹¹ is a tie between 1 (even) and 1 + 2⁻¹⁰ (odd).
+        assert_eq!(h(1.0 + 2f32.powi(-11)), 1.0);
+        assert_eq!(h(1.0 + 3.0 * 2f32.powi(-11)), 1.0 + 2f32.powi(-9), "tie between odd 1 and even 2 steps");
+        assert_eq!(h(1.0 + 2f32.powi(-11) + 2f32.powi(-20)), 1.0 + 2f32.powi(-10), "above the tie");
+        // 0.1 is 0x2E66 = 0.0999755859375 (the nearer of 0x2E66 and 0x2E67 = 0.10009765625).
+        assert_eq!(h(0.1), 0.099_975_585_937_5);
+        // Subnormals: steps of 2⁻²⁴; 2⁻²⁵ is a tie between 0 and 2⁻²⁴, so it goes to 0.
+        assert_eq!(h(2f32.powi(-25)), 0.0);
+        assert_eq!(h(3.0 * 2f32.powi(-25)), 2f32.powi(-23));
+        // The largest finite half is 65504; up to 65520 (half a step of 32 above it) it holds.
+        assert_eq!(h(65504.0), 65504.0);
+        assert_eq!(h(65519.0), 65504.0);
+        assert_eq!(h(65520.0), f32::INFINITY);
+        assert_eq!(h(-1.0 - 2f32.powi(-11)), -1.0, "symmetric for negatives");
     }
 
     #[test]

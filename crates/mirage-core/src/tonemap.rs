@@ -47,19 +47,77 @@ pub fn tonemap(p: Rgba, scale: f32, curve: ToneCurve, encode_srgb: bool) -> Rgba
 mod tests {
     use super::*;
 
+    /// Narkowicz (2015), "ACES Filmic Tone Mapping Curve": x(ax + b) / (x(cx + d) + e) with his
+    /// published a = 2.51, b = 0.03, c = 2.43, d = 0.59, e = 0.14, in f64 (clamped as we clamp).
+    fn aces_published(x: f64) -> f64 {
+        let (a, b, c, d, e) = (2.51, 0.03, 2.43, 0.59, 0.14);
+        ((x * (a * x + b)) / (x * (c * x + d) + e)).clamp(0.0, 1.0)
+    }
+
+    /// Largest |f32 − f64| of a curve over [0, 16] in 4096 steps.
+    fn worst(curve: ToneCurve, truth: impl Fn(f64) -> f64) -> f64 {
+        (0..=4096)
+            .map(|i| {
+                let x = 16.0 * i as f32 / 4096.0;
+                (tone_curve(curve, x) as f64 - truth(x as f64)).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
     #[test]
-    fn curves_map_zero_to_zero_and_saturate() {
-        for c in [ToneCurve::Linear, ToneCurve::Reinhard, ToneCurve::Aces] {
-            assert_eq!(tone_curve(c, 0.0), 0.0);
+    fn aces_matches_narkowicz_published_fit() {
+        let e = worst(ToneCurve::Aces, aces_published);
+        println!("ACES f32 against f64: max abs {e:.2e}");
+        // Measured 2.2e-7 (a few f32 ulps of values ≤ 1); margin 3×. Changing 2.51 to 2.515
+        // moves ACES(1) by 1.6e-3.
+        assert!(e <= 6.5e-7, "ACES f32 against f64: {e:e}");
+        // The fit worked by hand in exact fractions: ACES(1) = 2.54/3.16 = 127/158,
+        // ACES(0.5) = 0.6425/1.0425 = 257/417, ACES(2) = 10.1/11.04 = 505/552,
+        // ACES(0.18) = 21681/81233.
+        for (x, want) in [(1.0, 127.0 / 158.0), (0.5, 257.0 / 417.0), (2.0, 505.0 / 552.0), (0.18, 21681.0 / 81233.0)] {
+            let got = tone_curve(ToneCurve::Aces, x as f32) as f64;
+            assert!((got - want).abs() <= 1.2e-7, "ACES({x}) = {got}, by hand {want}");
         }
-        assert!((tone_curve(ToneCurve::Reinhard, 1.0) - 0.5).abs() < 1e-7);
+        // It crosses 1 where 0.08x² − 0.56x − 0.14 = 0, x = (0.56 + √0.3584)/0.16 ≈ 7.2417,
+        // and is clamped to 1 above; its asymptote 2.51/2.43 > 1 is never reached.
+        let cross = (0.56 + 0.3584f64.sqrt()) / 0.16;
+        assert!(tone_curve(ToneCurve::Aces, (cross * 0.999) as f32) < 1.0);
+        assert_eq!(tone_curve(ToneCurve::Aces, (cross * 1.001) as f32), 1.0);
+        assert_eq!(tone_curve(ToneCurve::Aces, 0.0), 0.0);
         assert_eq!(tone_curve(ToneCurve::Aces, 1e6), 1.0);
-        assert!(tone_curve(ToneCurve::Aces, 0.18) > 0.1 && tone_curve(ToneCurve::Aces, 0.18) < 0.3);
+    }
+
+    #[test]
+    fn reinhard_and_linear_match_their_formulas() {
+        let e = worst(ToneCurve::Reinhard, |x| x / (1.0 + x));
+        println!("Reinhard f32 against f64: max abs {e:.2e}");
+        // Measured 3.0e-8 (one rounding of the division); margin 4×.
+        assert!(e <= 1.2e-7, "Reinhard f32 against f64: {e:e}");
+        // Exact in binary: 1/(1+1), 3/(1+3), 0.25/1.25.
+        assert_eq!(tone_curve(ToneCurve::Reinhard, 1.0), 0.5);
+        assert_eq!(tone_curve(ToneCurve::Reinhard, 3.0), 0.75);
+        assert_eq!(tone_curve(ToneCurve::Reinhard, 0.25), 0.2);
+        assert_eq!(worst(ToneCurve::Linear, |x| x), 0.0);
     }
 
     #[test]
     fn exposure_is_in_stops() {
-        assert_eq!(exposure_scale(1.0), 2.0);
+        // 2^stops is exact in f32 for whole stops.
+        for (stops, scale) in [(0.0, 1.0), (1.0, 2.0), (-2.0, 0.25), (5.0, 32.0)] {
+            assert_eq!(exposure_scale(stops), scale);
+        }
+        assert!((exposure_scale(0.5) as f64 - std::f64::consts::SQRT_2).abs() <= 1.2e-7);
         assert_eq!(tonemap([0.25, 0.5, 1.0, 0.7], exposure_scale(1.0), ToneCurve::Linear, false), [0.5, 1.0, 2.0, 0.7]);
+    }
+
+    #[test]
+    fn tonemap_is_exposure_then_curve_then_srgb() {
+        // 0.5 at −1 stop is 0.25; Reinhard gives 0.2; sRGB of 0.2 by IEC 61966-2-1 in f64.
+        let want = 1.055 * 0.2f64.powf(1.0 / 2.4) - 0.055;
+        let got = tonemap([0.5, 0.5, 0.5, 0.3], exposure_scale(-1.0), ToneCurve::Reinhard, true);
+        assert!((got[0] as f64 - want).abs() <= 1.2e-7, "{got:?} against {want}");
+        assert_eq!(got[3], 0.3, "alpha passes through");
+        // Negative colour is clamped to 0 before the encode (no NaN from pow).
+        assert_eq!(tonemap([-1.0, 0.0, 0.0, 1.0], 1.0, ToneCurve::Linear, true)[0], 0.0);
     }
 }

@@ -11,7 +11,8 @@
 //! )
 //! ```
 //! `Match(a: "x", b: "y", max_rmse: 1e-6)` holds two outputs of the graph to each other.
-//! A bad graph expects its error instead: `Error(contains: "unknown node kind", at: (4, 16))`.
+//! A bad graph expects its error instead: `Error(contains: "unknown node kind", at: (4, 16))`;
+//! an error that only a backend finds must come from every backend.
 //! A plain `Graph(...)` file is run as a parity test with the default bound, or the one a
 //! comment line in it states: `// parity: 1e-3 (why)`.
 
@@ -169,7 +170,9 @@ pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestO
         }
     };
 
-    // Run on both backends; a missing GPU adapter is a failure, never a skip.
+    // Run on both backends; a missing GPU adapter is a failure, never a skip. An expected error
+    // must come from every backend: a graph that one backend runs fails the expectation (the
+    // backends would disagree on what the graph means).
     let mut results: Vec<(&str, Vec<(String, RgbaImage)>)> = Vec::new();
     for name in ["cpu", "gpu"] {
         let run = (|| {
@@ -177,16 +180,21 @@ pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestO
             backend.prepare(plan.clone())?.run(&SubframeContext::default(), |_, _| {})
         })();
         match (run, &expected_error) {
-            (Ok(images), _) => results.push((name, images)),
+            (Ok(images), None) => results.push((name, images)),
+            (Ok(_), Some((contains, _))) => {
+                outcome.failures.push(format!("expected an error containing `{contains}` from every backend, but the graph ran on {name}"))
+            }
             (Err(e), Some((contains, at))) => {
+                let before = outcome.failures.len();
                 check_error(&e.to_string(), None, contains, *at, &mut outcome);
-                return outcome;
+                for f in &mut outcome.failures[before..] {
+                    *f = format!("{name}: {f}");
+                }
             }
             (Err(e), None) => outcome.failures.push(format!("{name}: {e}")),
         }
     }
-    if let Some((contains, _)) = &expected_error {
-        outcome.failures.push(format!("expected an error containing `{contains}`, but the graph ran"));
+    if expected_error.is_some() {
         return outcome;
     }
     if results.len() < 2 {

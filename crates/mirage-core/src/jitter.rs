@@ -91,6 +91,36 @@ impl SplitMix64 {
     }
 }
 
+/// A stride near n/φ that shares no factor with n (1 when n ≤ 2): stepping through n points by
+/// it visits each once, in an order far from the original, so dimensions that read the same
+/// points in stride order (lens, time, offsets) are not correlated with the jitter.
+pub fn coprime_stride(n: u64) -> u64 {
+    let gcd = |mut a: u64, mut b: u64| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let mut s = ((n as f64) * 0.618_034).round().max(1.0) as u64;
+    while s > 1 && gcd(s, n) != 1 {
+        s -= 1;
+    }
+    s.max(1)
+}
+
+/// `i · strideᵏ mod n`: the index of the point that dimension `k` of subframe `i` reads. Reduced
+/// modulo n after every factor in u128, so no index or power overflows (`i · stride²` in 64 bits
+/// wraps past a few million subframes); `n` must not be 0.
+pub fn permuted(i: u64, stride: u64, k: u32, n: u64) -> u64 {
+    let n = n as u128;
+    let s = stride as u128 % n;
+    let mut at = i as u128 % n;
+    for _ in 0..k {
+        at = at * s % n;
+    }
+    at as u64
+}
+
 /// Maps a unit-square point to the unit disk, area-preserving (Shirley–Chiu concentric map).
 pub fn to_disk(p: [f32; 2]) -> [f32; 2] {
     let (a, b) = (2.0 * p[0] - 1.0, 2.0 * p[1] - 1.0);
@@ -139,6 +169,48 @@ mod tests {
         cells.sort();
         cells.dedup();
         assert_eq!(cells.len(), 16);
+    }
+
+    #[test]
+    fn permuted_index_is_exact_at_huge_indices() {
+        // The whole product fits in u128 here (three factors below 2³²), so it is the formula's
+        // value computed without any intermediate reduction.
+        for n in [u32::MAX as u64, 4_000_037, (1 << 24) + 1] {
+            let stride = coprime_stride(n);
+            for i in [n - 1, n / 2, u32::MAX as u64 - 1] {
+                for k in 0..=2 {
+                    let expected = (i as u128 * (stride as u128).pow(k)) % n as u128;
+                    assert_eq!(permuted(i, stride, k, n) as u128, expected, "i {i}, stride {stride}, k {k}, n {n}");
+                }
+            }
+        }
+        // Where 64-bit `i · stride²` wraps: n = 2²⁴ + 1 subframes, i = n − 1.
+        let (n, i) = ((1u64 << 24) + 1, 1u64 << 24);
+        let s = coprime_stride(n);
+        assert!(i.checked_mul(s).and_then(|v| v.checked_mul(s)).is_none(), "this case overflows 64 bits");
+        assert_eq!(permuted(i, s, 2, n), ((i as u128 * s as u128 * s as u128) % n as u128) as u64);
+    }
+
+    #[test]
+    fn coprime_stride_is_coprime_and_near_n_over_phi() {
+        let gcd = |mut a: u64, mut b: u64| {
+            while b != 0 {
+                (a, b) = (b, a % b);
+            }
+            a
+        };
+        for n in [1u64, 2, 3, 16, 64, 1000, 1 << 20, u32::MAX as u64] {
+            let s = coprime_stride(n);
+            assert_eq!(gcd(s, n), 1, "n {n}");
+            assert!(n <= 2 || (s as f64 - n as f64 * 0.618_034).abs() < 64.0, "n {n}: stride {s}");
+        }
+        // n = 16: 10 is even, so 9; n = 64: 40 → 39.
+        assert_eq!((coprime_stride(16), coprime_stride(64)), (9, 39));
+        // A coprime stride is a permutation: every point is read once.
+        let n = 1000;
+        let mut seen: Vec<u64> = (0..n).map(|i| permuted(i, coprime_stride(n), 2, n)).collect();
+        seen.sort();
+        assert_eq!(seen, (0..n).collect::<Vec<_>>());
     }
 
     #[test]

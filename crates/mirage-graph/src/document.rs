@@ -396,7 +396,7 @@ impl<'de> Visitor<'de> for NodeSeed<'_, '_> {
             return Err(located(span, format!("node `{}`: unknown node kind `{kind}`; {}", self.id, suggest(kind, self.ctx.registry.kinds()))));
         };
         let fields = FieldsSeed { ctx: self.ctx, owner: self.id, kind: spec.kind, inputs: Some(spec), params: &spec.params };
-        let (inputs, params) = struct_or_unit(variant, fields)?;
+        let (inputs, params) = struct_or_unit(variant, kind_slice, fields)?;
         Ok(NodeDecl {
             id: String::new(),
             id_span: None,
@@ -408,13 +408,42 @@ impl<'de> Visitor<'de> for NodeSeed<'_, '_> {
     }
 }
 
-/// `Name(fields...)` or a bare `Name` meaning "all defaults". ron's `struct_variant` fails
-/// without consuming anything when no `(` follows, which is how a bare name is told apart.
-fn struct_or_unit<'de, A: VariantAccess<'de>>(variant: A, fields: FieldsSeed<'_, '_>) -> Result<(Vec<InputDecl>, Params), A::Error> {
-    match variant.struct_variant(&[], fields) {
-        Err(e) if e.to_string().contains("Expected opening `(`") => Ok((Vec::new(), Params::default())),
-        other => other,
+/// `Name(fields...)` or a bare `Name` meaning "all defaults", told apart by looking past the
+/// name (`name`, a slice of the source text) for a `(`, so an error inside the parentheses is
+/// reported as itself rather than taken for a bare name.
+fn struct_or_unit<'de, A: VariantAccess<'de>>(variant: A, name: Option<&str>, fields: FieldsSeed<'_, '_>) -> Result<(Vec<InputDecl>, Params), A::Error> {
+    let rest = name.and_then(|n| fields.ctx.text.get(Span::of_slice(fields.ctx.source, fields.ctx.text, n)?.end..));
+    match rest {
+        Some(rest) if !opens_paren(rest) => variant.unit_variant().map(|()| (Vec::new(), Params::default())),
+        _ => variant.struct_variant(&[], fields),
     }
+}
+
+/// Whether the next token of `rest` is `(`, skipping whitespace and comments as ron does.
+fn opens_paren(mut rest: &str) -> bool {
+    loop {
+        rest = rest.trim_start();
+        if let Some(r) = rest.strip_prefix("//") {
+            rest = r.split_once('\n').map_or("", |(_, after)| after);
+        } else if let Some(r) = rest.strip_prefix("/*") {
+            rest = block_comment_end(r);
+        } else {
+            return rest.starts_with('(');
+        }
+    }
+}
+
+/// What follows a block comment whose `/*` has been read (ron's block comments nest).
+fn block_comment_end(mut rest: &str) -> &str {
+    let mut depth = 1;
+    while depth > 0 {
+        let (Some(close), open) = (rest.find("*/"), rest.find("/*")) else { return "" };
+        match open {
+            Some(o) if o < close => (depth, rest) = (depth + 1, &rest[o + 2..]),
+            _ => (depth, rest) = (depth - 1, &rest[close + 2..]),
+        }
+    }
+    rest
 }
 
 /// The fields of a node (inputs and parameters) or of an enum variant (parameters only).
@@ -609,7 +638,7 @@ impl<'de> Visitor<'de> for EnumSeed<'_, '_> {
             )));
         };
         let fields = FieldsSeed { ctx: self.ctx, owner: self.owner, kind: v.name, inputs: None, params: &v.fields };
-        let (_, fields) = struct_or_unit(variant, fields)?;
+        let (_, fields) = struct_or_unit(variant, slice, fields)?;
         Ok((ParamValue::Enum { variant: v.name.to_string(), fields }, span))
     }
 }
@@ -724,4 +753,54 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
 pub fn parse_param_value(spec: &ParamSpec, owner: &str, id: SourceId, dir: &Path, registry: &Registry, sources: &SourceMap) -> Result<(ParamValue, Option<Span>), Diagnostic> {
     let ctx = ParseCtx { registry, source: id, text: sources.text(id), dir };
     parse_with(ValueSeed { ctx, owner, spec, key_span: None }, id, sources)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ParamSpec;
+
+    fn parse(nodes: &str) -> Result<Document, (String, (usize, usize))> {
+        let mut registry = Registry::default();
+        let constant = VariantSpec::with("Constant", "", vec![ParamSpec::color("color", [0.5; 4], "")]);
+        let pattern = ParamSpec::choice("pattern", "Constant", vec![constant, VariantSpec::unit("Checker", "")], "");
+        registry.register(NodeSpec::new("Pattern", "").param(pattern)).unwrap();
+        let mut sources = SourceMap::default();
+        let id = sources.add("t.ron", format!("Graph(nodes: {{ {nodes} }})"), None);
+        parse_document(id, Path::new(""), &registry, &sources).map_err(|d| (d.first().message.clone(), d.first().line_col(&sources).unwrap()))
+    }
+
+    fn pattern_of(doc: &Document) -> Option<String> {
+        doc.nodes[0].params.get("pattern").map(|v| v.to_string())
+    }
+
+    #[test]
+    fn a_bare_name_is_told_from_fields_by_what_follows_it() {
+        assert_eq!(pattern_of(&parse(r#""b": Pattern"#).unwrap()), None);
+        assert_eq!(pattern_of(&parse(r#""b": Pattern /* ( */ , "c": Pattern"#).unwrap()), None);
+        assert_eq!(pattern_of(&parse(r#""b": Pattern(pattern: Checker)"#).unwrap()).as_deref(), Some("Checker"));
+        let commented = "\"b\": Pattern // (\n /* a /* nested */ comment */ (pattern: Constant (color: (1, 0, 0)))";
+        assert_eq!(pattern_of(&parse(commented).unwrap()).as_deref(), Some("Constant(color: (1, 0, 0, 1))"));
+    }
+
+    #[test]
+    fn an_error_inside_the_parentheses_is_reported_as_itself() {
+        // Once taken for a bare `Constant` by its error text: ron then stopped at `0.5`.
+        let (message, at) = parse(r#""c": Pattern(pattern: Constant(color: 0.5))"#).unwrap_err();
+        assert!(message.starts_with("node `c`: `color` expects colour (r, g, b[, a])"), "{message}");
+        assert_eq!(at, (1, 47), "at `color`");
+        let (message, _) = parse(r#""c": Pattern(pattern: Checker(color: 0.5))"#).unwrap_err();
+        assert!(message.contains("`Checker` takes no fields"), "{message}");
+    }
+
+    #[test]
+    fn comments_are_skipped_as_ron_skips_them() {
+        assert!(opens_paren(" \n\t("));
+        assert!(opens_paren("// x\n("));
+        assert!(opens_paren("/* a /* b */ c */ ("));
+        assert!(!opens_paren("/* a /* b */ ( */ ,"));
+        assert!(!opens_paren(", Pattern(x: 1)"));
+        assert!(!opens_paren("/* unclosed ("));
+        assert!(!opens_paren(""));
+    }
 }

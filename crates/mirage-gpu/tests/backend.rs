@@ -5,8 +5,8 @@
 use mirage_core::PixelFormat;
 use mirage_gpu::{FullscreenPass, GpuBackend, GpuContext, GpuNode, GpuNodes, GpuPass, shader_source, wgpu};
 use mirage_graph::{
-    Limits, NodeError, NodeErrorKind, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, Registry, SourceMap, Step,
-    compile, parse_document, resolve,
+    Limits, NodeError, NodeErrorKind, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, Registry, Step,
+    compile_text,
 };
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
@@ -101,11 +101,7 @@ fn gpu() -> MutexGuard<'static, GpuBackend> {
 fn plan(size: (u32, u32), nodes: &str, outputs: &str) -> Arc<Plan> {
     let reg = specs();
     let text = format!("Graph(size: ({}, {}), nodes: {{ {nodes} }}, outputs: {{ {outputs} }})", size.0, size.1);
-    let mut sources = SourceMap::default();
-    let id = sources.add("t.ron", text, None);
-    let doc = parse_document(id, Path::new("."), &reg, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    let graph = resolve(&doc, &reg, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    Arc::new(compile(&graph))
+    Arc::new(compile_text("t.ron", &text, Path::new("."), &reg, &Limits::default()).unwrap_or_else(|e| panic!("{e}")))
 }
 
 fn run(plan: Arc<Plan>) -> Result<Vec<(String, mirage_core::RgbaImage)>, NodeError> {

@@ -4,6 +4,7 @@
 //! (topological order, file order among equals), `lifetimes` and `alias` (resources and the
 //! slots they share), `regions` (what each accumulating node must re-run per subframe).
 
+use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::graph::Graph;
 use crate::plan::{MemoryReport, Plan, PlanOutput, Resource, Slot, Step, SubframeRegion};
 use mirage_core::{ContextDims, PixelFormat};
@@ -12,7 +13,7 @@ use petgraph::graph::NodeIndex;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
-pub fn compile(graph: &Graph) -> Plan {
+pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
     let live = live_nodes(graph);
     let order = schedule(graph, &live);
     let mut step_of = vec![usize::MAX; graph.dag.node_count()];
@@ -60,18 +61,25 @@ pub fn compile(graph: &Graph) -> Plan {
         })
         .collect();
 
-    let regions = regions(&mut steps, &resources);
+    let producer: Vec<usize> = resources.iter().map(|r| r.first_use).collect();
+    let regions = regions(&mut steps, &producer);
     let outputs: Vec<PlanOutput> = graph
         .outputs
         .iter()
         .map(|o| PlanOutput { name: o.name.clone(), resource: resource_of(o.from.node, o.from.port), ty: o.ty, format: o.format, file: o.file.clone() })
         .collect();
-    lifetimes(&steps, &regions, &outputs, &mut resources);
+    let places = Places::new(steps.len(), &regions);
+    check_reads(graph, &order, &steps, &producer, &regions, &places, &outputs)?;
+    lifetimes(&steps, &producer, &places, &outputs, &mut resources);
     let slots = alias(&mut resources);
     let memory = memory_report(&resources, &slots, steps.len());
-    let top_steps = top_level(steps.len(), &regions);
+    let top_steps = (0..steps.len()).filter(|&s| places.runs_in[s] == [Place::Top]).collect();
     let culled = graph.dag.node_indices().filter(|n| !live[n.index()]).map(|n| graph.dag[n].id.clone()).collect();
-    Plan { size: graph.size, steps, top_steps, culled, resources, slots, memory, regions, outputs, scene: graph.scene.clone() }
+    let plan = Plan { size: graph.size, steps, top_steps, culled, resources, slots, memory, regions, outputs, scene: graph.scene.clone() };
+    // Every plan of a debug build (and so of every test) is replayed by the independent verifier.
+    #[cfg(debug_assertions)]
+    crate::verify::verify(&plan).map_err(|e| Diagnostic::new(format!("internal error: the compiled plan fails verification: {e}")))?;
+    Ok(plan)
 }
 
 fn bytes_of(format: PixelFormat, (w, h): (u32, u32)) -> u64 {
@@ -112,11 +120,12 @@ fn schedule(graph: &Graph, live: &[bool]) -> Vec<NodeIndex> {
     order
 }
 
-/// Marks each step with the context it varies with and finds each driver's region.
-fn regions(steps: &mut [Step], resources: &[Resource]) -> Vec<SubframeRegion> {
-    let producer = |r: usize| resources[r].first_use;
+/// Marks each step with the context it varies with and finds each driver's region: the steps
+/// upstream of the driver along paths that vary with what it drives (a step reached only through
+/// a step that does not vary with it runs once, outside the region).
+fn regions(steps: &mut [Step], producer: &[usize]) -> Vec<SubframeRegion> {
     for i in 0..steps.len() {
-        let upstream = steps[i].inputs.iter().flatten().fold(ContextDims::NONE, |d, &r| d.union(steps[producer(r)].varying));
+        let upstream = steps[i].inputs.iter().flatten().fold(ContextDims::NONE, |d, &r| d.union(steps[producer[r]].varying));
         let own = upstream.union(steps[i].spec.reads_context);
         steps[i].varying = own.minus(steps[i].spec.driven(&steps[i].params));
     }
@@ -126,14 +135,11 @@ fn regions(steps: &mut [Step], resources: &[Resource]) -> Vec<SubframeRegion> {
         if driven.is_empty() {
             continue;
         }
-        let mut seen = vec![false; steps.len()];
-        let mut stack: Vec<usize> = steps[d].inputs.iter().flatten().map(|&r| producer(r)).collect();
-        while let Some(s) = stack.pop() {
-            if !std::mem::replace(&mut seen[s], true) {
-                stack.extend(steps[s].inputs.iter().flatten().map(|&r| producer(r)));
-            }
-        }
-        let (varying_steps, invariant_steps) = (0..d).filter(|&s| seen[s]).partition(|&s| steps[s].varying.intersects(driven));
+        let inputs = |s: usize| steps[s].inputs.iter().flatten().map(|&r| producer[r]).collect::<Vec<_>>();
+        let upstream = reachable(inputs(d), |_| true, &inputs, steps.len());
+        let varying = reachable(inputs(d), |s| steps[s].varying.intersects(driven), &inputs, steps.len());
+        let varying_steps = (0..d).filter(|&s| varying[s]).collect();
+        let invariant_steps = (0..d).filter(|&s| upstream[s] && !varying[s]).collect();
         regions.push(SubframeRegion { driver: d, driven, varying_steps, invariant_steps, direct_steps: Vec::new() });
     }
     // What each driver runs itself per subframe: its varying steps, less those a nested
@@ -145,23 +151,148 @@ fn regions(steps: &mut [Step], resources: &[Resource]) -> Vec<SubframeRegion> {
     regions
 }
 
-/// Steps the top level runs once: every step no subframe region re-runs.
-fn top_level(steps: usize, regions: &[SubframeRegion]) -> Vec<usize> {
-    (0..steps).filter(|s| !regions.iter().any(|r| r.varying_steps.contains(s))).collect()
-}
-
-/// Last use of each resource: its last reader, the end for graph outputs, and the driver for
-/// anything a region re-reads each subframe (it must survive until the last subframe).
-fn lifetimes(steps: &[Step], regions: &[SubframeRegion], outputs: &[PlanOutput], resources: &mut [Resource]) {
-    for (i, s) in steps.iter().enumerate() {
-        for &r in s.inputs.iter().flatten() {
-            resources[r].last_use = resources[r].last_use.max(i);
+/// Steps reached from `start` by walking inputs back, entering only steps that pass `enter`.
+fn reachable(start: Vec<usize>, enter: impl Fn(usize) -> bool, inputs: &dyn Fn(usize) -> Vec<usize>, n: usize) -> Vec<bool> {
+    let mut seen = vec![false; n];
+    let mut stack = start;
+    while let Some(s) = stack.pop() {
+        if enter(s) && !std::mem::replace(&mut seen[s], true) {
+            stack.extend(inputs(s));
         }
     }
-    for region in regions {
-        for &s in &region.varying_steps {
-            for &r in steps[s].inputs.iter().flatten() {
-                resources[r].last_use = resources[r].last_use.max(region.driver);
+    seen
+}
+
+/// Where a step runs: once per frame at the top level, or in the subframe loop of a driver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Place {
+    Top,
+    Region { driver: usize },
+}
+
+/// The places every step runs in, as the executors run them: the top level runs the steps no
+/// region re-runs; a driver's loop runs its direct steps.
+struct Places {
+    runs_in: Vec<Vec<Place>>,
+}
+
+impl Places {
+    fn new(steps: usize, regions: &[SubframeRegion]) -> Self {
+        let mut runs_in = vec![Vec::new(); steps];
+        for r in regions {
+            for &s in &r.direct_steps {
+                runs_in[s].push(Place::Region { driver: r.driver });
+            }
+        }
+        for (s, places) in runs_in.iter_mut().enumerate() {
+            if places.is_empty() && !regions.iter().any(|r| r.varying_steps.contains(&s)) {
+                places.push(Place::Top);
+            }
+        }
+        Self { runs_in }
+    }
+
+    /// Whether a read of `p`'s outputs at `place` sees the value `p` computed in the reader's own
+    /// context: `p` runs in that place (earlier in the same loop), or in every place that
+    /// encloses it (before the loop started, and not again inside it).
+    fn sees(&self, p: usize, place: Place) -> bool {
+        self.runs_in[p].contains(&place)
+            || match place {
+                Place::Top => false,
+                Place::Region { driver } => !self.runs_in[driver].is_empty() && self.runs_in[driver].iter().all(|&q| self.sees(p, q)),
+            }
+    }
+
+    /// The top-level positions (step indices) in whose span step `s` runs: its own for a
+    /// top-level step, its outermost driver's for a step in a region.
+    fn times(&self, s: usize) -> Vec<usize> {
+        self.runs_in[s]
+            .iter()
+            .flat_map(|&p| match p {
+                Place::Top => vec![s],
+                Place::Region { driver } => self.times(driver),
+            })
+            .collect()
+    }
+}
+
+/// Rejects a read that would see a value from another subframe: a step (or graph output) that
+/// reads what a region re-runs, from outside that region.
+fn check_reads(
+    graph: &Graph,
+    order: &[NodeIndex],
+    steps: &[Step],
+    producer: &[usize],
+    regions: &[SubframeRegion],
+    places: &Places,
+    outputs: &[PlanOutput],
+) -> Result<(), Diagnostics> {
+    // The driver whose loop re-runs `p`, and what of it `p` varies with.
+    let rerun_by = |p: usize| {
+        let region = regions.iter().find(|r| r.varying_steps.contains(&p));
+        let dims = region.map_or(steps[p].varying, |r| steps[p].varying.minus(steps[p].varying.minus(r.driven)));
+        (region.map_or(steps[p].node.as_str(), |r| steps[r.driver].node.as_str()), dims.names().join("+"))
+    };
+    let resource_name = |r: usize| {
+        let step = &steps[producer[r]];
+        let port = step.outputs.iter().position(|&o| o == r).unwrap_or(0);
+        format!("{}.{}", step.node, step.spec.outputs[port].name)
+    };
+    let mut errors = Vec::new();
+    for (c, step) in steps.iter().enumerate() {
+        // A driver reads its inputs in its own loop; any other step wherever it runs.
+        let read_places = if regions.iter().any(|r| r.driver == c) { vec![Place::Region { driver: c }] } else { places.runs_in[c].clone() };
+        for (i, &r) in step.inputs.iter().enumerate().filter_map(|(i, r)| r.as_ref().map(|r| (i, r))) {
+            let p = producer[r];
+            if read_places.iter().all(|&place| places.sees(p, place)) {
+                continue;
+            }
+            let (driver, dims) = rerun_by(p);
+            errors.push(
+                Diagnostic::new(format!(
+                    "reads `{}`, which `{driver}` re-runs for every subframe (it varies with {dims}): outside that loop it would hold another subframe's value",
+                    resource_name(r)
+                ))
+                .at(graph.dag[order[c]].input_spans[i].or(graph.dag[order[c]].span))
+                .node(&step.node)
+                .help(format!("read the result of `{driver}`, or give `{}` its own `{}` node", step.node, steps[p].node)),
+            );
+        }
+    }
+    for (o, go) in outputs.iter().zip(&graph.outputs) {
+        let p = producer[o.resource];
+        if !places.sees(p, Place::Top) {
+            let (driver, dims) = rerun_by(p);
+            errors.push(
+                Diagnostic::new(format!(
+                    "output `{}` names `{}`, which `{driver}` re-runs for every subframe (it varies with {dims}): it would hold the last subframe's value",
+                    o.name,
+                    resource_name(o.resource)
+                ))
+                .at(go.span)
+                .help(format!("output the result of `{driver}`, or add a `{}` node of its own", steps[p].node)),
+            );
+        }
+    }
+    if errors.is_empty() { Ok(()) } else { Err(Diagnostics(errors)) }
+}
+
+/// Lifetimes on the order the executors really run steps: a top-level step runs at its own
+/// position, a step in a subframe region during its outermost driver's whole span (every
+/// resource written or read inside a region is live for all of it). A resource lives from the
+/// first to the last of those positions among its producer and readers; a graph output to the end.
+fn lifetimes(steps: &[Step], producer: &[usize], places: &Places, outputs: &[PlanOutput], resources: &mut [Resource]) {
+    for r in resources.iter_mut() {
+        let times = places.times(producer[r.id]);
+        r.first_use = times.iter().copied().min().unwrap_or(producer[r.id]);
+        r.last_use = times.iter().copied().max().unwrap_or(producer[r.id]);
+    }
+    for (c, s) in steps.iter().enumerate() {
+        let times = places.times(c);
+        for &r in s.inputs.iter().flatten() {
+            for &t in &times {
+                resources[r].first_use = resources[r].first_use.min(t);
+                resources[r].last_use = resources[r].last_use.max(t);
             }
         }
     }
@@ -175,7 +306,10 @@ fn lifetimes(steps: &[Step], regions: &[SubframeRegion], outputs: &[PlanOutput],
 fn alias(resources: &mut [Resource]) -> Vec<Slot> {
     let mut slots: Vec<Slot> = Vec::new();
     let mut free_at: HashMap<(PixelFormat, (u32, u32)), BinaryHeap<Reverse<(usize, usize)>>> = HashMap::new();
-    for r in resources.iter_mut() {
+    let mut by_start: Vec<usize> = (0..resources.len()).collect();
+    by_start.sort_by_key(|&r| (resources[r].first_use, r));
+    for r in by_start {
+        let r = &mut resources[r];
         let heap = free_at.entry((r.format, r.size)).or_default();
         let slot = match heap.peek() {
             Some(&Reverse((busy_until, slot))) if busy_until < r.first_use => {

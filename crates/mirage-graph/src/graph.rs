@@ -24,6 +24,8 @@ pub struct GraphNode {
     pub params: Params,
     /// One entry per declared input, `None` for an optional input left unconnected.
     pub inputs: Vec<Option<PortRef>>,
+    /// Where the file names each connected input.
+    pub input_spans: Vec<Option<Span>>,
     /// Storage format of each declared output.
     pub output_formats: Vec<PixelFormat>,
     pub span: Option<Span>,
@@ -49,6 +51,8 @@ pub struct GraphOutput {
     pub ty: PortType,
     pub format: FileFormat,
     pub file: String,
+    /// Where the file names what the output takes.
+    pub span: Option<Span>,
 }
 
 #[derive(Clone, Debug)]

@@ -4,6 +4,8 @@
 //! * [`resolve`] validates the document into a [`Graph`] (a petgraph DAG of typed nodes).
 //! * [`compile`] turns the graph into a [`Plan`]: order, culling, resource lifetimes and
 //!   aliasing, subframe regions.
+//! * [`verify`] replays the executors' run order over a plan and proves every read sees the
+//!   value it should; every plan of a debug build is verified.
 //!
 //! Every user error is a [`Diagnostic`] that names the file, line and column.
 
@@ -19,6 +21,7 @@ pub mod registry;
 pub mod resolve;
 pub mod spec;
 pub mod types;
+pub mod verify;
 
 pub use compile::compile;
 pub use diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span};
@@ -31,10 +34,20 @@ pub use registry::Registry;
 pub use resolve::{Limits, resolve};
 pub use spec::{InputSpec, NodeSpec, OutputFormat, OutputSpec};
 pub use types::{PortPattern, PortType};
+pub use verify::verify;
 
 /// Parses, validates and compiles a graph file in one call.
 pub fn load_plan(path: &std::path::Path, registry: &Registry, limits: &Limits, sources: &mut SourceMap) -> Result<Plan, Diagnostics> {
     let doc = document::parse_file(path, registry, sources)?;
     let graph = resolve(&doc, registry, limits, sources)?;
-    Ok(compile(&graph))
+    compile(&graph)
+}
+
+/// Parses, validates and compiles a graph text named `name` (paths relative to `dir`); the
+/// error is the rendered diagnostics. For headless tests and tools that hold graphs as text.
+pub fn compile_text(name: &str, text: &str, dir: &std::path::Path, registry: &Registry, limits: &Limits) -> Result<Plan, String> {
+    let mut sources = SourceMap::default();
+    let id = sources.add(name, text, None);
+    let plan = parse_document(id, dir, registry, &sources).and_then(|doc| resolve(&doc, registry, limits, &mut sources)).and_then(|g| compile(&g));
+    plan.map_err(|d| d.render(&sources))
 }

@@ -41,9 +41,12 @@ pub struct Resource {
     pub format: PixelFormat,
     pub size: (u32, u32),
     pub bytes: u64,
-    /// Step that writes it.
+    /// Where its lifetime starts, as a step index in the order the executors run the top-level
+    /// steps: a resource written or read inside a subframe region lives for the whole span of
+    /// the region's outermost driver.
     pub first_use: usize,
-    /// Last step that reads it (`steps.len()` when a graph output keeps it to the end).
+    /// Where it ends: its last reader in that order (`steps.len()` when a graph output keeps it
+    /// to the end).
     pub last_use: usize,
     /// The physical slot it lives in (resources with disjoint lifetimes share slots).
     pub slot: usize,
@@ -129,6 +132,17 @@ impl Plan {
     /// Type of whatever feeds a step's input, if connected.
     pub fn input_type(&self, step: &Step, input: usize) -> Option<PortType> {
         step.inputs[input].map(|r| self.resources[r].ty)
+    }
+    /// The same plan with every resource in a slot of its own: running it must give bit for bit
+    /// what the aliased plan gives.
+    pub fn unaliased(&self) -> Plan {
+        let mut plan = self.clone();
+        plan.slots = plan.resources.iter().map(|r| Slot { format: r.format, size: r.size, bytes: r.bytes, resources: vec![r.id] }).collect();
+        for r in &mut plan.resources {
+            r.slot = r.id;
+        }
+        plan.memory.aliased_bytes = plan.memory.naive_bytes;
+        plan
     }
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("plans serialise")

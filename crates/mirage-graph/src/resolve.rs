@@ -63,6 +63,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
             spec: decl.spec.clone(),
             params,
             inputs: vec![None; decl.spec.inputs.len()],
+            input_spans: vec![None; decl.spec.inputs.len()],
             output_formats,
             span: decl.kind_span.or(decl.id_span),
         };
@@ -113,6 +114,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
                 continue;
             }
             dag[to].inputs[i] = Some(from);
+            dag[to].input_spans[i] = given.span;
             dag.add_edge(from.node, to, Edge { from_port: from.port, to_input: i });
             edge_spans.entry((from.node, to)).or_insert(given.span);
         }
@@ -132,7 +134,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
             errors.push(Diagnostic::new(format!("output `{}` names `{}`, which gives {ty}: only images can be outputs", out.name, out.reference)).at(span));
             continue;
         }
-        outputs.push(GraphOutput { name: out.name.clone(), from, ty, format: out.format, file: out.file.clone() });
+        outputs.push(GraphOutput { name: out.name.clone(), from, ty, format: out.format, file: out.file.clone(), span });
     }
     if doc.outputs.is_empty() {
         errors.push(Diagnostic::new("the graph has no outputs").at(doc.span).help("add `outputs: { \"name\": \"node\" }`"));

@@ -56,7 +56,7 @@ fn plan_of(text: &str) -> Result<Plan, String> {
     let id = sources.add("test.ron", text, None);
     let doc = parse_document(id, Path::new("."), &reg, &sources).map_err(|d| d.first().headline(&sources))?;
     let graph = resolve(&doc, &reg, &Limits::default(), &mut sources).map_err(|d| d.first().headline(&sources))?;
-    Ok(compile(&graph))
+    compile(&graph).map_err(|d| d.first().headline(&sources))
 }
 
 fn error_of(text: &str) -> String {

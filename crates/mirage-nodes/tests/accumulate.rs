@@ -20,7 +20,7 @@ use mirage_core::metrics::{ErrorMetrics, compare};
 use mirage_core::{PixelFormat, RgbaImage};
 use mirage_cpu::{CpuNode, CpuPass};
 use mirage_gpu::{FullscreenPass, GpuBackend, GpuContext, GpuNode, GpuPass, shader_source};
-use mirage_graph::{Limits, NodeError, NodeErrorKind, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, SourceMap, Step, compile, parse_document, resolve};
+use mirage_graph::{Limits, NodeError, NodeErrorKind, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, Step, compile_text};
 use mirage_nodes::{NodeKind, Registry};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -119,11 +119,7 @@ fn graphs_dir() -> PathBuf {
 
 fn plan(text: &str) -> Arc<Plan> {
     let reg = registry();
-    let mut sources = SourceMap::default();
-    let id = sources.add("t.ron", text, None);
-    let doc = parse_document(id, &graphs_dir(), &reg.specs, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    let graph = resolve(&doc, &reg.specs, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    Arc::new(compile(&graph))
+    Arc::new(compile_text("t.ron", &text, &graphs_dir(), &reg.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")))
 }
 
 fn example(name: &str) -> String {

@@ -35,7 +35,7 @@ use mirage_core::color::{Alpha, Transfer};
 use mirage_core::io::{FileFormat, write_image};
 use mirage_core::{RgbaImage, SubframeContext};
 use mirage_gpu::GpuBackend;
-use mirage_graph::{Limits, Plan, SourceMap, compile, parse_document, resolve};
+use mirage_graph::{Limits, Plan, compile_text};
 use mirage_nodes::Registry;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
@@ -76,11 +76,7 @@ fn gpu() -> MutexGuard<'static, GpuBackend> {
 
 fn plan(text: &str, dir: &Path) -> Arc<Plan> {
     let reg = registry();
-    let mut sources = SourceMap::default();
-    let id = sources.add("t.ron", text, None);
-    let doc = parse_document(id, dir, &reg.specs, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    let graph = resolve(&doc, &reg.specs, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    Arc::new(compile(&graph))
+    Arc::new(compile_text("t.ron", &text, dir, &reg.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")))
 }
 
 fn graphs_dir() -> PathBuf {

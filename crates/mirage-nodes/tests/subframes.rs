@@ -3,7 +3,7 @@
 
 use mirage_core::{ContextDims, PixelFormat, RgbaImage, SubframeContext};
 use mirage_cpu::{CpuNode, CpuPass};
-use mirage_graph::{Limits, NodeError, NodeSpec, OutputFormat, Plan, PortPattern, PortType, SourceMap, Step, compile, parse_document, resolve};
+use mirage_graph::{Limits, NodeError, NodeSpec, OutputFormat, Plan, PortPattern, PortType, Step, compile_text};
 use mirage_nodes::{NodeKind, Registry};
 use std::path::Path;
 use std::sync::Arc;
@@ -42,11 +42,7 @@ fn registry() -> Registry {
 }
 
 fn plan(reg: &Registry, text: &str) -> Arc<Plan> {
-    let mut sources = SourceMap::default();
-    let id = sources.add("t.ron", text, None);
-    let doc = parse_document(id, Path::new("."), &reg.specs, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    let graph = resolve(&doc, &reg.specs, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
-    Arc::new(compile(&graph))
+    Arc::new(compile_text("t.ron", &text, Path::new("."), &reg.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")))
 }
 
 fn run(reg: &Registry, plan: &Arc<Plan>) -> Vec<(String, RgbaImage)> {

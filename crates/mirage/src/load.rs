@@ -55,7 +55,7 @@ pub fn finish(mut doc: Document, sources: &mut SourceMap, dir: &Path, registry: 
         apply_override(&mut doc, o, sources, dir, registry).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     }
     let graph = resolve(&doc, registry, limits, sources).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
-    let plan = compile(&graph);
+    let plan = compile(&graph).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
     check_memory(&plan, &doc, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     Ok((graph, Arc::new(plan)))
 }

@@ -1,6 +1,9 @@
 //! `cargo xtask test`: make sure a Vulkan driver exists (Mesa's lavapipe where there is no
 //! GPU), then run the whole test suite. The GPU backend is tested on every run: a machine with
 //! no Vulkan driver gets one installed, and a missing adapter fails the tests.
+//!
+//! `cargo xtask mutants`: mutation testing with cargo-mutants (not part of `test`; see the
+//! README's "Mutation testing").
 
 use std::path::Path;
 use std::process::{Command, ExitCode};
@@ -11,8 +14,9 @@ fn main() -> ExitCode {
         Some("test") => report(ensure_vulkan_driver().and_then(|()| cargo_test(&args[1..]))),
         Some("bench") => report(ensure_vulkan_driver().and_then(|()| cargo_bench()).and_then(|()| bench_table())),
         Some("bench-table") => report(bench_table()),
+        Some("mutants") => report(mutants(&args[1..])),
         _ => {
-            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table");
+            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments]");
             ExitCode::from(2)
         }
     }
@@ -67,6 +71,68 @@ fn cargo_test(extra: &[String]) -> Result<(), String> {
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("tests failed ({status})")) }
+}
+
+/// The crates mutation testing covers when no `-p` is given.
+const MUTANT_PACKAGES: &[&str] = &["mirage-core", "mirage-graph", "mirage-nodes"];
+
+/// `cargo mutants` over the formula and compiler crates, one build at a time.
+///
+/// `-p/--package NAME` (repeatable; default: mirage-core, mirage-graph, mirage-nodes) and
+/// `-f/--file GLOB` (repeatable, e.g. `crates/mirage-core/src/tonemap.rs`) scope the run; any
+/// other argument goes to cargo-mutants as it is (`--list`, `--in-diff FILE`, `-o DIR`, `--re`,
+/// and `-- ARGS` for `cargo test`). Unless given, `-j 1` and `--timeout 120` are added: each
+/// mutant builds in cargo-mutants' own copy of the tree, and a mutant that makes a loop endless
+/// counts as caught ("timeout") after 120 s. Equivalent mutants are excluded, each with its
+/// reason, in `.cargo/mutants.toml`.
+fn mutants(args: &[String]) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let installed = Command::new(&cargo).args(["mutants", "--version"]).output().is_ok_and(|o| o.status.success());
+    if !installed {
+        return Err("cargo-mutants is not installed: `cargo install cargo-mutants --locked`".into());
+    }
+    let (mut packages, mut pass) = (Vec::new(), Vec::new());
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "-p" | "--package" => packages.push(it.next().ok_or("-p needs a package name")?.clone()),
+            "-f" | "--file" => {
+                pass.push("--file".to_string());
+                pass.push(it.next().ok_or("-f needs a file or glob")?.clone());
+            }
+            "--" => {
+                // The rest is for `cargo test`, as cargo-mutants takes it.
+                pass.push(a.clone());
+                pass.extend(it.by_ref().cloned());
+            }
+            _ => pass.push(a.clone()),
+        }
+    }
+    if packages.is_empty() {
+        packages = MUTANT_PACKAGES.iter().map(|p| p.to_string()).collect();
+    }
+    let given = |flags: &[&str]| pass.iter().take_while(|a| *a != "--").any(|a| flags.iter().any(|f| a == f || a.starts_with(&format!("{f}="))));
+    let mut cmd = Command::new(&cargo);
+    cmd.arg("mutants");
+    for p in &packages {
+        cmd.args(["--package", p]);
+    }
+    if !given(&["-j", "--jobs"]) {
+        cmd.args(["--jobs", "1"]);
+    }
+    if !given(&["-t", "--timeout"]) {
+        cmd.args(["--timeout", "120"]);
+    }
+    let status = cmd.args(&pass).status().map_err(|e| format!("cannot run cargo mutants: {e}"))?;
+    // cargo-mutants exits 2 when mutants were missed, 3 on timeouts, 4 when the tree fails
+    // its own tests unmutated.
+    match status.code() {
+        Some(0) => Ok(()),
+        Some(2) => Err("some mutants were missed (see mutants.out/missed.txt)".into()),
+        Some(3) => Err("some mutants timed out (see mutants.out/timeout.txt)".into()),
+        Some(4) => Err("the unmutated tree fails its tests".into()),
+        _ => Err(format!("cargo mutants failed ({status})")),
+    }
 }
 
 fn cargo_bench() -> Result<(), String> {

@@ -179,10 +179,23 @@ pub struct Params {
     values: Vec<(String, ParamValue, Option<Span>)>,
 }
 
-/// A node implementation asked for a parameter its spec does not declare: a bug in the node.
+/// A node implementation and its spec disagree (a parameter it asks for is not declared, or a
+/// declared enum variant it cannot decode): a bug in the node, never in the graph.
 #[derive(Debug, thiserror::Error)]
-#[error("node implementation bug: parameter `{0}` is missing or not of the expected type")]
+#[error("node implementation bug: {0}")]
 pub struct ParamError(pub String);
+
+impl ParamError {
+    fn missing(name: &str) -> Self {
+        Self(format!("parameter `{name}` is missing or not of the expected type"))
+    }
+}
+
+/// How a node decodes an enum parameter into its own typed value: each variant name the spec
+/// declares, with the constructor that reads that variant's fields. [`Params::decode`] looks the
+/// chosen name up and fails on a name the table lacks, so a variant renamed or added in the spec
+/// but not here is an error, never a silent fallback to another variant.
+pub type Variants<T> = [(&'static str, fn(&Params) -> Result<T, ParamError>)];
 
 impl Params {
     pub fn defaults_of(specs: &[ParamSpec]) -> Params {
@@ -218,67 +231,76 @@ impl Params {
     pub fn float(&self, name: &str) -> Result<f32, ParamError> {
         match self.get(name) {
             Some(ParamValue::Float(v)) => Ok(*v as f32),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn int(&self, name: &str) -> Result<i64, ParamError> {
         match self.get(name) {
             Some(ParamValue::Int(v)) => Ok(*v),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn bool(&self, name: &str) -> Result<bool, ParamError> {
         match self.get(name) {
             Some(ParamValue::Bool(v)) => Ok(*v),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn color(&self, name: &str) -> Result<[f32; 4], ParamError> {
         match self.get(name) {
             Some(ParamValue::Color(v)) => Ok(*v),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn vec2(&self, name: &str) -> Result<[f32; 2], ParamError> {
         match self.get(name) {
             Some(ParamValue::Vec2(v)) => Ok(*v),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn path(&self, name: &str) -> Result<&std::path::Path, ParamError> {
         match self.get(name) {
             Some(ParamValue::Path(p)) => Ok(p),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn str(&self, name: &str) -> Result<&str, ParamError> {
         match self.get(name) {
             Some(ParamValue::Str(s)) => Ok(s),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn names(&self, name: &str) -> Result<&[String], ParamError> {
         match self.get(name) {
             Some(ParamValue::Names(v)) => Ok(v),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     pub fn points(&self, name: &str) -> Result<&[[f32; 3]], ParamError> {
         match self.get(name) {
             Some(ParamValue::Points(v)) => Ok(v),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
     }
     /// The chosen variant of an enum parameter and its fields.
     pub fn variant(&self, name: &str) -> Result<(&str, &Params), ParamError> {
         match self.get(name) {
             Some(ParamValue::Enum { variant, fields }) => Ok((variant, fields)),
-            _ => Err(ParamError(name.into())),
+            _ => Err(ParamError::missing(name)),
         }
+    }
+    /// The enum parameter `name` as the typed value its `variants` table builds.
+    pub fn decode<T>(&self, name: &str, variants: &Variants<T>) -> Result<T, ParamError> {
+        let (variant, fields) = self.variant(name)?;
+        let (_, make) = variants
+            .iter()
+            .find(|(v, _)| *v == variant)
+            .ok_or_else(|| ParamError(format!("parameter `{name}` has the declared variant `{variant}`, which the node does not decode")))?;
+        make(fields)
     }
     /// The `format` parameter as a pixel format.
     pub fn pixel_format(&self) -> Result<mirage_core::PixelFormat, ParamError> {
         let (v, _) = self.variant("format")?;
-        mirage_core::PixelFormat::from_name(v).ok_or_else(|| ParamError("format".into()))
+        mirage_core::PixelFormat::from_name(v).ok_or_else(|| ParamError(format!("`format` is `{v}`, which is no pixel format")))
     }
 }

@@ -48,14 +48,23 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
             errors.push(Diagnostic::new(format!("duplicate node id `{}`", decl.id)).at(decl.id_span).node(&decl.id).help("node ids must be unique"));
             continue;
         }
+        let before = errors.len();
         let params = check_params(decl, scene.as_deref(), doc.scene.is_some(), &mut errors);
+        let params_ok = errors.len() == before;
         let output_formats = decl
             .spec
             .outputs
             .iter()
             .map(|o| match o.format {
                 OutputFormat::Fixed(f) => f,
-                OutputFormat::FromParam => params.pixel_format().unwrap_or(mirage_core::PixelFormat::Rgba32Float),
+                // A kind whose `format` parameter is missing or names no pixel format is a bug in
+                // the kind: reported, not replaced by f32. (Formats are unused once a graph fails.)
+                OutputFormat::FromParam => params.pixel_format().unwrap_or_else(|e| {
+                    if params_ok {
+                        errors.push(Diagnostic::new(e.to_string()).at(decl.kind_span).node(&decl.id));
+                    }
+                    mirage_core::PixelFormat::Rgba32Float
+                }),
             })
             .collect();
         let node = GraphNode {

@@ -3,6 +3,8 @@
 
 mod accumulate;
 mod composite;
+#[cfg(test)]
+mod decoding;
 mod fog;
 mod image_file;
 mod pattern;
@@ -11,6 +13,8 @@ mod registry;
 mod shade;
 mod shift;
 mod tonemap;
+#[cfg(test)]
+mod uniform_layout;
 
 pub use registry::{NodeKind, Registry};
 

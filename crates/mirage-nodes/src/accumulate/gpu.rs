@@ -289,3 +289,11 @@ impl GpuNode for AccumulateGpu {
         Ok(())
     }
 }
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "AccumParams", rust: rust_layout!(Uniforms { weight, mult, one, input_format, format, _pad }) },
+    ]
+}

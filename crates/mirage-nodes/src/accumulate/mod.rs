@@ -4,11 +4,14 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use glam::Vec2;
-use mirage_core::jitter::{Pattern, to_disk};
+use mirage_core::jitter::{Pattern, coprime_stride, permuted, to_disk};
 use mirage_core::{ContextDims, SubframeContext};
-use mirage_graph::param::ParamError;
+use mirage_graph::param::{ParamError, Variants};
 use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortPattern, PortType, VariantSpec};
 use std::sync::Arc;
 
@@ -85,7 +88,7 @@ pub fn kind() -> NodeKind {
                 vec![ParamSpec::int("max", 1024, 1, 1 << 24, "subframes before the average starts to forget")],
             ),
         ],
-        "progressive rendering: what repeated frames of one execution do",
+        "progressive rendering: what repeated frames of one execution do. Sequences continue across frames; Grid, Stratified and Offsets take their points again every frame, so `max` must be a multiple of their subframes (an unbiased mean)",
     ))
     .param(crate::color_format_param())
     .drives_by(driven)
@@ -94,35 +97,29 @@ pub fn kind() -> NodeKind {
 }
 
 fn driven(params: &Params) -> ContextDims {
-    let on = |name: &str| params.bool(name).unwrap_or(false);
+    // A graph that reaches the compiler has passed `check`, which decodes these same settings.
+    let Ok(s) = AccumSettings::new(params) else { return ContextDims::NONE };
     let mut d = ContextDims::NONE;
-    if on("jitter") {
-        d = d.union(ContextDims::JITTER);
-    }
-    if on("lens") {
-        d = d.union(ContextDims::LENS);
-    }
-    if on("time") {
-        d = d.union(ContextDims::TIME);
-    }
-    if params.variant("offset").is_ok_and(|(v, _)| v != "None") {
-        d = d.union(ContextDims::OFFSET);
+    for (on, dims) in [(s.jitter.is_some(), ContextDims::JITTER), (s.lens, ContextDims::LENS), (s.time.is_some(), ContextDims::TIME), (s.offset.is_some(), ContextDims::OFFSET)] {
+        if on {
+            d = d.union(dims);
+        }
     }
     d
 }
 
 fn check(params: &Params) -> Result<(), (&'static str, String)> {
-    let n = params.int("subframes").unwrap_or(1);
-    let square = |n: i64| ((n as f64).sqrt().round() as i64).pow(2) == n;
-    if let Ok((p @ ("Grid" | "Stratified"), _)) = params.variant("pattern")
+    let s = AccumSettings::new(params).map_err(|e| ("pattern", e.to_string()))?;
+    let n = s.subframes;
+    let square = |n: usize| ((n as f64).sqrt().round() as usize).pow(2) == n;
+    if let Samples::Sequence(p @ (Pattern::Grid | Pattern::Stratified { .. })) = &s.samples
         && !square(n)
     {
-        let k = (n as f64).sqrt().floor() as i64;
-        return Err(("subframes", format!("pattern {p} needs a square number of subframes, not {n} (try {} or {})", k * k, (k + 1) * (k + 1))));
+        let name = if *p == Pattern::Grid { "Grid" } else { "Stratified" };
+        let k = (n as f64).sqrt().floor() as usize;
+        return Err(("subframes", format!("pattern {name} needs a square number of subframes, not {n} (try {} or {})", k * k, (k + 1) * (k + 1))));
     }
-    if let Ok(("Offsets", f)) = params.variant("pattern")
-        && let Ok(points) = f.points("points")
-    {
+    if let Samples::Offsets(points) = &s.samples {
         if points.is_empty() {
             return Err(("pattern", "an Offsets pattern needs at least one point".into()));
         }
@@ -133,21 +130,73 @@ fn check(params: &Params) -> Result<(), (&'static str, String)> {
             return Err(("pattern", "offset weights must be ≥ 0 and not all 0".into()));
         }
     }
-    // A progressive running mean weighs every subframe alike, so kernel weights have no place in it.
-    if params.variant("progressive").is_ok_and(|(v, _)| v != "Off") {
-        let weighted_offsets = params.variant("offset").is_ok_and(|(v, _)| v == "Gaussian");
-        let weighted_points = matches!(params.variant("pattern"), Ok(("Offsets", f)) if f.points("points").is_ok_and(|p| p.iter().any(|q| q[2] != p[0][2])));
+    if let Some((max, _)) = s.progressive {
+        // A progressive running mean weighs every subframe alike, so kernel weights have no place in it.
+        let weighted_offsets = matches!(s.offset, Some((_, Some(_))));
+        let weighted_points = matches!(&s.samples, Samples::Offsets(p) if p.iter().any(|q| q[2] != p[0][2]));
         if weighted_offsets || weighted_points {
             return Err(("progressive", "progressive accumulation weighs subframes equally: use it with equal weights (no Gaussian offsets, equal Offsets weights)".into()));
         }
+        // A pattern that repeats its points every frame reaches `max` with whole repetitions only
+        // when `max` is a multiple of them; otherwise the last frame's first points count once
+        // more than the rest and the mean is biased.
+        if s.repeats_per_frame() && max % n != 0 {
+            let (below, above) = (max / n * n, (max / n + 1) * n);
+            let hint = if below == 0 { format!("{above}") } else { format!("{below} or {above}") };
+            return Err((
+                "progressive",
+                format!("progressive `max` ({max}) must be a multiple of the pattern's {n} points, which every frame repeats, or the mean is biased (try {hint})"),
+            ));
+        }
     }
-    if let Ok(s) = params.vec2("shutter")
-        && s[0] > s[1]
+    if let Ok([open, close]) = params.vec2("shutter")
+        && open > close
     {
-        return Err(("shutter", format!("the shutter closes ({}) before it opens ({})", s[1], s[0])));
+        return Err(("shutter", format!("the shutter closes ({close}) before it opens ({open})")));
     }
     Ok(())
 }
+
+/// Where the subframes' samples come from.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Samples {
+    /// `subframes` points of a pattern.
+    Sequence(Pattern),
+    /// An explicit list of points in [−0.5, 0.5]² with weights; `subframes` is its length.
+    Offsets(Vec<[f32; 3]>),
+}
+
+/// The `pattern` variants the spec declares.
+const PATTERNS: &Variants<Samples> = &[
+    ("Grid", |_| Ok(Samples::Sequence(Pattern::Grid))),
+    ("Halton", |_| Ok(Samples::Sequence(Pattern::Halton))),
+    ("R2", |_| Ok(Samples::Sequence(Pattern::R2))),
+    ("Random", |f| Ok(Samples::Sequence(Pattern::Random { seed: f.int("seed")? as u64 }))),
+    ("Stratified", |f| Ok(Samples::Sequence(Pattern::Stratified { seed: f.int("seed")? as u64 }))),
+    ("Offsets", |f| Ok(Samples::Offsets(f.points("points")?.to_vec()))),
+];
+
+/// The `offset` variants: (radius, Gaussian sigma or none for a box), or no offset.
+const OFFSETS: &Variants<Option<(f32, Option<f32>)>> = &[
+    ("None", |_| Ok(None)),
+    ("Box", |f| Ok(Some((f.float("radius")?, None)))),
+    ("Gaussian", |f| Ok(Some((f.float("radius")?, Some(f.float("sigma")?))))),
+];
+
+const BUFFERS: &Variants<Buffer> = &[
+    ("Rgba8Unorm", |_| Ok(Buffer::Rgba8)),
+    ("Rgba16Float", |_| Ok(Buffer::Rgba16)),
+    ("Rgba32Float", |_| Ok(Buffer::Rgba32)),
+    ("Kahan", |_| Ok(Buffer::Kahan)),
+    ("Float64", |_| Ok(Buffer::Float64)),
+];
+
+/// The `progressive` variants: (max subframes, exponential moving average past it), or off.
+const PROGRESSIVE: &Variants<Option<(usize, bool)>> = &[
+    ("Off", |_| Ok(None)),
+    ("Stop", |f| Ok(Some((f.int("max")?.max(1) as usize, false)))),
+    ("Ema", |f| Ok(Some((f.int("max")?.max(1) as usize, true)))),
+];
 
 /// The accumulation buffer's precision.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -163,9 +212,7 @@ pub(crate) enum Buffer {
 #[derive(Clone, Debug)]
 pub(crate) struct AccumSettings {
     pub subframes: usize,
-    pub pattern: Pattern,
-    /// An explicit list of unit-square points with weights, replacing `pattern`.
-    pub explicit: Option<Vec<[f32; 3]>>,
+    pub samples: Samples,
     pub jitter: Option<f32>,
     pub lens: bool,
     pub time: Option<[f32; 2]>,
@@ -187,44 +234,29 @@ pub(crate) struct SubframeOp {
 
 impl AccumSettings {
     pub fn new(p: &Params) -> Result<Self, ParamError> {
-        let explicit = match p.variant("pattern")? {
-            ("Offsets", f) => Some(f.points("points")?.iter().map(|q| [q[0] + 0.5, q[1] + 0.5, q[2]]).collect::<Vec<_>>()),
-            _ => None,
-        };
-        let pattern = match p.variant("pattern")? {
-            ("Grid", _) => Pattern::Grid,
-            ("R2", _) => Pattern::R2,
-            ("Random", f) => Pattern::Random { seed: f.int("seed")? as u64 },
-            ("Stratified", f) => Pattern::Stratified { seed: f.int("seed")? as u64 },
-            _ => Pattern::Halton,
-        };
-        let offset = match p.variant("offset")? {
-            ("Box", f) => Some((f.float("radius")?, None)),
-            ("Gaussian", f) => Some((f.float("radius")?, Some(f.float("sigma")?))),
-            _ => None,
-        };
-        let buffer = match p.variant("buffer")?.0 {
-            "Rgba8Unorm" => Buffer::Rgba8,
-            "Rgba16Float" => Buffer::Rgba16,
-            "Kahan" => Buffer::Kahan,
-            "Float64" => Buffer::Float64,
-            _ => Buffer::Rgba32,
-        };
+        let samples = p.decode("pattern", PATTERNS)?;
         Ok(Self {
-            subframes: explicit.as_ref().map_or(p.int("subframes")?.max(1) as usize, Vec::len),
-            pattern,
-            explicit,
+            subframes: match &samples {
+                Samples::Offsets(list) => list.len(),
+                Samples::Sequence(_) => p.int("subframes")?.max(1) as usize,
+            },
+            samples,
             jitter: p.bool("jitter")?.then_some(p.float("filter_width")?),
             lens: p.bool("lens")?,
             time: p.bool("time")?.then_some(p.vec2("shutter")?),
-            offset,
-            buffer,
-            progressive: match p.variant("progressive")? {
-                ("Stop", f) => Some((f.int("max")?.max(1) as usize, false)),
-                ("Ema", f) => Some((f.int("max")?.max(1) as usize, true)),
-                _ => None,
-            },
+            offset: p.decode("offset", OFFSETS)?,
+            buffer: p.decode("buffer", BUFFERS)?,
+            progressive: p.decode("progressive", PROGRESSIVE)?,
         })
+    }
+
+    /// Whether every frame of a progressive run takes the same points again (grids, a seeded
+    /// stratification, an explicit list) rather than continuing a sequence.
+    fn repeats_per_frame(&self) -> bool {
+        match &self.samples {
+            Samples::Sequence(p) => p.needs_square(),
+            Samples::Offsets(_) => true,
+        }
     }
 
     /// This frame's subframes, `done` subframes into a progressive run (0 otherwise).
@@ -238,8 +270,8 @@ impl AccumSettings {
                 .collect();
         };
         let n = if ema { self.subframes } else { self.subframes.min(max.saturating_sub(done)) };
-        // Sequences continue where the last frame stopped; grids repeat their cells.
-        let all = self.with_subframes(if self.pattern.needs_square() { n } else { done + n }).subframes(outer);
+        // Sequences continue where the last frame stopped; grids and lists repeat their points.
+        let all = self.with_subframes(if self.repeats_per_frame() { n } else { done + n }).subframes(outer);
         let start = all.len() - n;
         all[start..]
             .iter()
@@ -260,14 +292,18 @@ impl AccumSettings {
     /// kept. Weights sum to 1 (the mean); Gaussian taps are weighted by their kernel.
     pub fn subframes(&self, outer: &SubframeContext) -> Vec<SubframeContext> {
         let n = self.subframes;
-        let points: Vec<[f32; 2]> = match &self.explicit {
-            Some(list) => list.iter().map(|q| [q[0].min(1.0 - f32::EPSILON), q[1].min(1.0 - f32::EPSILON)]).collect(),
-            None => self.pattern.points(n),
+        let points: Vec<[f32; 2]> = match &self.samples {
+            // Shifted into the unit square. A progressive run's last frame may take fewer than
+            // the list (never more: it repeats the list rather than extend it).
+            Samples::Offsets(list) => {
+                (0..n).map(|i| list[i % list.len()]).map(|q| [(q[0] + 0.5).min(1.0 - f32::EPSILON), (q[1] + 0.5).min(1.0 - f32::EPSILON)]).collect()
+            }
+            Samples::Sequence(pattern) => pattern.points(n),
         };
         // Other dimensions read the same points in another order (a stride coprime with n), so
         // jitter, lens and time are not correlated.
-        let stride = coprime_stride(n);
-        let at = |i: usize, k: usize| points[(i * stride.pow(k as u32)) % n];
+        let stride = coprime_stride(n as u64);
+        let at = |i: usize, k: u32| points[permuted(i as u64, stride, k, n as u64) as usize];
         let mut subs: Vec<SubframeContext> = (0..n)
             .map(|i| {
                 let mut c = *outer;
@@ -281,10 +317,13 @@ impl AccumSettings {
                 }
                 if let Some([open, close]) = self.time {
                     // Stratified in time: the i-th of n equal slices, at its centre, in a shuffled order.
-                    let slot = (i * stride) % n;
+                    let slot = permuted(i as u64, stride, 1, n as u64);
                     c.time = open + (close - open) * (slot as f32 + 0.5) / n as f32;
                 }
-                c.weight = self.explicit.as_ref().map_or(1.0, |l| l[i][2]);
+                c.weight = match &self.samples {
+                    Samples::Offsets(list) => list[i % list.len()][2],
+                    Samples::Sequence(_) => 1.0,
+                };
                 if let Some((radius, sigma)) = self.offset {
                     let p = at(i, 2);
                     let o = Vec2::new((2.0 * p[0] - 1.0) * radius, (2.0 * p[1] - 1.0) * radius);
@@ -303,17 +342,56 @@ impl AccumSettings {
     }
 }
 
-/// A stride near n/φ that shares no factor with n (1 when n ≤ 2).
-fn coprime_stride(n: usize) -> usize {
-    let gcd = |mut a: usize, mut b: usize| {
-        while b != 0 {
-            (a, b) = (b, a % b);
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mirage_graph::ParamValue;
+
+    fn params(pattern: &str, fields: Params, subframes: i64, progressive: Option<(&str, i64)>) -> Params {
+        let mut p = Params::defaults_of(&kind().spec.params);
+        p.set("pattern", ParamValue::Enum { variant: pattern.into(), fields }, None);
+        p.set("subframes", ParamValue::Int(subframes), None);
+        if let Some((v, max)) = progressive {
+            let mut f = Params::default();
+            f.set("max", ParamValue::Int(max), None);
+            p.set("progressive", ParamValue::Enum { variant: v.into(), fields: f }, None);
         }
-        a
-    };
-    let mut s = ((n as f64) * 0.618_034).round().max(1.0) as usize;
-    while s > 1 && gcd(s, n) != 1 {
-        s -= 1;
+        p
     }
-    s.max(1)
+
+    #[test]
+    fn progressive_repeating_patterns_stop_after_whole_repetitions() {
+        let err = |p: &Params| check(p).err().map(|(param, m)| (param, m.split(" (try").next().unwrap().to_string()));
+        let grid = |max| params("Grid", Params::default(), 16, Some(("Stop", max)));
+        assert_eq!(err(&grid(40)), Some(("progressive", "progressive `max` (40) must be a multiple of the pattern's 16 points, which every frame repeats, or the mean is biased".into())));
+        assert_eq!(check(&grid(40)).unwrap_err().1.split("(try ").nth(1), Some("32 or 48)"));
+        assert_eq!(err(&grid(48)), None);
+        assert_eq!(err(&params("Grid", Params::default(), 16, Some(("Ema", 24)))).map(|e| e.0), Some("progressive"));
+        let mut seed = Params::default();
+        seed.set("seed", ParamValue::Int(1), None);
+        assert_eq!(err(&params("Stratified", seed, 9, Some(("Stop", 10)))).map(|e| e.0), Some("progressive"));
+        assert_eq!(check(&grid(8)).unwrap_err().1.split("(try ").nth(1), Some("16)"));
+        // Sequences continue across frames, so any maximum is unbiased.
+        assert_eq!(err(&params("Halton", Params::default(), 16, Some(("Stop", 40)))), None);
+        assert_eq!(err(&params("Grid", Params::default(), 16, None)), None);
+    }
+
+    #[test]
+    fn progressive_offsets_take_the_list_again_every_frame() {
+        let list = vec![[-0.25, -0.25, 1.0], [0.25, -0.25, 1.0], [-0.25, 0.25, 1.0], [0.25, 0.25, 1.0]];
+        let mut f = Params::default();
+        f.set("points", ParamValue::Points(list.clone()), None);
+        let p = params("Offsets", f, 16, Some(("Stop", 8)));
+        assert_eq!(check(&p), Ok(()));
+        let s = AccumSettings::new(&p).unwrap();
+        // The second frame: 4 subframes done, 4 left, the list's own points with the running
+        // mean's weights 1/5 … 1/8.
+        let ops = s.ops(&SubframeContext::default(), 4);
+        assert_eq!(ops.len(), 4);
+        for (i, op) in ops.iter().enumerate() {
+            assert_eq!([op.context.jitter.x, op.context.jitter.y], [list[i][0], list[i][1]], "subframe {i}");
+            assert_eq!(op.weight, 1.0 / (5 + i) as f32);
+        }
+        assert!(s.ops(&SubframeContext::default(), 8).is_empty(), "the mean has stopped");
+    }
 }

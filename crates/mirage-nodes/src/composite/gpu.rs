@@ -39,3 +39,11 @@ impl GpuNode for CompositeGpu {
         self.pass.draw(pass, &self.uniforms, &[a, b], target)
     }
 }
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "MixParams", rust: rust_layout!(MixUniforms { t, _pad }) },
+    ]
+}

@@ -3,6 +3,9 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, PortPattern, PortType};
 use std::sync::Arc;

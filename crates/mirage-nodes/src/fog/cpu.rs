@@ -1,4 +1,4 @@
-use super::FogSettings;
+use super::{FogFunction, FogSettings};
 use crate::raster::cpu::draw;
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::fog::fog_factor;
@@ -30,11 +30,11 @@ impl CpuNode for FogCpu {
 
 struct VertexFogCpu {
     job: RasterJob,
-    settings: FogSettings,
+    settings: FogFunction,
 }
 
 pub fn create_vertex_fog(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    let settings = FogSettings::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
+    let settings = FogFunction::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
     Ok(Box::new(VertexFogCpu { job: RasterJob::new(step, plan)?, settings }))
 }
 

@@ -1,4 +1,4 @@
-use super::FogSettings;
+use super::{FogFunction, FogSettings};
 use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_primitive, scene_vertex_buffers};
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::PixelFormat;
@@ -27,9 +27,9 @@ struct FogGpu {
 
 pub fn create_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let s = FogSettings::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
-    let [p0, p1] = s.mode.params();
-    let flags = u32::from(s.radial) | (u32::from(s.fog_background) << 1);
-    let uniforms = Uniforms { color: [s.color[0], s.color[1], s.color[2], 1.0], p0, p1, mode: s.mode.index(), flags };
+    let [p0, p1] = s.function.mode.params();
+    let flags = u32::from(s.function.radial) | (u32::from(s.fog_background) << 1);
+    let uniforms = Uniforms { color: [s.color[0], s.color[1], s.color[2], 1.0], p0, p1, mode: s.function.mode.index(), flags };
     let with_factor = step.inputs[2].is_some();
     let (entry, inputs) = if with_factor { ("fs_fog_factor", 3) } else { ("fs_fog", 2) };
     let size = std::mem::size_of::<Uniforms>() as u64;
@@ -100,7 +100,7 @@ fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
 
 pub fn create_vertex_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
-    let s = FogSettings::new(&step.params).map_err(|e| NodeError::param(node, e))?;
+    let s = FogFunction::new(&step.params).map_err(|e| NodeError::param(node, e))?;
     let job = RasterJob::new(step, plan)?;
     if plan.output_format(step, 0) != PixelFormat::R32Float {
         return Err(NodeError::internal(node, format!("output is {}, not R32Float", plan.output_format(step, 0).name())));
@@ -152,4 +152,13 @@ impl GpuNode for VertexFogGpu {
         self.scene.draw(&mut rpass, &frame, &self.pipelines);
         Ok(())
     }
+}
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "FogParams", rust: rust_layout!(Uniforms { color, p0, p1, mode, flags }) },
+        Mirror { source: shader_source(&VERTEX_FOG_SHADER.join("\n")), wgsl: "VertexFogParams", rust: rust_layout!(VertexFogUniforms { p0, p1, mode, flags }) },
+    ]
 }

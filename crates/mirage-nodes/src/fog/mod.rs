@@ -4,10 +4,13 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use mirage_core::PixelFormat;
 use mirage_core::fog::{FogMode, apply_fog, fog_factor};
-use mirage_graph::param::ParamError;
+use mirage_graph::param::{ParamError, Variants};
 use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortPattern, PortType, VariantSpec};
 use std::sync::Arc;
 
@@ -41,10 +44,22 @@ fn distance_param() -> ParamSpec {
     )
 }
 
+/// The `mode` variants the spec declares.
+const MODES: &Variants<FogMode> = &[
+    ("Linear", |f| Ok(FogMode::Linear { start: f.float("start")?, end: f.float("end")? })),
+    ("Exp", |f| Ok(FogMode::Exp { density: f.float("density")? })),
+    ("Exp2", |f| Ok(FogMode::Exp2 { density: f.float("density")? })),
+];
+
+/// The `distance` variants: whether d is the distance from the eye (else |z|).
+const DISTANCES: &Variants<bool> = &[("EyeZ", |_| Ok(false)), ("Radial", |_| Ok(true))];
+
+/// The `background` variants: whether empty pixels become the fog colour.
+const BACKGROUNDS: &Variants<bool> = &[("Fog", |_| Ok(true)), ("Keep", |_| Ok(false))];
+
 /// Linear fog with start = end has no slope: an error naming both values.
 fn check_mode(params: &Params) -> Result<(), (&'static str, String)> {
-    if let Ok(("Linear", f)) = params.variant("mode")
-        && let (Ok(start), Ok(end)) = (f.float("start"), f.float("end"))
+    if let FogMode::Linear { start, end } = params.decode("mode", MODES).map_err(|e| ("mode", e.to_string()))?
         && start == end
     {
         return Err(("mode", format!("linear fog needs start ≠ end, but start = end = {start}")));
@@ -88,32 +103,36 @@ pub fn vertex_fog_kind() -> NodeKind {
     NodeKind { spec, cpu: Arc::new(cpu::create_vertex_fog), gpu: Arc::new(gpu::create_vertex_fog) }
 }
 
-/// What both fog nodes compute, from their parameters (shared by both backends).
+/// The fog function of distance both fog nodes declare (`mode` and `distance`).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct FogSettings {
+pub(crate) struct FogFunction {
     pub mode: FogMode,
     pub radial: bool,
+}
+
+impl FogFunction {
+    pub fn new(params: &Params) -> Result<Self, ParamError> {
+        Ok(Self { mode: params.decode("mode", MODES)?, radial: params.decode("distance", DISTANCES)? })
+    }
+}
+
+/// What a Fog step computes, from its parameters (shared by both backends).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FogSettings {
+    pub function: FogFunction,
     pub color: [f32; 3],
     pub fog_background: bool,
 }
 
 impl FogSettings {
     pub fn new(params: &Params) -> Result<Self, ParamError> {
-        let (variant, f) = params.variant("mode")?;
-        let mode = match variant {
-            "Linear" => FogMode::Linear { start: f.float("start")?, end: f.float("end")? },
-            "Exp" => FogMode::Exp { density: f.float("density")? },
-            _ => FogMode::Exp2 { density: f.float("density")? },
-        };
-        let radial = params.variant("distance")?.0 == "Radial";
-        let c = params.color("fog_color").unwrap_or([0.0; 4]);
-        let fog_background = params.variant("background").map_or(true, |(v, _)| v == "Fog");
-        Ok(Self { mode, radial, color: [c[0], c[1], c[2]], fog_background })
+        let c = params.color("fog_color")?;
+        Ok(Self { function: FogFunction::new(params)?, color: [c[0], c[1], c[2]], fog_background: params.decode("background", BACKGROUNDS)? })
     }
 
     /// The distance a depth texel measures: eye z (g) or eye distance (b).
     pub fn distance(&self, depth: [f32; 4]) -> f32 {
-        if self.radial { depth[2] } else { depth[1] }
+        if self.function.radial { depth[2] } else { depth[1] }
     }
 
     /// One fogged pixel (mirrored by `fs_fog`); `factor` overrides the computed f.
@@ -121,7 +140,7 @@ impl FogSettings {
         if depth[3] <= 0.0 {
             return if self.fog_background { [self.color[0], self.color[1], self.color[2], 1.0] } else { color };
         }
-        let f = factor.unwrap_or_else(|| fog_factor(self.mode, self.distance(depth)));
+        let f = factor.unwrap_or_else(|| fog_factor(self.function.mode, self.distance(depth)));
         apply_fog(color, self.color, f)
     }
 }

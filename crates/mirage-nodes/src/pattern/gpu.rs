@@ -43,3 +43,11 @@ impl GpuNode for PatternGpu {
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[], target)
     }
 }
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "PatternParams", rust: rust_layout!(Uniforms { a, b, kind, cell, vertical, _pad0, size, _pad1 }) },
+    ]
+}

@@ -3,9 +3,12 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use mirage_core::pattern::Pattern;
-use mirage_graph::param::ParamError;
+use mirage_graph::param::{ParamError, Variants};
 use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortType, VariantSpec};
 use std::sync::Arc;
 
@@ -47,12 +50,17 @@ pub fn kind() -> NodeKind {
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
+/// The `pattern` variants the spec declares, each with the pattern it describes.
+const PATTERNS: &Variants<Pattern> = &[
+    ("Constant", |f| Ok(Pattern::Constant { color: f.color("color")? })),
+    ("Gradient", |f| Ok(Pattern::Gradient { from: f.color("from")?, to: f.color("to")?, vertical: f.decode("direction", DIRECTIONS)? })),
+    ("Checker", |f| Ok(Pattern::Checker { a: f.color("a")?, b: f.color("b")?, cell: f.int("cell")? as u32 })),
+];
+
+/// A gradient's `direction`: whether it runs top to bottom.
+const DIRECTIONS: &Variants<bool> = &[("Horizontal", |_| Ok(false)), ("Vertical", |_| Ok(true))];
+
 /// The pattern a step's parameters describe (shared by both backends).
 pub(crate) fn pattern_of(params: &Params) -> Result<Pattern, ParamError> {
-    let (variant, f) = params.variant("pattern")?;
-    Ok(match variant {
-        "Gradient" => Pattern::Gradient { from: f.color("from")?, to: f.color("to")?, vertical: f.variant("direction")?.0 == "Vertical" },
-        "Checker" => Pattern::Checker { a: f.color("a")?, b: f.color("b")?, cell: f.int("cell")? as u32 },
-        _ => Pattern::Constant { color: f.color("color")? },
-    })
+    params.decode("pattern", PATTERNS)
 }

@@ -456,3 +456,12 @@ impl GpuNode for RasterGpu {
         Ok(())
     }
 }
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "RasterFrame", rust: rust_layout!(FrameUniform { clip_from_world, eye_from_world }) },
+        Mirror { source: shader_source(SHADER), wgsl: "RasterObject", rust: rust_layout!(ObjectUniform { world, normal, base_color, material, k, material_index, object_index, texture_mode }) },
+    ]
+}

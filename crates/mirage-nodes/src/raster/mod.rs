@@ -8,6 +8,9 @@
 pub(crate) mod cpu;
 pub(crate) mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use mirage_core::{ContextDims, PixelFormat, SubframeContext};

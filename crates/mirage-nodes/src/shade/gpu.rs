@@ -75,3 +75,19 @@ impl GpuNode for ShadeGpu {
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
     }
 }
+
+#[cfg(test)]
+impl crate::uniform_layout::Words for LightUniform {
+    fn words() -> Vec<crate::uniform_layout::Word> {
+        crate::uniform_layout::rust_layout!(LightUniform { a, b }).words()
+    }
+}
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { lit, light_count, _pad, background, lights }) },
+        Mirror { source: shader_source(SHADER), wgsl: "ShadeLight", rust: rust_layout!(LightUniform { a, b }) },
+    ]
+}

@@ -4,10 +4,13 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use glam::Vec3;
 use mirage_core::shading::lambert;
-use mirage_graph::param::ParamError;
+use mirage_graph::param::{ParamError, Variants};
 use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortPattern, PortType, VariantSpec};
 use mirage_scene::{Light, Scene};
 use std::sync::Arc;
@@ -43,8 +46,11 @@ pub fn kind() -> NodeKind {
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
+/// The `model` variants: whether the model is lit.
+const MODELS: &Variants<bool> = &[("Unlit", |_| Ok(false)), ("Lambert", |_| Ok(true))];
+
 fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
-    let lit = params.variant("model").is_ok_and(|(m, _)| m == "Lambert");
+    let lit = params.decode("model", MODELS).map_err(|e| ("model", e.to_string()))?;
     match scene {
         Some(s) if lit && s.lights.len() > MAX_LIGHTS => {
             Err(("model", format!("the scene has {} lights; Lambert shading takes at most {MAX_LIGHTS}", s.lights.len())))
@@ -64,7 +70,7 @@ pub(crate) struct ShadeSettings {
 
 impl ShadeSettings {
     pub fn new(params: &Params, scene: Option<&Scene>) -> Result<Self, ParamError> {
-        let lit = params.variant("model")?.0 == "Lambert";
+        let lit = params.decode("model", MODELS)?;
         let background = mirage_core::color::premultiply(params.color("background")?);
         let lights = scene.map(|s| s.lights.clone()).unwrap_or_default();
         Ok(Self { lit, background, lights })

@@ -32,3 +32,11 @@ impl GpuNode for ShiftGpu {
         self.pass.draw(pass, bytemuck::bytes_of(&uniforms), &[input], target)
     }
 }
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "ShiftParams", rust: rust_layout!(Uniforms { offset, _pad }) },
+    ]
+}

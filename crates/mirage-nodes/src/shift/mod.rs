@@ -4,6 +4,9 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use mirage_core::{ContextDims, Rgba, RgbaImage};
 use mirage_graph::{NodeSpec, OutputFormat, PortPattern, PortType};

@@ -3,9 +3,12 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::uniform_mirrors;
+
 use crate::NodeKind;
 use mirage_core::tonemap::{ToneCurve, exposure_scale};
-use mirage_graph::param::ParamError;
+use mirage_graph::param::{ParamError, Variants};
 use mirage_graph::types::{Alpha, Transfer};
 use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, Params, PortPattern, PortType, VariantSpec};
 use std::sync::Arc;
@@ -32,12 +35,10 @@ pub fn kind() -> NodeKind {
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
+/// The `curve` variants the spec declares.
+const CURVES: &Variants<ToneCurve> = &[("Linear", |_| Ok(ToneCurve::Linear)), ("Reinhard", |_| Ok(ToneCurve::Reinhard)), ("Aces", |_| Ok(ToneCurve::Aces))];
+
 /// (exposure scale, curve) from a step's parameters, for both backends.
 pub(crate) fn settings(params: &Params) -> Result<(f32, ToneCurve), ParamError> {
-    let curve = match params.variant("curve")?.0 {
-        "Linear" => ToneCurve::Linear,
-        "Reinhard" => ToneCurve::Reinhard,
-        _ => ToneCurve::Aces,
-    };
-    Ok((exposure_scale(params.float("exposure")?), curve))
+    Ok((exposure_scale(params.float("exposure")?), params.decode("curve", CURVES)?))
 }

@@ -1,0 +1,94 @@
+//! Every declared variant of every enum parameter, at any depth, decodes without error and to a
+//! value of its own, so a variant renamed or added in a spec but not in its node's decoding
+//! table (or two names decoded alike) fails here instead of becoming another variant.
+
+use crate::Registry;
+use mirage_graph::param::{ParamError, ParamSpec, ParamType, ParamValue, Params};
+
+/// What each kind's implementations decode from their parameters (shared by both backends),
+/// printed so that different settings compare unequal.
+fn decoder(kind: &str) -> Option<fn(&Params) -> Result<String, ParamError>> {
+    Some(match kind {
+        "Pattern" => |p| Ok(format!("{:?}", crate::pattern::pattern_of(p)?)),
+        "Tonemap" => |p| Ok(format!("{:?}", crate::tonemap::settings(p)?)),
+        "Fog" => |p| Ok(format!("{:?}", crate::fog::FogSettings::new(p)?)),
+        "VertexFog" => |p| Ok(format!("{:?}", crate::fog::FogFunction::new(p)?)),
+        "Accumulate" => |p| Ok(format!("{:?}", crate::accumulate::AccumSettings::new(p)?)),
+        "Shade" => |p| Ok(format!("{:?}", crate::shade::ShadeSettings::new(p, None)?.lit)),
+        _ => return None,
+    })
+}
+
+/// Defaults, and a valid value for each parameter that has none.
+fn filled(specs: &[ParamSpec]) -> Params {
+    let mut p = Params::defaults_of(specs);
+    for s in specs.iter().filter(|s| s.default.is_none()) {
+        let value = match &s.ty {
+            ParamType::Points => ParamValue::Points(vec![[0.25, -0.25, 1.0]]),
+            ParamType::Path => ParamValue::Path("image.exr".into()),
+            ParamType::Str => ParamValue::Str("main".into()),
+            other => panic!("no sample value for a required {other} (`{}`)", s.name),
+        };
+        p.set(s.name, value, None);
+    }
+    p
+}
+
+/// Every way to choose one variant of one enum parameter (nested ones inside a variant's fields
+/// included), the rest left at their defaults: (the choice's path, the variant, the parameters).
+fn choices(specs: &[ParamSpec]) -> Vec<(String, &'static str, Params)> {
+    let base = filled(specs);
+    let mut out = Vec::new();
+    for s in specs {
+        let ParamType::Enum(variants) = &s.ty else { continue };
+        for v in variants {
+            let with = |fields: Params| {
+                let mut p = base.clone();
+                p.set(s.name, ParamValue::Enum { variant: v.name.to_string(), fields }, None);
+                p
+            };
+            out.push((s.name.to_string(), v.name, with(filled(&v.fields))));
+            for (path, w, fields) in choices(&v.fields) {
+                out.push((format!("{}: {}({path})", s.name, v.name), w, with(fields)));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_declared_variant_decodes_to_a_value_of_its_own() {
+    let registry = Registry::with_builtins();
+    let mut checked = 0;
+    for spec in registry.specs.specs() {
+        let mut seen: Vec<(String, String, &str)> = Vec::new();
+        for (path, variant, params) in choices(&spec.params) {
+            let decoded = if path == "format" {
+                let format = params.pixel_format().unwrap_or_else(|e| panic!("{}: `format: {variant}`: {e}", spec.kind));
+                assert_eq!(format.name(), variant, "{}: `format: {variant}` decodes as another format", spec.kind);
+                format!("{format:?}")
+            } else {
+                let decode = decoder(spec.kind).unwrap_or_else(|| panic!("{}: the enum parameter `{path}` has no decoder listed in this test", spec.kind));
+                decode(&params).unwrap_or_else(|e| panic!("{}: `{path}: {variant}` does not decode: {e}", spec.kind))
+            };
+            if let Some((_, _, other)) = seen.iter().find(|(p, d, _)| *p == path && *d == decoded) {
+                panic!("{}: `{path}` decodes `{variant}` and `{other}` alike: {decoded}", spec.kind);
+            }
+            seen.push((path, decoded, variant));
+            checked += 1;
+        }
+    }
+    // Pattern 3 + direction 2, Tonemap 3, Fog 3 + 2 + 2, VertexFog 3 + 2, Accumulate 6 + 3 + 5 + 3,
+    // Shade 2, and at least the colour format everywhere it is declared.
+    assert!(checked >= 39, "only {checked} variants were checked");
+}
+
+#[test]
+fn an_undeclared_variant_is_an_error_not_a_default() {
+    // A spec whose `curve` gained a variant the Tonemap table does not know.
+    let mut p = Params::default();
+    p.set("exposure", ParamValue::Float(0.0), None);
+    p.set("curve", ParamValue::Enum { variant: "Filmic".into(), fields: Params::default() }, None);
+    let e = crate::tonemap::settings(&p).unwrap_err().to_string();
+    assert!(e.contains("`curve` has the declared variant `Filmic`, which the node does not decode"), "{e}");
+}

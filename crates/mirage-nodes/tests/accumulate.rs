@@ -1,11 +1,12 @@
 //! Subframe accumulation on the GPU against the CPU reference, on whatever adapter wgpu finds
 //! (lavapipe where there is no GPU). A missing adapter fails these tests; it never skips them.
 //!
-//! * Anti-aliasing, motion blur, depth of field and the Gaussian blur by shifted copies: CPU vs
-//!   GPU RMSE ≤ 1e-3 over the accumulated linear image (the raster's own CPU/GPU differences,
-//!   averaged over the subframes, are most of it).
-//! * Every GPU buffer precision (Rgba8Unorm, Rgba16Float, Rgba32Float, Kahan) against the same
-//!   precision on the CPU, over a pattern shifted by the subframes' offsets: RMSE ≤ 1e-3.
+//! * Anti-aliasing, motion blur and depth of field: CPU vs GPU RMSE over the accumulated linear
+//!   image within 3× what was measured on lavapipe (the raster's own CPU/GPU differences at a
+//!   few edge pixels, averaged over the subframes, are all of it).
+//! * The Gaussian blur by shifted copies, and every GPU buffer precision (Rgba8Unorm,
+//!   Rgba16Float, Rgba32Float, Kahan) against the same precision on the CPU over a pattern
+//!   shifted by the subframes' offsets: identical (see [`EXACT`]).
 //! * Kahan's compensation survives the shader compiler.
 //! * Steps that depend on nothing driven run once per frame whatever the number of subframes;
 //!   driven ones once per subframe, nested loops multiplying (counted by a test-only node kind
@@ -26,7 +27,16 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-const RMSE: f64 = 1e-3;
+/// CPU against GPU RMSE of the example graphs: measured on lavapipe 1.3e-4 (anti-aliasing),
+/// 1.8e-5 (motion blur), 3.2e-5 (depth of field) and 5.9e-8 (nested, 96×64), ×3.
+const ANTIALIAS: f64 = 4e-4;
+const MOTION_BLUR: f64 = 6e-5;
+const DEPTH_OF_FIELD: f64 = 1e-4;
+const NESTED: f64 = 2e-7;
+/// Accumulations of patterns (no raster): the same f32 operations in the same order on both
+/// backends, measured bit-identical on lavapipe for every buffer, subframe count and
+/// progressive mode. A driver that contracts multiply-adds into FMAs would differ by ulps.
+const EXACT: f64 = 0.0;
 
 // ---- a test-only node kind: passes its input through, counting its runs per backend ----
 
@@ -164,28 +174,28 @@ fn assert_rmse(label: &str, m: ErrorMetrics, bound: f64) {
 fn antialiasing_matches_the_cpu() {
     let _serial = serial();
     let m = parity("anti-aliasing (accum_antialias.ron)", &example("accum_antialias.ron"), "linear");
-    assert_rmse("anti-aliasing", m, RMSE);
+    assert_rmse("anti-aliasing", m, ANTIALIAS);
 }
 
 #[test]
 fn motion_blur_matches_the_cpu() {
     let _serial = serial();
     let m = parity("motion blur (accum_motion_blur.ron)", &example("accum_motion_blur.ron"), "linear");
-    assert_rmse("motion blur", m, RMSE);
+    assert_rmse("motion blur", m, MOTION_BLUR);
 }
 
 #[test]
 fn depth_of_field_matches_the_cpu() {
     let _serial = serial();
     let m = parity("depth of field (accum_depth_of_field.ron)", &example("accum_depth_of_field.ron"), "linear");
-    assert_rmse("depth of field", m, RMSE);
+    assert_rmse("depth of field", m, DEPTH_OF_FIELD);
 }
 
 #[test]
 fn gaussian_blur_matches_the_cpu() {
     let _serial = serial();
     let m = parity("Gaussian blur (accum_blur.ron)", &example("accum_blur.ron"), "linear");
-    assert_rmse("Gaussian blur", m, RMSE);
+    assert_rmse("Gaussian blur", m, EXACT);
 }
 
 // ---- buffer precisions ----
@@ -211,14 +221,14 @@ fn every_buffer_precision_matches_the_cpu() {
         for subframes in [16, 256] {
             let label = format!("{buffer} buffer, {subframes} subframes");
             let m = parity(&label, &shifted(64, subframes, buffer, "Rgba32Float"), "out");
-            assert_rmse(&label, m, RMSE);
+            assert_rmse(&label, m, EXACT);
         }
     }
     // The output's own precision after RETURN.
     for format in ["Rgba16Float", "Rgba8Unorm"] {
         let label = format!("Rgba32Float buffer into {format} output");
         let m = parity(&label, &shifted(64, 16, "Rgba32Float", format), "out");
-        assert_rmse(&label, m, RMSE);
+        assert_rmse(&label, m, EXACT);
     }
 }
 
@@ -302,7 +312,7 @@ fn nothing_driven_passes_the_input_through() {
     let m = metrics("no subframes: GPU output vs its input", output(&gpu, "in"), output(&gpu, "out"));
     assert_eq!(m.max_abs, 0.0);
     let cpu = run_cpu(&plan);
-    assert_rmse("no subframes", metrics("no subframes: CPU vs GPU", output(&cpu, "out"), output(&gpu, "out")), 1e-6);
+    assert_rmse("no subframes", metrics("no subframes: CPU vs GPU", output(&cpu, "out"), output(&gpu, "out")), EXACT);
 }
 
 // ---- what runs how often ----
@@ -337,7 +347,7 @@ fn steps_that_depend_on_nothing_driven_run_once_per_frame() {
         println!("{n:>3} subframes: invariant step ran cpu {fixed_cpu} gpu {fixed_gpu}; driven step ran cpu {moving_cpu} gpu {moving_gpu}");
         assert_eq!((fixed_cpu, fixed_gpu), (1, 1), "the invariant step re-ran");
         assert_eq!((moving_cpu, moving_gpu), (n, n), "the driven step ran once per subframe");
-        assert_rmse("counted graph", metrics(&format!("counted graph, {n} subframes"), &cpu[0].1, &gpu_images[0].1), RMSE);
+        assert_rmse("counted graph", metrics(&format!("counted graph, {n} subframes"), &cpu[0].1, &gpu_images[0].1), EXACT);
     }
 }
 
@@ -376,7 +386,7 @@ fn a_thousand_subframes_without_memory_growth() {
         assert_eq!(gpu.context().pipelines().stats(), cache, "pipelines or layouts were created per frame");
         // A texture of 32×32 f32 kept per subframe would be 16 KiB × 3072 = 48 MiB.
         assert!(growth < 8 << 20, "{buffer}: resident memory grew by {growth} bytes over {FRAMES} frames");
-        assert_rmse(&format!("1024 subframes, {buffer}"), metrics(&format!("1024 subframes, {buffer} buffer"), &cpu, &first), RMSE);
+        assert_rmse(&format!("1024 subframes, {buffer}"), metrics(&format!("1024 subframes, {buffer} buffer"), &cpu, &first), EXACT);
     }
 }
 
@@ -406,7 +416,7 @@ fn progressive_accumulation_matches_the_cpu_frame_by_frame() {
                 let g = gpu.run(&Default::default(), |_, w| subframes[1] += usize::from(w.contains("subframe"))).unwrap_or_else(|e| panic!("GPU run: {e}")).remove(0).1;
                 assert_eq!(subframes[0], subframes[1], "both backends run as many subframes");
                 let label = format!("{progressive} {buffer} frame {frame} ({} subframes)", subframes[1]);
-                assert_rmse(&label, metrics(&label, &c, &g), RMSE);
+                assert_rmse(&label, metrics(&label, &c, &g), EXACT);
                 if progressive.starts_with("Stop") && frame == 4 {
                     assert_eq!(subframes[1], 0, "the mean has stopped");
                     assert_eq!(previous.as_ref().map(|p| p.pixels() == g.pixels()), Some(true), "a stopped mean holds still");
@@ -441,6 +451,6 @@ fn nested_accumulation_matches_the_cpu() {
     println!("nested 6 × 4 subframes: the innermost step ran cpu {seen_cpu} gpu {seen_gpu}");
     assert_eq!((seen_cpu, seen_gpu), (24, 24));
     let m = metrics("nested: motion blur (6) over anti-aliasing (4)", output(&cpu, "linear"), output(&gpu, "linear"));
-    assert_rmse("nested", m, RMSE);
+    assert_rmse("nested", m, NESTED);
 }
 

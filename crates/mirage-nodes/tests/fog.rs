@@ -1,7 +1,9 @@
 //! Fog against the OpenGL formulas, computed here independently in f64 from each backend's own
 //! depth output: a white unlit scene fogged towards black leaves exactly f in the red channel.
-//! Bounds: 1e-6 on the CPU, 1e-5 on the GPU, over every covered pixel from the near plane to
-//! the far end of the floor; CPU against GPU RMSE ≤ 1e-4. A missing adapter fails the test.
+//! Bounds, over every covered pixel from the near plane to the far end of the floor: 2e-7 on
+//! the CPU, 5.4e-7 on the GPU, CPU against GPU RMSE ≤ 1.5e-7. Measured on lavapipe: 6.6e-8,
+//! 1.8e-7 and 5.0e-8 (f32 exp and division, a few ulps); each bound is that ×3. A missing
+//! adapter fails the test.
 
 use mirage_core::RgbaImage;
 use mirage_graph::{Limits, SourceMap, compile, parse_document, resolve};
@@ -83,9 +85,9 @@ fn fog_factors_match_opengl_on_both_backends() {
             let rmse = mirage_core::metrics::compare(outputs(&c).0, outputs(&q).0).expect("same size").rmse;
             println!("{name:<6} {distance:<6} d in [{dmin:.2}, {dmax:.2}]: CPU max err {ec:.2e}, GPU max err {eg:.2e}, CPU vs GPU RMSE {rmse:.2e}");
             assert!(dmin < 2.0 && dmax > 60.0, "the scene should span near to far distances: [{dmin}, {dmax}]");
-            assert!(ec <= 1e-6, "{name} {distance}: CPU error {ec:e}");
-            assert!(eg <= 1e-5, "{name} {distance}: GPU error {eg:e}");
-            assert!(rmse <= 1e-4, "{name} {distance}: CPU vs GPU RMSE {rmse:e}");
+            assert!(ec <= 2e-7, "{name} {distance}: CPU error {ec:e}");
+            assert!(eg <= 5.4e-7, "{name} {distance}: GPU error {eg:e}");
+            assert!(rmse <= 1.5e-7, "{name} {distance}: CPU vs GPU RMSE {rmse:e}");
         }
     }
 }

@@ -2,13 +2,16 @@
 //! there is no GPU). A missing adapter fails these tests; it never skips them.
 //!
 //! Bounds (measured on lavapipe, see the numbers each test prints with `--nocapture`):
-//! * Rgba32Float: RMSE ≤ 1e-4 (the WGSL mirrors mirage-core; only pow/division ULPs differ).
+//! * Rgba32Float: RMSE ≤ 4e-7 (the WGSL mirrors mirage-core; only pow/division ULPs differ):
+//!   measured 1.3e-7 at worst (Tonemap Linear at +1.5 stops, values up to 5), ×3.
 //! * Rgba16Float: at most one f16 step (2^-10 of the value: max abs 4.9e-4 on [0, 1], 2e-3 on
-//!   [2, 4)). The CPU rounds to nearest (`half`); lavapipe's f32 → f16 render-target conversion
-//!   truncates toward zero, so about half the texels sit one step lower.
+//!   [2, 4)), measured exactly one. The CPU rounds to nearest (`half`); lavapipe's f32 → f16
+//!   render-target conversion truncates toward zero, so about half the texels sit one step lower.
 //! * Rgba8Unorm: max abs ≤ 1/255, measured 0: lavapipe rounds to nearest with ties to even, as
-//!   mirage-core's `unorm8` does (Vulkan only bounds this rounding, so other drivers may differ
-//!   by one code where the f32 values straddle a boundary).
+//!   mirage-core's `unorm8` does. The bound is the one code Vulkan allows (it only bounds this
+//!   rounding, so other drivers may differ by a code where the f32 values straddle a boundary);
+//!   the rounding itself is held to hand-chosen ties by tests/graphs/declared_precision.ron and
+//!   mirage-core's format tests.
 
 use mirage_core::color::{Alpha, Transfer};
 use mirage_core::io::{FileFormat, write_image};
@@ -20,7 +23,7 @@ use mirage_nodes::Registry;
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-const F32_RMSE: f64 = 1e-4;
+const F32_RMSE: f64 = 4e-7;
 /// In f16 steps at the CPU's value (see [`f16_steps`]).
 const F16_STEPS: f64 = 1.0;
 const U8_MAX_ABS: f64 = 1.0 / 255.0 + 1e-6;
@@ -226,10 +229,12 @@ fn aliased_chain_matches_and_reruns_identically() {
     assert_eq!(gpu.context().pipelines().stats(), stats);
 }
 
-/// 257 pixels per row is no multiple of the 256-byte copy alignment in any format.
+/// 257 pixels per row is no multiple of the 256-byte copy alignment in any format. The ramp's
+/// values i/256 · (1, 0.5, 0.25) are exact in f32 and f16, so those formats agree exactly
+/// (measured 0); 8-bit may differ by the one code Vulkan allows (measured 0).
 #[test]
 fn rows_that_are_not_256_aligned_read_back() {
-    for (format, bound) in [("Rgba32Float", 0.0), ("Rgba16Float", 1e-3), ("Rgba8Unorm", U8_MAX_ABS)] {
+    for (format, bound) in [("Rgba32Float", 0.0), ("Rgba16Float", 0.0), ("Rgba8Unorm", U8_MAX_ABS)] {
         let text = format!(
             r#"Graph(size: (257, 3), nodes: {{ "n": Pattern(pattern: Gradient(from: (0, 0, 0, 1), to: (1, 0.5, 0.25, 1)), format: {format}) }}, outputs: {{ "out": "n" }})"#
         );
@@ -238,7 +243,7 @@ fn rows_that_are_not_256_aligned_read_back() {
         assert_eq!(gpu[0].1.size(), (257, 3));
         let m = compare(&cpu[0].1, &gpu[0].1).expect("same size");
         println!("257-wide {format:<12} max abs {:.3e}", m.max_abs);
-        assert!(m.max_abs <= bound.max(1e-6), "257-wide {format}: max abs {}", m.max_abs);
+        assert!(m.max_abs <= bound, "257-wide {format}: max abs {}", m.max_abs);
         // Each row is the same ramp: a mis-strided readback would shift the rows.
         assert_eq!(gpu[0].1.row(0), gpu[0].1.row(2));
     }

@@ -5,27 +5,28 @@
 //! near/far clipping, depth LESS), so coverage must agree; over pixels both cover, the
 //! interpolated attributes differ only by rounding. Bounds (each case prints what it measured
 //! with `--nocapture`):
-//! * coverage (depth.a) and the visible object (uv.w) agree on ≥ 99.9 % of pixels: where two
+//! * coverage (depth.a) and the visible object (uv.w) agree on ≥ 99.99 % of pixels: where two
 //!   surfaces touch, depths equal to an ulp decide the depth test either way;
-//! * over pixels where both see the same object: NDC depth within 1e-5; normal, tangent and
+//! * over pixels where both see the same object: NDC depth within 2e-6; normal, tangent and
 //!   bitangent within 1e-4; position within 1e-4 · (1 + |p|), eye depth and distance within
-//!   1e-4 · (1 + value), uv and albedo within 1e-4 (the texture is filtered with the CPU's
-//!   arithmetic in the shader, so albedo differs only as uv does). On at most 0.1 % of those
+//!   3e-5 · (1 + value), uv and albedo within 5e-5 (the texture is filtered with the CPU's
+//!   arithmetic in the shader, so albedo differs only as uv does). On at most 0.01 % of those
 //!   pixels an attribute other than depth may exceed its bound by what it changes over 1/256
 //!   px there (the snapping grid), never more: lavapipe evaluates its interpolation planes in
 //!   f32, and on a silhouette's sliver triangles, where a normal turns by 0.4–1 per pixel, that
 //!   is ~2e-4 px of sample position, so a plain max-abs bound would fail on one pixel in 40000;
 //! * handedness (from the first vertex), material index and material texel identical;
 //! * uncovered pixels hold exactly the background on both;
-//! * Shade: RMSE ≤ 1e-4 over the same pixels, Lambert and Unlit;
+//! * Shade: RMSE ≤ 2e-6 over the same pixels, Lambert and Unlit;
 //! * no NaN or infinity in any output of either backend.
 //!
 //! Measured on lavapipe (llvmpipe 15 via Vulkan) against a CPU rasteriser that interpolates
 //! depth and attributes with weights from the *unsnapped* screen positions (snapping only for
 //! the coverage edge functions), as lavapipe's triangle setup does: coverage agrees on
-//! ≥ 99.998 % (one pixel at worst), no other-object pixel in these cases, depth ≤ 6.4e-7
-//! (1.7e-5 in the one grazing extreme), normal ≤ 7.8e-5 but for ≤ 2 sliver pixels an image
-//! (≤ 2.3e-4), position ≤ 5.8e-5 (relative), uv ≤ 2.3e-5, albedo ≤ 1.6e-5, shade rmse ≤ 6e-7.
+//! ≥ 99.998 % (one pixel at worst), no other-object pixel in these cases, depth ≤ 6.0e-7
+//! (1.7e-5 in the one grazing extreme), eye depth ≤ 9.1e-6 (relative), normal ≤ 7.8e-5 but
+//! for ≤ 2 sliver pixels an image (≤ 2.3e-4), position ≤ 5.8e-5 (relative), uv ≤ 2.3e-5,
+//! albedo ≤ 1.6e-5, shade rmse ≤ 6e-7. Each bound is that times 1.3–3.3 (below).
 //! A CPU that takes the weights from the snapped positions (D3D's rule, and mirage-cpu's
 //! `SetupTriangle::scan` when this was written) differs from lavapipe by up to 1/512 px of
 //! vertex position everywhere: normals exceed 1e-4 on ~2 % of the pixels (up to 4.5e-3) and
@@ -40,23 +41,32 @@ use mirage_nodes::Registry;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-const COVERAGE: f64 = 0.999;
-const DEPTH: f64 = 1e-5;
-/// One documented extreme (see `triangles_crossing_the_near_plane`).
+/// Disagreement ≤ 1e-4 of the pixels: measured one pixel of 65536 (1.5e-5) to one of 23751
+/// (4.2e-5, 4× MSAA), ×2.4–6.5. Also the share of pixels an attribute may exceed its plain
+/// bound on (sliver pixels): measured 2 of 41000 (4.9e-5), ×2.
+const COVERAGE: f64 = 0.9999;
+/// Measured 6.0e-7; ×3.3.
+const DEPTH: f64 = 2e-6;
+/// One documented extreme (see `triangles_crossing_the_near_plane`): measured 1.7e-5, ×1.8.
 const GRAZING_DEPTH: f64 = 3e-5;
+/// Measured 7.8e-5 (tangent 7.2e-5) off the sliver pixels; ×1.3.
 const NORMAL: f64 = 1e-4;
-/// Relative to 1 + |value|.
+/// Relative to 1 + |value|: measured 5.8e-5; ×1.7.
 const POSITION: f64 = 1e-4;
-const UV: f64 = 1e-4;
+/// Measured 2.3e-5; ×2.2.
+const UV: f64 = 5e-5;
 /// Where an attribute changes fast (silhouettes of thin triangles), a difference may also be
 /// what moving the sample point by this much (pixels) changes it by: the sub-pixel grid both
 /// rasterisers snap vertices to, 1/256.
 const SUBPIXEL: f64 = 1.0 / 256.0;
-const FRAME: f64 = 1e-4;
+/// Eye depth and distance, relative to 1 + the value: measured 9.1e-6; ×3.3.
+const FRAME: f64 = 3e-5;
 /// The texture is filtered with the CPU's own arithmetic, so albedo differs only through uv:
-/// UV × the test texture's steepest change per unit uv (≈ 5) would allow 5e-4.
-const ALBEDO: f64 = 1e-4;
-const SHADE_RMSE: f64 = 1e-4;
+/// UV × the test texture's steepest change per unit uv (≈ 5) would allow 2.5e-4; measured
+/// 1.6e-5, ×3.1.
+const ALBEDO: f64 = 5e-5;
+/// Measured 6.0e-7; ×3.3.
+const SHADE_RMSE: f64 = 2e-6;
 
 const GBUFFER: [&str; 8] = ["depth", "position", "normal", "tangent", "bitangent", "uv", "albedo", "material"];
 
@@ -568,12 +578,13 @@ fn assert_finite(label: &str, outputs: &Outputs) {
     }
 }
 
-/// `Raster(samples: 4)`: the covered fraction (depth.a, a multiple of 1/4) agrees on ≥ 99.9 %
+/// `Raster(samples: 4)`: the covered fraction (depth.a, a multiple of 1/4) agrees on ≥ 99.99 %
 /// of pixels (as single-sampled coverage does: a sample exactly on a shared edge goes either
-/// way), and over the pixels where it agrees the resolved albedo's RMSE is ≤ 1e-4 (the samples
-/// hold the same texels, evaluated once per pixel at its centre on both). Measured on lavapipe:
-/// coverage agrees on all pixels but one sample of one pixel in 4 cases, albedo RMSE 0 there;
-/// the RMSE over all pixels, that pixel included, is 1.2e-3.
+/// way), and over the pixels where it agrees the resolved albedo is identical (the samples
+/// hold the same texels, evaluated once per pixel at its centre on both, and the gallery's
+/// materials are plain colours). Measured on lavapipe: coverage agrees on all pixels but one
+/// sample of one pixel in 4 cases, albedo RMSE 0 there; the RMSE over all pixels, that pixel
+/// included, is 1.2e-3.
 #[test]
 fn multisampled_raster_matches() {
     let dir = graphs_dir();
@@ -608,13 +619,13 @@ fn multisampled_raster_matches() {
             );
             assert!(fractions > 0 && partial_gpu > 0, "{label}: no partially covered pixel: not multisampled");
             assert!(agree as f64 >= COVERAGE * pixels as f64, "{label}: coverage agrees on only {agree} of {pixels} pixels");
-            assert!(albedo <= 1e-4, "{label}: resolved albedo rmse {albedo:e} where coverage agrees");
+            assert!(albedo == 0.0, "{label}: resolved albedo rmse {albedo:e} where coverage agrees");
         }
     }
 }
 
-/// `VertexFog`: the interpolated factor agrees to RMSE ≤ 1e-4 over pixels both backends' Raster
-/// covers, and is exactly 1 where neither does.
+/// `VertexFog`: the interpolated factor agrees to RMSE ≤ 7.5e-7 over pixels both backends' Raster
+/// covers (measured 2.4e-7 on lavapipe, ×3), and is exactly 1 where neither does.
 #[test]
 fn vertex_fog_matches() {
     let dir = graphs_dir();
@@ -642,7 +653,7 @@ fn vertex_fog_matches() {
         let range = (0..cf.pixels().len()).filter(|&i| both(i)).map(|i| cf.pixels()[i][0]).fold((1.0f32, 0.0f32), |(lo, hi), f| (lo.min(f), hi.max(f)));
         println!("{label}: factor rmse {rmse:.3e}, max {max:.3e} over {n} covered pixels (f in {:.3}..{:.3})", range.0, range.1);
         assert!(n > 0 && range.0 < range.1, "{label}: nothing fogged to compare");
-        assert!(rmse <= 1e-4, "{label}: factor rmse {rmse:e}");
+        assert!(rmse <= 7.5e-7, "{label}: factor rmse {rmse:e}");
         for i in 0..cf.pixels().len() {
             if cd.pixels()[i][3] == 0.0 && gd.pixels()[i][3] == 0.0 {
                 assert_eq!((cf.pixels()[i], gf.pixels()[i]), ([1.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]), "{label}: uncovered pixel {i}");

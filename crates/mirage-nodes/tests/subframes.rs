@@ -9,6 +9,19 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// 64 weights of 1/64 times 0.5, summed: every partial sum is exact in binary.
+const TOL_COPIES: f32 = 0.0;
+/// The simulation rounds exactly as the buffer does: measured identical.
+const TOL_SIMULATED: f32 = 0.0;
+/// f32, 1,000 subframes of 0.3: measured 8.9e-8 off; ×3.4.
+const TOL_F32: f32 = 3e-7;
+/// Kahan and f64 give the f32 nearest 0.3 (measured exact): correctly rounded.
+const TOL_KAHAN: f32 = 0.0;
+const TOL_F64: f32 = 0.0;
+/// A running mean against the batch mean of the same samples: measured RMSE 2.8e-8 (the two
+/// round differently); ×3.5.
+const TOL_PROGRESSIVE: f64 = 1e-7;
+
 static INVARIANT_RUNS: AtomicUsize = AtomicUsize::new(0);
 static VARYING_RUNS: AtomicUsize = AtomicUsize::new(0);
 
@@ -81,7 +94,9 @@ fn invariant_nodes_run_once_and_varying_ones_once_per_subframe() {
     assert!(p.regions[0].varying_steps.is_empty());
     let out = run(&reg, &p);
     assert_eq!(INVARIANT_RUNS.load(Ordering::SeqCst), 1);
-    assert!(out[0].1.pixels().iter().all(|px| px.iter().zip([0.5, 0.5, 0.5, 1.0]).all(|(a, b)| (a - b).abs() < 1e-6)));
+    let e = out[0].1.pixels().iter().flat_map(|px| px.iter().zip([0.5, 0.5, 0.5, 1.0]).map(|(a, b)| (a - b).abs())).fold(0.0, f32::max);
+    println!("64 copies of the constant: max abs {e:e}");
+    assert!(e <= TOL_COPIES, "64 copies of the constant: {e:e}");
 
     // Nested: motion blur over anti-aliasing runs the jittered node N_outer × N_inner times.
     VARYING_RUNS.store(0, Ordering::SeqCst);
@@ -123,7 +138,8 @@ fn eight_bit_accumulation_loses_what_the_theory_says_and_never_wraps() {
             acc = q(acc + 0.5 / n as f32);
         }
         let got = constant_accumulation("Rgba8Unorm", n, 0.5);
-        assert!((got[0] - acc).abs() < 1e-6, "N = {n}: {} against the predicted {acc}", got[0]);
+        println!("8-bit, N = {n}: {} against the predicted {acc}", got[0]);
+        assert!((got[0] - acc).abs() <= TOL_SIMULATED, "N = {n}: {} against the predicted {acc}", got[0]);
     }
     assert_eq!(constant_accumulation("Rgba8Unorm", 1000, 0.5)[0], 0.0, "every 0.0005 rounds away");
     // White for many subframes: clamped at 1, never wrapped past it.
@@ -140,8 +156,9 @@ fn eight_bit_accumulation_loses_what_the_theory_says_and_never_wraps() {
     assert_eq!(got, acc);
     assert!((got - 0.3).abs() > 0.01, "the loss is real: {got}");
     // f32 holds the mean of 1,000; Kahan and f64 to the last bit that matters.
-    for (buffer, tol) in [("Rgba32Float", 1e-5), ("Kahan", 1e-7), ("Float64", 1e-7)] {
+    for (buffer, tol) in [("Rgba32Float", TOL_F32), ("Kahan", TOL_KAHAN), ("Float64", TOL_F64)] {
         let v = constant_accumulation(buffer, 1000, 0.3);
+        println!("{buffer}: mean of 1000 × 0.3 is {} ({:e} off)", v[0], (v[0] - 0.3).abs());
         assert!(v.iter().all(|c| c.is_finite()));
         assert!((v[0] - 0.3).abs() <= tol, "{buffer}: {}", v[0]);
     }
@@ -167,14 +184,15 @@ fn progressive_accumulation_continues_across_frames_and_stops_or_forgets_past_it
     let rmse = |a: &RgbaImage, b: &RgbaImage| mirage_core::metrics::compare(a, b).unwrap().rmse;
     // Two frames of 4 into a running mean are the batch mean of the first 8 samples.
     let stop = frames("subframes: 4, progressive: Stop(max: 8)", 3);
+    let ema = frames("subframes: 4, progressive: Ema(max: 8)", 4);
     let batch8 = frames("subframes: 8", 1).remove(0);
     let batch4 = frames("subframes: 4", 1).remove(0);
-    assert!(rmse(&stop[0], &batch4) < 1e-6);
-    assert!(rmse(&stop[1], &batch8) < 1e-6, "{}", rmse(&stop[1], &batch8));
+    println!("progressive against batch: {:e}, {:e}; EMA {:e}", rmse(&stop[0], &batch4), rmse(&stop[1], &batch8), rmse(&ema[1], &batch8));
+    assert!(rmse(&stop[0], &batch4) <= TOL_PROGRESSIVE);
+    assert!(rmse(&stop[1], &batch8) <= TOL_PROGRESSIVE, "{}", rmse(&stop[1], &batch8));
     assert_eq!(stop[2], stop[1], "past its maximum, Stop holds still");
     // An exponential moving average keeps moving past its maximum, and stays finite and bounded.
-    let ema = frames("subframes: 4, progressive: Ema(max: 8)", 4);
-    assert!(rmse(&ema[1], &batch8) < 1e-6);
+    assert!(rmse(&ema[1], &batch8) <= TOL_PROGRESSIVE);
     assert!(ema[3] != ema[2]);
     assert!(ema[3].pixels().iter().flatten().all(|c| c.is_finite() && (0.0..=1.0 + 1e-6).contains(c)));
 }

@@ -35,7 +35,8 @@ struct VertexFogCpu {
 
 pub fn create_vertex_fog(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     let settings = FogFunction::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
-    Ok(Box::new(VertexFogCpu { job: RasterJob::new(step, plan)?, settings }))
+    // Single-sampled: VertexFog has no `samples`.
+    Ok(Box::new(VertexFogCpu { job: RasterJob::new(step, plan, 1)?, settings }))
 }
 
 impl CpuNode for VertexFogCpu {

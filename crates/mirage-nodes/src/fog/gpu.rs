@@ -101,7 +101,8 @@ fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
 pub fn create_vertex_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
     let s = FogFunction::new(&step.params).map_err(|e| NodeError::param(node, e))?;
-    let job = RasterJob::new(step, plan)?;
+    // Single-sampled: VertexFog has no `samples`.
+    let job = RasterJob::new(step, plan, 1)?;
     if plan.output_format(step, 0) != PixelFormat::R32Float {
         return Err(NodeError::internal(node, format!("output is {}, not R32Float", plan.output_format(step, 0).name())));
     }

@@ -18,7 +18,7 @@ struct RasterCpu {
 }
 
 pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    Ok(Box::new(RasterCpu { job: RasterJob::new(step, plan)? }))
+    Ok(Box::new(RasterCpu { job: RasterJob::raster(step, plan)? }))
 }
 
 /// A set-up triangle and where its attributes come from.

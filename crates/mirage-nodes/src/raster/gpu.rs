@@ -219,7 +219,7 @@ fn check_multisampling(node: &str, gpu: &GpuContext) -> Result<(), NodeError> {
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
-    let job = RasterJob::new(step, plan)?;
+    let job = RasterJob::raster(step, plan)?;
     if job.samples != 1 && job.samples != 4 {
         return Err(NodeError::internal(node, format!("`samples: {}` (validation allows 1 or 4)", job.samples)));
     }

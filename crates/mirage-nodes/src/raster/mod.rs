@@ -40,8 +40,9 @@ pub fn kind() -> NodeKind {
     .output("material", PortType::GBuffer("material"), f32x4, "specular rgb, shininess")
     .param(ParamSpec::int("samples", 1, 1, 4, "1, or 4 for 4× multisampling at Vulkan's standard sample positions (attributes at the pixel centre, depth per sample, resolved by averaging; coverage becomes the covered fraction)"))
     .check(|p| match p.int("samples") {
-        Ok(1 | 4) | Err(_) => Ok(()),
+        Ok(1 | 4) => Ok(()),
         Ok(n) => Err(("samples", format!("`samples` must be 1 or 4, not {n}"))),
+        Err(e) => Err(("samples", e.to_string())),
     });
     let spec = scene_params(spec);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
@@ -51,12 +52,12 @@ pub(crate) fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), 
     let Some(scene) = scene else {
         return Err(("camera", "this node draws the scene, so the graph needs one: add `scene: \"file.ron\"` (or an inline `Scene(...)`) to the graph".into()));
     };
-    let camera = params.str("camera").unwrap_or("");
+    let camera = params.str("camera").map_err(|e| ("camera", e.to_string()))?;
     if scene.camera(camera).is_none() {
         let names: Vec<&str> = scene.cameras.iter().map(|c| c.name.as_str()).collect();
         return Err(("camera", format!("the scene has no camera `{camera}`; {}", mirage_graph::diagnostic::suggest(camera, names))));
     }
-    for name in params.names("objects").unwrap_or(&[]) {
+    for name in params.names("objects").map_err(|e| ("objects", e.to_string()))? {
         if scene.object(name).is_none() {
             let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
             return Err(("objects", format!("the scene has no object `{name}`; {}", mirage_graph::diagnostic::suggest(name, names))));
@@ -85,7 +86,14 @@ pub(crate) struct RasterJob {
 }
 
 impl RasterJob {
-    pub fn new(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+    /// The job of a `Raster` step, at its `samples`.
+    pub fn raster(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+        let samples = step.params.int("samples").map_err(|e| NodeError::param(&step.node, e))?;
+        Self::new(step, plan, samples as u32)
+    }
+
+    /// The job of any node that draws the scene (`scene_params`), at `samples` per pixel.
+    pub fn new(step: &Step, plan: &Plan, samples: u32) -> Result<Self, NodeError> {
         let scene = plan.scene.clone().ok_or_else(|| NodeError::internal(&step.node, "no scene (validation should have caught this)"))?;
         let camera_name = step.params.str("camera").map_err(|e| NodeError::param(&step.node, e))?;
         let camera = scene.camera_index(camera_name).ok_or_else(|| NodeError::internal(&step.node, format!("no camera `{camera_name}`")))?;
@@ -95,7 +103,6 @@ impl RasterJob {
         } else {
             names.iter().filter_map(|n| scene.object_index(n)).collect()
         };
-        let samples = step.params.int("samples").map_or(1, |n| n as u32);
         Ok(Self { scene, camera, objects, size: plan.size, samples })
     }
 }

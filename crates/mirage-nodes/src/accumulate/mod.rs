@@ -377,6 +377,28 @@ mod tests {
     }
 
     #[test]
+    fn lens_time_and_offsets_read_the_points_in_stride_order() {
+        let mut p = params("Halton", Params::default(), 64, None);
+        for on in ["lens", "time"] {
+            p.set(on, ParamValue::Bool(true), None);
+        }
+        let mut radius = Params::default();
+        radius.set("radius", ParamValue::Float(2.0), None);
+        p.set("offset", ParamValue::Enum { variant: "Box".into(), fields: radius }, None);
+        let subs = AccumSettings::new(&p).unwrap().subframes(&SubframeContext::default());
+        let points = Pattern::Halton.points(64);
+        // 64 · 0.618 rounds to 40, which shares a factor with 64; 39 does not.
+        let s = 39;
+        for (i, c) in subs.iter().enumerate() {
+            let d = to_disk(points[i * s % 64]);
+            assert_eq!([c.lens.x, c.lens.y], d, "lens of subframe {i}");
+            assert_eq!(c.time, ((i * s % 64) as f32 + 0.5) / 64.0, "time of subframe {i}");
+            let q = points[i * s * s % 64];
+            assert_eq!([c.offset.x, c.offset.y], [(2.0 * q[0] - 1.0) * 2.0, (2.0 * q[1] - 1.0) * 2.0], "offset of subframe {i}");
+        }
+    }
+
+    #[test]
     fn progressive_offsets_take_the_list_again_every_frame() {
         let list = vec![[-0.25, -0.25, 1.0], [0.25, -0.25, 1.0], [-0.25, 0.25, 1.0], [0.25, 0.25, 1.0]];
         let mut f = Params::default();

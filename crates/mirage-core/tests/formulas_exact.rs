@@ -14,7 +14,7 @@ use mirage_core::composite::{mix, over};
 use mirage_core::fog::{FogMode, apply_fog, fog_factor};
 use mirage_core::format::unorm8;
 use mirage_core::io::{FileFormat, load_image, write_image};
-use mirage_core::jitter::{Pattern, SplitMix64, radical_inverse, to_disk};
+use mirage_core::jitter::{Pattern, SplitMix64, coprime_stride, permuted, radical_inverse, to_disk};
 use mirage_core::metrics::{compare, difference_image};
 use mirage_core::pattern::Pattern as ImagePattern;
 use mirage_core::shading::lambert;
@@ -445,6 +445,46 @@ fn grid_and_stratified_points() {
     }
     assert!(Pattern::Grid.needs_square() && Pattern::Stratified { seed: 1 }.needs_square());
     assert!(!Pattern::Halton.needs_square() && !Pattern::R2.needs_square() && !Pattern::Random { seed: 1 }.needs_square());
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
+#[test]
+fn coprime_stride_is_the_largest_coprime_not_above_n_over_phi() {
+    let inv_phi = (5f64.sqrt() - 1.0) / 2.0;
+    for n in 1..=2000u64 {
+        let s = coprime_stride(n);
+        let top = ((n as f64) * inv_phi).round().max(1.0) as u64;
+        assert!(s >= 1 && s <= top, "n = {n}: stride {s}, n/φ rounds to {top}");
+        assert_eq!(gcd(s, n), 1, "n = {n}: stride {s}");
+        // Nothing coprime with n between it and n/φ.
+        assert!((s + 1..=top).all(|t| gcd(t, n) != 1), "n = {n}: stride {s} is not the largest coprime ≤ {top}");
+    }
+    // By hand: 3 → 2 (1.85 rounds to 2); 4 → 1 (2 shares 2); 10 → 3 (6, 5, 4 share a factor);
+    // 12 → 7; 16 → 9 (10 shares 2).
+    assert_eq!([1, 2, 3, 4, 10, 12, 16].map(coprime_stride), [1, 1, 2, 1, 3, 7, 9]);
+}
+
+#[test]
+fn permuted_is_i_times_stride_to_the_k_mod_n_without_overflow() {
+    for n in [1u64, 2, 7, 16, 1000] {
+        let s = coprime_stride(n);
+        for i in 0..n.min(50) {
+            for k in 0..4u32 {
+                let want = (i as u128 * (s as u128).pow(k)) % n as u128;
+                assert_eq!(permuted(i, s, k, n) as u128, want, "i {i} s {s} k {k} n {n}");
+            }
+        }
+    }
+    // Past 2^32 the product i·s² needs 96 bits: against the unreduced u128 product.
+    let (i, n) = (u32::MAX as u64 - 1, u32::MAX as u64);
+    let s = coprime_stride(n);
+    assert_eq!(permuted(i, s, 2, n) as u128, (i as u128 * s as u128 * s as u128) % n as u128);
+    assert_eq!(permuted(i, s, 1, n) as u128, (i as u128 * s as u128) % n as u128);
+    assert_eq!(permuted(i + n, s, 0, n), i, "i is reduced mod n too");
+    assert_eq!(permuted(3, s + n, 1, n) as u128, (3 * s as u128) % n as u128, "and the stride");
 }
 
 /// Shirley & Chiu 1997's concentric map, in f64: (a, b) = 2p − 1; r = a, φ = (π/4)(b/a) when

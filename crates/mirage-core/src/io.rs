@@ -72,20 +72,52 @@ fn load_exr(path: &Path) -> Result<RgbaImage, String> {
     Ok(image.layer_data.channel_data.pixels)
 }
 
-/// Writes `image` (whose colour is `transfer`-encoded with `alpha` convention) as `format`.
-/// The file appears whole or not at all: it is written beside the target and renamed.
-pub fn write_image(path: &Path, image: &RgbaImage, format: FileFormat, transfer: Transfer, alpha: Alpha) -> Result<(), IoError> {
+/// What an image's channels hold, which decides how a file stores them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Content {
+    /// Colour, `transfer`-encoded with the `alpha` convention: an EXR file gets linear
+    /// premultiplied colour, a PNG file sRGB with straight alpha.
+    Color { transfer: Transfer, alpha: Alpha },
+    /// Data (depth, positions, normals, texture coordinates): the channels as they are, with no
+    /// transfer function and no alpha arithmetic; a PNG file clamps them to [0, 1].
+    Data,
+}
+
+/// Temporary files are named `.mirage-<pid>-<random>.tmp` beside their target, so that a later
+/// run can tell the leftovers of a killed run (whose process is gone) from another run's.
+pub const TEMP_PREFIX: &str = ".mirage-";
+
+/// An encoded image in a temporary file beside its target: [`StagedImage::commit`] renames it
+/// into place; dropping it deletes it.
+pub struct StagedImage {
+    tmp: tempfile::NamedTempFile,
+    path: std::path::PathBuf,
+}
+
+impl StagedImage {
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+    pub fn commit(self) -> Result<(), IoError> {
+        let path = self.path;
+        self.tmp.persist(&path).map(drop).map_err(|e| IoError::Write { path: path.display().to_string(), message: e.to_string() })
+    }
+}
+
+/// Encodes `image` as `format` into a temporary file beside `path`, which is not touched yet.
+pub fn stage_image(path: &Path, image: &RgbaImage, format: FileFormat, content: Content) -> Result<StagedImage, IoError> {
     let err = |message: String| IoError::Write { path: path.display().to_string(), message };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let tmp = tempfile::Builder::new().prefix(".mirage-").suffix(".tmp").tempfile_in(dir).map_err(|e| err(e.to_string()))?;
+    let prefix = format!("{TEMP_PREFIX}{}-", std::process::id());
+    let tmp = tempfile::Builder::new().prefix(&prefix).suffix(".tmp").tempfile_in(dir).map_err(|e| err(e.to_string()))?;
     match format {
-        FileFormat::Exr => write_exr(tmp.path(), image, transfer, alpha).map_err(err)?,
+        FileFormat::Exr => write_exr(tmp.path(), image, content).map_err(err)?,
         FileFormat::Png8 | FileFormat::Png16 => {
             let mut w = BufWriter::new(tmp.as_file());
-            write_png(&mut w, image, format == FileFormat::Png16, transfer, alpha).map_err(err)?;
+            write_png(&mut w, image, format == FileFormat::Png16, content).map_err(err)?;
             w.flush().map_err(|e| err(e.to_string()))?;
         }
     }
@@ -95,29 +127,42 @@ pub fn write_image(path: &Path, image: &RgbaImage, format: FileFormat, transfer:
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644)).map_err(|e| err(e.to_string()))?;
     }
-    tmp.persist(path).map_err(|e| err(e.to_string()))?;
-    Ok(())
+    Ok(StagedImage { tmp, path: path.to_path_buf() })
 }
 
-fn write_exr(path: &Path, image: &RgbaImage, transfer: Transfer, alpha: Alpha) -> Result<(), String> {
+/// Writes `image` (whose colour is `transfer`-encoded with `alpha` convention) as `format`.
+/// The file appears whole or not at all: it is written beside the target and renamed.
+pub fn write_image(path: &Path, image: &RgbaImage, format: FileFormat, transfer: Transfer, alpha: Alpha) -> Result<(), IoError> {
+    stage_image(path, image, format, Content::Color { transfer, alpha })?.commit()
+}
+
+fn write_exr(path: &Path, image: &RgbaImage, content: Content) -> Result<(), String> {
     let w = image.width() as usize;
-    let to_linear_premultiplied = |p: Rgba| {
-        let p = if transfer == Transfer::Srgb { [srgb_decode(p[0]), srgb_decode(p[1]), srgb_decode(p[2]), p[3]] } else { p };
-        if alpha == Alpha::Straight { premultiply(p) } else { p }
+    let stored = |p: Rgba| match content {
+        Content::Data => p,
+        Content::Color { transfer, alpha } => {
+            let p = if transfer == Transfer::Srgb { [srgb_decode(p[0]), srgb_decode(p[1]), srgb_decode(p[2]), p[3]] } else { p };
+            if alpha == Alpha::Straight { premultiply(p) } else { p }
+        }
     };
     exr::prelude::write_rgba_file(path, w, image.height() as usize, |x, y| {
-        let p = to_linear_premultiplied(image.pixels()[y * w + x]);
+        let p = stored(image.pixels()[y * w + x]);
         (p[0], p[1], p[2], p[3])
     })
     .map_err(|e| e.to_string())
 }
 
-fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, transfer: Transfer, alpha: Alpha) -> Result<(), String> {
+fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, content: Content) -> Result<(), String> {
     use image::ImageEncoder;
     let display = |p: Rgba| -> Rgba {
-        let p = if alpha == Alpha::Premultiplied { unpremultiply(p) } else { p };
-        let e = |c: f32| if transfer == Transfer::Linear { srgb_encode(c.max(0.0)) } else { c };
-        [e(p[0]), e(p[1]), e(p[2]), p[3]]
+        match content {
+            Content::Data => p,
+            Content::Color { transfer, alpha } => {
+                let p = if alpha == Alpha::Premultiplied { unpremultiply(p) } else { p };
+                let e = |c: f32| if transfer == Transfer::Linear { srgb_encode(c.max(0.0)) } else { c };
+                [e(p[0]), e(p[1]), e(p[2]), p[3]]
+            }
+        }
     };
     let (w, h) = image.size();
     let encoder = image::codecs::png::PngEncoder::new(out);

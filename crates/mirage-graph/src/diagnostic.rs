@@ -135,7 +135,9 @@ impl Diagnostics {
         &self.0[0]
     }
 
-    /// Renders with source excerpts and carets (codespan-reporting), no colour.
+    /// Renders with source excerpts and carets (codespan-reporting), no colour: the first
+    /// [`Self::SHOWN`] errors, then how many more there are (a file with thousands of mistakes
+    /// on one line must not print that line thousands of times).
     pub fn render(&self, sources: &SourceMap) -> String {
         use codespan_reporting::diagnostic::{Diagnostic as CsDiagnostic, Label};
         use codespan_reporting::files::SimpleFiles;
@@ -145,7 +147,7 @@ impl Diagnostics {
             files.add(sources.name(SourceId(i)).to_string(), sources.text(SourceId(i)).to_string());
         }
         let mut out = String::new();
-        for d in &self.0 {
+        for d in self.0.iter().take(Self::SHOWN) {
             let mut cs = CsDiagnostic::error().with_message(match &d.node {
                 Some(n) => format!("node `{n}`: {}", d.message),
                 None => d.message.clone(),
@@ -166,8 +168,14 @@ impl Diagnostics {
                 }
             }
         }
+        if self.0.len() > Self::SHOWN {
+            out.push_str(&format!("error: {} more errors not shown\n", self.0.len() - Self::SHOWN));
+        }
         out
     }
+
+    /// How many errors [`Self::render`] shows in full.
+    pub const SHOWN: usize = 20;
 }
 
 impl fmt::Display for Diagnostic {

@@ -660,8 +660,14 @@ impl<'de> Visitor<'de> for OutputsSeed<'_> {
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
         let mut outputs = Vec::new();
         while let Some((name, slice)) = map.next_key_seed(StrSeed)? {
+            let name_span = slice.and_then(|s| self.ctx.span(s));
+            // The name becomes the file name: it may not lead out of the output directory.
+            // (An escaped name has no span of its own: ron then places the error itself.)
+            if !is_plain_file_name(&name) {
+                return Err(located(name_span, format!("output name `{}` is not a plain file name inside the output directory; {PLAIN_FILE_NAME}", name.escape_debug())));
+            }
             let mut out = map.next_value_seed(OutputSeed { ctx: self.ctx })?;
-            out.name_span = slice.and_then(|s| self.ctx.span(s));
+            out.name_span = name_span;
             if out.file.is_empty() {
                 out.file = format!("{name}.{}", out.format.extension());
             }
@@ -670,6 +676,13 @@ impl<'de> Visitor<'de> for OutputsSeed<'_> {
         }
         Ok(outputs)
     }
+}
+
+const PLAIN_FILE_NAME: &str = "names may not be empty, contain `/`, `\\` or control characters, or be `.` or `..`";
+
+/// A name that, joined to the output directory, stays a file directly inside it.
+fn is_plain_file_name(name: &str) -> bool {
+    !name.is_empty() && name != "." && name != ".." && !name.chars().any(|c| c == '/' || c == '\\' || c.is_control())
 }
 
 struct OutputSeed<'a> {
@@ -730,9 +743,9 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
                 }
                 "file" => {
                     let (f, slice) = map.next_value_seed(StrSeed)?;
-                    if f.is_empty() || f.contains('/') || f.contains('\\') || f == "." || f == ".." {
+                    if !is_plain_file_name(&f) {
                         let span = slice.and_then(|s| self.ctx.span(s));
-                        return Err(located(span, format!("output file `{f}` must be a plain file name inside the output directory")));
+                        return Err(located(span, format!("output file `{}` must be a plain file name inside the output directory; {PLAIN_FILE_NAME}", f.escape_debug())));
                     }
                     out.file = f;
                 }

@@ -23,6 +23,13 @@ impl MirageError {
         }
     }
 
+    /// The message as the command line prints it: `error: …` once (rendered diagnostics
+    /// already begin with it).
+    pub fn report(&self) -> String {
+        let text = self.to_string();
+        if text.starts_with("error") { text } else { format!("error: {text}") }
+    }
+
     pub fn from_diagnostics(d: &Diagnostics, sources: &SourceMap) -> Self {
         MirageError::User(d.render(sources).trim_end().to_string())
     }

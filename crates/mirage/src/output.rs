@@ -1,27 +1,89 @@
-//! Writing a run's outputs: each file appears whole or not at all.
+//! Writing a run's outputs as a set: every output is encoded into a temporary file beside its
+//! target first, and only when all are complete are they renamed into place.
+//!
+//! The guarantee: a run that fails or is killed while encoding leaves every earlier output as it
+//! was. Renaming is one `rename(2)` per output, after targets were checked to be renameable onto,
+//! so a set can only be split by a kill or a failure in that last step of microseconds.
+//! Temporary files a killed run left behind (their process is gone) are removed by the next run
+//! into the same directory.
 
 use crate::MirageError;
 use mirage_core::RgbaImage;
-use mirage_core::color::{Alpha, Transfer};
-use mirage_core::io::write_image;
+use mirage_core::io::{Content, TEMP_PREFIX, stage_image};
 use mirage_graph::{Plan, PortType};
 use std::path::{Path, PathBuf};
 
 /// Writes every output of `plan` into `dir` (created if missing); returns the paths.
 pub fn write_outputs(plan: &Plan, images: &[(String, RgbaImage)], dir: &Path) -> Result<Vec<PathBuf>, MirageError> {
-    std::fs::create_dir_all(dir).map_err(|e| MirageError::Environment(format!("cannot create output directory `{}`: {e}", dir.display())))?;
-    let mut written = Vec::new();
+    let env = |what: String| MirageError::Environment(what);
+    std::fs::create_dir_all(dir).map_err(|e| env(format!("cannot create output directory `{}`: {e}", dir.display())))?;
+    remove_stale_temporaries(dir);
+    let mut staged = Vec::with_capacity(plan.outputs.len());
     for out in &plan.outputs {
         let Some((_, image)) = images.iter().find(|(n, _)| *n == out.name) else {
             return Err(MirageError::Internal(format!("output `{}` was not produced", out.name)));
         };
-        let (transfer, alpha) = match out.ty {
-            PortType::Color { alpha, transfer } => (transfer, alpha),
-            _ => (Transfer::Linear, Alpha::Straight),
-        };
         let path = dir.join(&out.file);
-        write_image(&path, image, out.format, transfer, alpha).map_err(|e| MirageError::Environment(e.to_string()))?;
-        written.push(path);
+        if let Ok(meta) = std::fs::symlink_metadata(&path)
+            && !meta.is_file()
+        {
+            return Err(env(format!("cannot write output `{}`: `{}` exists and is not a regular file", out.name, path.display())));
+        }
+        let content = match out.ty {
+            PortType::Color { alpha, transfer } => Content::Color { transfer, alpha },
+            // Depth, scalars and G-buffer attributes are data: no alpha arithmetic on the way out.
+            PortType::Depth | PortType::Scalar | PortType::GBuffer(_) | PortType::EnvMap => Content::Data,
+        };
+        staged.push(stage_image(&path, image, out.format, content).map_err(|e| env(e.to_string()))?);
+    }
+    let written = staged.iter().map(|s| s.path().to_path_buf()).collect();
+    for s in staged {
+        s.commit().map_err(|e| env(e.to_string()))?;
     }
     Ok(written)
+}
+
+/// Removes `.mirage-<pid>-*.tmp` files in `dir` whose process no longer runs. Best effort: a
+/// file that cannot be removed is left, and another live run's files are never touched.
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name.to_str().and_then(temporary_owner) else { continue };
+        if !process_exists(pid) && entry.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// The process id in a temporary file's name `.mirage-<pid>-<random>.tmp`.
+fn temporary_owner(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix(TEMP_PREFIX)?.strip_suffix(".tmp")?;
+    rest.split_once('-')?.0.parse().ok()
+}
+
+#[cfg(unix)]
+fn process_exists(pid: u32) -> bool {
+    let Ok(pid) = libc::pid_t::try_from(pid) else { return false };
+    // Signal 0 checks for existence; EPERM means it exists under another user.
+    pid > 0 && (unsafe { libc::kill(pid, 0) } == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM))
+}
+
+#[cfg(not(unix))]
+fn process_exists(_pid: u32) -> bool {
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporary_names_give_their_owner() {
+        assert_eq!(temporary_owner(".mirage-1234-a8Xk2.tmp"), Some(1234));
+        assert_eq!(temporary_owner(".mirage-a8Xk2.tmp"), None, "the old unowned form is left alone");
+        assert_eq!(temporary_owner("beauty.png"), None);
+        assert!(process_exists(std::process::id()));
+        assert!(!process_exists(u32::MAX));
+    }
 }

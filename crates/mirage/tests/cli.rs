@@ -154,3 +154,108 @@ fn bench_times_both_backends() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("CPU backend") && out.contains("GPU backend on") && out.contains("cpu/gpu time ratio"), "{out}");
 }
+
+/// Issue 10, finding 1: an output's name becomes its file name, so a name may not leave `--out`.
+#[test]
+fn output_names_cannot_escape_the_output_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for (name, shown) in [("../escaped", "../escaped"), ("/abs/path/y", "/abs/path/y"), ("a\\u{0}b", "a\\0b"), ("sub\\\\x", "sub\\\\x")] {
+        let graph = dir.path().join("g.ron");
+        std::fs::write(&graph, format!("Graph(size: (4, 4), nodes: {{ \"bg\": Pattern }},\n    outputs: {{ \"{name}\": \"bg\" }})")).unwrap();
+        for cmd in ["check", "run"] {
+            let o = mirage(&[cmd, graph.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap()][..if cmd == "check" { 2 } else { 6 }]);
+            assert_eq!(o.status.code(), Some(1), "{cmd} {name}: {}", text(&o));
+            // An escaped name has no span of its own; ron places the error on its line.
+            let at = if name.contains('\\') { "g.ron:2:" } else { "g.ron:2:17: output name" };
+            assert!(text(&o).contains(at) && text(&o).contains(&format!("output name `{shown}` is not a plain file name")), "{cmd} {name}: {}", text(&o));
+        }
+    }
+    assert!(!dir.path().join("escaped.exr").exists() && !out.exists(), "nothing was written");
+}
+
+/// Issue 10, finding 2: depth and G-buffer attributes are data, written to EXR as they are in
+/// memory (they were multiplied by their fourth channel, as if straight alpha were premultiplied).
+#[test]
+fn gbuffer_outputs_are_written_as_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = dir.path().join("g.ron");
+    std::fs::write(
+        &graph,
+        r#"Graph(size: (24, 16),
+            scene: Scene(
+                cameras: { "main": (position: (0, 0, 4), look_at: (0, 0, 0), fov_y: 30, near: 0.1, far: 10) },
+                materials: { "m": (base_color: (0.8, 0.2, 0.1)) },
+                objects: { "ball": (mesh: Sphere(radius: 0.5), material: "m"), "ball2": (mesh: Sphere(radius: 0.3), material: "m", translate: (0.6, 0, 0)) },
+                lights: [],
+            ),
+            nodes: { "gbuf": Raster },
+            outputs: { "depth": "gbuf.depth", "uv": "gbuf.uv", "tangent": "gbuf.tangent" })"#,
+    )
+    .unwrap();
+    for backend in ["cpu", "gpu"] {
+        let out = dir.path().join(backend);
+        let o = mirage(&["run", graph.to_str().unwrap(), "--backend", backend, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+        let registry = mirage::Registry::with_builtins();
+        let loaded = mirage::load_graph(&graph, &registry.specs, &[], &Default::default()).unwrap();
+        let b = if backend == "cpu" { mirage::Backend::cpu(&registry, None) } else { mirage::Backend::gpu(&registry) }.unwrap();
+        let images = b.prepare(loaded.plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap();
+        for (name, memory) in images {
+            // load_image reads EXR channels as they are stored.
+            let file = mirage_core::io::load_image(&out.join(format!("{name}.exr"))).unwrap();
+            assert_eq!(file.size(), memory.size());
+            let differ = file.pixels().iter().zip(memory.pixels()).position(|(f, m)| f.map(f32::to_bits) != m.map(f32::to_bits));
+            assert!(differ.is_none(), "`{name}` differs from memory at pixel {differ:?}");
+            // The cases the bug hit: uncovered depth (coverage 0), uv beside an object index > 1.
+            if name == "depth" {
+                assert!(memory.pixels()[0][0] != 0.0 && file.pixels()[0][0] == memory.pixels()[0][0]);
+            }
+        }
+    }
+}
+
+/// Issue 10, finding 8: outputs are a set. A target that cannot be replaced fails the run before
+/// any output is renamed, and a killed run's temporary files are cleaned up by the next run.
+#[test]
+fn outputs_are_written_as_a_set_and_stale_temporaries_are_removed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path();
+    std::fs::write(out.join("beauty.png"), b"old").unwrap();
+    std::fs::create_dir(out.join("linear.exr")).unwrap();
+    let stale = out.join(".mirage-4294967295-x1y2z3.tmp");
+    let live = out.join(format!(".mirage-{}-a1b2c3.tmp", std::process::id()));
+    std::fs::write(&stale, b"left by a killed run").unwrap();
+    std::fs::write(&live, b"another run's").unwrap();
+    let o = mirage(&["run", "graphs/checker_over_gradient.ron", "--backend", "cpu", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("linear.exr") && text(&o).contains("not a regular file"), "{}", text(&o));
+    assert_eq!(std::fs::read(out.join("beauty.png")).unwrap(), b"old", "beauty.png was not replaced");
+    assert!(!stale.exists(), "the dead process's temporary file was removed");
+    assert!(live.exists(), "a live process's temporary file was left alone");
+    let names: Vec<String> = std::fs::read_dir(out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names.len(), 3, "no temporary file of this run is left: {names:?}");
+}
+
+/// Issue 10, finding 9: each error is printed once with one `error:`, a flood of errors is cut
+/// short, and a command-line mistake is the user's (exit 1).
+#[test]
+fn errors_are_printed_once_and_floods_are_cut_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = dir.path().join("g.ron");
+    std::fs::write(&graph, "Graph(size: (4, 4), nodes: { \"a\": Tonemapp }, outputs: { \"o\": \"a\" })").unwrap();
+    let o = mirage(&["check", graph.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert_eq!(text(&o).matches("unknown node kind `Tonemapp`").count(), 1, "printed once: {}", text(&o));
+    assert!(!text(&o).contains("error: error"), "{}", text(&o));
+    let ids: String = (0..500).map(|_| "\"a\": Pattern, ").collect();
+    std::fs::write(&graph, format!("Graph(size: (4, 4), nodes: {{ {ids} }}, outputs: {{ \"o\": \"a\" }})")).unwrap();
+    let o = mirage(&["check", graph.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(text(&o).matches("duplicate node id").count(), mirage::graph::Diagnostics::SHOWN, "{}", &text(&o)[..2000]);
+    assert!(text(&o).contains(&format!("error: {} more errors not shown", 499 - mirage::graph::Diagnostics::SHOWN)));
+    let o = mirage(&["run", "--no-such-flag"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let o = mirage(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+}

@@ -105,11 +105,19 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = Cli::parse();
+    // A mistake on the command line is the user's (exit 1, as for a bad graph); help and
+    // version requests are not mistakes.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::from(1) } else { ExitCode::SUCCESS };
+        }
+    };
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("{}", e.report());
             ExitCode::from(e.exit_code() as u8)
         }
     }
@@ -120,19 +128,23 @@ fn run(command: Command) -> Result<(), MirageError> {
     match command {
         Command::Run { graph, backend, out, set } => run_graph(&registry, &graph, backend, &out, &set),
         Command::Check { graphs } => {
-            let mut failed = None;
+            // Each graph's errors are printed once, as it is checked; the result is a summary.
+            let mut failed = Vec::new();
             for g in &graphs {
                 match load_graph(g, &registry.specs, &[], &Limits::default()) {
                     Ok(l) => println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len()),
+                    Err(e) if graphs.len() == 1 => return Err(e),
                     Err(e) => {
-                        eprintln!("{e}");
-                        failed = Some(e);
+                        eprintln!("{}", e.report());
+                        failed.push(e);
                     }
                 }
             }
-            match failed {
-                Some(e) if graphs.len() == 1 => Err(e),
-                Some(e) => Err(MirageError::User(format!("{} of {} graphs are invalid (last: {})", graphs.len(), graphs.len(), first_line(&e.to_string())))),
+            match failed.iter().map(MirageError::exit_code).max() {
+                Some(code) => {
+                    let summary = format!("{} of {} graphs are invalid", failed.len(), graphs.len());
+                    Err(if code == 1 { MirageError::User(summary) } else { MirageError::Environment(summary) })
+                }
                 None => Ok(()),
             }
         }
@@ -156,10 +168,6 @@ fn run(command: Command) -> Result<(), MirageError> {
         Command::Bench { graph, runs, backend } => bench(&registry, &graph, runs, &backend),
         Command::Chart { chart, out } => chart_command(&registry, chart, out),
     }
-}
-
-fn first_line(s: &str) -> &str {
-    s.lines().next().unwrap_or("")
 }
 
 fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override]) -> Result<(), MirageError> {

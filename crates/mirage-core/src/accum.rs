@@ -66,15 +66,18 @@ mod tests {
 
     #[test]
     fn kahan_keeps_what_plain_f32_loses() {
-        // 2^20 additions of 1e-4 to 1.0: plain f32 stalls, compensated stays exact to ~1e-7.
+        // 2^20 additions of 1e-4 to 1.0: plain f32 stalls, compensated stays correctly rounded.
         let (mut plain, mut acc, mut comp) = ([1.0f32; 4], [1.0f32; 4], [0.0f32; 4]);
         let n = 1 << 20;
         for _ in 0..n {
             plain = apply(AccumOp::Accum(1e-4), plain, [1.0; 4]);
             accum_kahan(&mut acc, &mut comp, 1e-4, [1.0; 4]);
         }
-        let exact = 1.0 + 1e-4 * n as f64;
+        // The exact sum of the f32 nearest 1e-4 (the increment actually added), in f64.
+        let exact = 1.0 + 1e-4f32 as f64 * n as f64;
+        println!("2^20 × 1e-4: plain f32 off by {:e}, compensated by {:e}", (plain[0] as f64 - exact).abs(), (acc[0] as f64 - exact).abs());
         assert!((plain[0] as f64 - exact).abs() > 1e-2, "plain f32 drifts: {}", plain[0]);
-        assert!((acc[0] as f64 - exact).abs() < 1e-4, "compensated: {}", acc[0]);
+        // Compensated: the f32 nearest the exact sum, half an ulp of 105.86 (2^-17 · 1/2).
+        assert!((acc[0] as f64 - exact).abs() <= 2f64.powi(-18), "compensated: {}", acc[0]);
     }
 }

@@ -72,6 +72,30 @@ mod tests {
     }
 
     #[test]
+    fn factors_match_the_formulas_in_f64() {
+        let f64_factor = |mode: FogMode, d: f64| {
+            let f = match mode {
+                FogMode::Linear { start, end } => (end as f64 - d) / (end as f64 - start as f64),
+                FogMode::Exp { density } => (-(density as f64) * d).exp(),
+                FogMode::Exp2 { density } => (-(density as f64 * d).powi(2)).exp(),
+            };
+            f.clamp(0.0, 1.0)
+        };
+        let modes = [FogMode::Linear { start: 2.0, end: 30.0 }, FogMode::Exp { density: 0.07 }, FogMode::Exp2 { density: 0.05 }];
+        for mode in modes {
+            let e = (0..=4000)
+                .map(|i| {
+                    let d = i as f32 / 40.0;
+                    (fog_factor(mode, d) as f64 - f64_factor(mode, d as f64)).abs()
+                })
+                .fold(0.0, f64::max);
+            println!("{mode:?}: f32 against f64, max abs {e:.2e}");
+            // Measured 6.0e-8 (Linear), 4.1e-8 (Exp), 5.9e-8 (Exp2) over d in [0, 100]; ×3.
+            assert!(e <= 1.8e-7, "{mode:?}: {e:e}");
+        }
+    }
+
+    #[test]
     fn fog_blends_colour_and_keeps_alpha() {
         assert_eq!(apply_fog([1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0], 0.25), [0.25, 0.0, 0.75, 1.0]);
         // Half-transparent red (premultiplied 0.5) fully fogged: half-transparent fog colour.

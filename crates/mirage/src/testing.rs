@@ -63,6 +63,8 @@ pub struct TestOutcome {
     pub failures: Vec<String>,
     /// Goldens written by `--bless`, and other things worth saying.
     pub notes: Vec<String>,
+    /// What each expectation measured against its bound, pass or fail (to set bounds from).
+    pub measured: Vec<String>,
 }
 
 impl TestOutcome {
@@ -266,6 +268,9 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
                     continue;
                 }
                 let Some(b) = image_of(gpu, name) else { continue };
+                if let Some(m) = compare(a, b) {
+                    outcome.measured.push(format!("parity `{name}`: RMSE {:.2e}, max abs {:.2e} (bound RMSE {max_rmse:.1e})", m.rmse, m.max_abs));
+                }
                 match compare(a, b) {
                     Some(m) if m.rmse <= *max_rmse && m.non_finite == 0 => {}
                     Some(m) => outcome.failures.push(format!(
@@ -309,6 +314,9 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
             for (backend, images) in results {
                 let Some(img) = image_of(images, output) else { continue };
                 let m = compare(img, &golden);
+                if let Some(m) = m {
+                    outcome.measured.push(format!("{backend}: golden `{output}`: RMSE {:.2e}, max abs {:.2e} (bound RMSE {max_rmse:.1e})", m.rmse, m.max_abs));
+                }
                 if m.is_some_and(|m| m.rmse <= *max_rmse && m.non_finite == 0) {
                     continue;
                 }
@@ -330,6 +338,10 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
                     outcome.failures.push(format!("the graph has no output `{output}`"));
                     return;
                 };
+                if let Some(got) = img.get(at.0, at.1) {
+                    let e = got.iter().zip(want).map(|(g, w)| (g - w).abs()).fold(0.0, f32::max);
+                    outcome.measured.push(format!("{backend}: pixel `{output}` {at:?}: max abs {e:.2e} (tolerance {tolerance:.1e})"));
+                }
                 match img.get(at.0, at.1) {
                     Some(got) if got.iter().zip(want).all(|(g, w)| (g - w).abs() <= *tolerance) => {}
                     Some(got) => outcome.failures.push(format!("{backend}: `{output}` at {at:?} is {got:?}, expected {want:?} ± {tolerance}")),
@@ -340,7 +352,9 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
         Expectation::Match { a, b, max_rmse } => {
             for (backend, images) in results {
                 match (image_of(images, a), image_of(images, b)) {
-                    (Some(x), Some(y)) => match compare(x, y) {
+                    (Some(x), Some(y)) => match compare(x, y).inspect(|m| {
+                        outcome.measured.push(format!("{backend}: match `{a}` `{b}`: RMSE {:.2e}, max abs {:.2e} (bound RMSE {max_rmse:.1e})", m.rmse, m.max_abs))
+                    }) {
                         Some(m) if m.rmse <= *max_rmse && m.non_finite == 0 => {}
                         Some(m) => outcome.failures.push(format!("{backend}: `{a}` against `{b}`: RMSE {:.3e} (bound {max_rmse:.1e}), max abs {:.3e}", m.rmse, m.max_abs)),
                         None => outcome.failures.push(format!("{backend}: `{a}` and `{b}` differ in size")),

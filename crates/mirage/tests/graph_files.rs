@@ -16,6 +16,10 @@ fn run_all(dir: &str) -> usize {
     let mut failures = Vec::new();
     for f in &files {
         let outcome = run_test_file(f, &mut backends, false);
+        // The measured errors, to set bounds from (`--nocapture`).
+        for m in &outcome.measured {
+            println!("{}: {m}", f.strip_prefix(root()).unwrap_or(f).display());
+        }
         if !outcome.passed() {
             failures.push(format!("{}:\n  {}", outcome.name, outcome.failures.join("\n  ")));
         }

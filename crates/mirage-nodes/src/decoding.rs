@@ -5,9 +5,12 @@
 use crate::Registry;
 use mirage_graph::param::{ParamError, ParamSpec, ParamType, ParamValue, Params};
 
-/// What each kind's implementations decode from their parameters (shared by both backends),
-/// printed so that different settings compare unequal.
-fn decoder(kind: &str) -> Option<fn(&Params) -> Result<String, ParamError>> {
+/// Decodes a kind's parameters as its implementations do, printed so that different settings
+/// compare unequal.
+type Decoder = fn(&Params) -> Result<String, ParamError>;
+
+/// Each kind's decoder (shared by both backends).
+fn decoder(kind: &str) -> Option<Decoder> {
     Some(match kind {
         "Pattern" => |p| Ok(format!("{:?}", crate::pattern::pattern_of(p)?)),
         "Tonemap" => |p| Ok(format!("{:?}", crate::tonemap::settings(p)?)),

@@ -33,13 +33,53 @@ impl FileFormat {
     }
 }
 
-/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension.
+/// Why `path` cannot be read as an input file, if it cannot: graphs read regular files only (a
+/// FIFO would hang a run, a device such as /dev/zero never ends).
+pub fn not_a_regular_file(path: &Path) -> Option<String> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => None,
+        Ok(m) if m.is_dir() => Some("is a directory, not a file".into()),
+        Ok(_) => Some("is not a regular file (a FIFO, device or socket)".into()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Some("does not exist".into()),
+        Err(e) => Some(format!("cannot be read: {e}")),
+    }
+}
+
+/// The most pixels an image file may decode to (1 GiB as f32 RGBA). It is checked against the
+/// size the file's header claims, before anything is decoded: a small file that claims a huge
+/// image is an error, not an allocation.
+pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
+
+/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension. Only regular
+/// files are read (a directory, FIFO or device is an error, not a hang).
 pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
+    if let Some(problem) = not_a_regular_file(path) {
+        return Err(err(problem));
+    }
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let (w, h) = match ext.as_str() {
+        "exr" => exr::meta::MetaData::read_from_file(path, false)
+            .map_err(|e| err(e.to_string()))?
+            .headers
+            .iter()
+            .map(|h| (h.layer_size.width() as u64, h.layer_size.height() as u64))
+            .max_by_key(|&(w, h)| w * h)
+            .ok_or_else(|| err("no image layer".into()))?,
+        "png" | "hdr" => image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| err(e.to_string()))?
+            .into_dimensions()
+            .map(|(w, h)| (w as u64, h as u64))
+            .map_err(|e| err(e.to_string()))?,
+        other => return Err(err(format!("unsupported extension `.{other}` (expected .png, .exr or .hdr)"))),
+    };
+    if w * h > MAX_IMAGE_PIXELS {
+        return Err(err(format!("the file says it is {w}×{h}, more than the limit of {MAX_IMAGE_PIXELS} pixels")));
+    }
     match ext.as_str() {
         "exr" => load_exr(path).map_err(err),
-        "png" | "hdr" => {
+        _ => {
             let decoded = image::open(path).map_err(|e| err(e.to_string()))?;
             let (w, h) = (decoded.width(), decoded.height());
             let linear_source = ext == "hdr";
@@ -54,7 +94,6 @@ pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
                 .collect();
             RgbaImage::from_pixels(w, h, pixels).ok_or_else(|| err("decoded size mismatch".into()))
         }
-        other => Err(err(format!("unsupported extension `.{other}` (expected .png, .exr or .hdr)"))),
     }
 }
 

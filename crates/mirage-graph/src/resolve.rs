@@ -324,7 +324,7 @@ fn check_value(spec: &ParamSpec, value: &ParamValue) -> Option<String> {
         (ParamType::Points, ParamValue::Points(points)) => {
             points.iter().flatten().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
         }
-        (ParamType::Path, ParamValue::Path(p)) => (!p.is_file()).then(|| format!("file `{}` does not exist", p.display())),
+        (ParamType::Path, ParamValue::Path(p)) => mirage_core::io::not_a_regular_file(p).map(|why| format!("file `{}` {why}", p.display())),
         _ => None,
     }
 }

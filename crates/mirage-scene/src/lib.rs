@@ -41,4 +41,4 @@ pub use light::Light;
 pub use material::Material;
 pub use mesh::{MAX_SEGMENTS, Mesh, ObjError};
 pub use object::{Object, Spin, Transform};
-pub use scene::{Scene, load_scene, parse_scene};
+pub use scene::{MAX_SCENE_TRIANGLES, Scene, load_scene, parse_scene};

@@ -59,7 +59,7 @@ impl Scene {
     /// deserialized from (a scene file, or a bigger file that embeds the scene): errors
     /// are located in it and named `name`. Relative paths resolve against `base_dir`.
     pub fn from_desc(desc: SceneDesc<'_>, source_text: &str, name: &str, base_dir: &Path) -> Result<Scene, SceneError> {
-        Builder { at: Locator { text: source_text, name }, base_dir, images: HashMap::new(), meshes: HashMap::new() }.build(desc)
+        Builder { at: Locator { text: source_text, name }, base_dir, images: HashMap::new(), meshes: HashMap::new(), triangles: 0 }.build(desc)
     }
 
     pub fn camera(&self, name: &str) -> Option<&Camera> {
@@ -93,6 +93,25 @@ struct Builder<'s> {
     images: HashMap<(PathBuf, bool), Arc<RgbaImage>>,
     /// Built meshes by shape (procedural parameters or resolved OBJ path).
     meshes: HashMap<String, Arc<Mesh>>,
+    /// Triangles of the meshes built so far, against [`MAX_SCENE_TRIANGLES`].
+    triangles: u64,
+}
+
+/// The most triangles a scene's distinct meshes may have together (about 2 GB of vertices and
+/// indices): a cap per mesh alone lets a few large meshes exhaust memory.
+pub const MAX_SCENE_TRIANGLES: u64 = 1 << 25;
+
+/// Triangles of a procedural mesh, from its parameters (two a grid cell; counts past the per-mesh
+/// cap, which is reported on its own, taken at the cap); OBJ meshes are counted once loaded.
+fn procedural_triangles(shape: &ShapeDesc) -> u64 {
+    let cells = |a: u32, b: u32| 2 * a.min(MAX_SEGMENTS) as u64 * b.min(MAX_SEGMENTS) as u64;
+    match shape {
+        ShapeDesc::Sphere(s) => cells(s.segments, s.rings),
+        ShapeDesc::Plane(p) => cells(p.subdivisions.0, p.subdivisions.1),
+        ShapeDesc::Cube(_) => 12,
+        ShapeDesc::Torus(t) => cells(t.segments, t.sides),
+        ShapeDesc::Obj(_) => 0,
+    }
 }
 
 /// What a check found wrong, before it is located.
@@ -157,6 +176,18 @@ impl<'s> Builder<'s> {
         }
         for (name, m) in &desc.materials.0 {
             scene.materials.push(self.material(name, m)?);
+        }
+        // The procedural meshes' budget is checked before any is built.
+        let mut shapes = std::collections::HashSet::new();
+        let mut planned = 0;
+        for (name, o) in &desc.objects.0 {
+            if shapes.insert(format!("{:?}", o.mesh.value)) {
+                planned += procedural_triangles(&o.mesh.value);
+            }
+            if planned > MAX_SCENE_TRIANGLES {
+                let m = format!("object `{}`: the scene's meshes would have {planned} triangles, more than the limit of {MAX_SCENE_TRIANGLES}", name.as_str());
+                return Err(self.at.error(self.offset(o.mesh.kind.0.as_ref()).or(self.offset(name.as_str())), m));
+            }
         }
         for (name, o) in &desc.objects.0 {
             let object = self.object(name, o, &desc.materials)?;
@@ -346,11 +377,15 @@ impl<'s> Builder<'s> {
             let loaded = Mesh::load_obj(&path).map_err(|e| {
                 self.at.error(self.offset(obj.path.as_str()), format!("{context}: cannot load OBJ `{}`: {e}", path.display()))
             })?;
+            self.count_triangles(at, &context, loaded.triangle_count() as u64)?;
             let m = Arc::new(loaded);
             self.meshes.insert(key, m.clone());
             return Ok(m);
         }
         let key = format!("{:?}", mesh.value);
+        if !self.meshes.contains_key(&key) {
+            self.count_triangles(at, &context, procedural_triangles(&mesh.value))?;
+        }
         let built = self.meshes.entry(key).or_insert_with(|| {
             Arc::new(match &mesh.value {
                 ShapeDesc::Sphere(s) => Mesh::sphere(s.radius, s.segments, s.rings),
@@ -361,6 +396,15 @@ impl<'s> Builder<'s> {
             })
         });
         Ok(built.clone())
+    }
+
+    fn count_triangles(&mut self, at: &str, context: &str, triangles: u64) -> Result<(), SceneError> {
+        self.triangles += triangles;
+        if self.triangles > MAX_SCENE_TRIANGLES {
+            let m = format!("{context}: the scene's meshes would have {} triangles, more than the limit of {MAX_SCENE_TRIANGLES}", self.triangles);
+            return Err(self.at.error(self.offset(at), m));
+        }
+        Ok(())
     }
 
     fn light(&self, l: &crate::desc::LightDesc) -> Result<Light, SceneError> {
@@ -394,10 +438,9 @@ impl<'s> Builder<'s> {
     /// The resolved path of a file the scene names, which must exist.
     fn existing_file(&self, path: &Str, context: &str) -> Result<PathBuf, SceneError> {
         let resolved = self.base_dir.join(path.as_str());
-        if resolved.is_file() {
-            Ok(resolved)
-        } else {
-            Err(self.at.error(self.offset(path.as_str()), format!("{context}: file `{}` not found", resolved.display())))
+        match mirage_core::io::not_a_regular_file(&resolved) {
+            None => Ok(resolved),
+            Some(why) => Err(self.at.error(self.offset(path.as_str()), format!("{context}: file `{}` {why}", resolved.display()))),
         }
     }
 

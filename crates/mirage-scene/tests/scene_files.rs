@@ -6,6 +6,7 @@ use mirage_core::color::{Alpha, Transfer};
 use mirage_core::io::{FileFormat, write_image};
 use mirage_scene::{Light, Scene, SceneDesc, SceneError, load_scene, parse_scene};
 use std::path::Path;
+use std::sync::Arc;
 
 const EXAMPLE: &str = r#"Scene(
     cameras: {
@@ -353,7 +354,7 @@ fn light_checks_point_at_the_light_kind() {
 #[test]
 fn missing_files_point_at_the_path() {
     for (text, line, col, contains) in [
-        (object("Obj(path: \"nope.obj\")", ""), 4, 30, "nope.obj` not found"),
+        (object("Obj(path: \"nope.obj\")", ""), 4, 30, "nope.obj` does not exist"),
         ("Scene(\n  materials: {\n    \"m\": (texture: \"nope.png\"),\n  },\n)".to_string(), 3, 21, "texture: file"),
         ("Scene(\n  materials: {\n    \"m\": (normal_map: \"nope.png\"),\n  },\n)".to_string(), 3, 24, "normal_map: file"),
         ("Scene(\n  materials: {\n    \"m\": (height_map: \"nope.png\"),\n  },\n)".to_string(), 3, 24, "height_map: file"),
@@ -361,7 +362,7 @@ fn missing_files_point_at_the_path() {
     ] {
         let (l, c, m) = error(&text);
         assert_eq!((l, c), (line, col), "{m}");
-        assert!(m.contains(contains) && m.contains("not found"), "`{m}` lacks `{contains}`");
+        assert!(m.contains(contains) && m.contains("does not exist"), "`{m}` lacks `{contains}`");
     }
 }
 
@@ -378,7 +379,7 @@ fn unreadable_files_point_at_the_path() {
     assert!(e.message.contains("bad.png"), "{}", e.message);
     // A directory is not a file.
     std::fs::create_dir(dir.path().join("d.obj")).unwrap();
-    assert!(parse(&object("Obj(path: \"d.obj\")", ""), dir.path()).unwrap_err().message.contains("not found"));
+    assert!(parse(&object("Obj(path: \"d.obj\")", ""), dir.path()).unwrap_err().message.contains("d.obj` is a directory, not a file"));
 }
 
 #[test]
@@ -442,4 +443,20 @@ fn subframe_matrices_from_a_parsed_camera() {
         let off = Vec3::new(1.0, 0.0, 3.0);
         assert!((base.project_point3(off).truncate() - m.project_point3(off).truncate()).length() > 1e-3);
     }
+}
+
+/// Issue 10, finding 3: the triangle cap is per scene, not per mesh. Eight 4096 × 4096 planes
+/// (268 M triangles, several GB) are refused before any mesh is built, at the one that crosses
+/// the limit; one mesh shared by many objects counts once.
+#[test]
+fn the_scene_has_a_triangle_budget() {
+    let objects: String = (0..8).map(|i| format!("\"p{i}\": (mesh: Plane(size: ({}, 1), subdivisions: (4096, 4096)), material: \"m\"),\n", i + 1)).collect();
+    let text = format!("Scene(\n materials: {{ \"m\": () }},\n objects: {{\n{objects} }},\n)");
+    // 2 · 4096² = 2^25 triangles a plane: the second plane crosses the limit of 2^25.
+    assert_eq!(mirage_scene::MAX_SCENE_TRIANGLES, 1 << 25);
+    assert_error(&text, 5, 14, "object `p1`: the scene's meshes would have 67108864 triangles, more than the limit of 33554432");
+    let shared: String = (0..8).map(|i| format!("\"p{i}\": (mesh: Sphere(segments: 1024, rings: 512), material: \"m\", translate: ({i}, 0, 0)),\n")).collect();
+    let text = format!("Scene(\n materials: {{ \"m\": () }},\n objects: {{\n{shared} }},\n)");
+    let scene = parse(&text, Path::new(".")).expect("one 1 M-triangle sphere, eight times");
+    assert!(Arc::ptr_eq(&scene.objects[0].mesh, &scene.objects[7].mesh));
 }

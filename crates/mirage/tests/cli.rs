@@ -259,3 +259,72 @@ fn errors_are_printed_once_and_floods_are_cut_short() {
     let o = mirage(&["--help"]);
     assert_eq!(o.status.code(), Some(0));
 }
+
+/// A PNG of `w`×`h` 1-bit grey pixels whose data is one empty IDAT: the header is all a size
+/// check may read.
+fn png_header_claiming(w: u32, h: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &b in bytes {
+            crc ^= b as u32;
+            for _ in 0..8 {
+                crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+            }
+        }
+        !crc
+    }
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut c = (data.len() as u32).to_be_bytes().to_vec();
+        let body = [kind, data].concat();
+        c.extend(&body);
+        c.extend(crc32(&body).to_be_bytes());
+        c
+    };
+    let ihdr = [&w.to_be_bytes()[..], &h.to_be_bytes()[..], &[1, 0, 0, 0, 0]].concat();
+    [&b"\x89PNG\r\n\x1a\n"[..], &chunk(b"IHDR", &ihdr), &chunk(b"IDAT", &[]), &chunk(b"IEND", &[])].concat()
+}
+
+/// A real 4×4 EXR whose header is patched to claim `w`×`h` (data and display windows).
+fn exr_header_claiming(dir: &Path, w: i32, h: i32) -> Vec<u8> {
+    let small = dir.join("small.exr");
+    let image = mirage_core::RgbaImage::filled(4, 4, [0.5, 0.5, 0.5, 1.0]);
+    mirage_core::io::write_image(&small, &image, mirage_core::io::FileFormat::Exr, mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied).unwrap();
+    let mut bytes = std::fs::read(&small).unwrap();
+    for name in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
+        let at = bytes.windows(name.len()).position(|x| x == name).expect("attribute") + name.len() + 4;
+        bytes[at + 8..at + 12].copy_from_slice(&(w - 1).to_le_bytes());
+        bytes[at + 12..at + 16].copy_from_slice(&(h - 1).to_le_bytes());
+    }
+    bytes
+}
+
+/// Issue 10, finding 3: image files that claim a huge size are refused from their header, before
+/// anything is decoded (they aborted the process), in `run`, `compare` and `check`; only regular
+/// files are read.
+#[test]
+fn image_bombs_are_refused_before_decoding() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("bomb.exr"), exr_header_claiming(d, 100_000, 100_000)).unwrap();
+    std::fs::write(d.join("bomb.png"), png_header_claiming(20_000, 20_000)).unwrap();
+    std::fs::create_dir(d.join("folder.png")).unwrap();
+    let limit = format!("more than the limit of {} pixels", mirage_core::io::MAX_IMAGE_PIXELS);
+    for (file, says) in [("bomb.exr", "100000×100000"), ("bomb.png", "20000×20000"), ("folder.png", "is a directory, not a file")] {
+        let graph = d.join("g.ron");
+        std::fs::write(&graph, format!("Graph(size: (8, 8), nodes: {{ \"p\": ImageFile(path: \"{file}\") }}, outputs: {{ \"o\": \"p\" }})")).unwrap();
+        let o = mirage(&["run", graph.to_str().unwrap(), "--backend", "cpu", "--out", d.join("out").to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{file}: {}", text(&o));
+        assert!(text(&o).contains(says), "{file}: {}", text(&o));
+        let path = d.join(file);
+        let o = mirage(&["compare", path.to_str().unwrap(), path.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{file}: {}", text(&o));
+        assert!(text(&o).contains(says) && (file.starts_with("folder") || text(&o).contains(&limit)), "{file}: {}", text(&o));
+    }
+    let scene = d.join("s.ron");
+    std::fs::write(&scene, "Scene(materials: { \"m\": (texture: \"bomb.exr\") }, objects: { \"b\": (mesh: Cube(), material: \"m\") })").unwrap();
+    let graph = d.join("g.ron");
+    std::fs::write(&graph, "Graph(size: (8, 8), scene: \"s.ron\", nodes: { \"r\": Raster }, outputs: { \"o\": \"r.albedo\" })").unwrap();
+    let o = mirage(&["check", graph.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("s.ron:1:") && text(&o).contains(&limit), "{}", text(&o));
+}

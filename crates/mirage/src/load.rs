@@ -76,17 +76,22 @@ fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir
     Ok(())
 }
 
-/// Refuses plans whose images would not fit in memory, before anything is allocated.
+/// Refuses plans whose images would not fit in memory, before anything is allocated. A run holds
+/// the plan's slots and, for each output, a copy handed back and one more buffer on its way out
+/// (the GPU's staging buffer, or the encoded file's bytes).
 fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
-    let needed = plan.memory.aliased_bytes;
+    let outputs: u64 = plan.outputs.iter().map(|o| plan.resources[o.resource].bytes).sum();
+    let needed = plan.memory.aliased_bytes.saturating_add(outputs.saturating_mul(2));
     if needed > limits.max_bytes {
         let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
         let span = doc.size.and_then(|(_, s)| s);
         return Err(Diagnostic::new(format!(
-            "image size {}×{} needs {:.1} GiB of images, more than the limit of {:.1} GiB",
+            "image size {}×{} needs {:.1} GiB ({:.1} GiB of images, {:.1} GiB of output copies), more than the limit of {:.1} GiB",
             plan.size.0,
             plan.size.1,
             gib(needed),
+            gib(plan.memory.aliased_bytes),
+            gib(2 * outputs),
             gib(limits.max_bytes)
         ))
         .at(span)
@@ -94,4 +99,3 @@ fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diag
     }
     Ok(())
 }
-

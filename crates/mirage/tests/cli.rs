@@ -328,3 +328,19 @@ fn image_bombs_are_refused_before_decoding() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("s.ron:1:") && text(&o).contains(&limit), "{}", text(&o));
 }
+
+/// Issue 10, finding 4: the memory check counts what a run really holds: a 16384² f32 Pattern is
+/// 4 GiB of slots, but with its output copy and the buffer it is written from, 12 GiB (it passed
+/// the 8 GiB check and needed 8.2 GB). 8192² (1 + 2 GiB) still fits.
+#[test]
+fn the_memory_limit_counts_output_copies() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = dir.path().join("g.ron");
+    std::fs::write(&graph, "Graph(size: (16384, 16384), nodes: { \"p\": Pattern }, outputs: { \"o\": \"p\" })").unwrap();
+    let o = mirage(&["check", graph.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("g.ron:1:7: image size 16384×16384 needs 12.0 GiB (4.0 GiB of images, 8.0 GiB of output copies), more than the limit of 8.0 GiB"), "{}", text(&o));
+    std::fs::write(&graph, "Graph(size: (8192, 8192), nodes: { \"p\": Pattern }, outputs: { \"o\": \"p\" })").unwrap();
+    let o = mirage(&["check", graph.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+}

@@ -306,6 +306,9 @@ fn check_value(spec: &ParamSpec, value: &ParamValue) -> Option<String> {
         (ParamType::Float { min, max }, ParamValue::Float(v)) => {
             if !v.is_finite() {
                 Some(format!("`{name}` must be finite, found {v}"))
+            } else if !(*v as f32).is_finite() {
+                // Nodes compute in f32 on both backends: a value finite only in f64 would be ±inf there.
+                Some(format!("`{name}` = {v} is beyond what a 32-bit float holds (|x| ≤ {:e})", f32::MAX))
             } else if v < min || v > max {
                 Some(format!("`{name}` = {v} is out of range: expected {}", spec.ty))
             } else {

@@ -59,10 +59,14 @@ const BACKGROUNDS: &Variants<bool> = &[("Fog", |_| Ok(true)), ("Keep", |_| Ok(fa
 
 /// Linear fog with start = end has no slope: an error naming both values.
 fn check_mode(params: &Params) -> Result<(), (&'static str, String)> {
-    if let FogMode::Linear { start, end } = params.decode("mode", MODES).map_err(|e| ("mode", e.to_string()))?
-        && start == end
-    {
-        return Err(("mode", format!("linear fog needs start ≠ end, but start = end = {start}")));
+    if let FogMode::Linear { start, end } = params.decode("mode", MODES).map_err(|e| ("mode", e.to_string()))? {
+        if start == end {
+            return Err(("mode", format!("linear fog needs start ≠ end, but start = end = {start}")));
+        }
+        // f divides by end − start in f32: it must not overflow.
+        if !(end - start).is_finite() {
+            return Err(("mode", format!("linear fog's end − start ({end} − {start}) overflows a 32-bit float")));
+        }
     }
     Ok(())
 }

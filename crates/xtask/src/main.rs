@@ -117,7 +117,8 @@ fn mutants(args: &[String]) -> Result<(), String> {
     for p in &packages {
         cmd.args(["--package", p]);
     }
-    if !given(&["-j", "--jobs"]) {
+    // `--in-place` (mutating this tree, for a private clone with its build kept) runs one at a time.
+    if !given(&["-j", "--jobs", "--in-place"]) {
         cmd.args(["--jobs", "1"]);
     }
     if !given(&["-t", "--timeout"]) {

@@ -54,10 +54,13 @@ pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
 /// files are read (a directory, FIFO or device is an error, not a hang).
 pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if !matches!(ext.as_str(), "exr" | "png" | "hdr") {
+        return Err(err(format!("unsupported extension `.{ext}` (expected .png, .exr or .hdr)")));
+    }
     if let Some(problem) = not_a_regular_file(path) {
         return Err(err(problem));
     }
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let (w, h) = match ext.as_str() {
         "exr" => exr::meta::MetaData::read_from_file(path, false)
             .map_err(|e| err(e.to_string()))?
@@ -66,13 +69,12 @@ pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
             .map(|h| (h.layer_size.width() as u64, h.layer_size.height() as u64))
             .max_by_key(|&(w, h)| w * h)
             .ok_or_else(|| err("no image layer".into()))?,
-        "png" | "hdr" => image::ImageReader::open(path)
+        _ => image::ImageReader::open(path)
             .and_then(|r| r.with_guessed_format())
             .map_err(|e| err(e.to_string()))?
             .into_dimensions()
             .map(|(w, h)| (w as u64, h as u64))
             .map_err(|e| err(e.to_string()))?,
-        other => return Err(err(format!("unsupported extension `.{other}` (expected .png, .exr or .hdr)"))),
     };
     if w * h > MAX_IMAGE_PIXELS {
         return Err(err(format!("the file says it is {w}×{h}, more than the limit of {MAX_IMAGE_PIXELS} pixels")));

@@ -473,3 +473,86 @@ fn shade_pixels_by_hand() {
     let empty = "depth: (0.0, 1.0, 1.0, 0.0), albedo: (0.25, 0.125, 0.5, 0.5)";
     assert_eq!(shade(empty, "Lambert", lights, "(1.0, 0.5, 0.0, 0.5)"), [0.5, 0.25, 0.0, 0.5]);
 }
+
+// ---- what the nodes' checks accept and reject, at each boundary ----
+
+fn checked(nodes: &str) -> Result<Plan, String> {
+    let mut reg = registry();
+    reg.register(gbuffer_kind()).unwrap();
+    let text = format!("Graph(size: (2, 1), scene: Scene(cameras: {{ \"main\": (position: (0, 0, 5), look_at: (0, 0, 0)) }}, objects: {{}}), nodes: {{ \"p\": Probe, {nodes} }}, outputs: {{ \"out\": \"x\" }})");
+    compile_text("test.ron", &text, Path::new("."), &reg.specs, &Limits::default())
+}
+
+#[track_caller]
+fn accepts(accumulate: &str) {
+    if let Err(e) = checked(&format!("\"x\": Accumulate(input: \"p\", {accumulate})")) {
+        panic!("`{accumulate}` should be accepted: {e}");
+    }
+}
+
+#[track_caller]
+fn rejects(accumulate: &str, needles: &[&str]) {
+    let e = checked(&format!("\"x\": Accumulate(input: \"p\", {accumulate})")).expect_err(accumulate);
+    for n in needles {
+        assert!(e.contains(n), "`{accumulate}`: {e}");
+    }
+}
+
+#[test]
+fn accumulate_checks_square_patterns_offsets_progressive_and_shutter() {
+    // Square patterns: 1, 16 are squares; 15 lies between 9 and 16, 8 between 4 and 9.
+    accepts("subframes: 16, pattern: Grid");
+    accepts("subframes: 1, pattern: Grid");
+    accepts("subframes: 15, pattern: Halton");
+    rejects("subframes: 15, pattern: Grid", &["Grid needs a square number of subframes, not 15", "9", "16"]);
+    rejects("subframes: 8, pattern: Stratified(seed: 2)", &["Stratified needs a square number of subframes, not 8", "4", "9"]);
+    // Offsets: on the square's edge is inside; x or y past it is not.
+    accepts("pattern: Offsets(points: [(0.5, -0.5, 1.0), (-0.5, 0.5, 1.0)])");
+    rejects("pattern: Offsets(points: [(0.5001, 0.0, 1.0)])", &["outside"]);
+    rejects("pattern: Offsets(points: [(0.0, -0.5001, 1.0)])", &["outside"]);
+    // Weights: a zero among positive ones is fine; all zero, or any negative, is not.
+    accepts("pattern: Offsets(points: [(0.0, 0.0, 0.0), (0.1, 0.1, 1.0)])");
+    rejects("pattern: Offsets(points: [(0.0, 0.0, 0.0)])", &["weights"]);
+    rejects("pattern: Offsets(points: [(0.0, 0.0, -1.0), (0.1, 0.1, 2.0)])", &["weights"]);
+    // Progressive runs weigh subframes equally.
+    accepts("subframes: 16, pattern: Halton, offset: Box(radius: 1.0), progressive: Stop(max: 64)");
+    rejects("subframes: 16, pattern: Halton, offset: Gaussian(sigma: 1.0, radius: 2.0), progressive: Stop(max: 64)", &["equal"]);
+    accepts("pattern: Offsets(points: [(0.0, 0.0, 2.0), (0.1, 0.1, 2.0)]), progressive: Stop(max: 8)");
+    rejects("pattern: Offsets(points: [(0.0, 0.0, 2.0), (0.1, 0.1, 3.0)]), progressive: Stop(max: 8)", &["equal"]);
+    // Not progressive, unequal weights are the point of Offsets.
+    accepts("pattern: Offsets(points: [(0.0, 0.0, 2.0), (0.1, 0.1, 3.0)])");
+    // Patterns that repeat every frame need a maximum that is a multiple of their points;
+    // sequences continue, so any maximum is unbiased.
+    accepts("subframes: 16, pattern: Grid, progressive: Stop(max: 48)");
+    rejects("subframes: 16, pattern: Grid, progressive: Stop(max: 40)", &["multiple", "32", "48"]);
+    rejects("subframes: 16, pattern: Grid, progressive: Ema(max: 24)", &["multiple"]);
+    accepts("subframes: 16, pattern: Halton, progressive: Stop(max: 40)");
+    rejects("pattern: Offsets(points: [(0.0, 0.0, 1.0), (0.1, 0.1, 1.0), (0.2, 0.2, 1.0)]), progressive: Stop(max: 4)", &["multiple"]);
+    // The shutter may be an instant, not negative.
+    accepts("time: true, shutter: (0.5, 0.5)");
+    rejects("time: true, shutter: (0.6, 0.5)", &["closes (0.5) before it opens (0.6)"]);
+}
+
+#[test]
+fn fog_and_shade_checks() {
+    let fog = |mode: &str| checked(&format!("\"g\": FixedGbuf, \"x\": Fog(color: \"p\", depth: \"g.depth\", mode: {mode})"));
+    let e = fog("Linear(start: 1.0, end: 1.0)").unwrap_err();
+    assert!(e.contains("start ≠ end"), "{e}");
+    assert!(fog("Linear(start: 1.0, end: 1.001)").is_ok());
+    assert!(fog("Linear(start: 2.0, end: 1.0)").is_ok(), "reversed is fine");
+    assert!(fog("Linear(start: -3e38, end: 3e38)").unwrap_err().contains("overflows"));
+    let shade = |model: &str, n: usize| {
+        let lights = vec!["Ambient(color: (1, 1, 1), intensity: 0.1)"; n].join(", ");
+        let mut reg = registry();
+        reg.register(gbuffer_kind()).unwrap();
+        let text = format!(
+            "Graph(size: (2, 1), scene: Scene(cameras: {{ \"main\": (position: (0, 0, 5), look_at: (0, 0, 0)) }}, lights: [{lights}], objects: {{}}), nodes: {{ \"g\": FixedGbuf, \"x\": Shade(gbuffer: \"g\", model: {model}) }}, outputs: {{ \"out\": \"x\" }})"
+        );
+        compile_text("test.ron", &text, Path::new("."), &reg.specs, &Limits::default())
+    };
+    if let Err(e) = shade("Lambert", 16) {
+        panic!("16 lights fit the uniform block: {e}");
+    }
+    assert!(shade("Lambert", 17).unwrap_err().contains("at most 16"));
+    assert!(shade("Unlit", 17).is_ok(), "unlit shading needs no lights");
+}

@@ -71,22 +71,25 @@ impl CpuExecution {
         let plan = &*self.plan;
         let step = &plan.steps[index];
         // Inputs and outputs never share a slot (the compiler guarantees it), so the outputs
-        // can be moved out while the inputs are borrowed.
-        let mut outputs: Vec<RgbaImage> =
-            step.outputs.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4]))).collect();
+        // can be moved out while the inputs are borrowed. A culled output is an empty image.
+        let take = |slots: &mut Vec<RgbaImage>, r: Option<usize>| match r {
+            Some(r) => std::mem::replace(&mut slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4])),
+            None => RgbaImage::filled(0, 0, [0.0; 4]),
+        };
+        let mut outputs: Vec<RgbaImage> = step.outputs.iter().map(|&r| take(&mut self.slots, r)).collect();
         let result = {
             let inputs = step.inputs.iter().map(|r| r.map(|r| &self.slots[plan.resources[r].slot])).collect();
             let mut pass = CpuPass { step, inputs, outputs: &mut outputs, subframe };
             let node = &mut *self.nodes[index];
             self.pool.install(|| f(node, &mut pass))
         };
-        for (out, &r) in outputs.iter_mut().zip(&step.outputs) {
+        for (out, r) in outputs.into_iter().zip(&step.outputs) {
+            let Some(r) = *r else { continue };
+            let mut out = out;
             let format = plan.resources[r].format;
             if writes_outputs && format != mirage_core::PixelFormat::Rgba32Float {
                 self.pool.install(|| out.pixels_mut().par_chunks_mut(4096).for_each(|c| format.quantize(c)));
             }
-        }
-        for (out, &r) in outputs.into_iter().zip(&step.outputs) {
             self.slots[plan.resources[r].slot] = out;
         }
         result

@@ -10,7 +10,9 @@ pub struct CpuPass<'a> {
     pub step: &'a Step,
     /// One per declared input; `None` for an unconnected optional input.
     pub inputs: Vec<Option<&'a RgbaImage>>,
-    /// One per declared output, already sized; rounded to its format after `run`.
+    /// One per declared output, already sized; rounded to its format after `run`. A culled
+    /// output (nothing reads it, [`Step::is_live`] is false) is an empty 0×0 image: compute
+    /// nothing for it.
     pub outputs: &'a mut [RgbaImage],
     pub subframe: &'a SubframeContext,
 }

@@ -191,7 +191,7 @@ impl GpuExecution {
             gpu,
             encoder,
             inputs: step.inputs.iter().map(|r| r.map(view)).collect(),
-            outputs: step.outputs.iter().map(|&r| view(r)).collect(),
+            outputs: step.outputs.iter().map(|r| r.map(view)).collect(),
             subframe,
         };
         let node = &mut *self.nodes[index];

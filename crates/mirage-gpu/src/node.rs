@@ -16,8 +16,9 @@ pub struct GpuPass<'a> {
     pub encoder: &'a mut wgpu::CommandEncoder,
     /// One per declared input; `None` for an unconnected optional input.
     pub inputs: Vec<Option<&'a wgpu::TextureView>>,
-    /// One per declared output, in its declared format, the plan's size.
-    pub outputs: Vec<&'a wgpu::TextureView>,
+    /// One per declared output, in its declared format, the plan's size; `None` for a culled
+    /// output (nothing reads it): record nothing for it.
+    pub outputs: Vec<Option<&'a wgpu::TextureView>>,
     pub subframe: &'a SubframeContext,
 }
 
@@ -29,6 +30,10 @@ impl<'a> GpuPass<'a> {
             .copied()
             .flatten()
             .ok_or_else(|| NodeError::internal(&self.step.node, format!("input {i} is not connected")))
+    }
+    /// A live output (a node's only output always is: a node nothing reads is culled).
+    pub fn output(&self, i: usize) -> Result<&'a wgpu::TextureView, NodeError> {
+        self.outputs.get(i).copied().flatten().ok_or_else(|| NodeError::internal(&self.step.node, format!("output {i} is culled")))
     }
 }
 

@@ -58,7 +58,9 @@ pub struct RenderPipelineDesc {
     /// The entries of each bind group, by group index.
     pub bind_groups: Vec<Vec<wgpu::BindGroupLayoutEntry>>,
     /// One colour target per fragment output location, in order (no blending, all channels).
-    pub targets: Vec<PixelFormat>,
+    /// One per fragment output location; `None` where nothing is attached (a culled output:
+    /// the shader's value there is discarded).
+    pub targets: Vec<Option<PixelFormat>>,
     pub primitive: wgpu::PrimitiveState,
     pub depth_stencil: Option<wgpu::DepthStencilState>,
 }
@@ -139,7 +141,7 @@ impl PipelineCache {
         let targets: Vec<Option<wgpu::ColorTargetState>> = desc
             .targets
             .iter()
-            .map(|&f| Some(wgpu::ColorTargetState { format: crate::texture_format(f), blend: None, write_mask: wgpu::ColorWrites::ALL }))
+            .map(|f| f.map(|f| wgpu::ColorTargetState { format: crate::texture_format(f), blend: None, write_mask: wgpu::ColorWrites::ALL }))
             .collect();
         let pipeline = validated(device, || {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

@@ -56,7 +56,7 @@ struct Pass {
 
 impl GpuNode for Pass {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let target = pass.outputs[0];
+        let target = pass.output(0)?;
         let inputs: Vec<&wgpu::TextureView> = if self.self_input {
             vec![target]
         } else {

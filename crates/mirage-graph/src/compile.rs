@@ -21,17 +21,37 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
         step_of[n.index()] = i;
     }
 
-    // One resource per output port of every scheduled node.
+    // One resource per live output port: one that a scheduled step or a graph output reads.
+    // An output nobody reads is culled: no resource, no memory, and the node is told.
+    let mut read = vec![Vec::new(); graph.dag.node_count()];
+    for n in graph.dag.node_indices() {
+        read[n.index()] = vec![false; graph.dag[n].spec.outputs.len()];
+    }
+    for &n in &order {
+        for p in graph.dag[n].inputs.iter().flatten() {
+            read[p.node.index()][p.port] = true;
+        }
+    }
+    for o in &graph.outputs {
+        read[o.from.node.index()][o.from.port] = true;
+    }
     let mut resources = Vec::new();
-    let mut first_resource = vec![0; order.len()];
+    let mut resource_of_port = vec![Vec::new(); graph.dag.node_count()];
+    let mut culled_outputs = Vec::new();
     for (i, &n) in order.iter().enumerate() {
         let node = &graph.dag[n];
-        first_resource[i] = resources.len();
         for (port, out) in node.spec.outputs.iter().enumerate() {
+            let name = format!("{}.{}", node.id, out.name);
+            if !read[n.index()][port] {
+                resource_of_port[n.index()].push(None);
+                culled_outputs.push(name);
+                continue;
+            }
             let format = node.output_formats[port];
+            resource_of_port[n.index()].push(Some(resources.len()));
             resources.push(Resource {
                 id: resources.len(),
-                name: format!("{}.{}", node.id, out.name),
+                name,
                 ty: out.ty,
                 format,
                 size: graph.size,
@@ -42,12 +62,12 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
             });
         }
     }
-    let resource_of = |n: NodeIndex, port: usize| first_resource[step_of[n.index()]] + port;
+    // Every port read is live, so it has a resource.
+    let resource_of = |n: NodeIndex, port: usize| resource_of_port[n.index()][port].expect("a read port is live");
 
     let mut steps: Vec<Step> = order
         .iter()
-        .enumerate()
-        .map(|(i, &n)| {
+        .map(|&n| {
             let node = &graph.dag[n];
             Step {
                 node: node.id.clone(),
@@ -55,7 +75,8 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
                 spec: node.spec.clone(),
                 params: node.params.clone(),
                 inputs: node.inputs.iter().map(|p| p.map(|p| resource_of(p.node, p.port))).collect(),
-                outputs: (0..node.spec.outputs.len()).map(|p| first_resource[i] + p).collect(),
+                outputs: resource_of_port[n.index()].clone(),
+                formats: node.output_formats.clone(),
                 varying: ContextDims::NONE,
             }
         })
@@ -75,7 +96,7 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
     let memory = memory_report(&resources, &slots, steps.len());
     let top_steps = (0..steps.len()).filter(|&s| places.runs_in[s] == [Place::Top]).collect();
     let culled = graph.dag.node_indices().filter(|n| !live[n.index()]).map(|n| graph.dag[n].id.clone()).collect();
-    let plan = Plan { size: graph.size, steps, top_steps, culled, resources, slots, memory, regions, outputs, scene: graph.scene.clone() };
+    let plan = Plan { size: graph.size, steps, top_steps, culled, culled_outputs, resources, slots, memory, regions, outputs, scene: graph.scene.clone() };
     // Every plan of a debug build (and so of every test) is replayed by the independent verifier.
     #[cfg(debug_assertions)]
     crate::verify::verify(&plan).map_err(|e| Diagnostic::new(format!("internal error: the compiled plan fails verification: {e}")))?;
@@ -235,7 +256,7 @@ fn check_reads(
     };
     let resource_name = |r: usize| {
         let step = &steps[producer[r]];
-        let port = step.outputs.iter().position(|&o| o == r).unwrap_or(0);
+        let port = step.outputs.iter().position(|&o| o == Some(r)).unwrap_or(0);
         format!("{}.{}", step.node, step.spec.outputs[port].name)
     };
     let mut errors = Vec::new();

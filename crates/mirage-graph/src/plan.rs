@@ -22,11 +22,26 @@ pub struct Step {
     pub params: Params,
     /// One per declared input; `None` for an unconnected optional input.
     pub inputs: Vec<Option<ResourceId>>,
-    /// One per declared output.
-    pub outputs: Vec<ResourceId>,
+    /// One per declared output; `None` for an output nothing reads, which is culled: it has no
+    /// resource and the node need not compute it (see [`Step::is_live`]).
+    pub outputs: Vec<Option<ResourceId>>,
+    /// The storage format of each declared output.
+    #[serde(serialize_with = "serialize_formats")]
+    pub formats: Vec<PixelFormat>,
     /// The parts of the subframe context this step's results depend on.
     #[serde(serialize_with = "serialize_dims")]
     pub varying: ContextDims,
+}
+
+impl Step {
+    /// Whether output `port` is read by anything: a node computes only its live outputs.
+    pub fn is_live(&self, port: usize) -> bool {
+        self.outputs.get(port).is_some_and(Option::is_some)
+    }
+    /// The resources of the live outputs.
+    pub fn live_outputs(&self) -> impl Iterator<Item = ResourceId> + '_ {
+        self.outputs.iter().flatten().copied()
+    }
 }
 
 /// A logical image: written once by its producer, read until `last_use`.
@@ -107,6 +122,8 @@ pub struct Plan {
     pub top_steps: Vec<usize>,
     /// Ids of nodes no output needs, in file order: never run.
     pub culled: Vec<String>,
+    /// `node.port` of the outputs of scheduled steps that nothing reads: never allocated.
+    pub culled_outputs: Vec<String>,
     pub resources: Vec<Resource>,
     pub slots: Vec<Slot>,
     pub memory: MemoryReport,
@@ -125,9 +142,9 @@ impl Plan {
     pub fn step(&self, node: &str) -> Option<&Step> {
         self.steps.iter().find(|s| s.node == node)
     }
-    /// Storage format of a step's output port.
+    /// Storage format of a step's output port (culled or not).
     pub fn output_format(&self, step: &Step, port: usize) -> PixelFormat {
-        self.resources[step.outputs[port]].format
+        step.formats[port]
     }
     /// Type of whatever feeds a step's input, if connected.
     pub fn input_type(&self, step: &Step, input: usize) -> Option<PortType> {
@@ -160,6 +177,9 @@ fn serialize_params<S: serde::Serializer>(p: &Params, s: S) -> Result<S::Ok, S::
 fn serialize_dims<S: serde::Serializer>(d: &ContextDims, s: S) -> Result<S::Ok, S::Error> {
     s.collect_seq(d.names())
 }
+fn serialize_formats<S: serde::Serializer>(f: &[PixelFormat], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(f.iter().map(|f| f.name()))
+}
 fn serialize_format<S: serde::Serializer>(f: &PixelFormat, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(f.name())
 }
@@ -180,7 +200,7 @@ impl fmt::Display for Plan {
         writeln!(f, "steps:")?;
         for (i, s) in self.steps.iter().enumerate() {
             let ins: Vec<String> = s.inputs.iter().map(|r| r.map_or("-".into(), |r| format!("r{r}"))).collect();
-            let outs: Vec<String> = s.outputs.iter().map(|r| format!("r{r}")).collect();
+            let outs: Vec<String> = s.outputs.iter().map(|r| r.map_or("-".into(), |r| format!("r{r}"))).collect();
             let varying = if s.varying.is_empty() { String::new() } else { format!("  varies with {}", s.varying.names().join("+")) };
             writeln!(f, "  {i:>3} {:<16} {:<12} [{}] -> [{}]{varying}", s.node, s.kind, ins.join(", "), outs.join(", "))?;
         }
@@ -188,6 +208,9 @@ impl fmt::Display for Plan {
             writeln!(f, "culled: none")?;
         } else {
             writeln!(f, "culled: {}", self.culled.join(", "))?;
+        }
+        if !self.culled_outputs.is_empty() {
+            writeln!(f, "culled outputs (never computed or allocated): {}", self.culled_outputs.join(", "))?;
         }
         writeln!(f, "resources:")?;
         for r in &self.resources {

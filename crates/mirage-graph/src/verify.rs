@@ -49,7 +49,7 @@ pub fn verify(plan: &Plan) -> Result<(), String> {
 fn check_structure(plan: &Plan) -> Result<Vec<usize>, String> {
     let mut producer = vec![usize::MAX; plan.resources.len()];
     for (i, s) in plan.steps.iter().enumerate() {
-        for &r in &s.outputs {
+        for r in s.live_outputs() {
             if producer[r] != usize::MAX {
                 return Err(format!("`{}` is written by two steps", plan.resources[r].name));
             }
@@ -61,8 +61,9 @@ fn check_structure(plan: &Plan) -> Result<Vec<usize>, String> {
             }
         }
         let slot = |r: usize| plan.resources[r].slot;
-        for (k, &o) in s.outputs.iter().enumerate() {
-            if s.inputs.iter().flatten().any(|&r| slot(r) == slot(o)) || s.outputs[..k].iter().any(|&p| slot(p) == slot(o)) {
+        let outputs: Vec<usize> = s.live_outputs().collect();
+        for (k, &o) in outputs.iter().enumerate() {
+            if s.inputs.iter().flatten().any(|&r| slot(r) == slot(o)) || outputs[..k].iter().any(|&p| slot(p) == slot(o)) {
                 return Err(format!("step `{}` would read and write slot {} at once", s.node, slot(o)));
             }
         }
@@ -105,7 +106,7 @@ impl Simulation<'_> {
                     let inner = format!("a subframe of `{}`", step.node);
                     self.run(&region.direct_steps, sub, &inner)?;
                     self.read_inputs(s, sub, &inner)?;
-                    for &r in &step.outputs {
+                    for r in step.live_outputs() {
                         self.slots[self.plan.resources[r].slot] = Some(Value::Accumulating { resource: r });
                     }
                 }
@@ -119,7 +120,7 @@ impl Simulation<'_> {
             } else {
                 self.read_inputs(s, context, place)?;
             }
-            for &r in &step.outputs {
+            for r in step.live_outputs() {
                 let context = self.restrict(context, self.varying[s]);
                 self.slots[self.plan.resources[r].slot] = Some(Value::Computed { resource: r, context });
             }

@@ -109,7 +109,7 @@ fn culls_unused_branches_and_aliases_disjoint_lifetimes() {
     // No step reads and writes the same slot.
     for s in &plan.steps {
         for &i in s.inputs.iter().flatten() {
-            for &o in &s.outputs {
+            for o in s.live_outputs() {
                 assert_ne!(plan.resources[i].slot, plan.resources[o].slot, "step {}", s.node);
             }
         }
@@ -141,7 +141,7 @@ fn subframe_regions_separate_varying_from_invariant() {
     assert!(plan.step("acc").unwrap().varying.is_empty(), "the accumulation's result does not vary");
     assert!(plan.step("after").unwrap().varying.is_empty());
     // `expensive` is read every subframe: it must outlive the region.
-    let expensive = plan.step("expensive").unwrap().outputs[0];
+    let expensive = plan.step("expensive").unwrap().outputs[0].unwrap();
     assert!(plan.resources[expensive].last_use >= r.driver);
 }
 

@@ -90,7 +90,7 @@ fn culling_and_order_follow_the_outputs_and_the_file() {
     // Inputs name their producers' resources.
     let m = plan.step("m").unwrap();
     assert_eq!(m.inputs, [Some(resource(&plan, "b.out").id), Some(resource(&plan, "a.out").id)]);
-    assert_eq!(m.outputs, [resource(&plan, "m.out").id]);
+    assert_eq!(m.outputs, [Some(resource(&plan, "m.out").id)]);
     // Two outputs of one node.
     let plan = graph((4, 4), r#""a": Source, "b": Source"#, r#""x": "b", "y": "a""#);
     assert_eq!(names(&plan, &[0, 1]), ["a", "b"]);
@@ -164,15 +164,20 @@ fn one_region_and_what_runs_once() {
 }
 
 #[test]
-fn an_unread_output_of_a_region_step_lives_for_the_whole_region() {
-    // g re-runs every subframe and writes g.b each time, though nobody reads it: bg, written
-    // once before the loop (step 1) and read after it, must not share g.b's slot.
+fn an_unread_output_of_a_region_step_is_culled_and_the_rest_live_for_the_whole_region() {
+    // g re-runs every subframe. Nobody reads g.b: it is culled (no resource, no slot, and g is
+    // told). g.a, written in every subframe, lives for acc's whole span (step 2); bg, written
+    // once before the loop (step 1) and read after it, does not share its slot.
     let plan = graph((4, 4), r#""g": TwoJ, "bg": Source, "acc": AccJ(input: "g.a"), "out": Mix(a: "acc", b: "bg")"#, r#""out": "out""#);
     assert_eq!(names(&plan, &plan.top_steps), ["bg", "acc", "out"]);
-    let (gb, bg) = (resource(&plan, "g.b"), resource(&plan, "bg.out"));
-    assert_eq!((gb.first_use, gb.last_use), (2, 2));
+    assert_eq!(plan.culled_outputs, ["g.b"]);
+    assert!(plan.resources.iter().all(|r| r.name != "g.b"));
+    let g = plan.step("g").unwrap();
+    assert!(g.is_live(0) && !g.is_live(1));
+    let (ga, bg) = (resource(&plan, "g.a"), resource(&plan, "bg.out"));
+    assert_eq!((ga.first_use, ga.last_use), (2, 2));
     assert_eq!((bg.first_use, bg.last_use), (1, 3));
-    assert_ne!(gb.slot, bg.slot);
+    assert_ne!(ga.slot, bg.slot);
     assert!(verify(&plan).is_ok());
 }
 
@@ -319,7 +324,7 @@ fn the_verifier_checks_the_plans_structure() {
     p.slots[0].resources.clear();
     rejects(&p, "is placed in slot 0");
     let mut p = chain();
-    p.steps[1].outputs = vec![0];
+    p.steps[1].outputs = vec![Some(0)];
     rejects(&p, "`a.out` is written by two steps");
     let mut p = chain();
     p.steps.swap(0, 2);
@@ -345,12 +350,12 @@ fn the_verifier_follows_the_subframe_loops() {
     rejects(&p, "which holds nothing yet");
     // A top-level step reading what the loop left in j's slot.
     let mut p = region();
-    let j = p.step("j").unwrap().outputs[0];
+    let j = p.step("j").unwrap().outputs[0].unwrap();
     p.steps[3].inputs[1] = Some(j);
     rejects(&p, "step `after`");
     // The accumulation's result occupies its slot while the loop runs: nothing else may live there.
     let mut p = region();
-    let (acc, bg) = (p.step("acc").unwrap().outputs[0], p.step("bg").unwrap().outputs[0]);
+    let (acc, bg) = (p.step("acc").unwrap().outputs[0].unwrap(), p.step("bg").unwrap().outputs[0].unwrap());
     let s = p.resources[acc].slot;
     move_to(&mut p, bg, s);
     assert!(verify(&p).is_err());

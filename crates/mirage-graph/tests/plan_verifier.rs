@@ -177,8 +177,8 @@ fn compile_str(reg: &Registry, text: &str) -> Result<Plan, String> {
 }
 
 /// Issue 8, bug 1: "bg" is declared after the G-buffer, but the G-buffer runs inside the loop,
-/// after "bg"; an unread G-buffer output must not share bg's slot. Both declaration orders give
-/// plans that verify.
+/// after "bg". Its unread outputs are culled (they were the ones that took bg's slot); what the
+/// loop writes lives for the driver's whole span. Both declaration orders give plans that verify.
 #[test]
 fn region_steps_live_in_their_drivers_span() {
     let reg = registry();
@@ -188,12 +188,12 @@ fn region_steps_live_in_their_drivers_span() {
     ] {
         let plan = compile_str(&reg, &format!("Graph(size: (4, 4), nodes: {{ {nodes} }}, outputs: {{ \"o\": \"acc\" }})")).unwrap();
         verify(&plan).unwrap();
-        let slot = |name: &str| plan.resources.iter().find(|r| r.name == name).unwrap().slot;
-        assert_ne!(slot("bg.out"), slot("gbuf.b"), "{plan}");
-        // The unread output is written in every subframe: it lives for the driver's whole span.
-        let b = plan.resources.iter().find(|r| r.name == "gbuf.b").unwrap();
+        assert_eq!(plan.culled_outputs, ["gbuf.b", "gbuf.c"]);
         let acc = plan.steps.iter().position(|s| s.node == "acc").unwrap();
-        assert_eq!((b.first_use, b.last_use), (acc, acc));
+        for name in ["gbuf.a", "lit.out", "comp.out"] {
+            let r = plan.resources.iter().find(|r| r.name == name).unwrap();
+            assert_eq!((r.first_use, r.last_use), (acc, acc), "{name}");
+        }
     }
 }
 

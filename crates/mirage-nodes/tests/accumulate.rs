@@ -86,7 +86,7 @@ fn count_gpu(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNo
 impl GpuNode for CountGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         COUNTS[1][self.0].fetch_add(1, Ordering::SeqCst);
-        let (input, target) = (pass.input(0)?, pass.outputs[0]);
+        let (input, target) = (pass.input(0)?, pass.output(0)?);
         self.1.draw(pass, &[], &[input], target)
     }
 }

@@ -59,7 +59,7 @@ fn create_gpu(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
 
 impl GpuNode for InvertGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let (input, target) = (pass.input(0)?, pass.outputs[0]);
+        let (input, target) = (pass.input(0)?, pass.output(0)?);
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[input], target)
     }
 }

@@ -25,27 +25,53 @@ const GRAPH: &str = r#"Graph(
         },
     ),
     nodes: { "gbuf": Raster },
-    outputs: { "depth": "gbuf.depth" },
+    outputs: { OUTPUTS },
 )"#;
+
+/// What the graph reads of the G-buffer: the raster computes and stores only that.
+const LIVE_SETS: [(&str, &str); 3] = [
+    ("depth", r#""depth": "gbuf.depth""#),
+    ("depth_albedo", r#""depth": "gbuf.depth", "albedo": "gbuf.albedo""#),
+    (
+        "all_8",
+        r#""depth": "gbuf.depth", "position": "gbuf.position", "normal": "gbuf.normal", "tangent": "gbuf.tangent", "bitangent": "gbuf.bitangent", "uv": "gbuf.uv", "albedo": "gbuf.albedo", "material": "gbuf.material""#,
+    ),
+];
+
+fn plan(outputs: &str, registry: &Registry) -> mirage::Loaded {
+    let mut sources = SourceMap::default();
+    let id = sources.add("raster-bench.ron", GRAPH.replace("OUTPUTS", outputs), None);
+    load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("valid")
+}
 
 fn bench(c: &mut Criterion) {
     let registry = Registry::with_builtins();
-    let mut sources = SourceMap::default();
-    let id = sources.add("raster-bench.ron", GRAPH, None);
-    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("valid");
+    let loaded = plan(LIVE_SETS[0].1, &registry);
     let scene = loaded.plan.scene.clone().expect("a scene");
     let triangles: usize = scene.objects.iter().map(|o| o.mesh.triangle_count()).sum();
-    let mut group = c.benchmark_group("raster_512");
-    group.sample_size(10).measurement_time(Duration::from_secs(5));
-    group.throughput(Throughput::Elements(triangles as u64));
     let backends = [
         ("cpu_1_thread", Backend::cpu(&registry, Some(1)).expect("cpu")),
         ("cpu_2_threads", Backend::cpu(&registry, Some(2)).expect("cpu")),
         ("gpu", Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)")),
     ];
+    // Depth only: the raster's own cost (setup, scan, depth test) with one output.
+    let mut group = c.benchmark_group("raster_512");
+    group.sample_size(10).measurement_time(Duration::from_secs(5));
+    group.throughput(Throughput::Elements(triangles as u64));
     for (name, backend) in &backends {
         let mut exec = backend.prepare(loaded.plan.clone()).expect("prepares");
         group.bench_function(*name, |b| b.iter(|| black_box(exec.run(&SubframeContext::default(), |_, _| {}).expect("runs"))));
+    }
+    group.finish();
+    // Live outputs: the same raster as the graph reads one, two or all eight G-buffer outputs.
+    let mut group = c.benchmark_group("raster_512_live");
+    group.sample_size(10).measurement_time(Duration::from_secs(5));
+    for (set, outputs) in LIVE_SETS {
+        let loaded = plan(outputs, &registry);
+        for (name, backend) in backends.iter().skip(1) {
+            let mut exec = backend.prepare(loaded.plan.clone()).expect("prepares");
+            group.bench_function(format!("{name}/{set}"), |b| b.iter(|| black_box(exec.run(&SubframeContext::default(), |_, _| {}).expect("runs"))));
+        }
     }
     group.finish();
 }

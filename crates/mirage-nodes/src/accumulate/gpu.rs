@@ -118,7 +118,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
             fragment_entry: entry.into(),
             vertex_buffers: Vec::new(),
             bind_groups: vec![layout_entries(textures)],
-            targets,
+            targets: targets.into_iter().map(Some).collect(),
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: None,
         };
@@ -271,7 +271,7 @@ impl GpuNode for AccumulateGpu {
     /// subframes: the input passes through (rounded to the output's format). A progressive run
     /// that has stopped returns its buffer as it stands.
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let target = pass.outputs[0];
+        let target = pass.output(0)?;
         let group = if self.done == 0 {
             let input = pass.input(0)?;
             if self.through_group.as_ref().is_none_or(|(view, _)| view != input) {

@@ -35,7 +35,7 @@ fn create(step: &Step, plan: &Plan, gpu: &GpuContext, entry: &str, uniforms: Vec
 
 impl GpuNode for CompositeGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let (a, b, target) = (pass.input(0)?, pass.input(1)?, pass.outputs[0]);
+        let (a, b, target) = (pass.input(0)?, pass.input(1)?, pass.output(0)?);
         self.pass.draw(pass, &self.uniforms, &[a, b], target)
     }
 }

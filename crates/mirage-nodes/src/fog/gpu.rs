@@ -39,7 +39,7 @@ pub fn create_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn 
 
 impl GpuNode for FogGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let (color, depth, target) = (pass.input(0)?, pass.input(1)?, pass.outputs[0]);
+        let (color, depth, target) = (pass.input(0)?, pass.input(1)?, pass.output(0)?);
         let uniforms = bytemuck::bytes_of(&self.uniforms);
         if self.with_factor {
             let factor = pass.input(2)?;
@@ -92,7 +92,7 @@ fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
         fragment_entry: "fs_vertex_fog".into(),
         vertex_buffers: scene_vertex_buffers(),
         bind_groups: vec![scene_bind_group_entries(), vec![params]],
-        targets: vec![PixelFormat::R32Float],
+        targets: vec![Some(PixelFormat::R32Float)],
         primitive: scene_primitive(cull_back),
         depth_stencil: Some(scene_depth_state()),
     }
@@ -134,7 +134,7 @@ impl GpuNode for VertexFogGpu {
         let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(&self.label),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: pass.outputs[0],
+                view: pass.output(0)?,
                 depth_slice: None,
                 resolve_target: None,
                 // 1 (no fog) where nothing is drawn, as on the CPU.

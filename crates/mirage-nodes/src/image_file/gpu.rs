@@ -17,7 +17,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
 
 impl GpuNode for ImageFileGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let target = pass.outputs[0];
+        let target = pass.output(0)?;
         self.pass.draw(pass, &[], &[&self.source], target)
     }
 }

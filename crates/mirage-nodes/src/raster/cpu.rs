@@ -34,10 +34,11 @@ impl CpuNode for RasterCpu {
         let job = &self.job;
         let frame = FrameSetup::new(job, pass.subframe);
         let scene = &job.scene;
+        let live: [bool; 8] = std::array::from_fn(|i| pass.step.is_live(i));
         draw(job, &frame, pass.outputs, &background(frame.far), |_| 0.0, |f, v, hit| {
             let object = &scene.objects[hit.object];
             let material = &scene.materials[object.material];
-            texel(v, f.depth, f.front_facing, hit.handedness, material, object.material, hit.object, &frame.eye_from_world)
+            texel(v, f.depth, f.front_facing, hit.handedness, material, object.material, hit.object, &frame.eye_from_world, &live)
         });
         Ok(())
     }
@@ -51,8 +52,9 @@ pub(crate) struct Hit {
     pub handedness: f32,
 }
 
-/// Rasterises the job's objects into `outputs` (N images, cleared to `clear`): `extra` gives
-/// each vertex one more value to interpolate, `shade` turns a fragment into N texels.
+/// Rasterises the job's objects into `outputs` (N images, cleared to `clear`; an empty image is
+/// a culled output and is skipped): `extra` gives each vertex one more value to interpolate,
+/// `shade` turns a fragment into N texels.
 pub(crate) fn draw<const N: usize>(
     job: &RasterJob,
     frame: &FrameSetup,
@@ -121,17 +123,21 @@ pub(crate) fn draw<const N: usize>(
 
         // One band of every output image per task.
         let band_len = (w * BAND_ROWS) as usize;
-        let mut per_band: Vec<Vec<&mut [Rgba]>> = (0..bands).map(|_| Vec::with_capacity(8)).collect();
+        let mut per_band: Vec<Vec<Option<&mut [Rgba]>>> = (0..bands).map(|_| Vec::with_capacity(8)).collect();
         for out in outputs.iter_mut() {
+            if out.pixels().is_empty() {
+                per_band.iter_mut().for_each(|b| b.push(None));
+                continue;
+            }
             for (b, chunk) in out.pixels_mut().chunks_mut(band_len).enumerate() {
-                per_band[b].push(chunk);
+                per_band[b].push(Some(chunk));
             }
         }
         per_band.into_par_iter().enumerate().for_each(|(band, mut outs)| {
             let bin = triangles.iter().flat_map(|(chunk, bins)| bins[band].iter().map(move |&i| &chunk[i as usize]));
             let y0 = band as u32 * BAND_ROWS;
-            let pixels = outs[0].len();
-            let rows = (pixels / w as usize) as u32;
+            let rows = BAND_ROWS.min(h - y0);
+            let pixels = (rows * w) as usize;
             let rect = [0, y0, w, y0 + rows];
             if job.samples == 4 {
                 // Four samples a pixel: depth and texels per sample, averaged at the end.
@@ -156,13 +162,17 @@ pub(crate) fn draw<const N: usize>(
                 }
                 for (i, px) in texels.chunks_exact(4).enumerate() {
                     for (o, out) in outs.iter_mut().enumerate() {
-                        out[i] = std::array::from_fn(|c| (px[0][o][c] + px[1][o][c] + px[2][o][c] + px[3][o][c]) * 0.25);
+                        if let Some(out) = out {
+                            out[i] = std::array::from_fn(|c| (px[0][o][c] + px[1][o][c] + px[2][o][c] + px[3][o][c]) * 0.25);
+                        }
                     }
                 }
                 return;
             }
             for (out, value) in outs.iter_mut().zip(clear) {
-                out.fill(*value);
+                if let Some(out) = out {
+                    out.fill(*value);
+                }
             }
             let mut depth = vec![1.0f32; pixels];
             for t in bin {
@@ -176,7 +186,9 @@ pub(crate) fn draw<const N: usize>(
                     depth[i] = f.depth;
                     let v = interpolate(vs, t.vertices, f.bary);
                     for (out, value) in outs.iter_mut().zip(shade(&f, &v, &hit)) {
-                        out[i] = value;
+                        if let Some(out) = out {
+                            out[i] = value;
+                        }
                     }
                 });
             }

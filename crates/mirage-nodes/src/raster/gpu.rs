@@ -110,8 +110,8 @@ struct RasterGpu {
     pipelines: [wgpu::RenderPipeline; 2],
     scene: SceneDraws,
     depth: wgpu::TextureView,
-    /// With `samples: 4`: the multisampled colour targets, resolved into the outputs.
-    multisampled: Vec<wgpu::TextureView>,
+    /// With `samples: 4`: the multisampled colour targets of the live outputs, resolved into them.
+    multisampled: Vec<Option<wgpu::TextureView>>,
 }
 
 /// Group 0 of every scene-drawing pipeline: the frame, the object's slot, its texture.
@@ -166,13 +166,14 @@ pub(crate) fn scene_depth_state() -> wgpu::DepthStencilState {
     }
 }
 
-fn pipeline_desc(cull_back: bool) -> RenderPipelineDesc {
+/// One pipeline per set of live outputs: a culled output has no target.
+fn pipeline_desc(cull_back: bool, live: &[bool; OUTPUTS]) -> RenderPipelineDesc {
     RenderPipelineDesc {
         vertex_entry: "vs_raster".into(),
         fragment_entry: "fs_raster".into(),
         vertex_buffers: scene_vertex_buffers(),
         bind_groups: vec![scene_bind_group_entries()],
-        targets: vec![PixelFormat::Rgba32Float; OUTPUTS],
+        targets: live.iter().map(|&l| l.then_some(PixelFormat::Rgba32Float)).collect(),
         primitive: scene_primitive(cull_back),
         depth_stencil: Some(scene_depth_state()),
     }
@@ -229,8 +230,9 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     if let Some(i) = (0..OUTPUTS).find(|&i| plan.output_format(step, i) != PixelFormat::Rgba32Float) {
         return Err(NodeError::internal(node, format!("output {i} is {}, not Rgba32Float", plan.output_format(step, i).name())));
     }
+    let live: [bool; OUTPUTS] = std::array::from_fn(|i| step.is_live(i));
     let limits = gpu.device.limits();
-    let needed = OUTPUTS as u32 * PixelFormat::Rgba32Float.bytes_per_pixel() as u32;
+    let needed = live.iter().filter(|&&l| l).count() as u32 * PixelFormat::Rgba32Float.bytes_per_pixel() as u32;
     if limits.max_color_attachments < OUTPUTS as u32 || limits.max_color_attachment_bytes_per_sample < needed {
         return Err(NodeError::environment(
             node,
@@ -249,7 +251,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     let source = shader_source(SHADER);
     let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
         gpu.pipelines()
-            .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back), job.samples)
+            .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back, &live), job.samples)
             .map_err(|e| NodeError::internal(node, format!("cannot build the raster pipeline: {e}")))
     };
     let (none, back) = (build(false)?, build(true)?);
@@ -257,7 +259,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     let depth = attachment(gpu, &format!("{node} depth"), job.size, DEPTH_FORMAT, job.samples);
     let multisampled = if job.samples > 1 {
         (0..OUTPUTS)
-            .map(|i| attachment(gpu, &format!("{node} samples {i}"), job.size, wgpu::TextureFormat::Rgba32Float, job.samples))
+            .map(|i| live[i].then(|| attachment(gpu, &format!("{node} samples {i}"), job.size, wgpu::TextureFormat::Rgba32Float, job.samples)))
             .collect()
     } else {
         Vec::new()
@@ -425,12 +427,14 @@ impl GpuNode for RasterGpu {
             .zip(clear)
             .enumerate()
             .map(|(i, (view, c))| {
+                // A culled output has no attachment (and its pipeline no target).
+                let view = (*view)?;
                 let color = wgpu::Color { r: c[0] as f64, g: c[1] as f64, b: c[2] as f64, a: c[3] as f64 };
                 // Multisampled: draw into this node's sample targets, resolved (averaged) into
                 // the outputs at the end of the pass; the samples themselves are not kept.
-                let (view, resolve_target, store) = match multisampled.get(i) {
-                    Some(samples) => (samples, Some(*view), wgpu::StoreOp::Discard),
-                    None => (*view, None, wgpu::StoreOp::Store),
+                let (view, resolve_target, store) = match multisampled.get(i).and_then(Option::as_ref) {
+                    Some(samples) => (samples, Some(view), wgpu::StoreOp::Discard),
+                    None => (view, None, wgpu::StoreOp::Store),
                 };
                 Some(wgpu::RenderPassColorAttachment {
                     view,

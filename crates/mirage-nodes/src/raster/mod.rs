@@ -23,7 +23,7 @@ pub fn kind() -> NodeKind {
     let f32x4 = OutputFormat::Fixed(PixelFormat::Rgba32Float);
     let spec = NodeSpec::new(
         "Raster",
-        "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0).",
+        "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0). Only the outputs something reads are computed and stored (a pipeline per set of live outputs on the GPU); the others are culled.",
     )
     .output("depth", PortType::Depth, f32x4, "r: NDC depth in [0, 1], g: eye-space depth −z, b: eye distance |p|, a: coverage")
     .output("position", PortType::GBuffer("position"), f32x4, "world position, a: coverage")
@@ -173,26 +173,45 @@ pub(crate) fn texel(
     material_index: usize,
     object_index: usize,
     eye_from_world: &Mat4,
+    live: &[bool; 8],
 ) -> [[f32; 4]; 8] {
-    let eye = eye_from_world.transform_point3(v.position);
-    // Back faces of double-sided materials are shaded from the side the viewer sees.
-    let facing = if front_facing { 1.0 } else { -1.0 };
-    let n = v.normal.normalize_or_zero() * facing;
-    let t = v.tangent.normalize_or_zero();
-    let b = v.bitangent.normalize_or_zero();
-    let tex = material.texture.as_ref().map_or([1.0; 4], |t| t.bilinear_repeat(v.uv.x, v.uv.y));
-    let k = material.base_color.w * material.opacity;
-    let c = material.base_color;
-    [
-        [ndc_depth, -eye.z, eye.length(), 1.0],
-        [v.position.x, v.position.y, v.position.z, 1.0],
-        [n.x, n.y, n.z, 1.0],
-        [t.x, t.y, t.z, handedness],
-        [b.x, b.y, b.z, 1.0],
-        [v.uv.x, v.uv.y, material_index as f32, object_index as f32],
-        [c.x * tex[0] * k, c.y * tex[1] * k, c.z * tex[2] * k, k * tex[3]],
-        [material.specular.x, material.specular.y, material.specular.z, material.shininess],
-    ]
+    // Only the live outputs are evaluated (the rest are never stored): an unlit, fogged scene
+    // pays for depth and albedo, not for normals, frames and texture coordinates.
+    let mut out = [[0.0; 4]; 8];
+    if live[0] {
+        let eye = eye_from_world.transform_point3(v.position);
+        out[0] = [ndc_depth, -eye.z, eye.length(), 1.0];
+    }
+    if live[1] {
+        out[1] = [v.position.x, v.position.y, v.position.z, 1.0];
+    }
+    if live[2] {
+        // Back faces of double-sided materials are shaded from the side the viewer sees.
+        let facing = if front_facing { 1.0 } else { -1.0 };
+        let n = v.normal.normalize_or_zero() * facing;
+        out[2] = [n.x, n.y, n.z, 1.0];
+    }
+    if live[3] {
+        let t = v.tangent.normalize_or_zero();
+        out[3] = [t.x, t.y, t.z, handedness];
+    }
+    if live[4] {
+        let b = v.bitangent.normalize_or_zero();
+        out[4] = [b.x, b.y, b.z, 1.0];
+    }
+    if live[5] {
+        out[5] = [v.uv.x, v.uv.y, material_index as f32, object_index as f32];
+    }
+    if live[6] {
+        let tex = material.texture.as_ref().map_or([1.0; 4], |t| t.bilinear_repeat(v.uv.x, v.uv.y));
+        let k = material.base_color.w * material.opacity;
+        let c = material.base_color;
+        out[6] = [c.x * tex[0] * k, c.y * tex[1] * k, c.z * tex[2] * k, k * tex[3]];
+    }
+    if live[7] {
+        out[7] = [material.specular.x, material.specular.y, material.specular.z, material.shininess];
+    }
+    out
 }
 
 /// What uncovered pixels hold.

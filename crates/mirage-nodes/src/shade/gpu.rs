@@ -71,7 +71,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
 impl GpuNode for ShadeGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let inputs = [pass.input(0)?, pass.input(1)?, pass.input(2)?, pass.input(3)?];
-        let target = pass.outputs[0];
+        let target = pass.output(0)?;
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
     }
 }

@@ -26,7 +26,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
 
 impl GpuNode for ShiftGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let (input, target) = (pass.input(0)?, pass.outputs[0]);
+        let (input, target) = (pass.input(0)?, pass.output(0)?);
         let o = pass.subframe.offset;
         let uniforms = Uniforms { offset: [o.x, o.y], _pad: [0.0; 2] };
         self.pass.draw(pass, bytemuck::bytes_of(&uniforms), &[input], target)

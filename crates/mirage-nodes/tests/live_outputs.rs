@@ -1,0 +1,79 @@
+//! Live outputs: a Raster computes and stores only the G-buffer outputs something reads. The
+//! outputs it does compute must be exactly what the full G-buffer holds, on each backend, single-
+//! and multisampled; the culled ones are not allocated.
+
+use mirage_core::RgbaImage;
+use mirage_gpu::GpuBackend;
+use mirage_graph::{Limits, Plan, compile_text};
+use mirage_nodes::Registry;
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
+fn registry() -> &'static Registry {
+    static REG: OnceLock<Registry> = OnceLock::new();
+    REG.get_or_init(Registry::with_builtins)
+}
+
+const PORTS: [&str; 8] = ["depth", "position", "normal", "tangent", "bitangent", "uv", "albedo", "material"];
+
+fn plan(samples: u32, ports: &[&str]) -> Arc<Plan> {
+    let outputs: String = ports.iter().map(|p| format!("\"{p}\": \"gbuf.{p}\", ")).collect();
+    let text = format!(
+        r#"Graph(size: (40, 28),
+            scene: Scene(
+                cameras: {{ "main": (position: (0.3, 0.8, 4), look_at: (0, 0, 0), fov_y: 35, near: 0.1, far: 20) }},
+                materials: {{ "m": (base_color: (0.8, 0.3, 0.1), specular: (0.4, 0.4, 0.4), shininess: 20), "f": (base_color: (0.2, 0.5, 0.7), double_sided: true) }},
+                objects: {{
+                    "ball": (mesh: Sphere(radius: 0.7, segments: 16, rings: 8), material: "m"),
+                    "ring": (mesh: Torus(major: 0.9, minor: 0.15), material: "m", rotate: (axis: (1, 0, 0), degrees: 60)),
+                    "ground": (mesh: Plane(size: (6, 6)), material: "f", translate: (0, -0.7, 0)),
+                }},
+                lights: [],
+            ),
+            nodes: {{ "gbuf": Raster(samples: {samples}) }},
+            outputs: {{ {outputs} }})"#
+    );
+    Arc::new(compile_text("live.ron", &text, Path::new("."), &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn run(plan: &Arc<Plan>, gpu: bool) -> Vec<(String, RgbaImage)> {
+    if gpu {
+        let backend = GpuBackend::new(registry().gpu.clone()).unwrap_or_else(|e| panic!("the GPU backend is required for these tests: {e}"));
+        backend.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap_or_else(|e| panic!("GPU run: {e}"))
+    } else {
+        let cpu = mirage_cpu::CpuBackend::new(registry().cpu.clone(), None).expect("CPU backend");
+        cpu.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).expect("CPU run")
+    }
+}
+
+#[test]
+fn culled_outputs_are_not_allocated() {
+    let full = plan(1, &PORTS);
+    assert!(full.culled_outputs.is_empty());
+    let lean = plan(1, &["depth", "albedo"]);
+    assert_eq!(lean.culled_outputs, ["gbuf.position", "gbuf.normal", "gbuf.tangent", "gbuf.bitangent", "gbuf.uv", "gbuf.material"]);
+    assert_eq!(lean.resources.len(), 2);
+    let gbuf = lean.step("gbuf").unwrap();
+    assert_eq!((0..8).filter(|&i| gbuf.is_live(i)).collect::<Vec<_>>(), [0, 6]);
+    // Two Rgba32Float images of 40 × 28 instead of eight.
+    assert_eq!(lean.memory.aliased_bytes, 2 * 40 * 28 * 16);
+    assert_eq!(full.memory.aliased_bytes, 8 * 40 * 28 * 16);
+}
+
+/// Every subset tried computes, bit for bit, what the full G-buffer holds in those outputs.
+#[test]
+fn live_subsets_equal_the_full_gbuffer_on_both_backends() {
+    let subsets: [&[&str]; 5] = [&["depth"], &["albedo"], &["depth", "albedo"], &["normal", "uv", "material"], &["tangent", "bitangent", "position"]];
+    for gpu in [false, true] {
+        for samples in [1, 4] {
+            let full = run(&plan(samples, &PORTS), gpu);
+            for subset in subsets {
+                for (name, image) in run(&plan(samples, subset), gpu) {
+                    let (_, want) = full.iter().find(|(n, _)| *n == name).unwrap();
+                    let differ = image.pixels().iter().zip(want.pixels()).position(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits));
+                    assert!(differ.is_none(), "{} samples {samples}, subset {subset:?}: `{name}` differs at pixel {differ:?}", if gpu { "GPU" } else { "CPU" });
+                }
+            }
+        }
+    }
+}

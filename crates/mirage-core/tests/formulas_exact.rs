@@ -536,7 +536,7 @@ fn image_patterns_by_hand() {
     // One pixel wide: the `from` colour.
     assert_eq!(g.eval(0, 0, 1, 1), from);
     let c = ImagePattern::Checker { a: [1.0; 4], b: [0.0; 4], cell: 3 };
-    for (x, y, a) in [(0, 0, true), (2, 2, true), (3, 0, false), (0, 3, false), (3, 3, true), (5, 4, true), (6, 1, true), (6, 3, false)] {
+    for (x, y, a) in [(0, 0, true), (1, 0, true), (2, 2, true), (3, 0, false), (0, 3, false), (0, 1, true), (3, 3, true), (5, 4, true), (6, 1, true), (6, 3, false), (4, 2, false)] {
         assert_eq!(c.eval(x, y, 9, 9), if a { [1.0; 4] } else { [0.0; 4] }, "({x}, {y})");
     }
     // A zero cell counts as one pixel.
@@ -574,6 +574,9 @@ fn context_dims_are_a_bit_set() {
     let lt = ContextDims::LENS.union(ContextDims::TIME);
     assert!(lt.intersects(ContextDims::TIME) && lt.intersects(ContextDims::LENS) && !lt.intersects(ContextDims::JITTER));
     assert_eq!(lt.names(), ["lens", "time"]);
+    // A union with what is already there changes nothing.
+    assert_eq!(lt.union(ContextDims::LENS), lt);
+    assert_eq!(ContextDims::ALL.union(lt), ContextDims::ALL);
     assert_eq!(ContextDims::ALL.minus(lt), ContextDims::JITTER.union(ContextDims::OFFSET));
     assert_eq!(lt.minus(ContextDims::LENS), ContextDims::TIME);
     assert_eq!(lt.minus(ContextDims::JITTER), lt);

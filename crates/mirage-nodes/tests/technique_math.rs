@@ -556,3 +556,33 @@ fn fog_and_shade_checks() {
     assert!(shade("Lambert", 17).unwrap_err().contains("at most 16"));
     assert!(shade("Unlit", 17).is_ok(), "unlit shading needs no lights");
 }
+
+#[test]
+fn repeating_patterns_take_the_same_points_every_progressive_frame() {
+    // A 2 × 2 grid, stop at 8: the second frame takes the four cell centres again (a larger
+    // grid's points would move the mean), so every frame's mean is the centres' (½, ½).
+    for (settings, want) in [
+        ("subframes: 4, pattern: Grid, progressive: Stop(max: 8)", [0.5, 0.5]),
+        ("pattern: Offsets(points: [(-0.25, 0.125, 1.0), (0.25, 0.375, 1.0)]), progressive: Stop(max: 6)", [0.5, 0.75]),
+    ] {
+        let out = frames(settings, 4);
+        for (f, px) in out.iter().enumerate() {
+            for c in 0..2 {
+                assert!((px[c] as f64 - want[c]).abs() <= MEAN, "{settings}, frame {f}: {px:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn offsets_on_the_square_s_edge_stay_inside_the_unit_square() {
+    // The patterns' points lie in [0, 1)²: an offset of +½ maps just inside, −½ onto 0.
+    let subs = contexts("pattern: Offsets(points: [(0.5, -0.5, 1.0)]), lens: true", &SubframeContext::default());
+    let x = subs[0].jitter.x;
+    assert!(x < 0.5 && x >= 0.5 - f32::EPSILON, "{x}");
+    assert_eq!(subs[0].jitter.y, -0.5);
+    // On the disk: the corner (1 − ε, 0) of the square maps to the rim at −π/4.
+    let d = disk([1.0 - f32::EPSILON as f64, 0.0]);
+    near(subs[0].lens.x, d[0], "lens x");
+    near(subs[0].lens.y, d[1], "lens y");
+}

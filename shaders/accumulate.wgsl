@@ -141,7 +141,9 @@ fn fs_accum_kahan(@builtin(position) position: vec4<f32>) -> KahanBuffer {
     }
     let y = w * c - comp;
     let t = acc + y;
-    return KahanBuffer(t, (t * accum_params.one - acc) - y);
+    // mirage_core::accum::accum_kahan: no compensation once the sum is past f32's range.
+    let finite = abs(t) <= vec4<f32>(3.40282347e38);
+    return KahanBuffer(t, select(vec4<f32>(0.0), (t * accum_params.one - acc) - y, finite));
 }
 
 // RETURN with value 1 (the weights sum to 1), or the input passed through, rounded to the

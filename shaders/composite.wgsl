@@ -11,13 +11,13 @@ struct MixParams {
 @group(0) @binding(1) var input0: texture_2d<f32>;
 @group(0) @binding(2) var input1: texture_2d<f32>;
 
-// a·(1 − t) + b·t, as mirage-core writes it: a + (b − a)·t.
+// a·(1 − t) + b·t, as mirage-core writes it (not a + (b − a)·t, which loses b when a is huge).
 @fragment
 fn fs_mix(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let p = pixel_of(position);
     let a = textureLoad(input0, p, 0);
     let b = textureLoad(input1, p, 0);
-    return a + (b - a) * mix_params.t;
+    return a * (1.0 - mix_params.t) + b * mix_params.t;
 }
 
 // src + dst·(1 − src.a); input0 is src, input1 dst. No uniforms.

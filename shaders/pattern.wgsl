@@ -29,7 +29,7 @@ fn pattern_eval(x: u32, y: u32) -> vec4<f32> {
                 t = f32(i) / f32(n - 1u);
             }
             // mirage_core::composite::mix, written the same way (not WGSL's mix()).
-            return pattern.a + (pattern.b - pattern.a) * t;
+            return pattern.a * (1.0 - t) + pattern.b * t;
         }
         case 2u: {
             let cell = max(pattern.cell, 1u);

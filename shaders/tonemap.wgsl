@@ -12,18 +12,25 @@ struct TonemapParams {
 @group(0) @binding(0) var<uniform> tonemap_params: TonemapParams;
 @group(0) @binding(1) var tonemap_input: texture_2d<f32>;
 
+// mirage_core::tonemap::hdr_input: NaN and negatives to 0, huge values capped.
+fn hdr_input(c: f32, cap: f32) -> f32 {
+    return select(0.0, min(c, cap), c > 0.0);
+}
+
 // mirage_core::tonemap::tone_curve.
-fn tone_curve(curve: u32, c: f32) -> f32 {
+fn tone_curve(curve: u32, c_in: f32) -> f32 {
     switch curve {
         case 1u: {
+            let c = hdr_input(c_in, 3.40282347e38);
             return c / (1.0 + c);
         }
         case 2u: {
             // Narkowicz's ACES filmic fit.
+            let c = hdr_input(c_in, 1e4);
             return clamp((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14), 0.0, 1.0);
         }
         default: {
-            return c;
+            return c_in;
         }
     }
 }

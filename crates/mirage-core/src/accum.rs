@@ -43,7 +43,9 @@ pub fn accum_kahan(acc: &mut Rgba, comp: &mut Rgba, v: f32, c: Rgba) {
     for i in 0..4 {
         let y = v * c[i] - comp[i];
         let t = acc[i] + y;
-        comp[i] = (t - acc[i]) - y;
+        // Past f32's range the compensation would be ∞ − ∞ = NaN: the sum stays ±∞, as plain
+        // f32 accumulation keeps it.
+        comp[i] = if t.is_finite() { (t - acc[i]) - y } else { 0.0 };
         acc[i] = t;
     }
 }

@@ -5,7 +5,8 @@ use crate::Rgba;
 /// Linear interpolation `a·(1 − t) + b·t`, per channel.
 #[inline]
 pub fn mix(a: Rgba, b: Rgba, t: f32) -> Rgba {
-    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * t)
+    // Not a + (b − a)·t: that loses b when a is huge (1e30 + (b − 1e30) = 0 at t = 1).
+    std::array::from_fn(|i| a[i] * (1.0 - t) + b[i] * t)
 }
 
 /// Porter-Duff `src over dst` on premultiplied colour: `src + dst·(1 − src.a)`.

@@ -12,6 +12,15 @@ pub enum ToneCurve {
     Aces,
 }
 
+/// The domain of the curves that map HDR to [0, 1] (Reinhard, ACES): NaN and negative values
+/// become 0, +∞ its limit 1; huge values are capped where the curve has already reached its
+/// limit in f32, so nothing overflows (ACES is exactly 1 from c ≈ 7.24 on; Reinhard's 1 + c
+/// rounds to c from 2^24 on).
+#[inline]
+fn hdr_input(c: f32, cap: f32) -> f32 {
+    if c > 0.0 { c.min(cap) } else { 0.0 }
+}
+
 impl ToneCurve {
     /// Its index in the WGSL uniform block.
     pub fn index(self) -> u32 {
@@ -28,8 +37,14 @@ pub fn exposure_scale(stops: f32) -> f32 {
 pub fn tone_curve(curve: ToneCurve, c: f32) -> f32 {
     match curve {
         ToneCurve::Linear => c,
-        ToneCurve::Reinhard => c / (1.0 + c),
-        ToneCurve::Aces => ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0),
+        ToneCurve::Reinhard => {
+            let c = hdr_input(c, f32::MAX);
+            c / (1.0 + c)
+        }
+        ToneCurve::Aces => {
+            let c = hdr_input(c, 1e4);
+            ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).clamp(0.0, 1.0)
+        }
     }
 }
 

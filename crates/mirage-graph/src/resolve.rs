@@ -319,7 +319,14 @@ fn check_value(spec: &ParamSpec, value: &ParamValue) -> Option<String> {
             (v < min || v > max).then(|| format!("`{name}` = {v} is out of range: expected {}", spec.ty))
         }
         (ParamType::Color, ParamValue::Color(c)) => {
-            c.iter().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
+            if c.iter().any(|x| !x.is_finite()) {
+                Some(format!("`{name}` must be finite, found {value}"))
+            } else if !(0.0..=1.0).contains(&c[3]) {
+                // Colour channels may be HDR or negative; alpha is a coverage in [0, 1].
+                Some(format!("`{name}` has alpha {}, outside [0, 1]", c[3]))
+            } else {
+                None
+            }
         }
         (ParamType::Vec2, ParamValue::Vec2(c)) => {
             c.iter().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))

@@ -97,6 +97,9 @@ struct Builder<'s> {
     triangles: u64,
 }
 
+/// The largest far / near ratio a camera may have.
+pub const MAX_FAR_OVER_NEAR: f64 = 1e7;
+
 /// The most triangles a scene's distinct meshes may have together (about 2 GB of vertices and
 /// indices): a cap per mesh alone lets a few large meshes exhaust memory.
 pub const MAX_SCENE_TRIANGLES: u64 = 1 << 25;
@@ -233,6 +236,12 @@ impl<'s> Builder<'s> {
             finite("far", &[c.far])?;
             if c.far <= c.near {
                 return Err(format!("far ({}) must be greater than near ({})", c.far, c.near));
+            }
+            // f32 depth cannot tell surfaces apart beyond this ratio, and the projection's terms
+            // overflow long before near = 1e-30: the backends' coverage would differ.
+            let ratio = c.far as f64 / c.near as f64;
+            if ratio > MAX_FAR_OVER_NEAR {
+                return Err(format!("far / near = {ratio:.1e} is more than {MAX_FAR_OVER_NEAR:e}: f32 depth cannot resolve that range; raise near"));
             }
             non_negative("aperture", c.aperture)?;
             finite("shutter", &[c.shutter.0, c.shutter.1])?;

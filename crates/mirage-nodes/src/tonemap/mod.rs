@@ -26,8 +26,8 @@ pub fn kind() -> NodeKind {
         "Aces",
         vec![
             VariantSpec::unit("Linear", "no curve (values above 1 clip in 8-bit files)"),
-            VariantSpec::unit("Reinhard", "c / (1 + c)"),
-            VariantSpec::unit("Aces", "Narkowicz's ACES filmic fit"),
+            VariantSpec::unit("Reinhard", "c / (1 + c); NaN and negative c give 0, +∞ gives 1"),
+            VariantSpec::unit("Aces", "Narkowicz's ACES filmic fit x(2.51x + 0.03) / (x(2.43x + 0.59) + 0.14), clamped to [0, 1]; NaN and negative x give 0, huge and +∞ give 1"),
         ],
         "tone curve",
     ))

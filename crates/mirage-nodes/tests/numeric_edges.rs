@@ -1,0 +1,101 @@
+//! Numbers at the edge (issue 10, findings 6 and 7), the same on both backends: tone curves of
+//! huge, negative and non-finite values; Mix and Gradient with huge endpoints; Kahan
+//! accumulation of infinities. Each expected value is the limit the documented formula has there.
+
+use mirage_core::color::{Alpha, Transfer};
+use mirage_core::io::{FileFormat, write_image};
+use mirage_core::{Rgba, RgbaImage};
+use mirage_gpu::GpuBackend;
+use mirage_graph::{Limits, Plan, compile_text};
+use mirage_nodes::Registry;
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
+fn registry() -> &'static Registry {
+    static REG: OnceLock<Registry> = OnceLock::new();
+    REG.get_or_init(Registry::with_builtins)
+}
+
+/// The graph's outputs on the CPU and on the GPU backend.
+fn both(text: &str, dir: &Path) -> [Vec<(String, RgbaImage)>; 2] {
+    let plan: Arc<Plan> = Arc::new(compile_text("edges.ron", text, dir, &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")));
+    let cpu = mirage_cpu::CpuBackend::new(registry().cpu.clone(), None).expect("CPU backend");
+    let c = cpu.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).expect("CPU run");
+    let gpu = GpuBackend::new(registry().gpu.clone()).unwrap_or_else(|e| panic!("the GPU backend is required for these tests: {e}"));
+    let g = gpu.prepare(plan).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap_or_else(|e| panic!("GPU run: {e}"));
+    [c, g]
+}
+
+fn output<'a>(outputs: &'a [(String, RgbaImage)], name: &str) -> &'a RgbaImage {
+    &outputs.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no output `{name}`")).1
+}
+
+/// A 3 × 1 EXR of opaque pixels whose colour channels are `values` (three per pixel).
+fn exr_of(dir: &Path, values: [f32; 9]) {
+    let pixels: Vec<Rgba> = values.chunks(3).map(|c| [c[0], c[1], c[2], 1.0]).collect();
+    let image = RgbaImage::from_pixels(3, 1, pixels).unwrap();
+    write_image(&dir.join("edges.exr"), &image, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
+}
+
+#[test]
+fn tone_curves_map_every_float_into_their_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let inf = f32::INFINITY;
+    exr_of(dir.path(), [1e30, -0.5, 1e19, inf, -inf, f32::NAN, -1e30, 0.0, f32::MAX]);
+    // Reinhard and ACES take [0, ∞] to [0, 1]: NaN and negatives to 0, huge values and +∞ to
+    // the limit 1, which Tonemap then sRGB-encodes (1.055 − 0.055 is 0.99999994 in f32).
+    // Before: ACES turned 1e30 black and −0.5 white, Reinhard −1e30 white, and +∞ became 0.
+    let one = mirage_core::color::srgb_encode(1.0);
+    let want = [one, 0.0, one, one, 0.0, 0.0, 0.0, 0.0, one];
+    for curve in ["Reinhard", "Aces"] {
+        let text = format!(r#"Graph(size: (3, 1), nodes: {{ "p": ImageFile(path: "edges.exr"), "t": Tonemap(input: "p", curve: {curve}) }}, outputs: {{ "o": "t" }})"#);
+        for (backend, outputs) in ["CPU", "GPU"].iter().zip(both(&text, dir.path())) {
+            let got: Vec<f32> = output(&outputs, "o").pixels().iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+            assert_eq!(got, want, "{curve} on the {backend}");
+        }
+    }
+}
+
+#[test]
+fn mix_and_gradients_keep_huge_endpoints() {
+    let dir = tempfile::tempdir().unwrap();
+    // a·(1 − t) + b·t: at t = 1 it is b, however large a is (a + (b − a)·t gave 0).
+    let text = r#"Graph(size: (5, 1), nodes: {
+        "a": Pattern(pattern: Constant(color: (1e30, -1e30, 3e38, 1))),
+        "b": Pattern(pattern: Constant(color: (0.25, 0.5, 0.75, 1))),
+        "one": Mix(a: "a", b: "b", t: 1), "zero": Mix(a: "a", b: "b", t: 0),
+        "g": Pattern(pattern: Gradient(from: (-1e38, 0, 0, 1), to: (3e38, 1, 0, 1))),
+    }, outputs: { "one": "one", "zero": "zero", "g": "g" })"#;
+    for (backend, outputs) in ["CPU", "GPU"].iter().zip(both(text, dir.path())) {
+        assert_eq!(output(&outputs, "one").pixels()[0], [0.25, 0.5, 0.75, 1.0], "{backend}");
+        assert_eq!(output(&outputs, "zero").pixels()[0], [1e30, -1e30, 3e38, 1.0], "{backend}");
+        let g = output(&outputs, "g").pixels();
+        // Endpoints exact, every pixel finite (to − from overflowed f32 before: NaN and ∞).
+        assert_eq!((g[0][0], g[4][0]), (-1e38, 3e38), "{backend}");
+        assert!(g.iter().flatten().all(|v| v.is_finite()), "{backend}: {g:?}");
+        // The middle is from/2 + to/2 = 1e38.
+        assert!((g[2][0] / 1e38 - 1.0).abs() < 1e-6, "{backend}: {}", g[2][0]);
+    }
+}
+
+#[test]
+fn kahan_accumulation_keeps_infinities_as_f32_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let inf = f32::INFINITY;
+    exr_of(dir.path(), [inf, -inf, 0.5, 3e38, 3e38, 0.0, 1.0, 2.0, 4.0]);
+    let text = r#"Graph(size: (3, 1), nodes: { "p": ImageFile(path: "edges.exr"),
+        "f32": Accumulate(input: "p", subframes: 4, buffer: Rgba32Float),
+        "kahan": Accumulate(input: "p", subframes: 4, buffer: Kahan),
+    }, outputs: { "f32": "f32", "kahan": "kahan" })"#;
+    for (backend, outputs) in ["CPU", "GPU"].iter().zip(both(text, dir.path())) {
+        let (plain, kahan) = (output(&outputs, "f32").pixels(), output(&outputs, "kahan").pixels());
+        // ±∞ stays ±∞ in both buffers (Kahan's compensation made it NaN); 3e38 × 4 weighted by
+        // 1/4 stays finite; finite values agree.
+        assert_eq!((kahan[0][0], kahan[0][1]), (inf, -inf), "{backend}: {kahan:?}");
+        for (p, k) in plain.iter().zip(kahan) {
+            for (a, b) in p.iter().zip(k) {
+                assert!(a == b || (a - b).abs() <= 1e-6 * a.abs(), "{backend}: f32 {p:?} against Kahan {k:?}");
+            }
+        }
+    }
+}

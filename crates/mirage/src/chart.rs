@@ -113,11 +113,12 @@ pub fn fog_functions(far: f32) -> Vec<Series> {
         .collect()
 }
 
-/// A floor of `n × 4n` quads receding from the camera, fogged per pixel and per vertex.
-fn vertex_fog_graph(n: u32, mode: &str) -> String {
+/// A floor of `n × 4n` quads receding from the camera, fogged per pixel and per vertex, at
+/// `size` (the chart's scene; the convergence tests fit its slopes).
+pub fn vertex_fog_graph(n: u32, mode: &str, (w, h): (u32, u32)) -> String {
     format!(
         r#"Graph(
-    size: (256, 160),
+    size: ({w}, {h}),
     scene: Scene(
         cameras: {{ "main": (position: (0, 1.6, 4), look_at: (0, 1.0, -10), fov_y: 50, near: 0.1, far: 80) }},
         materials: {{ "floor": (base_color: (0.5, 0.5, 0.5), double_sided: true) }},
@@ -145,7 +146,7 @@ pub fn vertex_fog_error(registry: &Registry) -> Result<Vec<Series>, MirageError>
         let mut points = Vec::new();
         for n in [1u32, 2, 4, 8, 16, 32, 64] {
             let mut sources = SourceMap::default();
-            let id = sources.add(format!("vertex-fog-{n}"), vertex_fog_graph(n, mode), None);
+            let id = sources.add(format!("vertex-fog-{n}"), vertex_fog_graph(n, mode, (256, 160)), None);
             let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
             let images = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
             let get = |k: &str| images.iter().find(|(n, _)| n == k).map(|(_, i)| i);
@@ -162,8 +163,9 @@ pub fn vertex_fog_error(registry: &Registry) -> Result<Vec<Series>, MirageError>
 }
 
 /// The anti-aliasing test scene: the gallery's objects, small, so a 1,024-subframe reference
-/// stays cheap. `accumulate` is the Accumulate node's fields.
-fn aa_graph(accumulate: &str) -> String {
+/// stays cheap (the chart's scene; the convergence tests fit its slopes). `accumulate` is the
+/// Accumulate node's fields.
+pub fn aa_graph(accumulate: &str) -> String {
     format!(
         r#"Graph(
     size: (96, 64),

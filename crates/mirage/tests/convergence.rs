@@ -5,6 +5,7 @@
 //! `--nocapture`.
 
 use mirage::backend::Backend;
+use mirage::chart::{aa_graph, vertex_fog_graph};
 use mirage::core::RgbaImage;
 use mirage::core::metrics::compare;
 use mirage::graph::{Limits, SourceMap};
@@ -41,29 +42,6 @@ fn slope(points: &[(f64, f64)]) -> f64 {
     sxy / sxx
 }
 
-/// The chart's receding floor of n × 4n quads (cells of 16/n), fogged per pixel and per vertex.
-fn vertex_fog_graph(n: u32, mode: &str) -> String {
-    format!(
-        r#"Graph(
-    size: (128, 80),
-    scene: Scene(
-        cameras: {{ "main": (position: (0, 1.6, 4), look_at: (0, 1.0, -10), fov_y: 50, near: 0.1, far: 80) }},
-        materials: {{ "floor": (base_color: (0.5, 0.5, 0.5), double_sided: true) }},
-        objects: {{ "floor": (mesh: Plane(size: (16, 64), subdivisions: ({n}, {m})), material: "floor", translate: (0, 0, -28)) }},
-        lights: [ Ambient(color: (1, 1, 1), intensity: 1) ],
-    ),
-    nodes: {{
-        "gbuf": Raster,
-        "lit":  Shade(gbuffer: "gbuf", model: Unlit),
-        "vf":   VertexFog(mode: {mode}),
-        "per_vertex": Fog(color: "lit", depth: "gbuf.depth", factor: "vf", fog_color: (1, 1, 1)),
-        "per_pixel":  Fog(color: "lit", depth: "gbuf.depth", mode: {mode}, fog_color: (1, 1, 1)),
-    }},
-    outputs: {{ "per_vertex": "per_vertex", "per_pixel": "per_pixel" }},
-)"#,
-        m = 4 * n
-    )
-}
 
 /// RMSE of per-vertex against per-pixel fog for each subdivision n (cell size h = 16/n).
 fn vertex_fog_errors(mode: &str, ns: &[u32]) -> Vec<(f64, f64)> {
@@ -71,7 +49,7 @@ fn vertex_fog_errors(mode: &str, ns: &[u32]) -> Vec<(f64, f64)> {
     let backend = Backend::cpu(&registry, None).expect("CPU backend");
     ns.iter()
         .map(|&n| {
-            let images = run(&backend, &registry, vertex_fog_graph(n, mode));
+            let images = run(&backend, &registry, vertex_fog_graph(n, mode, (128, 80)));
             (n as f64, rmse(output(&images, "per_vertex"), output(&images, "per_pixel")))
         })
         .collect()
@@ -126,30 +104,6 @@ fn per_vertex_linear_fog_with_kinks_anywhere_converges_as_h_to_the_1_5() {
     assert!((s + 1.5).abs() <= 0.3, "Linear with kinks anywhere: per-vertex fog error falls as n^{s:.2}, not n^-1.5");
 }
 
-/// The chart's anti-aliasing scene, smaller: `accumulate` is the Accumulate node's fields.
-fn aa_graph(accumulate: &str) -> String {
-    format!(
-        r#"Graph(
-    size: (96, 64),
-    scene: Scene(
-        cameras: {{ "main": (position: (0, 2.2, 6), look_at: (0, 0.7, 0), fov_y: 40) }},
-        materials: {{ "red": (base_color: (0.8, 0.12, 0.1)), "blue": (base_color: (0.15, 0.3, 0.8)), "floor": (base_color: (0.6, 0.6, 0.58), double_sided: true) }},
-        objects: {{
-            "ball": (mesh: Sphere(radius: 0.8), material: "red", translate: (-1.3, 0.8, 0)),
-            "box": (mesh: Cube(size: 0.7), material: "blue", translate: (0.6, 0.35, -0.5), rotate: (axis: (0, 1, 0), degrees: 30)),
-            "ground": (mesh: Plane(size: (12, 12)), material: "floor"),
-        }},
-        lights: [ Directional(direction: (-0.4, -1, -0.6), intensity: 1.3), Ambient(color: (0.25, 0.3, 0.4), intensity: 0.5) ],
-    ),
-    nodes: {{
-        "gbuf": Raster,
-        "lit":  Shade(gbuffer: "gbuf", background: (0.55, 0.65, 0.8, 1)),
-        "acc":  Accumulate(input: "lit", {accumulate}),
-    }},
-    outputs: {{ "acc": "acc" }},
-)"#
-    )
-}
 
 #[test]
 fn antialiasing_error_falls_with_the_subframes_as_stated_in_the_readme() {

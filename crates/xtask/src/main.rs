@@ -14,9 +14,10 @@ fn main() -> ExitCode {
         Some("test") => report(ensure_vulkan_driver().and_then(|()| cargo_test(&args[1..]))),
         Some("bench") => report(ensure_vulkan_driver().and_then(|()| cargo_bench()).and_then(|()| bench_table())),
         Some("bench-table") => report(bench_table()),
+        Some("mutants") if args.get(1).is_some_and(|a| a == "--constants") => report(constant_mutants(&args[2..])),
         Some("mutants") => report(mutants(&args[1..])),
         _ => {
-            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments]");
+            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments] | mutants --constants -p PACKAGE FILE... [-- cargo test arguments]");
             ExitCode::from(2)
         }
     }
@@ -134,6 +135,168 @@ fn mutants(args: &[String]) -> Result<(), String> {
         Some(4) => Err("the unmutated tree fails its tests".into()),
         _ => Err(format!("cargo mutants failed ({status})")),
     }
+}
+
+/// The numeric literals of `text` before its `#[cfg(test)]` module, outside comments: (start,
+/// end, literal) of each float (`2.51`, `0.003_130_8`, `1e-3` with a point) and hex constant.
+fn numeric_literals(text: &str) -> Vec<(usize, usize, String)> {
+    let code = &text[..text.find("#[cfg(test)]").unwrap_or(text.len())];
+    let bytes = code.as_bytes();
+    let mut found = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        if code[i..].starts_with("//") {
+            i += code[i..].find('\n').unwrap_or(code.len() - i);
+            continue;
+        }
+        if c == b'"' {
+            // Skip string literals (escapes included).
+            i += 1;
+            while i < bytes.len() && bytes[i] != b'"' {
+                i += if bytes[i] == b'\\' { 2 } else { 1 };
+            }
+            i += 1;
+            continue;
+        }
+        let starts_word = i == 0 || !(bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_' || bytes[i - 1] == b'.');
+        if c.is_ascii_digit() && starts_word {
+            let start = i;
+            let hex = code[i..].starts_with("0x");
+            if hex {
+                i += 2;
+            }
+            while i < bytes.len() && (bytes[i].is_ascii_hexdigit() && hex || bytes[i].is_ascii_digit() || bytes[i] == b'_') {
+                i += 1;
+            }
+            let mut float = false;
+            if !hex && i + 1 < bytes.len() && bytes[i] == b'.' && bytes[i + 1].is_ascii_digit() {
+                float = true;
+                i += 1;
+                while i < bytes.len() && (bytes[i].is_ascii_digit() || bytes[i] == b'_') {
+                    i += 1;
+                }
+                if i + 1 < bytes.len() && bytes[i] == b'e' {
+                    i += 1;
+                    while i < bytes.len() && (bytes[i].is_ascii_digit() || bytes[i] == b'-') {
+                        i += 1;
+                    }
+                }
+            }
+            let lit = code[start..i].trim_end_matches('_').to_string();
+            if float || hex && lit.len() > 4 {
+                found.push((start, start + lit.len(), lit));
+            }
+            continue;
+        }
+        i += 1;
+    }
+    found
+}
+
+/// The literal changed a little: a float × 1.002 (0 becomes 0.001), a hex constant with its
+/// lowest bit flipped.
+fn perturbed(lit: &str) -> String {
+    let digits = lit.replace('_', "");
+    if let Some(h) = digits.strip_prefix("0x") {
+        return format!("{:#x}", u128::from_str_radix(h, 16).expect("hex literal") ^ 1);
+    }
+    let v: f64 = digits.parse().expect("float literal");
+    let p = if v == 0.0 { 1e-3 } else { v * 1.002 };
+    let s = format!("{p:?}");
+    if s.contains('.') || s.contains('e') { s } else { format!("{s}.0") }
+}
+
+/// `mutants --constants -p PACKAGE FILE... [-- ARGS]`: cargo-mutants leaves numeric literals
+/// alone, so this changes each float and hex literal of the files' non-test code by a little
+/// (see `perturbed`), one at a time in a copy of the tracked tree, and runs `cargo test -p
+/// PACKAGE ARGS` on each: a change the tests pass is printed as MISSED. Results go to
+/// `mutants.out/constants.txt`; `--list` only lists the literals. The copy builds in
+/// `target/mutants-constants/target` (or `CARGO_TARGET_DIR`), kept between runs.
+fn constant_mutants(args: &[String]) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let (mut package, mut files, mut test_args, mut list) = (None, Vec::new(), Vec::new(), false);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "-p" | "--package" => package = Some(it.next().ok_or("-p needs a package name")?.clone()),
+            "--list" => list = true,
+            "--" => test_args.extend(it.by_ref().cloned()),
+            f => files.push(f.to_string()),
+        }
+    }
+    if files.is_empty() {
+        return Err("--constants needs the files whose literals to change".into());
+    }
+    if list {
+        for f in &files {
+            let text = std::fs::read_to_string(f).map_err(|e| format!("{f}: {e}"))?;
+            for (start, _, lit) in numeric_literals(&text) {
+                println!("{f}:{}: {lit} -> {}", text[..start].matches('\n').count() + 1, perturbed(&lit));
+            }
+        }
+        return Ok(());
+    }
+    let package = package.ok_or("--constants needs -p PACKAGE")?;
+    // A copy of the tracked files; its build directory persists under target/.
+    let root = std::env::current_dir().map_err(|e| e.to_string())?;
+    let copy = root.join("target/mutants-constants/tree");
+    let listed = Command::new("git").args(["ls-files", "-z"]).output().map_err(|e| format!("cannot run git: {e}"))?;
+    for f in listed.stdout.split(|&b| b == 0).filter(|f| !f.is_empty()) {
+        let f = String::from_utf8_lossy(f).to_string();
+        let to = copy.join(&f);
+        std::fs::create_dir_all(to.parent().expect("a file has a parent")).map_err(|e| e.to_string())?;
+        if root.join(&f).is_file() {
+            std::fs::copy(root.join(&f), &to).map_err(|e| format!("{f}: {e}"))?;
+        }
+    }
+    let test = |what: &str| -> Result<bool, String> {
+        let out = Command::new(&cargo)
+            .current_dir(&copy)
+            .env("CARGO_TARGET_DIR", std::env::var_os("CARGO_TARGET_DIR").map_or(root.join("target/mutants-constants/target"), std::path::PathBuf::from))
+            .args(["test", "-q", "-p", &package])
+            .args(&test_args)
+            .output()
+            .map_err(|e| format!("cannot run cargo: {e}"))?;
+        if !out.status.success() && String::from_utf8_lossy(&out.stderr).contains("could not compile") {
+            return Err(format!("{what}: the build failed"));
+        }
+        Ok(out.status.success())
+    };
+    if !test("the unchanged tree")? {
+        return Err("the unchanged tree fails its tests".into());
+    }
+    let mut lines = Vec::new();
+    let (mut caught, mut missed) = (0, 0);
+    for f in &files {
+        let path = copy.join(f);
+        let original = std::fs::read_to_string(&path).map_err(|e| format!("{f}: {e}"))?;
+        for (start, end, lit) in numeric_literals(&original) {
+            let line = original[..start].matches('\n').count() + 1;
+            let new = perturbed(&lit);
+            std::fs::write(&path, format!("{}{new}{}", &original[..start], &original[end..])).map_err(|e| e.to_string())?;
+            let passed = test(&format!("{f}:{line}"));
+            std::fs::write(&path, &original).map_err(|e| e.to_string())?;
+            let outcome = match passed {
+                Ok(true) => {
+                    missed += 1;
+                    "MISSED"
+                }
+                Ok(false) => {
+                    caught += 1;
+                    "caught"
+                }
+                Err(_) => "unviable",
+            };
+            let text = format!("{outcome:<8} {f}:{line}: {lit} -> {new}");
+            println!("{text}");
+            lines.push(text);
+        }
+    }
+    std::fs::create_dir_all("mutants.out").map_err(|e| e.to_string())?;
+    std::fs::write("mutants.out/constants.txt", lines.join("\n") + "\n").map_err(|e| e.to_string())?;
+    println!("{} literals: {caught} caught, {missed} missed", lines.len());
+    if missed == 0 { Ok(()) } else { Err(format!("{missed} changed constants were missed (mutants.out/constants.txt)")) }
 }
 
 fn cargo_bench() -> Result<(), String> {

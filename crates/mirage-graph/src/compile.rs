@@ -1,8 +1,10 @@
 //! Compiling a [`Graph`] into a [`Plan`]: cull, order, allocate, find subframe regions.
 //!
 //! Named stages, each a function: `live_nodes` (culling from the outputs), `schedule`
-//! (topological order, file order among equals), `lifetimes` and `alias` (resources and the
-//! slots they share), `regions` (what each accumulating node must re-run per subframe).
+//! (topological order, file order among equals), `live_ports` (culling the outputs nothing
+//! reads), `regions` (what each accumulating node must re-run per subframe), `check_reads` (no
+//! read from outside a subframe loop), `lifetimes` on the executors' run order and `alias`
+//! (the slots resources share).
 
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::graph::Graph;
@@ -16,25 +18,9 @@ use std::collections::{BinaryHeap, HashMap};
 pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
     let live = live_nodes(graph);
     let order = schedule(graph, &live);
-    let mut step_of = vec![usize::MAX; graph.dag.node_count()];
-    for (i, n) in order.iter().enumerate() {
-        step_of[n.index()] = i;
-    }
+    let read = live_ports(graph, &order);
 
-    // One resource per live output port: one that a scheduled step or a graph output reads.
-    // An output nobody reads is culled: no resource, no memory, and the node is told.
-    let mut read = vec![Vec::new(); graph.dag.node_count()];
-    for n in graph.dag.node_indices() {
-        read[n.index()] = vec![false; graph.dag[n].spec.outputs.len()];
-    }
-    for &n in &order {
-        for p in graph.dag[n].inputs.iter().flatten() {
-            read[p.node.index()][p.port] = true;
-        }
-    }
-    for o in &graph.outputs {
-        read[o.from.node.index()][o.from.port] = true;
-    }
+    // One resource per live output port; a culled one gets none (no memory, and the node is told).
     let mut resources = Vec::new();
     let mut resource_of_port = vec![Vec::new(); graph.dag.node_count()];
     let mut culled_outputs = Vec::new();
@@ -105,6 +91,20 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
 
 fn bytes_of(format: PixelFormat, (w, h): (u32, u32)) -> u64 {
     format.bytes_per_pixel() * w as u64 * h as u64
+}
+
+/// For each node, which of its output ports a scheduled step or a graph output reads.
+fn live_ports(graph: &Graph, order: &[NodeIndex]) -> Vec<Vec<bool>> {
+    let mut read: Vec<Vec<bool>> = graph.dag.node_indices().map(|n| vec![false; graph.dag[n].spec.outputs.len()]).collect();
+    for &n in order {
+        for p in graph.dag[n].inputs.iter().flatten() {
+            read[p.node.index()][p.port] = true;
+        }
+    }
+    for o in &graph.outputs {
+        read[o.from.node.index()][o.from.port] = true;
+    }
+    read
 }
 
 /// Nodes some output needs, found by walking inputs back from the outputs.

@@ -50,11 +50,12 @@ pub fn not_a_regular_file(path: &Path) -> Option<String> {
 /// image is an error, not an allocation.
 pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
 
-/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension. Only regular
-/// files are read (a directory, FIFO or device is an error, not a hang).
-pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
+/// What an image file holds, read from its header alone: checks the extension, that it is a
+/// regular file (a directory, FIFO or device is an error, not a hang) and that its size is
+/// within [`MAX_IMAGE_PIXELS`]. `check` calls it; [`load_image`] calls it before decoding.
+pub fn probe_image(path: &Path) -> Result<(u64, u64), IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = extension(path);
     if !matches!(ext.as_str(), "exr" | "png" | "hdr") {
         return Err(err(format!("unsupported extension `.{ext}` (expected .png, .exr or .hdr)")));
     }
@@ -79,6 +80,19 @@ pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
     if w * h > MAX_IMAGE_PIXELS {
         return Err(err(format!("the file says it is {w}×{h}, more than the limit of {MAX_IMAGE_PIXELS} pixels")));
     }
+    Ok((w, h))
+}
+
+fn extension(path: &Path) -> String {
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
+}
+
+/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension, after
+/// [`probe_image`] has accepted it.
+pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
+    let err = |message: String| IoError::Read { path: path.display().to_string(), message };
+    probe_image(path)?;
+    let ext = extension(path);
     match ext.as_str() {
         "exr" => load_exr(path).map_err(err),
         _ => {

@@ -15,8 +15,16 @@ pub fn kind() -> NodeKind {
     )
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the decoded image")
     .param(ParamSpec::path("path", "the file, relative to the graph file (.png, .exr, .hdr)"))
-    .param(crate::color_format_param());
+    .param(crate::color_format_param())
+    .check(check);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+/// `check` reads the file's header: an unsupported kind of file, or one too large to decode, is
+/// a located error before anything runs (not a failure in `run`).
+fn check(params: &mirage_graph::Params) -> Result<(), (&'static str, String)> {
+    let path = params.path("path").map_err(|e| ("path", e.to_string()))?;
+    mirage_core::io::probe_image(path).map(drop).map_err(|e| ("path", e.to_string()))
 }
 
 /// Decodes the file once per execution, on the host, for either backend.

@@ -116,6 +116,13 @@ impl Backends {
         }
         Ok(self.cpu.as_ref().expect("just set"))
     }
+    /// Why the GPU backend could not be opened, if it was asked for and could not.
+    pub fn gpu_failure(&self) -> Option<&str> {
+        match &self.gpu {
+            Some(Err(e)) => Some(e),
+            _ => None,
+        }
+    }
     /// The GPU backend; a missing adapter is an error, every time it is asked for.
     pub fn gpu(&mut self) -> Result<&Backend, MirageError> {
         if self.gpu.is_none() {

@@ -361,3 +361,18 @@ fn check_reads_image_files_it_cannot_load() {
         assert!(text(&o).contains("g.ron:1:") && text(&o).contains(says), "{file}: {}", text(&o));
     }
 }
+
+/// Issue 10, finding 9: `mirage test` on a machine with no GPU adapter fails with exit 2 (the
+/// environment), not 1 (the graphs). No Vulkan driver is found when the loader is pointed at none.
+#[test]
+fn test_without_an_adapter_exits_2() {
+    let o = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["test", "tests/graphs/checker_over_gradient.ron"])
+        .current_dir(root())
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .expect("the binary runs");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("the GPU backend could not be opened"), "{}", text(&o));
+}

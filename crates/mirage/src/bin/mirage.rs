@@ -312,5 +312,10 @@ fn test(registry: Registry, paths: Vec<PathBuf>, bless: bool) -> Result<(), Mira
         }
     }
     println!("{passed} passed, {failed} failed");
-    if failed > 0 { Err(MirageError::User(format!("{failed} graph test(s) failed"))) } else { Ok(()) }
+    match backends.gpu_failure() {
+        // The machine's fault, not the graphs': exit 2.
+        Some(why) if failed > 0 => Err(MirageError::Environment(format!("{failed} graph test(s) failed; the GPU backend could not be opened: {why}"))),
+        _ if failed > 0 => Err(MirageError::User(format!("{failed} graph test(s) failed"))),
+        _ => Ok(()),
+    }
 }

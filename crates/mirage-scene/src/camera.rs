@@ -131,29 +131,38 @@ mod tests {
     fn view_looks_down_negative_z() {
         let c = camera();
         let v = c.view_matrix();
-        assert!(v.transform_point3(c.position).length() < 1e-5);
+        // Measured 0, but R·position and the view's translation −R·position are rounded
+        // separately and need not cancel exactly: allowed 4 ulp of |position| ≈ 6.4.
+        assert!(v.transform_point3(c.position).length() < 2e-6);
         let target = v.transform_point3(c.look_at);
-        assert!(target.x.abs() < 1e-5 && target.y.abs() < 1e-5);
-        assert!((target.z + (c.look_at - c.position).length()).abs() < 1e-5);
+        // Measured 1.9e-9 (x) and 6.0e-8 (y), ×3 of the larger.
+        assert!(target.x.abs() < 2e-7 && target.y.abs() < 2e-7);
+        // Measured 4.8e-7 (1 ulp of the distance, 6.3), ×3.
+        assert!((target.z + (c.look_at - c.position).length()).abs() < 1.5e-6);
         // World up stays up in eye space.
         assert!(v.transform_vector3(Vec3::Y).y > 0.0);
         let b = c.basis();
-        assert!((b.right.cross(b.up) + b.forward).length() < 1e-6);
+        // Measured 1.2e-7, ×3.
+        assert!((b.right.cross(b.up) + b.forward).length() < 4e-7);
     }
 
     #[test]
     fn projection_maps_near_to_zero_and_far_to_one() {
         let c = Camera { near: 0.5, far: 40.0, ..camera() };
         let p = c.projection(16.0 / 9.0);
-        assert!(ndc(p, Vec3::new(0.0, 0.0, -0.5)).z.abs() < 1e-6);
-        assert!((ndc(p, Vec3::new(0.0, 0.0, -40.0)).z - 1.0).abs() < 1e-5);
+        // Exact: near = 0.5 is a power of two, so clip z = r·(−0.5) + r·0.5 (glam's
+        // perspective_rh) is two exact products that cancel.
+        assert_eq!(ndc(p, Vec3::new(0.0, 0.0, -0.5)).z, 0.0);
+        // Measured 0, but r·far + r·near and the division by w round in general: 2 ulp of 1.
+        assert!((ndc(p, Vec3::new(0.0, 0.0, -40.0)).z - 1.0).abs() < 2.4e-7);
         let mid = ndc(p, Vec3::new(0.0, 0.0, -10.0)).z;
         assert!(mid > 0.0 && mid < 1.0);
         // The top of the field of view is y = +1.
+        // Both measured 1.2e-7 (1 ulp of 1), ×3.
         let top = (c.fov_y.to_radians() / 2.0).tan() * 10.0;
-        assert!((ndc(p, Vec3::new(0.0, top, -10.0)).y - 1.0).abs() < 1e-5);
+        assert!((ndc(p, Vec3::new(0.0, top, -10.0)).y - 1.0).abs() < 4e-7);
         let right = top * 16.0 / 9.0;
-        assert!((ndc(p, Vec3::new(right, 0.0, -10.0)).x - 1.0).abs() < 1e-5);
+        assert!((ndc(p, Vec3::new(right, 0.0, -10.0)).x - 1.0).abs() < 4e-7);
         // A bad aspect is not NaN.
         for a in [0.0, -1.0, f32::NAN, f32::INFINITY] {
             assert!(c.projection(a).is_finite());
@@ -173,15 +182,19 @@ mod tests {
             for (x, y) in [(0.0, 0.0), (1.2, 0.4), (-0.8, -1.1), (2.0, 1.5)] {
                 let on_plane = focal_centre + x * b.right + y * b.up;
                 let (a, z) = (ndc(centre, on_plane), ndc(m, on_plane));
-                assert!((a.truncate() - z.truncate()).length() < 1e-5, "lens {lens}: {a} vs {z}");
+                // Measured at most 1.3e-7 over these lenses and points, ×3.
+                assert!((a.truncate() - z.truncate()).length() < 4e-7, "lens {lens}: {a} vs {z}");
                 // Nearer and farther points do move: the test would catch a lens that does nothing.
                 let near = focal_centre * 0.5 + c.position * 0.5 + x * b.right;
                 moved = moved.max((ndc(centre, near).truncate() - ndc(m, near).truncate()).length());
             }
             // The sheared eye is at the lens position.
             let eye = c.view_from_lens(lens).transform_point3(c.lens_position(lens));
-            assert!(eye.length() < 1e-5);
-            assert!((c.lens_position(lens) - c.position).length() <= c.aperture / 2.0 * lens.length() + 1e-6);
+            // Measured at most 5.0e-7, ×3.
+            assert!(eye.length() < 1.5e-6);
+            // The offset's length equals aperture/2 · |lens| up to rounding: measured within
+            // 3.8e-8 either side, ×3.
+            assert!((c.lens_position(lens) - c.position).length() <= c.aperture / 2.0 * lens.length() + 1.2e-7);
         }
         assert!(moved > 1e-2);
         // A pinhole ignores the lens sample.
@@ -197,8 +210,11 @@ mod tests {
         let b = c.clip_from_world(640.0 / 360.0, j, Vec2::ZERO);
         for p in [Vec3::ZERO, Vec3::new(1.0, 1.0, -3.0), Vec3::new(-2.0, 0.0, -20.0)] {
             let (pa, pb) = (ndc(a, p), ndc(b, p));
-            assert!((pb.truncate() - pa.truncate() - j).length() < 1e-5);
-            assert!((pb.z - pa.z).abs() < 1e-6);
+            // Measured at most 4.4e-8, ×3.
+            assert!((pb.truncate() - pa.truncate() - j).length() < 1.5e-7);
+            // Exact: the jitter translation has no z or w terms, so the product copies
+            // projection · view's z and w rows (products by 0 and 1).
+            assert_eq!(pb.z, pa.z);
         }
     }
 

@@ -50,7 +50,8 @@ mod tests {
         assert_eq!(sun.radiance(), Vec3::splat(2.0));
         let bulb = Light::Point { position: Vec3::new(0.0, 2.0, 0.0), color: Vec3::X, intensity: 8.0 };
         let (l, s) = bulb.incident(Vec3::ZERO).unwrap();
-        assert!((l - Vec3::Y).length() < 1e-6 && (s - 0.25).abs() < 1e-6);
+        // Exact: d = (0, 2, 0), |d|² = 4, its root 2 and 1/4 are exact in f32.
+        assert_eq!((l, s), (Vec3::Y, 0.25));
         assert_eq!(bulb.incident(Vec3::new(0.0, 2.0, 0.0)), None);
         assert_eq!(Light::Ambient { color: Vec3::ONE, intensity: 1.0 }.incident(Vec3::ZERO), None);
     }

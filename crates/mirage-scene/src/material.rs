@@ -91,8 +91,10 @@ mod tests {
         write_image(&path, &img, FileFormat::Png8, Transfer::Srgb, Alpha::Straight).unwrap();
         let data = load_data_map(&path).unwrap();
         let colour = load_color_map(&path).unwrap();
+        // The sRGB decode and re-encode: measured 0 on 128/255 and 64/255, 6.0e-8 (1 ulp
+        // below 1) on 1.0; ×3.
         for (got, want) in data.pixels()[0].iter().zip(stored) {
-            assert!((got - want).abs() < 1e-5, "{:?}", data.pixels()[0]);
+            assert!((got - want).abs() < 2e-7, "{:?}", data.pixels()[0]);
         }
         // The colour path decodes sRGB: mid grey is darker in linear light.
         assert!(colour.pixels()[0][0] < 0.25);

@@ -102,16 +102,20 @@ mod tests {
         let o = object();
         let m0 = o.world_matrix(0.0);
         // At t = 0: the base transform.
+        // Exact: a rotation about X keeps the x axis, its column is exactly (1, 0, 0) (the
+        // quaternion's y and z are 0), and 0.5 · 2 + 1 = 2.
         let p = m0.transform_point3(Vec3::new(0.5, 0.0, 0.0));
-        assert!((p - Vec3::new(2.0, 2.0, 3.0)).length() < 1e-5);
+        assert_eq!(p, Vec3::new(2.0, 2.0, 3.0));
         // At t = 1: translated by the velocity and spun 90° about Y after the base rotation.
         let m1 = o.world_matrix(1.0);
-        assert!((m1.transform_point3(Vec3::ZERO) - Vec3::new(2.0, 2.0, 1.0)).length() < 1e-5);
+        // Exact: the origin maps to the translation, (1, 2, 3) + (1, 0, −2) · 1.
+        assert_eq!(m1.transform_point3(Vec3::ZERO), Vec3::new(2.0, 2.0, 1.0));
         let expected = Quat::from_rotation_y(90f32.to_radians()) * (Quat::from_rotation_x(30f32.to_radians()) * Vec3::new(1.0, 0.0, 0.0));
         let got = m1.transform_vector3(Vec3::new(0.5, 0.0, 0.0));
-        assert!((got - expected).length() < 1e-5, "{got} vs {expected}");
-        // Half a second: half the motion.
-        assert!((o.world_matrix(0.5).transform_point3(Vec3::ZERO) - Vec3::new(1.5, 2.0, 2.0)).length() < 1e-5);
+        // Measured 2.1e-7, ×3.
+        assert!((got - expected).length() < 7e-7, "{got} vs {expected}");
+        // Half a second: half the motion. Exact: (1, 2, 3) + (1, 0, −2) · 0.5.
+        assert_eq!(o.world_matrix(0.5).transform_point3(Vec3::ZERO), Vec3::new(1.5, 2.0, 2.0));
     }
 
     #[test]
@@ -120,8 +124,10 @@ mod tests {
         let (m, n) = (o.world_matrix(0.7), o.normal_matrix(0.7));
         // A surface tangent and its normal: transformed, they stay perpendicular.
         let (t, nn) = (Vec3::new(1.0, 1.0, 0.0), Vec3::new(1.0, -1.0, 0.0));
-        assert!(m.transform_vector3(t).dot(n * nn).abs() < 1e-5);
-        assert!((n - Mat3::from_mat4(m).inverse().transpose()).abs_diff_eq(Mat3::ZERO, 1e-5));
+        // Measured 2.4e-7, ×3.
+        assert!(m.transform_vector3(t).dot(n * nn).abs() < 8e-7);
+        // Measured 1.2e-7 (largest element), ×3.
+        assert!((n - Mat3::from_mat4(m).inverse().transpose()).abs_diff_eq(Mat3::ZERO, 4e-7));
     }
 
     #[test]

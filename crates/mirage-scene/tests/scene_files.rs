@@ -89,10 +89,12 @@ fn the_example_parses() {
     assert!(red.texture.is_none() && !red.double_sided);
     let floor = scene.material("floor").unwrap();
     assert_eq!(floor.texture.as_ref().unwrap().size(), (2, 2));
-    // Normal map values are data: 0.5 stays 0.5 (not sRGB-decoded to 0.21).
+    // Normal map values are data: 0.5 stays 0.5 (not sRGB-decoded to 0.21). The byte 128
+    // survives the sRGB decode and re-encode exactly here (measured 0), 1.0 comes back 1 ulp
+    // low (measured 6.0e-8, as in material.rs): 2e-7 for each, ×3 of 6.0e-8.
     let n = floor.normal_map.as_ref().unwrap().pixels()[0];
-    assert!((n[0] - 128.0 / 255.0).abs() < 1e-3 && (n[2] - 1.0).abs() < 1e-6);
-    assert!((floor.height_map.as_ref().unwrap().pixels()[1][0] - 1.0).abs() < 1e-6);
+    assert!((n[0] - 128.0 / 255.0).abs() < 2e-7 && (n[2] - 1.0).abs() < 2e-7);
+    assert!((floor.height_map.as_ref().unwrap().pixels()[1][0] - 1.0).abs() < 2e-7);
     assert_eq!((floor.height_scale, floor.reflectivity, floor.opacity, floor.double_sided), (0.05, 0.0, 1.0, true));
 
     let names: Vec<_> = scene.objects.iter().map(|o| o.name.as_str()).collect();
@@ -105,8 +107,10 @@ fn the_example_parses() {
     // Base rotation 30° about Y, then spin 90°/s: 120° at t = 1, and moved by the velocity.
     let m = ball.world_matrix(1.0);
     let expected = glam::Quat::from_rotation_y(120f32.to_radians()) * Vec3::X;
-    assert!((m.transform_vector3(Vec3::X) - expected).length() < 1e-5);
-    assert!((m.transform_point3(Vec3::ZERO) - Vec3::new(1.0, 1.0, 0.0)).length() < 1e-6);
+    // Measured 1.2e-7, ×3.
+    assert!((m.transform_vector3(Vec3::X) - expected).length() < 4e-7);
+    // Exact: the origin maps to the translation, (0, 1, 0) + (1, 0, 0) · 1.
+    assert_eq!(m.transform_point3(Vec3::ZERO), Vec3::new(1.0, 1.0, 0.0));
     assert_eq!(scene.object("ground").unwrap().material, scene.material_index("floor").unwrap());
     assert_eq!(scene.object("box").unwrap().mesh.vertex_count(), 24);
     assert_eq!(scene.object("donut").unwrap().mesh.vertex_count(), 49 * 17);
@@ -117,7 +121,8 @@ fn the_example_parses() {
 
     assert_eq!(scene.lights.len(), 3);
     match &scene.lights[0] {
-        Light::Directional { direction, .. } => assert!((*direction - Vec3::splat(-1.0).normalize()).length() < 1e-6),
+        // Exact: the parser's try_normalize is the same self · length_recip() as normalize.
+        Light::Directional { direction, .. } => assert_eq!(*direction, Vec3::splat(-1.0).normalize()),
         other => panic!("{other:?}"),
     }
     assert_eq!(scene.lights[1], Light::Point { position: Vec3::new(0.0, 3.0, 0.0), color: Vec3::new(1.0, 0.9, 0.8), intensity: 10.0 });
@@ -438,7 +443,9 @@ fn subframe_matrices_from_a_parsed_camera() {
     for lens in [Vec2::new(1.0, 0.0), Vec2::new(0.0, -1.0), Vec2::new(0.6, 0.6)] {
         let m = c.clip_from_world(1.0, Vec2::ZERO, lens);
         for p in [Vec3::ZERO, Vec3::new(1.0, -0.5, 0.0)] {
-            assert!((base.project_point3(p).truncate() - m.project_point3(p).truncate()).length() < 1e-5);
+            // Measured 0 for these points; the shear rounds in general (1.3e-7 measured on the
+            // points of camera.rs's lens test): 4e-7 as there.
+            assert!((base.project_point3(p).truncate() - m.project_point3(p).truncate()).length() < 4e-7);
         }
         let off = Vec3::new(1.0, 0.0, 3.0);
         assert!((base.project_point3(off).truncate() - m.project_point3(off).truncate()).length() > 1e-3);

@@ -56,9 +56,10 @@ mod tests {
         for face in 0..6 {
             let verts = &m.positions[face * 4..face * 4 + 4];
             let n = m.normals[face * 4];
-            // All four corners lie on the face plane at distance size/2.
-            assert!(verts.iter().all(|p| (p.dot(n) - size / 2.0).abs() < 1e-6));
-            assert!(verts.iter().all(|p| p.abs().max_element() <= size / 2.0 + 1e-6));
+            // All four corners lie on the face plane at distance size/2. Exact: the corners'
+            // coordinates are ±1.5 and the normals axis vectors.
+            assert!(verts.iter().all(|p| p.dot(n) == size / 2.0));
+            assert!(verts.iter().all(|p| p.abs().max_element() <= size / 2.0));
             let range = face * 4..face * 4 + 4;
             let m1 = Mesh {
                 positions: m.positions[range.clone()].to_vec(),
@@ -67,7 +68,8 @@ mod tests {
                 dpdv: m.dpdv[range].to_vec(),
                 ..Default::default()
             };
-            assert_derivatives_match(&m1, |u, v| point(size, face, u, v), 1.0);
+            // Measured at most 8.1e-5 over the six faces, ×3.
+            assert_derivatives_match(&m1, |u, v| point(size, face, u, v), 2.5e-4);
         }
         // The six normals are the six axis directions.
         let mut axes: Vec<_> = (0..6).map(|f| m.normals[f * 4]).collect();
@@ -80,6 +82,7 @@ mod tests {
     fn zero_size_makes_no_nan() {
         let m = Mesh::cube(0.0);
         assert!(m.is_finite());
-        assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 1e-6));
+        // Exact: with no derivative the tangents fall back to axis vectors.
+        assert!(m.tangents.iter().all(|t| t.truncate().length() == 1.0));
     }
 }

@@ -152,11 +152,14 @@ pub(crate) mod checks {
         assert!(m.is_finite());
         assert_eq!(m.indices.len() % 3, 0);
         assert!(m.indices.iter().all(|&i| (i as usize) < n));
+        // Over every mesh that calls this (cube, plane, sphere, torus, the OBJ quads and
+        // tetrahedron) measured at most 6.0e-8 (normal length), 1.2e-7 (tangent length: 1 ulp
+        // of 1) and 8.9e-8 (tangent · normal); ×3.
         for i in 0..n {
             let (nn, t) = (m.normals[i], m.tangents[i]);
-            assert!((nn.length() - 1.0).abs() < 1e-4, "normal {i} not unit: {nn}");
-            assert!((t.truncate().length() - 1.0).abs() < 1e-4, "tangent {i} not unit: {t}");
-            assert!(t.truncate().dot(nn).abs() < 1e-4, "tangent {i} not orthogonal to normal");
+            assert!((nn.length() - 1.0).abs() < 2e-7, "normal {i} not unit: {nn}");
+            assert!((t.truncate().length() - 1.0).abs() < 4e-7, "tangent {i} not unit: {t}");
+            assert!(t.truncate().dot(nn).abs() < 3e-7, "tangent {i} not orthogonal to normal");
             assert!(t.w == 1.0 || t.w == -1.0);
         }
         let mut checked = 0;
@@ -173,29 +176,33 @@ pub(crate) mod checks {
         assert!(checked > 0 || m.indices.is_empty());
     }
 
-    /// Tangent along dpdu where dpdu is not zero, bitangent along dpdv.
+    /// Tangent along dpdu where dpdu is not zero, bitangent along dpdv (every caller's uvs
+    /// are orthogonal, so the bitangent is parallel to dpdv, not merely close). The cosines
+    /// are 1 up to rounding: 1 − cos measured at most 1.2e-7 (1 ulp of 1) for both, ×3.
+    /// (The 1e-4 on the lengths only skips zero derivatives, such as a pole's dpdu.)
     pub fn assert_frames_follow_derivatives(m: &Mesh) {
         for i in 0..m.vertex_count() {
             let (n, t, w) = (m.normals[i], m.tangents[i].truncate(), m.tangents[i].w);
             if m.dpdu[i].length() > 1e-4 {
-                assert!(t.dot(m.dpdu[i].normalize()) > 0.999, "tangent {i} not along dpdu");
+                assert!(1.0 - t.dot(m.dpdu[i].normalize()) < 4e-7, "tangent {i} not along dpdu");
             }
             if m.dpdv[i].length() > 1e-4 {
                 let b = w * n.cross(t);
-                assert!(b.dot(m.dpdv[i].normalize()) > 0.99, "bitangent {i} not along dpdv");
+                assert!(1.0 - b.dot(m.dpdv[i].normalize()) < 4e-7, "bitangent {i} not along dpdv");
             }
         }
     }
 
-    /// dpdu, dpdv equal central differences of the parametric surface `p(u, v)` at each vertex's uv.
-    pub fn assert_derivatives_match(m: &Mesh, p: impl Fn(f32, f32) -> Vec3, scale: f32) {
+    /// dpdu, dpdv equal central differences of the parametric surface `p(u, v)` at each
+    /// vertex's uv, within `tol` (each caller's own, from what it measured: the difference's
+    /// error is mostly the f32 rounding of p(u ± h), about an ulp of |p| over 2h = 2e-3).
+    pub fn assert_derivatives_match(m: &Mesh, p: impl Fn(f32, f32) -> Vec3, tol: f32) {
         let h = 1e-3_f64;
         for i in 0..m.vertex_count() {
             let uv = m.uvs[i].as_dvec2();
             let pd = |u: f64, v: f64| p(u as f32, v as f32).as_dvec3();
             let du = ((pd(uv.x + h, uv.y) - pd(uv.x - h, uv.y)) / (2.0 * h)).as_vec3();
             let dv = ((pd(uv.x, uv.y + h) - pd(uv.x, uv.y - h)) / (2.0 * h)).as_vec3();
-            let tol = 2e-2 * scale;
             assert!((du - m.dpdu[i]).length() < tol, "dpdu {i}: {} vs difference {du}", m.dpdu[i]);
             assert!((dv - m.dpdv[i]).length() < tol, "dpdv {i}: {} vs difference {dv}", m.dpdv[i]);
         }
@@ -216,9 +223,11 @@ mod tests {
             (Vec3::new(0.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 0.0)),
         ] {
             let t = orthonormal_tangent(n, c);
-            assert!(t.is_finite() && (t.length() - 1.0).abs() < 1e-5, "{n} {c} -> {t}");
+            // Exact: every input here has an axis-aligned answer (components 0 and ±1), which
+            // the projection and glam's any_orthonormal_vector compute without rounding.
+            assert!(t.is_finite() && t.length() == 1.0, "{n} {c} -> {t}");
             let nn = n.try_normalize().unwrap_or(Vec3::Z);
-            assert!(t.dot(nn).abs() < 1e-5);
+            assert_eq!(t.dot(nn), 0.0);
         }
         assert_eq!(orthonormal_tangent(Vec3::Y, Vec3::new(2.0, 0.5, 0.0)), Vec3::X);
     }

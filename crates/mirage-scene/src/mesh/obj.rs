@@ -214,9 +214,11 @@ mod tests {
         // v flipped to the top-left origin: the OBJ's (0, 0) corner is the bottom left.
         assert_eq!(m.uvs[0], Vec2::new(0.0, 1.0));
         for i in 0..4 {
-            assert!((m.dpdu[i] - Vec3::X).length() < 1e-6);
-            assert!((m.dpdv[i] - Vec3::NEG_Y).length() < 1e-6);
-            assert!((m.tangents[i].truncate() - Vec3::X).length() < 1e-5);
+            // Exact: edges, uv differences and the determinant are small integers.
+            assert_eq!(m.dpdu[i], Vec3::X);
+            assert_eq!(m.dpdv[i], Vec3::NEG_Y);
+            // Measured 0; MikkTSpace normalises on the way: 2 ulp of 1.
+            assert!((m.tangents[i].truncate() - Vec3::X).length() < 2.4e-7);
             // Unmirrored texture, v down: the same handedness as the procedural shapes.
             assert_eq!(m.tangents[i].w, -1.0);
         }
@@ -228,7 +230,8 @@ mod tests {
         let m = Mesh::from_obj_bytes(mirrored.as_bytes()).unwrap();
         assert_well_formed(&m);
         assert_frames_follow_derivatives(&m);
-        assert!(m.tangents.iter().all(|t| t.w == 1.0 && (t.truncate() + Vec3::X).length() < 1e-5));
+        // Measured 0; MikkTSpace normalises on the way: 2 ulp of 1.
+        assert!(m.tangents.iter().all(|t| t.w == 1.0 && (t.truncate() + Vec3::X).length() < 2.4e-7));
     }
 
     #[test]
@@ -238,8 +241,10 @@ mod tests {
         let m = Mesh::from_obj_bytes(text.as_bytes()).unwrap();
         assert_well_formed(&m);
         assert!(m.dpdu.iter().chain(&m.dpdv).all(|d| *d == Vec3::ZERO));
-        // The smooth normal at the origin corner points away from the body.
-        assert!(m.normals[0].dot(Vec3::splat(-1.0)) > 0.9);
+        // The smooth normal at the origin corner points away from the body: by symmetry it is
+        // −(1, 1, 1)/√3. Exact: the three faces' cross products there are integer vectors
+        // summing to (−1, −1, −1), normalised by the same glam code as here.
+        assert_eq!(m.normals[0], Vec3::splat(-1.0).normalize());
     }
 
     #[test]
@@ -248,13 +253,15 @@ mod tests {
         let text = "v 0 0 0\nv 0 0 0\nv 0 0 0\nv 1 0 0\nvt 0 0\nvn 0 0 0\nf 1/1/1 2/1/1 3/1/1\nf 1/1/1 2/1/1 4/1/1\n";
         let m = Mesh::from_obj_bytes(text.as_bytes()).unwrap();
         assert!(m.is_finite());
-        assert!(m.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-5));
-        assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 1e-5 && t.truncate().dot(Vec3::Y).abs() < 1e-5));
+        // Lengths and the dot product measured 0 here and below; unit vectors are unit only up
+        // to rounding: 2 ulp of 1.
+        assert!(m.normals.iter().all(|n| (n.length() - 1.0).abs() < 2.4e-7));
+        assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 2.4e-7 && t.truncate().dot(Vec3::Y).abs() < 2.4e-7));
         // Coordinates so large that edge products overflow f32.
         let huge = "v 3e38 0 0\nv -3e38 0 0\nv 0 3e38 0\nvt 0 0\nvt 1e-30 0\nvt 0 1e-30\nf 1/1 2/2 3/3\n";
         let m = Mesh::from_obj_bytes(huge.as_bytes()).unwrap();
         assert!(m.is_finite());
-        assert!(m.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-5));
+        assert!(m.normals.iter().all(|n| (n.length() - 1.0).abs() < 2.4e-7));
     }
 
     #[test]

@@ -40,7 +40,8 @@ mod tests {
         assert_eq!(m.triangle_count(), 3 * 2 * 2);
         assert_well_formed(&m);
         assert_frames_follow_derivatives(&m);
-        assert_derivatives_match(&m, |u, v| point(size, u, v), 1.0);
+        // Measured 2.5e-4 (the plane is linear: all of it is the rounding of p, |p| ≤ 5.4), ×3.
+        assert_derivatives_match(&m, |u, v| point(size, u, v), 7.5e-4);
         assert!(m.positions.iter().all(|p| p.y == 0.0));
         assert!(m.normals.iter().all(|n| *n == Vec3::Y));
         assert_eq!(m.bounds(), Some((Vec3::new(-5.0, 0.0, -2.0), Vec3::new(5.0, 0.0, 2.0))));

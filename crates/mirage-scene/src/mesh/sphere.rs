@@ -91,25 +91,31 @@ mod tests {
         assert_frames_follow_derivatives(&m);
         for i in 0..m.vertex_count() {
             let p = m.positions[i];
-            assert!((p.length() - radius).abs() < 1e-5);
-            assert!((m.normals[i] - p / radius).length() < 1e-5);
+            // Measured 2.4e-7 (1 ulp of 2.5) and 6.8e-8, ×3.
+            assert!((p.length() - radius).abs() < 7e-7);
+            assert!((m.normals[i] - p / radius).length() < 2e-7);
             // Unmirrored v-down texture from outside.
             assert_eq!(m.tangents[i].w, -1.0);
         }
-        assert_derivatives_match(&m, |u, v| point(radius, u, v), radius);
+        // Measured 5.4e-4 (dpdu; dpdv 2.4e-4), ×3.
+        assert_derivatives_match(&m, |u, v| point(radius, u, v), 1.6e-3);
     }
 
     #[test]
     fn uv_layout() {
         let m = Mesh::sphere(1.0, 8, 4);
         // Top-left origin: v = 0 is the north pole, v = 1 the south pole.
+        // Exact: with radius 1, y is the same cos(π·v) of the same f32 (sin_cos is sin and cos).
         for (p, uv) in m.positions.iter().zip(&m.uvs) {
-            assert!((p.y - (std::f32::consts::PI * uv.y).cos()).abs() < 1e-5);
+            assert_eq!(p.y, (std::f32::consts::PI * uv.y).cos());
         }
-        assert!(m.positions[0].y > 0.999 && m.positions.last().unwrap().y < -0.999);
+        // Measured exactly ±1: cos 0 = 1; cos(π as f32) = −1 + 4e-16 rounds to −1, and half an
+        // ulp is allowed for a cos that is faithful rather than correctly rounded.
+        assert!(m.positions[0].y == 1.0 && m.positions.last().unwrap().y <= -1.0 + f32::EPSILON / 2.0);
         // Pole tangents are finite, unit and orthogonal to the pole normal (checked above),
         // and pole dpdu is the true derivative, zero.
-        assert!(m.dpdu[0].length() < 1e-5);
+        // Exact: every component is a product with sin 0 = 0.
+        assert_eq!(m.dpdu[0], Vec3::ZERO);
     }
 
     #[test]
@@ -117,7 +123,8 @@ mod tests {
         for m in [Mesh::sphere(0.0, 0, 0), Mesh::sphere(1.0, 1, 1), Mesh::sphere(1e-30, 3, 2), Mesh::sphere(1e30, 3, 2)] {
             assert!(m.is_finite());
             assert!(m.triangle_count() >= 6);
-            assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 1e-4));
+            // Measured 0; the length of (sin, 0, cos) is 1 only up to rounding: 2 ulp of 1.
+            assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 2.4e-7));
         }
         assert_eq!(Mesh::sphere(1.0, u32::MAX, 2).vertex_count(), 2 * 4096 + 4097);
     }

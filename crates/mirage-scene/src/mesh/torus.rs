@@ -53,12 +53,14 @@ mod tests {
         assert_eq!(m.triangle_count(), 20 * 10 * 2);
         assert_well_formed(&m);
         assert_frames_follow_derivatives(&m);
-        assert_derivatives_match(&m, |u, v| point(major, minor, u, v), major + minor);
+        // Measured 4.0e-4 (dpdu; dpdv 1.6e-4), ×3.
+        assert_derivatives_match(&m, |u, v| point(major, minor, u, v), 1.2e-3);
         for (p, n) in m.positions.iter().zip(&m.normals) {
             // Distance from the major circle (in XZ) is the tube radius, along the normal.
             let centre = Vec3::new(p.x, 0.0, p.z).normalize() * major;
-            assert!(((*p - centre).length() - minor).abs() < 1e-5);
-            assert!(((*p - centre) / minor - *n).length() < 1e-4);
+            // Measured 1.5e-7 and 5.0e-7, ×3.
+            assert!(((*p - centre).length() - minor).abs() < 4.5e-7);
+            assert!(((*p - centre) / minor - *n).length() < 1.5e-6);
         }
         assert!(m.tangents.iter().all(|t| t.w == -1.0));
     }
@@ -67,7 +69,8 @@ mod tests {
     fn spindle_and_zero_tori_make_no_nan() {
         for m in [Mesh::torus(0.5, 1.0, 8, 8), Mesh::torus(0.0, 0.0, 0, 0), Mesh::torus(1.0, 1.0, 3, 3)] {
             assert!(m.is_finite());
-            assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 1e-5));
+            // Measured 0; a unit vector's length is 1 only up to rounding: 2 ulp of 1.
+            assert!(m.tangents.iter().all(|t| (t.truncate().length() - 1.0).abs() < 2.4e-7));
         }
     }
 }

@@ -161,7 +161,9 @@ fn srgb_decode_f64(c: f64) -> f64 {
 }
 
 /// Away from the thresholds (at them the f32 constant and the f64 one fall on different sides).
-const SRGB_INPUTS: [f32; 13] = [0.0, 1e-4, 0.001, 0.003, 0.0033, 0.004, 0.01, 0.038, 0.05, 0.18, 0.214, 0.5, 0.8];
+/// 0.003135 and 0.04052 lie just above the thresholds, where the two segments differ by 2.4e-5
+/// and 3.1e-5 relative: a threshold 0.2 % too high would take the wrong one.
+const SRGB_INPUTS: [f32; 15] = [0.0, 1e-4, 0.001, 0.003, 0.003135, 0.0033, 0.004, 0.01, 0.038, 0.04052, 0.05, 0.18, 0.214, 0.5, 0.8];
 
 #[test]
 fn srgb_matches_the_standard() {
@@ -195,6 +197,9 @@ fn premultiply_and_back() {
     assert_eq!(unpremultiply([0.25, 0.125, 0.5, 0.5]), [0.5, 0.25, 1.0, 0.5]);
     assert_eq!(unpremultiply([0.1875, 0.125, 0.0625, 0.25]), [0.75, 0.5, 0.25, 0.25]);
     assert_eq!(unpremultiply([0.3, 0.2, 0.1, 1.0]), [0.3, 0.2, 0.1, 1.0]);
+    // Any alpha above 0 divides, however small.
+    let tiny = unpremultiply([1e-4, 2e-4, 0.0, 5e-4]);
+    assert!((tiny[0] - 0.2).abs() < 1e-6 && (tiny[1] - 0.4).abs() < 1e-6 && tiny[3] == 5e-4, "{tiny:?}");
     // No alpha: transparent black, not a division by zero.
     assert_eq!(unpremultiply([0.5, 0.5, 0.5, 0.0]), [0.0; 4]);
     assert_eq!(unpremultiply([0.5, 0.5, 0.5, -0.25]), [0.0; 4]);

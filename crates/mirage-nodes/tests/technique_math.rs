@@ -586,3 +586,74 @@ fn offsets_on_the_square_s_edge_stay_inside_the_unit_square() {
     near(subs[0].lens.x, d[0], "lens x");
     near(subs[0].lens.y, d[1], "lens y");
 }
+
+fn underflowing_gaussian() -> Vec<SubframeContext> {
+    // σ = 0.001 px over offsets of several pixels: every Gaussian weight is exp(−10⁶ or more) = 0
+    // in f32.
+    let subs = contexts("subframes: 4, pattern: Halton, jitter: false, offset: Gaussian(sigma: 0.001, radius: 8.0)", &SubframeContext::default());
+    assert!(subs.iter().all(|c| c.offset.length() > 0.5), "no offset at the kernel's centre");
+    subs
+}
+
+#[test]
+fn weights_that_all_underflow_are_never_divided_by_their_zero_sum() {
+    for c in underflowing_gaussian() {
+        assert!(c.weight.is_finite() && c.weight >= 0.0, "{}", c.weight);
+    }
+}
+
+/// The documented fallback ("weights sum to 1"): the plain mean. It does not happen: the code
+/// scales the zero weights by 1/n, so they stay 0 and the accumulation returns black (reported
+/// with the mutation-testing results in the README).
+#[test]
+#[ignore = "bug: AccumSettings::subframes scales zero weights by 1/n, leaving them 0"]
+fn weights_that_all_underflow_fall_back_to_the_mean() {
+    for c in underflowing_gaussian() {
+        assert_eq!(c.weight, 0.25);
+    }
+}
+
+#[test]
+fn a_point_light_at_the_point_itself_adds_nothing() {
+    // Its direction is undefined (distance 0): no light, where an ambient light always adds.
+    let gbuf = "depth: (0.0, 1.0, 1.0, 1.0), position: (0.0, 0.0, 2.0, 1.0), normal: (0.0, 0.0, 1.0, 0.0), albedo: (0.5, 0.25, 1.0, 1.0)";
+    assert_eq!(shade(gbuf, "Lambert", "Point(position: (0.0, 0.0, 2.0), color: (1, 1, 1), intensity: 8.0)", "(0.0, 0.0, 0.0, 0.0)"), [0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(shade(gbuf, "Lambert", "Ambient(color: (1, 1, 1), intensity: 2.0)", "(0.0, 0.0, 0.0, 0.0)"), [1.0, 0.5, 2.0, 1.0]);
+}
+
+/// The whole image of output "out".
+fn image_of(text: &str) -> RgbaImage {
+    let reg = registry();
+    let plan = compile_text("test.ron", text, Path::new("."), &reg.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let cpu = CpuBackend::new(reg.cpu.clone(), Some(1)).expect("CPU backend");
+    let out = cpu.prepare(Arc::new(plan)).and_then(|mut e| e.run(&SubframeContext::default(), |_, _| {})).expect("run");
+    out.into_iter().find(|(n, _)| n == "out").expect("output").1
+}
+
+#[test]
+fn shift_moves_a_ramp_by_the_subframe_offset() {
+    // One subframe whose offset is (2·qx·r, 2·qy·r) for the single point (qx, qy) and radius r:
+    // (0.5, 0) px or (0, −0.5) px. A ramp of 8 columns (or 4 rows) from 0 to 1 holds i/7 (i/3) at
+    // pixel i; moved by +½ px, pixel i samples i − ½, clamped at the edge: (i − ½)/7, and 0 at 0.
+    let graph = |direction: &str, size: (u32, u32), q: (f32, f32)| {
+        format!(
+            "Graph(size: ({}, {}), nodes: {{ \"ramp\": Pattern(pattern: Gradient(from: (0, 0, 0, 1), to: (1, 1, 1, 1), direction: {direction})), \"s\": Shift(input: \"ramp\"), \"out\": Accumulate(input: \"s\", jitter: false, pattern: Offsets(points: [({}, {}, 1.0)]), offset: Box(radius: 1.0)) }}, outputs: {{ \"out\": \"out\" }})",
+            size.0, size.1, q.0, q.1
+        )
+    };
+    let h = image_of(&graph("Horizontal", (8, 2), (0.25, 0.0)));
+    for y in 0..2 {
+        for x in 0..8u32 {
+            let want = (x as f64 - 0.5).max(0.0) / 7.0;
+            let got = h.get(x, y).unwrap();
+            assert!((got[0] as f64 - want).abs() < 1e-7 && got[3] == 1.0, "({x}, {y}): {got:?} vs {want}");
+        }
+    }
+    // Up by ½ px: row i samples i + ½, clamped at the bottom edge.
+    let v = image_of(&graph("Vertical", (2, 4), (0.0, -0.25)));
+    for y in 0..4u32 {
+        let want = (y as f64 + 0.5).min(3.0) / 3.0;
+        let got = v.get(1, y).unwrap();
+        assert!((got[1] as f64 - want).abs() < 1e-7, "row {y}: {got:?} vs {want}");
+    }
+}

@@ -214,6 +214,9 @@ fn reads_from_outside_a_loop_are_rejected_with_the_reason() {
     let e = error(r#""bg": Source, "j": Jit(input: "bg"), "acc": AccJ(input: "j"), "bad": Mix(a: "j", b: "acc")"#, r#""out": "bad""#);
     assert!(e.contains("reads `j.out`, which `acc` re-runs for every subframe (it varies with jitter)"), "{e}");
     assert!(e.starts_with("test.ron:1:"), "located: {e}");
+    // The second output of a region step is named as such.
+    let e = error(r#""g": TwoJ, "acc": AccJ(input: "g.a"), "bad": Mix(a: "acc", b: "g.b")"#, r#""out": "bad""#);
+    assert!(e.contains("reads `g.b`, which `acc` re-runs for every subframe (it varies with jitter)"), "{e}");
     // A graph output naming a region step.
     let e = error(r#""bg": Source, "j": Jit(input: "bg"), "acc": AccJ(input: "j")"#, r#""a": "acc", "o": "j""#);
     assert!(e.contains("output `o` names `j.out`, which `acc` re-runs for every subframe (it varies with jitter)"), "{e}");

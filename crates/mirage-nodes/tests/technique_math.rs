@@ -31,7 +31,11 @@ fn probe_kind() -> NodeKind {
         .output("out", PortType::COLOR, OutputFormat::Fixed(PixelFormat::Rgba32Float), "the context")
         .param(ParamSpec::int("what", 0, 0, 1, "which parts"))
         .reads(ContextDims::ALL);
-    NodeKind { spec, cpu: Arc::new(probe_cpu), gpu: Arc::new(|step: &Step, _: &Plan, _: &mirage_gpu::GpuContext| Err(NodeError::internal(&step.node, "CPU only"))) }
+    NodeKind {
+        spec,
+        cpu: Arc::new(probe_cpu),
+        gpu: Arc::new(|step: &Step, _: &Plan, _: &mirage_gpu::GpuContext| Err(NodeError::internal(&step.node, "CPU only"))),
+    }
 }
 
 struct ProbeCpu(i64);
@@ -43,7 +47,11 @@ fn probe_cpu(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
 impl CpuNode for ProbeCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         let s = pass.subframe;
-        let v = if self.0 == 0 { [s.jitter.x + 0.5, s.jitter.y + 0.5, s.time, s.weight] } else { [s.lens.x, s.lens.y, s.offset.x, s.offset.y] };
+        let v = if self.0 == 0 {
+            [s.jitter.x + 0.5, s.jitter.y + 0.5, s.time, s.weight]
+        } else {
+            [s.lens.x, s.lens.y, s.offset.x, s.offset.y]
+        };
         pass.outputs[0].pixels_mut().fill(v);
         Ok(())
     }
@@ -190,7 +198,10 @@ fn shutter_times_are_slice_centres_in_stride_order() {
 fn offsets_cover_the_square_and_gaussian_taps_are_weighted() {
     let n = 16;
     let boxed = contexts("subframes: 16, pattern: Halton, jitter: false, offset: Box(radius: 2.0)", &SubframeContext::default());
-    let order: Vec<usize> = boxed.iter().map(|c| index_of(n, [c.offset.x, c.offset.y], |p| [(2.0 * p[0] - 1.0) * 2.0, (2.0 * p[1] - 1.0) * 2.0])).collect();
+    let order: Vec<usize> = boxed
+        .iter()
+        .map(|c| index_of(n, [c.offset.x, c.offset.y], |p| [(2.0 * p[0] - 1.0) * 2.0, (2.0 * p[1] - 1.0) * 2.0]))
+        .collect();
     // The third dimension reads point i·s² mod n.
     let lens = contexts("subframes: 16, pattern: Halton, jitter: false, lens: true", &SubframeContext::default());
     let s = multiplicative_stride(&lens.iter().map(|c| index_of(n, [c.lens.x, c.lens.y], disk)).collect::<Vec<_>>());
@@ -201,11 +212,19 @@ fn offsets_cover_the_square_and_gaussian_taps_are_weighted() {
     // Gaussian: the same offsets, weights exp(−|o|²/2σ²) normalised to sum 1.
     let sigma = 0.75f64;
     let gauss = contexts("subframes: 16, pattern: Halton, jitter: false, offset: Gaussian(sigma: 0.75, radius: 2.0)", &SubframeContext::default());
-    let kernel: Vec<f64> = gauss.iter().map(|c| (-((c.offset.x as f64).powi(2) + (c.offset.y as f64).powi(2)) / (2.0 * sigma * sigma)).exp()).collect();
+    let kernel: Vec<f64> = gauss
+        .iter()
+        .map(|c| (-((c.offset.x as f64).powi(2) + (c.offset.y as f64).powi(2)) / (2.0 * sigma * sigma)).exp())
+        .collect();
     let total: f64 = kernel.iter().sum();
     for (i, c) in gauss.iter().enumerate() {
         assert_eq!(c.offset, boxed[i].offset);
-        assert!((c.weight as f64 - kernel[i] / total).abs() <= 1e-6 * (kernel[i] / total).max(1e-3), "weight {i}: {} vs {}", c.weight, kernel[i] / total);
+        assert!(
+            (c.weight as f64 - kernel[i] / total).abs() <= 1e-6 * (kernel[i] / total).max(1e-3),
+            "weight {i}: {} vs {}",
+            c.weight,
+            kernel[i] / total
+        );
     }
 }
 
@@ -222,7 +241,13 @@ fn explicit_offsets_and_their_weights() {
 
 #[test]
 fn undriven_parts_of_the_outer_context_are_kept() {
-    let outer = SubframeContext { jitter: glam::Vec2::new(0.1, 0.2), lens: glam::Vec2::new(0.3, 0.4), time: 0.7, offset: glam::Vec2::new(1.5, -2.0), weight: 0.5 };
+    let outer = SubframeContext {
+        jitter: glam::Vec2::new(0.1, 0.2),
+        lens: glam::Vec2::new(0.3, 0.4),
+        time: 0.7,
+        offset: glam::Vec2::new(1.5, -2.0),
+        weight: 0.5,
+    };
     for c in contexts("subframes: 4, pattern: Halton, jitter: false, time: true", &outer) {
         assert_eq!((c.jitter, c.lens, c.offset), (outer.jitter, outer.lens, outer.offset));
         assert_eq!(c.weight, 0.25, "weights are the accumulation's own");
@@ -311,22 +336,25 @@ fn an_8_bit_buffer_rounds_after_every_operation() {
 
 #[test]
 fn progressive_running_mean_continues_the_sequence_then_stops() {
-    // 4 subframes a frame, stop at 10: frames of 4, 4, 2, then nothing.
-    let out = frames("subframes: 4, pattern: Halton, progressive: Stop(max: 10)", 5);
-    let mean = |k: usize| {
-        let mut m = [0.0; 4];
-        for i in 0..k {
-            let p = probe(i, 0.25);
-            for c in 0..2 {
-                m[c] += p[c] / k as f64;
+    // 4 subframes a frame, stop at 10: frames of 4, 4, 2, then nothing; in every buffer that
+    // holds f32 or better.
+    for buffer in ["Rgba32Float", "Kahan", "Float64"] {
+        let out = frames(&format!("subframes: 4, pattern: Halton, buffer: {buffer}, progressive: Stop(max: 10)"), 5);
+        let mean = |k: usize| {
+            let mut m = [0.0; 4];
+            for i in 0..k {
+                let p = probe(i, 0.25);
+                for c in 0..2 {
+                    m[c] += p[c] / k as f64;
+                }
             }
-        }
-        m
-    };
-    for (frame, k) in [(0, 4), (1, 8), (2, 10), (3, 10), (4, 10)] {
-        let (got, want) = (out[frame], mean(k));
-        for c in 0..2 {
-            assert!((got[c] as f64 - want[c]).abs() <= MEAN, "frame {frame}: mean of {k} points, got {got:?}, want {want:?}");
+            m
+        };
+        for (frame, k) in [(0, 4), (1, 8), (2, 10), (3, 10), (4, 10)] {
+            let (got, want) = (out[frame], mean(k));
+            for c in 0..2 {
+                assert!((got[c] as f64 - want[c]).abs() <= MEAN, "{buffer} frame {frame}: mean of {k} points, got {got:?}, want {want:?}");
+            }
         }
     }
 }
@@ -334,22 +362,24 @@ fn progressive_running_mean_continues_the_sequence_then_stops() {
 #[test]
 fn progressive_ema_forgets_with_weight_one_over_max() {
     // A running mean of the first 8 points, then acc = (1 − 1/8)·acc + (1/8)·c.
-    let out = frames("subframes: 4, pattern: Halton, progressive: Ema(max: 8)", 4);
-    let mut acc = [0.0f64; 2];
-    let mut want = Vec::new();
-    for i in 0..16 {
-        let w = if i < 8 { 1.0 / (i + 1) as f64 } else { 1.0 / 8.0 };
-        let p = halton(i);
-        for c in 0..2 {
-            acc[c] = (1.0 - w) * acc[c] + w * p[c];
+    for buffer in ["Rgba32Float", "Kahan", "Float64"] {
+        let out = frames(&format!("subframes: 4, pattern: Halton, buffer: {buffer}, progressive: Ema(max: 8)"), 4);
+        let mut acc = [0.0f64; 2];
+        let mut want = Vec::new();
+        for i in 0..16 {
+            let w = if i < 8 { 1.0 / (i + 1) as f64 } else { 1.0 / 8.0 };
+            let p = halton(i);
+            for c in 0..2 {
+                acc[c] = (1.0 - w) * acc[c] + w * p[c];
+            }
+            if i % 4 == 3 {
+                want.push(acc);
+            }
         }
-        if i % 4 == 3 {
-            want.push(acc);
-        }
-    }
-    for (frame, w) in want.iter().enumerate() {
-        for c in 0..2 {
-            assert!((out[frame][c] as f64 - w[c]).abs() <= MEAN, "frame {frame}: got {:?}, want {w:?}", out[frame]);
+        for (frame, w) in want.iter().enumerate() {
+            for c in 0..2 {
+                assert!((out[frame][c] as f64 - w[c]).abs() <= MEAN, "{buffer} frame {frame}: got {:?}, want {w:?}", out[frame]);
+            }
         }
     }
 }
@@ -368,7 +398,11 @@ fn gbuffer_kind() -> NodeKind {
         .param(ParamSpec::color("position", [0.0; 4], ""))
         .param(ParamSpec::color("normal", [0.0; 4], ""))
         .param(ParamSpec::color("albedo", [0.0; 4], ""));
-    NodeKind { spec, cpu: Arc::new(gbuf_cpu), gpu: Arc::new(|step: &Step, _: &Plan, _: &mirage_gpu::GpuContext| Err(NodeError::internal(&step.node, "CPU only"))) }
+    NodeKind {
+        spec,
+        cpu: Arc::new(gbuf_cpu),
+        gpu: Arc::new(|step: &Step, _: &Plan, _: &mirage_gpu::GpuContext| Err(NodeError::internal(&step.node, "CPU only"))),
+    }
 }
 
 struct GbufCpu([Rgba; 4]);
@@ -412,7 +446,10 @@ fn fog_pixels_by_hand() {
     assert_eq!(fog(c, "(0.0, 4.0, 8.0, 1.0)", "Linear(start: 2.0, end: 10.0)", ""), want);
     // Radial distance reads the third channel: d = 8, f = 0.25.
     let k = 0.75 * 0.5;
-    assert_eq!(fog(c, "(0.0, 4.0, 8.0, 1.0)", "Linear(start: 2.0, end: 10.0)", ", distance: Radial"), [0.5 * 0.25, 0.25 * 0.25 + k, 0.125 * 0.25 + 0.5 * k, 0.5]);
+    assert_eq!(
+        fog(c, "(0.0, 4.0, 8.0, 1.0)", "Linear(start: 2.0, end: 10.0)", ", distance: Radial"),
+        [0.5 * 0.25, 0.25 * 0.25 + k, 0.125 * 0.25 + 0.5 * k, 0.5]
+    );
     // Exp and Exp2 at d = 4, density 0.25: exp(−1) either way.
     let f = (-1.0f64).exp();
     for mode in ["Exp(density: 0.25)", "Exp2(density: 0.25)"] {
@@ -479,7 +516,9 @@ fn shade_pixels_by_hand() {
 fn checked(nodes: &str) -> Result<Plan, String> {
     let mut reg = registry();
     reg.register(gbuffer_kind()).unwrap();
-    let text = format!("Graph(size: (2, 1), scene: Scene(cameras: {{ \"main\": (position: (0, 0, 5), look_at: (0, 0, 0)) }}, objects: {{}}), nodes: {{ \"p\": Probe, {nodes} }}, outputs: {{ \"out\": \"x\" }})");
+    let text = format!(
+        "Graph(size: (2, 1), scene: Scene(cameras: {{ \"main\": (position: (0, 0, 5), look_at: (0, 0, 0)) }}, objects: {{}}), nodes: {{ \"p\": Probe, {nodes} }}, outputs: {{ \"out\": \"x\" }})"
+    );
     compile_text("test.ron", &text, Path::new("."), &reg.specs, &Limits::default())
 }
 
@@ -527,7 +566,10 @@ fn accumulate_checks_square_patterns_offsets_progressive_and_shutter() {
     rejects("subframes: 16, pattern: Grid, progressive: Stop(max: 40)", &["multiple", "32", "48"]);
     rejects("subframes: 16, pattern: Grid, progressive: Ema(max: 24)", &["multiple"]);
     accepts("subframes: 16, pattern: Halton, progressive: Stop(max: 40)");
-    rejects("pattern: Offsets(points: [(0.0, 0.0, 1.0), (0.1, 0.1, 1.0), (0.2, 0.2, 1.0)]), progressive: Stop(max: 4)", &["multiple"]);
+    rejects(
+        "pattern: Offsets(points: [(0.0, 0.0, 1.0), (0.1, 0.1, 1.0), (0.2, 0.2, 1.0)]), progressive: Stop(max: 4)",
+        &["multiple"],
+    );
     // The shutter may be an instant, not negative.
     accepts("time: true, shutter: (0.5, 0.5)");
     rejects("time: true, shutter: (0.6, 0.5)", &["closes (0.5) before it opens (0.6)"]);
@@ -617,7 +659,10 @@ fn weights_that_all_underflow_fall_back_to_the_mean() {
 fn a_point_light_at_the_point_itself_adds_nothing() {
     // Its direction is undefined (distance 0): no light, where an ambient light always adds.
     let gbuf = "depth: (0.0, 1.0, 1.0, 1.0), position: (0.0, 0.0, 2.0, 1.0), normal: (0.0, 0.0, 1.0, 0.0), albedo: (0.5, 0.25, 1.0, 1.0)";
-    assert_eq!(shade(gbuf, "Lambert", "Point(position: (0.0, 0.0, 2.0), color: (1, 1, 1), intensity: 8.0)", "(0.0, 0.0, 0.0, 0.0)"), [0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(
+        shade(gbuf, "Lambert", "Point(position: (0.0, 0.0, 2.0), color: (1, 1, 1), intensity: 8.0)", "(0.0, 0.0, 0.0, 0.0)"),
+        [0.0, 0.0, 0.0, 1.0]
+    );
     assert_eq!(shade(gbuf, "Lambert", "Ambient(color: (1, 1, 1), intensity: 2.0)", "(0.0, 0.0, 0.0, 0.0)"), [1.0, 0.5, 2.0, 1.0]);
 }
 

@@ -644,11 +644,9 @@ fn weights_that_all_underflow_are_never_divided_by_their_zero_sum() {
     }
 }
 
-/// The documented fallback ("weights sum to 1"): the plain mean. It does not happen: the code
-/// scales the zero weights by 1/n, so they stay 0 and the accumulation returns black (reported
-/// with the mutation-testing results in the README).
+/// The documented fallback ("weights sum to 1"): the plain mean. (The code once scaled the zero
+/// weights by 1/n, so they stayed 0 and the accumulation returned black.)
 #[test]
-#[ignore = "bug: AccumSettings::subframes scales zero weights by 1/n, leaving them 0"]
 fn weights_that_all_underflow_fall_back_to_the_mean() {
     for c in underflowing_gaussian() {
         assert_eq!(c.weight, 0.25);

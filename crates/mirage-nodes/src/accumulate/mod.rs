@@ -334,9 +334,10 @@ impl AccumSettings {
             })
             .collect();
         let total: f32 = subs.iter().map(|c| c.weight).sum();
-        let scale = if total > 0.0 && total.is_finite() { 1.0 / total } else { 1.0 / n as f32 };
         for c in &mut subs {
-            c.weight *= scale;
+            // Weights that all underflow (a Gaussian far narrower than its taps) fall back to
+            // the plain mean, not to zero weights and a black image.
+            c.weight = if total > 0.0 && total.is_finite() { c.weight / total } else { 1.0 / n as f32 };
         }
         subs
     }

@@ -255,6 +255,9 @@ fn the_plan_prints_what_it_holds() {
     assert_eq!(json["regions"][0]["driven"][0].as_str(), Some("jitter"));
     let flat = graph((4, 4), r#""a": Source"#, r#""out": "a""#).to_string();
     assert!(flat.contains("culled: none") && flat.contains("subframe regions: none"), "{flat}");
+    assert!(!flat.contains("culled outputs"), "{flat}");
+    let two = graph((4, 4), r#""g": TwoJ, "m": Mix(a: "g.a", b: "g.a")"#, r#""out": "m""#).to_string();
+    assert!(two.contains("culled outputs (never computed or allocated): g.b"), "{two}");
     // Unaliased: one slot per resource, as many bytes as the naive plan.
     let chain = graph((4, 4), r#""a": Source, "b": Mix(a: "a", b: "a"), "c": Mix(a: "b", b: "b")"#, r#""out": "c""#);
     let u = chain.unaliased();

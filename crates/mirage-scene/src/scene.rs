@@ -100,9 +100,9 @@ struct Builder<'s> {
 /// The largest far / near ratio a camera may have.
 pub const MAX_FAR_OVER_NEAR: f64 = 1e7;
 
-/// The most triangles a scene's distinct meshes may have together (about 2 GB of vertices and
-/// indices): a cap per mesh alone lets a few large meshes exhaust memory.
-pub const MAX_SCENE_TRIANGLES: u64 = 1 << 25;
+/// The most triangles a scene's distinct meshes may have together (about 0.8 GB of vertices and
+/// indices at 48 bytes a triangle): a cap per mesh alone lets a few large meshes exhaust memory.
+pub const MAX_SCENE_TRIANGLES: u64 = 1 << 24;
 
 /// Triangles of a procedural mesh, from its parameters (two a grid cell; counts past the per-mesh
 /// cap, which is reported on its own, taken at the cap); OBJ meshes are counted once loaded.

@@ -16,8 +16,9 @@ fn main() -> ExitCode {
         Some("bench-table") => report(bench_table()),
         Some("mutants") if args.get(1).is_some_and(|a| a == "--constants") => report(constant_mutants(&args[2..])),
         Some("mutants") => report(mutants(&args[1..])),
+        Some("fuzz") => report(fuzz(&args[1..])),
         _ => {
-            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments] | mutants --constants -p PACKAGE FILE... [-- cargo test arguments]");
+            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments] | mutants --constants -p PACKAGE FILE... [-- cargo test arguments] | fuzz [--runs N] [--seed S] [--findings DIR]");
             ExitCode::from(2)
         }
     }
@@ -86,6 +87,18 @@ const MUTANT_PACKAGES: &[&str] = &["mirage-core", "mirage-graph", "mirage-nodes"
 /// mutant builds in cargo-mutants' own copy of the tree, and a mutant that makes a loop endless
 /// counts as caught ("timeout") after 120 s. Equivalent mutants are excluded, each with its
 /// reason, in `.cargo/mutants.toml`.
+/// The in-process fuzzer (crates/mirage-fuzz) over the tree's graphs, images and OBJ files. The
+/// dev profile builds dependencies optimised, so no release build is needed.
+fn fuzz(args: &[String]) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .args(["run", "--quiet", "-p", "mirage-fuzz", "--"])
+        .args(args)
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("the fuzzer found inputs that did harm, or failed ({status})")) }
+}
+
 fn mutants(args: &[String]) -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let installed = Command::new(&cargo).args(["mutants", "--version"]).output().is_ok_and(|o| o.status.success());

@@ -1,0 +1,16 @@
+//! A short bounded fuzz pass on every test run: mutants of every graph in the tree, of small
+//! images and of OBJ files must be accepted or refused, never panic or hang.
+
+use std::path::Path;
+
+#[test]
+fn a_short_pass_finds_nothing() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut fuzzer = mirage_fuzz::Fuzzer::new(&root, 0x5EED).expect("fuzzer");
+    assert!(fuzzer.graph_seed_count() > 50, "the corpus holds the tree's graphs: {}", fuzzer.graph_seed_count());
+    let findings = fuzzer.run(3000);
+    let c = fuzzer.counts;
+    assert!(findings.is_empty(), "{findings:#?}");
+    // The pass is only worth something if mutants get both answers.
+    assert!(c.accepted > 100 && c.rejected > 100, "{c:?}");
+}

@@ -64,7 +64,8 @@ fn registry() -> Registry {
 }
 
 fn plan(reg: &Registry, nodes: &str, output: &str) -> Plan {
-    let text = format!("Graph(size: (2, 1), nodes: {{ {nodes} }}, outputs: {{ \"out\": \"{output}\" }})");
+    // 4 × 3: a buffer sized or indexed by w + h, w / h or the like shows.
+    let text = format!("Graph(size: (4, 3), nodes: {{ {nodes} }}, outputs: {{ \"out\": \"{output}\" }})");
     compile_text("test.ron", &text, Path::new("."), &reg.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
@@ -270,6 +271,7 @@ fn frames(settings: &str, frames: usize) -> Vec<Rgba> {
         .map(|_| {
             let out = run.run(&SubframeContext::default(), |_, _| {}).expect("run");
             let img: &RgbaImage = &out.iter().find(|(n, _)| n == "out").expect("output").1;
+            assert!(img.pixels().iter().all(|p| *p == img.pixels()[0]), "every pixel accumulated alike");
             img.pixels()[0]
         })
         .collect()
@@ -698,5 +700,77 @@ fn shift_moves_a_ramp_by_the_subframe_offset() {
         let want = (y as f64 + 0.5).min(3.0) / 3.0;
         let got = v.get(1, y).unwrap();
         assert!((got[1] as f64 - want).abs() < 1e-7, "row {y}: {got:?} vs {want}");
+    }
+}
+
+// ---- whole images: every row and column, so indexing mistakes show ----
+
+fn aces(x: f64) -> f64 {
+    (x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+}
+
+fn srgb_encode(c: f64) -> f64 {
+    if c <= 0.0031308 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+#[test]
+fn compositing_and_tone_mapping_nodes_by_hand() {
+    let two = |extra: &str, out: &str| {
+        image_of(&format!(
+            "Graph(size: (3, 2), nodes: {{ \"a\": Pattern(pattern: Constant(color: (1.0, 0.5, 0.25, 0.5))), \"b\": Pattern(pattern: Constant(color: (0.0, 1.0, 0.5, 1.0))), {extra} }}, outputs: {{ \"out\": \"{out}\" }})"
+        ))
+    };
+    // Premultiplied a = (0.5, 0.25, 0.125, 0.5), b = (0, 1, 0.5, 1).
+    let over = two("\"o\": Over(src: \"a\", dst: \"b\")", "o");
+    let mix = two("\"m\": Mix(a: \"a\", b: \"b\", t: 0.25)", "m");
+    for p in over.pixels() {
+        assert_eq!(*p, [0.5, 0.25 + 0.5, 0.125 + 0.25, 1.0]);
+    }
+    for p in mix.pixels() {
+        assert_eq!(*p, [0.375, 0.4375, 0.21875, 0.625]);
+    }
+    // Tonemap: unpremultiply (straight (1, 0.5, 0.25)), × 2^−1, ACES, sRGB; alpha as it is.
+    let t = two("\"t\": Tonemap(input: \"a\", exposure: -1.0, curve: Aces)", "t");
+    for p in t.pixels() {
+        for (c, x) in [1.0, 0.5, 0.25].iter().enumerate() {
+            let want = srgb_encode(aces(x * 0.5));
+            assert!((p[c] as f64 - want).abs() <= 5e-7 * want, "channel {c}: {p:?} vs {want}");
+        }
+        assert_eq!(p[3], 0.5);
+    }
+}
+
+#[test]
+fn fog_and_accumulation_keep_every_pixel_in_its_place() {
+    // A vertical ramp (row y holds y/3) fogged by f = 0.75 towards (0, 1, 0.5): each row its own.
+    let mut reg = registry();
+    reg.register(gbuffer_kind()).unwrap();
+    let text = "Graph(size: (3, 4), nodes: { \"c\": Pattern(pattern: Gradient(from: (0, 0, 0, 1), to: (1, 1, 1, 1), direction: Vertical)), \"g\": FixedGbuf(depth: (0.0, 4.0, 8.0, 1.0)), \"fog\": Fog(color: \"c\", depth: \"g.depth\", mode: Linear(start: 2.0, end: 10.0), fog_color: (0.0, 1.0, 0.5, 1.0)) }, outputs: { \"out\": \"fog\" })";
+    let plan = compile_text("test.ron", text, Path::new("."), &reg.specs, &Limits::default()).unwrap();
+    let out = CpuBackend::new(reg.cpu.clone(), Some(1)).unwrap().prepare(Arc::new(plan)).and_then(|mut e| e.run(&SubframeContext::default(), |_, _| {})).unwrap();
+    let fog = &out.iter().find(|(n, _)| n == "out").unwrap().1;
+    for y in 0..4 {
+        for x in 0..3 {
+            let v = y as f64 / 3.0;
+            let want = [0.75 * v, 0.75 * v + 0.25, 0.75 * v + 0.125, 1.0];
+            let got = fog.get(x, y).unwrap();
+            for c in 0..4 {
+                assert!((got[c] as f64 - want[c]).abs() < 1.2e-7, "({x}, {y}): {got:?} vs {want:?}");
+            }
+        }
+    }
+    // A horizontal and vertical ramp through a Shift by 0 px (offset radius 0) and 3 subframes:
+    // the mean of three copies is the ramp itself, pixel for pixel.
+    for buffer in ["Rgba32Float", "Kahan", "Float64"] {
+        let img = image_of(&format!(
+            "Graph(size: (5, 3), nodes: {{ \"h\": Pattern(pattern: Gradient(from: (0, 0, 0, 1), to: (1, 1, 1, 1))), \"v\": Pattern(pattern: Gradient(from: (0, 0, 0, 1), to: (1, 1, 1, 1), direction: Vertical)), \"m\": Mix(a: \"h\", b: \"v\", t: 0.5), \"s\": Shift(input: \"m\"), \"out\": Accumulate(input: \"s\", subframes: 3, jitter: false, offset: Box(radius: 0.0), buffer: {buffer}) }}, outputs: {{ \"out\": \"out\" }})"
+        ));
+        for y in 0..3 {
+            for x in 0..5 {
+                let want = 0.5 * (x as f64 / 4.0) + 0.5 * (y as f64 / 2.0);
+                let got = img.get(x, y).unwrap();
+                assert!((got[0] as f64 - want).abs() < 2e-7 && (got[3] - 1.0).abs() < 2e-7, "{buffer} ({x}, {y}): {got:?} vs {want}");
+            }
+        }
     }
 }

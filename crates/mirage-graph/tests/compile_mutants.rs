@@ -335,6 +335,12 @@ fn the_verifier_checks_the_plans_structure() {
     let mut p = chain();
     p.steps.swap(0, 2);
     rejects(&p, "before any earlier step writes it");
+    // Two outputs of one step in one slot.
+    let mut p = graph((4, 4), r#""g": TwoJ, "m": Mix(a: "g.a", b: "g.b")"#, r#""out": "m""#);
+    let (a, b) = (resource(&p, "g.a").id, resource(&p, "g.b").id);
+    let s = p.resources[a].slot;
+    move_to(&mut p, b, s);
+    rejects(&p, &format!("step `g` would read and write slot {s} at once"));
     let mut p = chain();
     p.steps[4].outputs.clear();
     rejects(&p, "no step writes `m3.out`");
@@ -359,6 +365,14 @@ fn the_verifier_follows_the_subframe_loops() {
     let j = p.step("j").unwrap().outputs[0].unwrap();
     p.steps[3].inputs[1] = Some(j);
     rejects(&p, "step `after`");
+    // Two loops over one step: each must run it in its own subframes. Taken out of the second
+    // loop, the second accumulation would read what the first one's last subframe left.
+    let two = graph((4, 4), r#""bg": Source, "j": Jit(input: "bg"), "acc1": AccJ(input: "j"), "acc2": AccJ(input: "j"), "out": Mix(a: "acc1", b: "acc2")"#, r#""out": "out""#);
+    assert!(verify(&two).is_ok());
+    assert_eq!(names(&two, &two.region_of(3).unwrap().direct_steps), ["j"]);
+    let mut p = two.clone();
+    p.regions.iter_mut().find(|r| r.driver == 3).unwrap().direct_steps.clear();
+    rejects(&p, "`acc2` in a subframe of `acc2` reads `j.out` from slot");
     // The accumulation's result occupies its slot while the loop runs: nothing else may live there.
     let mut p = region();
     let (acc, bg) = (p.step("acc").unwrap().outputs[0].unwrap(), p.step("bg").unwrap().outputs[0].unwrap());

@@ -490,6 +490,13 @@ fn permuted_is_i_times_stride_to_the_k_mod_n_without_overflow() {
     assert_eq!(permuted(i, s, 1, n) as u128, (i as u128 * s as u128) % n as u128);
     assert_eq!(permuted(i + n, s, 0, n), i, "i is reduced mod n too");
     assert_eq!(permuted(3, s + n, 1, n) as u128, (3 * s as u128) % n as u128, "and the stride");
+    // The largest n: products of two reduced factors just fit 128 bits (a factor left
+    // unreduced, n + s, would not).
+    let n = u64::MAX;
+    let s = coprime_stride(n);
+    let i = n - 2;
+    let step = |a: u128| a * s as u128 % n as u128;
+    assert_eq!(permuted(i, s, 2, n) as u128, step(step(i as u128)));
 }
 
 /// Shirley & Chiu 1997's concentric map, in f64: (a, b) = 2p − 1; r = a, φ = (π/4)(b/a) when

@@ -625,6 +625,8 @@ fn offsets_on_the_square_s_edge_stay_inside_the_unit_square() {
     let x = subs[0].jitter.x;
     assert!(x < 0.5 && x >= 0.5 - f32::EPSILON, "{x}");
     assert_eq!(subs[0].jitter.y, -0.5);
+    let y = contexts("pattern: Offsets(points: [(-0.5, 0.5, 1.0)])", &SubframeContext::default())[0].jitter;
+    assert!(y.y < 0.5 && y.y >= 0.5 - f32::EPSILON && y.x == -0.5, "{y}");
     // On the disk: the corner (1 − ε, 0) of the square maps to the rim at −π/4.
     let d = disk([1.0 - f32::EPSILON as f64, 0.0]);
     near(subs[0].lens.x, d[0], "lens x");

@@ -776,3 +776,26 @@ fn fog_and_accumulation_keep_every_pixel_in_its_place() {
         }
     }
 }
+
+#[test]
+fn vertex_fog_of_a_face_square_to_the_view() {
+    // A cube of edge 2 at the origin seen from (0, 0, 5): its front face lies at eye z = −4, so
+    // every vertex of it, and every pixel between, has f = (10 − 4)/(10 − 2) = 0.75 (linear fog
+    // from 2 to 10); radial distance grows off the axis; pixels nothing covers hold 1.
+    let run = |distance: &str| {
+        image_of(&format!(
+            "Graph(size: (8, 8), scene: Scene(cameras: {{ \"main\": (position: (0, 0, 5), look_at: (0, 0, 0), fov_y: 60, near: 0.1, far: 100) }}, materials: {{ \"w\": (base_color: (1, 1, 1)) }}, objects: {{ \"box\": (mesh: Cube(size: 2), material: \"w\") }}), nodes: {{ \"vf\": VertexFog(mode: Linear(start: 2.0, end: 10.0), distance: {distance}) }}, outputs: {{ \"out\": \"vf\" }})"
+        ))
+    };
+    let eye = run("EyeZ");
+    for (x, y) in [(3, 3), (4, 4), (3, 4), (4, 3)] {
+        assert!((eye.get(x, y).unwrap()[0] - 0.75).abs() < 1e-6, "({x}, {y}): {:?}", eye.get(x, y));
+    }
+    assert_eq!(eye.get(0, 0).unwrap()[0], 1.0);
+    // Radially the face's corners are farther than 4: less than 0.75 left of f, never more.
+    let radial = run("Radial");
+    for (x, y) in [(3, 3), (4, 4)] {
+        let f = radial.get(x, y).unwrap()[0];
+        assert!(f < 0.75 && f > 0.7, "({x}, {y}): {f}");
+    }
+}

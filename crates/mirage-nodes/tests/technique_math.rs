@@ -799,3 +799,28 @@ fn vertex_fog_of_a_face_square_to_the_view() {
         assert!(f < 0.75 && f > 0.7, "({x}, {y}): {f}");
     }
 }
+
+#[test]
+fn fog_by_a_per_vertex_factor_takes_each_pixel_s_own() {
+    // White fogged towards black by VertexFog's factor leaves the factor itself where the raster
+    // covers, and the (black) fog colour where it does not.
+    let text = "Graph(size: (8, 8), scene: Scene(cameras: { \"main\": (position: (0, 0, 5), look_at: (0, 0, 0), fov_y: 60, near: 0.1, far: 100) }, materials: { \"w\": (base_color: (1, 1, 1)) }, objects: { \"box\": (mesh: Cube(size: 2), material: \"w\") }), nodes: { \"g\": Raster, \"white\": Pattern(pattern: Constant(color: (1, 1, 1, 1))), \"vf\": VertexFog(mode: Linear(start: 2.0, end: 10.0), distance: Radial), \"out\": Fog(color: \"white\", depth: \"g.depth\", factor: \"vf\", fog_color: (0, 0, 0)) }, outputs: { \"out\": \"out\", \"vf\": \"vf\", \"depth\": \"g.depth\" })";
+    let reg = registry();
+    let plan = compile_text("test.ron", text, Path::new("."), &reg.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}"));
+    let out = CpuBackend::new(reg.cpu.clone(), Some(1)).unwrap().prepare(Arc::new(plan)).and_then(|mut e| e.run(&SubframeContext::default(), |_, _| {})).unwrap();
+    let get = |n: &str| &out.iter().find(|(k, _)| k == n).unwrap().1;
+    let (fogged, vf, depth) = (get("out"), get("vf"), get("depth"));
+    let mut covered = 0;
+    for y in 0..8 {
+        for x in 0..8 {
+            let (f, d, o) = (vf.get(x, y).unwrap()[0], depth.get(x, y).unwrap(), fogged.get(x, y).unwrap());
+            if d[3] > 0.0 {
+                covered += 1;
+                assert!((o[0] - f).abs() < 1e-7 && f < 1.0, "({x}, {y}): {o:?} vs factor {f}");
+            } else {
+                assert_eq!(o, [0.0, 0.0, 0.0, 1.0], "({x}, {y})");
+            }
+        }
+    }
+    assert!(covered >= 4 && covered < 64, "{covered}");
+}

@@ -44,7 +44,8 @@ pub fn difference_image(a: &RgbaImage, b: &RgbaImage) -> Option<RgbaImage> {
         .pixels()
         .iter()
         .zip(b.pixels())
-        .map(|(p, q)| (0..4).map(|i| (p[i] - q[i]).abs()).fold(0.0, f32::max))
+        // f32::max drops NaN: a NaN channel must make the pixel non-finite (magenta), not black.
+        .map(|(p, q)| (0..4).map(|i| (p[i] - q[i]).abs()).fold(0.0f32, |m, d| if d.is_nan() || m.is_nan() { f32::NAN } else { m.max(d) }))
         .collect();
     let peak = diffs.iter().copied().filter(|d| d.is_finite()).fold(0.0, f32::max);
     let scale = if peak > 0.0 { 1.0 / peak } else { 0.0 };
@@ -55,6 +56,14 @@ pub fn difference_image(a: &RgbaImage, b: &RgbaImage) -> Option<RgbaImage> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn difference_images_show_non_finite_pixels_in_magenta() {
+        let a = RgbaImage::from_pixels(3, 1, vec![[0.0; 4], [0.0; 4], [0.0; 4]]).unwrap();
+        let b = RgbaImage::from_pixels(3, 1, vec![[0.5, 0.0, 0.0, 0.0], [0.0, f32::NAN, 0.0, 0.0], [0.0, 0.0, f32::INFINITY, 0.0]]).unwrap();
+        let d = difference_image(&a, &b).unwrap();
+        assert_eq!(d.pixels(), [[1.0, 1.0, 1.0, 1.0], [1.0, 0.0, 1.0, 1.0], [1.0, 0.0, 1.0, 1.0]]);
+    }
 
     #[test]
     fn metrics_of_a_known_difference() {

@@ -1,18 +1,16 @@
 //! Mutations: token-aware edits of graph text, byte edits of binary files.
 
-/// SplitMix64: small, fast and reproducible from a seed.
-pub struct Rng(u64);
+use mirage_core::jitter::SplitMix64;
+
+/// The fuzzer's generator: mirage-core's SplitMix64, reproducible from a seed.
+pub struct Rng(SplitMix64);
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Rng(seed)
+        Rng(SplitMix64(seed))
     }
     pub fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in `0..n` (`n > 0`).
     pub fn below(&mut self, n: usize) -> usize {

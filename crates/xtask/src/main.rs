@@ -364,6 +364,16 @@ fn bench_table() -> Result<(), String> {
     }
     println!("| raster: 2 threads against 1 | | {:.2}× |", times[0] / times[1]);
     println!("| raster: CPU (2 threads) against GPU on lavapipe | | {:.2}× the GPU's time |", times[1] / times[2]);
+    for b in ["cpu_2_threads", "gpu"] {
+        let live: Vec<f64> = ["depth", "depth_albedo", "all_8"].iter().map(|set| median_ms(&format!("raster_512_live/{b}_{set}"))).collect::<Result<_, _>>()?;
+        println!(
+            "| live outputs, raster 512×512, {b}: depth / depth + albedo / all 8 | {:.2} / {:.2} / {:.2} ms | all 8 is {:.1}× depth only |",
+            live[0],
+            live[1],
+            live[2],
+            live[2] / live[0]
+        );
+    }
     // Accumulation: N subframes against N × varying + invariant.
     let (t0, t1, t16) = (median_ms("accumulate_512/cpu/t0")?, median_ms("accumulate_512/cpu/t1")?, median_ms("accumulate_512/cpu/t16")?);
     let bound = t0 + 16.0 * (t1 - t0);

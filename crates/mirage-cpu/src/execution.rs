@@ -37,17 +37,19 @@ impl CpuBackend {
                 .ok_or_else(|| NodeError::user(&step.node, format!("node kind `{}` has no CPU implementation", step.kind)))?;
             nodes.push(self.pool.install(|| factory(step, &plan))?);
         }
-        let slots = plan.slots.iter().map(|s| RgbaImage::filled(s.size.0, s.size.1, [0.0; 4])).collect();
+        crate::fused::check_fused(&plan, &nodes)?;
+        // Fused intermediates live in band buffers: their slots take no memory here.
+        let slots = plan.slots.iter().map(|s| if s.fused { RgbaImage::filled(0, 0, [0.0; 4]) } else { RgbaImage::filled(s.size.0, s.size.1, [0.0; 4]) }).collect();
         Ok(CpuExecution { plan, pool: self.pool.clone(), nodes, slots })
     }
 }
 
 /// A prepared plan: run it as often as needed without reallocating.
 pub struct CpuExecution {
-    plan: Arc<Plan>,
-    pool: Arc<rayon::ThreadPool>,
-    nodes: Vec<Box<dyn CpuNode>>,
-    slots: Vec<RgbaImage>,
+    pub(crate) plan: Arc<Plan>,
+    pub(crate) pool: Arc<rayon::ThreadPool>,
+    pub(crate) nodes: Vec<Box<dyn CpuNode>>,
+    pub(crate) slots: Vec<RgbaImage>,
 }
 
 impl CpuExecution {
@@ -105,9 +107,20 @@ impl CpuExecution {
     }
 
     fn run_steps(&mut self, plan: &Plan, steps: &[usize], ctx: &SubframeContext, progress: &mut dyn FnMut(usize, &str), top: bool) -> Result<(), NodeError> {
+        // The steps of a fused pass run as one, at its first step.
+        let mut in_pass = 0;
         for &s in steps {
+            if in_pass > 0 {
+                in_pass -= 1;
+                continue;
+            }
             if top {
                 progress(s, &plan.steps[s].node);
+            }
+            if let Some(pass) = plan.fused_pass_at(s) {
+                in_pass = pass.steps.len() - 1;
+                self.run_fused(pass, ctx)?;
+                continue;
             }
             match plan.region_of(s) {
                 Some(region) => {

@@ -5,10 +5,12 @@
 //! [`CpuNodes`] table, built-ins and plugins alike.
 
 mod execution;
+mod fused;
 mod kernel;
 mod node;
 pub mod raster;
 
 pub use execution::{CpuBackend, CpuExecution};
 pub use kernel::{par_rows, par_rows_with};
-pub use node::{CpuFactory, CpuNode, CpuNodes, CpuPass};
+pub use fused::{BAND_ROWS, Bands, PixelKernel, run_per_pixel, store_bands, with_band_buffers};
+pub use node::{CpuFactory, CpuNode, CpuNodes, CpuPass, PixelNode};

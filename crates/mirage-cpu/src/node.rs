@@ -1,5 +1,6 @@
 //! What a node kind implements to run on the CPU backend.
 
+use crate::fused::{Bands, PixelKernel, run_per_pixel};
 use mirage_core::{RgbaImage, SubframeContext};
 use mirage_graph::{NodeError, Plan, Step};
 use std::collections::HashMap;
@@ -44,6 +45,32 @@ pub trait CpuNode: Send {
     /// Takes in the inputs of subframe `index` (its region has just run with that context).
     fn accumulate(&mut self, _pass: &mut CpuPass<'_>, _index: usize) -> Result<(), NodeError> {
         Ok(())
+    }
+
+    /// The kernel of a per-pixel node ([`Fusion::PerPixel`](mirage_graph::Fusion)), which lets
+    /// the executor run it inside a fused pass. [`PixelNode`] provides it.
+    fn pixel_kernel(&self) -> Option<&dyn PixelKernel> {
+        None
+    }
+
+    /// A node that writes rows ([`Fusion::Rows`](mirage_graph::Fusion)) computes its live
+    /// outputs band by band and hands each finished band to `bands` (the fused chain after it
+    /// runs there); `pass.outputs` is empty. `run` is then this with [`store_bands`](crate::store_bands).
+    fn run_bands(&mut self, pass: &mut CpuPass<'_>, _bands: &Bands<'_>) -> Result<(), NodeError> {
+        Err(NodeError::internal(&pass.step.node, format!("node kind `{}` does not write rows", pass.step.kind)))
+    }
+}
+
+/// A per-pixel node: its kernel over whole images when it runs alone, or inside a fused pass.
+pub struct PixelNode<K>(pub K);
+
+impl<K: PixelKernel + 'static> CpuNode for PixelNode<K> {
+    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
+        run_per_pixel(&self.0, pass);
+        Ok(())
+    }
+    fn pixel_kernel(&self) -> Option<&dyn PixelKernel> {
+        Some(&self.0)
     }
 }
 

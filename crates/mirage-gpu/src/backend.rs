@@ -32,8 +32,11 @@ impl GpuBackend {
     }
 
     /// Allocates one texture per slot, creates the node instances (their pipelines come from the
-    /// device's cache) and the readback buffers of the outputs.
+    /// device's cache) and the readback buffers of the outputs. The GPU backend does not fuse
+    /// yet (a fused pass would be one shader composed from its steps'): it runs the plan
+    /// [unfused](Plan::unfused), every step a pass of its own.
     pub fn prepare(&self, plan: Arc<Plan>) -> Result<GpuExecution, NodeError> {
+        let plan = if plan.fused.is_empty() { plan } else { Arc::new(plan.unfused()) };
         GpuExecution::new(self.gpu.clone(), &self.nodes, plan)
     }
 }

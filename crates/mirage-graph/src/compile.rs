@@ -3,12 +3,13 @@
 //! Named stages, each a function: `live_nodes` (culling from the outputs), `schedule`
 //! (topological order, file order among equals), `live_ports` (culling the outputs nothing
 //! reads), `regions` (what each accumulating node must re-run per subframe), `check_reads` (no
-//! read from outside a subframe loop), `lifetimes` on the executors' run order and `alias`
-//! (the slots resources share).
+//! read from outside a subframe loop), `fuse` (runs of per-pixel steps that become one pass),
+//! `lifetimes` on the executors' run order and `alias` (the slots resources share).
 
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::graph::Graph;
-use crate::plan::{MemoryReport, Plan, PlanOutput, Resource, Slot, Step, SubframeRegion};
+use crate::plan::{FusedPass, MemoryReport, Plan, PlanOutput, Resource, Slot, Step, SubframeRegion};
+use crate::spec::Fusion;
 use mirage_core::{ContextDims, PixelFormat};
 use petgraph::Direction;
 use petgraph::graph::NodeIndex;
@@ -77,16 +78,45 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
         .collect();
     let places = Places::new(steps.len(), &regions);
     check_reads(graph, &order, &steps, &producer, &regions, &places, &outputs)?;
-    lifetimes(&steps, &producer, &places, &outputs, &mut resources);
-    let slots = alias(&mut resources);
-    let memory = memory_report(&resources, &slots, steps.len());
-    let top_steps = (0..steps.len()).filter(|&s| places.runs_in[s] == [Place::Top]).collect();
+    let top_steps: Vec<usize> = (0..steps.len()).filter(|&s| places.runs_in[s] == [Place::Top]).collect();
+    let fused = fuse(&steps, &producer, &places, &top_steps, &regions, &outputs);
     let culled = graph.dag.node_indices().filter(|n| !live[n.index()]).map(|n| graph.dag[n].id.clone()).collect();
-    let plan = Plan { size: graph.size, steps, top_steps, culled, culled_outputs, resources, slots, memory, regions, outputs, scene: graph.scene.clone() };
+    let memory = MemoryReport { naive_bytes: 0, aliased_bytes: 0, lower_bound_bytes: 0, fused_bytes: 0 };
+    let mut plan = Plan {
+        size: graph.size,
+        steps,
+        top_steps,
+        culled,
+        culled_outputs,
+        resources,
+        slots: Vec::new(),
+        memory,
+        regions,
+        fused,
+        outputs,
+        scene: graph.scene.clone(),
+    };
+    allocate(&mut plan);
     // Every plan of a debug build (and so of every test) is replayed by the independent verifier.
     #[cfg(debug_assertions)]
     crate::verify::verify(&plan).map_err(|e| Diagnostic::new(format!("internal error: the compiled plan fails verification: {e}")))?;
     Ok(plan)
+}
+
+/// Resource lifetimes, slots and the memory report of a plan whose steps, regions and fused
+/// passes are set: the last stages of [`compile`], run again when a plan is unfused.
+pub(crate) fn allocate(plan: &mut Plan) {
+    let mut producer = vec![0; plan.resources.len()];
+    for (s, step) in plan.steps.iter().enumerate() {
+        for &r in step.outputs.iter().flatten() {
+            producer[r] = s;
+        }
+    }
+    let places = Places::new(plan.steps.len(), &plan.regions);
+    lifetimes(&plan.steps, &producer, &places, &plan.outputs, &plan.fused, &mut plan.resources);
+    let internal: Vec<usize> = plan.fused.iter().flat_map(|p| p.internal.iter().copied()).collect();
+    plan.slots = alias(&mut plan.resources, &internal);
+    plan.memory = MemoryReport::of(&plan.resources, &plan.slots, plan.steps.len(), &internal);
 }
 
 fn bytes_of(format: PixelFormat, (w, h): (u32, u32)) -> u64 {
@@ -298,11 +328,57 @@ fn check_reads(
     if errors.is_empty() { Ok(()) } else { Err(Diagnostics(errors)) }
 }
 
+/// Runs of steps that become one pass: in each list of steps that run one after another (the top
+/// level, each driver's loop), a step that writes rows or is per-pixel starts a run, and each
+/// next per-pixel step that reads something the run wrote joins it. Drivers never join (they run
+/// a loop), nor steps that run in more than one place. A run of one is no fusion.
+fn fuse(steps: &[Step], producer: &[usize], places: &Places, top: &[usize], regions: &[SubframeRegion], outputs: &[PlanOutput]) -> Vec<FusedPass> {
+    let drives = |s: usize| regions.iter().any(|r| r.driver == s);
+    let fusable = |s: usize| !drives(s) && places.runs_in[s].len() == 1;
+    let mut passes = Vec::new();
+    let mut finish = |run: &mut Vec<usize>| {
+        let run = std::mem::take(run);
+        if run.len() < 2 {
+            return;
+        }
+        let outputs_of = |s: usize| steps[s].outputs.iter().flatten().copied().collect::<Vec<_>>();
+        // Internal: every reader is in the run and no graph output names it.
+        let internal = run
+            .iter()
+            .flat_map(|&s| outputs_of(s))
+            .filter(|&r| {
+                !outputs.iter().any(|o| o.resource == r)
+                    && steps.iter().enumerate().all(|(c, step)| run.contains(&c) || !step.inputs.contains(&Some(r)))
+            })
+            .collect();
+        passes.push(FusedPass { rows_head: steps[run[0]].spec.fusion == Fusion::Rows, steps: run, internal });
+    };
+    for list in std::iter::once(top).chain(regions.iter().map(|r| r.direct_steps.as_slice())) {
+        let mut run: Vec<usize> = Vec::new();
+        for &s in list {
+            let fusion = steps[s].spec.fusion;
+            let reads_run = steps[s].inputs.iter().flatten().any(|&r| run.contains(&producer[r]));
+            if !run.is_empty() && fusion == Fusion::PerPixel && fusable(s) && reads_run {
+                run.push(s);
+                continue;
+            }
+            finish(&mut run);
+            if fusion != Fusion::Alone && fusable(s) {
+                run.push(s);
+            }
+        }
+        finish(&mut run);
+    }
+    passes
+}
+
 /// Lifetimes on the order the executors really run steps: a top-level step runs at its own
 /// position, a step in a subframe region during its outermost driver's whole span (every
 /// resource written or read inside a region is live for all of it). A resource lives from the
 /// first to the last of those positions among its producer and readers; a graph output to the end.
-fn lifetimes(steps: &[Step], producer: &[usize], places: &Places, outputs: &[PlanOutput], resources: &mut [Resource]) {
+/// A fused pass runs its steps band by band, all at once: whatever any of them reads or writes
+/// lives for the whole pass.
+fn lifetimes(steps: &[Step], producer: &[usize], places: &Places, outputs: &[PlanOutput], fused: &[FusedPass], resources: &mut [Resource]) {
     for r in resources.iter_mut() {
         let times = places.times(producer[r.id]);
         r.first_use = times.iter().copied().min().unwrap_or(producer[r.id]);
@@ -317,28 +393,41 @@ fn lifetimes(steps: &[Step], producer: &[usize], places: &Places, outputs: &[Pla
             }
         }
     }
+    for pass in fused {
+        let times: Vec<usize> = pass.steps.iter().flat_map(|&s| places.times(s)).collect();
+        let (start, end) = (times.iter().copied().min().unwrap_or(0), times.iter().copied().max().unwrap_or(0));
+        for &s in &pass.steps {
+            for &r in steps[s].inputs.iter().flatten().chain(steps[s].outputs.iter().flatten()) {
+                resources[r].first_use = resources[r].first_use.min(start);
+                resources[r].last_use = resources[r].last_use.max(end);
+            }
+        }
+    }
     for o in outputs {
         resources[o.resource].last_use = steps.len();
     }
 }
 
 /// Greedy interval allocation: a resource takes the free slot of its format and size that
-/// was released earliest, or a new one. A step's inputs and outputs never share a slot.
-fn alias(resources: &mut [Resource]) -> Vec<Slot> {
+/// was released earliest, or a new one. A step's inputs and outputs never share a slot. Fused
+/// intermediates (`internal`) share slots only among themselves, so that a backend that fuses
+/// can leave those slots out.
+fn alias(resources: &mut [Resource], internal: &[usize]) -> Vec<Slot> {
     let mut slots: Vec<Slot> = Vec::new();
-    let mut free_at: HashMap<(PixelFormat, (u32, u32)), BinaryHeap<Reverse<(usize, usize)>>> = HashMap::new();
+    let mut free_at: HashMap<(PixelFormat, (u32, u32), bool), BinaryHeap<Reverse<(usize, usize)>>> = HashMap::new();
     let mut by_start: Vec<usize> = (0..resources.len()).collect();
     by_start.sort_by_key(|&r| (resources[r].first_use, r));
     for r in by_start {
+        let fused = internal.contains(&r);
         let r = &mut resources[r];
-        let heap = free_at.entry((r.format, r.size)).or_default();
+        let heap = free_at.entry((r.format, r.size, fused)).or_default();
         let slot = match heap.peek() {
             Some(&Reverse((busy_until, slot))) if busy_until < r.first_use => {
                 heap.pop();
                 slot
             }
             _ => {
-                slots.push(Slot { format: r.format, size: r.size, bytes: r.bytes, resources: Vec::new() });
+                slots.push(Slot { format: r.format, size: r.size, bytes: r.bytes, resources: Vec::new(), fused });
                 slots.len() - 1
             }
         };
@@ -347,22 +436,4 @@ fn alias(resources: &mut [Resource]) -> Vec<Slot> {
         heap.push(Reverse((r.last_use, slot)));
     }
     slots
-}
-
-fn memory_report(resources: &[Resource], slots: &[Slot], steps: usize) -> MemoryReport {
-    let mut delta = vec![0i128; steps + 2];
-    for r in resources {
-        delta[r.first_use] += r.bytes as i128;
-        delta[r.last_use + 1] -= r.bytes as i128;
-    }
-    let (mut live, mut peak) = (0i128, 0i128);
-    for d in delta {
-        live += d;
-        peak = peak.max(live);
-    }
-    MemoryReport {
-        naive_bytes: resources.iter().map(|r| r.bytes).sum(),
-        aliased_bytes: slots.iter().map(|s| s.bytes).sum(),
-        lower_bound_bytes: peak as u64,
-    }
 }

@@ -29,10 +29,10 @@ pub use document::{Document, parse_document};
 pub use graph::{Graph, GraphNode};
 pub use node_error::{NodeError, NodeErrorKind};
 pub use param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};
-pub use plan::{MemoryReport, Plan, PlanOutput, Resource, ResourceId, Slot, Step, SubframeRegion};
+pub use plan::{FusedPass, MemoryReport, Plan, PlanOutput, Resource, ResourceId, Slot, Step, SubframeRegion};
 pub use registry::Registry;
 pub use resolve::{Limits, resolve};
-pub use spec::{InputSpec, NodeSpec, OutputFormat, OutputSpec};
+pub use spec::{Fusion, InputSpec, NodeSpec, OutputFormat, OutputSpec};
 pub use types::{PortPattern, PortType};
 pub use verify::verify;
 

@@ -75,16 +75,62 @@ pub struct Slot {
     pub size: (u32, u32),
     pub bytes: u64,
     pub resources: Vec<ResourceId>,
+    /// It holds only intermediates of fused passes ([`FusedPass::internal`]): a backend that
+    /// runs those passes fused never allocates it; one that runs them step by step does.
+    pub fused: bool,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub struct MemoryReport {
     /// Every resource in its own allocation.
     pub naive_bytes: u64,
-    /// The slots the aliasing plan allocates (all live for the whole execution).
+    /// The slots the aliasing plan allocates (all live for the whole execution), less the
+    /// fused ones.
     pub aliased_bytes: u64,
-    /// The largest total of resources alive at one step: no plan can do better.
+    /// The largest total of resources alive at one step, fused intermediates left out: no plan
+    /// can do better.
     pub lower_bound_bytes: u64,
+    /// The slots of fused intermediates: allocated only where a fused pass runs step by step.
+    pub fused_bytes: u64,
+}
+
+impl MemoryReport {
+    /// The report of `resources` in `slots` over `steps` steps; `internal` resources (fused
+    /// intermediates) take no memory when their passes run fused.
+    pub fn of(resources: &[Resource], slots: &[Slot], steps: usize, internal: &[ResourceId]) -> Self {
+        let mut delta = vec![0i128; steps + 2];
+        for r in resources.iter().filter(|r| !internal.contains(&r.id)) {
+            delta[r.first_use] += r.bytes as i128;
+            delta[r.last_use + 1] -= r.bytes as i128;
+        }
+        let (mut live, mut peak) = (0i128, 0i128);
+        for d in delta {
+            live += d;
+            peak = peak.max(live);
+        }
+        let slot_bytes = |fused: bool| slots.iter().filter(|s| s.fused == fused).map(|s| s.bytes).sum();
+        MemoryReport {
+            naive_bytes: resources.iter().map(|r| r.bytes).sum(),
+            aliased_bytes: slot_bytes(false),
+            lower_bound_bytes: peak as u64,
+            fused_bytes: slot_bytes(true),
+        }
+    }
+}
+
+/// Consecutive steps that run as one pass, a band of rows at a time: a chain of per-pixel
+/// steps, possibly behind a step that writes rows (a raster: forward shading). Fusing changes
+/// no result: every intermediate is still rounded to its declared format.
+#[derive(Clone, Debug, Serialize)]
+pub struct FusedPass {
+    /// The steps in the order they run, all in one place (the top level or one subframe loop).
+    pub steps: Vec<usize>,
+    /// Whether the first step writes rows ([`Fusion::Rows`](crate::Fusion::Rows)) and the rest
+    /// run on each of its bands.
+    pub rows_head: bool,
+    /// What lives only inside the pass: written and read by its steps and by nothing else, so
+    /// a backend that fuses keeps it in band buffers and never stores it as an image.
+    pub internal: Vec<ResourceId>,
 }
 
 /// The steps an accumulating node re-runs per subframe; everything else upstream runs once.
@@ -128,6 +174,8 @@ pub struct Plan {
     pub slots: Vec<Slot>,
     pub memory: MemoryReport,
     pub regions: Vec<SubframeRegion>,
+    /// Runs of steps fused into one pass each (none in an [`unfused`](Plan::unfused) plan).
+    pub fused: Vec<FusedPass>,
     pub outputs: Vec<PlanOutput>,
     /// The scene the graph names, shared by the nodes that draw it.
     #[serde(skip)]
@@ -138,6 +186,10 @@ impl Plan {
     /// The subframe region a step drives, if it drives one.
     pub fn region_of(&self, driver: usize) -> Option<&SubframeRegion> {
         self.regions.iter().find(|r| r.driver == driver)
+    }
+    /// The fused pass whose first step is `step`, if one starts there.
+    pub fn fused_pass_at(&self, step: usize) -> Option<&FusedPass> {
+        self.fused.iter().find(|p| p.steps[0] == step)
     }
     pub fn step(&self, node: &str) -> Option<&Step> {
         self.steps.iter().find(|s| s.node == node)
@@ -154,12 +206,30 @@ impl Plan {
     /// what the aliased plan gives.
     pub fn unaliased(&self) -> Plan {
         let mut plan = self.clone();
-        plan.slots = plan.resources.iter().map(|r| Slot { format: r.format, size: r.size, bytes: r.bytes, resources: vec![r.id] }).collect();
+        let internal = self.internal_resources();
+        plan.slots = plan
+            .resources
+            .iter()
+            .map(|r| Slot { format: r.format, size: r.size, bytes: r.bytes, resources: vec![r.id], fused: internal.contains(&r.id) })
+            .collect();
         for r in &mut plan.resources {
             r.slot = r.id;
         }
-        plan.memory.aliased_bytes = plan.memory.naive_bytes;
+        plan.memory = MemoryReport::of(&plan.resources, &plan.slots, plan.steps.len(), &internal);
         plan
+    }
+    /// The same plan with no fused pass: every step runs on its own and every intermediate is an
+    /// image, with lifetimes and slots for that order. Running it must give bit for bit what the
+    /// fused plan gives.
+    pub fn unfused(&self) -> Plan {
+        let mut plan = self.clone();
+        plan.fused.clear();
+        crate::compile::allocate(&mut plan);
+        plan
+    }
+    /// Every fused pass's internal resources.
+    fn internal_resources(&self) -> Vec<ResourceId> {
+        self.fused.iter().flat_map(|p| p.internal.iter().copied()).collect()
     }
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("plans serialise")
@@ -227,13 +297,25 @@ impl fmt::Display for Plan {
                 r.slot
             )?;
         }
+        for p in &self.fused {
+            let names: Vec<&str> = p.steps.iter().map(|&s| self.steps[s].node.as_str()).collect();
+            let internal: Vec<String> = p.internal.iter().map(|&r| format!("r{r}")).collect();
+            writeln!(
+                f,
+                "fused pass [{}]{}: {} kept in band buffers",
+                names.join(" → "),
+                if p.rows_head { " in the rows of its first step" } else { "" },
+                if internal.is_empty() { "nothing".to_string() } else { internal.join(", ") }
+            )?;
+        }
         let m = &self.memory;
+        let unfused = if m.fused_bytes > 0 { format!(" (+ {} of fused intermediates when run unfused)", mib(m.fused_bytes)) } else { String::new() };
         writeln!(
             f,
-            "memory: naive {}, aliased {} in {} slots, lower bound {}",
+            "memory: naive {}, aliased {} in {} slots, lower bound {}{unfused}",
             mib(m.naive_bytes),
             mib(m.aliased_bytes),
-            self.slots.len(),
+            self.slots.iter().filter(|s| !s.fused).count(),
             mib(m.lower_bound_bytes)
         )?;
         if self.regions.is_empty() {

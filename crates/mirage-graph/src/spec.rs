@@ -32,6 +32,21 @@ pub struct OutputSpec {
     pub doc: &'static str,
 }
 
+/// How a node takes part in fusion: the compiler merges a run of fusable steps into one pass
+/// that a backend may run a band of rows at a time, intermediates never stored as images.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Fusion {
+    /// Runs as a pass of its own.
+    #[default]
+    Alone,
+    /// Each output pixel depends only on the same pixel of its inputs (and on its parameters,
+    /// the pixel's position and the subframe context): a chain of such nodes is one pass.
+    PerPixel,
+    /// Writes its outputs a band of rows at a time (a rasteriser), and the per-pixel chain that
+    /// follows runs on each band as it is finished: forward shading.
+    Rows,
+}
+
 /// Everything the graph layer knows about a node kind. Backends add the implementations.
 #[derive(Clone, Debug)]
 pub struct NodeSpec {
@@ -45,6 +60,8 @@ pub struct NodeSpec {
     pub reads_context: ContextDims,
     /// The parts of the subframe context this node drives over its upstream (accumulation).
     pub drives_context: ContextDims,
+    /// Whether and how it fuses with its neighbours.
+    pub fusion: Fusion,
     /// When what it drives depends on its parameters: replaces `drives_context`.
     pub drives_from: Option<fn(&Params) -> ContextDims>,
     /// Extra validation across parameters (e.g. start < end); errors name a parameter.
@@ -63,6 +80,7 @@ impl NodeSpec {
             params: Vec::new(),
             reads_context: ContextDims::NONE,
             drives_context: ContextDims::NONE,
+            fusion: Fusion::Alone,
             drives_from: None,
             check: None,
             scene_check: None,
@@ -97,6 +115,16 @@ impl NodeSpec {
     }
     pub fn drives(mut self, dims: ContextDims) -> Self {
         self.drives_context = self.drives_context.union(dims);
+        self
+    }
+    /// Each output pixel depends only on the same pixel of the inputs: the node fuses into chains.
+    pub fn per_pixel(mut self) -> Self {
+        self.fusion = Fusion::PerPixel;
+        self
+    }
+    /// The node writes its outputs in bands of rows and hosts the per-pixel chain after it.
+    pub fn writes_rows(mut self) -> Self {
+        self.fusion = Fusion::Rows;
         self
     }
     /// What the node drives, from its parameters (an accumulation that may jitter, blur in time…).

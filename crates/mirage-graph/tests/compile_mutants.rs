@@ -113,7 +113,7 @@ fn a_chain_reuses_slots_only_after_their_last_read() {
     assert_eq!(plan.slots[2].resources, [resource(&plan, "m1.out").id]);
     assert!(plan.slots.iter().all(|s| s.format == PixelFormat::Rgba32Float && s.size == (4, 4) && s.bytes == F32_4X4));
     // Alive together: a, b, m1 at step 2 (and m1, m2 at 3; m2, m3 at 4).
-    assert_eq!(plan.memory, MemoryReport { naive_bytes: 5 * F32_4X4, aliased_bytes: 3 * F32_4X4, lower_bound_bytes: 3 * F32_4X4 });
+    assert_eq!(plan.memory, MemoryReport { naive_bytes: 5 * F32_4X4, aliased_bytes: 3 * F32_4X4, lower_bound_bytes: 3 * F32_4X4, fused_bytes: 0 });
     assert!(verify(&plan).is_ok());
     assert!(verify(&plan.unaliased()).is_ok());
 }
@@ -135,7 +135,7 @@ fn formats_and_sizes_keep_to_their_own_slots() {
     assert_eq!(plan.slots.len(), 3);
     assert_eq!((plan.slots[0].format, plan.slots[1].format, plan.slots[2].format), (PixelFormat::Rgba8Unorm, PixelFormat::Rgba16Float, PixelFormat::Rgba32Float));
     // Peak: m and c together at step 2 (b16 + b32) beats a and m at 1 (b8 + b16).
-    assert_eq!(plan.memory, MemoryReport { naive_bytes: 2 * b8 + b16 + b32, aliased_bytes: b8 + b16 + b32, lower_bound_bytes: b16 + b32 });
+    assert_eq!(plan.memory, MemoryReport { naive_bytes: 2 * b8 + b16 + b32, aliased_bytes: b8 + b16 + b32, lower_bound_bytes: b16 + b32, fused_bytes: 0 });
     assert_eq!(plan.output_format(plan.step("m").unwrap(), 0), PixelFormat::Rgba16Float);
     assert_eq!(plan.input_type(plan.step("m").unwrap(), 0), Some(PortType::COLOR));
 }
@@ -204,7 +204,7 @@ fn nested_regions_by_hand() {
         lifetimes(&plan),
         [row("bg.out", 0, 4, 0), row("l.out", 4, 4, 1), row("j.out", 4, 4, 2), row("accj.out", 4, 4, 3), row("accl.out", 4, 5, 4)]
     );
-    assert_eq!(plan.memory, MemoryReport { naive_bytes: 5 * F32_4X4, aliased_bytes: 5 * F32_4X4, lower_bound_bytes: 5 * F32_4X4 });
+    assert_eq!(plan.memory, MemoryReport { naive_bytes: 5 * F32_4X4, aliased_bytes: 5 * F32_4X4, lower_bound_bytes: 5 * F32_4X4, fused_bytes: 0 });
     assert!(verify(&plan).is_ok());
 }
 

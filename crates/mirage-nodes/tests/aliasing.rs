@@ -1,7 +1,7 @@
-//! Aliasing never changes a result: random graphs of the built-in nodes — rasters with outputs
-//! nobody reads, shading, compositing, shifts, several and nested accumulations over jitter, time
-//! and offsets — run on the CPU from their aliased plan and from the same plan with every resource
-//! in a slot of its own, and must agree bit for bit. (Every plan is also replayed by the plan
+//! Aliasing and fusion never change a result: random graphs of the built-in nodes — rasters with
+//! outputs nobody reads, shading, compositing, shifts, several and nested accumulations over
+//! jitter, time and offsets — run on the CPU from their aliased, fused plan and from the same plan
+//! with every resource in a slot of its own and every step on its own, and must agree bit for bit. (Every plan is also replayed by the plan
 //! verifier when it is compiled in a debug build.)
 
 use mirage_core::RgbaImage;
@@ -128,12 +128,12 @@ proptest! {
     #![proptest_config(Config { cases: 64, failure_persistence: None, ..Config::default() })]
 
     #[test]
-    fn aliased_and_unaliased_plans_give_identical_bits(g in random_graph()) {
+    fn aliased_fused_and_unaliased_unfused_plans_give_identical_bits(g in random_graph()) {
         let text = g.text();
         match compile_text("random.ron", &text, Path::new("."), &registry().specs, &Limits::default()) {
             Ok(plan) => {
-                prop_assume!(plan.slots.len() < plan.resources.len(), "nothing aliased");
-                let unaliased = plan.unaliased();
+                prop_assume!(plan.slots.len() < plan.resources.len() || !plan.fused.is_empty(), "nothing aliased or fused");
+                let unaliased = plan.unaliased().unfused();
                 for ((name, a), (_, b)) in run(plan).into_iter().zip(run(unaliased)) {
                     let differ = a.pixels().iter().zip(b.pixels()).position(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits));
                     prop_assert!(differ.is_none(), "output `{name}` differs at pixel {:?}\n{text}", differ);

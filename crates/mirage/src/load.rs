@@ -79,9 +79,11 @@ fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir
 /// Refuses plans whose images would not fit in memory, before anything is allocated. A run holds
 /// the plan's slots and, for each output, a copy handed back and one more buffer on its way out
 /// (the GPU's staging buffer, or the encoded file's bytes).
+/// Fused intermediates count too: a backend that runs fused passes step by step allocates them.
 fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
     let outputs: u64 = plan.outputs.iter().map(|o| plan.resources[o.resource].bytes).sum();
-    let needed = plan.memory.aliased_bytes.saturating_add(outputs.saturating_mul(2));
+    let images = plan.memory.aliased_bytes.saturating_add(plan.memory.fused_bytes);
+    let needed = images.saturating_add(outputs.saturating_mul(2));
     if needed > limits.max_bytes {
         let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
         let span = doc.size.and_then(|(_, s)| s);
@@ -90,7 +92,7 @@ fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diag
             plan.size.0,
             plan.size.1,
             gib(needed),
-            gib(plan.memory.aliased_bytes),
+            gib(images),
             gib(2 * outputs),
             gib(limits.max_bytes)
         ))

@@ -1,38 +1,31 @@
 use mirage_core::composite::{mix, over};
-use mirage_cpu::{CpuNode, CpuPass, par_rows_with};
+use mirage_core::{Rgba, SubframeContext};
+use mirage_cpu::{CpuNode, PixelKernel, PixelNode};
 use mirage_graph::{NodeError, Plan, Step};
 
-struct MixCpu(f32);
-struct OverCpu;
+struct MixKernel(f32);
+struct OverKernel;
 
 pub fn create_mix(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    Ok(Box::new(MixCpu(step.params.float("t").map_err(|e| NodeError::param(&step.node, e))?)))
+    Ok(Box::new(PixelNode(MixKernel(step.params.float("t").map_err(|e| NodeError::param(&step.node, e))?))))
 }
 
 pub fn create_over(_step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    Ok(Box::new(OverCpu))
+    Ok(Box::new(PixelNode(OverKernel)))
 }
 
-impl CpuNode for MixCpu {
-    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        let (a, b, t) = (pass.input(0)?, pass.input(1)?, self.0);
-        par_rows_with(&mut pass.outputs[0], [a, b], |_, row, [a, b]| {
-            for ((o, a), b) in row.iter_mut().zip(a).zip(b) {
-                *o = mix(*a, *b, t);
-            }
-        });
-        Ok(())
+impl PixelKernel for MixKernel {
+    fn row(&self, _y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
+        for ((o, a), b) in outputs[0].iter_mut().zip(inputs[0]).zip(inputs[1]) {
+            *o = mix(*a, *b, self.0);
+        }
     }
 }
 
-impl CpuNode for OverCpu {
-    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        let (src, dst) = (pass.input(0)?, pass.input(1)?);
-        par_rows_with(&mut pass.outputs[0], [src, dst], |_, row, [s, d]| {
-            for ((o, s), d) in row.iter_mut().zip(s).zip(d) {
-                *o = over(*s, *d);
-            }
-        });
-        Ok(())
+impl PixelKernel for OverKernel {
+    fn row(&self, _y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
+        for ((o, s), d) in outputs[0].iter_mut().zip(inputs[0]).zip(inputs[1]) {
+            *o = over(*s, *d);
+        }
     }
 }

@@ -12,6 +12,7 @@ use std::sync::Arc;
 
 pub fn mix_kind() -> NodeKind {
     let spec = NodeSpec::new("Mix", "Per-channel linear interpolation `a·(1 − t) + b·t` of premultiplied colour.")
+        .per_pixel()
         .input("a", PortPattern::COLOR, "at t = 0")
         .input("b", PortPattern::COLOR, "at t = 1")
         .output("out", PortType::COLOR, OutputFormat::FromParam, "the mix")
@@ -22,6 +23,7 @@ pub fn mix_kind() -> NodeKind {
 
 pub fn over_kind() -> NodeKind {
     let spec = NodeSpec::new("Over", "Porter-Duff `src over dst` on premultiplied colour: `src + dst·(1 − src.a)`.")
+        .per_pixel()
         .input("src", PortPattern::COLOR, "the layer in front")
         .input("dst", PortPattern::COLOR, "the layer behind")
         .output("out", PortType::COLOR, OutputFormat::FromParam, "the composite")

@@ -2,29 +2,22 @@ use super::{FogFunction, FogSettings};
 use crate::raster::cpu::draw;
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::fog::fog_factor;
-use mirage_cpu::{CpuNode, CpuPass, par_rows};
+use mirage_core::{Rgba, SubframeContext};
+use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, PixelKernel, PixelNode, store_bands};
 use mirage_graph::{NodeError, Plan, Step};
 
-struct FogCpu(FogSettings);
+struct FogKernel(FogSettings);
 
 pub fn create_fog(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    Ok(Box::new(FogCpu(FogSettings::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?)))
+    Ok(Box::new(PixelNode(FogKernel(FogSettings::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?))))
 }
 
-impl CpuNode for FogCpu {
-    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        let (color, depth, factor) = (pass.input(0)?, pass.input(1)?, pass.inputs[2]);
-        let s = self.0;
-        let w = color.width() as usize;
-        par_rows(&mut pass.outputs[0], |y, row| {
-            let start = y as usize * w;
-            let (c, d) = (&color.pixels()[start..start + w], &depth.pixels()[start..start + w]);
-            let f = factor.map(|f| &f.pixels()[start..start + w]);
-            for (x, o) in row.iter_mut().enumerate() {
-                *o = s.pixel(c[x], d[x], f.map(|f| f[x][0]));
-            }
-        });
-        Ok(())
+impl PixelKernel for FogKernel {
+    fn row(&self, _y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
+        let (c, d, f) = (inputs[0], inputs[1], inputs[2]);
+        for (x, o) in outputs[0].iter_mut().enumerate() {
+            *o = self.0.pixel(c[x], d[x], f.get(x).map(|f| f[0]));
+        }
     }
 }
 
@@ -41,6 +34,11 @@ pub fn create_vertex_fog(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, N
 
 impl CpuNode for VertexFogCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
+        let outputs = std::mem::take(&mut pass.outputs);
+        store_bands(outputs, BAND_ROWS, |bands| self.run_bands(pass, bands))
+    }
+
+    fn run_bands(&mut self, pass: &mut CpuPass<'_>, bands: &Bands<'_>) -> Result<(), NodeError> {
         let frame = FrameSetup::new(&self.job, pass.subframe);
         let s = self.settings;
         let eye = frame.eye_from_world;
@@ -49,7 +47,7 @@ impl CpuNode for VertexFogCpu {
             let p = eye.transform_point3(v.position);
             fog_factor(s.mode, if s.radial { p.length() } else { -p.z })
         };
-        draw(&self.job, &frame, pass.outputs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, |_, v, _| [[v.extra, 0.0, 0.0, 1.0]]);
+        draw(&self.job, &frame, &[pass.step.is_live(0)], &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, |_, v, _| [[v.extra, 0.0, 0.0, 1.0]]);
         Ok(())
     }
 }

@@ -76,6 +76,7 @@ pub fn fog_kind() -> NodeKind {
         "Fog",
         "C' = f·Cs + (1 − f)·Cf per pixel, f from the distance in `depth` (or from `factor`, a VertexFog). Alpha is not fogged: premultiplied colour becomes f·Cs + (1 − f)·α·Cf. Pixels no object covers become the fog colour (background: Fog) or keep theirs (Keep).",
     )
+    .per_pixel()
     .input("color", PortPattern::COLOR, "the image to fog")
     .input("depth", PortPattern::Exactly(PortType::Depth), "a Raster's depth: eye z, distance, coverage")
     .optional_input("factor", PortPattern::Exactly(PortType::Scalar), "per-vertex fog factors (VertexFog); replaces `mode`")
@@ -99,6 +100,7 @@ pub fn vertex_fog_kind() -> NodeKind {
         "VertexFog",
         "The classic per-vertex fog: the fog factor f computed at each vertex from its distance and interpolated across triangles (perspective-correct), drawn like a Raster. Feed it to Fog's `factor`; r: f, 1 where nothing is drawn.",
     )
+    .writes_rows()
     .output("factor", PortType::Scalar, OutputFormat::Fixed(PixelFormat::R32Float), "the interpolated fog factor")
     .param(mode_param())
     .param(distance_param())

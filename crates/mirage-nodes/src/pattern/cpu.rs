@@ -1,25 +1,24 @@
 use mirage_core::color::premultiply;
 use mirage_core::pattern::Pattern;
-use mirage_cpu::{CpuNode, CpuPass, par_rows};
+use mirage_core::{Rgba, SubframeContext};
+use mirage_cpu::{CpuNode, PixelKernel, PixelNode};
 use mirage_graph::{NodeError, Plan, Step};
 
-struct PatternCpu(Pattern);
-
-pub fn create(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    let pattern = super::pattern_of(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
-    Ok(Box::new(PatternCpu(pattern)))
+struct PatternKernel {
+    pattern: Pattern,
+    size: (u32, u32),
 }
 
-impl CpuNode for PatternCpu {
-    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        let out = &mut pass.outputs[0];
-        let (w, h) = out.size();
-        let pattern = self.0;
-        par_rows(out, |y, row| {
-            for (x, px) in row.iter_mut().enumerate() {
-                *px = premultiply(pattern.eval(x as u32, y, w, h));
-            }
-        });
-        Ok(())
+pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
+    let pattern = super::pattern_of(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
+    Ok(Box::new(PixelNode(PatternKernel { pattern, size: plan.size })))
+}
+
+impl PixelKernel for PatternKernel {
+    fn row(&self, y: u32, _inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
+        let (w, h) = self.size;
+        for (x, px) in outputs[0].iter_mut().enumerate() {
+            *px = premultiply(self.pattern.eval(x as u32, y, w, h));
+        }
     }
 }

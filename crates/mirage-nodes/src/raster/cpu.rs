@@ -1,15 +1,14 @@
 //! The CPU rasteriser: transform, clip and set up every triangle, bin them into bands of
-//! rows, then scan the bands in parallel, each with its own slice of the depth buffer.
+//! rows, then scan the bands in parallel, each into band buffers of its own, and hand each
+//! finished band on (to be stored, or to the fused per-pixel chain that follows the raster).
 
 use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
 use mirage_core::Rgba;
 use mirage_cpu::raster::{Cull, Fragment, STANDARD_4X, SetupTriangle, setup};
-use mirage_cpu::{CpuNode, CpuPass};
+use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use rayon::prelude::*;
 
-/// Rows per band: bands are the unit of parallel work and of binning.
-const BAND_ROWS: u32 = 16;
 /// Triangles per setup task.
 const SETUP_CHUNK: usize = 2048;
 
@@ -31,11 +30,16 @@ struct Triangle {
 
 impl CpuNode for RasterCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
+        let outputs = std::mem::take(&mut pass.outputs);
+        store_bands(outputs, BAND_ROWS, |bands| self.run_bands(pass, bands))
+    }
+
+    fn run_bands(&mut self, pass: &mut CpuPass<'_>, bands: &Bands<'_>) -> Result<(), NodeError> {
         let job = &self.job;
         let frame = FrameSetup::new(job, pass.subframe);
         let scene = &job.scene;
         let live: [bool; 8] = std::array::from_fn(|i| pass.step.is_live(i));
-        draw(job, &frame, pass.outputs, &background(frame.far), |_| 0.0, |f, v, hit| {
+        draw(job, &frame, &live, &background(frame.far), |_| 0.0, bands, |f, v, hit| {
             let object = &scene.objects[hit.object];
             let material = &scene.materials[object.material];
             texel(v, f.depth, f.front_facing, hit.handedness, material, object.material, hit.object, &frame.eye_from_world, &live)
@@ -52,17 +56,19 @@ pub(crate) struct Hit {
     pub handedness: f32,
 }
 
-/// Rasterises the job's objects into `outputs` (N images, cleared to `clear`; an empty image is
-/// a culled output and is skipped): `extra` gives each vertex one more value to interpolate,
+/// Rasterises the job's objects into N outputs (those `live` says, cleared to `clear`), band by
+/// band, handing each band to `bands`: `extra` gives each vertex one more value to interpolate,
 /// `shade` turns a fragment into N texels.
 pub(crate) fn draw<const N: usize>(
     job: &RasterJob,
     frame: &FrameSetup,
-    outputs: &mut [mirage_core::RgbaImage],
+    live: &[bool; N],
     clear: &[Rgba; N],
     extra: impl Fn(&Varyings) -> f32 + Sync,
+    bands: &Bands<'_>,
     shade: impl Fn(&Fragment, &Varyings, &Hit) -> [Rgba; N] + Sync,
 ) {
+    let band_rows = bands.rows();
     let (w, h) = job.size;
         // Vertex stage, per object; then triangle setup in chunks, in parallel, kept in
         // submission order (the depth test breaks ties by order, as on a GPU).
@@ -94,7 +100,7 @@ pub(crate) fn draw<const N: usize>(
         // Kept per setup chunk, each binned as it is set up (in parallel): each band keeps the
         // triangles that touch it, and chunks in order keep submission order. Flattening would
         // copy every set-up triangle once more, serially.
-        let bands = h.div_ceil(BAND_ROWS) as usize;
+        let band_count = h.div_ceil(band_rows) as usize;
         let triangles: Vec<(Vec<Triangle>, Vec<Vec<u32>>)> = chunks
             .par_iter()
             .map(|&(oi, start)| {
@@ -110,9 +116,9 @@ pub(crate) fn draw<const N: usize>(
                     setup(clip, (w, h), cull, &mut scratch);
                     out.extend(scratch.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
                 }
-                let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+                let mut bins: Vec<Vec<u32>> = vec![Vec::new(); band_count];
                 for (i, t) in out.iter().enumerate() {
-                    let (y0, y1) = (t.setup.bounds[1] / BAND_ROWS, (t.setup.bounds[3] - 1) / BAND_ROWS);
+                    let (y0, y1) = (t.setup.bounds[1] / band_rows, (t.setup.bounds[3] - 1) / band_rows);
                     for bin in &mut bins[y0 as usize..=y1 as usize] {
                         bin.push(i as u32);
                     }
@@ -121,77 +127,73 @@ pub(crate) fn draw<const N: usize>(
             })
             .collect();
 
-        // One band of every output image per task.
-        let band_len = (w * BAND_ROWS) as usize;
-        let mut per_band: Vec<Vec<Option<&mut [Rgba]>>> = (0..bands).map(|_| Vec::with_capacity(8)).collect();
-        for out in outputs.iter_mut() {
-            if out.pixels().is_empty() {
-                per_band.iter_mut().for_each(|b| b.push(None));
-                continue;
-            }
-            for (b, chunk) in out.pixels_mut().chunks_mut(band_len).enumerate() {
-                per_band[b].push(Some(chunk));
-            }
-        }
-        per_band.into_par_iter().enumerate().for_each(|(band, mut outs)| {
+        // One band per task, into band buffers of its own (the live outputs; culled ones empty).
+        (0..band_count).into_par_iter().for_each(|band| {
             let bin = triangles.iter().flat_map(|(chunk, bins)| bins[band].iter().map(move |&i| &chunk[i as usize]));
-            let y0 = band as u32 * BAND_ROWS;
-            let rows = BAND_ROWS.min(h - y0);
+            let y0 = band as u32 * band_rows;
+            let rows = band_rows.min(h - y0);
             let pixels = (rows * w) as usize;
             let rect = [0, y0, w, y0 + rows];
-            if job.samples == 4 {
-                // Four samples a pixel: depth and texels per sample, averaged at the end.
-                let mut depth = vec![1.0f32; pixels * 4];
-                let mut texels: Vec<[Rgba; N]> = vec![*clear; pixels * 4];
-                for t in bin {
-                    let (vs, hand) = &varyings[t.object];
-                    let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
-                    t.setup.scan_multisample(rect, &STANDARD_4X, |m| {
-                        let i = ((m.y - y0) * w + m.x) as usize;
-                        let mut value = None;
-                        for s in 0..4 {
-                            if m.mask & (1 << s) != 0 && m.depth[s] < depth[i * 4 + s] {
-                                depth[i * 4 + s] = m.depth[s];
-                                let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
-                                // Shaded once per pixel and triangle, as MSAA does (depth aside).
-                                let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary), f));
-                                texels[i * 4 + s] = shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit);
+            // Band buffers: N outputs, then the depth buffer (one value per sample, in channel 0).
+            let samples = job.samples as usize;
+            let mut lens: Vec<usize> = live.iter().map(|&l| if l { pixels } else { 0 }).collect();
+            lens.push(pixels * samples);
+            with_band_buffers(&lens, |buffers| {
+                let (outs, depth) = buffers.split_at_mut(N);
+                let depth = &mut depth[0];
+                depth.iter_mut().for_each(|d| d[0] = 1.0);
+                if samples == 4 {
+                    // Four samples a pixel: depth and texels per sample, averaged at the end.
+                    let mut texels: Vec<[Rgba; N]> = vec![*clear; pixels * 4];
+                    for t in bin {
+                        let (vs, hand) = &varyings[t.object];
+                        let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
+                        t.setup.scan_multisample(rect, &STANDARD_4X, |m| {
+                            let i = ((m.y - y0) * w + m.x) as usize;
+                            let mut value = None;
+                            for s in 0..4 {
+                                if m.mask & (1 << s) != 0 && m.depth[s] < depth[i * 4 + s][0] {
+                                    depth[i * 4 + s][0] = m.depth[s];
+                                    let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
+                                    // Shaded once per pixel and triangle, as MSAA does (depth aside).
+                                    let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary), f));
+                                    texels[i * 4 + s] = shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit);
+                                }
+                            }
+                        });
+                    }
+                    for (i, px) in texels.chunks_exact(4).enumerate() {
+                        for (o, out) in outs.iter_mut().enumerate() {
+                            if !out.is_empty() {
+                                out[i] = std::array::from_fn(|c| (px[0][o][c] + px[1][o][c] + px[2][o][c] + px[3][o][c]) * 0.25);
                             }
                         }
-                    });
-                }
-                for (i, px) in texels.chunks_exact(4).enumerate() {
-                    for (o, out) in outs.iter_mut().enumerate() {
-                        if let Some(out) = out {
-                            out[i] = std::array::from_fn(|c| (px[0][o][c] + px[1][o][c] + px[2][o][c] + px[3][o][c]) * 0.25);
-                        }
+                    }
+                } else {
+                    for (out, value) in outs.iter_mut().zip(clear) {
+                        out.fill(*value);
+                    }
+                    for t in bin {
+                        let (vs, hand) = &varyings[t.object];
+                        let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
+                        t.setup.scan(rect, |f| {
+                            let i = ((f.y - y0) * w + f.x) as usize;
+                            if !(f.depth < depth[i][0]) {
+                                return;
+                            }
+                            depth[i][0] = f.depth;
+                            let v = interpolate(vs, t.vertices, f.bary);
+                            for (out, value) in outs.iter_mut().zip(shade(&f, &v, &hit)) {
+                                if !out.is_empty() {
+                                    out[i] = value;
+                                }
+                            }
+                        });
                     }
                 }
-                return;
-            }
-            for (out, value) in outs.iter_mut().zip(clear) {
-                if let Some(out) = out {
-                    out.fill(*value);
-                }
-            }
-            let mut depth = vec![1.0f32; pixels];
-            for t in bin {
-                let (vs, hand) = &varyings[t.object];
-                let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
-                t.setup.scan(rect, |f| {
-                    let i = ((f.y - y0) * w + f.x) as usize;
-                    if !(f.depth < depth[i]) {
-                        return;
-                    }
-                    depth[i] = f.depth;
-                    let v = interpolate(vs, t.vertices, f.bary);
-                    for (out, value) in outs.iter_mut().zip(shade(&f, &v, &hit)) {
-                        if let Some(out) = out {
-                            out[i] = value;
-                        }
-                    }
-                });
-            }
+                let mut done: Vec<&mut [Rgba]> = outs.iter_mut().map(|o| &mut o[..]).collect();
+                bands.done(band, &mut done);
+            });
         });
 }
 

@@ -25,6 +25,7 @@ pub fn kind() -> NodeKind {
         "Raster",
         "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0). Only the outputs something reads are computed and stored (a pipeline per set of live outputs on the GPU); the others are culled.",
     )
+    .writes_rows()
     .output("depth", PortType::Depth, f32x4, "r: NDC depth in [0, 1], g: eye-space depth −z, b: eye distance |p|, a: coverage")
     .output("position", PortType::GBuffer("position"), f32x4, "world position, a: coverage")
     .output("normal", PortType::GBuffer("normal"), f32x4, "unit world normal, towards the viewer on double-sided back faces; a: coverage")

@@ -1,23 +1,20 @@
 use mirage_core::color::unpremultiply;
 use mirage_core::tonemap::{ToneCurve, tonemap};
-use mirage_cpu::{CpuNode, CpuPass, par_rows_with};
+use mirage_core::{Rgba, SubframeContext};
+use mirage_cpu::{CpuNode, PixelKernel, PixelNode};
 use mirage_graph::{NodeError, Plan, Step};
 
-struct TonemapCpu(f32, ToneCurve);
+struct TonemapKernel(f32, ToneCurve);
 
 pub fn create(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     let (scale, curve) = super::settings(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
-    Ok(Box::new(TonemapCpu(scale, curve)))
+    Ok(Box::new(PixelNode(TonemapKernel(scale, curve))))
 }
 
-impl CpuNode for TonemapCpu {
-    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        let (scale, curve, input) = (self.0, self.1, pass.input(0)?);
-        par_rows_with(&mut pass.outputs[0], [input], |_, row, [src]| {
-            for (o, s) in row.iter_mut().zip(src) {
-                *o = tonemap(unpremultiply(*s), scale, curve, true);
-            }
-        });
-        Ok(())
+impl PixelKernel for TonemapKernel {
+    fn row(&self, _y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
+        for (o, s) in outputs[0].iter_mut().zip(inputs[0]) {
+            *o = tonemap(unpremultiply(*s), self.0, self.1, true);
+        }
     }
 }

@@ -18,6 +18,7 @@ pub fn kind() -> NodeKind {
         "Tonemap",
         "Exposure (2^stops), a tone curve on the colour channels, then sRGB encode. Takes premultiplied linear colour, gives sRGB-encoded colour with straight alpha, ready for an 8-bit file.",
     )
+    .per_pixel()
     .input("input", PortPattern::COLOR, "linear premultiplied colour")
     .output("out", PortType::Color { alpha: Alpha::Straight, transfer: Transfer::Srgb }, OutputFormat::FromParam, "display-encoded colour")
     .param(ParamSpec::float("exposure", 0.0, -32.0, 32.0, "exposure in stops"))

@@ -2,6 +2,7 @@
 //! environment or an internal error.
 
 use clap::{Parser, Subcommand};
+use std::sync::Arc;
 use mirage::backend::{Backend, BackendChoice, Backends};
 use mirage::testing::{collect_test_files, run_test_file};
 use mirage::{MirageError, Override, Registry, load_graph};
@@ -31,6 +32,9 @@ enum Command {
         /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
         #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
         set: Vec<Override>,
+        /// Run every step on its own: no fused passes (the results are the same, bit for bit).
+        #[arg(long)]
+        unfused: bool,
     },
     /// Validate graph files without running them.
     Check {
@@ -47,6 +51,9 @@ enum Command {
         dot: bool,
         #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
         set: Vec<Override>,
+        /// Show the plan with every step on its own: no fused passes (the results are the same, bit for bit).
+        #[arg(long)]
+        unfused: bool,
     },
     /// The reference of every node kind: ports, parameters, defaults, ranges.
     Nodes {
@@ -69,6 +76,9 @@ enum Command {
         /// Backends to time (default: both).
         #[arg(long, value_enum)]
         backend: Vec<BackendChoice>,
+        /// Run every step on its own: no fused passes (the results are the same, bit for bit).
+        #[arg(long)]
+        unfused: bool,
     },
     /// Draw a chart as SVG: `fog` (f against distance for the three modes), `vertex-fog`
     /// (per-vertex against per-pixel fog error as the mesh gets finer), `accum-patterns`
@@ -126,7 +136,7 @@ fn main() -> ExitCode {
 fn run(command: Command) -> Result<(), MirageError> {
     let registry = Registry::with_builtins();
     match command {
-        Command::Run { graph, backend, out, set } => run_graph(&registry, &graph, backend, &out, &set),
+        Command::Run { graph, backend, out, set, unfused } => run_graph(&registry, &graph, backend, &out, &set, unfused),
         Command::Check { graphs } => {
             // Each graph's errors are printed once, as it is checked; the result is a summary.
             let mut failed = Vec::new();
@@ -148,8 +158,11 @@ fn run(command: Command) -> Result<(), MirageError> {
                 None => Ok(()),
             }
         }
-        Command::Plan { graph, json, dot, set } => {
-            let loaded = load_graph(&graph, &registry.specs, &set, &Limits::default())?;
+        Command::Plan { graph, json, dot, set, unfused } => {
+            let mut loaded = load_graph(&graph, &registry.specs, &set, &Limits::default())?;
+            if unfused {
+                loaded.plan = Arc::new(loaded.plan.unfused());
+            }
             if json {
                 println!("{}", loaded.plan.to_json());
             } else if dot {
@@ -165,12 +178,12 @@ fn run(command: Command) -> Result<(), MirageError> {
         }
         Command::Compare { a, b, json } => compare(&a, &b, json),
         Command::Test { paths, bless } => test(registry, paths, bless),
-        Command::Bench { graph, runs, backend } => bench(&registry, &graph, runs, &backend),
+        Command::Bench { graph, runs, backend, unfused } => bench(&registry, &graph, runs, &backend, unfused),
         Command::Chart { chart, out } => chart_command(&registry, chart, out),
     }
 }
 
-fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override]) -> Result<(), MirageError> {
+fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool) -> Result<(), MirageError> {
     // Validate first (cheap, and the user's mistakes come before the machine's).
     load_graph(graph, &registry.specs, set, &Limits::default())?;
     let (backend, note) = Backend::select(choice, registry)?;
@@ -178,7 +191,10 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
         eprintln!("note: {note}");
     }
     eprintln!("running {} on the {}", graph.display(), backend.description());
-    let loaded = load_graph(graph, &registry.specs, set, &backend.limits())?;
+    let mut loaded = load_graph(graph, &registry.specs, set, &backend.limits())?;
+    if unfused {
+        loaded.plan = Arc::new(loaded.plan.unfused());
+    }
     let started = Instant::now();
     let mut execution = backend.prepare(loaded.plan.clone())?;
     let bar = indicatif::ProgressBar::new(loaded.plan.steps.len() as u64);
@@ -197,8 +213,11 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     Ok(())
 }
 
-fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice]) -> Result<(), MirageError> {
-    let loaded = load_graph(graph, &registry.specs, &[], &Limits::default())?;
+fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], unfused: bool) -> Result<(), MirageError> {
+    let mut loaded = load_graph(graph, &registry.specs, &[], &Limits::default())?;
+    if unfused {
+        loaded.plan = Arc::new(loaded.plan.unfused());
+    }
     let choices = if choices.is_empty() { vec![BackendChoice::Cpu, BackendChoice::Gpu] } else { choices.to_vec() };
     let (w, h) = loaded.plan.size;
     println!("{}: {}×{}, {} steps, {} runs each", graph.display(), w, h, loaded.plan.steps.len(), runs.max(1));

@@ -1,0 +1,297 @@
+//! Fused passes on the CPU: a chain of per-pixel steps runs a band of rows at a time, its
+//! intermediates in band buffers that stay in cache and are never stored as images; behind a
+//! step that writes rows (the raster) the chain runs on each band as the raster finishes it.
+//!
+//! The per-pixel kernel is the same function fused and unfused, and every intermediate is
+//! rounded to its declared format after each step as the unfused executor rounds whole images,
+//! so fusing changes no bit of any result.
+
+use crate::execution::CpuExecution;
+use crate::node::{CpuNode, CpuPass};
+use mirage_core::{PixelFormat, Rgba, RgbaImage, SubframeContext};
+use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::sync::Mutex;
+
+/// Rows per band of a fused pass: the unit of parallel work, and of the buffers that carry
+/// intermediates from one step to the next.
+pub const BAND_ROWS: u32 = 16;
+
+/// The CPU kernel of a per-pixel node (its spec says [`Fusion::PerPixel`](mirage_graph::Fusion)).
+pub trait PixelKernel: Send + Sync {
+    /// Computes row `y` of every live output from row `y` of the inputs: `inputs[i]` is that row
+    /// of input `i` (empty when it is not connected), `outputs[o]` that row of output `o` (empty
+    /// when it is culled). It must write every pixel of every live output.
+    fn row(&self, y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], subframe: &SubframeContext);
+}
+
+/// Where a node that writes rows (a raster) hands each band of its outputs once it is done.
+pub struct Bands<'a> {
+    rows: u32,
+    sink: &'a (dyn Fn(usize, &mut [&mut [Rgba]]) + Sync),
+}
+
+impl<'a> Bands<'a> {
+    /// Rows per band: band `b` covers rows `b·rows .. (b + 1)·rows` (fewer at the bottom).
+    pub fn rows(&self) -> u32 {
+        self.rows
+    }
+    /// Band `band` of every declared output is final: `outputs[o]` holds its rows one after
+    /// another (empty for a culled output). Each band is handed over exactly once.
+    pub fn done(&self, band: usize, outputs: &mut [&mut [Rgba]]) {
+        (self.sink)(band, outputs)
+    }
+}
+
+/// Hands `f` a [`Bands`] that stores every band into `outputs` (full images; a culled one is
+/// 0×0): how a node that writes rows runs on its own.
+pub fn store_bands<R>(outputs: &mut [RgbaImage], rows: u32, f: impl FnOnce(&Bands<'_>) -> R) -> R {
+    let width = outputs.iter().map(|o| o.width()).max().unwrap_or(0) as usize;
+    let bands = split_bands(outputs, width * rows as usize);
+    let sink = |band: usize, done: &mut [&mut [Rgba]]| {
+        if let Some(targets) = bands.get(band) {
+            let mut targets = targets.lock().unwrap_or_else(|e| e.into_inner());
+            for (target, done) in targets.iter_mut().zip(done.iter()) {
+                target.copy_from_slice(&done[..target.len()]);
+            }
+        }
+    };
+    f(&Bands { rows, sink: &sink })
+}
+
+/// Each image cut into bands of `band_len` pixels, one lock per band (taken by the one task that
+/// finishes that band, so never contended). A 0×0 image gives empty bands.
+fn split_bands(images: &mut [RgbaImage], band_len: usize) -> Vec<Mutex<Vec<&mut [Rgba]>>> {
+    let count = images.iter().map(|i| i.pixels().len().div_ceil(band_len.max(1))).max().unwrap_or(0);
+    let mut bands: Vec<Vec<&mut [Rgba]>> = (0..count).map(|_| Vec::with_capacity(images.len())).collect();
+    for image in images.iter_mut() {
+        let mut chunks = image.pixels_mut().chunks_mut(band_len.max(1));
+        for band in &mut bands {
+            band.push(chunks.next().unwrap_or(&mut []));
+        }
+    }
+    bands.into_iter().map(Mutex::new).collect()
+}
+
+/// Runs a per-pixel kernel over whole images: how a per-pixel node runs on its own.
+pub fn run_per_pixel(kernel: &dyn PixelKernel, pass: &mut CpuPass<'_>) {
+    let width = pass.outputs.iter().map(|o| o.width()).max().unwrap_or(0) as usize;
+    if width == 0 {
+        return;
+    }
+    let (inputs, subframe) = (&pass.inputs, pass.subframe);
+    let bands = split_bands(pass.outputs, width * BAND_ROWS as usize);
+    bands.into_par_iter().enumerate().for_each(|(band, outs)| {
+        let mut outs = outs.into_inner().unwrap_or_else(|e| e.into_inner());
+        let rows = outs.iter().map(|o| o.len() / width).max().unwrap_or(0);
+        for row in 0..rows {
+            let y = band * BAND_ROWS as usize + row;
+            let ins: Vec<&[Rgba]> = inputs.iter().map(|i| i.map_or(&[][..], |i| &i.pixels()[y * width..(y + 1) * width])).collect();
+            let mut out_rows: Vec<&mut [Rgba]> = outs.iter_mut().map(|o| row_of(o, row, width)).collect();
+            kernel.row(y as u32, &ins, &mut out_rows, subframe);
+        }
+    });
+}
+
+/// Row `row` of a band buffer (empty for an empty buffer).
+fn row_of(band: &mut [Rgba], row: usize, width: usize) -> &mut [Rgba] {
+    if band.is_empty() { &mut [] } else { &mut band[row * width..(row + 1) * width] }
+}
+
+thread_local! {
+    /// Band buffers of finished bands, reused by the next band this thread runs: a repeated run
+    /// allocates no band memory.
+    static FREE_BUFFERS: RefCell<Vec<Vec<Rgba>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Calls `f` with `lens.len()` buffers of the given lengths (contents unspecified), taken from
+/// this thread's free list and given back after.
+pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [Vec<Rgba>]) -> R) -> R {
+    let mut buffers: Vec<Vec<Rgba>> = FREE_BUFFERS.with(|free| {
+        let mut free = free.borrow_mut();
+        lens.iter()
+            .map(|&len| {
+                let mut b = free.pop().unwrap_or_default();
+                b.resize(len, [0.0; 4]);
+                b
+            })
+            .collect()
+    });
+    let result = f(&mut buffers);
+    FREE_BUFFERS.with(|free| free.borrow_mut().extend(buffers));
+    result
+}
+
+/// Where one input of a chain step comes from within a band.
+#[derive(Clone, Copy)]
+enum Source {
+    Unconnected,
+    /// Output `port` of the pass's first step, which writes rows.
+    Head(usize),
+    /// A band buffer of an earlier chain step.
+    Buffer(usize),
+    /// A whole image computed before the pass.
+    Image(ResourceId),
+}
+
+impl CpuExecution {
+    /// Runs a fused pass: its first step's bands (or bands of the image), each through the
+    /// whole chain before the next.
+    pub(crate) fn run_fused(&mut self, fused: &FusedPass, subframe: &SubframeContext) -> Result<(), NodeError> {
+        let plan = self.plan.clone();
+        let (w, h) = plan.size;
+        let width = w as usize;
+        let band_count = h.div_ceil(BAND_ROWS) as usize;
+        let chain: &[usize] = if fused.rows_head { &fused.steps[1..] } else { &fused.steps };
+        let internal = |r: ResourceId| fused.internal.contains(&r);
+
+        // Band buffers: one per live output of each chain step, numbered in chain order.
+        let mut buffer_of: Vec<Option<usize>> = vec![None; plan.resources.len()];
+        let mut buffer_formats: Vec<PixelFormat> = Vec::new();
+        let mut first_buffer = Vec::with_capacity(chain.len() + 1);
+        for &s in chain {
+            first_buffer.push(buffer_formats.len());
+            for (port, r) in plan.steps[s].outputs.iter().enumerate() {
+                if let Some(r) = *r {
+                    buffer_of[r] = Some(buffer_formats.len());
+                    buffer_formats.push(plan.steps[s].formats[port]);
+                }
+            }
+        }
+        first_buffer.push(buffer_formats.len());
+        let head = fused.rows_head.then(|| fused.steps[0]);
+        let source = |r: Option<ResourceId>| match r {
+            None => Source::Unconnected,
+            Some(r) => match (head, buffer_of[r]) {
+                (_, Some(b)) => Source::Buffer(b),
+                (Some(h), None) if plan.steps[h].outputs.contains(&Some(r)) => {
+                    Source::Head(plan.steps[h].outputs.iter().position(|o| *o == Some(r)).unwrap_or(0))
+                }
+                _ => Source::Image(r),
+            },
+        };
+        let sources: Vec<Vec<Source>> = chain.iter().map(|&s| plan.steps[s].inputs.iter().map(|&r| source(r)).collect()).collect();
+
+        // What leaves the pass as whole images: every live output that is not internal.
+        let exported: Vec<ResourceId> =
+            fused.steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).filter(|&r| !internal(r)).collect();
+        let mut images: Vec<RgbaImage> =
+            exported.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4]))).collect();
+
+        let result = {
+            let targets = split_bands(&mut images, width * BAND_ROWS as usize);
+            let slots = &self.slots;
+            // The first step's node is run mutably when it writes rows; every other one only lends
+            // its kernel.
+            let first = fused.steps[0];
+            let (before, after) = self.nodes.split_at_mut(first + 1);
+            let first_node = &mut before[first];
+            let (head_node, first_kernel) = if fused.rows_head { (Some(first_node), None) } else { (None, Some(&**first_node)) };
+            let kernels = chain
+                .iter()
+                .map(|&s| kernel(&plan, s, if s == first { first_kernel.ok_or_else(|| NodeError::internal(&plan.steps[s].node, "no node"))? } else { &*after[s - first - 1] }))
+                .collect::<Result<Vec<_>, _>>();
+            match kernels {
+                Err(e) => Err(e),
+                Ok(kernels) => {
+                    let band = |band: usize, head_outputs: &mut [&mut [Rgba]]| {
+                        let y0 = band * BAND_ROWS as usize;
+                        let rows = (BAND_ROWS as usize).min(h as usize - y0);
+                        let len = rows * width;
+                        let mut targets = targets[band].lock().unwrap_or_else(|e| e.into_inner());
+                        let mut export = |r: ResourceId, pixels: &[Rgba]| {
+                            if let Some(i) = exported.iter().position(|&e| e == r) {
+                                let n = targets[i].len();
+                                targets[i].copy_from_slice(&pixels[..n]);
+                            }
+                        };
+                        if let Some(hs) = head {
+                            for (port, out) in head_outputs.iter_mut().enumerate() {
+                                if let Some(r) = plan.steps[hs].outputs.get(port).copied().flatten() {
+                                    round(plan.steps[hs].formats[port], out);
+                                    export(r, out);
+                                }
+                            }
+                        }
+                        let lens = vec![len; buffer_formats.len()];
+                        with_band_buffers(&lens, |buffers| {
+                            for (k, &s) in chain.iter().enumerate() {
+                                let (done, own) = buffers.split_at_mut(first_buffer[k]);
+                                let own = &mut own[..first_buffer[k + 1] - first_buffer[k]];
+                                let step = &plan.steps[s];
+                                let band_input = |src: Source| -> &[Rgba] {
+                                    match src {
+                                        Source::Unconnected => &[],
+                                        Source::Head(port) => &head_outputs[port][..],
+                                        Source::Buffer(b) => &done[b][..],
+                                        Source::Image(r) => &slots[plan.resources[r].slot].pixels()[y0 * width..y0 * width + len],
+                                    }
+                                };
+                                let ins: Vec<&[Rgba]> = sources[k].iter().map(|&src| band_input(src)).collect();
+                                for row in 0..rows {
+                                    let in_rows: Vec<&[Rgba]> = ins.iter().map(|i| if i.is_empty() { *i } else { &i[row * width..(row + 1) * width] }).collect();
+                                    let mut own_iter = own.iter_mut();
+                                    let mut out_rows: Vec<&mut [Rgba]> = step
+                                        .outputs
+                                        .iter()
+                                        .map(|r| match r {
+                                            Some(_) => own_iter.next().map_or(&mut [][..], |b| &mut b[row * width..(row + 1) * width]),
+                                            None => &mut [][..],
+                                        })
+                                        .collect();
+                                    kernels[k].row((y0 + row) as u32, &in_rows, &mut out_rows, subframe);
+                                }
+                                for (b, r) in own.iter_mut().zip(step.outputs.iter().flatten()) {
+                                    round(buffer_formats[buffer_of[*r].unwrap_or(0)], b);
+                                    export(*r, b);
+                                }
+                            }
+                        });
+                    };
+                    match (head, head_node) {
+                        (Some(hs), Some(node)) => {
+                            let step = &plan.steps[hs];
+                            let inputs = step.inputs.iter().map(|r| r.map(|r| &slots[plan.resources[r].slot])).collect();
+                            let mut none: [RgbaImage; 0] = [];
+                            let mut pass = CpuPass { step, inputs, outputs: &mut none, subframe };
+                            self.pool.install(|| node.run_bands(&mut pass, &Bands { rows: BAND_ROWS, sink: &band }))
+                        }
+                        _ => {
+                            self.pool.install(|| (0..band_count).into_par_iter().for_each(|b| band(b, &mut [])));
+                            Ok(())
+                        }
+                    }
+                }
+            }
+        };
+        for (image, r) in images.into_iter().zip(&exported) {
+            self.slots[plan.resources[*r].slot] = image;
+        }
+        result
+    }
+}
+
+/// Rounds pixels to `format`, as the executor rounds every stored output.
+fn round(format: PixelFormat, pixels: &mut [Rgba]) {
+    if format != PixelFormat::Rgba32Float {
+        format.quantize(pixels);
+    }
+}
+
+/// The pixel kernel of chain step `s`.
+fn kernel<'n>(plan: &Plan, s: usize, node: &'n dyn CpuNode) -> Result<&'n dyn PixelKernel, NodeError> {
+    node.pixel_kernel()
+        .ok_or_else(|| NodeError::internal(&plan.steps[s].node, format!("node kind `{}` is per-pixel but its CPU node has no pixel kernel", plan.steps[s].kind)))
+}
+
+/// Checks before the first run that every fused pass can run fused on the CPU.
+pub(crate) fn check_fused(plan: &Plan, nodes: &[Box<dyn CpuNode>]) -> Result<(), NodeError> {
+    for pass in &plan.fused {
+        let chain = if pass.rows_head { &pass.steps[1..] } else { &pass.steps[..] };
+        for &s in chain {
+            kernel(plan, s, &*nodes[s])?;
+        }
+    }
+    Ok(())
+}

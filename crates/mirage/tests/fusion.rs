@@ -1,0 +1,65 @@
+//! Fusion changes no result: every example graph and graph test runs on the CPU backend from its
+//! fused plan and from the same plan unfused (every step on its own, every intermediate an image),
+//! and the outputs agree bit for bit. The GPU backend runs every plan step by step, so the parity
+//! tests cover it.
+
+use mirage::Registry;
+use mirage::load::load_graph;
+use mirage::testing::collect_test_files;
+use mirage_cpu::CpuBackend;
+use mirage_graph::{Limits, Plan};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn run(cpu: &CpuBackend, plan: Plan) -> Vec<(String, mirage_core::RgbaImage)> {
+    cpu.prepare(Arc::new(plan)).and_then(|mut e| e.run(&Default::default(), |_, _| {})).expect("CPU run")
+}
+
+#[test]
+fn fused_and_unfused_plans_of_every_graph_give_identical_bits() {
+    let registry = Registry::with_builtins();
+    let cpu = CpuBackend::new(registry.cpu.clone(), None).expect("CPU backend");
+    let (mut ran, mut fused) = (0, 0);
+    for file in collect_test_files(&root().join("graphs")).into_iter().chain(collect_test_files(&root().join("tests/graphs"))) {
+        // Graph tests that expect an error, and the 1080p peer scenes (slow in a debug build).
+        if file.components().any(|c| c.as_os_str() == "bad" || c.as_os_str() == "peer") {
+            continue;
+        }
+        let Ok(loaded) = load_graph(&file, &registry.specs, &[], &Limits::default()) else { continue };
+        ran += 1;
+        if loaded.plan.fused.is_empty() {
+            continue;
+        }
+        fused += 1;
+        let unfused = loaded.plan.unfused();
+        for ((name, a), (_, b)) in run(&cpu, (*loaded.plan).clone()).into_iter().zip(run(&cpu, unfused)) {
+            let differ = a.pixels().iter().zip(b.pixels()).position(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits));
+            assert!(differ.is_none(), "{}: output `{name}` differs at pixel {differ:?}", file.display());
+        }
+    }
+    assert!(ran >= 15, "only {ran} graphs loaded");
+    assert!(fused >= 10, "only {fused} of {ran} graphs have a fused pass");
+}
+
+#[test]
+fn the_fog_scene_keeps_its_g_buffer_in_band_buffers() {
+    let registry = Registry::with_builtins();
+    let loaded = load_graph(&root().join("graphs/peer/fog_floor.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let plan = &loaded.plan;
+    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
+    let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
+    assert_eq!(names, ["gbuf", "lit", "fogged"]);
+    assert!(pass.rows_head);
+    let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
+    assert_eq!(internal, ["gbuf.depth", "gbuf.position", "gbuf.normal", "gbuf.albedo", "lit.out"]);
+    // Only the fogged image is allocated. Unfused, Shade holds five images at once (the four
+    // G-buffer inputs and its output), and Fog's output takes a slot Shade has released.
+    let image = plan.resources.iter().find(|r| r.name == "fogged.out").expect("fogged.out").bytes;
+    assert_eq!(plan.memory.aliased_bytes, image);
+    assert_eq!(plan.memory.lower_bound_bytes, image);
+    assert_eq!(plan.unfused().memory.aliased_bytes, 5 * image);
+}

@@ -101,24 +101,29 @@ fn row_of(band: &mut [Rgba], row: usize, width: usize) -> &mut [Rgba] {
 
 thread_local! {
     /// Band buffers of finished bands, reused by the next band this thread runs: a repeated run
-    /// allocates no band memory.
+    /// allocates no band memory and fills none it does not use.
     static FREE_BUFFERS: RefCell<Vec<Vec<Rgba>>> = const { RefCell::new(Vec::new()) };
 }
 
-/// Calls `f` with `lens.len()` buffers of the given lengths (contents unspecified), taken from
-/// this thread's free list and given back after.
-pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [Vec<Rgba>]) -> R) -> R {
+/// Calls `f` with one buffer of each length in `lens` (contents unspecified), from this thread's
+/// free list; they go back to it after. A buffer never shrinks, so it is zeroed only where it grows.
+pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [&mut [Rgba]]) -> R) -> R {
     let mut buffers: Vec<Vec<Rgba>> = FREE_BUFFERS.with(|free| {
         let mut free = free.borrow_mut();
         lens.iter()
             .map(|&len| {
                 let mut b = free.pop().unwrap_or_default();
-                b.resize(len, [0.0; 4]);
+                if b.len() < len {
+                    b.resize(len, [0.0; 4]);
+                }
                 b
             })
             .collect()
     });
-    let result = f(&mut buffers);
+    let result = {
+        let mut slices: Vec<&mut [Rgba]> = buffers.iter_mut().zip(lens).map(|(b, &len)| &mut b[..len]).collect();
+        f(&mut slices)
+    };
     FREE_BUFFERS.with(|free| free.borrow_mut().extend(buffers));
     result
 }
@@ -243,7 +248,7 @@ impl CpuExecution {
                                     kernels[k].row((y0 + row) as u32, &in_rows, &mut out_rows, subframe);
                                 }
                                 for (b, r) in own.iter_mut().zip(step.outputs.iter().flatten()) {
-                                    round(buffer_formats[buffer_of[*r].unwrap_or(0)], b);
+                                    round(buffer_formats[buffer_of[*r].unwrap_or(0)], &mut b[..]);
                                     export(*r, b);
                                 }
                             }

@@ -168,24 +168,39 @@ impl SetupTriangle {
         // The top-left rule: a centre exactly on an edge belongs to top and left edges only,
         // so other edges need e > 0, i.e. e − 1 ≥ 0 in integers.
         let bias = self.top_left.map(|tl| if tl { 0 } else { -1 });
+        let step = edges.map(|(_, d)| -d[1] * ONE);
+        let identity = self.bary == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         for y in y0..y1 {
             let py = ((y as i64) << SUBPIXEL_BITS) + ONE / 2;
             let px0 = ((x0 as i64) << SUBPIXEL_BITS) + ONE / 2;
-            let mut e = [0, 1, 2].map(|i| {
+            let e0 = [0, 1, 2].map(|i| {
                 let (a, d) = edges[i];
                 cross(d, [px0 - a[0], py - a[1]])
             });
-            let step = edges.map(|(_, d)| -d[1] * ONE);
-            for x in x0..x1 {
-                if e[0] + bias[0] >= 0 && e[1] + bias[1] >= 0 && e[2] + bias[2] >= 0 {
-                    let l = self.weights([x as f64 + 0.5, y as f64 + 0.5], e);
-                    let depth = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
-                    let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
-                    let norm = 1.0 / (q[0] + q[1] + q[2]);
-                    let m = q.map(|v| v * norm);
-                    let bary = std::array::from_fn(|k| m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k]);
-                    f(Fragment { x, y, depth, bary, front_facing: self.front_facing });
+            // The covered span of this row, from each edge function's sign change, in integers:
+            // exactly the pixels whose centres pass all three tests.
+            let (mut first, mut last) = (x0 as i64, x1 as i64 - 1);
+            for i in 0..3 {
+                let (e, s) = (e0[i] + bias[i], step[i]);
+                match s.cmp(&0) {
+                    std::cmp::Ordering::Greater => first = first.max(x0 as i64 + (-e).div_euclid(s) + i64::from((-e).rem_euclid(s) != 0)),
+                    std::cmp::Ordering::Less => last = last.min(x0 as i64 + e.div_euclid(-s)),
+                    std::cmp::Ordering::Equal if e < 0 => last = first - 1,
+                    std::cmp::Ordering::Equal => {}
                 }
+            }
+            let row = self.row_weights(y as f64 + 0.5);
+            let mut e = [0, 1, 2].map(|i| e0[i] + step[i] * (first - x0 as i64));
+            for x in first..=last {
+                debug_assert!((0..3).all(|i| e[i] + bias[i] >= 0), "span pixel outside the triangle");
+                let l = self.span_weights(&row, x as f64 + 0.5, e);
+                let depth = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
+                let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
+                let norm = 1.0 / (q[0] + q[1] + q[2]);
+                let m = q.map(|v| v * norm);
+                // An unclipped triangle's vertices are its own: the weights are the barycentrics.
+                let bary = if identity { m.map(|v| v + 0.0) } else { std::array::from_fn(|k| m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k]) };
+                f(Fragment { x: x as u32, y, depth, bary, front_facing: self.front_facing });
                 for i in 0..3 {
                     e[i] += step[i];
                 }
@@ -252,7 +267,35 @@ impl SetupTriangle {
     }
 }
 
+/// The parts of [`SetupTriangle::weights`] that are constant along a row.
+struct RowWeights {
+    /// Per edge: (b − a).x · (y − a.y), and (b − a).y and a.x for the x part.
+    along: [(f64, f64, f64); 3],
+}
+
 impl SetupTriangle {
+    fn row_weights(&self, y: f64) -> Option<RowWeights> {
+        self.exact.as_ref().map(|(v, _)| RowWeights {
+            along: [0, 1, 2].map(|i| {
+                let (a, b) = (v[(i + 1) % 3], v[(i + 2) % 3]);
+                ((b[0] - a[0]) * (y - a[1]), b[1] - a[1], a[0])
+            }),
+        })
+    }
+
+    /// [`weights`](Self::weights) at `(x, y)` from the row's constant parts: the same operations
+    /// in the same order, so the same bits.
+    #[inline]
+    fn span_weights(&self, row: &Option<RowWeights>, x: f64, e: [i64; 3]) -> [f32; 3] {
+        match (row, &self.exact) {
+            (Some(row), Some((_, inv_area))) => [0, 1, 2].map(|i| {
+                let (across, dy, ax) = row.along[i];
+                ((across - dy * (x - ax)) * inv_area) as f32
+            }),
+            _ => e.map(|v| (v as f64 / self.area as f64) as f32),
+        }
+    }
+
     /// Screen-space barycentric weights at pixel position `p` (pixels): from the unsnapped
     /// positions, or from the snapped edge values `e` when the exact triangle is degenerate.
     #[inline]

@@ -7,7 +7,7 @@
 //! `lifetimes` on the executors' run order and `alias` (the slots resources share).
 
 use crate::diagnostic::{Diagnostic, Diagnostics};
-use crate::graph::Graph;
+use crate::graph::{Graph, GraphNode, PortRef};
 use crate::plan::{FusedPass, MemoryReport, Plan, PlanOutput, Resource, Slot, Step, SubframeRegion};
 use crate::spec::Fusion;
 use mirage_core::{ContextDims, PixelFormat};
@@ -61,7 +61,7 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
                 kind: node.spec.kind,
                 spec: node.spec.clone(),
                 params: node.params.clone(),
-                inputs: node.inputs.iter().map(|p| p.map(|p| resource_of(p.node, p.port))).collect(),
+                inputs: read_inputs(node).iter().map(|p| p.map(|p| resource_of(p.node, p.port))).collect(),
                 outputs: resource_of_port[n.index()].clone(),
                 formats: node.output_formats.clone(),
                 varying: ContextDims::NONE,
@@ -123,11 +123,17 @@ fn bytes_of(format: PixelFormat, (w, h): (u32, u32)) -> u64 {
     format.bytes_per_pixel() * w as u64 * h as u64
 }
 
+/// A node's inputs as its parameters read them: one they leave unread is unconnected.
+fn read_inputs(node: &GraphNode) -> Vec<Option<PortRef>> {
+    let unread = node.spec.unread_inputs.map_or(&[][..], |f| f(&node.params));
+    node.inputs.iter().zip(&node.spec.inputs).map(|(p, spec)| if unread.contains(&spec.name) { None } else { *p }).collect()
+}
+
 /// For each node, which of its output ports a scheduled step or a graph output reads.
 fn live_ports(graph: &Graph, order: &[NodeIndex]) -> Vec<Vec<bool>> {
     let mut read: Vec<Vec<bool>> = graph.dag.node_indices().map(|n| vec![false; graph.dag[n].spec.outputs.len()]).collect();
     for &n in order {
-        for p in graph.dag[n].inputs.iter().flatten() {
+        for p in read_inputs(&graph.dag[n]).iter().flatten() {
             read[p.node.index()][p.port] = true;
         }
     }
@@ -137,13 +143,13 @@ fn live_ports(graph: &Graph, order: &[NodeIndex]) -> Vec<Vec<bool>> {
     read
 }
 
-/// Nodes some output needs, found by walking inputs back from the outputs.
+/// Nodes some output needs, found by walking the inputs they read back from the outputs.
 fn live_nodes(graph: &Graph) -> Vec<bool> {
     let mut live = vec![false; graph.dag.node_count()];
     let mut stack: Vec<NodeIndex> = graph.outputs.iter().map(|o| o.from.node).collect();
     while let Some(n) = stack.pop() {
         if !std::mem::replace(&mut live[n.index()], true) {
-            stack.extend(graph.dag.neighbors_directed(n, Direction::Incoming));
+            stack.extend(read_inputs(&graph.dag[n]).iter().flatten().map(|p| p.node));
         }
     }
     live
@@ -153,8 +159,12 @@ fn live_nodes(graph: &Graph) -> Vec<bool> {
 fn schedule(graph: &Graph, live: &[bool]) -> Vec<NodeIndex> {
     let mut pending = vec![0usize; graph.dag.node_count()];
     for e in graph.dag.edge_indices() {
-        let (_, to) = graph.dag.edge_endpoints(e).expect("edge exists");
-        pending[to.index()] += 1;
+        // Only live producers hold a node back: one read only through an input that the
+        // node's parameters leave unread is culled and never runs.
+        let (from, to) = graph.dag.edge_endpoints(e).expect("edge exists");
+        if live[from.index()] {
+            pending[to.index()] += 1;
+        }
     }
     let mut ready: BinaryHeap<Reverse<NodeIndex>> =
         graph.dag.node_indices().filter(|n| live[n.index()] && pending[n.index()] == 0).map(Reverse).collect();

@@ -62,6 +62,9 @@ pub struct NodeSpec {
     pub drives_context: ContextDims,
     /// Whether and how it fuses with its neighbours.
     pub fusion: Fusion,
+    /// The inputs that these parameters leave unread (an unlit shade reads no normals): the
+    /// compiler treats them as unconnected, so what only they would read is never computed.
+    pub unread_inputs: Option<fn(&Params) -> &'static [&'static str]>,
     /// When what it drives depends on its parameters: replaces `drives_context`.
     pub drives_from: Option<fn(&Params) -> ContextDims>,
     /// Extra validation across parameters (e.g. start < end); errors name a parameter.
@@ -81,6 +84,7 @@ impl NodeSpec {
             reads_context: ContextDims::NONE,
             drives_context: ContextDims::NONE,
             fusion: Fusion::Alone,
+            unread_inputs: None,
             drives_from: None,
             check: None,
             scene_check: None,
@@ -125,6 +129,11 @@ impl NodeSpec {
     /// The node writes its outputs in bands of rows and hosts the per-pixel chain after it.
     pub fn writes_rows(mut self) -> Self {
         self.fusion = Fusion::Rows;
+        self
+    }
+    /// The inputs a node with given parameters does not read (see [`NodeSpec::unread_inputs`]).
+    pub fn unread_inputs_by(mut self, f: fn(&Params) -> &'static [&'static str]) -> Self {
+        self.unread_inputs = Some(f);
         self
     }
     /// What the node drives, from its parameters (an accumulation that may jitter, blur in time…).

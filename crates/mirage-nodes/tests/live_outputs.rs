@@ -77,3 +77,35 @@ fn live_subsets_equal_the_full_gbuffer_on_both_backends() {
         }
     }
 }
+
+/// An input its parameters leave unread is no use: unlit shading reads neither positions nor
+/// normals, so the raster computes neither.
+#[test]
+fn unlit_shading_leaves_positions_and_normals_unread() {
+    let text = |model: &str| {
+        format!(
+            r#"Graph(size: (8, 8),
+                scene: Scene(cameras: {{ "main": (position: (0, 0, 4), look_at: (0, 0, 0)) }}, materials: {{ "m": () }}, objects: {{ "b": (mesh: Sphere(), material: "m") }}),
+                nodes: {{
+                    "gbuf": Raster,
+                    "lit": Shade(gbuffer: "gbuf", model: {model}),
+                }},
+                outputs: {{ "beauty": "lit" }})"#
+        )
+    };
+    let compile = |model: &str| compile_text("unread.ron", &text(model), Path::new("."), &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}"));
+    let unlit = compile("Unlit");
+    let lit = unlit.step("lit").expect("lit");
+    assert_eq!(lit.inputs.iter().map(Option::is_some).collect::<Vec<_>>(), [true, false, false, true]);
+    for culled in ["gbuf.position", "gbuf.normal"] {
+        assert!(unlit.culled_outputs.iter().any(|c| c == culled), "{culled} computed: {unlit}");
+    }
+    let lambert = compile("Lambert");
+    assert!(lambert.step("lit").expect("lit").inputs.iter().all(Option::is_some));
+    assert!(!lambert.culled_outputs.iter().any(|c| c == "gbuf.normal"));
+    // Unlit, both backends shade without them, as the full G-buffer would.
+    let (cpu, gpu) = (run(&Arc::new(unlit.clone()), false), run(&Arc::new(unlit), true));
+    assert!(cpu[0].1.pixels().iter().any(|p| p[3] > 0.0), "the sphere is drawn");
+    let diff = cpu[0].1.pixels().iter().zip(gpu[0].1.pixels()).map(|(a, b)| (0..4).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max)).fold(0.0, f32::max);
+    assert!(diff <= 1e-6, "unlit CPU and GPU differ by {diff}");
+}

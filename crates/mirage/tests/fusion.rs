@@ -55,11 +55,12 @@ fn the_fog_scene_keeps_its_g_buffer_in_band_buffers() {
     assert_eq!(names, ["gbuf", "lit", "fogged"]);
     assert!(pass.rows_head);
     let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
-    assert_eq!(internal, ["gbuf.depth", "gbuf.position", "gbuf.normal", "gbuf.albedo", "lit.out"]);
-    // Only the fogged image is allocated. Unfused, Shade holds five images at once (the four
-    // G-buffer inputs and its output), and Fog's output takes a slot Shade has released.
+    // Unlit shading reads no positions or normals, so the raster computes neither.
+    assert_eq!(internal, ["gbuf.depth", "gbuf.albedo", "lit.out"]);
+    // Only the fogged image is allocated. Unfused, Shade holds three images at once (depth,
+    // albedo and its output), and Fog's output takes the slot of the albedo.
     let image = plan.resources.iter().find(|r| r.name == "fogged.out").expect("fogged.out").bytes;
     assert_eq!(plan.memory.aliased_bytes, image);
     assert_eq!(plan.memory.lower_bound_bytes, image);
-    assert_eq!(plan.unfused().memory.aliased_bytes, 5 * image);
+    assert_eq!(plan.unfused().memory.aliased_bytes, 3 * image);
 }

@@ -1,5 +1,5 @@
 use super::{FogFunction, FogSettings};
-use crate::raster::cpu::draw;
+use crate::raster::cpu::{Needs, draw};
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::fog::fog_factor;
 use mirage_core::{Rgba, SubframeContext};
@@ -47,7 +47,8 @@ impl CpuNode for VertexFogCpu {
             let p = eye.transform_point3(v.position);
             fog_factor(s.mode, if s.radial { p.length() } else { -p.z })
         };
-        draw(&self.job, &frame, &[pass.step.is_live(0)], &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, |_, v, _| [[v.extra, 0.0, 0.0, 1.0]]);
+        let needs = Needs { position: false, normal: false, tangent: false, bitangent: false, uv: false, extra: true };
+        draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, |_, v, _| [[v.extra, 0.0, 0.0, 1.0]]);
         Ok(())
     }
 }

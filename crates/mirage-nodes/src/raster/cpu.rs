@@ -39,7 +39,15 @@ impl CpuNode for RasterCpu {
         let frame = FrameSetup::new(job, pass.subframe);
         let scene = &job.scene;
         let live: [bool; 8] = std::array::from_fn(|i| pass.step.is_live(i));
-        draw(job, &frame, &live, &background(frame.far), |_| 0.0, bands, |f, v, hit| {
+        let needs = Needs {
+            position: live[0] || live[1],
+            normal: live[2],
+            tangent: live[3],
+            bitangent: live[4],
+            uv: live[5] || live[6],
+            extra: false,
+        };
+        draw(job, &frame, &live, needs, &background(frame.far), |_| 0.0, bands, |f, v, hit| {
             let object = &scene.objects[hit.object];
             let material = &scene.materials[object.material];
             texel(v, f.depth, f.front_facing, hit.handedness, material, object.material, hit.object, &frame.eye_from_world, &live)
@@ -56,6 +64,17 @@ pub(crate) struct Hit {
     pub handedness: f32,
 }
 
+/// Which vertex attributes a draw's `shade` reads: only those are interpolated (the rest are 0).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Needs {
+    pub position: bool,
+    pub normal: bool,
+    pub tangent: bool,
+    pub bitangent: bool,
+    pub uv: bool,
+    pub extra: bool,
+}
+
 /// Rasterises the job's objects into N outputs (those `live` says, cleared to `clear`), band by
 /// band, handing each band to `bands`: `extra` gives each vertex one more value to interpolate,
 /// `shade` turns a fragment into N texels.
@@ -63,6 +82,7 @@ pub(crate) fn draw<const N: usize>(
     job: &RasterJob,
     frame: &FrameSetup,
     live: &[bool; N],
+    needs: Needs,
     clear: &[Rgba; N],
     extra: impl Fn(&Varyings) -> f32 + Sync,
     bands: &Bands<'_>,
@@ -156,7 +176,7 @@ pub(crate) fn draw<const N: usize>(
                                     depth[i * 4 + s][0] = m.depth[s];
                                     let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
                                     // Shaded once per pixel and triangle, as MSAA does (depth aside).
-                                    let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary), f));
+                                    let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary, needs), f));
                                     texels[i * 4 + s] = shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit);
                                 }
                             }
@@ -182,7 +202,7 @@ pub(crate) fn draw<const N: usize>(
                                 return;
                             }
                             depth[i][0] = f.depth;
-                            let v = interpolate(vs, t.vertices, f.bary);
+                            let v = interpolate(vs, t.vertices, f.bary, needs);
                             for (out, value) in outs.iter_mut().zip(shade(&f, &v, &hit)) {
                                 if !out.is_empty() {
                                     out[i] = value;
@@ -197,17 +217,18 @@ pub(crate) fn draw<const N: usize>(
         });
 }
 
-/// A triangle's vertex attributes blended by barycentric weights.
-fn interpolate(vs: &[Varyings], vertices: [usize; 3], bary: [f32; 3]) -> Varyings {
+/// A triangle's vertex attributes that `needs` names, blended by barycentric weights.
+#[inline]
+fn interpolate(vs: &[Varyings], vertices: [usize; 3], bary: [f32; 3], needs: Needs) -> Varyings {
     let [a, b, c] = vertices.map(|i| &vs[i]);
     let [l0, l1, l2] = bary;
-    let mix3 = |p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| p * l0 + q * l1 + r * l2;
+    let mix3 = |on: bool, p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| if on { p * l0 + q * l1 + r * l2 } else { glam::Vec3::ZERO };
     Varyings {
-        position: mix3(a.position, b.position, c.position),
-        normal: mix3(a.normal, b.normal, c.normal),
-        tangent: mix3(a.tangent, b.tangent, c.tangent),
-        bitangent: mix3(a.bitangent, b.bitangent, c.bitangent),
-        uv: a.uv * l0 + b.uv * l1 + c.uv * l2,
-        extra: a.extra * l0 + b.extra * l1 + c.extra * l2,
+        position: mix3(needs.position, a.position, b.position, c.position),
+        normal: mix3(needs.normal, a.normal, b.normal, c.normal),
+        tangent: mix3(needs.tangent, a.tangent, b.tangent, c.tangent),
+        bitangent: mix3(needs.bitangent, a.bitangent, b.bitangent, c.bitangent),
+        uv: if needs.uv { a.uv * l0 + b.uv * l1 + c.uv * l2 } else { glam::Vec2::ZERO },
+        extra: if needs.extra { a.extra * l0 + b.extra * l1 + c.extra * l2 } else { 0.0 },
     }
 }

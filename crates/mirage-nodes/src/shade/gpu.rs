@@ -70,7 +70,10 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
 
 impl GpuNode for ShadeGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let inputs = [pass.input(0)?, pass.input(1)?, pass.input(2)?, pass.input(3)?];
+        // Unlit shading reads neither positions nor normals (the compiler leaves them
+        // unconnected): the depth view stands in for them in the bind group.
+        let depth = pass.input(0)?;
+        let inputs = [depth, pass.inputs[1].unwrap_or(depth), pass.inputs[2].unwrap_or(depth), pass.input(3)?];
         let target = pass.output(0)?;
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
     }

@@ -43,6 +43,7 @@ pub fn kind() -> NodeKind {
     ))
     .param(ParamSpec::color("background", [0.0, 0.0, 0.0, 0.0], "colour where nothing is drawn"))
     .param(crate::color_format_param())
+    .unread_inputs_by(|p| if p.decode("model", MODELS).unwrap_or(true) { &[] } else { &["position", "normal"] })
     .scene_check(check_scene);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }

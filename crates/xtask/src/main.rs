@@ -4,6 +4,9 @@
 //!
 //! `cargo xtask mutants`: mutation testing with cargo-mutants (not part of `test`; see the
 //! README's "Mutation testing").
+//!
+//! `cargo xtask peer [--runs N] [--size WxH] [--scene NAME]...`: the peer benchmark, fixed-function
+//! OpenGL through OSMesa beside mirage (not part of `test`; see the README's "Peer benchmark").
 
 use std::path::Path;
 use std::process::{Command, ExitCode};
@@ -17,8 +20,9 @@ fn main() -> ExitCode {
         Some("mutants") if args.get(1).is_some_and(|a| a == "--constants") => report(constant_mutants(&args[2..])),
         Some("mutants") => report(mutants(&args[1..])),
         Some("fuzz") => report(fuzz(&args[1..])),
+        Some("peer") => report(ensure_vulkan_driver().and_then(|()| ensure_osmesa()).and_then(|()| peer(&args[1..]))),
         _ => {
-            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments] | mutants --constants -p PACKAGE FILE... [-- cargo test arguments] | fuzz [--runs N] [--seed S] [--findings DIR]");
+            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments] | mutants --constants -p PACKAGE FILE... [-- cargo test arguments] | fuzz [--runs N] [--seed S] [--findings DIR] | peer [--runs N] [--size WxH] [--scene NAME]...");
             ExitCode::from(2)
         }
     }
@@ -62,6 +66,59 @@ fn ensure_vulkan_driver() -> Result<(), String> {
         return Err("installing mesa-vulkan-drivers failed: the GPU backend cannot be tested without a Vulkan driver".into());
     }
     Ok(())
+}
+
+/// OSMesa's headers and library (Debian: libosmesa6-dev), installed where they are missing.
+fn ensure_osmesa() -> Result<(), String> {
+    let header = Path::new("/usr/include/GL/osmesa.h");
+    if header.exists() {
+        return Ok(());
+    }
+    eprintln!("xtask: no OSMesa found; installing Mesa's off-screen OpenGL (libosmesa6-dev)");
+    for args in [&["update", "-qq"][..], &["install", "-y", "-qq", "libosmesa6-dev"]] {
+        Command::new("apt-get")
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .status()
+            .map_err(|e| format!("cannot run apt-get ({e}); install OSMesa (Debian: libosmesa6-dev) by hand"))?;
+    }
+    if header.exists() { Ok(()) } else { Err("installing libosmesa6-dev failed: the peer benchmark needs OSMesa".into()) }
+}
+
+/// The peer benchmark: compiles the OpenGL program (crates/mirage-peer/gl/peer_gl.c) with the
+/// system C compiler into target/peer/, then runs mirage-peer in release, which runs it beside
+/// mirage and the wgpu baseline and prints the table. llvmpipe and lavapipe get
+/// LP_NUM_THREADS=2 unless it is set.
+fn peer(args: &[String]) -> Result<(), String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = root.canonicalize().unwrap_or(root);
+    let out = root.join("target/peer");
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let program = out.join("peer_gl");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let status = Command::new(&cc)
+        .args(["-O2", "-Wall", "-o"])
+        .arg(&program)
+        .arg(root.join("crates/mirage-peer/gl/peer_gl.c"))
+        .args(["-lOSMesa", "-lm"])
+        .status()
+        .map_err(|e| format!("cannot run the C compiler `{cc}`: {e}"))?;
+    if !status.success() {
+        return Err(format!("compiling crates/mirage-peer/gl/peer_gl.c failed ({status})"));
+    }
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let threads = std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "2".into());
+    let status = Command::new(cargo)
+        .current_dir(&root)
+        .env("LP_NUM_THREADS", threads)
+        .args(["run", "--release", "--quiet", "-p", "mirage-peer", "--", "--gl"])
+        .arg(&program)
+        .arg("--out")
+        .arg(&out)
+        .args(args)
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("the peer benchmark failed ({status})")) }
 }
 
 fn cargo_test(extra: &[String]) -> Result<(), String> {

@@ -51,11 +51,24 @@ impl PixelFormat {
 
     /// Rounds a row of pixels in place; a no-op for f32 formats.
     pub fn quantize(self, pixels: &mut [Rgba]) {
-        if self == PixelFormat::Rgba32Float {
-            return;
-        }
-        for p in pixels {
-            *p = self.quantize_pixel(*p);
+        match self {
+            PixelFormat::Rgba32Float => {}
+            // Whole slices through half's vectorised conversions: the same rounding as
+            // `quantize_pixel`, several channels at a time.
+            PixelFormat::Rgba16Float => {
+                use half::slice::HalfFloatSliceExt;
+                let mut halves = [half::f16::ZERO; 256];
+                for chunk in pixels.as_flattened_mut().chunks_mut(256) {
+                    let halves = &mut halves[..chunk.len()];
+                    halves.convert_from_f32_slice(chunk);
+                    halves.convert_to_f32_slice(chunk);
+                }
+            }
+            _ => {
+                for p in pixels {
+                    *p = self.quantize_pixel(*p);
+                }
+            }
         }
     }
 }

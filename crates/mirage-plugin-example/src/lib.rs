@@ -9,7 +9,8 @@
 
 use mirage::core::composite::mix;
 use mirage::gpu::{FullscreenPass, shader_source};
-use mirage::{CpuNode, CpuPass, GpuContext, GpuNode, GpuPass, NodeError, NodeKind, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, Step};
+use mirage::core::{Rgba, SubframeContext};
+use mirage::{CpuNode, GpuContext, GpuNode, GpuPass, NodeError, NodeKind, NodeSpec, OutputFormat, ParamSpec, PixelKernel, PixelNode, Plan, PortPattern, PortType, Step};
 use std::sync::Arc;
 
 /// `Invert(input, amount)`: blends premultiplied colour towards its inverse under the same
@@ -18,7 +19,9 @@ pub fn invert() -> NodeKind {
     let spec = NodeSpec::new("Invert", "Inverts colour under its alpha, blended by `amount` (an example plugin node).")
         .input("input", PortPattern::COLOR, "linear premultiplied colour")
         .output("out", PortType::COLOR, OutputFormat::Fixed(mirage::core::PixelFormat::Rgba32Float), "the inverted colour")
-        .param(ParamSpec::float("amount", 1.0, 0.0, 1.0, "0 keeps the input, 1 inverts fully"));
+        .param(ParamSpec::float("amount", 1.0, 0.0, 1.0, "0 keeps the input, 1 inverts fully"))
+        // Each output pixel depends only on the same input pixel: it fuses with its neighbours.
+        .per_pixel();
     NodeKind { spec, cpu: Arc::new(create_cpu), gpu: Arc::new(create_gpu) }
 }
 
@@ -27,21 +30,18 @@ pub fn inverted(c: [f32; 4], amount: f32) -> [f32; 4] {
     mix(c, [c[3] - c[0], c[3] - c[1], c[3] - c[2], c[3]], amount)
 }
 
-struct InvertCpu(f32);
+/// The CPU kernel, a row at a time: alone, or inside a fused pass with the nodes around it.
+struct InvertKernel(f32);
 
 fn create_cpu(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    Ok(Box::new(InvertCpu(step.params.float("amount").map_err(|e| NodeError::param(&step.node, e))?)))
+    Ok(Box::new(PixelNode(InvertKernel(step.params.float("amount").map_err(|e| NodeError::param(&step.node, e))?))))
 }
 
-impl CpuNode for InvertCpu {
-    fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        let (amount, input) = (self.0, pass.input(0)?);
-        mirage::par_rows_with(&mut pass.outputs[0], [input], |_, row, [src]| {
-            for (o, s) in row.iter_mut().zip(src) {
-                *o = inverted(*s, amount);
-            }
-        });
-        Ok(())
+impl PixelKernel for InvertKernel {
+    fn row(&self, _y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
+        for (o, s) in outputs[0].iter_mut().zip(inputs[0]) {
+            *o = inverted(*s, self.0);
+        }
     }
 }
 

@@ -1,6 +1,6 @@
 //! `mirage nodes`: the reference of every node kind, generated from the specs.
 
-use mirage_graph::{InputSpec, NodeSpec, ParamSpec, ParamType, Registry};
+use mirage_graph::{Fusion, InputSpec, NodeSpec, ParamSpec, ParamType, Registry};
 use std::fmt::Write;
 
 /// Plain text (`markdown: false`) or Markdown.
@@ -26,6 +26,11 @@ fn context_line(spec: &NodeSpec) -> Option<String> {
     }
     if !spec.drives_context.is_empty() {
         parts.push(format!("drives subframes over: {}", spec.drives_context.names().join(", ")));
+    }
+    match spec.fusion {
+        Fusion::Alone => {}
+        Fusion::PerPixel => parts.push("per-pixel: fuses with the per-pixel steps around it into one pass".into()),
+        Fusion::Rows => parts.push("writes rows: the per-pixel steps after it run in its pass, band by band (forward shading)".into()),
     }
     (!parts.is_empty()).then(|| parts.join("; "))
 }

@@ -50,14 +50,19 @@ impl CpuNode for AccumulateCpu {
         self.done += 1;
         // LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
         let load = mult == 0.0;
-        let scale = |a: Rgba, format: PixelFormat| if mult == 1.0 || load { a } else { format.quantize_pixel(apply(AccumOp::Mult(mult), a, a)) };
         let op = if load { AccumOp::Load(w) } else { AccumOp::Accum(w) };
         const CHUNK: usize = 4096;
         match &mut self.storage {
+            // Each operation rounds the buffer to its format, a chunk at a time.
             Storage::Rounded { acc, format } => acc.par_chunks_mut(CHUNK).zip(input.par_chunks(CHUNK)).for_each(|(a, c)| {
-                for (a, c) in a.iter_mut().zip(c) {
-                    *a = format.quantize_pixel(apply(op, scale(*a, *format), *c));
+                if !(mult == 1.0 || load) {
+                    a.iter_mut().for_each(|a| *a = apply(AccumOp::Mult(mult), *a, *a));
+                    format.quantize(a);
                 }
+                for (a, c) in a.iter_mut().zip(c) {
+                    *a = apply(op, *a, *c);
+                }
+                format.quantize(a);
             }),
             Storage::Kahan { acc, comp } => {
                 acc.par_chunks_mut(CHUNK).zip(comp.par_chunks_mut(CHUNK)).zip(input.par_chunks(CHUNK)).for_each(|((a, k), c)| {

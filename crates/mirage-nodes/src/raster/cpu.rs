@@ -218,7 +218,7 @@ pub(crate) fn draw<const N: usize>(
 }
 
 /// A triangle's vertex attributes that `needs` names, blended by barycentric weights.
-#[inline]
+#[inline(always)]
 fn interpolate(vs: &[Varyings], vertices: [usize; 3], bary: [f32; 3], needs: Needs) -> Varyings {
     let [a, b, c] = vertices.map(|i| &vs[i]);
     let [l0, l1, l2] = bary;

@@ -165,6 +165,9 @@ pub(crate) struct Varyings {
 }
 
 /// The eight G-buffer texels of one covered fragment (mirrored by `fs_raster` in WGSL).
+/// Inlined into the rasteriser's span loop: returned through memory, its texels were read back
+/// before their stores had landed, a store-forwarding stall on every fragment.
+#[inline(always)]
 pub(crate) fn texel(
     v: &Varyings,
     ndc_depth: f32,

@@ -13,10 +13,16 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
 impl PixelKernel for ShadeKernel {
     fn row(&self, _y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
         let [d, p, n, a] = [inputs[0], inputs[1], inputs[2], inputs[3]];
-        // Unlit shading reads neither positions nor normals: the compiler leaves them unconnected.
-        let none = [0.0; 4];
-        for (i, o) in outputs[0].iter_mut().enumerate() {
-            *o = self.0.shade(d[i], *p.get(i).unwrap_or(&none), *n.get(i).unwrap_or(&none), a[i]);
+        let out = &mut *outputs[0];
+        if self.0.lit {
+            for ((((o, d), p), n), a) in out.iter_mut().zip(d).zip(p).zip(n).zip(a) {
+                *o = self.0.shade(*d, *p, *n, *a);
+            }
+        } else {
+            // Unlit shading reads neither positions nor normals: the compiler leaves them unconnected.
+            for ((o, d), a) in out.iter_mut().zip(d).zip(a) {
+                *o = self.0.shade(*d, [0.0; 4], [0.0; 4], *a);
+            }
         }
     }
 }

@@ -40,7 +40,7 @@ impl CpuBackend {
         crate::fused::check_fused(&plan, &nodes)?;
         // Fused intermediates live in band buffers: their slots take no memory here.
         let slots = plan.slots.iter().map(|s| if s.fused { RgbaImage::filled(0, 0, [0.0; 4]) } else { RgbaImage::filled(s.size.0, s.size.1, [0.0; 4]) }).collect();
-        Ok(CpuExecution { plan, pool: self.pool.clone(), nodes, slots })
+        Ok(CpuExecution { subframe_index: vec![0; plan.steps.len()], plan, pool: self.pool.clone(), nodes, slots })
     }
 }
 
@@ -50,6 +50,8 @@ pub struct CpuExecution {
     pub(crate) pool: Arc<rayon::ThreadPool>,
     pub(crate) nodes: Vec<Box<dyn CpuNode>>,
     pub(crate) slots: Vec<RgbaImage>,
+    /// Per driver, the subframe its loop is running (what a fused pass accumulates as).
+    pub(crate) subframe_index: Vec<usize>,
 }
 
 impl CpuExecution {
@@ -125,12 +127,17 @@ impl CpuExecution {
             match plan.region_of(s) {
                 Some(region) => {
                     let subframes = self.nodes[s].subframes(ctx)?;
+                    // A fused pass that accumulates into the driver adds each subframe itself.
+                    let fused_in = plan.fused.iter().any(|p| p.accumulates == Some(s));
                     for (i, sub) in subframes.iter().enumerate() {
                         if top {
                             progress(s, &format!("{}: subframe {}/{}", plan.steps[s].node, i + 1, subframes.len()));
                         }
+                        self.subframe_index[s] = i;
                         self.run_steps(plan, &region.direct_steps, sub, progress, false)?;
-                        self.with_pass(s, sub, false, |node, pass| node.accumulate(pass, i))?;
+                        if !fused_in {
+                            self.with_pass(s, sub, false, |node, pass| node.accumulate(pass, i))?;
+                        }
                     }
                     self.run_step(s, ctx)?;
                 }

@@ -7,7 +7,7 @@
 //! so fusing changes no bit of any result.
 
 use crate::execution::CpuExecution;
-use crate::node::{CpuNode, CpuPass};
+use crate::node::{BandAdder, CpuNode, CpuPass};
 use mirage_core::{PixelFormat, Rgba, RgbaImage, SubframeContext};
 use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
 use rayon::prelude::*;
@@ -190,23 +190,32 @@ impl CpuExecution {
             // The first step's node is run mutably when it writes rows; every other one only lends
             // its kernel.
             let first = fused.steps[0];
-            let (before, after) = self.nodes.split_at_mut(first + 1);
+            // The driver a pass accumulates into runs after every step of the pass.
+            let (members, drivers) = self.nodes.split_at_mut(fused.accumulates.unwrap_or(plan.steps.len()));
+            let adders: Option<Result<Vec<Mutex<BandAdder<'_>>>, NodeError>> = fused.accumulates.map(|d| {
+                let node = &plan.steps[d].node;
+                let adders = drivers[0].accumulate_bands(self.subframe_index[d], width * BAND_ROWS as usize);
+                adders.map(|a| a.into_iter().map(Mutex::new).collect()).ok_or_else(|| NodeError::internal(node, "it accumulates per pixel but gives no band adders"))
+            });
+            let accumulated = fused.accumulates.map(|d| source(plan.steps[d].inputs[0]));
+            let (before, after) = members.split_at_mut(first + 1);
             let first_node = &mut before[first];
             let (head_node, first_kernel) = if fused.rows_head { (Some(first_node), None) } else { (None, Some(&**first_node)) };
             let kernels = chain
                 .iter()
                 .map(|&s| kernel(&plan, s, if s == first { first_kernel.ok_or_else(|| NodeError::internal(&plan.steps[s].node, "no node"))? } else { &*after[s - first - 1] }))
                 .collect::<Result<Vec<_>, _>>();
-            match kernels {
-                Err(e) => Err(e),
-                Ok(kernels) => {
+            match (kernels, adders.transpose()) {
+                (Err(e), _) | (_, Err(e)) => Err(e),
+                (Ok(kernels), Ok(adders)) => {
                     let band = |band: usize, head_outputs: &mut [&mut [Rgba]]| {
                         let y0 = band * BAND_ROWS as usize;
                         let rows = (BAND_ROWS as usize).min(h as usize - y0);
                         let len = rows * width;
-                        let mut targets = targets[band].lock().unwrap_or_else(|e| e.into_inner());
+                        // No band targets when nothing leaves the pass as an image.
+                        let mut targets = targets.get(band).map(|t| t.lock().unwrap_or_else(|e| e.into_inner()));
                         let mut export = |r: ResourceId, pixels: &[Rgba]| {
-                            if let Some(i) = exported.iter().position(|&e| e == r) {
+                            if let (Some(i), Some(targets)) = (exported.iter().position(|&e| e == r), targets.as_mut()) {
                                 let n = targets[i].len();
                                 targets[i].copy_from_slice(&pixels[..n]);
                             }
@@ -250,6 +259,18 @@ impl CpuExecution {
                                 for (b, r) in own.iter_mut().zip(step.outputs.iter().flatten()) {
                                     round(buffer_formats[buffer_of[*r].unwrap_or(0)], &mut b[..]);
                                     export(*r, b);
+                                }
+                            }
+                            // The band, final, straight into the driver's buffer.
+                            if let (Some(adders), Some(src)) = (&adders, accumulated) {
+                                let input: &[Rgba] = match src {
+                                    Source::Head(port) => &head_outputs[port][..],
+                                    Source::Buffer(b) => &buffers[b][..],
+                                    Source::Image(r) => &slots[plan.resources[r].slot].pixels()[y0 * width..y0 * width + len],
+                                    Source::Unconnected => &[],
+                                };
+                                if let Some(adder) = adders.get(band) {
+                                    (adder.lock().unwrap_or_else(|e| e.into_inner()))(input);
                                 }
                             }
                         });

@@ -47,6 +47,14 @@ pub trait CpuNode: Send {
         Ok(())
     }
 
+    /// A driver that accumulates per pixel ([`Fusion::Accumulates`](mirage_graph::Fusion)): what
+    /// `accumulate` does for subframe `index`, as one adder per band of `band_len` pixels (the
+    /// last may be shorter), each called once with that band of the input. The fused pass that
+    /// computes the input calls them in place of `accumulate`.
+    fn accumulate_bands(&mut self, _index: usize, _band_len: usize) -> Option<Vec<BandAdder<'_>>> {
+        None
+    }
+
     /// The kernel of a per-pixel node ([`Fusion::PerPixel`](mirage_graph::Fusion)), which lets
     /// the executor run it inside a fused pass. [`PixelNode`] provides it.
     fn pixel_kernel(&self) -> Option<&dyn PixelKernel> {
@@ -60,6 +68,9 @@ pub trait CpuNode: Send {
         Err(NodeError::internal(&pass.step.node, format!("node kind `{}` does not write rows", pass.step.kind)))
     }
 }
+
+/// Adds one band of a subframe into an accumulation buffer (see [`CpuNode::accumulate_bands`]).
+pub type BandAdder<'a> = Box<dyn FnMut(&[mirage_core::Rgba]) + Send + 'a>;
 
 /// A per-pixel node: its kernel over whole images when it runs alone, or inside a fused pass.
 pub struct PixelNode<K>(pub K);

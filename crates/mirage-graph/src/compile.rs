@@ -341,29 +341,36 @@ fn check_reads(
 /// Runs of steps that become one pass: in each list of steps that run one after another (the top
 /// level, each driver's loop), a step that writes rows or is per-pixel starts a run, and each
 /// next per-pixel step that reads something the run wrote joins it. Drivers never join (they run
-/// a loop), nor steps that run in more than one place. A run of one is no fusion.
+/// a loop), nor steps that run in more than one place. A run of one is no fusion, unless its
+/// loop's driver accumulates per pixel what the run computes: then the pass adds into its buffer.
 fn fuse(steps: &[Step], producer: &[usize], places: &Places, top: &[usize], regions: &[SubframeRegion], outputs: &[PlanOutput]) -> Vec<FusedPass> {
     let drives = |s: usize| regions.iter().any(|r| r.driver == s);
     let fusable = |s: usize| !drives(s) && places.runs_in[s].len() == 1;
     let mut passes = Vec::new();
-    let mut finish = |run: &mut Vec<usize>| {
+    let mut finish = |run: &mut Vec<usize>, driver: Option<usize>| {
         let run = std::mem::take(run);
-        if run.len() < 2 {
+        // The loop's driver takes its input from the run and adds it in pixel by pixel.
+        let accumulates = driver.filter(|&d| {
+            steps[d].spec.fusion == Fusion::Accumulates && steps[d].inputs.first().copied().flatten().is_some_and(|r| run.contains(&producer[r]))
+        });
+        if run.len() < 2 && accumulates.is_none() {
             return;
         }
         let outputs_of = |s: usize| steps[s].outputs.iter().flatten().copied().collect::<Vec<_>>();
-        // Internal: every reader is in the run and no graph output names it.
+        // Internal: every reader is in the run (or is the driver it accumulates into) and no
+        // graph output names it.
         let internal = run
             .iter()
             .flat_map(|&s| outputs_of(s))
             .filter(|&r| {
                 !outputs.iter().any(|o| o.resource == r)
-                    && steps.iter().enumerate().all(|(c, step)| run.contains(&c) || !step.inputs.contains(&Some(r)))
+                    && steps.iter().enumerate().all(|(c, step)| run.contains(&c) || accumulates == Some(c) || !step.inputs.contains(&Some(r)))
             })
             .collect();
-        passes.push(FusedPass { rows_head: steps[run[0]].spec.fusion == Fusion::Rows, steps: run, internal });
+        passes.push(FusedPass { rows_head: steps[run[0]].spec.fusion == Fusion::Rows, steps: run, internal, accumulates });
     };
-    for list in std::iter::once(top).chain(regions.iter().map(|r| r.direct_steps.as_slice())) {
+    let lists = std::iter::once((top, None)).chain(regions.iter().map(|r| (r.direct_steps.as_slice(), Some(r.driver))));
+    for (list, driver) in lists {
         let mut run: Vec<usize> = Vec::new();
         for &s in list {
             let fusion = steps[s].spec.fusion;
@@ -372,12 +379,12 @@ fn fuse(steps: &[Step], producer: &[usize], places: &Places, top: &[usize], regi
                 run.push(s);
                 continue;
             }
-            finish(&mut run);
-            if fusion != Fusion::Alone && fusable(s) {
+            finish(&mut run, driver);
+            if matches!(fusion, Fusion::PerPixel | Fusion::Rows) && fusable(s) {
                 run.push(s);
             }
         }
-        finish(&mut run);
+        finish(&mut run, driver);
     }
     passes
 }

@@ -131,6 +131,10 @@ pub struct FusedPass {
     /// What lives only inside the pass: written and read by its steps and by nothing else, so
     /// a backend that fuses keeps it in band buffers and never stores it as an image.
     pub internal: Vec<ResourceId>,
+    /// The driver whose loop runs the pass and whose input the pass computes, when that driver
+    /// accumulates pixel by pixel ([`Fusion::Accumulates`](crate::Fusion::Accumulates)): each
+    /// band is added into its buffer inside the pass, in place of its per-subframe step.
+    pub accumulates: Option<usize>,
 }
 
 /// The steps an accumulating node re-runs per subframe; everything else upstream runs once.
@@ -302,9 +306,10 @@ impl fmt::Display for Plan {
             let internal: Vec<String> = p.internal.iter().map(|&r| format!("r{r}")).collect();
             writeln!(
                 f,
-                "fused pass [{}]{}: {} kept in band buffers",
+                "fused pass [{}]{}{}: {} kept in band buffers",
                 names.join(" → "),
                 if p.rows_head { " in the rows of its first step" } else { "" },
+                p.accumulates.map_or(String::new(), |d| format!(", accumulated into `{}` band by band", self.steps[d].node)),
                 if internal.is_empty() { "nothing".to_string() } else { internal.join(", ") }
             )?;
         }

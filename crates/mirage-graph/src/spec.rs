@@ -45,6 +45,10 @@ pub enum Fusion {
     /// Writes its outputs a band of rows at a time (a rasteriser), and the per-pixel chain that
     /// follows runs on each band as it is finished: forward shading.
     Rows,
+    /// Drives subframes and adds each into a buffer pixel by pixel (an accumulation): a fused
+    /// pass that computes its input adds each band into the buffer as it goes, and the input is
+    /// never stored as an image.
+    Accumulates,
 }
 
 /// Everything the graph layer knows about a node kind. Backends add the implementations.
@@ -134,6 +138,12 @@ impl NodeSpec {
     /// The inputs a node with given parameters does not read (see [`NodeSpec::unread_inputs`]).
     pub fn unread_inputs_by(mut self, f: fn(&Params) -> &'static [&'static str]) -> Self {
         self.unread_inputs = Some(f);
+        self
+    }
+    /// The node drives subframes and accumulates them pixel by pixel: the fused pass feeding it
+    /// adds into its buffer band by band.
+    pub fn accumulates_per_pixel(mut self) -> Self {
+        self.fusion = Fusion::Accumulates;
         self
     }
     /// What the node drives, from its parameters (an accumulation that may jitter, blur in time…).

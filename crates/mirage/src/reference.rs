@@ -31,6 +31,7 @@ fn context_line(spec: &NodeSpec) -> Option<String> {
         Fusion::Alone => {}
         Fusion::PerPixel => parts.push("per-pixel: fuses with the per-pixel steps around it into one pass".into()),
         Fusion::Rows => parts.push("writes rows: the per-pixel steps after it run in its pass, band by band (forward shading)".into()),
+        Fusion::Accumulates => parts.push("accumulates per pixel: the fused pass that computes its input adds into its buffer band by band".into()),
     }
     (!parts.is_empty()).then(|| parts.join("; "))
 }

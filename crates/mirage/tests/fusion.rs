@@ -64,3 +64,19 @@ fn the_fog_scene_keeps_its_g_buffer_in_band_buffers() {
     assert_eq!(plan.memory.lower_bound_bytes, image);
     assert_eq!(plan.unfused().memory.aliased_bytes, 3 * image);
 }
+
+#[test]
+fn the_accumulation_scene_adds_each_band_into_the_buffer() {
+    let registry = Registry::with_builtins();
+    let loaded = load_graph(&root().join("graphs/peer/accum_sphere.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let plan = &loaded.plan;
+    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
+    let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
+    assert_eq!(names, ["gbuf", "lit"]);
+    assert_eq!(pass.accumulates.map(|d| plan.steps[d].node.as_str()), Some("aa"));
+    // The shaded subframe goes straight into the buffer: it is never an image.
+    let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
+    assert_eq!(internal, ["gbuf.depth", "gbuf.albedo", "lit.out"]);
+    let image = plan.resources.iter().find(|r| r.name == "aa.out").expect("aa.out").bytes;
+    assert_eq!(plan.memory.aliased_bytes, image);
+}

@@ -1,7 +1,7 @@
 use super::{AccumSettings, Buffer};
 use mirage_core::accum::{AccumOp, accum_kahan, apply};
 use mirage_core::{PixelFormat, Rgba, SubframeContext};
-use mirage_cpu::{CpuNode, CpuPass, par_rows_with};
+use mirage_cpu::{BandAdder, CpuNode, CpuPass, par_rows};
 use mirage_graph::{NodeError, Plan, Step};
 use rayon::prelude::*;
 
@@ -36,6 +36,71 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     Ok(Box::new(AccumulateCpu { settings, storage, ops: Vec::new(), done: 0 }))
 }
 
+impl AccumulateCpu {
+    /// Subframe `index` as one adder per band of `band_len` pixels of the buffer: ACCUM (or
+    /// LOAD for the first of a frame, MULT first for a running mean), rounded to the buffer's
+    /// precision after every operation.
+    fn band_adders(&mut self, index: usize, band_len: usize) -> Vec<BandAdder<'_>> {
+        let (mult, w) = self.ops.get(index).copied().unwrap_or((1.0, 0.0));
+        self.done += 1;
+        // LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
+        let load = mult == 0.0;
+        let op = if load { AccumOp::Load(w) } else { AccumOp::Accum(w) };
+        let band_len = band_len.max(1);
+        match &mut self.storage {
+            Storage::Rounded { acc, format } => {
+                let format = *format;
+                acc.chunks_mut(band_len)
+                    .map(|a| -> BandAdder<'_> {
+                        Box::new(move |c: &[Rgba]| {
+                            if !(mult == 1.0 || load) {
+                                a.iter_mut().for_each(|a| *a = apply(AccumOp::Mult(mult), *a, *a));
+                                format.quantize(a);
+                            }
+                            for (a, c) in a.iter_mut().zip(c) {
+                                *a = apply(op, *a, *c);
+                            }
+                            format.quantize(a);
+                        })
+                    })
+                    .collect()
+            }
+            Storage::Kahan { acc, comp } => acc
+                .chunks_mut(band_len)
+                .zip(comp.chunks_mut(band_len))
+                .map(|(a, k)| -> BandAdder<'_> {
+                    Box::new(move |c: &[Rgba]| {
+                        for ((a, k), c) in a.iter_mut().zip(k.iter_mut()).zip(c) {
+                            if load {
+                                *a = apply(op, *a, *c);
+                                *k = [0.0; 4];
+                            } else {
+                                if mult != 1.0 {
+                                    *a = a.map(|x| x * mult);
+                                    *k = k.map(|x| x * mult);
+                                }
+                                accum_kahan(a, k, w, *c);
+                            }
+                        }
+                    })
+                })
+                .collect(),
+            Storage::Float64(acc) => acc
+                .chunks_mut(band_len)
+                .map(|a| -> BandAdder<'_> {
+                    Box::new(move |c: &[Rgba]| {
+                        for (a, c) in a.iter_mut().zip(c) {
+                            for i in 0..4 {
+                                a[i] = if load { w as f64 * c[i] as f64 } else { a[i] * mult as f64 + w as f64 * c[i] as f64 };
+                            }
+                        }
+                    })
+                })
+                .collect(),
+        }
+    }
+}
+
 impl CpuNode for AccumulateCpu {
     fn subframes(&mut self, outer: &SubframeContext) -> Result<Vec<SubframeContext>, NodeError> {
         let done = if self.settings.progressive.is_some() { self.done } else { 0 };
@@ -45,64 +110,33 @@ impl CpuNode for AccumulateCpu {
     }
 
     fn accumulate(&mut self, pass: &mut CpuPass<'_>, index: usize) -> Result<(), NodeError> {
-        let input = pass.input(0)?.pixels();
-        let (mult, w) = self.ops.get(index).copied().unwrap_or((1.0, 0.0));
-        self.done += 1;
-        // LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
-        let load = mult == 0.0;
-        let op = if load { AccumOp::Load(w) } else { AccumOp::Accum(w) };
         const CHUNK: usize = 4096;
-        match &mut self.storage {
-            // Each operation rounds the buffer to its format, a chunk at a time.
-            Storage::Rounded { acc, format } => acc.par_chunks_mut(CHUNK).zip(input.par_chunks(CHUNK)).for_each(|(a, c)| {
-                if !(mult == 1.0 || load) {
-                    a.iter_mut().for_each(|a| *a = apply(AccumOp::Mult(mult), *a, *a));
-                    format.quantize(a);
-                }
-                for (a, c) in a.iter_mut().zip(c) {
-                    *a = apply(op, *a, *c);
-                }
-                format.quantize(a);
-            }),
-            Storage::Kahan { acc, comp } => {
-                acc.par_chunks_mut(CHUNK).zip(comp.par_chunks_mut(CHUNK)).zip(input.par_chunks(CHUNK)).for_each(|((a, k), c)| {
-                    for ((a, k), c) in a.iter_mut().zip(k.iter_mut()).zip(c) {
-                        if load {
-                            *a = apply(op, *a, *c);
-                            *k = [0.0; 4];
-                        } else {
-                            if mult != 1.0 {
-                                *a = a.map(|x| x * mult);
-                                *k = k.map(|x| x * mult);
-                            }
-                            accum_kahan(a, k, w, *c);
-                        }
-                    }
-                })
-            }
-            Storage::Float64(acc) => acc.par_chunks_mut(CHUNK).zip(input.par_chunks(CHUNK)).for_each(|(a, c)| {
-                for (a, c) in a.iter_mut().zip(c) {
-                    for i in 0..4 {
-                        a[i] = if load { w as f64 * c[i] as f64 } else { a[i] * mult as f64 + w as f64 * c[i] as f64 };
-                    }
-                }
-            }),
-        }
+        let input = pass.input(0)?.pixels();
+        let adders = self.band_adders(index, CHUNK);
+        adders.into_par_iter().zip(input.par_chunks(CHUNK)).for_each(|(mut add, c)| add(c));
         Ok(())
+    }
+
+    fn accumulate_bands(&mut self, index: usize, band_len: usize) -> Option<Vec<BandAdder<'_>>> {
+        Some(self.band_adders(index, band_len))
     }
 
     /// RETURN with value 1 (the weights sum to 1). With nothing to drive (jitter, lens, time
     /// and offset all off) there are no subframes: the input passes through. A progressive run
     /// that has stopped returns its buffer as it stands.
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        let input = pass.input(0)?;
         if self.done == 0 {
+            let input = pass.input(0)?;
+            if input.pixels().len() != pass.outputs[0].pixels().len() {
+                return Err(NodeError::internal(&pass.step.node, "no subframe ran and the input was kept in a fused pass"));
+            }
             pass.outputs[0].pixels_mut().copy_from_slice(input.pixels());
             return Ok(());
         }
+        // The input is not read here: a fused pass may have kept it in band buffers only.
         let w = pass.outputs[0].width() as usize;
         let storage = &self.storage;
-        par_rows_with(&mut pass.outputs[0], [input], |y, row, _| {
+        par_rows(&mut pass.outputs[0], |y, row| {
             let start = y as usize * w;
             for (x, o) in row.iter_mut().enumerate() {
                 *o = match storage {

@@ -21,6 +21,7 @@ pub fn kind() -> NodeKind {
         "Accumulate",
         "Runs its upstream subgraph once per subframe — only the nodes that depend on what it drives; the rest run once — and returns the weighted mean of the subframes, summed in an accumulation buffer of the chosen precision (glAccum's ACCUM, then RETURN). Drives pixel jitter (anti-aliasing), lens samples (depth of field), shutter time (motion blur) and image offsets (filtering, read by Shift).",
     )
+    .accumulates_per_pixel()
     .input("input", PortPattern::COLOR, "the image to accumulate")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the weighted mean of the subframes")
     .param(ParamSpec::int("subframes", 16, 1, 1 << 20, "how many subframes"))

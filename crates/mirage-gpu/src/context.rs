@@ -56,7 +56,11 @@ impl GpuContext {
         };
         // The adapter's own format capabilities where it has them: 4× multisampled Rgba32Float
         // targets (MSAA G-buffers) are not in WebGPU's guaranteed set.
-        let required_features = adapter.features() & wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
+        // Timestamps written between passes, for `run_timed`, where the adapter has them (both
+        // features together: `CommandEncoder::write_timestamp` needs the second).
+        let timestamps = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        let timestamps = if adapter.features().contains(timestamps) { timestamps } else { wgpu::Features::empty() };
+        let required_features = (adapter.features() & wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES) | timestamps;
         let desc = wgpu::DeviceDescriptor { label: Some("mirage"), required_limits, required_features, ..Default::default() };
         let (device, queue) = pollster::block_on(adapter.request_device(&desc))
             .map_err(|e| NodeError::environment("-", format!("cannot open the GPU device on {}: {e}", describe(&info))))?;
@@ -99,6 +103,13 @@ impl GpuContext {
     /// Whether a resource of this format can be rendered to and read from.
     pub fn is_renderable(&self, format: PixelFormat) -> bool {
         self.renderable.contains(&format)
+    }
+
+    /// Whether commands can be timed on the GPU: timestamp queries written into command
+    /// encoders, with a tick period to convert them.
+    pub fn has_timestamp_queries(&self) -> bool {
+        let needed = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+        self.device.features().contains(needed) && self.queue.get_timestamp_period() > 0.0
     }
 
     pub fn pipelines(&self) -> &PipelineCache {

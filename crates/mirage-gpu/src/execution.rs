@@ -9,15 +9,20 @@
 //! recorded before the driver is submitted first, and the driver's result (`encode`) and the rest
 //! of the frame go on in a new encoder. Steps outside every region run once per frame whatever
 //! the number of subframes.
+//!
+//! [`run_timed`](GpuExecution::run_timed) runs the same commands with each step's time taken
+//! around them (timing.rs: timestamp queries, or a submission per step).
 
 use crate::node::{GpuNode, GpuNodes, GpuPass};
 use crate::pool::TexturePool;
 use crate::readback::{MapResult, Readback};
+use crate::timing::{StepTimer, TimingMethod};
 use crate::GpuContext;
 use mirage_core::{RgbaImage, SubframeContext};
-use mirage_graph::{NodeError, NodeErrorKind, Plan};
+use mirage_graph::{NodeError, NodeErrorKind, Plan, StepTime};
 use std::collections::VecDeque;
 use std::sync::{Arc, mpsc};
+use std::time::Instant;
 
 /// Subframe submissions left running before the executor waits for the oldest.
 const MAX_IN_FLIGHT: usize = 4;
@@ -29,6 +34,9 @@ pub struct GpuExecution {
     nodes: Vec<Box<dyn GpuNode>>,
     pool: TexturePool,
     readbacks: Vec<Readback>,
+    timer: StepTimer,
+    /// While [`run_timed`](Self::run_timed) runs: each step is recorded with its timing.
+    timed: bool,
 }
 
 impl GpuExecution {
@@ -63,11 +71,39 @@ impl GpuExecution {
                 .ok_or_else(|| NodeError::user(&step.node, format!("node kind `{}` has no GPU implementation", step.kind)))?;
             nodes.push(gpu.capture(&step.node, || factory(step, &plan, &gpu))?);
         }
-        Ok(Self { gpu, plan, nodes, pool, readbacks })
+        let timer = StepTimer::new(TimingMethod::of(&gpu));
+        Ok(Self { gpu, plan, nodes, pool, readbacks, timer, timed: false })
     }
 
     pub fn plan(&self) -> &Plan {
         &self.plan
+    }
+
+    /// How [`run_timed`](Self::run_timed) measures steps: "timestamp queries" (GPU time
+    /// between timestamps written around each step's commands) where the device has them, else
+    /// "per submission" (each step submitted on its own and waited for, host wall time).
+    pub fn timing_method(&self) -> &'static str {
+        self.timer.method().name()
+    }
+
+    /// Forces the fallback (or back) on a device with timestamps, to test it.
+    #[cfg(test)]
+    pub(crate) fn set_timing_method(&mut self, method: TimingMethod) {
+        self.timer.set_method(method);
+    }
+
+    /// Like [`run`](Self::run), and the time of each step (every unit is one step: the GPU
+    /// backend runs plans unfused), summed over the subframes of a loop; a driver's own entry
+    /// holds its per-subframe `accumulate` and its result. Entries come in the order the steps
+    /// first ran. How steps are timed: [`timing_method`](Self::timing_method).
+    pub fn run_timed(&mut self, subframe: &SubframeContext) -> Result<(Vec<(String, RgbaImage)>, Vec<StepTime>), NodeError> {
+        self.timer.start();
+        self.timed = true;
+        let outputs = self.run(subframe, |_, _| {});
+        self.timed = false;
+        let outputs = outputs?;
+        let times = self.timer.finish(&self.gpu)?;
+        Ok((outputs, times))
     }
 
     /// Runs the plan once — every top-level step, each driver's region once per subframe — and
@@ -143,13 +179,58 @@ impl GpuExecution {
                         progress(s, &format!("{node}: subframe {}/{}", i + 1, subframes.len()));
                     }
                     self.run_steps(plan, &region.direct_steps, sub, progress, false, rec)?;
-                    self.record(s, &mut rec.encoder, sub, |n, pass| n.accumulate(pass, i))?;
+                    self.record_step(s, rec, sub, |n, pass| n.accumulate(pass, i))?;
                     self.submit(rec)?;
                 }
             }
-            self.record(s, &mut rec.encoder, ctx, |n, pass| n.encode(pass))?;
+            self.record_step(s, rec, ctx, |n, pass| n.encode(pass))?;
         }
         Ok(())
+    }
+
+    /// Records step `index` into the frame as [`record`](Self::record) does, and while a timed
+    /// run is on, times it: timestamps around its commands, or (per submission) what was
+    /// recorded before it submitted and waited for first, then the step alone, timed on the host
+    /// from its recording to the end of its work.
+    fn record_step(
+        &mut self,
+        index: usize,
+        rec: &mut Recording,
+        subframe: &SubframeContext,
+        f: impl FnOnce(&mut dyn GpuNode, &mut GpuPass<'_>) -> Result<(), NodeError>,
+    ) -> Result<(), NodeError> {
+        if !self.timed {
+            return self.record(index, &mut rec.encoder, subframe, f);
+        }
+        match self.timer.method() {
+            TimingMethod::TimestampQueries => {
+                self.timer.begin(&self.gpu, &mut rec.encoder)?;
+                self.record(index, &mut rec.encoder, subframe, f)?;
+                self.timer.end(&mut rec.encoder, index);
+            }
+            TimingMethod::PerSubmission => {
+                self.drain(rec, "-")?;
+                let start = Instant::now();
+                self.record(index, &mut rec.encoder, subframe, f)?;
+                let node = self.plan.steps[index].node.clone();
+                self.drain(rec, &node)?;
+                self.timer.host(index, start.elapsed().as_secs_f64());
+            }
+        }
+        Ok(())
+    }
+
+    /// Submits what `rec` holds, starts a new encoder and waits for everything submitted to
+    /// finish (a validation error in the submission is `node`'s).
+    fn drain(&self, rec: &mut Recording, node: &str) -> Result<(), NodeError> {
+        let encoder = std::mem::replace(&mut rec.encoder, self.encoder("mirage timed step"));
+        let gpu = &*self.gpu;
+        let index = gpu.capture(node, || Ok(gpu.queue.submit([encoder.finish()])))?;
+        rec.in_flight.clear();
+        gpu.device
+            .poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None })
+            .map(drop)
+            .map_err(|e| NodeError::environment(node, format!("waiting for the GPU failed: {e}")))
     }
 
     fn encoder(&self, label: &str) -> wgpu::CommandEncoder {

@@ -15,6 +15,7 @@ mod pipeline;
 mod pool;
 mod readback;
 mod shader;
+mod timing;
 
 pub use backend::GpuBackend;
 pub use context::{GpuContext, texture_format};

@@ -2,7 +2,8 @@
 
 use crate::node::{CpuNode, CpuNodes, CpuPass};
 use mirage_core::{RgbaImage, SubframeContext};
-use mirage_graph::{NodeError, Plan};
+use mirage_graph::{NodeError, Plan, StepTime};
+use std::time::Instant;
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -40,7 +41,7 @@ impl CpuBackend {
         crate::fused::check_fused(&plan, &nodes)?;
         // Fused intermediates live in band buffers: their slots take no memory here.
         let slots = plan.slots.iter().map(|s| if s.fused { RgbaImage::filled(0, 0, [0.0; 4]) } else { RgbaImage::filled(s.size.0, s.size.1, [0.0; 4]) }).collect();
-        Ok(CpuExecution { subframe_index: vec![0; plan.steps.len()], plan, pool: self.pool.clone(), nodes, slots })
+        Ok(CpuExecution { subframe_index: vec![0; plan.steps.len()], timing: None, plan, pool: self.pool.clone(), nodes, slots })
     }
 }
 
@@ -52,6 +53,8 @@ pub struct CpuExecution {
     pub(crate) slots: Vec<RgbaImage>,
     /// Per driver, the subframe its loop is running (what a fused pass accumulates as).
     pub(crate) subframe_index: Vec<usize>,
+    /// While [`run_timed`](Self::run_timed) runs: the wall time of each step or fused pass.
+    timing: Option<Vec<StepTime>>,
 }
 
 impl CpuExecution {
@@ -61,7 +64,26 @@ impl CpuExecution {
 
     /// Runs one step (with `subframe` as its context).
     pub fn run_step(&mut self, index: usize, subframe: &SubframeContext) -> Result<(), NodeError> {
-        self.with_pass(index, subframe, true, |node, pass| node.run(pass))
+        self.timed(&[index], |e| e.with_pass(index, subframe, true, |node, pass| node.run(pass)))
+    }
+
+    /// Like [`run`](Self::run), and the wall time of each step or fused pass (summed over the
+    /// subframes of a loop; a driver's own entry is its per-subframe accumulation and its result).
+    pub fn run_timed(&mut self, subframe: &SubframeContext) -> Result<(Vec<(String, RgbaImage)>, Vec<StepTime>), NodeError> {
+        self.timing = Some(Vec::new());
+        let outputs = self.run(subframe, |_, _| {});
+        let times = self.timing.take().unwrap_or_default();
+        Ok((outputs?, times))
+    }
+
+    /// Runs `f`, adding its wall time to the entry of `steps` while a timed run is on.
+    fn timed<T>(&mut self, steps: &[usize], f: impl FnOnce(&mut Self) -> Result<T, NodeError>) -> Result<T, NodeError> {
+        let start = self.timing.is_some().then(Instant::now);
+        let result = f(self);
+        if let (Some(start), Some(times)) = (start, self.timing.as_mut()) {
+            mirage_graph::profile::record(times, steps, start.elapsed().as_secs_f64());
+        }
+        result
     }
 
     /// Sets up the pass of step `index` and calls `f` with its node.
@@ -121,7 +143,7 @@ impl CpuExecution {
             }
             if let Some(pass) = plan.fused_pass_at(s) {
                 in_pass = pass.steps.len() - 1;
-                self.run_fused(pass, ctx)?;
+                self.timed(&pass.steps, |e| e.run_fused(pass, ctx))?;
                 continue;
             }
             match plan.region_of(s) {
@@ -136,7 +158,7 @@ impl CpuExecution {
                         self.subframe_index[s] = i;
                         self.run_steps(plan, &region.direct_steps, sub, progress, false)?;
                         if !fused_in {
-                            self.with_pass(s, sub, false, |node, pass| node.accumulate(pass, i))?;
+                            self.timed(&[s], |e| e.with_pass(s, sub, false, |node, pass| node.accumulate(pass, i)))?;
                         }
                     }
                     self.run_step(s, ctx)?;

@@ -94,6 +94,31 @@ impl Execution {
             Execution::Gpu(e) => e.run(subframe, progress)?,
         })
     }
+
+    /// How `run_timed` measures steps: wall time on the CPU; on the GPU, timestamp queries where
+    /// the adapter has them, else per submission.
+    pub fn timing_method(&self) -> &'static str {
+        match self {
+            Execution::Cpu(_) => "wall time",
+            Execution::Gpu(e) => e.timing_method(),
+        }
+    }
+
+    /// The plan as this backend runs it (the GPU backend's is unfused).
+    pub fn plan(&self) -> &mirage_graph::Plan {
+        match self {
+            Execution::Cpu(e) => e.plan(),
+            Execution::Gpu(e) => e.plan(),
+        }
+    }
+
+    /// Runs the plan once and times each step or fused pass (see `mirage bench --steps`).
+    pub fn run_timed(&mut self, subframe: &SubframeContext) -> Result<(Vec<(String, RgbaImage)>, Vec<mirage_graph::StepTime>), MirageError> {
+        Ok(match self {
+            Execution::Cpu(e) => e.run_timed(subframe)?,
+            Execution::Gpu(e) => e.run_timed(subframe)?,
+        })
+    }
 }
 
 /// Both backends, created on first use and kept (a GPU device is slow to create).

@@ -11,6 +11,7 @@ pub mod flip;
 pub mod load;
 pub mod output;
 pub mod reference;
+pub mod steps;
 pub mod testing;
 
 pub use backend::{Backend, BackendChoice, Backends, Execution};

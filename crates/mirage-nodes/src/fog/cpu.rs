@@ -1,5 +1,7 @@
 use super::{FogFunction, FogSettings};
-use crate::raster::cpu::{Needs, draw};
+use crate::raster::cpu::{FragmentShader, Hit, Needs, draw};
+use crate::raster::Varyings;
+use mirage_cpu::raster::Fragment;
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::fog::fog_factor;
 use mirage_core::{Rgba, SubframeContext};
@@ -48,7 +50,17 @@ impl CpuNode for VertexFogCpu {
             fog_factor(s.mode, if s.radial { p.length() } else { -p.z })
         };
         let needs = Needs { position: false, normal: false, tangent: false, bitangent: false, uv: false, extra: true };
-        draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, |_, v, _| [[v.extra, 0.0, 0.0, 1.0]]);
+        draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, &FactorShader);
         Ok(())
+    }
+}
+
+/// The interpolated per-vertex fog factor.
+struct FactorShader;
+
+impl FragmentShader<1> for FactorShader {
+    #[inline(always)]
+    fn shade(&self, _: &Fragment, v: &Varyings, _: &Hit<'_>) -> [Rgba; 1] {
+        [[v.extra, 0.0, 0.0, 1.0]]
     }
 }

@@ -3,6 +3,7 @@
 //! finished band on (to be stored, or to the fused per-pixel chain that follows the raster).
 
 use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
+use mirage_scene::Material;
 use mirage_core::Rgba;
 use mirage_cpu::raster::{Cull, Fragment, STANDARD_4X, SetupTriangle, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, store_bands, with_band_buffers};
@@ -37,7 +38,6 @@ impl CpuNode for RasterCpu {
     fn run_bands(&mut self, pass: &mut CpuPass<'_>, bands: &Bands<'_>) -> Result<(), NodeError> {
         let job = &self.job;
         let frame = FrameSetup::new(job, pass.subframe);
-        let scene = &job.scene;
         let live: [bool; 8] = std::array::from_fn(|i| pass.step.is_live(i));
         let needs = Needs {
             position: live[0] || live[1],
@@ -47,24 +47,56 @@ impl CpuNode for RasterCpu {
             uv: live[5] || live[6],
             extra: false,
         };
-        draw(job, &frame, &live, needs, &background(frame.far), |_| 0.0, bands, |f, v, hit| {
-            let object = &scene.objects[hit.object];
-            let material = &scene.materials[object.material];
-            texel(v, f.depth, f.front_facing, hit.handedness, material, object.material, hit.object, &frame.eye_from_world, &live)
-        });
+        let shader = GBufferShader { eye_from_world: &frame.eye_from_world, live };
+        draw(job, &frame, &live, needs, &background(frame.far), |_| 0.0, bands, &shader);
         Ok(())
     }
 }
 
+/// What a draw computes for each fragment that passes the depth test: its N texels.
+pub(crate) trait FragmentShader<const N: usize>: Sync {
+    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> [Rgba; N];
+
+    /// Writes the fragment's texels at pixel `i` of the live outputs (culled ones are empty).
+    /// Implementations are inlined into the span loop: a call returned the texels through
+    /// memory, written in pieces and read back whole before the stores had landed, a
+    /// store-forwarding stall on every fragment.
+    #[inline(always)]
+    fn write(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, outs: &mut [&mut [Rgba]], i: usize) {
+        for (out, value) in outs.iter_mut().zip(self.shade(f, v, hit)) {
+            if !out.is_empty() {
+                out[i] = value;
+            }
+        }
+    }
+}
+
+/// The raster's G-buffer texels.
+struct GBufferShader<'a> {
+    eye_from_world: &'a glam::Mat4,
+    /// The outputs something reads, the only ones evaluated.
+    live: [bool; 8],
+}
+
+impl FragmentShader<8> for GBufferShader<'_> {
+    #[inline(always)]
+    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> [Rgba; 8] {
+        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, self.eye_from_world, &self.live)
+    }
+}
+
 /// Which object a fragment belongs to.
-pub(crate) struct Hit {
+pub(crate) struct Hit<'a> {
     /// Index into `Scene::objects`.
     pub object: usize,
     /// Tangent handedness of the triangle's first vertex (the provoking vertex on a GPU).
     pub handedness: f32,
+    /// The object's material and its index in `Scene::materials`.
+    pub material: &'a Material,
+    pub material_index: usize,
 }
 
-/// Which vertex attributes a draw's `shade` reads: only those are interpolated (the rest are 0).
+/// Which vertex attributes a draw's shader reads: only those are interpolated (the rest are 0).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Needs {
     pub position: bool,
@@ -77,7 +109,7 @@ pub(crate) struct Needs {
 
 /// Rasterises the job's objects into N outputs (those `live` says, cleared to `clear`), band by
 /// band, handing each band to `bands`: `extra` gives each vertex one more value to interpolate,
-/// `shade` turns a fragment into N texels.
+/// `shader` turns a fragment into N texels.
 pub(crate) fn draw<const N: usize>(
     job: &RasterJob,
     frame: &FrameSetup,
@@ -86,7 +118,7 @@ pub(crate) fn draw<const N: usize>(
     clear: &[Rgba; N],
     extra: impl Fn(&Varyings) -> f32 + Sync,
     bands: &Bands<'_>,
-    shade: impl Fn(&Fragment, &Varyings, &Hit) -> [Rgba; N] + Sync,
+    shader: &impl FragmentShader<N>,
 ) {
     let band_rows = bands.rows();
     let (w, h) = job.size;
@@ -167,7 +199,7 @@ pub(crate) fn draw<const N: usize>(
                     let mut texels: Vec<[Rgba; N]> = vec![*clear; pixels * 4];
                     for t in bin {
                         let (vs, hand) = &varyings[t.object];
-                        let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
+                        let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
                         t.setup.scan_multisample(rect, &STANDARD_4X, |m| {
                             let i = ((m.y - y0) * w + m.x) as usize;
                             let mut value = None;
@@ -177,7 +209,7 @@ pub(crate) fn draw<const N: usize>(
                                     let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
                                     // Shaded once per pixel and triangle, as MSAA does (depth aside).
                                     let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary, needs), f));
-                                    texels[i * 4 + s] = shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit);
+                                    texels[i * 4 + s] = shader.shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit);
                                 }
                             }
                         });
@@ -195,7 +227,7 @@ pub(crate) fn draw<const N: usize>(
                     }
                     for t in bin {
                         let (vs, hand) = &varyings[t.object];
-                        let hit = Hit { object: frame.objects[t.object].object, handedness: hand[t.vertices[0]] };
+                        let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
                         t.setup.scan(rect, |f| {
                             let i = ((f.y - y0) * w + f.x) as usize;
                             if !(f.depth < depth[i][0]) {
@@ -203,11 +235,7 @@ pub(crate) fn draw<const N: usize>(
                             }
                             depth[i][0] = f.depth;
                             let v = interpolate(vs, t.vertices, f.bary, needs);
-                            for (out, value) in outs.iter_mut().zip(shade(&f, &v, &hit)) {
-                                if !out.is_empty() {
-                                    out[i] = value;
-                                }
-                            }
+                            shader.write(&f, &v, &hit, outs, i);
                         });
                     }
                 }
@@ -215,6 +243,13 @@ pub(crate) fn draw<const N: usize>(
                 bands.done(band, &mut done);
             });
         });
+}
+
+/// What a fragment of a triangle of `frame.objects[object]` knows of its object.
+fn hit_of<'a>(job: &'a RasterJob, frame: &FrameSetup, object: usize, handedness: f32) -> Hit<'a> {
+    let object = frame.objects[object].object;
+    let material_index = job.scene.objects[object].material;
+    Hit { object, handedness, material: &job.scene.materials[material_index], material_index }
 }
 
 /// A triangle's vertex attributes that `needs` names, blended by barycentric weights.

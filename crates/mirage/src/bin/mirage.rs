@@ -76,6 +76,11 @@ enum Command {
         /// Backends to time (default: both).
         #[arg(long, value_enum)]
         backend: Vec<BackendChoice>,
+        /// Also print the time of each step (or fused pass) and the bytes it moves against a
+        /// memcpy measured in the same run (CPU: wall time; GPU: timestamp queries where the
+        /// adapter has them, else per submission).
+        #[arg(long)]
+        steps: bool,
         /// Run every step on its own: no fused passes (the results are the same, bit for bit).
         #[arg(long)]
         unfused: bool,
@@ -178,7 +183,7 @@ fn run(command: Command) -> Result<(), MirageError> {
         }
         Command::Compare { a, b, json } => compare(&a, &b, json),
         Command::Test { paths, bless } => test(registry, paths, bless),
-        Command::Bench { graph, runs, backend, unfused } => bench(&registry, &graph, runs, &backend, unfused),
+        Command::Bench { graph, runs, backend, steps, unfused } => bench(&registry, &graph, runs, &backend, steps, unfused),
         Command::Chart { chart, out } => chart_command(&registry, chart, out),
     }
 }
@@ -213,7 +218,7 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     Ok(())
 }
 
-fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], unfused: bool) -> Result<(), MirageError> {
+fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], steps: bool, unfused: bool) -> Result<(), MirageError> {
     let mut loaded = load_graph(graph, &registry.specs, &[], &Limits::default())?;
     if unfused {
         loaded.plan = Arc::new(loaded.plan.unfused());
@@ -239,6 +244,13 @@ fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoic
         let median = times[times.len() / 2];
         println!("{:<40} median {median:>9.3} ms  min {:>9.3} ms  {:>8.1} Mpix/s", backend.description(), times[0], (w as f64 * h as f64) / (median * 1e3));
         medians.push((backend.name(), median));
+        if steps {
+            let timed: Vec<Vec<mirage_graph::StepTime>> = (0..runs.max(1)).map(|_| execution.run_timed(&Default::default()).map(|(_, t)| t)).collect::<Result<_, _>>()?;
+            let image_bytes = w as u64 * h as u64 * 16;
+            let memcpy = mirage::steps::memcpy_seconds((w, h), 5);
+            println!("  per step ({}), median of {} runs:", execution.timing_method(), runs.max(1));
+            println!("{}", mirage::steps::report(execution.plan(), &timed, memcpy, image_bytes));
+        }
     }
     if let [(a, ta), (b, tb)] = medians[..] {
         println!("{a}/{b} time ratio {:.2}", ta / tb);

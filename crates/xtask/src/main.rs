@@ -431,6 +431,15 @@ fn bench_table() -> Result<(), String> {
             live[2] / live[0]
         );
     }
+    // Fusion: the peer scenes at 1080p, fused and unfused on the CPU, and on the GPU (unfused).
+    for scene in ["fog_floor", "accum_sphere"] {
+        let [fused, unfused, gpu] = ["cpu_fused", "cpu_unfused", "gpu"].map(|b| median_ms(&format!("fusion_1080p/{scene}_{b}")));
+        let (fused, unfused, gpu) = (fused?, unfused?, gpu?);
+        println!(
+            "| fusion, peer scene {scene} 1080p: CPU fused / CPU unfused / GPU (unfused) | {fused:.1} / {unfused:.1} / {gpu:.1} ms | fused takes {:.2}× the unfused time |",
+            fused / unfused
+        );
+    }
     // Accumulation: N subframes against N × varying + invariant.
     let (t0, t1, t16) = (median_ms("accumulate_512/cpu/t0")?, median_ms("accumulate_512/cpu/t1")?, median_ms("accumulate_512/cpu/t16")?);
     let bound = t0 + 16.0 * (t1 - t0);

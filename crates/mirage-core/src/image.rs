@@ -113,3 +113,24 @@ impl RgbaImage {
         self.blend4([xa, xb], [ya, yb], fx, fy)
     }
 }
+
+/// Entry `index` of a list of named outputs that is filled again on every run: the image there
+/// when its size fits (so a repeated run allocates no image memory and takes no page faults),
+/// else a new one. Entries past `index` are left for the caller to truncate.
+pub fn reused_output<'a>(outputs: &'a mut Vec<(String, RgbaImage)>, index: usize, name: &str, size: (u32, u32)) -> &'a mut RgbaImage {
+    let fits = outputs.get(index).is_some_and(|(_, image)| image.size() == size);
+    if !fits {
+        let entry = (name.to_owned(), RgbaImage::filled(size.0, size.1, [0.0; 4]));
+        if index < outputs.len() {
+            outputs[index] = entry;
+        } else {
+            outputs.push(entry);
+        }
+    }
+    let entry = &mut outputs[index];
+    if entry.0 != name {
+        entry.0 = name.to_owned();
+    }
+    &mut entry.1
+}
+

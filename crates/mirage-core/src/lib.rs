@@ -18,5 +18,5 @@ pub mod subframe;
 pub mod tonemap;
 
 pub use format::PixelFormat;
-pub use image::{Image, Rgba, RgbaImage};
+pub use image::{Image, Rgba, RgbaImage, reused_output};
 pub use subframe::{ContextDims, SubframeContext};

@@ -1,7 +1,7 @@
 //! Executing a plan: physical slots as the aliasing plan says, steps in order.
 
 use crate::node::{CpuNode, CpuNodes, CpuPass};
-use mirage_core::{RgbaImage, SubframeContext};
+use mirage_core::{RgbaImage, SubframeContext, reused_output};
 use mirage_graph::{NodeError, Plan, StepTime};
 use std::time::Instant;
 use rayon::prelude::*;
@@ -124,10 +124,23 @@ impl CpuExecution {
     /// Runs the plan once — every top-level step, each driver's region once per subframe —
     /// and returns the graph outputs by name. `progress(step, what)` is called before each
     /// top-level step and each subframe.
-    pub fn run(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
+    pub fn run(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
+        let mut outputs = Vec::new();
+        self.run_into(subframe, progress, &mut outputs)?;
+        Ok(outputs)
+    }
+
+    /// Like [`run`](Self::run), into `outputs` as a previous run left them: images of the right
+    /// size are overwritten, so a repeated run allocates no image memory (the steady state).
+    pub fn run_into(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), NodeError> {
         let plan = self.plan.clone();
         self.run_steps(&plan, &plan.top_steps, subframe, &mut progress, true)?;
-        Ok(self.outputs())
+        outputs.truncate(plan.outputs.len());
+        for (i, o) in plan.outputs.iter().enumerate() {
+            let image = &self.slots[plan.resources[o.resource].slot];
+            reused_output(outputs, i, &o.name, image.size()).pixels_mut().copy_from_slice(image.pixels());
+        }
+        Ok(())
     }
 
     fn run_steps(&mut self, plan: &Plan, steps: &[usize], ctx: &SubframeContext, progress: &mut dyn FnMut(usize, &str), top: bool) -> Result<(), NodeError> {

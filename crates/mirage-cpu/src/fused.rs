@@ -149,7 +149,8 @@ impl CpuExecution {
         let width = w as usize;
         let band_count = h.div_ceil(BAND_ROWS) as usize;
         let chain: &[usize] = if fused.rows_head { &fused.steps[1..] } else { &fused.steps };
-        let internal = |r: ResourceId| fused.internal.contains(&r);
+        let mut internal = vec![false; plan.resources.len()];
+        fused.internal.iter().for_each(|&r| internal[r] = true);
 
         // Band buffers: one per live output of each chain step, numbered in chain order.
         let mut buffer_of: Vec<Option<usize>> = vec![None; plan.resources.len()];
@@ -180,7 +181,9 @@ impl CpuExecution {
 
         // What leaves the pass as whole images: every live output that is not internal.
         let exported: Vec<ResourceId> =
-            fused.steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).filter(|&r| !internal(r)).collect();
+            fused.steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).filter(|&r| !internal[r]).collect();
+        let mut export_index: Vec<Option<usize>> = vec![None; plan.resources.len()];
+        exported.iter().enumerate().for_each(|(i, &r)| export_index[r] = Some(i));
         let mut images: Vec<RgbaImage> =
             exported.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4]))).collect();
 
@@ -215,7 +218,7 @@ impl CpuExecution {
                         // No band targets when nothing leaves the pass as an image.
                         let mut targets = targets.get(band).map(|t| t.lock().unwrap_or_else(|e| e.into_inner()));
                         let mut export = |r: ResourceId, pixels: &[Rgba]| {
-                            if let (Some(i), Some(targets)) = (exported.iter().position(|&e| e == r), targets.as_mut()) {
+                            if let (Some(i), Some(targets)) = (export_index[r], targets.as_mut()) {
                                 let n = targets[i].len();
                                 targets[i].copy_from_slice(&pixels[..n]);
                             }

@@ -18,7 +18,7 @@ use crate::pool::TexturePool;
 use crate::readback::{MapResult, Readback};
 use crate::timing::{StepTimer, TimingMethod};
 use crate::GpuContext;
-use mirage_core::{RgbaImage, SubframeContext};
+use mirage_core::{RgbaImage, SubframeContext, reused_output};
 use mirage_graph::{NodeError, NodeErrorKind, Plan, StepTime};
 use std::collections::VecDeque;
 use std::sync::{Arc, mpsc};
@@ -99,9 +99,10 @@ impl GpuExecution {
     pub fn run_timed(&mut self, subframe: &SubframeContext) -> Result<(Vec<(String, RgbaImage)>, Vec<StepTime>), NodeError> {
         self.timer.start();
         self.timed = true;
-        let outputs = self.run(subframe, |_, _| {});
+        let mut outputs = Vec::new();
+        let result = self.run_into(subframe, |_, _| {}, &mut outputs);
         self.timed = false;
-        let outputs = outputs?;
+        result?;
         let times = self.timer.finish(&self.gpu)?;
         Ok((outputs, times))
     }
@@ -109,15 +110,23 @@ impl GpuExecution {
     /// Runs the plan once — every top-level step, each driver's region once per subframe — and
     /// reads back the graph outputs by name. `progress(step, what)` is called as the CPU
     /// backend calls it: before each top-level step and each subframe of a top-level driver.
-    pub fn run(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
-        match self.frame(subframe, &mut progress) {
+    pub fn run(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
+        let mut outputs = Vec::new();
+        self.run_into(subframe, progress, &mut outputs)?;
+        Ok(outputs)
+    }
+
+    /// Like [`run`](Self::run), into `outputs` as a previous run left them: images of the right
+    /// size are overwritten, so a repeated run allocates no image memory (the steady state).
+    pub fn run_into(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), NodeError> {
+        match self.frame(subframe, &mut progress, outputs) {
             // wgpu reports a bad pass when the encoder finishes, with no node to blame: find it.
             Err(e) if e.node == "-" && e.kind == NodeErrorKind::Internal => Err(self.diagnose(subframe).unwrap_or(e)),
             result => result,
         }
     }
 
-    fn frame(&mut self, subframe: &SubframeContext, progress: &mut dyn FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
+    fn frame(&mut self, subframe: &SubframeContext, progress: &mut dyn FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), NodeError> {
         let plan = self.plan.clone();
         let mut rec = Recording { encoder: self.encoder("mirage frame"), in_flight: VecDeque::new() };
         self.run_steps(&plan, &plan.top_steps, subframe, progress, true, &mut rec)?;
@@ -145,7 +154,15 @@ impl GpuExecution {
                 readbacks.iter().for_each(Readback::unmap);
                 return Err(NodeError::internal("-", format!("{} of {expected} readback buffers were mapped", mapped.len())));
             }
-            readbacks.iter().map(|r| r.read().map(|image| (r.name.clone(), image)).map_err(|e| NodeError::environment("-", e))).collect()
+            // Every buffer is read (and so unmapped) even after one fails: a mapped buffer would
+            // fail the next run's map.
+            outputs.truncate(readbacks.len());
+            let mut result = Ok(());
+            for (i, r) in readbacks.iter().enumerate() {
+                let read = r.read_into(reused_output(outputs, i, &r.name, r.size()));
+                result = result.and(read.map_err(|e| NodeError::environment("-", e)));
+            }
+            result
         })
     }
 

@@ -82,10 +82,14 @@ impl Readback {
     }
 
     /// Converts the mapped bands into an image, then unmaps them for the next run.
-    pub fn read(&self) -> Result<RgbaImage, String> {
-        let (w, h) = (self.size.0 as usize, self.size.1 as usize);
+    /// Decodes the mapped buffers into `image` (of the output's size) and unmaps them.
+    pub fn read_into(&self, image: &mut RgbaImage) -> Result<(), String> {
+        let w = self.size.0 as usize;
         let row_bytes = w * self.format.bytes_per_pixel() as usize;
-        let mut image = RgbaImage::filled(w as u32, h as u32, [0.0; 4]);
+        if image.size() != self.size {
+            self.unmap();
+            return Err(format!("output `{}` is {}×{}, not {}×{}", self.name, self.size.0, self.size.1, image.width(), image.height()));
+        }
         let mut rows = image.rows_mut();
         let mut result = Ok(());
         for band in &self.bands {
@@ -99,7 +103,12 @@ impl Readback {
             }
         }
         self.unmap();
-        result.map(|()| image)
+        result
+    }
+
+    /// The output's size.
+    pub fn size(&self) -> (u32, u32) {
+        self.size
     }
 
     pub fn unmap(&self) {

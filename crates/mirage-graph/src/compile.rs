@@ -344,47 +344,57 @@ fn check_reads(
 /// a loop), nor steps that run in more than one place. A run of one is no fusion, unless its
 /// loop's driver accumulates per pixel what the run computes: then the pass adds into its buffer.
 fn fuse(steps: &[Step], producer: &[usize], places: &Places, top: &[usize], regions: &[SubframeRegion], outputs: &[PlanOutput]) -> Vec<FusedPass> {
-    let drives = |s: usize| regions.iter().any(|r| r.driver == s);
-    let fusable = |s: usize| !drives(s) && places.runs_in[s].len() == 1;
+    let mut drives = vec![false; steps.len()];
+    regions.iter().for_each(|r| drives[r.driver] = true);
+    let fusable = |s: usize| !drives[s] && places.runs_in[s].len() == 1;
+    // Who reads each resource, and whether a graph output names it: linear in the graph.
+    let mut readers = vec![Vec::new(); producer.len()];
+    for (c, step) in steps.iter().enumerate() {
+        for &r in step.inputs.iter().flatten() {
+            readers[r].push(c);
+        }
+    }
+    let mut is_output = vec![false; producer.len()];
+    outputs.iter().for_each(|o| is_output[o.resource] = true);
+    // The members of the run being built.
+    let mut in_run = vec![false; steps.len()];
     let mut passes = Vec::new();
-    let mut finish = |run: &mut Vec<usize>, driver: Option<usize>| {
-        let run = std::mem::take(run);
+    let mut finish = |run: &mut Vec<usize>, in_run: &mut [bool], driver: Option<usize>| {
+        let members = std::mem::take(run);
         // The loop's driver takes its input from the run and adds it in pixel by pixel.
         let accumulates = driver.filter(|&d| {
-            steps[d].spec.fusion == Fusion::Accumulates && steps[d].inputs.first().copied().flatten().is_some_and(|r| run.contains(&producer[r]))
+            steps[d].spec.fusion == Fusion::Accumulates && steps[d].inputs.first().copied().flatten().is_some_and(|r| in_run[producer[r]])
         });
-        if run.len() < 2 && accumulates.is_none() {
-            return;
+        if members.len() >= 2 || accumulates.is_some() {
+            // Internal: every reader is in the run (or is the driver it accumulates into) and no
+            // graph output names it.
+            let internal = members
+                .iter()
+                .flat_map(|&s| steps[s].outputs.iter().flatten().copied())
+                .filter(|&r| !is_output[r] && readers[r].iter().all(|&c| in_run[c] || accumulates == Some(c)))
+                .collect();
+            passes.push(FusedPass { rows_head: steps[members[0]].spec.fusion == Fusion::Rows, steps: members.clone(), internal, accumulates });
         }
-        let outputs_of = |s: usize| steps[s].outputs.iter().flatten().copied().collect::<Vec<_>>();
-        // Internal: every reader is in the run (or is the driver it accumulates into) and no
-        // graph output names it.
-        let internal = run
-            .iter()
-            .flat_map(|&s| outputs_of(s))
-            .filter(|&r| {
-                !outputs.iter().any(|o| o.resource == r)
-                    && steps.iter().enumerate().all(|(c, step)| run.contains(&c) || accumulates == Some(c) || !step.inputs.contains(&Some(r)))
-            })
-            .collect();
-        passes.push(FusedPass { rows_head: steps[run[0]].spec.fusion == Fusion::Rows, steps: run, internal, accumulates });
+        members.iter().for_each(|&s| in_run[s] = false);
     };
     let lists = std::iter::once((top, None)).chain(regions.iter().map(|r| (r.direct_steps.as_slice(), Some(r.driver))));
     for (list, driver) in lists {
         let mut run: Vec<usize> = Vec::new();
         for &s in list {
             let fusion = steps[s].spec.fusion;
-            let reads_run = steps[s].inputs.iter().flatten().any(|&r| run.contains(&producer[r]));
+            let reads_run = steps[s].inputs.iter().flatten().any(|&r| in_run[producer[r]]);
             if !run.is_empty() && fusion == Fusion::PerPixel && fusable(s) && reads_run {
                 run.push(s);
+                in_run[s] = true;
                 continue;
             }
-            finish(&mut run, driver);
+            finish(&mut run, &mut in_run, driver);
             if matches!(fusion, Fusion::PerPixel | Fusion::Rows) && fusable(s) {
                 run.push(s);
+                in_run[s] = true;
             }
         }
-        finish(&mut run, driver);
+        finish(&mut run, &mut in_run, driver);
     }
     passes
 }
@@ -430,12 +440,13 @@ fn lifetimes(steps: &[Step], producer: &[usize], places: &Places, outputs: &[Pla
 /// intermediates (`internal`) share slots only among themselves, so that a backend that fuses
 /// can leave those slots out.
 fn alias(resources: &mut [Resource], internal: &[usize]) -> Vec<Slot> {
+    let is_internal = crate::plan::membership(internal, resources.len());
     let mut slots: Vec<Slot> = Vec::new();
     let mut free_at: HashMap<(PixelFormat, (u32, u32), bool), BinaryHeap<Reverse<(usize, usize)>>> = HashMap::new();
     let mut by_start: Vec<usize> = (0..resources.len()).collect();
     by_start.sort_by_key(|&r| (resources[r].first_use, r));
     for r in by_start {
-        let fused = internal.contains(&r);
+        let fused = is_internal[r];
         let r = &mut resources[r];
         let heap = free_at.entry((r.format, r.size, fused)).or_default();
         let slot = match heap.peek() {

@@ -99,7 +99,8 @@ impl MemoryReport {
     /// intermediates) take no memory when their passes run fused.
     pub fn of(resources: &[Resource], slots: &[Slot], steps: usize, internal: &[ResourceId]) -> Self {
         let mut delta = vec![0i128; steps + 2];
-        for r in resources.iter().filter(|r| !internal.contains(&r.id)) {
+        let is_internal = membership(internal, resources.len());
+        for r in resources.iter().filter(|r| !is_internal[r.id]) {
             delta[r.first_use] += r.bytes as i128;
             delta[r.last_use + 1] -= r.bytes as i128;
         }
@@ -116,6 +117,17 @@ impl MemoryReport {
             fused_bytes: slot_bytes(true),
         }
     }
+}
+
+/// `ids` as a membership table over `0..n` (lookups in constant time: plans have 10,000 steps).
+pub(crate) fn membership(ids: &[ResourceId], n: usize) -> Vec<bool> {
+    let mut table = vec![false; n];
+    for &id in ids {
+        if let Some(t) = table.get_mut(id) {
+            *t = true;
+        }
+    }
+    table
 }
 
 /// Consecutive steps that run as one pass, a band of rows at a time: a chain of per-pixel
@@ -211,11 +223,8 @@ impl Plan {
     pub fn unaliased(&self) -> Plan {
         let mut plan = self.clone();
         let internal = self.internal_resources();
-        plan.slots = plan
-            .resources
-            .iter()
-            .map(|r| Slot { format: r.format, size: r.size, bytes: r.bytes, resources: vec![r.id], fused: internal.contains(&r.id) })
-            .collect();
+        let is_internal = membership(&internal, self.resources.len());
+        plan.slots = plan.resources.iter().map(|r| Slot { format: r.format, size: r.size, bytes: r.bytes, resources: vec![r.id], fused: is_internal[r.id] }).collect();
         for r in &mut plan.resources {
             r.slot = r.id;
         }
@@ -232,7 +241,7 @@ impl Plan {
         plan
     }
     /// Every fused pass's internal resources.
-    fn internal_resources(&self) -> Vec<ResourceId> {
+    pub fn internal_resources(&self) -> Vec<ResourceId> {
         self.fused.iter().flat_map(|p| p.internal.iter().copied()).collect()
     }
     pub fn to_json(&self) -> String {

@@ -29,9 +29,9 @@ pub fn record(times: &mut Vec<StepTime>, steps: &[usize], seconds: f64) {
 /// each once, less what fused passes keep in band buffers (never an image). A node's own state,
 /// such as an accumulation buffer, is not counted.
 pub fn bytes_moved(plan: &Plan, steps: &[usize]) -> u64 {
-    let internal: Vec<usize> = plan.fused.iter().flat_map(|p| p.internal.iter().copied()).collect();
+    let internal = crate::plan::membership(&plan.internal_resources(), plan.resources.len());
     let mut touched: Vec<usize> = steps.iter().flat_map(|&s| plan.steps[s].inputs.iter().chain(&plan.steps[s].outputs).flatten().copied()).collect();
     touched.sort_unstable();
     touched.dedup();
-    touched.iter().filter(|r| !internal.contains(r)).map(|&r| plan.resources[r].bytes).sum()
+    touched.iter().filter(|&&r| !internal[r]).map(|&r| plan.resources[r].bytes).sum()
 }

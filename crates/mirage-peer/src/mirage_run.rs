@@ -39,15 +39,17 @@ pub fn measure(backend: &Backend, plan: &Arc<Plan>, runs: usize) -> Result<Measu
         return Err(format!("{}×{} is larger than the {} allows ({limit})", size.0, size.1, backend.description()));
     }
     let mut execution = backend.prepare(plan.clone()).map_err(|e| e.to_string())?;
-    let first = |outputs: Vec<(String, RgbaImage)>| outputs.into_iter().next().map(|(_, image)| image).ok_or_else(|| "the graph has no output".to_string());
-    let mut image = first(execution.run(&Default::default(), |_, _| {}).map_err(|e| e.to_string())?)?;
+    // The steady state, as the hand-written programs run: the outputs of the warm-up run are
+    // overwritten by every later run, as glReadPixels fills the same buffer.
+    let mut outputs = Vec::new();
+    execution.run_into(&Default::default(), |_, _| {}, &mut outputs).map_err(|e| e.to_string())?;
     let mut times = Vec::with_capacity(runs);
     for _ in 0..runs {
         let t = Instant::now();
-        let outputs = execution.run(&Default::default(), |_, _| {}).map_err(|e| e.to_string())?;
+        execution.run_into(&Default::default(), |_, _| {}, &mut outputs).map_err(|e| e.to_string())?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
-        image = first(outputs)?;
     }
+    let image = outputs.into_iter().next().map(|(_, image)| image).ok_or_else(|| "the graph has no output".to_string())?;
     Ok(Measured { times, backend: backend.description(), image })
 }
 

@@ -26,7 +26,8 @@ fn prepared(backend: &Backend, registry: &Registry, size: (u32, u32), passes: us
     let mut sources = SourceMap::default();
     let id = sources.add("bench.ron", chain(size, passes), None);
     let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("valid");
-    backend.prepare(loaded.plan).expect("prepares")
+    // Unfused: these groups measure what one pass on its own costs (fusion_1080p times fusion).
+    backend.prepare(std::sync::Arc::new(loaded.plan.unfused())).expect("prepares")
 }
 
 fn backends(registry: &Registry) -> Vec<Backend> {

@@ -112,6 +112,16 @@ impl Execution {
         }
     }
 
+    /// Like [`run`](Self::run), into the outputs a previous run left: a repeated run allocates
+    /// no image memory (the steady state).
+    pub fn run_into(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), MirageError> {
+        match self {
+            Execution::Cpu(e) => e.run_into(subframe, progress, outputs)?,
+            Execution::Gpu(e) => e.run_into(subframe, progress, outputs)?,
+        }
+        Ok(())
+    }
+
     /// Runs the plan once and times each step or fused pass (see `mirage bench --steps`).
     pub fn run_timed(&mut self, subframe: &SubframeContext) -> Result<(Vec<(String, RgbaImage)>, Vec<mirage_graph::StepTime>), MirageError> {
         Ok(match self {

@@ -1,5 +1,5 @@
 use super::{FogFunction, FogSettings};
-use crate::raster::cpu::{FragmentShader, Hit, Needs, draw};
+use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, draw};
 use crate::raster::Varyings;
 use mirage_cpu::raster::Fragment;
 use crate::raster::{FrameSetup, RasterJob};
@@ -26,12 +26,13 @@ impl PixelKernel for FogKernel {
 struct VertexFogCpu {
     job: RasterJob,
     settings: FogFunction,
+    scratch: DrawScratch,
 }
 
 pub fn create_vertex_fog(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     let settings = FogFunction::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
     // Single-sampled: VertexFog has no `samples`.
-    Ok(Box::new(VertexFogCpu { job: RasterJob::new(step, plan, 1)?, settings }))
+    Ok(Box::new(VertexFogCpu { job: RasterJob::new(step, plan, 1)?, settings, scratch: DrawScratch::default() }))
 }
 
 impl CpuNode for VertexFogCpu {
@@ -50,7 +51,7 @@ impl CpuNode for VertexFogCpu {
             fog_factor(s.mode, if s.radial { p.length() } else { -p.z })
         };
         let needs = Needs { position: false, normal: false, tangent: false, bitangent: false, uv: false, extra: true };
-        draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, &FactorShader);
+        draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, &FactorShader, &mut self.scratch);
         Ok(())
     }
 }

@@ -15,10 +15,30 @@ const SETUP_CHUNK: usize = 2048;
 
 struct RasterCpu {
     job: RasterJob,
+    scratch: DrawScratch,
 }
 
 pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    Ok(Box::new(RasterCpu { job: RasterJob::raster(step, plan)? }))
+    Ok(Box::new(RasterCpu { job: RasterJob::raster(step, plan)?, scratch: DrawScratch::default() }))
+}
+
+/// What a draw keeps from run to run, so that a repeated run allocates nothing for it: the
+/// vertex stage's results per object, the setup chunks, their triangles and bins.
+#[derive(Default)]
+pub(crate) struct DrawScratch {
+    varyings: Vec<(Vec<Varyings>, Vec<f32>)>,
+    chunks: Vec<(usize, usize)>,
+    triangles: Vec<SetupChunk>,
+}
+
+/// One chunk of set-up triangles, in submission order, binned by band.
+#[derive(Default)]
+struct SetupChunk {
+    triangles: Vec<Triangle>,
+    /// Per band, the triangles (indices into `triangles`) that touch it.
+    bins: Vec<Vec<u32>>,
+    /// What clipping one triangle gives, before it joins `triangles`.
+    clipped: Vec<SetupTriangle>,
 }
 
 /// A set-up triangle and where its attributes come from.
@@ -48,7 +68,7 @@ impl CpuNode for RasterCpu {
             extra: false,
         };
         let shader = GBufferShader { eye_from_world: &frame.eye_from_world, live };
-        draw(job, &frame, &live, needs, &background(frame.far), |_| 0.0, bands, &shader);
+        draw(job, &frame, &live, needs, &background(frame.far), |_| 0.0, bands, &shader, &mut self.scratch);
         Ok(())
     }
 }
@@ -119,69 +139,63 @@ pub(crate) fn draw<const N: usize>(
     extra: impl Fn(&Varyings) -> f32 + Sync,
     bands: &Bands<'_>,
     shader: &impl FragmentShader<N>,
+    scratch: &mut DrawScratch,
 ) {
     let band_rows = bands.rows();
     let (w, h) = job.size;
         // Vertex stage, per object; then triangle setup in chunks, in parallel, kept in
-        // submission order (the depth test breaks ties by order, as on a GPU).
-        let varyings: Vec<(Vec<Varyings>, Vec<f32>)> = frame
-            .objects
-            .par_iter()
-            .map(|o| {
-                let mesh = &job.scene.objects[o.object].mesh;
-                let vs = (0..mesh.positions.len())
-                    .map(|i| {
-                        let mut v = transform_vertex(frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]).1;
-                        v.extra = extra(&v);
-                        v
-                    })
-                    .collect();
-                let hand = mesh.tangents.iter().map(|t| if t.w < 0.0 { -1.0 } else { 1.0 }).collect();
-                (vs, hand)
-            })
-            .collect();
-        let chunks: Vec<(usize, usize)> = frame
-            .objects
-            .iter()
-            .enumerate()
-            .flat_map(|(oi, o)| {
-                let n = job.scene.objects[o.object].mesh.triangle_count();
-                (0..n).step_by(SETUP_CHUNK).map(move |start| (oi, start))
-            })
-            .collect();
+        // submission order (the depth test breaks ties by order, as on a GPU). The lists are the
+        // last run's, refilled: a repeated run allocates nothing for them.
+        scratch.varyings.resize_with(frame.objects.len(), Default::default);
+        scratch.varyings.par_iter_mut().zip(frame.objects.par_iter()).for_each(|((vs, hand), o)| {
+            let mesh = &job.scene.objects[o.object].mesh;
+            vs.clear();
+            vs.extend((0..mesh.positions.len()).map(|i| {
+                let mut v = transform_vertex(frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]).1;
+                v.extra = extra(&v);
+                v
+            }));
+            hand.clear();
+            hand.extend(mesh.tangents.iter().map(|t| if t.w < 0.0 { -1.0 } else { 1.0 }));
+        });
+        scratch.chunks.clear();
+        scratch.chunks.extend(frame.objects.iter().enumerate().flat_map(|(oi, o)| {
+            let n = job.scene.objects[o.object].mesh.triangle_count();
+            (0..n).step_by(SETUP_CHUNK).map(move |start| (oi, start))
+        }));
+        let varyings = &scratch.varyings;
         // Kept per setup chunk, each binned as it is set up (in parallel): each band keeps the
         // triangles that touch it, and chunks in order keep submission order. Flattening would
         // copy every set-up triangle once more, serially.
         let band_count = h.div_ceil(band_rows) as usize;
-        let triangles: Vec<(Vec<Triangle>, Vec<Vec<u32>>)> = chunks
-            .par_iter()
-            .map(|&(oi, start)| {
-                let o = &frame.objects[oi];
-                let mesh = &job.scene.objects[o.object].mesh;
-                let cull = if o.cull_back { Cull::Back } else { Cull::None };
-                let mut out = Vec::new();
-                let mut scratch = Vec::new();
-                let end = (start + SETUP_CHUNK).min(mesh.triangle_count());
-                for t in mesh.indices[start * 3..end * 3].chunks_exact(3) {
-                    let tri = [t[0] as usize, t[1] as usize, t[2] as usize];
-                    let clip = tri.map(|i| frame.clip_from_world * varyings[oi].0[i].position.extend(1.0));
-                    setup(clip, (w, h), cull, &mut scratch);
-                    out.extend(scratch.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
+        scratch.triangles.resize_with(scratch.chunks.len(), Default::default);
+        scratch.triangles.par_iter_mut().zip(scratch.chunks.par_iter()).for_each(|(chunk, &(oi, start))| {
+            let SetupChunk { triangles: out, bins, clipped } = chunk;
+            let o = &frame.objects[oi];
+            let mesh = &job.scene.objects[o.object].mesh;
+            let cull = if o.cull_back { Cull::Back } else { Cull::None };
+            out.clear();
+            let end = (start + SETUP_CHUNK).min(mesh.triangle_count());
+            for t in mesh.indices[start * 3..end * 3].chunks_exact(3) {
+                let tri = [t[0] as usize, t[1] as usize, t[2] as usize];
+                let clip = tri.map(|i| frame.clip_from_world * varyings[oi].0[i].position.extend(1.0));
+                setup(clip, (w, h), cull, clipped);
+                out.extend(clipped.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
+            }
+            bins.resize_with(band_count, Vec::new);
+            bins.iter_mut().for_each(Vec::clear);
+            for (i, t) in out.iter().enumerate() {
+                let (y0, y1) = (t.setup.bounds[1] / band_rows, (t.setup.bounds[3] - 1) / band_rows);
+                for bin in &mut bins[y0 as usize..=y1 as usize] {
+                    bin.push(i as u32);
                 }
-                let mut bins: Vec<Vec<u32>> = vec![Vec::new(); band_count];
-                for (i, t) in out.iter().enumerate() {
-                    let (y0, y1) = (t.setup.bounds[1] / band_rows, (t.setup.bounds[3] - 1) / band_rows);
-                    for bin in &mut bins[y0 as usize..=y1 as usize] {
-                        bin.push(i as u32);
-                    }
-                }
-                (out, bins)
-            })
-            .collect();
+            }
+        });
+        let triangles = &scratch.triangles;
 
         // One band per task, into band buffers of its own (the live outputs; culled ones empty).
         (0..band_count).into_par_iter().for_each(|band| {
-            let bin = triangles.iter().flat_map(|(chunk, bins)| bins[band].iter().map(move |&i| &chunk[i as usize]));
+            let bin = triangles.iter().flat_map(|c| c.bins[band].iter().map(move |&i| &c.triangles[i as usize]));
             let y0 = band as u32 * band_rows;
             let rows = band_rows.min(h - y0);
             let pixels = (rows * w) as usize;

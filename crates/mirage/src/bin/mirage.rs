@@ -70,7 +70,8 @@ enum Command {
     /// Time a graph: median of repeated runs of the prepared plan on each backend, side by side.
     Bench {
         graph: PathBuf,
-        /// Timed runs per backend (after one warm-up run).
+        /// Timed runs per backend (after one warm-up run; each run overwrites the outputs of the
+        /// last, the steady state).
         #[arg(long, default_value_t = 10)]
         runs: usize,
         /// Backends to time (default: both).
@@ -233,11 +234,13 @@ fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoic
             eprintln!("note: {note}");
         }
         let mut execution = backend.prepare(loaded.plan.clone())?;
-        execution.run(&Default::default(), |_, _| {})?;
+        // The steady state: every run overwrites the outputs of the warm-up run.
+        let mut outputs = Vec::new();
+        execution.run_into(&Default::default(), |_, _| {}, &mut outputs)?;
         let mut times: Vec<f64> = (0..runs.max(1))
             .map(|_| {
                 let t = Instant::now();
-                execution.run(&Default::default(), |_, _| {}).map(|_| t.elapsed().as_secs_f64() * 1e3)
+                execution.run_into(&Default::default(), |_, _| {}, &mut outputs).map(|()| t.elapsed().as_secs_f64() * 1e3)
             })
             .collect::<Result<_, _>>()?;
         times.sort_by(f64::total_cmp);

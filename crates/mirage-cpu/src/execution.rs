@@ -1,6 +1,7 @@
 //! Executing a plan: physical slots as the aliasing plan says, steps in order.
 
 use crate::node::{CpuNode, CpuNodes, CpuPass};
+use crate::pass_layout::PassLayout;
 use mirage_core::{RgbaImage, SubframeContext, reused_output};
 use mirage_graph::{NodeError, Plan, StepTime};
 use std::time::Instant;
@@ -38,10 +39,10 @@ impl CpuBackend {
                 .ok_or_else(|| NodeError::user(&step.node, format!("node kind `{}` has no CPU implementation", step.kind)))?;
             nodes.push(self.pool.install(|| factory(step, &plan))?);
         }
-        crate::fused::check_fused(&plan, &nodes)?;
+        let layouts = plan.fused.iter().map(|p| PassLayout::new(&plan, p, &nodes)).collect::<Result<_, _>>()?;
         // Fused intermediates live in band buffers: their slots take no memory here.
         let slots = plan.slots.iter().map(|s| if s.fused { RgbaImage::filled(0, 0, [0.0; 4]) } else { RgbaImage::filled(s.size.0, s.size.1, [0.0; 4]) }).collect();
-        Ok(CpuExecution { subframe_index: vec![0; plan.steps.len()], timing: None, plan, pool: self.pool.clone(), nodes, slots })
+        Ok(CpuExecution { subframe_index: vec![0; plan.steps.len()], timing: None, layouts, plan, pool: self.pool.clone(), nodes, slots })
     }
 }
 
@@ -51,6 +52,8 @@ pub struct CpuExecution {
     pub(crate) pool: Arc<rayon::ThreadPool>,
     pub(crate) nodes: Vec<Box<dyn CpuNode>>,
     pub(crate) slots: Vec<RgbaImage>,
+    /// Per fused pass of the plan, where its values live while a band runs.
+    pub(crate) layouts: Vec<PassLayout>,
     /// Per driver, the subframe its loop is running (what a fused pass accumulates as).
     pub(crate) subframe_index: Vec<usize>,
     /// While [`run_timed`](Self::run_timed) runs: the wall time of each step or fused pass.
@@ -154,9 +157,10 @@ impl CpuExecution {
             if top {
                 progress(s, &plan.steps[s].node);
             }
-            if let Some(pass) = plan.fused_pass_at(s) {
+            if let Some(index) = plan.fused_pass_at(s) {
+                let pass = &plan.fused[index];
                 in_pass = pass.steps.len() - 1;
-                self.timed(&pass.steps, |e| e.run_fused(pass, ctx))?;
+                self.timed(&pass.steps, |e| e.run_fused(index, ctx))?;
                 continue;
             }
             match plan.region_of(s) {

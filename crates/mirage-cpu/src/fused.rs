@@ -7,9 +7,10 @@
 //! so fusing changes no bit of any result.
 
 use crate::execution::CpuExecution;
-use crate::node::{BandAdder, CpuNode, CpuPass};
+use crate::node::CpuPass;
+use crate::pass_layout::{Source, kernel};
 use mirage_core::{PixelFormat, Rgba, RgbaImage, SubframeContext};
-use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
+use mirage_graph::{NodeError, ResourceId};
 use rayon::prelude::*;
 use std::cell::RefCell;
 use std::sync::Mutex;
@@ -128,87 +129,45 @@ pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [&mut [Rgba]]) -
     result
 }
 
-/// Where one input of a chain step comes from within a band.
-#[derive(Clone, Copy)]
-enum Source {
-    Unconnected,
-    /// Output `port` of the pass's first step, which writes rows.
-    Head(usize),
-    /// A band buffer of an earlier chain step.
-    Buffer(usize),
-    /// A whole image computed before the pass.
-    Image(ResourceId),
-}
-
 impl CpuExecution {
-    /// Runs a fused pass: its first step's bands (or bands of the image), each through the
-    /// whole chain before the next.
-    pub(crate) fn run_fused(&mut self, fused: &FusedPass, subframe: &SubframeContext) -> Result<(), NodeError> {
+    /// Runs fused pass `index` of the plan: its first step's bands (or bands of the image), each
+    /// through the whole chain before the next.
+    pub(crate) fn run_fused(&mut self, index: usize, subframe: &SubframeContext) -> Result<(), NodeError> {
         let plan = self.plan.clone();
+        let layout = &self.layouts[index];
         let (w, h) = plan.size;
         let width = w as usize;
-        let band_count = h.div_ceil(BAND_ROWS) as usize;
-        let chain: &[usize] = if fused.rows_head { &fused.steps[1..] } else { &fused.steps };
-        let mut internal = vec![false; plan.resources.len()];
-        fused.internal.iter().for_each(|&r| internal[r] = true);
-
-        // Band buffers: one per live output of each chain step, numbered in chain order.
-        let mut buffer_of: Vec<Option<usize>> = vec![None; plan.resources.len()];
-        let mut buffer_formats: Vec<PixelFormat> = Vec::new();
-        let mut first_buffer = Vec::with_capacity(chain.len() + 1);
-        for &s in chain {
-            first_buffer.push(buffer_formats.len());
-            for (port, r) in plan.steps[s].outputs.iter().enumerate() {
-                if let Some(r) = *r {
-                    buffer_of[r] = Some(buffer_formats.len());
-                    buffer_formats.push(plan.steps[s].formats[port]);
-                }
-            }
-        }
-        first_buffer.push(buffer_formats.len());
-        let head = fused.rows_head.then(|| fused.steps[0]);
-        let source = |r: Option<ResourceId>| match r {
-            None => Source::Unconnected,
-            Some(r) => match (head, buffer_of[r]) {
-                (_, Some(b)) => Source::Buffer(b),
-                (Some(h), None) if plan.steps[h].outputs.contains(&Some(r)) => {
-                    Source::Head(plan.steps[h].outputs.iter().position(|o| *o == Some(r)).unwrap_or(0))
-                }
-                _ => Source::Image(r),
-            },
-        };
-        let sources: Vec<Vec<Source>> = chain.iter().map(|&s| plan.steps[s].inputs.iter().map(|&r| source(r)).collect()).collect();
-
-        // What leaves the pass as whole images: every live output that is not internal.
-        let exported: Vec<ResourceId> =
-            fused.steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).filter(|&r| !internal[r]).collect();
-        let mut export_index: Vec<Option<usize>> = vec![None; plan.resources.len()];
-        exported.iter().enumerate().for_each(|(i, &r)| export_index[r] = Some(i));
+        let band_len = width * BAND_ROWS as usize;
         let mut images: Vec<RgbaImage> =
-            exported.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4]))).collect();
-
+            layout.exported.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4]))).collect();
         let result = {
-            let targets = split_bands(&mut images, width * BAND_ROWS as usize);
+            let targets = split_bands(&mut images, band_len);
             let slots = &self.slots;
-            // The first step's node is run mutably when it writes rows; every other one only lends
-            // its kernel.
-            let first = fused.steps[0];
-            // The driver a pass accumulates into runs after every step of the pass.
-            let (members, drivers) = self.nodes.split_at_mut(fused.accumulates.unwrap_or(plan.steps.len()));
-            let adders: Option<Result<Vec<Mutex<BandAdder<'_>>>, NodeError>> = fused.accumulates.map(|d| {
-                let node = &plan.steps[d].node;
-                let adders = drivers[0].accumulate_bands(self.subframe_index[d], width * BAND_ROWS as usize);
-                adders.map(|a| a.into_iter().map(Mutex::new).collect()).ok_or_else(|| NodeError::internal(node, "it accumulates per pixel but gives no band adders"))
-            });
-            let accumulated = fused.accumulates.map(|d| source(plan.steps[d].inputs[0]));
+            let image_band = |r: ResourceId, y0: usize, len: usize| &slots[plan.resources[r].slot].pixels()[y0 * width..y0 * width + len];
+            // The driver a pass accumulates into comes after every step of the pass; the first
+            // step's node runs mutably when it writes rows, the others only lend their kernels.
+            let first = plan.fused[index].steps[0];
+            let (members, drivers) = self.nodes.split_at_mut(layout.accumulated.map_or(plan.steps.len(), |(d, _)| d));
+            let adders = match layout.accumulated {
+                Some((d, _)) => match drivers[0].accumulate_bands(self.subframe_index[d], band_len) {
+                    Some(adders) => Ok(Some(adders.into_iter().map(Mutex::new).collect::<Vec<_>>())),
+                    None => Err(NodeError::internal(&plan.steps[d].node, "it accumulates per pixel but gives no band adders")),
+                },
+                None => Ok(None),
+            };
             let (before, after) = members.split_at_mut(first + 1);
             let first_node = &mut before[first];
-            let (head_node, first_kernel) = if fused.rows_head { (Some(first_node), None) } else { (None, Some(&**first_node)) };
-            let kernels = chain
+            let (head_node, first_kernel) = if layout.head.is_some() { (Some(first_node), None) } else { (None, Some(&**first_node)) };
+            let kernels = layout
+                .chain
                 .iter()
-                .map(|&s| kernel(&plan, s, if s == first { first_kernel.ok_or_else(|| NodeError::internal(&plan.steps[s].node, "no node"))? } else { &*after[s - first - 1] }))
+                .map(|&s| match (s == first, first_kernel) {
+                    (true, Some(node)) => kernel(&plan, s, node),
+                    (true, None) => Err(NodeError::internal(&plan.steps[s].node, "the first step of a pass both writes rows and is per-pixel")),
+                    (false, _) => kernel(&plan, s, &*after[s - first - 1]),
+                })
                 .collect::<Result<Vec<_>, _>>();
-            match (kernels, adders.transpose()) {
+            match (kernels, adders) {
                 (Err(e), _) | (_, Err(e)) => Err(e),
                 (Ok(kernels), Ok(adders)) => {
                     let band = |band: usize, head_outputs: &mut [&mut [Rgba]]| {
@@ -217,59 +176,62 @@ impl CpuExecution {
                         let len = rows * width;
                         // No band targets when nothing leaves the pass as an image.
                         let mut targets = targets.get(band).map(|t| t.lock().unwrap_or_else(|e| e.into_inner()));
-                        let mut export = |r: ResourceId, pixels: &[Rgba]| {
-                            if let (Some(i), Some(targets)) = (export_index[r], targets.as_mut()) {
+                        let mut export = |to: Option<usize>, pixels: &[Rgba]| {
+                            if let (Some(i), Some(targets)) = (to, targets.as_mut()) {
                                 let n = targets[i].len();
                                 targets[i].copy_from_slice(&pixels[..n]);
                             }
                         };
-                        if let Some(hs) = head {
+                        if let Some(hs) = layout.head {
                             for (port, out) in head_outputs.iter_mut().enumerate() {
-                                if let Some(r) = plan.steps[hs].outputs.get(port).copied().flatten() {
+                                if plan.steps[hs].is_live(port) {
                                     round(plan.steps[hs].formats[port], out);
-                                    export(r, out);
+                                    export(layout.head_export[port], out);
                                 }
                             }
                         }
-                        let lens = vec![len; buffer_formats.len()];
+                        let lens = vec![len; layout.buffer_formats.len()];
                         with_band_buffers(&lens, |buffers| {
-                            for (k, &s) in chain.iter().enumerate() {
-                                let (done, own) = buffers.split_at_mut(first_buffer[k]);
-                                let own = &mut own[..first_buffer[k + 1] - first_buffer[k]];
-                                let step = &plan.steps[s];
+                            for (k, &s) in layout.chain.iter().enumerate() {
+                                let (done, own) = buffers.split_at_mut(layout.first_buffer[k]);
+                                let own = &mut own[..layout.first_buffer[k + 1] - layout.first_buffer[k]];
                                 let band_input = |src: Source| -> &[Rgba] {
                                     match src {
                                         Source::Unconnected => &[],
                                         Source::Head(port) => &head_outputs[port][..],
                                         Source::Buffer(b) => &done[b][..],
-                                        Source::Image(r) => &slots[plan.resources[r].slot].pixels()[y0 * width..y0 * width + len],
+                                        Source::Image(r) => image_band(r, y0, len),
                                     }
                                 };
-                                let ins: Vec<&[Rgba]> = sources[k].iter().map(|&src| band_input(src)).collect();
+                                let ins: Vec<&[Rgba]> = layout.sources[k].iter().map(|&src| band_input(src)).collect();
+                                let mut in_rows: Vec<&[Rgba]> = Vec::with_capacity(ins.len());
                                 for row in 0..rows {
-                                    let in_rows: Vec<&[Rgba]> = ins.iter().map(|i| if i.is_empty() { *i } else { &i[row * width..(row + 1) * width] }).collect();
-                                    let mut own_iter = own.iter_mut();
-                                    let mut out_rows: Vec<&mut [Rgba]> = step
+                                    let span = row * width..(row + 1) * width;
+                                    in_rows.clear();
+                                    in_rows.extend(ins.iter().map(|i| if i.is_empty() { *i } else { &i[span.clone()] }));
+                                    let mut own_rows = own.iter_mut();
+                                    let mut out_rows: Vec<&mut [Rgba]> = plan.steps[s]
                                         .outputs
                                         .iter()
                                         .map(|r| match r {
-                                            Some(_) => own_iter.next().map_or(&mut [][..], |b| &mut b[row * width..(row + 1) * width]),
+                                            Some(_) => own_rows.next().map_or(&mut [][..], |b| &mut b[span.clone()]),
                                             None => &mut [][..],
                                         })
                                         .collect();
                                     kernels[k].row((y0 + row) as u32, &in_rows, &mut out_rows, subframe);
                                 }
-                                for (b, r) in own.iter_mut().zip(step.outputs.iter().flatten()) {
-                                    round(buffer_formats[buffer_of[*r].unwrap_or(0)], &mut b[..]);
-                                    export(*r, b);
+                                for (i, b) in own.iter_mut().enumerate() {
+                                    let buffer = layout.first_buffer[k] + i;
+                                    round(layout.buffer_formats[buffer], b);
+                                    export(layout.buffer_export[buffer], b);
                                 }
                             }
                             // The band, final, straight into the driver's buffer.
-                            if let (Some(adders), Some(src)) = (&adders, accumulated) {
+                            if let (Some(adders), Some((_, src))) = (&adders, layout.accumulated) {
                                 let input: &[Rgba] = match src {
                                     Source::Head(port) => &head_outputs[port][..],
                                     Source::Buffer(b) => &buffers[b][..],
-                                    Source::Image(r) => &slots[plan.resources[r].slot].pixels()[y0 * width..y0 * width + len],
+                                    Source::Image(r) => image_band(r, y0, len),
                                     Source::Unconnected => &[],
                                 };
                                 if let Some(adder) = adders.get(band) {
@@ -278,7 +240,7 @@ impl CpuExecution {
                             }
                         });
                     };
-                    match (head, head_node) {
+                    match (layout.head, head_node) {
                         (Some(hs), Some(node)) => {
                             let step = &plan.steps[hs];
                             let inputs = step.inputs.iter().map(|r| r.map(|r| &slots[plan.resources[r].slot])).collect();
@@ -287,14 +249,14 @@ impl CpuExecution {
                             self.pool.install(|| node.run_bands(&mut pass, &Bands { rows: BAND_ROWS, sink: &band }))
                         }
                         _ => {
-                            self.pool.install(|| (0..band_count).into_par_iter().for_each(|b| band(b, &mut [])));
+                            self.pool.install(|| (0..h.div_ceil(BAND_ROWS) as usize).into_par_iter().for_each(|b| band(b, &mut [])));
                             Ok(())
                         }
                     }
                 }
             }
         };
-        for (image, r) in images.into_iter().zip(&exported) {
+        for (image, r) in images.into_iter().zip(&layout.exported) {
             self.slots[plan.resources[*r].slot] = image;
         }
         result
@@ -306,21 +268,4 @@ fn round(format: PixelFormat, pixels: &mut [Rgba]) {
     if format != PixelFormat::Rgba32Float {
         format.quantize(pixels);
     }
-}
-
-/// The pixel kernel of chain step `s`.
-fn kernel<'n>(plan: &Plan, s: usize, node: &'n dyn CpuNode) -> Result<&'n dyn PixelKernel, NodeError> {
-    node.pixel_kernel()
-        .ok_or_else(|| NodeError::internal(&plan.steps[s].node, format!("node kind `{}` is per-pixel but its CPU node has no pixel kernel", plan.steps[s].kind)))
-}
-
-/// Checks before the first run that every fused pass can run fused on the CPU.
-pub(crate) fn check_fused(plan: &Plan, nodes: &[Box<dyn CpuNode>]) -> Result<(), NodeError> {
-    for pass in &plan.fused {
-        let chain = if pass.rows_head { &pass.steps[1..] } else { &pass.steps[..] };
-        for &s in chain {
-            kernel(plan, s, &*nodes[s])?;
-        }
-    }
-    Ok(())
 }

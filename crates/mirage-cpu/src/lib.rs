@@ -6,6 +6,7 @@
 
 mod execution;
 mod fused;
+mod pass_layout;
 mod kernel;
 mod node;
 pub mod raster;

@@ -203,9 +203,9 @@ impl Plan {
     pub fn region_of(&self, driver: usize) -> Option<&SubframeRegion> {
         self.regions.iter().find(|r| r.driver == driver)
     }
-    /// The fused pass whose first step is `step`, if one starts there.
-    pub fn fused_pass_at(&self, step: usize) -> Option<&FusedPass> {
-        self.fused.iter().find(|p| p.steps[0] == step)
+    /// The index in `fused` of the pass whose first step is `step`, if one starts there.
+    pub fn fused_pass_at(&self, step: usize) -> Option<usize> {
+        self.fused.iter().position(|p| p.steps[0] == step)
     }
     pub fn step(&self, node: &str) -> Option<&Step> {
         self.steps.iter().find(|s| s.node == node)

@@ -1,5 +1,6 @@
 //! Fusion: the peer scenes (graphs/peer/) at 1920×1080, fused and unfused on the CPU backend and
-//! on the GPU backend (which runs every plan unfused), side by side in one run.
+//! on the GPU backend (which runs every plan unfused), side by side in one run, in the steady
+//! state (`run_into`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mirage::backend::Backend;
@@ -22,8 +23,12 @@ fn bench(c: &mut Criterion) {
         let plan = load_graph(&path, &registry.specs, &[], &Limits::default()).expect("valid").plan;
         let unfused = Arc::new(plan.unfused());
         for (name, backend, plan) in [("cpu_fused", &cpu, &plan), ("cpu_unfused", &cpu, &unfused), ("gpu", &gpu, &plan)] {
+            // The steady state: each run overwrites the last one's outputs.
             let mut exec = backend.prepare(plan.clone()).expect("prepares");
-            group.bench_function(format!("{scene}/{name}"), |b| b.iter(|| black_box(exec.run(&SubframeContext::default(), |_, _| {}).expect("runs"))));
+            let mut outputs = Vec::new();
+            group.bench_function(format!("{scene}/{name}"), |b| {
+                b.iter(|| black_box(exec.run_into(&SubframeContext::default(), |_, _| {}, &mut outputs).expect("runs")))
+            });
         }
     }
     group.finish();

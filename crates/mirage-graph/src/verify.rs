@@ -77,7 +77,42 @@ fn check_structure(plan: &Plan) -> Result<Vec<usize>, String> {
     if let Some(r) = producer.iter().position(|&p| p == usize::MAX) {
         return Err(format!("no step writes `{}`", plan.resources[r].name));
     }
+    check_fused(plan)?;
     Ok(producer)
+}
+
+/// A fused pass runs its steps band by band, interleaved: everything it reads or writes as an
+/// image is in use for the whole pass, so no two of them may share a slot; and only its internal
+/// resources may live in the slots a fusing backend leaves out.
+fn check_fused(plan: &Plan) -> Result<(), String> {
+    let internal = crate::plan::membership(&plan.internal_resources(), plan.resources.len());
+    for r in &plan.resources {
+        if plan.slots[r.slot].fused != internal[r.id] {
+            return Err(format!("`{}` is {}internal to a fused pass but in a {}fused slot", r.name, if internal[r.id] { "" } else { "not " }, if plan.slots[r.slot].fused { "" } else { "non-" }));
+        }
+    }
+    for pass in &plan.fused {
+        let mut holder: std::collections::HashMap<usize, ResourceId> = std::collections::HashMap::new();
+        for &s in &pass.steps {
+            let step = &plan.steps[s];
+            for &r in step.inputs.iter().flatten().chain(step.outputs.iter().flatten()) {
+                if internal[r] {
+                    continue;
+                }
+                let slot = plan.resources[r].slot;
+                match holder.insert(slot, r) {
+                    Some(other) if other != r => {
+                        return Err(format!(
+                            "the fused pass at `{}` uses `{}` and `{}` at once, both in slot {slot}",
+                            plan.steps[pass.steps[0]].node, plan.resources[other].name, plan.resources[r].name
+                        ));
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 struct Simulation<'a> {

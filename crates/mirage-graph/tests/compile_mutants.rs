@@ -21,6 +21,11 @@ fn registry() -> Registry {
             .input("b", PortPattern::COLOR, "")
             .output("out", PortType::COLOR, OutputFormat::FromParam, "")
             .param(fmt()),
+        NodeSpec::new("PMix", "two inputs, per pixel")
+            .input("a", PortPattern::COLOR, "")
+            .input("b", PortPattern::COLOR, "")
+            .output("out", PortType::COLOR, f32(), "")
+            .per_pixel(),
         NodeSpec::new("Jit", "reads the jitter").input("input", PortPattern::COLOR, "").output("out", PortType::COLOR, f32(), "").reads(ContextDims::JITTER),
         NodeSpec::new("Lensed", "reads the lens").input("input", PortPattern::COLOR, "").output("out", PortType::COLOR, f32(), "").reads(ContextDims::LENS),
         NodeSpec::new("TwoJ", "two outputs, reads the jitter")
@@ -380,3 +385,32 @@ fn the_verifier_follows_the_subframe_loops() {
     move_to(&mut p, bg, s);
     assert!(verify(&p).is_err());
 }
+
+#[test]
+fn a_fused_pass_keeps_what_it_reads_and_writes_apart() {
+    // Step by step, `a` is dead after p1, so p2 could take its slot; fused, p1 reads `a` band by
+    // band while p2 writes, so they must not share one.
+    let p = graph((4, 4), r#""a": Source, "b": Source, "p1": PMix(a: "a", b: "a"), "p2": PMix(a: "p1", b: "b")"#, r#""out": "p2""#);
+    let [pass] = &p.fused[..] else { panic!("one fused pass: {p}") };
+    assert_eq!(names(&p, &pass.steps), ["p1", "p2"]);
+    assert_eq!(pass.internal, [resource(&p, "p1.out").id]);
+    let (a, p2) = (resource(&p, "a.out").id, resource(&p, "p2.out").id);
+    assert_ne!(p.resources[a].slot, p.resources[p2].slot);
+    assert!(p.slots[resource(&p, "p1.out").slot].fused);
+    assert_eq!(p.memory.fused_bytes, F32_4X4);
+    let mut broken = p.clone();
+    let slot = broken.resources[a].slot;
+    move_to(&mut broken, p2, slot);
+    rejects(&broken, "the fused pass at `p1` uses `a.out` and `p2.out` at once");
+    // Unfused, the same move is sound: the step-by-step replay accepts it.
+    let mut unfused = p.unfused();
+    let slot = unfused.resources[a].slot;
+    move_to(&mut unfused, p2, slot);
+    assert!(verify(&unfused).is_ok(), "{:?}", verify(&unfused));
+    // An internal resource out of the fused slots is refused too.
+    let mut broken = p.clone();
+    let internal = resource(&broken, "p1.out").slot;
+    broken.slots[internal].fused = false;
+    rejects(&broken, "`p1.out` is internal to a fused pass but in a non-fused slot");
+}
+

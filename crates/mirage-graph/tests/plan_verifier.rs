@@ -17,7 +17,8 @@ fn registry() -> Registry {
     let color = || PortPattern::COLOR;
     let out = |s: NodeSpec| s.output("out", PortType::COLOR, OutputFormat::FromParam, "").param(fmt());
     r.register(out(NodeSpec::new("Source", ""))).unwrap();
-    r.register(out(NodeSpec::new("Mix", "").input("a", color(), "").input("b", color(), ""))).unwrap();
+    // Per pixel, so that chains of it become fused passes.
+    r.register(out(NodeSpec::new("Mix", "").input("a", color(), "").input("b", color(), "")).per_pixel()).unwrap();
     for (kind, dims) in [("Jittered", ContextDims::JITTER), ("Timed", ContextDims::TIME), ("Shifted", ContextDims::OFFSET)] {
         r.register(out(NodeSpec::new(kind, "").input("input", color(), "")).reads(dims)).unwrap();
     }
@@ -28,11 +29,12 @@ fn registry() -> Registry {
             .output("a", PortType::COLOR, OutputFormat::Fixed(PixelFormat::Rgba32Float), "")
             .output("b", PortType::COLOR, OutputFormat::Fixed(PixelFormat::Rgba32Float), "")
             .output("c", PortType::COLOR, OutputFormat::Fixed(PixelFormat::Rgba16Float), "")
-            .reads(ContextDims::JITTER.union(ContextDims::TIME)),
+            .reads(ContextDims::JITTER.union(ContextDims::TIME))
+            .writes_rows(),
     )
     .unwrap();
     for (kind, dims) in [("AccJ", ContextDims::JITTER), ("AccT", ContextDims::TIME), ("AccJT", ContextDims::JITTER.union(ContextDims::TIME)), ("AccO", ContextDims::OFFSET)] {
-        r.register(out(NodeSpec::new(kind, "").input("input", color(), "")).drives(dims)).unwrap();
+        r.register(out(NodeSpec::new(kind, "").input("input", color(), "")).drives(dims).accumulates_per_pixel()).unwrap();
     }
     r
 }
@@ -140,13 +142,14 @@ proptest! {
 }
 
 /// The property above is only as strong as the graphs it sees: most must compile (and be
-/// replayed), some must hit the outside-read rejection, many must hold subframe regions.
+/// replayed), some must hit the outside-read rejection, many must hold nested subframe regions
+/// and fused passes (some accumulating into their driver).
 #[test]
 fn random_graphs_cover_regions_and_rejections() {
     let reg = registry();
     let mut runner = TestRunner::deterministic();
     let strategy = random_graph();
-    let (mut verified, mut rejected, mut nested) = (0, 0, 0);
+    let (mut verified, mut rejected, mut nested, mut fused, mut accumulating) = (0, 0, 0, 0, 0);
     for _ in 0..2000 {
         let g = strategy.new_tree(&mut runner).expect("a graph").current();
         match check(&reg, &g) {
@@ -159,13 +162,16 @@ fn random_graphs_cover_regions_and_rejections() {
         let id = sources.add("random.ron", text.as_str(), None);
         let doc = parse_document(id, Path::new("."), &reg, &sources).unwrap();
         let graph = resolve(&doc, &reg, &Limits::default(), &mut sources).unwrap();
-        if let Ok(plan) = compile(&graph)
-            && plan.regions.iter().any(|r| plan.regions.iter().any(|o| o.varying_steps.contains(&r.driver)))
-        {
-            nested += 1;
+        if let Ok(plan) = compile(&graph) {
+            nested += usize::from(plan.regions.iter().any(|r| plan.regions.iter().any(|o| o.varying_steps.contains(&r.driver))));
+            fused += usize::from(!plan.fused.is_empty());
+            accumulating += usize::from(plan.fused.iter().any(|p| p.accumulates.is_some()));
         }
     }
-    assert!(verified > 1000 && rejected > 100 && nested > 50, "verified {verified}, rejected {rejected}, nested {nested}");
+    assert!(
+        verified > 1000 && rejected > 100 && nested > 50 && fused > 200 && accumulating > 50,
+        "verified {verified}, rejected {rejected}, nested {nested}, fused {fused}, accumulating {accumulating}"
+    );
 }
 
 fn compile_str(reg: &Registry, text: &str) -> Result<Plan, String> {

@@ -3,11 +3,11 @@
 //! finished band on (to be stored, or to the fused per-pixel chain that follows the raster).
 
 use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
-use mirage_scene::Material;
 use mirage_core::Rgba;
 use mirage_cpu::raster::{Cull, Fragment, STANDARD_4X, SetupTriangle, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
+use mirage_scene::Material;
 use rayon::prelude::*;
 
 /// Triangles per setup task.
@@ -74,13 +74,13 @@ impl CpuNode for RasterCpu {
 }
 
 /// What a draw computes for each fragment that passes the depth test: its N texels.
+/// Implementations mark `shade` `#[inline(always)]`: called, it returned the texels through
+/// memory, written in pieces and read back whole before the stores had landed, a
+/// store-forwarding stall on every fragment.
 pub(crate) trait FragmentShader<const N: usize>: Sync {
     fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> [Rgba; N];
 
     /// Writes the fragment's texels at pixel `i` of the live outputs (culled ones are empty).
-    /// Implementations are inlined into the span loop: a call returned the texels through
-    /// memory, written in pieces and read back whole before the stores had landed, a
-    /// store-forwarding stall on every fragment.
     #[inline(always)]
     fn write(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, outs: &mut [&mut [Rgba]], i: usize) {
         for (out, value) in outs.iter_mut().zip(self.shade(f, v, hit)) {

@@ -43,6 +43,7 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
                 format,
                 size: graph.size,
                 bytes: bytes_of(format, graph.size),
+                channels: 0,
                 first_use: i,
                 last_use: i,
                 slot: 0,
@@ -69,6 +70,7 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
         })
         .collect();
 
+    live_channels(&steps, &graph.outputs.iter().map(|o| resource_of(o.from.node, o.from.port)).collect::<Vec<_>>(), &mut resources);
     let producer: Vec<usize> = resources.iter().map(|r| r.first_use).collect();
     let regions = regions(&mut steps, &producer);
     let outputs: Vec<PlanOutput> = graph
@@ -121,6 +123,20 @@ pub(crate) fn allocate(plan: &mut Plan) {
 
 fn bytes_of(format: PixelFormat, (w, h): (u32, u32)) -> u64 {
     format.bytes_per_pixel() * w as u64 * h as u64
+}
+
+/// Each resource's channels: the union of what its readers read of it, all four for a graph output.
+fn live_channels(steps: &[Step], outputs: &[usize], resources: &mut [Resource]) {
+    for step in steps {
+        for (input, r) in step.spec.inputs.iter().zip(&step.inputs) {
+            if let Some(r) = *r {
+                resources[r].channels |= step.spec.reads_channels.map_or(crate::plan::ALL_CHANNELS, |f| f(&step.params, input.name));
+            }
+        }
+    }
+    for &r in outputs {
+        resources[r].channels = crate::plan::ALL_CHANNELS;
+    }
 }
 
 /// A node's inputs as its parameters read them: one they leave unread is unconnected.

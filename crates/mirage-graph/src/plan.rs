@@ -56,6 +56,9 @@ pub struct Resource {
     pub format: PixelFormat,
     pub size: (u32, u32),
     pub bytes: u64,
+    /// The channels something reads (bit i: channel i; a graph output reads all four). Its
+    /// producer may leave the others unspecified.
+    pub channels: u8,
     /// Where its lifetime starts, as a step index in the order the executors run the top-level
     /// steps: a resource written or read inside a subframe region lives for the whole span of
     /// the region's outermost driver.
@@ -118,6 +121,9 @@ impl MemoryReport {
         }
     }
 }
+
+/// Every channel of an RGBA texel, as a [`Resource::channels`] mask.
+pub const ALL_CHANNELS: u8 = 0b1111;
 
 /// `ids` as a membership table over `0..n` (lookups in constant time: plans have 10,000 steps).
 pub(crate) fn membership(ids: &[ResourceId], n: usize) -> Vec<bool> {
@@ -297,9 +303,11 @@ impl fmt::Display for Plan {
         }
         writeln!(f, "resources:")?;
         for r in &self.resources {
+            let channels: String = "rgba".chars().enumerate().filter(|&(i, _)| r.channels & (1 << i) != 0).map(|(_, c)| c).collect();
+            let read = if r.channels == ALL_CHANNELS { String::new() } else { format!("  reads .{channels}") };
             writeln!(
                 f,
-                "  r{:<3} {:<22} {:<12} {}×{}  steps {}..={}  slot {}",
+                "  r{:<3} {:<22} {:<12} {}×{}  steps {}..={}  slot {}{read}",
                 r.id,
                 r.name,
                 r.format.name(),

@@ -69,6 +69,10 @@ pub struct NodeSpec {
     /// The inputs that these parameters leave unread (an unlit shade reads no normals): the
     /// compiler treats them as unconnected, so what only they would read is never computed.
     pub unread_inputs: Option<fn(&Params) -> &'static [&'static str]>,
+    /// The channels of an input that these parameters read (bit i: channel i), for inputs not
+    /// read whole: fog reads eye z and coverage of a four-channel depth texel. The compiler
+    /// gives each resource the union over its readers ([`Resource::channels`](crate::Resource)).
+    pub reads_channels: Option<fn(&Params, &str) -> u8>,
     /// When what it drives depends on its parameters: replaces `drives_context`.
     pub drives_from: Option<fn(&Params) -> ContextDims>,
     /// Extra validation across parameters (e.g. start < end); errors name a parameter.
@@ -89,6 +93,7 @@ impl NodeSpec {
             drives_context: ContextDims::NONE,
             fusion: Fusion::Alone,
             unread_inputs: None,
+            reads_channels: None,
             drives_from: None,
             check: None,
             scene_check: None,
@@ -144,6 +149,12 @@ impl NodeSpec {
     /// adds into its buffer band by band.
     pub fn accumulates_per_pixel(mut self) -> Self {
         self.fusion = Fusion::Accumulates;
+        self
+    }
+    /// The channels of each input a node with given parameters reads (see
+    /// [`NodeSpec::reads_channels`]).
+    pub fn reads_channels_by(mut self, f: fn(&Params, &str) -> u8) -> Self {
+        self.reads_channels = Some(f);
         self
     }
     /// What the node drives, from its parameters (an accumulation that may jitter, blur in time…).

@@ -109,3 +109,33 @@ fn unlit_shading_leaves_positions_and_normals_unread() {
     let diff = cpu[0].1.pixels().iter().zip(gpu[0].1.pixels()).map(|(a, b)| (0..4).map(|c| (a[c] - b[c]).abs()).fold(0.0, f32::max)).fold(0.0, f32::max);
     assert!(diff <= 1e-6, "unlit CPU and GPU differ by {diff}");
 }
+
+/// Channels too: a resource's channels are the union of what its readers read (fog: eye z or
+/// distance, and coverage; shading: coverage), all four for a graph output, and the raster
+/// computes no more of depth than that, without changing what its readers see.
+#[test]
+fn the_raster_computes_only_the_depth_channels_its_readers_read() {
+    let text = |distance: &str, outputs: &str| {
+        format!(
+            r#"Graph(size: (24, 16),
+                scene: Scene(cameras: {{ "main": (position: (0, 0.5, 4), look_at: (0, 0, 0)) }}, materials: {{ "m": () }}, objects: {{ "b": (mesh: Sphere(), material: "m") }}),
+                nodes: {{
+                    "gbuf": Raster,
+                    "lit": Shade(gbuffer: "gbuf", model: Unlit),
+                    "fogged": Fog(color: "lit", depth: "gbuf.depth", mode: Exp(density: 0.3), distance: {distance}),
+                }},
+                outputs: {{ {outputs} }})"#
+        )
+    };
+    let compile = |t: String| Arc::new(compile_text("channels.ron", &t, Path::new("."), &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")));
+    let depth = |p: &Plan| p.resources.iter().find(|r| r.name == "gbuf.depth").expect("depth").channels;
+    for (distance, read) in [("EyeZ", 0b1010), ("Radial", 0b1100)] {
+        let lean = compile(text(distance, r#""fogged": "fogged""#));
+        assert_eq!(depth(&lean), read, "{distance}: {lean}");
+        let full = compile(text(distance, r#""fogged": "fogged", "depth": "gbuf.depth""#));
+        assert_eq!(depth(&full), 0b1111);
+        let (a, b) = (run(&lean, false), run(&full, false));
+        assert!(a[0].1.pixels().iter().any(|p| p[3] > 0.0 && p[0] > 0.0), "the sphere is drawn");
+        assert_eq!(a[0], b[0], "{distance}: fog sees the same depth either way");
+    }
+}

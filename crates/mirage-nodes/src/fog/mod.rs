@@ -91,6 +91,13 @@ pub fn fog_kind() -> NodeKind {
         "what pixels with no geometry get",
     ))
     .param(crate::color_format_param())
+    .reads_channels_by(|p, input| match input {
+        // Coverage, and eye z or the eye distance (FogSettings::pixel).
+        "depth" if p.decode("distance", DISTANCES).unwrap_or(true) => 0b1100,
+        "depth" => 0b1010,
+        "factor" => 0b0001,
+        _ => 0b1111,
+    })
     .check(check_mode);
     NodeKind { spec, cpu: Arc::new(cpu::create_fog), gpu: Arc::new(gpu::create_fog) }
 }

@@ -16,10 +16,13 @@ const SETUP_CHUNK: usize = 2048;
 struct RasterCpu {
     job: RasterJob,
     scratch: DrawScratch,
+    /// The channels of the depth output something reads (its other channels are left 0).
+    depth_channels: u8,
 }
 
 pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
-    Ok(Box::new(RasterCpu { job: RasterJob::raster(step, plan)?, scratch: DrawScratch::default() }))
+    let depth_channels = step.outputs[0].map_or(0, |r| plan.resources[r].channels);
+    Ok(Box::new(RasterCpu { job: RasterJob::raster(step, plan)?, scratch: DrawScratch::default(), depth_channels }))
 }
 
 /// What a draw keeps from run to run, so that a repeated run allocates nothing for it: the
@@ -67,7 +70,8 @@ impl CpuNode for RasterCpu {
             uv: live[5] || live[6],
             extra: false,
         };
-        let shader = GBufferShader { eye_from_world: &frame.eye_from_world, live };
+        let depth_channels = self.depth_channels;
+        let shader = GBufferShader { eye_from_world: &frame.eye_from_world, live, depth_channels };
         draw(job, &frame, &live, needs, &background(frame.far), |_| 0.0, bands, &shader, &mut self.scratch);
         Ok(())
     }
@@ -96,12 +100,14 @@ struct GBufferShader<'a> {
     eye_from_world: &'a glam::Mat4,
     /// The outputs something reads, the only ones evaluated.
     live: [bool; 8],
+    /// The channels of depth something reads.
+    depth_channels: u8,
 }
 
 impl FragmentShader<8> for GBufferShader<'_> {
     #[inline(always)]
     fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> [Rgba; 8] {
-        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, self.eye_from_world, &self.live)
+        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, self.eye_from_world, &self.live, self.depth_channels)
     }
 }
 

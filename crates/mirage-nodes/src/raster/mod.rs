@@ -178,13 +178,20 @@ pub(crate) fn texel(
     object_index: usize,
     eye_from_world: &Mat4,
     live: &[bool; 8],
+    depth_channels: u8,
 ) -> [[f32; 4]; 8] {
     // Only the live outputs are evaluated (the rest are never stored): an unlit, fogged scene
-    // pays for depth and albedo, not for normals, frames and texture coordinates.
+    // pays for depth and albedo, not for normals, frames and texture coordinates. Of depth, the
+    // eye-space point only when something reads eye z or distance (the rest left 0).
     let mut out = [[0.0; 4]; 8];
     if live[0] {
-        let eye = eye_from_world.transform_point3(v.position);
-        out[0] = [ndc_depth, -eye.z, eye.length(), 1.0];
+        let (z, distance) = if depth_channels & 0b0110 != 0 {
+            let eye = eye_from_world.transform_point3(v.position);
+            (-eye.z, if depth_channels & 0b0100 != 0 { eye.length() } else { 0.0 })
+        } else {
+            (0.0, 0.0)
+        };
+        out[0] = [ndc_depth, z, distance, 1.0];
     }
     if live[1] {
         out[1] = [v.position.x, v.position.y, v.position.z, 1.0];

@@ -44,6 +44,12 @@ pub fn kind() -> NodeKind {
     .param(ParamSpec::color("background", [0.0, 0.0, 0.0, 0.0], "colour where nothing is drawn"))
     .param(crate::color_format_param())
     .unread_inputs_by(|p| if p.decode("model", MODELS).unwrap_or(true) { &[] } else { &["position", "normal"] })
+    // Of depth only the coverage; of positions and normals xyz (ShadeSettings::shade).
+    .reads_channels_by(|_, input| match input {
+        "depth" => 0b1000,
+        "position" | "normal" => 0b0111,
+        _ => 0b1111,
+    })
     .scene_check(check_scene);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }

@@ -86,13 +86,29 @@ pub fn run_per_pixel(kernel: &dyn PixelKernel, pass: &mut CpuPass<'_>) {
     bands.into_par_iter().enumerate().for_each(|(band, outs)| {
         let mut outs = outs.into_inner().unwrap_or_else(|e| e.into_inner());
         let rows = outs.iter().map(|o| o.len() / width).max().unwrap_or(0);
+        let mut ins: Vec<&[Rgba]> = Vec::with_capacity(inputs.len());
         for row in 0..rows {
             let y = band * BAND_ROWS as usize + row;
-            let ins: Vec<&[Rgba]> = inputs.iter().map(|i| i.map_or(&[][..], |i| &i.pixels()[y * width..(y + 1) * width])).collect();
-            let mut out_rows: Vec<&mut [Rgba]> = outs.iter_mut().map(|o| row_of(o, row, width)).collect();
-            kernel.row(y as u32, &ins, &mut out_rows, subframe);
+            ins.clear();
+            ins.extend(inputs.iter().map(|i| i.map_or(&[][..], |i| &i.pixels()[y * width..(y + 1) * width])));
+            with_rows(outs.iter_mut().map(|o| row_of(o, row, width)), |out_rows| kernel.row(y as u32, &ins, out_rows, subframe));
         }
     });
+}
+
+/// Calls `f` with the rows `rows` gives, kept on the stack for up to eight of them: a kernel
+/// call per row allocates nothing.
+fn with_rows<'b>(rows: impl ExactSizeIterator<Item = &'b mut [Rgba]>, f: impl FnOnce(&mut [&'b mut [Rgba]])) {
+    let n = rows.len();
+    if n <= 8 {
+        let mut held: [&mut [Rgba]; 8] = Default::default();
+        for (slot, row) in held.iter_mut().zip(rows) {
+            *slot = row;
+        }
+        f(&mut held[..n]);
+    } else {
+        f(&mut rows.collect::<Vec<_>>());
+    }
 }
 
 /// Row `row` of a band buffer (empty for an empty buffer).
@@ -210,15 +226,11 @@ impl CpuExecution {
                                     in_rows.clear();
                                     in_rows.extend(ins.iter().map(|i| if i.is_empty() { *i } else { &i[span.clone()] }));
                                     let mut own_rows = own.iter_mut();
-                                    let mut out_rows: Vec<&mut [Rgba]> = plan.steps[s]
-                                        .outputs
-                                        .iter()
-                                        .map(|r| match r {
-                                            Some(_) => own_rows.next().map_or(&mut [][..], |b| &mut b[span.clone()]),
-                                            None => &mut [][..],
-                                        })
-                                        .collect();
-                                    kernels[k].row((y0 + row) as u32, &in_rows, &mut out_rows, subframe);
+                                    let out_rows = plan.steps[s].outputs.iter().map(|r| match r {
+                                        Some(_) => own_rows.next().map_or(&mut [][..], |b| &mut b[span.clone()]),
+                                        None => &mut [][..],
+                                    });
+                                    with_rows(out_rows, |out_rows| kernels[k].row((y0 + row) as u32, &in_rows, out_rows, subframe));
                                 }
                                 for (i, b) in own.iter_mut().enumerate() {
                                     let buffer = layout.first_buffer[k] + i;

@@ -96,17 +96,16 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
     // Snapped positions decide coverage; the unsnapped ones give the interpolation weights,
     // as lavapipe's triangle setup does (weights from snapped positions would move every
     // interpolated value by up to 1/512 px of vertex position).
-    let screen: Vec<([i64; 2], f32, f32, [f64; 2])> = poly
-        .iter()
-        .map(|(c, _)| {
-            let c = c.as_vec4();
-            let inv_w = 1.0 / c.w;
-            let sx = (c.x * inv_w * 0.5 + 0.5) * w;
-            let sy = (0.5 - c.y * inv_w * 0.5) * h;
-            let snapped = [(sx * ONE as f32).round() as i64, (sy * ONE as f32).round() as i64];
-            (snapped, (c.z * inv_w).clamp(0.0, 1.0), inv_w, [sx as f64, sy as f64])
-        })
-        .collect();
+    // On the stack, as the polygon is: setting up a triangle allocates nothing.
+    let mut screen = [([0i64; 2], 0.0f32, 0.0f32, [0.0f64; 2]); 9];
+    for (s, (c, _)) in screen.iter_mut().zip(poly) {
+        let c = c.as_vec4();
+        let inv_w = 1.0 / c.w;
+        let sx = (c.x * inv_w * 0.5 + 0.5) * w;
+        let sy = (0.5 - c.y * inv_w * 0.5) * h;
+        let snapped = [(sx * ONE as f32).round() as i64, (sy * ONE as f32).round() as i64];
+        *s = (snapped, (c.z * inv_w).clamp(0.0, 1.0), inv_w, [sx as f64, sy as f64]);
+    }
     for i in 1..poly.len() - 1 {
         let idx = [0, i, i + 1];
         let p = idx.map(|k| screen[k].0);

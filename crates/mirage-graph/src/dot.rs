@@ -1,4 +1,5 @@
-//! Graphviz export of a graph with its plan: culled nodes dashed, varying nodes shaded.
+//! Graphviz export of a graph with its plan: culled nodes dashed, varying nodes shaded, each
+//! fused pass a box around its steps.
 
 use crate::graph::Graph;
 use crate::plan::Plan;
@@ -21,6 +22,13 @@ pub fn to_dot(graph: &Graph, plan: &Plan) -> String {
         let w = graph.dag[e];
         let label = format!("{} → {}", graph.dag[a].spec.outputs[w.from_port].name, graph.dag[b].spec.inputs[w.to_input].name);
         let _ = writeln!(out, "  \"{}\" -> \"{}\" [label=\"{}\"];", quote(&graph.dag[a].id), quote(&graph.dag[b].id), quote(&label));
+    }
+    for (i, pass) in plan.fused.iter().enumerate() {
+        let _ = writeln!(out, "  subgraph cluster_fused_{i} {{\n    label=\"fused pass\"; style=rounded; color=steelblue;");
+        for &s in &pass.steps {
+            let _ = writeln!(out, "    \"{}\";", quote(&plan.steps[s].node));
+        }
+        out.push_str("  }\n");
     }
     for o in &graph.outputs {
         let _ = writeln!(out, "  \"out:{0}\" [label=\"{0}\", shape=oval];", quote(&o.name));

@@ -80,3 +80,15 @@ fn the_accumulation_scene_adds_each_band_into_the_buffer() {
     let image = plan.resources.iter().find(|r| r.name == "aa.out").expect("aa.out").bytes;
     assert_eq!(plan.memory.aliased_bytes, image);
 }
+
+#[test]
+fn the_dot_export_draws_each_fused_pass_around_its_steps() {
+    let registry = Registry::with_builtins();
+    let loaded = load_graph(&root().join("graphs/fog_exp2.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let dot = mirage_graph::dot::to_dot(&loaded.graph, &loaded.plan);
+    let cluster = dot.split("subgraph cluster_fused_0 {").nth(1).and_then(|c| c.split('}').next()).unwrap_or_else(|| panic!("no fused cluster:\n{dot}"));
+    for step in ["\"gbuf\";", "\"lit\";", "\"fogged\";", "\"display\";"] {
+        assert!(cluster.contains(step), "{step} outside the cluster:\n{dot}");
+    }
+    assert!(!mirage_graph::dot::to_dot(&loaded.graph, &loaded.plan.unfused()).contains("cluster_fused"));
+}

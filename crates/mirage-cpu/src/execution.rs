@@ -185,9 +185,4 @@ impl CpuExecution {
         }
         Ok(())
     }
-
-    /// Copies of the graph outputs as they stand.
-    pub fn outputs(&self) -> Vec<(String, RgbaImage)> {
-        self.plan.outputs.iter().map(|o| (o.name.clone(), self.slots[self.plan.resources[o.resource].slot].clone())).collect()
-    }
 }

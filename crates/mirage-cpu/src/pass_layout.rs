@@ -46,7 +46,8 @@ impl PassLayout {
         for &s in &chain {
             kernel(plan, s, &*nodes[s])?;
         }
-        let leaves = |r: ResourceId| !pass.internal.contains(&r);
+        let internal: std::collections::HashSet<ResourceId> = pass.internal.iter().copied().collect();
+        let leaves = |r: ResourceId| !internal.contains(&r);
         let mut exported = Vec::new();
         let mut export = |r: ResourceId| {
             leaves(r).then(|| {

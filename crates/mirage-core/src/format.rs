@@ -1,7 +1,11 @@
 //! Pixel formats a resource can be declared with, and the rounding each implies.
 //!
-//! Precision is a property of the graph, not of the backend: the GPU stores a resource in
-//! its declared format, and the CPU backend rounds its f32 values the same way.
+//! Precision and channel count are properties of the graph, not of the backend: both backends
+//! store a resource in its declared format (a GPU texture of that format; on the CPU a
+//! [`StoredImage`](crate::StoredImage) in the same layout), so both round it the same way.
+//!
+//! A format with fewer than four channels keeps the first ones; the others read back as a GPU
+//! sampler returns them: green and blue 0, alpha 1.
 
 use crate::Rgba;
 
@@ -11,11 +15,32 @@ pub enum PixelFormat {
     Rgba16Float,
     Rgba8Unorm,
     R32Float,
+    Rg32Float,
+    Rg16Float,
+    R16Float,
+    R8Unorm,
+}
+
+/// How one channel of a format is held.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    F32,
+    F16,
+    /// 8-bit unsigned normalised: [0, 1] in steps of 1/255.
+    Unorm8,
 }
 
 impl PixelFormat {
-    pub const ALL: [PixelFormat; 4] =
-        [PixelFormat::Rgba32Float, PixelFormat::Rgba16Float, PixelFormat::Rgba8Unorm, PixelFormat::R32Float];
+    pub const ALL: [PixelFormat; 8] = [
+        PixelFormat::Rgba32Float,
+        PixelFormat::Rgba16Float,
+        PixelFormat::Rgba8Unorm,
+        PixelFormat::R32Float,
+        PixelFormat::Rg32Float,
+        PixelFormat::Rg16Float,
+        PixelFormat::R16Float,
+        PixelFormat::R8Unorm,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -23,6 +48,27 @@ impl PixelFormat {
             PixelFormat::Rgba16Float => "Rgba16Float",
             PixelFormat::Rgba8Unorm => "Rgba8Unorm",
             PixelFormat::R32Float => "R32Float",
+            PixelFormat::Rg32Float => "Rg32Float",
+            PixelFormat::Rg16Float => "Rg16Float",
+            PixelFormat::R16Float => "R16Float",
+            PixelFormat::R8Unorm => "R8Unorm",
+        }
+    }
+
+    /// Channels stored: 1 (r), 2 (r, g) or 4 (r, g, b, a).
+    pub fn channels(self) -> usize {
+        match self {
+            PixelFormat::Rgba32Float | PixelFormat::Rgba16Float | PixelFormat::Rgba8Unorm => 4,
+            PixelFormat::Rg32Float | PixelFormat::Rg16Float => 2,
+            PixelFormat::R32Float | PixelFormat::R16Float | PixelFormat::R8Unorm => 1,
+        }
+    }
+
+    pub fn precision(self) -> Precision {
+        match self {
+            PixelFormat::Rgba32Float | PixelFormat::R32Float | PixelFormat::Rg32Float => Precision::F32,
+            PixelFormat::Rgba16Float | PixelFormat::Rg16Float | PixelFormat::R16Float => Precision::F16,
+            PixelFormat::Rgba8Unorm | PixelFormat::R8Unorm => Precision::Unorm8,
         }
     }
 
@@ -31,25 +77,26 @@ impl PixelFormat {
     }
 
     pub fn bytes_per_pixel(self) -> u64 {
-        match self {
-            PixelFormat::Rgba32Float => 16,
-            PixelFormat::Rgba16Float => 8,
-            PixelFormat::Rgba8Unorm | PixelFormat::R32Float => 4,
-        }
+        let channel = match self.precision() {
+            Precision::F32 => 4,
+            Precision::F16 => 2,
+            Precision::Unorm8 => 1,
+        };
+        channel * self.channels() as u64
     }
 
     /// Rounds one pixel to what this format can hold (round to nearest, as GPUs store).
     #[inline]
     pub fn quantize_pixel(self, p: Rgba) -> Rgba {
-        match self {
-            PixelFormat::Rgba32Float => p,
-            PixelFormat::Rgba16Float => p.map(|c| half::f16::from_f32(c).to_f32()),
-            PixelFormat::Rgba8Unorm => p.map(unorm8),
-            PixelFormat::R32Float => [p[0], 0.0, 0.0, 1.0],
-        }
+        let rounded = match self.precision() {
+            Precision::F32 => p,
+            Precision::F16 => p.map(|c| half::f16::from_f32(c).to_f32()),
+            Precision::Unorm8 => p.map(unorm8),
+        };
+        widen(self.channels(), rounded)
     }
 
-    /// Rounds a row of pixels in place; a no-op for f32 formats.
+    /// Rounds a row of pixels in place; a no-op for Rgba32Float.
     pub fn quantize(self, pixels: &mut [Rgba]) {
         match self {
             PixelFormat::Rgba32Float => {}
@@ -73,12 +120,26 @@ impl PixelFormat {
     }
 }
 
+/// The first `channels` channels of `p`; the others as a sampler reads a format without them
+/// (green and blue 0, alpha 1).
+#[inline]
+pub fn widen(channels: usize, p: Rgba) -> Rgba {
+    const MISSING: Rgba = [0.0, 0.0, 0.0, 1.0];
+    std::array::from_fn(|i| if i < channels { p[i] } else { MISSING[i] })
+}
+
+/// The 8-bit code of a UNORM channel: [`unorm8`] is this code over 255.
+#[inline]
+pub fn unorm8_code(c: f32) -> u8 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    (c * 255.0).round_ties_even() as u8
+}
+
 /// The value an 8-bit UNORM channel stores: clamped, rounded to the nearest 1/255, ties to
 /// even (the float-to-UNORM rule of D3D and of lavapipe: 0.3 · 255 = 76.5 stores 76).
 #[inline]
 pub fn unorm8(c: f32) -> f32 {
-    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-    (c * 255.0).round_ties_even() / 255.0
+    unorm8_code(c) as f32 / 255.0
 }
 
 #[cfg(test)]

@@ -14,9 +14,11 @@ pub mod jitter;
 pub mod metrics;
 pub mod pattern;
 pub mod shading;
+pub mod stored;
 pub mod subframe;
 pub mod tonemap;
 
 pub use format::PixelFormat;
 pub use image::{Image, Rgba, RgbaImage, reused_output};
+pub use stored::{StoredImage, StoredRowsMut};
 pub use subframe::{ContextDims, SubframeContext};

@@ -334,6 +334,10 @@ fn format_names_sizes_and_rounding() {
             PixelFormat::Rgba16Float => 4 * 2,
             PixelFormat::Rgba8Unorm => 4,
             PixelFormat::R32Float => 4,
+            PixelFormat::Rg32Float => 2 * 4,
+            PixelFormat::Rg16Float => 2 * 2,
+            PixelFormat::R16Float => 2,
+            PixelFormat::R8Unorm => 1,
         };
         assert_eq!(f.bytes_per_pixel(), want);
     }

@@ -2,11 +2,10 @@
 
 use crate::node::{CpuNode, CpuNodes, CpuPass};
 use crate::pass_layout::PassLayout;
-use mirage_core::{RgbaImage, SubframeContext, reused_output};
+use mirage_core::{RgbaImage, StoredImage, SubframeContext, reused_output};
 use mirage_graph::{NodeError, Plan, StepTime};
-use std::time::Instant;
-use rayon::prelude::*;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// The CPU backend: a thread pool and the node implementations it can run.
 pub struct CpuBackend {
@@ -29,7 +28,8 @@ impl CpuBackend {
         self.pool.current_num_threads()
     }
 
-    /// Creates the node instances and allocates one image per slot of the plan.
+    /// Creates the node instances and allocates one image per slot of the plan, in the slot's
+    /// format.
     pub fn prepare(&self, plan: Arc<Plan>) -> Result<CpuExecution, NodeError> {
         let mut nodes = Vec::with_capacity(plan.steps.len());
         for step in &plan.steps {
@@ -41,7 +41,7 @@ impl CpuBackend {
         }
         let layouts = plan.fused.iter().map(|p| PassLayout::new(&plan, p, &nodes)).collect::<Result<_, _>>()?;
         // Fused intermediates live in band buffers: their slots take no memory here.
-        let slots = plan.slots.iter().map(|s| if s.fused { RgbaImage::filled(0, 0, [0.0; 4]) } else { RgbaImage::filled(s.size.0, s.size.1, [0.0; 4]) }).collect();
+        let slots = plan.slots.iter().map(|s| if s.fused { StoredImage::empty(s.format) } else { StoredImage::new(s.format, s.size.0, s.size.1) }).collect();
         Ok(CpuExecution { subframe_index: vec![0; plan.steps.len()], timing: None, layouts, plan, pool: self.pool.clone(), nodes, slots })
     }
 }
@@ -51,7 +51,7 @@ pub struct CpuExecution {
     pub(crate) plan: Arc<Plan>,
     pub(crate) pool: Arc<rayon::ThreadPool>,
     pub(crate) nodes: Vec<Box<dyn CpuNode>>,
-    pub(crate) slots: Vec<RgbaImage>,
+    pub(crate) slots: Vec<StoredImage>,
     /// Per fused pass of the plan, where its values live while a band runs.
     pub(crate) layouts: Vec<PassLayout>,
     /// Per driver, the subframe its loop is running (what a fused pass accumulates as).
@@ -67,7 +67,7 @@ impl CpuExecution {
 
     /// Runs one step (with `subframe` as its context).
     pub fn run_step(&mut self, index: usize, subframe: &SubframeContext) -> Result<(), NodeError> {
-        self.timed(&[index], |e| e.with_pass(index, subframe, true, |node, pass| node.run(pass)))
+        self.timed(&[index], |e| e.with_pass(index, subframe, |node, pass| node.run(pass)))
     }
 
     /// Like [`run`](Self::run), and the wall time of each step or fused pass (summed over the
@@ -94,32 +94,32 @@ impl CpuExecution {
         &mut self,
         index: usize,
         subframe: &SubframeContext,
-        writes_outputs: bool,
         f: impl FnOnce(&mut dyn CpuNode, &mut CpuPass<'_>) -> Result<(), NodeError> + Send,
     ) -> Result<(), NodeError> {
         let plan = &*self.plan;
         let step = &plan.steps[index];
         // Inputs and outputs never share a slot (the compiler guarantees it), so the outputs
         // can be moved out while the inputs are borrowed. A culled output is an empty image.
-        let take = |slots: &mut Vec<RgbaImage>, r: Option<usize>| match r {
-            Some(r) => std::mem::replace(&mut slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4])),
-            None => RgbaImage::filled(0, 0, [0.0; 4]),
+        let take = |slots: &mut Vec<StoredImage>, port: usize, r: Option<usize>| match r {
+            Some(r) => {
+                let slot = &mut slots[plan.resources[r].slot];
+                let format = slot.format();
+                std::mem::replace(slot, StoredImage::empty(format))
+            }
+            None => StoredImage::empty(step.formats[port]),
         };
-        let mut outputs: Vec<RgbaImage> = step.outputs.iter().map(|&r| take(&mut self.slots, r)).collect();
+        let mut outputs: Vec<StoredImage> = step.outputs.iter().enumerate().map(|(port, &r)| take(&mut self.slots, port, r)).collect();
         let result = {
             let inputs = step.inputs.iter().map(|r| r.map(|r| &self.slots[plan.resources[r].slot])).collect();
             let mut pass = CpuPass { step, inputs, outputs: &mut outputs, subframe };
             let node = &mut *self.nodes[index];
             self.pool.install(|| f(node, &mut pass))
         };
+        // Storing rounded every output to its format already.
         for (out, r) in outputs.into_iter().zip(&step.outputs) {
-            let Some(r) = *r else { continue };
-            let mut out = out;
-            let format = plan.resources[r].format;
-            if writes_outputs && format != mirage_core::PixelFormat::Rgba32Float {
-                self.pool.install(|| out.pixels_mut().par_chunks_mut(4096).for_each(|c| format.quantize(c)));
+            if let Some(r) = *r {
+                self.slots[plan.resources[r].slot] = out;
             }
-            self.slots[plan.resources[r].slot] = out;
         }
         result
     }
@@ -141,7 +141,7 @@ impl CpuExecution {
         outputs.truncate(plan.outputs.len());
         for (i, o) in plan.outputs.iter().enumerate() {
             let image = &self.slots[plan.resources[o.resource].slot];
-            reused_output(outputs, i, &o.name, image.size()).pixels_mut().copy_from_slice(image.pixels());
+            image.read(0, reused_output(outputs, i, &o.name, image.size()).pixels_mut());
         }
         Ok(())
     }
@@ -175,7 +175,7 @@ impl CpuExecution {
                         self.subframe_index[s] = i;
                         self.run_steps(plan, &region.direct_steps, sub, progress, false)?;
                         if !fused_in {
-                            self.timed(&[s], |e| e.with_pass(s, sub, false, |node, pass| node.accumulate(pass, i)))?;
+                            self.timed(&[s], |e| e.with_pass(s, sub, |node, pass| node.accumulate(pass, i)))?;
                         }
                     }
                     self.run_step(s, ctx)?;

@@ -9,7 +9,7 @@
 use crate::execution::CpuExecution;
 use crate::node::CpuPass;
 use crate::pass_layout::{Source, kernel};
-use mirage_core::{PixelFormat, Rgba, RgbaImage, SubframeContext};
+use mirage_core::{PixelFormat, Rgba, StoredImage, StoredRowsMut, SubframeContext};
 use mirage_graph::{NodeError, ResourceId};
 use rayon::prelude::*;
 use std::cell::RefCell;
@@ -45,16 +45,17 @@ impl<'a> Bands<'a> {
     }
 }
 
-/// Hands `f` a [`Bands`] that stores every band into `outputs` (full images; a culled one is
-/// 0×0): how a node that writes rows runs on its own.
-pub fn store_bands<R>(outputs: &mut [RgbaImage], rows: u32, f: impl FnOnce(&Bands<'_>) -> R) -> R {
+/// Hands `f` a [`Bands`] that stores every band into `outputs` (full images, each rounded to
+/// its format; a culled one is 0×0): how a node that writes rows runs on its own.
+pub fn store_bands<R>(outputs: &mut [StoredImage], rows: u32, f: impl FnOnce(&Bands<'_>) -> R) -> R {
     let width = outputs.iter().map(|o| o.width()).max().unwrap_or(0) as usize;
     let bands = split_bands(outputs, width * rows as usize);
     let sink = |band: usize, done: &mut [&mut [Rgba]]| {
         if let Some(targets) = bands.get(band) {
             let mut targets = targets.lock().unwrap_or_else(|e| e.into_inner());
             for (target, done) in targets.iter_mut().zip(done.iter()) {
-                target.copy_from_slice(&done[..target.len()]);
+                let n = target.len();
+                target.write(0, &done[..n]);
             }
         }
     };
@@ -63,19 +64,20 @@ pub fn store_bands<R>(outputs: &mut [RgbaImage], rows: u32, f: impl FnOnce(&Band
 
 /// Each image cut into bands of `band_len` pixels, one lock per band (taken by the one task that
 /// finishes that band, so never contended). A 0×0 image gives empty bands.
-fn split_bands(images: &mut [RgbaImage], band_len: usize) -> Vec<Mutex<Vec<&mut [Rgba]>>> {
-    let count = images.iter().map(|i| i.pixels().len().div_ceil(band_len.max(1))).max().unwrap_or(0);
-    let mut bands: Vec<Vec<&mut [Rgba]>> = (0..count).map(|_| Vec::with_capacity(images.len())).collect();
+fn split_bands(images: &mut [StoredImage], band_len: usize) -> Vec<Mutex<Vec<StoredRowsMut<'_>>>> {
+    let count = images.iter().map(|i| i.pixel_count().div_ceil(band_len.max(1))).max().unwrap_or(0);
+    let mut bands: Vec<Vec<StoredRowsMut<'_>>> = (0..count).map(|_| Vec::with_capacity(images.len())).collect();
     for image in images.iter_mut() {
-        let mut chunks = image.pixels_mut().chunks_mut(band_len.max(1));
+        let mut chunks = image.chunks_mut(band_len).into_iter();
         for band in &mut bands {
-            band.push(chunks.next().unwrap_or(&mut []));
+            band.push(chunks.next().unwrap_or_default());
         }
     }
     bands.into_iter().map(Mutex::new).collect()
 }
 
-/// Runs a per-pixel kernel over whole images: how a per-pixel node runs on its own.
+/// Runs a per-pixel kernel over whole images: how a per-pixel node runs on its own. Inputs not
+/// in Rgba32Float are widened a row at a time, outputs stored a row at a time.
 pub fn run_per_pixel(kernel: &dyn PixelKernel, pass: &mut CpuPass<'_>) {
     let width = pass.outputs.iter().map(|o| o.width()).max().unwrap_or(0) as usize;
     if width == 0 {
@@ -86,14 +88,35 @@ pub fn run_per_pixel(kernel: &dyn PixelKernel, pass: &mut CpuPass<'_>) {
     bands.into_par_iter().enumerate().for_each(|(band, outs)| {
         let mut outs = outs.into_inner().unwrap_or_else(|e| e.into_inner());
         let rows = outs.iter().map(|o| o.len() / width).max().unwrap_or(0);
-        let mut ins: Vec<&[Rgba]> = Vec::with_capacity(inputs.len());
-        for row in 0..rows {
-            let y = band * BAND_ROWS as usize + row;
-            ins.clear();
-            ins.extend(inputs.iter().map(|i| i.map_or(&[][..], |i| &i.pixels()[y * width..(y + 1) * width])));
-            with_rows(outs.iter_mut().map(|o| row_of(o, row, width)), |out_rows| kernel.row(y as u32, &ins, out_rows, subframe));
-        }
+        let lens: Vec<usize> = inputs.iter().map(|_| width).chain(outs.iter().map(|o| if o.is_empty() { 0 } else { width })).collect();
+        with_band_buffers(&lens, |buffers| {
+            let (in_rows, out_rows) = buffers.split_at_mut(inputs.len());
+            for row in 0..rows {
+                let y = band * BAND_ROWS as usize + row;
+                let rows_in = inputs.iter().zip(in_rows.iter_mut()).map(|(i, scratch)| i.map_or(&[][..], |i| i.pixels_from(y * width, width, scratch)));
+                with_inputs(rows_in, |ins| with_rows(out_rows.iter_mut().map(|o| &mut o[..]), |out_rows| kernel.row(y as u32, ins, out_rows, subframe)));
+                for (target, computed) in outs.iter_mut().zip(out_rows.iter()) {
+                    if !target.is_empty() {
+                        target.write(row * width, computed);
+                    }
+                }
+            }
+        })
     });
+}
+
+/// Calls `f` with the input rows `rows` gives, kept on the stack for up to eight of them.
+fn with_inputs<'b, R>(rows: impl ExactSizeIterator<Item = &'b [Rgba]>, f: impl FnOnce(&[&'b [Rgba]]) -> R) -> R {
+    let n = rows.len();
+    if n <= 8 {
+        let mut held: [&[Rgba]; 8] = [&[]; 8];
+        for (slot, row) in held.iter_mut().zip(rows) {
+            *slot = row;
+        }
+        f(&held[..n])
+    } else {
+        f(&rows.collect::<Vec<_>>())
+    }
 }
 
 /// Calls `f` with the rows `rows` gives, kept on the stack for up to eight of them: a kernel
@@ -109,11 +132,6 @@ fn with_rows<'b>(rows: impl ExactSizeIterator<Item = &'b mut [Rgba]>, f: impl Fn
     } else {
         f(&mut rows.collect::<Vec<_>>());
     }
-}
-
-/// Row `row` of a band buffer (empty for an empty buffer).
-fn row_of(band: &mut [Rgba], row: usize, width: usize) -> &mut [Rgba] {
-    if band.is_empty() { &mut [] } else { &mut band[row * width..(row + 1) * width] }
 }
 
 thread_local! {
@@ -154,12 +172,13 @@ impl CpuExecution {
         let (w, h) = plan.size;
         let width = w as usize;
         let band_len = width * BAND_ROWS as usize;
-        let mut images: Vec<RgbaImage> =
-            layout.exported.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], RgbaImage::filled(0, 0, [0.0; 4]))).collect();
+        let mut images: Vec<StoredImage> =
+            layout.exported.iter().map(|&r| std::mem::replace(&mut self.slots[plan.resources[r].slot], StoredImage::empty(plan.resources[r].format))).collect();
         let result = {
             let targets = split_bands(&mut images, band_len);
             let slots = &self.slots;
-            let image_band = |r: ResourceId, y0: usize, len: usize| &slots[plan.resources[r].slot].pixels()[y0 * width..y0 * width + len];
+            let slot_of = |r: ResourceId| &slots[plan.resources[r].slot];
+            let image_band = |r: ResourceId, y0: usize, len: usize| slot_of(r).as_rgba().map_or(&[][..], |p| &p[y0 * width..y0 * width + len]);
             // The driver a pass accumulates into comes after every step of the pass; the first
             // step's node runs mutably when it writes rows, the others only lend their kernels.
             let first = plan.fused[index].steps[0];
@@ -195,7 +214,7 @@ impl CpuExecution {
                         let mut export = |to: Option<usize>, pixels: &[Rgba]| {
                             if let (Some(i), Some(targets)) = (to, targets.as_mut()) {
                                 let n = targets[i].len();
-                                targets[i].copy_from_slice(&pixels[..n]);
+                                targets[i].write(0, &pixels[..n]);
                             }
                         };
                         if let Some(hs) = layout.head {
@@ -206,8 +225,13 @@ impl CpuExecution {
                                 }
                             }
                         }
-                        let lens = vec![len; layout.buffer_formats.len()];
+                        let lens = vec![len; layout.buffer_formats.len() + layout.decoded.len()];
                         with_band_buffers(&lens, |buffers| {
+                            let (buffers, decoded) = buffers.split_at_mut(layout.buffer_formats.len());
+                            for (&r, d) in layout.decoded.iter().zip(decoded.iter_mut()) {
+                                slot_of(r).read(y0 * width, d);
+                            }
+                            let decoded = &*decoded;
                             for (k, &s) in layout.chain.iter().enumerate() {
                                 let (done, own) = buffers.split_at_mut(layout.first_buffer[k]);
                                 let own = &mut own[..layout.first_buffer[k + 1] - layout.first_buffer[k]];
@@ -217,6 +241,7 @@ impl CpuExecution {
                                         Source::Head(port) => &head_outputs[port][..],
                                         Source::Buffer(b) => &done[b][..],
                                         Source::Image(r) => image_band(r, y0, len),
+                                        Source::Decoded(i) => &decoded[i][..],
                                     }
                                 };
                                 let ins: Vec<&[Rgba]> = layout.sources[k].iter().map(|&src| band_input(src)).collect();
@@ -244,6 +269,7 @@ impl CpuExecution {
                                     Source::Head(port) => &head_outputs[port][..],
                                     Source::Buffer(b) => &buffers[b][..],
                                     Source::Image(r) => image_band(r, y0, len),
+                                    Source::Decoded(i) => &decoded[i][..],
                                     Source::Unconnected => &[],
                                 };
                                 if let Some(adder) = adders.get(band) {
@@ -256,7 +282,7 @@ impl CpuExecution {
                         (Some(hs), Some(node)) => {
                             let step = &plan.steps[hs];
                             let inputs = step.inputs.iter().map(|r| r.map(|r| &slots[plan.resources[r].slot])).collect();
-                            let mut none: [RgbaImage; 0] = [];
+                            let mut none: [StoredImage; 0] = [];
                             let mut pass = CpuPass { step, inputs, outputs: &mut none, subframe };
                             self.pool.install(|| node.run_bands(&mut pass, &Bands { rows: BAND_ROWS, sink: &band }))
                         }

@@ -12,6 +12,6 @@ mod node;
 pub mod raster;
 
 pub use execution::{CpuBackend, CpuExecution};
-pub use kernel::{par_rows, par_rows_with};
+pub use kernel::par_rows;
 pub use fused::{BAND_ROWS, Bands, PixelKernel, run_per_pixel, store_bands, with_band_buffers};
 pub use node::{BandAdder, CpuFactory, CpuNode, CpuNodes, CpuPass, PixelNode};

@@ -1,7 +1,7 @@
 //! What a node kind implements to run on the CPU backend.
 
 use crate::fused::{Bands, PixelKernel, run_per_pixel};
-use mirage_core::{RgbaImage, SubframeContext};
+use mirage_core::{StoredImage, SubframeContext};
 use mirage_graph::{NodeError, Plan, Step};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -9,18 +9,18 @@ use std::sync::Arc;
 /// Everything a CPU node sees while it runs.
 pub struct CpuPass<'a> {
     pub step: &'a Step,
-    /// One per declared input; `None` for an unconnected optional input.
-    pub inputs: Vec<Option<&'a RgbaImage>>,
-    /// One per declared output, already sized; rounded to its format after `run`. A culled
-    /// output (nothing reads it, [`Step::is_live`] is false) is an empty 0×0 image: compute
-    /// nothing for it.
-    pub outputs: &'a mut [RgbaImage],
+    /// One per declared input, in its resource's format; `None` for an unconnected optional input.
+    pub inputs: Vec<Option<&'a StoredImage>>,
+    /// One per declared output, already sized and in its resource's format (writing rounds to
+    /// it). A culled output (nothing reads it, [`Step::is_live`] is false) is an empty 0×0
+    /// image: compute nothing for it.
+    pub outputs: &'a mut [StoredImage],
     pub subframe: &'a SubframeContext,
 }
 
 impl<'a> CpuPass<'a> {
     /// A required input (the graph layer guarantees it is connected).
-    pub fn input(&self, i: usize) -> Result<&'a RgbaImage, NodeError> {
+    pub fn input(&self, i: usize) -> Result<&'a StoredImage, NodeError> {
         self.inputs
             .get(i)
             .copied()

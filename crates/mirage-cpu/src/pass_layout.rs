@@ -14,8 +14,11 @@ pub(crate) enum Source {
     Head(usize),
     /// A band buffer of an earlier chain step.
     Buffer(usize),
-    /// A whole image computed before the pass.
+    /// A whole image computed before the pass, stored in Rgba32Float: read in place.
     Image(ResourceId),
+    /// One computed before the pass in another format: widened into decoding buffer `i` of the
+    /// band first (the resource is `PassLayout::decoded[i]`).
+    Decoded(usize),
 }
 
 pub(crate) struct PassLayout {
@@ -36,6 +39,8 @@ pub(crate) struct PassLayout {
     pub buffer_export: Vec<Option<usize>>,
     /// The driver the pass accumulates into, and where its band comes from.
     pub accumulated: Option<(usize, Source)>,
+    /// Images read by the pass that are not stored in Rgba32Float, widened band by band.
+    pub decoded: Vec<ResourceId>,
 }
 
 impl PassLayout {
@@ -69,17 +74,22 @@ impl PassLayout {
             }
         }
         first_buffer.push(buffer_formats.len());
-        let source = |r: Option<ResourceId>| match r {
+        let mut decoded = Vec::new();
+        let mut source = |r: Option<ResourceId>| match r {
             None => Source::Unconnected,
             Some(r) => match (buffer_of.get(&r), head.and_then(|h| plan.steps[h].outputs.iter().position(|o| *o == Some(r)))) {
                 (Some(&b), _) => Source::Buffer(b),
                 (None, Some(port)) => Source::Head(port),
-                (None, None) => Source::Image(r),
+                (None, None) if plan.resources[r].format == PixelFormat::Rgba32Float => Source::Image(r),
+                (None, None) => Source::Decoded(decoded.iter().position(|&d| d == r).unwrap_or_else(|| {
+                    decoded.push(r);
+                    decoded.len() - 1
+                })),
             },
         };
         let sources = chain.iter().map(|&s| plan.steps[s].inputs.iter().map(|&r| source(r)).collect()).collect();
         let accumulated = pass.accumulates.map(|d| (d, source(plan.steps[d].inputs[0])));
-        Ok(Self { head, chain, buffer_formats, first_buffer, sources, exported, head_export, buffer_export, accumulated })
+        Ok(Self { head, chain, buffer_formats, first_buffer, sources, exported, head_export, buffer_export, accumulated, decoded })
     }
 }
 

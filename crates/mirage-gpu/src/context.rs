@@ -30,6 +30,10 @@ pub fn texture_format(format: PixelFormat) -> wgpu::TextureFormat {
         PixelFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
         PixelFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
         PixelFormat::R32Float => wgpu::TextureFormat::R32Float,
+        PixelFormat::Rg32Float => wgpu::TextureFormat::Rg32Float,
+        PixelFormat::Rg16Float => wgpu::TextureFormat::Rg16Float,
+        PixelFormat::R16Float => wgpu::TextureFormat::R16Float,
+        PixelFormat::R8Unorm => wgpu::TextureFormat::R8Unorm,
     }
 }
 

@@ -1,6 +1,7 @@
 //! Reading an output texture back: texture → buffer with rows padded to 256 bytes, map, unpad,
 //! convert to linear f32 RGBA. Buffers are made once per execution and reused every run.
 
+use mirage_core::format::{Precision, widen};
 use mirage_core::{PixelFormat, Rgba, RgbaImage};
 use std::sync::mpsc;
 
@@ -118,18 +119,21 @@ impl Readback {
     }
 }
 
-/// One row of texels (tightly packed, little-endian) to linear f32 RGBA.
+/// One row of texels (tightly packed, little-endian) to linear f32 RGBA, missing channels as
+/// a sampler reads them ([`widen`]).
 fn decode_row(format: PixelFormat, src: &[u8], dst: &mut [Rgba]) {
     let f32_at = |b: &[u8], i: usize| f32::from_le_bytes([b[4 * i], b[4 * i + 1], b[4 * i + 2], b[4 * i + 3]]);
     let f16_at = |b: &[u8], i: usize| half::f16::from_bits(u16::from_le_bytes([b[2 * i], b[2 * i + 1]])).to_f32();
+    let channels = format.channels();
     let texels = src.chunks_exact(format.bytes_per_pixel() as usize);
     for (px, t) in dst.iter_mut().zip(texels) {
-        *px = match format {
-            PixelFormat::Rgba32Float => std::array::from_fn(|i| f32_at(t, i)),
-            PixelFormat::Rgba16Float => std::array::from_fn(|i| f16_at(t, i)),
-            PixelFormat::Rgba8Unorm => std::array::from_fn(|i| t[i] as f32 / 255.0),
-            PixelFormat::R32Float => [f32_at(t, 0), 0.0, 0.0, 1.0],
-        };
+        let p: Rgba = std::array::from_fn(|i| match (i < channels, format.precision()) {
+            (false, _) => 0.0,
+            (true, Precision::F32) => f32_at(t, i),
+            (true, Precision::F16) => f16_at(t, i),
+            (true, Precision::Unorm8) => t[i] as f32 / 255.0,
+        });
+        *px = widen(channels, p);
     }
 }
 

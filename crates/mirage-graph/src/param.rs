@@ -89,7 +89,7 @@ impl ParamSpec {
     /// An enum over pixel formats, default `default`.
     pub fn pixel_format(default: mirage_core::PixelFormat, allowed: &[mirage_core::PixelFormat]) -> Self {
         let variants = allowed.iter().map(|f| VariantSpec::unit(f.name(), "")).collect();
-        Self::choice("format", default.name(), variants, "storage format of the output")
+        Self::choice("format", default.name(), variants, "storage format of the output (both backends store it so; a format with fewer channels keeps the first ones, the others read as g = b = 0, a = 1)")
     }
 }
 

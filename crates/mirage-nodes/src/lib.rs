@@ -29,7 +29,8 @@ pub fn register_builtins(registry: &mut Registry) -> Result<(), mirage_graph::re
     Ok(())
 }
 
-/// The `format` parameter of nodes that output colour (f32 unless the graph asks for less).
+/// The `format` parameter of nodes that output colour: f32 RGBA unless the graph asks for less
+/// (fewer bits, or fewer channels for an image whose other channels nothing needs).
 pub fn color_format_param() -> ParamSpec {
-    ParamSpec::pixel_format(PixelFormat::Rgba32Float, &[PixelFormat::Rgba32Float, PixelFormat::Rgba16Float, PixelFormat::Rgba8Unorm])
+    ParamSpec::pixel_format(PixelFormat::Rgba32Float, &PixelFormat::ALL)
 }

@@ -65,7 +65,7 @@ impl CpuNode for CountCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         COUNTS[0][self.0].fetch_add(1, Ordering::SeqCst);
         let input = pass.input(0)?;
-        pass.outputs[0].pixels_mut().copy_from_slice(input.pixels());
+        pass.outputs[0].copy_from(input);
         Ok(())
     }
 }

@@ -32,7 +32,7 @@ impl CpuNode for Counter {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         self.0.fetch_add(1, Ordering::SeqCst);
         let input = pass.input(0)?;
-        pass.outputs[0].pixels_mut().copy_from_slice(input.pixels());
+        pass.outputs[0].copy_from(input);
         Ok(())
     }
 }

@@ -52,7 +52,7 @@ impl CpuNode for ProbeCpu {
         } else {
             [s.lens.x, s.lens.y, s.offset.x, s.offset.y]
         };
-        pass.outputs[0].pixels_mut().fill(v);
+        pass.outputs[0].fill(v);
         Ok(())
     }
 }
@@ -417,7 +417,7 @@ fn gbuf_cpu(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
 impl CpuNode for GbufCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         for (o, v) in pass.outputs.iter_mut().zip(self.0) {
-            o.pixels_mut().fill(v);
+            o.fill(v);
         }
         Ok(())
     }

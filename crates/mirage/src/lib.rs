@@ -20,7 +20,7 @@ pub use load::{Loaded, Override, load_graph, load_source};
 pub use mirage_core as core;
 pub use mirage_cpu as cpu;
 pub use mirage_gpu as gpu;
-pub use mirage_cpu::{CpuNode, CpuPass, PixelKernel, PixelNode, par_rows, par_rows_with};
+pub use mirage_cpu::{CpuNode, CpuPass, PixelKernel, PixelNode, par_rows};
 pub use mirage_gpu::{GpuContext, GpuNode, GpuPass};
 pub use mirage_graph as graph;
 pub use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Plan, PortPattern, PortType, Step, VariantSpec};

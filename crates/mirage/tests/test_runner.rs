@@ -14,7 +14,7 @@ struct PassThrough;
 impl CpuNode for PassThrough {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         let input = pass.input(0)?;
-        pass.outputs[0].pixels_mut().copy_from_slice(input.pixels());
+        pass.outputs[0].copy_from(input);
         Ok(())
     }
 }

@@ -1,7 +1,7 @@
 use super::{AccumSettings, Buffer};
 use mirage_core::accum::{AccumOp, accum_kahan, apply};
 use mirage_core::{PixelFormat, Rgba, SubframeContext};
-use mirage_cpu::{BandAdder, CpuNode, CpuPass, par_rows};
+use mirage_cpu::{BandAdder, CpuNode, CpuPass, par_rows, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use rayon::prelude::*;
 
@@ -111,9 +111,13 @@ impl CpuNode for AccumulateCpu {
 
     fn accumulate(&mut self, pass: &mut CpuPass<'_>, index: usize) -> Result<(), NodeError> {
         const CHUNK: usize = 4096;
-        let input = pass.input(0)?.pixels();
+        let input = pass.input(0)?;
         let adders = self.band_adders(index, CHUNK);
-        adders.into_par_iter().zip(input.par_chunks(CHUNK)).for_each(|(mut add, c)| add(c));
+        adders.into_par_iter().enumerate().for_each(|(i, mut add)| {
+            let start = i * CHUNK;
+            let len = CHUNK.min(input.pixel_count() - start);
+            with_band_buffers(&[len], |scratch| add(input.pixels_from(start, len, scratch[0])));
+        });
         Ok(())
     }
 
@@ -127,10 +131,10 @@ impl CpuNode for AccumulateCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         if self.done == 0 {
             let input = pass.input(0)?;
-            if input.pixels().len() != pass.outputs[0].pixels().len() {
+            if input.size() != pass.outputs[0].size() {
                 return Err(NodeError::internal(&pass.step.node, "no subframe ran and the input was kept in a fused pass"));
             }
-            pass.outputs[0].pixels_mut().copy_from_slice(input.pixels());
+            pass.outputs[0].copy_from(input);
             return Ok(());
         }
         // The input is not read here: a fused pass may have kept it in band buffers only.

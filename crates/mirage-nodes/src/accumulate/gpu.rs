@@ -23,6 +23,7 @@
 //! created per subframe.
 
 use super::{AccumSettings, Buffer};
+use mirage_core::format::Precision;
 use mirage_core::{PixelFormat, SubframeContext};
 use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
@@ -50,12 +51,13 @@ impl Uniforms {
 
 const UNIFORM_SIZE: u64 = std::mem::size_of::<Uniforms>() as u64;
 
-/// The format codes of accumulate.wgsl (`round_to`, `decode`).
+/// The format codes of accumulate.wgsl (`round_to`, `decode`): a channel's precision (the
+/// texture holds the format's channels; missing ones read as a sampler gives them).
 fn format_code(format: PixelFormat) -> u32 {
-    match format {
-        PixelFormat::Rgba16Float => 1,
-        PixelFormat::Rgba8Unorm => 2,
-        PixelFormat::Rgba32Float | PixelFormat::R32Float => 0,
+    match format.precision() {
+        Precision::F32 => 0,
+        Precision::F16 => 1,
+        Precision::Unorm8 => 2,
     }
 }
 

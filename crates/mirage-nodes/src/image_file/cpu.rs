@@ -10,7 +10,7 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
 
 impl CpuNode for ImageFileCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        pass.outputs[0].pixels_mut().copy_from_slice(self.0.pixels());
+        pass.outputs[0].write(0, self.0.pixels());
         Ok(())
     }
 }

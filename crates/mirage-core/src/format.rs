@@ -131,15 +131,42 @@ pub fn widen(channels: usize, p: Rgba) -> Rgba {
 /// The 8-bit code of a UNORM channel: [`unorm8`] is this code over 255.
 #[inline]
 pub fn unorm8_code(c: f32) -> u8 {
-    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-    (c * 255.0).round_ties_even() as u8
+    // `max` returns the number when one operand is NaN: NaN stores 0.
+    let c = c.max(0.0).min(1.0);
+    // Round to nearest, ties to even: adding 2²³ leaves no fraction bits (the addition itself
+    // rounds to even), subtracting it again is exact. `round_ties_even` is a library call on
+    // x86-64's baseline SSE2; this is two additions, and vectorises.
+    const SHIFT: f32 = 8_388_608.0;
+    ((c * 255.0 + SHIFT) - SHIFT) as i32 as u8
 }
+
+/// [`unorm8_code`] of each channel, four at a time (SSE2 on x86-64): the same rounding.
+#[inline]
+pub fn unorm8_codes(p: Rgba) -> [u8; 4] {
+    use glam::Vec4;
+    const SHIFT: f32 = 8_388_608.0;
+    // `max` with the number second gives the number for a NaN channel, as `unorm8_code` does.
+    let c = Vec4::from_array(p).max(Vec4::ZERO).min(Vec4::ONE);
+    let codes = ((c * 255.0 + Vec4::splat(SHIFT)) - Vec4::splat(SHIFT)).as_ivec4();
+    [codes.x as u8, codes.y as u8, codes.z as u8, codes.w as u8]
+}
+
+/// The value of each 8-bit code, `code / 255` in f32: a lookup, not a division per channel.
+pub static UNORM8: [f32; 256] = {
+    let mut table = [0.0; 256];
+    let mut code = 0;
+    while code < 256 {
+        table[code] = code as f32 / 255.0;
+        code += 1;
+    }
+    table
+};
 
 /// The value an 8-bit UNORM channel stores: clamped, rounded to the nearest 1/255, ties to
 /// even (the float-to-UNORM rule of D3D and of lavapipe: 0.3 · 255 = 76.5 stores 76).
 #[inline]
 pub fn unorm8(c: f32) -> f32 {
-    unorm8_code(c) as f32 / 255.0
+    UNORM8[unorm8_code(c) as usize]
 }
 
 #[cfg(test)]
@@ -154,6 +181,34 @@ mod tests {
         assert_eq!(unorm8(-1.0), 0.0);
         assert_eq!(unorm8(7.0), 1.0);
         assert_eq!(unorm8(f32::NAN), 0.0);
+    }
+
+    #[test]
+    fn unorm8_code_is_round_ties_even() {
+        // Every f32 within 64 ulps of each tie and each code, and a dense sweep of [0, 1].
+        let check = |c: f32| assert_eq!(unorm8_code(c), (c.clamp(0.0, 1.0) * 255.0).round_ties_even() as u8, "{c}");
+        for k in 0..=255u32 {
+            for centre in [k as f32 / 255.0, (k as f32 + 0.5) / 255.0] {
+                let mut c = centre;
+                for _ in 0..64 {
+                    check(c);
+                    check(f32::from_bits(centre.to_bits().saturating_sub(c.to_bits() - centre.to_bits())));
+                    c = f32::from_bits(c.to_bits() + 1);
+                }
+            }
+        }
+        for i in 0..=1_000_000u32 {
+            check(i as f32 / 1_000_000.0);
+        }
+        // Four at a time: the same codes, NaN and infinities included.
+        for i in 0..=400_000u32 {
+            let c = i as f32 / 200_000.0 - 0.5;
+            let p = [c, 1.0 - c, c * 0.37, f32::from_bits(i.wrapping_mul(2_654_435_761))];
+            assert_eq!(unorm8_codes(p), p.map(unorm8_code), "{p:?}");
+        }
+        for special in [f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, f32::MAX, f32::MIN_POSITIVE] {
+            assert_eq!(unorm8_codes([special; 4]), [unorm8_code(special); 4], "{special}");
+        }
     }
 
     #[test]

@@ -1,5 +1,7 @@
 //! `Image<P>`: a width × height grid of pixels, row 0 at the top.
 
+use crate::{PixelFormat, StoredImage};
+
 /// One linear-light RGBA pixel.
 pub type Rgba = [f32; 4];
 
@@ -115,12 +117,12 @@ impl RgbaImage {
 }
 
 /// Entry `index` of a list of named outputs that is filled again on every run: the image there
-/// when its size fits (so a repeated run allocates no image memory and takes no page faults),
-/// else a new one. Entries past `index` are left for the caller to truncate.
-pub fn reused_output<'a>(outputs: &'a mut Vec<(String, RgbaImage)>, index: usize, name: &str, size: (u32, u32)) -> &'a mut RgbaImage {
-    let fits = outputs.get(index).is_some_and(|(_, image)| image.size() == size);
+/// when its format and size fit (so a repeated run allocates no image memory and takes no page
+/// faults), else a new one. Entries past `index` are left for the caller to truncate.
+pub fn reused_output<'a>(outputs: &'a mut Vec<(String, StoredImage)>, index: usize, name: &str, format: PixelFormat, size: (u32, u32)) -> &'a mut StoredImage {
+    let fits = outputs.get(index).is_some_and(|(_, image)| image.size() == size && image.format() == format);
     if !fits {
-        let entry = (name.to_owned(), RgbaImage::filled(size.0, size.1, [0.0; 4]));
+        let entry = (name.to_owned(), StoredImage::new(format, size.0, size.1));
         if index < outputs.len() {
             outputs[index] = entry;
         } else {
@@ -133,4 +135,3 @@ pub fn reused_output<'a>(outputs: &'a mut Vec<(String, RgbaImage)>, index: usize
     }
     &mut entry.1
 }
-

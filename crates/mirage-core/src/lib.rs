@@ -20,5 +20,5 @@ pub mod tonemap;
 
 pub use format::PixelFormat;
 pub use image::{Image, Rgba, RgbaImage, reused_output};
-pub use stored::{StoredImage, StoredRowsMut};
+pub use stored::{StoredImage, StoredRowsMut, widened};
 pub use subframe::{ContextDims, SubframeContext};

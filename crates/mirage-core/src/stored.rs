@@ -4,7 +4,7 @@
 //! Kernels compute in f32 RGBA; writing a pixel rounds it to the format and reading it back
 //! widens it, so that `read(write(p)) == format.quantize_pixel(p)` bit for bit.
 
-use crate::format::{Precision, unorm8_code, widen};
+use crate::format::{Precision, UNORM8, unorm8_code, unorm8_codes, widen};
 use crate::{PixelFormat, Rgba, RgbaImage};
 use half::f16;
 use half::slice::HalfFloatSliceExt;
@@ -79,9 +79,14 @@ impl StoredImage {
     pub fn is_empty(&self) -> bool {
         self.pixel_count() == 0
     }
-    /// The bytes the texels take, as in the memory report.
+    /// The bytes the texels take (what is allocated, not what the format says it should be).
     pub fn byte_len(&self) -> u64 {
-        self.pixel_count() as u64 * self.format.bytes_per_pixel()
+        let bytes = match &self.texels {
+            Texels::F32(v) => std::mem::size_of_val(&v[..]),
+            Texels::F16(v) => std::mem::size_of_val(&v[..]),
+            Texels::U8(v) => v.len(),
+        };
+        bytes as u64
     }
 
     /// The pixels themselves when the format is Rgba32Float (no conversion needed).
@@ -113,7 +118,7 @@ impl StoredImage {
                     widen_from(c, v, out, f16::to_f32);
                 }
             }
-            Texels::U8(v) => widen_from(c, &v[range], out, |b| b as f32 / 255.0),
+            Texels::U8(v) => widen_from(c, &v[range], out, |b| UNORM8[b as usize]),
         }
     }
 
@@ -166,6 +171,28 @@ impl StoredImage {
         }
     }
 
+    /// Texels from pixel `start` on, from `bytes`: tightly packed little-endian texels of this
+    /// format, as a GPU copies a texture out.
+    pub fn write_texel_bytes(&mut self, start: usize, bytes: &[u8]) {
+        let c = self.format.channels();
+        match &mut self.texels {
+            Texels::F32(v) => {
+                for (t, b) in v[start * c..].iter_mut().zip(bytes.as_chunks::<4>().0) {
+                    *t = f32::from_le_bytes(*b);
+                }
+            }
+            Texels::F16(v) => {
+                for (t, b) in v[start * c..].iter_mut().zip(bytes.as_chunks::<2>().0) {
+                    *t = f16::from_le_bytes(*b);
+                }
+            }
+            Texels::U8(v) => {
+                let n = bytes.len().min(v.len() - start * c);
+                v[start * c..start * c + n].copy_from_slice(&bytes[..n]);
+            }
+        }
+    }
+
     /// Every pixel set to `value`, rounded to the format.
     pub fn fill(&mut self, value: Rgba) {
         let buffer = [value; 256];
@@ -178,9 +205,12 @@ impl StoredImage {
     /// Copies `source`'s pixels (same size) into this image, rounded to this image's format.
     pub fn copy_from(&mut self, source: &StoredImage) {
         debug_assert_eq!(self.size(), source.size());
-        if self.format == source.format {
-            self.texels.clone_from(&source.texels);
-            return;
+        // Vec::clone_from reuses the allocation (a derived enum clone_from would not).
+        match (&mut self.texels, &source.texels) {
+            (Texels::F32(a), Texels::F32(b)) if self.format == source.format => return a.clone_from(b),
+            (Texels::F16(a), Texels::F16(b)) if self.format == source.format => return a.clone_from(b),
+            (Texels::U8(a), Texels::U8(b)) if self.format == source.format => return a.clone_from(b),
+            _ => {}
         }
         let mut buffer = [[0.0; 4]; 256];
         for start in (0..self.pixel_count().min(source.pixel_count())).step_by(buffer.len()) {
@@ -242,9 +272,19 @@ impl StoredRowsMut<'_> {
                     narrow_into(c, pixels, v, f16::from_f32);
                 }
             }
+            TexelsMut::U8(v) if c == 4 => {
+                for (t, p) in v[range].as_chunks_mut::<4>().0.iter_mut().zip(pixels) {
+                    *t = unorm8_codes(*p);
+                }
+            }
             TexelsMut::U8(v) => narrow_into(c, pixels, &mut v[range], unorm8_code),
         }
     }
+}
+
+/// Named outputs in their formats, widened to f32 RGBA.
+pub fn widened(outputs: Vec<(String, StoredImage)>) -> Vec<(String, RgbaImage)> {
+    outputs.into_iter().map(|(name, image)| (name, image.to_rgba())).collect()
 }
 
 /// Widens texels of `c` channels into RGBA pixels through `f`.
@@ -323,6 +363,25 @@ mod tests {
         rg.write(0, &[[0.25, -3.0, 7.0, 0.0]]);
         assert_eq!(rg.get(0, 0), Some([0.25, -3.0, 0.0, 1.0]));
         assert_eq!(rg.get(1, 0), None);
+    }
+
+    #[test]
+    fn texel_bytes_as_a_gpu_copies_them_read_back_in_every_format() {
+        let f32s: Vec<u8> = [0.5f32, -1.0, 2.0, 1.0, 0.0, 0.25, 3.0, 0.0].iter().flat_map(|f| f.to_le_bytes()).collect();
+        let halves: Vec<u8> = [1.0f32, 0.5, -2.0, 65504.0].iter().flat_map(|&f| f16::from_f32(f).to_bits().to_le_bytes()).collect();
+        let pixel = |format, bytes: &[u8], at| {
+            let mut image = StoredImage::new(format, 2, 1);
+            image.write_texel_bytes(at, bytes);
+            image.get(at as u32, 0).unwrap()
+        };
+        assert_eq!(pixel(PixelFormat::Rgba32Float, &f32s[16..], 1), [0.0, 0.25, 3.0, 0.0]);
+        assert_eq!(pixel(PixelFormat::Rgba16Float, &halves, 0), [1.0, 0.5, -2.0, 65504.0]);
+        assert_eq!(pixel(PixelFormat::Rgba8Unorm, &[0, 255, 51, 128], 0), [0.0, 1.0, 0.2, 128.0 / 255.0]);
+        assert_eq!(pixel(PixelFormat::R32Float, &f32s[4..8], 1), [-1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(pixel(PixelFormat::Rg32Float, &f32s[..8], 0), [0.5, -1.0, 0.0, 1.0]);
+        assert_eq!(pixel(PixelFormat::Rg16Float, &halves[4..], 1), [-2.0, 65504.0, 0.0, 1.0]);
+        assert_eq!(pixel(PixelFormat::R16Float, &halves[2..4], 0), [0.5, 0.0, 0.0, 1.0]);
+        assert_eq!(pixel(PixelFormat::R8Unorm, &[51], 1), [0.2, 0.0, 0.0, 1.0]);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 
 use crate::node::{CpuNode, CpuNodes, CpuPass};
 use crate::pass_layout::PassLayout;
-use mirage_core::{RgbaImage, StoredImage, SubframeContext, reused_output};
+use mirage_core::{RgbaImage, StoredImage, SubframeContext, reused_output, widened};
 use mirage_graph::{NodeError, Plan, StepTime};
 use std::sync::Arc;
 use std::time::Instant;
@@ -63,6 +63,12 @@ pub struct CpuExecution {
 impl CpuExecution {
     pub fn plan(&self) -> &Plan {
         &self.plan
+    }
+
+    /// The bytes the plan's slots hold here: each in its format, fused intermediates in none.
+    /// (Nodes' own state, such as an accumulation buffer, is not a slot.)
+    pub fn held_bytes(&self) -> u64 {
+        self.slots.iter().map(StoredImage::byte_len).sum()
     }
 
     /// Runs one step (with `subframe` as its context).
@@ -130,18 +136,19 @@ impl CpuExecution {
     pub fn run(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
         let mut outputs = Vec::new();
         self.run_into(subframe, progress, &mut outputs)?;
-        Ok(outputs)
+        Ok(widened(outputs))
     }
 
-    /// Like [`run`](Self::run), into `outputs` as a previous run left them: images of the right
-    /// size are overwritten, so a repeated run allocates no image memory (the steady state).
-    pub fn run_into(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), NodeError> {
+    /// Like [`run`](Self::run), into `outputs` as a previous run left them, each output in its
+    /// resource's format: images of the right size are overwritten, so a repeated run allocates
+    /// no image memory (the steady state).
+    pub fn run_into(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, StoredImage)>) -> Result<(), NodeError> {
         let plan = self.plan.clone();
         self.run_steps(&plan, &plan.top_steps, subframe, &mut progress, true)?;
         outputs.truncate(plan.outputs.len());
         for (i, o) in plan.outputs.iter().enumerate() {
             let image = &self.slots[plan.resources[o.resource].slot];
-            image.read(0, reused_output(outputs, i, &o.name, image.size()).pixels_mut());
+            reused_output(outputs, i, &o.name, image.format(), image.size()).copy_from(image);
         }
         Ok(())
     }

@@ -259,7 +259,9 @@ impl CpuExecution {
                                 }
                                 for (i, b) in own.iter_mut().enumerate() {
                                     let buffer = layout.first_buffer[k] + i;
-                                    round(layout.buffer_formats[buffer], b);
+                                    if layout.buffer_read[buffer] {
+                                        round(layout.buffer_formats[buffer], b);
+                                    }
                                     export(layout.buffer_export[buffer], b);
                                 }
                             }

@@ -28,6 +28,9 @@ pub(crate) struct PassLayout {
     pub chain: Vec<usize>,
     /// Band buffers: one per live output of each chain step, in chain order, with its format.
     pub buffer_formats: Vec<PixelFormat>,
+    /// Per band buffer: whether a later step of the pass reads it (so it is rounded to its
+    /// format in place; one that only leaves the pass is rounded by being stored).
+    pub buffer_read: Vec<bool>,
     /// Per chain step, its first band buffer (one more entry: the end of the last step's).
     pub first_buffer: Vec<usize>,
     /// Per chain step, where each declared input comes from.
@@ -87,9 +90,15 @@ impl PassLayout {
                 })),
             },
         };
-        let sources = chain.iter().map(|&s| plan.steps[s].inputs.iter().map(|&r| source(r)).collect()).collect();
+        let sources: Vec<Vec<Source>> = chain.iter().map(|&s| plan.steps[s].inputs.iter().map(|&r| source(r)).collect()).collect();
         let accumulated = pass.accumulates.map(|d| (d, source(plan.steps[d].inputs[0])));
-        Ok(Self { head, chain, buffer_formats, first_buffer, sources, exported, head_export, buffer_export, accumulated, decoded })
+        let mut buffer_read = vec![false; buffer_formats.len()];
+        for src in sources.iter().flatten().chain(accumulated.iter().map(|(_, src)| src)) {
+            if let Source::Buffer(b) = *src {
+                buffer_read[b] = true;
+            }
+        }
+        Ok(Self { head, chain, buffer_formats, buffer_read, first_buffer, sources, exported, head_export, buffer_export, accumulated, decoded })
     }
 }
 

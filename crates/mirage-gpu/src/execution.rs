@@ -18,7 +18,7 @@ use crate::pool::TexturePool;
 use crate::readback::{MapResult, Readback};
 use crate::timing::{StepTimer, TimingMethod};
 use crate::GpuContext;
-use mirage_core::{RgbaImage, SubframeContext, reused_output};
+use mirage_core::{RgbaImage, StoredImage, SubframeContext, reused_output, widened};
 use mirage_graph::{NodeError, NodeErrorKind, Plan, StepTime};
 use std::collections::VecDeque;
 use std::sync::{Arc, mpsc};
@@ -104,7 +104,7 @@ impl GpuExecution {
         self.timed = false;
         result?;
         let times = self.timer.finish(&self.gpu)?;
-        Ok((outputs, times))
+        Ok((widened(outputs), times))
     }
 
     /// Runs the plan once — every top-level step, each driver's region once per subframe — and
@@ -113,12 +113,13 @@ impl GpuExecution {
     pub fn run(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, NodeError> {
         let mut outputs = Vec::new();
         self.run_into(subframe, progress, &mut outputs)?;
-        Ok(outputs)
+        Ok(widened(outputs))
     }
 
-    /// Like [`run`](Self::run), into `outputs` as a previous run left them: images of the right
-    /// size are overwritten, so a repeated run allocates no image memory (the steady state).
-    pub fn run_into(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), NodeError> {
+    /// Like [`run`](Self::run), into `outputs` as a previous run left them, each in its
+    /// resource's format: images of the right size are overwritten, so a repeated run allocates
+    /// no image memory (the steady state).
+    pub fn run_into(&mut self, subframe: &SubframeContext, mut progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, StoredImage)>) -> Result<(), NodeError> {
         match self.frame(subframe, &mut progress, outputs) {
             // wgpu reports a bad pass when the encoder finishes, with no node to blame: find it.
             Err(e) if e.node == "-" && e.kind == NodeErrorKind::Internal => Err(self.diagnose(subframe).unwrap_or(e)),
@@ -126,7 +127,7 @@ impl GpuExecution {
         }
     }
 
-    fn frame(&mut self, subframe: &SubframeContext, progress: &mut dyn FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), NodeError> {
+    fn frame(&mut self, subframe: &SubframeContext, progress: &mut dyn FnMut(usize, &str), outputs: &mut Vec<(String, StoredImage)>) -> Result<(), NodeError> {
         let plan = self.plan.clone();
         let mut rec = Recording { encoder: self.encoder("mirage frame"), in_flight: VecDeque::new() };
         self.run_steps(&plan, &plan.top_steps, subframe, progress, true, &mut rec)?;
@@ -159,7 +160,7 @@ impl GpuExecution {
             outputs.truncate(readbacks.len());
             let mut result = Ok(());
             for (i, r) in readbacks.iter().enumerate() {
-                let read = r.read_into(reused_output(outputs, i, &r.name, r.size()));
+                let read = r.read_into(reused_output(outputs, i, &r.name, r.format(), r.size()));
                 result = result.and(read.map_err(|e| NodeError::environment("-", e)));
             }
             result

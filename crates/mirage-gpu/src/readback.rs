@@ -1,8 +1,8 @@
 //! Reading an output texture back: texture → buffer with rows padded to 256 bytes, map, unpad,
-//! convert to linear f32 RGBA. Buffers are made once per execution and reused every run.
+//! copy the texels into a `StoredImage` of the same format. Buffers are made once per execution
+//! and reused every run.
 
-use mirage_core::format::{Precision, widen};
-use mirage_core::{PixelFormat, Rgba, RgbaImage};
+use mirage_core::{PixelFormat, StoredImage};
 use std::sync::mpsc;
 
 pub(crate) struct Readback {
@@ -82,22 +82,21 @@ impl Readback {
         self.bands.len()
     }
 
-    /// Converts the mapped bands into an image, then unmaps them for the next run.
-    /// Decodes the mapped buffers into `image` (of the output's size) and unmaps them.
-    pub fn read_into(&self, image: &mut RgbaImage) -> Result<(), String> {
+    /// Copies the mapped bands into `image` (of the output's format and size), then unmaps them
+    /// for the next run.
+    pub fn read_into(&self, image: &mut StoredImage) -> Result<(), String> {
         let w = self.size.0 as usize;
         let row_bytes = w * self.format.bytes_per_pixel() as usize;
-        if image.size() != self.size {
+        if image.size() != self.size || image.format() != self.format {
             self.unmap();
-            return Err(format!("output `{}` is {}×{}, not {}×{}", self.name, self.size.0, self.size.1, image.width(), image.height()));
+            return Err(format!("output `{}` is {}×{} {:?}, not {}×{} {:?}", self.name, self.size.0, self.size.1, self.format, image.width(), image.height(), image.format()));
         }
-        let mut rows = image.rows_mut();
         let mut result = Ok(());
         for band in &self.bands {
             match band.buffer.get_mapped_range(..) {
                 Ok(data) => {
-                    for (src, dst) in data.chunks(self.padded_row as usize).zip(rows.by_ref().take(band.rows as usize)) {
-                        decode_row(self.format, &src[..row_bytes], dst);
+                    for (row, src) in data.chunks(self.padded_row as usize).take(band.rows as usize).enumerate() {
+                        image.write_texel_bytes((band.first_row as usize + row) * w, &src[..row_bytes]);
                     }
                 }
                 Err(e) => result = Err(format!("cannot read output `{}` back: {e}", self.name)),
@@ -105,6 +104,11 @@ impl Readback {
         }
         self.unmap();
         result
+    }
+
+    /// The output's format.
+    pub fn format(&self) -> PixelFormat {
+        self.format
     }
 
     /// The output's size.
@@ -116,46 +120,5 @@ impl Readback {
         for band in &self.bands {
             band.buffer.unmap();
         }
-    }
-}
-
-/// One row of texels (tightly packed, little-endian) to linear f32 RGBA, missing channels as
-/// a sampler reads them ([`widen`]).
-fn decode_row(format: PixelFormat, src: &[u8], dst: &mut [Rgba]) {
-    let f32_at = |b: &[u8], i: usize| f32::from_le_bytes([b[4 * i], b[4 * i + 1], b[4 * i + 2], b[4 * i + 3]]);
-    let f16_at = |b: &[u8], i: usize| half::f16::from_bits(u16::from_le_bytes([b[2 * i], b[2 * i + 1]])).to_f32();
-    let channels = format.channels();
-    let texels = src.chunks_exact(format.bytes_per_pixel() as usize);
-    for (px, t) in dst.iter_mut().zip(texels) {
-        let p: Rgba = std::array::from_fn(|i| match (i < channels, format.precision()) {
-            (false, _) => 0.0,
-            (true, Precision::F32) => f32_at(t, i),
-            (true, Precision::F16) => f16_at(t, i),
-            (true, Precision::Unorm8) => t[i] as f32 / 255.0,
-        });
-        *px = widen(channels, p);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rows_decode_in_every_format() {
-        let mut px = [[9.0; 4]; 2];
-        let bytes: Vec<u8> = [0.5f32, -1.0, 2.0, 1.0, 0.0, 0.25, 3.0, 0.0].iter().flat_map(|f| f.to_le_bytes()).collect();
-        decode_row(PixelFormat::Rgba32Float, &bytes, &mut px);
-        assert_eq!(px, [[0.5, -1.0, 2.0, 1.0], [0.0, 0.25, 3.0, 0.0]]);
-
-        let halves: Vec<u8> = [1.0f32, 0.5, -2.0, 65504.0].iter().flat_map(|&f| half::f16::from_f32(f).to_bits().to_le_bytes()).collect();
-        decode_row(PixelFormat::Rgba16Float, &halves, &mut px[..1]);
-        assert_eq!(px[0], [1.0, 0.5, -2.0, 65504.0]);
-
-        decode_row(PixelFormat::Rgba8Unorm, &[0, 255, 51, 128], &mut px[..1]);
-        assert_eq!(px[0], [0.0, 1.0, 0.2, 128.0 / 255.0]);
-
-        decode_row(PixelFormat::R32Float, &bytes[..8], &mut px);
-        assert_eq!(px, [[0.5, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0]]);
     }
 }

@@ -49,7 +49,7 @@ pub fn measure(backend: &Backend, plan: &Arc<Plan>, runs: usize) -> Result<Measu
         execution.run_into(&Default::default(), |_, _| {}, &mut outputs).map_err(|e| e.to_string())?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    let image = outputs.into_iter().next().map(|(_, image)| image).ok_or_else(|| "the graph has no output".to_string())?;
+    let image = outputs.into_iter().next().map(|(_, image)| image.to_rgba()).ok_or_else(|| "the graph has no output".to_string())?;
     Ok(Measured { times, backend: backend.description(), image })
 }
 

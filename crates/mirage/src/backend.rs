@@ -1,7 +1,7 @@
 //! Choosing and driving a backend. Both execute the same plan; only this file knows both.
 
 use crate::MirageError;
-use mirage_core::{RgbaImage, SubframeContext};
+use mirage_core::{RgbaImage, StoredImage, SubframeContext};
 use mirage_cpu::{CpuBackend, CpuExecution};
 use mirage_gpu::{GpuBackend, GpuExecution};
 use mirage_graph::{Limits, Plan};
@@ -112,9 +112,9 @@ impl Execution {
         }
     }
 
-    /// Like [`run`](Self::run), into the outputs a previous run left: a repeated run allocates
-    /// no image memory (the steady state).
-    pub fn run_into(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, RgbaImage)>) -> Result<(), MirageError> {
+    /// Like [`run`](Self::run), into the outputs a previous run left, each in its resource's
+    /// format: a repeated run allocates no image memory (the steady state).
+    pub fn run_into(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str), outputs: &mut Vec<(String, StoredImage)>) -> Result<(), MirageError> {
         match self {
             Execution::Cpu(e) => e.run_into(subframe, progress, outputs)?,
             Execution::Gpu(e) => e.run_into(subframe, progress, outputs)?,

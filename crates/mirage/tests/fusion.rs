@@ -57,12 +57,14 @@ fn the_fog_scene_keeps_its_g_buffer_in_band_buffers() {
     let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
     // Unlit shading reads no positions or normals, so the raster computes neither.
     assert_eq!(internal, ["gbuf.depth", "gbuf.albedo", "lit.out"]);
-    // Only the fogged image is allocated. Unfused, Shade holds three images at once (depth,
-    // albedo and its output), and Fog's output takes the slot of the albedo.
-    let image = plan.resources.iter().find(|r| r.name == "fogged.out").expect("fogged.out").bytes;
-    assert_eq!(plan.memory.aliased_bytes, image);
-    assert_eq!(plan.memory.lower_bound_bytes, image);
-    assert_eq!(plan.unfused().memory.aliased_bytes, 3 * image);
+    // Only the fogged image is allocated, in the 8-bit format the graph asks for: a tenth of
+    // the 253 MiB the eight-target f32 G-buffer took. Unfused, Shade holds three f32 images at
+    // once (depth, albedo and its output), and Fog's 8-bit output needs a slot of its own.
+    let pixels = 1920 * 1080;
+    assert_eq!(plan.memory.aliased_bytes, 4 * pixels);
+    assert_eq!(plan.memory.lower_bound_bytes, 4 * pixels);
+    assert!(plan.memory.lower_bound_bytes * 10 <= 253 << 20);
+    assert_eq!(plan.unfused().memory.aliased_bytes, (3 * 16 + 4) * pixels);
 }
 
 #[test]
@@ -77,8 +79,8 @@ fn the_accumulation_scene_adds_each_band_into_the_buffer() {
     // The shaded subframe goes straight into the buffer: it is never an image.
     let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
     assert_eq!(internal, ["gbuf.depth", "gbuf.albedo", "lit.out"]);
-    let image = plan.resources.iter().find(|r| r.name == "aa.out").expect("aa.out").bytes;
-    assert_eq!(plan.memory.aliased_bytes, image);
+    // The 8-bit result is all the plan allocates (the node keeps its buffer itself).
+    assert_eq!(plan.memory.aliased_bytes, 4 * 1920 * 1080);
 }
 
 #[test]

@@ -1,5 +1,6 @@
 // shade.wgsl: `Shade` (crates/mirage-nodes/src/shade): ShadeSettings::shade and irradiance,
-// over the G-buffer textures of a Raster (inputs: depth, position, normal, albedo).
+// over the G-buffer textures of a Raster (inputs: depth, position, normal, albedo). The pixel
+// library above the end marker takes its parameters by value (see fog.wgsl).
 
 // One light as two vec4s. a.w is the kind: 0 directional, 1 point, 2 ambient.
 //   directional: a.xyz the unit direction towards the light (−direction)
@@ -21,12 +22,6 @@ struct ShadeParams {
     lights: array<ShadeLight, 16>,
 }
 
-@group(0) @binding(0) var<uniform> shade_params: ShadeParams;
-@group(0) @binding(1) var shade_depth: texture_2d<f32>;
-@group(0) @binding(2) var shade_position: texture_2d<f32>;
-@group(0) @binding(3) var shade_normal: texture_2d<f32>;
-@group(0) @binding(4) var shade_albedo: texture_2d<f32>;
-
 fn shade_is_finite(x: f32) -> bool {
     return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
 }
@@ -37,10 +32,12 @@ fn shade_lambert(n: vec3<f32>, l: vec3<f32>) -> f32 {
 }
 
 // ShadeSettings::irradiance: the lights in order, with Light::incident's rules.
-fn shade_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+fn shade_irradiance(shade_params: ShadeParams, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
+    // A variable, so the lights can be indexed by a loop counter.
+    var lights = shade_params.lights;
     for (var i = 0u; i < min(shade_params.light_count, 16u); i++) {
-        let light = shade_params.lights[i];
+        let light = lights[i];
         let radiance = light.b.xyz;
         switch u32(light.a.w) {
             case 0u: {
@@ -74,21 +71,40 @@ fn shade_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
 
 // ShadeSettings::shade: coverage (depth.a) below 1, a multisampled edge, lets the background
 // show through; the resolved position is divided by the coverage, the normal renormalised.
-@fragment
-fn fs_shade(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let px = pixel_of(position);
-    let coverage = clamp(textureLoad(shade_depth, px, 0).w, 0.0, 1.0);
+fn shade_pixel(shade_params: ShadeParams, px: vec2<i32>, depth: vec4<f32>, position: vec4<f32>, normal: vec4<f32>, albedo: vec4<f32>) -> vec4<f32> {
+    let coverage = clamp(depth.w, 0.0, 1.0);
     if coverage <= 0.0 {
         return shade_params.background;
     }
-    let albedo = textureLoad(shade_albedo, px, 0);
     var lit = albedo;
     if shade_params.lit != 0u {
-        let p = textureLoad(shade_position, px, 0).xyz / coverage;
-        let n = shade_normalize_or_zero(textureLoad(shade_normal, px, 0).xyz);
-        let e = shade_irradiance(p, n);
+        let p = position.xyz / coverage;
+        let n = shade_normalize_or_zero(normal.xyz);
+        let e = shade_irradiance(shade_params, p, n);
         lit = vec4<f32>(albedo.x * e.x, albedo.y * e.y, albedo.z * e.z, albedo.w);
     }
     let k = 1.0 - coverage;
     return lit + shade_params.background * k;
+}
+
+// @end-pixel-library
+
+@group(0) @binding(0) var<uniform> shade_uniform: ShadeParams;
+@group(0) @binding(1) var shade_depth: texture_2d<f32>;
+@group(0) @binding(2) var shade_position: texture_2d<f32>;
+@group(0) @binding(3) var shade_normal: texture_2d<f32>;
+@group(0) @binding(4) var shade_albedo: texture_2d<f32>;
+
+@fragment
+fn fs_shade(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let px = pixel_of(position);
+    let depth = textureLoad(shade_depth, px, 0);
+    // Only lit shading reads positions and normals (unlit binds the depth in their place).
+    var position_in = vec4<f32>(0.0);
+    var normal_in = vec4<f32>(0.0);
+    if shade_uniform.lit != 0u {
+        position_in = textureLoad(shade_position, px, 0);
+        normal_in = textureLoad(shade_normal, px, 0);
+    }
+    return shade_pixel(shade_uniform, px, depth, position_in, normal_in, textureLoad(shade_albedo, px, 0));
 }

@@ -1,4 +1,5 @@
-// tonemap.wgsl: mirage_core::tonemap::tonemap(unpremultiply(p), scale, curve, true).
+// tonemap.wgsl: mirage_core::tonemap::tonemap(unpremultiply(p), scale, curve, true). The pixel
+// library above the end marker takes its parameters by value (see fog.wgsl).
 
 struct TonemapParams {
     // 2^exposure (mirage_core::tonemap::exposure_scale).
@@ -8,9 +9,6 @@ struct TonemapParams {
     _pad0: u32,
     _pad1: u32,
 }
-
-@group(0) @binding(0) var<uniform> tonemap_params: TonemapParams;
-@group(0) @binding(1) var tonemap_input: texture_2d<f32>;
 
 // mirage_core::tonemap::hdr_input: NaN and negatives to 0, huge values capped.
 fn hdr_input(c: f32, cap: f32) -> f32 {
@@ -35,13 +33,23 @@ fn tone_curve(curve: u32, c_in: f32) -> f32 {
     }
 }
 
-fn tonemap_channel(c: f32) -> f32 {
+fn tonemap_channel(tonemap_params: TonemapParams, c: f32) -> f32 {
     let t = tone_curve(tonemap_params.curve, c * tonemap_params.scale);
     return srgb_encode(max(t, 0.0));
 }
 
+fn tonemap_pixel(tonemap_params: TonemapParams, px: vec2<i32>, input: vec4<f32>) -> vec4<f32> {
+    let p = unpremultiply(input);
+    return vec4<f32>(tonemap_channel(tonemap_params, p.r), tonemap_channel(tonemap_params, p.g), tonemap_channel(tonemap_params, p.b), p.a);
+}
+
+// @end-pixel-library
+
+@group(0) @binding(0) var<uniform> tonemap_uniform: TonemapParams;
+@group(0) @binding(1) var tonemap_input: texture_2d<f32>;
+
 @fragment
 fn fs_tonemap(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let p = unpremultiply(textureLoad(tonemap_input, pixel_of(position), 0));
-    return vec4<f32>(tonemap_channel(p.r), tonemap_channel(p.g), tonemap_channel(p.b), p.a);
+    let px = pixel_of(position);
+    return tonemap_pixel(tonemap_uniform, px, textureLoad(tonemap_input, px, 0));
 }

@@ -39,7 +39,19 @@ impl CpuBackend {
                 .ok_or_else(|| NodeError::user(&step.node, format!("node kind `{}` has no CPU implementation", step.kind)))?;
             nodes.push(self.pool.install(|| factory(step, &plan))?);
         }
-        let layouts = plan.fused.iter().map(|p| PassLayout::new(&plan, p, &nodes)).collect::<Result<_, _>>()?;
+        let layouts: Vec<PassLayout> = plan.fused.iter().map(|p| PassLayout::new(&plan, p, &nodes)).collect::<Result<_, _>>()?;
+        // Band buffers for every thread at once, as many as one task holds at most (a pass's
+        // head outputs and depth, chain buffers and widened inputs; a step's input and output
+        // rows), each a band of the widest image or an accumulation chunk.
+        let live = |s: usize| plan.steps[s].outputs.iter().flatten().count();
+        let per_task = layouts
+            .iter()
+            .map(|l| l.head.map_or(0, |h| live(h) + 1) + l.buffer_formats.len() + l.decoded.len())
+            .chain((0..plan.steps.len()).map(|s| plan.steps[s].inputs.iter().flatten().count() + live(s) + 1))
+            .max()
+            .unwrap_or(0);
+        let band = (crate::BAND_ROWS as usize * plan.size.0 as usize).max(4096);
+        crate::fused::reserve_band_buffers(self.threads() * per_task, band);
         // Fused intermediates live in band buffers: their slots take no memory here.
         let slots = plan.slots.iter().map(|s| if s.fused { StoredImage::empty(s.format) } else { StoredImage::new(s.format, s.size.0, s.size.1) }).collect();
         Ok(CpuExecution { subframe_index: vec![0; plan.steps.len()], timing: None, layouts, plan, pool: self.pool.clone(), nodes, slots })

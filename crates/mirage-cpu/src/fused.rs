@@ -12,7 +12,6 @@ use crate::pass_layout::{Source, kernel};
 use mirage_core::{PixelFormat, Rgba, StoredImage, StoredRowsMut, SubframeContext};
 use mirage_graph::{NodeError, ResourceId};
 use rayon::prelude::*;
-use std::cell::RefCell;
 use std::sync::Mutex;
 
 /// Rows per band of a fused pass: the unit of parallel work, and of the buffers that carry
@@ -134,19 +133,35 @@ fn with_rows<'b>(rows: impl ExactSizeIterator<Item = &'b mut [Rgba]>, f: impl Fn
     }
 }
 
-thread_local! {
-    /// Band buffers of finished bands, reused by the next band this thread runs: a repeated run
-    /// allocates no band memory and fills none it does not use.
-    static FREE_BUFFERS: RefCell<Vec<Vec<Rgba>>> = const { RefCell::new(Vec::new()) };
+/// Band buffers not in use, shared by every thread: a repeated run takes them from here and
+/// gives them back, so it allocates no band memory. [`reserve_band_buffers`] fills it when an
+/// execution is prepared, so that no thread allocates on the first band it ever runs either.
+static FREE_BUFFERS: Mutex<Vec<Vec<Rgba>>> = Mutex::new(Vec::new());
+
+fn free_buffers() -> std::sync::MutexGuard<'static, Vec<Vec<Rgba>>> {
+    FREE_BUFFERS.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Calls `f` with one buffer of each length in `lens` (contents unspecified), from this thread's
-/// free list; they go back to it after. A buffer never shrinks, so it is zeroed only where it grows.
+/// Makes sure the free list holds at least `count` buffers of at least `len` pixels.
+pub fn reserve_band_buffers(count: usize, len: usize) {
+    let mut free = free_buffers();
+    let have = free.iter().filter(|b| b.len() >= len).count();
+    free.extend((have..count).map(|_| vec![[0.0; 4]; len]));
+    // Longest last: `with_band_buffers` pops from the end.
+    free.sort_by_key(Vec::len);
+}
+
+/// Calls `f` with one buffer of each length in `lens` (contents unspecified), from the free
+/// list; they go back to it after. A buffer never shrinks, so it is zeroed only where it grows.
 pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [&mut [Rgba]]) -> R) -> R {
-    let mut buffers: Vec<Vec<Rgba>> = FREE_BUFFERS.with(|free| {
-        let mut free = free.borrow_mut();
+    let mut buffers: Vec<Vec<Rgba>> = {
+        let mut free = free_buffers();
         lens.iter()
             .map(|&len| {
+                // An empty buffer (a culled output) takes nothing from the list.
+                if len == 0 {
+                    return Vec::new();
+                }
                 let mut b = free.pop().unwrap_or_default();
                 if b.len() < len {
                     b.resize(len, [0.0; 4]);
@@ -154,12 +169,12 @@ pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [&mut [Rgba]]) -
                 b
             })
             .collect()
-    });
+    };
     let result = {
         let mut slices: Vec<&mut [Rgba]> = buffers.iter_mut().zip(lens).map(|(b, &len)| &mut b[..len]).collect();
         f(&mut slices)
     };
-    FREE_BUFFERS.with(|free| free.borrow_mut().extend(buffers));
+    free_buffers().extend(buffers.into_iter().filter(|b| !b.is_empty()));
     result
 }
 

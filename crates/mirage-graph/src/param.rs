@@ -86,10 +86,15 @@ impl ParamSpec {
     pub fn names(name: &'static str, doc: &'static str) -> Self {
         Self { name, ty: ParamType::Names, default: Some(ParamValue::Names(Vec::new())), doc }
     }
-    /// An enum over pixel formats, default `default`.
+    /// The `format` parameter: an enum over pixel formats, default `default`.
     pub fn pixel_format(default: mirage_core::PixelFormat, allowed: &[mirage_core::PixelFormat]) -> Self {
+        Self::pixel_format_named("format", default, allowed, "storage format of the output (both backends store it so; a format with fewer channels keeps the first ones, the others read as g = b = 0, a = 1)")
+    }
+
+    /// A pixel-format parameter of another name (one per output of a node with several).
+    pub fn pixel_format_named(name: &'static str, default: mirage_core::PixelFormat, allowed: &[mirage_core::PixelFormat], doc: &'static str) -> Self {
         let variants = allowed.iter().map(|f| VariantSpec::unit(f.name(), "")).collect();
-        Self::choice("format", default.name(), variants, "storage format of the output (both backends store it so; a format with fewer channels keeps the first ones, the others read as g = b = 0, a = 1)")
+        Self::choice(name, default.name(), variants, doc)
     }
 }
 
@@ -300,7 +305,12 @@ impl Params {
     }
     /// The `format` parameter as a pixel format.
     pub fn pixel_format(&self) -> Result<mirage_core::PixelFormat, ParamError> {
-        let (v, _) = self.variant("format")?;
-        mirage_core::PixelFormat::from_name(v).ok_or_else(|| ParamError(format!("`format` is `{v}`, which is no pixel format")))
+        self.pixel_format_named("format")
+    }
+
+    /// The pixel-format parameter `name`.
+    pub fn pixel_format_named(&self, name: &str) -> Result<mirage_core::PixelFormat, ParamError> {
+        let (v, _) = self.variant(name)?;
+        mirage_core::PixelFormat::from_name(v).ok_or_else(|| ParamError(format!("`{name}` is `{v}`, which is no pixel format")))
     }
 }

@@ -57,14 +57,17 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
             .iter()
             .map(|o| match o.format {
                 OutputFormat::Fixed(f) => f,
-                // A kind whose `format` parameter is missing or names no pixel format is a bug in
+                // A kind whose format parameter is missing or names no pixel format is a bug in
                 // the kind: reported, not replaced by f32. (Formats are unused once a graph fails.)
-                OutputFormat::FromParam => params.pixel_format().unwrap_or_else(|e| {
-                    if params_ok {
-                        errors.push(Diagnostic::new(e.to_string()).at(decl.kind_span).node(&decl.id));
-                    }
-                    mirage_core::PixelFormat::Rgba32Float
-                }),
+                OutputFormat::FromParam | OutputFormat::Param(_) => {
+                    let name = if let OutputFormat::Param(name) = o.format { name } else { "format" };
+                    params.pixel_format_named(name).unwrap_or_else(|e| {
+                        if params_ok {
+                            errors.push(Diagnostic::new(e.to_string()).at(decl.kind_span).node(&decl.id));
+                        }
+                        mirage_core::PixelFormat::Rgba32Float
+                    })
+                }
             })
             .collect();
         let node = GraphNode {
@@ -119,6 +122,28 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
                     ))
                     .at(given.span)
                     .node(&decl.id),
+                );
+                continue;
+            }
+            // Data ports (depth, G-buffer, scalars) carry a value in every channel they have: a
+            // format that drops one that is read would hand the reader 0 or 1 in its place.
+            let kept = dag[from.node].output_formats[from.port];
+            let read = decl.spec.reads_channels.map_or(crate::plan::ALL_CHANNELS, |f| f(&dag[to].params, input.name));
+            let kept_mask = (1u8 << kept.channels()) - 1;
+            if !matches!(found, PortType::Color { .. }) && read & !kept_mask != 0 {
+                let names = |mask: u8| "rgba".chars().enumerate().filter(|&(c, _)| mask & (1 << c) != 0).map(|(_, c)| c).collect::<String>();
+                errors.push(
+                    Diagnostic::new(format!(
+                        "input `{}` reads channels .{} of `{}`, which is stored as {} (it keeps only .{})",
+                        input.name,
+                        names(read),
+                        given.reference,
+                        kept.name(),
+                        names(kept_mask)
+                    ))
+                    .at(given.span)
+                    .node(&decl.id)
+                    .help("give that output a format with every channel read (Rgba32Float keeps all four)"),
                 );
                 continue;
             }

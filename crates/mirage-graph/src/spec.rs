@@ -22,6 +22,9 @@ pub enum OutputFormat {
     Fixed(PixelFormat),
     /// The node's `format` parameter (declare it with [`ParamSpec::pixel_format`]).
     FromParam,
+    /// The node's parameter of this name, for a node with several outputs (declare it with
+    /// [`ParamSpec::pixel_format_named`]).
+    Param(&'static str),
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -66,8 +66,9 @@ fn every_declared_variant_decodes_to_a_value_of_its_own() {
     for spec in registry.specs.specs() {
         let mut seen: Vec<(String, String, &str)> = Vec::new();
         for (path, variant, params) in choices(&spec.params) {
-            let decoded = if path == "format" {
-                let format = params.pixel_format().unwrap_or_else(|e| panic!("{}: `format: {variant}`: {e}", spec.kind));
+            // `format` and the per-output `<port>_format` parameters decode as pixel formats.
+            let decoded = if path == "format" || path.ends_with("_format") && !path.contains(':') {
+                let format = params.pixel_format_named(&path).unwrap_or_else(|e| panic!("{}: `{path}: {variant}`: {e}", spec.kind));
                 assert_eq!(format.name(), variant, "{}: `format: {variant}` decodes as another format", spec.kind);
                 format!("{format:?}")
             } else {

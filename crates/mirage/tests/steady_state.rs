@@ -1,12 +1,14 @@
 //! The steady state: once an execution has run, running it again into the same outputs
 //! allocates no image memory, nor anything large enough to take fresh pages, on both backends.
-//! A counting allocator watches every allocation of this test binary's threads.
+//! A counting allocator watches every allocation of the thread that runs the execution and of
+//! the CPU backend's pool (not the other test's thread, nor the harness capturing output).
 
 use mirage::backend::Backend;
 use mirage::{Registry, load_graph};
 use mirage_graph::Limits;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
+use std::cell::Cell;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -16,8 +18,30 @@ static COUNTING: AtomicBool = AtomicBool::new(false);
 static BYTES: AtomicU64 = AtomicU64::new(0);
 static LARGEST: AtomicU64 = AtomicU64::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations count: 1 yes (the measuring thread, the CPU backend's
+    /// pool), 2 no (the other test's thread, the test harness capturing output), 0 not known yet.
+    static COUNTED: Cell<u8> = const { Cell::new(0) };
+    static ASKING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn counted_thread() -> bool {
+    match COUNTED.get() {
+        1 => true,
+        2 => false,
+        // The thread's name may take an allocation the first time: not counted, not recursed.
+        _ if ASKING.replace(true) => false,
+        _ => {
+            let pool = std::thread::current().name().is_some_and(|n| n.starts_with("mirage-cpu-"));
+            ASKING.set(false);
+            COUNTED.set(if pool { 1 } else { 2 });
+            pool
+        }
+    }
+}
+
 fn count(size: usize) {
-    if COUNTING.load(Ordering::Relaxed) {
+    if COUNTING.load(Ordering::Relaxed) && counted_thread() {
         BYTES.fetch_add(size as u64, Ordering::Relaxed);
         LARGEST.fetch_max(size as u64, Ordering::Relaxed);
     }
@@ -49,11 +73,12 @@ static SERIAL: Mutex<()> = Mutex::new(());
 
 /// (bytes, largest allocation) of the third run of `graph` on `backend`, and one image's bytes.
 fn third_run(backend: &Backend, graph: &str) -> (u64, u64, u64) {
+    // First: the other test's loading and compiling would count in this one's run.
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let registry = Registry::with_builtins();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(graph);
     let plan = load_graph(&path, &registry.specs, &[], &Limits::default()).expect("loads").plan;
     let image = plan.size.0 as u64 * plan.size.1 as u64 * 16;
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut exec = backend.prepare(plan).expect("prepares");
     let mut outputs = Vec::new();
     for _ in 0..2 {
@@ -62,9 +87,11 @@ fn third_run(backend: &Backend, graph: &str) -> (u64, u64, u64) {
     let before = outputs.clone();
     BYTES.store(0, Ordering::Relaxed);
     LARGEST.store(0, Ordering::Relaxed);
+    COUNTED.set(1);
     COUNTING.store(true, Ordering::Relaxed);
     let result = exec.run_into(&Default::default(), |_, _| {}, &mut outputs);
     COUNTING.store(false, Ordering::Relaxed);
+    COUNTED.set(0);
     result.expect("runs");
     assert_eq!(outputs, before, "{graph}: a repeated run gives the same images");
     (BYTES.load(Ordering::Relaxed), LARGEST.load(Ordering::Relaxed), image)

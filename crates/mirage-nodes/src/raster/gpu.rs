@@ -166,14 +166,14 @@ pub(crate) fn scene_depth_state() -> wgpu::DepthStencilState {
     }
 }
 
-/// One pipeline per set of live outputs: a culled output has no target.
-fn pipeline_desc(cull_back: bool, live: &[bool; OUTPUTS]) -> RenderPipelineDesc {
+/// One pipeline per set of live outputs and their formats: a culled output has no target.
+fn pipeline_desc(cull_back: bool, targets: &[Option<PixelFormat>; OUTPUTS]) -> RenderPipelineDesc {
     RenderPipelineDesc {
         vertex_entry: "vs_raster".into(),
         fragment_entry: "fs_raster".into(),
         vertex_buffers: scene_vertex_buffers(),
         bind_groups: vec![scene_bind_group_entries()],
-        targets: live.iter().map(|&l| l.then_some(PixelFormat::Rgba32Float)).collect(),
+        targets: targets.to_vec(),
         primitive: scene_primitive(cull_back),
         depth_stencil: Some(scene_depth_state()),
     }
@@ -227,12 +227,17 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     if step.outputs.len() != OUTPUTS {
         return Err(NodeError::internal(node, format!("{} outputs; Raster has {OUTPUTS}", step.outputs.len())));
     }
-    if let Some(i) = (0..OUTPUTS).find(|&i| plan.output_format(step, i) != PixelFormat::Rgba32Float) {
-        return Err(NodeError::internal(node, format!("output {i} is {}, not Rgba32Float", plan.output_format(step, i).name())));
+    let targets: [Option<PixelFormat>; OUTPUTS] = std::array::from_fn(|i| step.is_live(i).then(|| plan.output_format(step, i)));
+    if job.samples != 1 && targets.iter().flatten().any(|&f| f != PixelFormat::Rgba32Float) {
+        return Err(NodeError::internal(node, "`samples: 4` with targets other than Rgba32Float (validation refuses it)"));
     }
-    let live: [bool; OUTPUTS] = std::array::from_fn(|i| step.is_live(i));
+    let live: [bool; OUTPUTS] = std::array::from_fn(|i| targets[i].is_some());
     let limits = gpu.device.limits();
-    let needed = live.iter().filter(|&&l| l).count() as u32 * PixelFormat::Rgba32Float.bytes_per_pixel() as u32;
+    // As WebGPU counts it: each target's byte cost, aligned to its component size.
+    let needed = targets.iter().flatten().fold(0u32, |sum, &f| {
+        let f = mirage_gpu::texture_format(f);
+        sum.next_multiple_of(f.target_component_alignment().unwrap_or(1)) + f.target_pixel_byte_cost().unwrap_or(16)
+    });
     if limits.max_color_attachments < OUTPUTS as u32 || limits.max_color_attachment_bytes_per_sample < needed {
         return Err(NodeError::environment(
             node,
@@ -251,7 +256,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     let source = shader_source(SHADER);
     let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
         gpu.pipelines()
-            .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back, &live), job.samples)
+            .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back, &targets), job.samples)
             .map_err(|e| NodeError::internal(node, format!("cannot build the raster pipeline: {e}")))
     };
     let (none, back) = (build(false)?, build(true)?);

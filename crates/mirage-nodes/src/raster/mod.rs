@@ -20,34 +20,55 @@ use mirage_scene::{Material, Scene};
 use std::sync::Arc;
 
 pub fn kind() -> NodeKind {
-    let f32x4 = OutputFormat::Fixed(PixelFormat::Rgba32Float);
     let spec = NodeSpec::new(
         "Raster",
-        "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0). Only the outputs something reads are computed and stored (a pipeline per set of live outputs on the GPU); the others are culled.",
+        "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0). Only the outputs something reads are computed and stored (a pipeline per set of live outputs on the GPU); the others are culled. Each output is stored in its `<output>_format` (Rgba32Float unless the graph asks for less; a format must keep every channel its readers read, and `samples: 4` needs Rgba32Float).",
     )
     .writes_rows()
-    .output("depth", PortType::Depth, f32x4, "r: NDC depth in [0, 1], g: eye-space depth −z, b: eye distance |p|, a: coverage")
-    .output("position", PortType::GBuffer("position"), f32x4, "world position, a: coverage")
-    .output("normal", PortType::GBuffer("normal"), f32x4, "unit world normal, towards the viewer on double-sided back faces; a: coverage")
-    .output("tangent", PortType::GBuffer("tangent"), f32x4, "unit world tangent along +u; a: handedness ±1")
-    .output("bitangent", PortType::GBuffer("bitangent"), f32x4, "unit world bitangent along +v; a: coverage")
-    .output("uv", PortType::GBuffer("uv"), f32x4, "u, v (origin top-left), material index, object index")
+    .output("depth", PortType::Depth, OutputFormat::Param("depth_format"), "r: NDC depth in [0, 1], g: eye-space depth −z, b: eye distance |p|, a: coverage")
+    .output("position", PortType::GBuffer("position"), OutputFormat::Param("position_format"), "world position, a: coverage")
+    .output("normal", PortType::GBuffer("normal"), OutputFormat::Param("normal_format"), "unit world normal, towards the viewer on double-sided back faces; a: coverage")
+    .output("tangent", PortType::GBuffer("tangent"), OutputFormat::Param("tangent_format"), "unit world tangent along +u; a: handedness ±1")
+    .output("bitangent", PortType::GBuffer("bitangent"), OutputFormat::Param("bitangent_format"), "unit world bitangent along +v; a: coverage")
+    .output("uv", PortType::GBuffer("uv"), OutputFormat::Param("uv_format"), "u, v (origin top-left), material index, object index")
     .output(
         "albedo",
         PortType::Color { alpha: Alpha::Premultiplied, transfer: Transfer::Linear },
-        f32x4,
+        OutputFormat::Param("albedo_format"),
         "base colour × texture, premultiplied by base alpha × opacity",
     )
-    .output("material", PortType::GBuffer("material"), f32x4, "specular rgb, shininess")
+    .output("material", PortType::GBuffer("material"), OutputFormat::Param("material_format"), "specular rgb, shininess")
     .param(ParamSpec::int("samples", 1, 1, 4, "1, or 4 for 4× multisampling at Vulkan's standard sample positions (attributes at the pixel centre, depth per sample, resolved by averaging; coverage becomes the covered fraction)"))
     .check(|p| match p.int("samples") {
-        Ok(1 | 4) => Ok(()),
+        // Samples are resolved by averaging f32 values (a GPU resolve of an 8-bit or f16 target
+        // would average samples already rounded, which the CPU does not do).
+        Ok(4) => match FORMAT_PARAMS.iter().find(|(name, _)| p.pixel_format_named(name).is_ok_and(|f| f != PixelFormat::Rgba32Float)) {
+            Some(&(name, _)) => Err((name, format!("`samples: 4` resolves its samples in f32: `{name}` must be Rgba32Float"))),
+            None => Ok(()),
+        },
+        Ok(1) => Ok(()),
         Ok(n) => Err(("samples", format!("`samples` must be 1 or 4, not {n}"))),
         Err(e) => Err(("samples", e.to_string())),
     });
+    let spec = FORMAT_PARAMS.iter().fold(spec, |spec, &(name, doc)| spec.param(ParamSpec::pixel_format_named(name, PixelFormat::Rgba32Float, &PixelFormat::ALL, doc)));
     let spec = scene_params(spec);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
+
+/// The storage format of each output, in port order. All default to Rgba32Float, which every
+/// channel of the G-buffer needs at full precision for the accuracy the tests hold it to; a
+/// graph may ask for less (albedo in 8 bits, normals in f16), and validation refuses a format
+/// that drops a channel a reader reads.
+const FORMAT_PARAMS: [(&str, &str); 8] = [
+    ("depth_format", "storage format of `depth`"),
+    ("position_format", "storage format of `position`"),
+    ("normal_format", "storage format of `normal`"),
+    ("tangent_format", "storage format of `tangent`"),
+    ("bitangent_format", "storage format of `bitangent`"),
+    ("uv_format", "storage format of `uv`"),
+    ("albedo_format", "storage format of `albedo`"),
+    ("material_format", "storage format of `material`"),
+];
 
 pub(crate) fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
     let Some(scene) = scene else {

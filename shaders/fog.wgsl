@@ -1,9 +1,11 @@
 // fog.wgsl: mirage_core::fog::{fog_factor, apply_fog} and FogSettings::pixel.
 //
-// The pixel library (everything above the end marker) takes its parameters by value, so that a
-// fused pass (mirage-gpu's fused.rs) can call `fog_pixel` with its own uniform; the standalone
-// pass below binds one and calls the same functions.
+// The pixel library (everything above the end marker) reads its parameters from the uniform
+// `fog`, which a fused pass (mirage-gpu's fused.rs) declares in its own bind group and the
+// standalone pass below in group 0; both call the same functions. (A uniform passed by value
+// would be copied per pixel: for Shade's sixteen lights that doubled the pass's time.)
 
+// @pixel-library fog
 struct FogParams {
     // rgb: fog colour; a unused.
     color: vec4<f32>,
@@ -16,7 +18,7 @@ struct FogParams {
     flags: u32,
 }
 
-fn fog_factor(fog: FogParams, d: f32) -> f32 {
+fn fog_factor(d: f32) -> f32 {
     var f: f32;
     if fog.mode == 0u {
         f = (fog.p1 - d) / (fog.p1 - fog.p0);
@@ -33,7 +35,7 @@ fn fog_factor(fog: FogParams, d: f32) -> f32 {
     return clamp(f, 0.0, 1.0);
 }
 
-fn fog_apply(fog: FogParams, c: vec4<f32>, depth: vec4<f32>, f: f32) -> vec4<f32> {
+fn fog_apply(c: vec4<f32>, depth: vec4<f32>, f: f32) -> vec4<f32> {
     if depth.a <= 0.0 {
         if (fog.flags & 2u) != 0u {
             return vec4<f32>(fog.color.rgb, 1.0);
@@ -44,21 +46,22 @@ fn fog_apply(fog: FogParams, c: vec4<f32>, depth: vec4<f32>, f: f32) -> vec4<f32
     return vec4<f32>(c.rgb * f + fog.color.rgb * k, c.a);
 }
 
-fn fog_distance(fog: FogParams, depth: vec4<f32>) -> f32 {
+fn fog_distance(depth: vec4<f32>) -> f32 {
     if (fog.flags & 1u) != 0u {
         return depth.b;
     }
     return depth.g;
 }
 
-// FogSettings::pixel without a per-vertex factor: the node's pixel function.
-fn fog_pixel(fog: FogParams, px: vec2<i32>, color: vec4<f32>, depth: vec4<f32>) -> vec4<f32> {
-    return fog_apply(fog, color, depth, fog_factor(fog, fog_distance(fog, depth)));
+// FogSettings::pixel without a per-vertex factor: the node's pixel function (its inputs as
+// declared; `factor` is unconnected where it is used).
+fn fog_pixel(px: vec2<i32>, color: vec4<f32>, depth: vec4<f32>, factor: vec4<f32>) -> vec4<f32> {
+    return fog_apply(color, depth, fog_factor(fog_distance(depth)));
 }
 
 // @end-pixel-library
 
-@group(0) @binding(0) var<uniform> fog_uniform: FogParams;
+@group(0) @binding(0) var<uniform> fog: FogParams;
 @group(0) @binding(1) var color_in: texture_2d<f32>;
 @group(0) @binding(2) var depth_in: texture_2d<f32>;
 @group(0) @binding(3) var factor_in: texture_2d<f32>;
@@ -66,12 +69,12 @@ fn fog_pixel(fog: FogParams, px: vec2<i32>, color: vec4<f32>, depth: vec4<f32>) 
 @fragment
 fn fs_fog(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let p = pixel_of(position);
-    return fog_pixel(fog_uniform, p, textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0));
+    return fog_pixel(p, textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), vec4<f32>(0.0));
 }
 
 // With per-vertex factors from a VertexFog (r channel).
 @fragment
 fn fs_fog_factor(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let p = pixel_of(position);
-    return fog_apply(fog_uniform, textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), textureLoad(factor_in, p, 0).r);
+    return fog_apply(textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), textureLoad(factor_in, p, 0).r);
 }

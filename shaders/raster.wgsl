@@ -158,8 +158,8 @@ fn raster_texel(uv: vec2<f32>) -> vec4<f32> {
     }
 }
 
-@fragment
-fn fs_raster(in: RasterVaryings, @builtin(front_facing) front_facing: bool) -> GBuffer {
+// The G-buffer values of a fragment: `fs_raster` stores them, a fused pass shades them forward.
+fn raster_gbuffer(in: RasterVaryings, front_facing: bool) -> GBuffer {
     let o = raster_object;
     let eye = raster_point(raster_frame.eye_from_world, in.position);
     // Back faces of double-sided materials are shaded from the side the viewer sees.
@@ -181,4 +181,9 @@ fn fs_raster(in: RasterVaryings, @builtin(front_facing) front_facing: bool) -> G
     g.albedo = vec4<f32>(c.x * tex.x * k, c.y * tex.y * k, c.z * tex.z * k, k * tex.w);
     g.material = o.material;
     return g;
+}
+
+@fragment
+fn fs_raster(in: RasterVaryings, @builtin(front_facing) front_facing: bool) -> GBuffer {
+    return raster_gbuffer(in, front_facing);
 }

@@ -1,7 +1,8 @@
 // shade.wgsl: `Shade` (crates/mirage-nodes/src/shade): ShadeSettings::shade and irradiance,
 // over the G-buffer textures of a Raster (inputs: depth, position, normal, albedo). The pixel
-// library above the end marker takes its parameters by value (see fog.wgsl).
+// library above the end marker reads its parameters from `shade_params` (see fog.wgsl).
 
+// @pixel-library shade
 // One light as two vec4s. a.w is the kind: 0 directional, 1 point, 2 ambient.
 //   directional: a.xyz the unit direction towards the light (−direction)
 //   point:       a.xyz the light's position
@@ -32,12 +33,10 @@ fn shade_lambert(n: vec3<f32>, l: vec3<f32>) -> f32 {
 }
 
 // ShadeSettings::irradiance: the lights in order, with Light::incident's rules.
-fn shade_irradiance(shade_params: ShadeParams, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+fn shade_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
-    // A variable, so the lights can be indexed by a loop counter.
-    var lights = shade_params.lights;
     for (var i = 0u; i < min(shade_params.light_count, 16u); i++) {
-        let light = lights[i];
+        let light = shade_params.lights[i];
         let radiance = light.b.xyz;
         switch u32(light.a.w) {
             case 0u: {
@@ -71,7 +70,7 @@ fn shade_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
 
 // ShadeSettings::shade: coverage (depth.a) below 1, a multisampled edge, lets the background
 // show through; the resolved position is divided by the coverage, the normal renormalised.
-fn shade_pixel(shade_params: ShadeParams, px: vec2<i32>, depth: vec4<f32>, position: vec4<f32>, normal: vec4<f32>, albedo: vec4<f32>) -> vec4<f32> {
+fn shade_pixel(px: vec2<i32>, depth: vec4<f32>, position: vec4<f32>, normal: vec4<f32>, albedo: vec4<f32>) -> vec4<f32> {
     let coverage = clamp(depth.w, 0.0, 1.0);
     if coverage <= 0.0 {
         return shade_params.background;
@@ -80,7 +79,7 @@ fn shade_pixel(shade_params: ShadeParams, px: vec2<i32>, depth: vec4<f32>, posit
     if shade_params.lit != 0u {
         let p = position.xyz / coverage;
         let n = shade_normalize_or_zero(normal.xyz);
-        let e = shade_irradiance(shade_params, p, n);
+        let e = shade_irradiance(p, n);
         lit = vec4<f32>(albedo.x * e.x, albedo.y * e.y, albedo.z * e.z, albedo.w);
     }
     let k = 1.0 - coverage;
@@ -89,7 +88,7 @@ fn shade_pixel(shade_params: ShadeParams, px: vec2<i32>, depth: vec4<f32>, posit
 
 // @end-pixel-library
 
-@group(0) @binding(0) var<uniform> shade_uniform: ShadeParams;
+@group(0) @binding(0) var<uniform> shade_params: ShadeParams;
 @group(0) @binding(1) var shade_depth: texture_2d<f32>;
 @group(0) @binding(2) var shade_position: texture_2d<f32>;
 @group(0) @binding(3) var shade_normal: texture_2d<f32>;
@@ -102,9 +101,9 @@ fn fs_shade(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     // Only lit shading reads positions and normals (unlit binds the depth in their place).
     var position_in = vec4<f32>(0.0);
     var normal_in = vec4<f32>(0.0);
-    if shade_uniform.lit != 0u {
+    if shade_params.lit != 0u {
         position_in = textureLoad(shade_position, px, 0);
         normal_in = textureLoad(shade_normal, px, 0);
     }
-    return shade_pixel(shade_uniform, px, depth, position_in, normal_in, textureLoad(shade_albedo, px, 0));
+    return shade_pixel(px, depth, position_in, normal_in, textureLoad(shade_albedo, px, 0));
 }

@@ -1,6 +1,7 @@
 // tonemap.wgsl: mirage_core::tonemap::tonemap(unpremultiply(p), scale, curve, true). The pixel
-// library above the end marker takes its parameters by value (see fog.wgsl).
+// library above the end marker reads its parameters from `tonemap_params` (see fog.wgsl).
 
+// @pixel-library tonemap
 struct TonemapParams {
     // 2^exposure (mirage_core::tonemap::exposure_scale).
     scale: f32,
@@ -33,23 +34,23 @@ fn tone_curve(curve: u32, c_in: f32) -> f32 {
     }
 }
 
-fn tonemap_channel(tonemap_params: TonemapParams, c: f32) -> f32 {
+fn tonemap_channel(c: f32) -> f32 {
     let t = tone_curve(tonemap_params.curve, c * tonemap_params.scale);
     return srgb_encode(max(t, 0.0));
 }
 
-fn tonemap_pixel(tonemap_params: TonemapParams, px: vec2<i32>, input: vec4<f32>) -> vec4<f32> {
+fn tonemap_pixel(px: vec2<i32>, input: vec4<f32>) -> vec4<f32> {
     let p = unpremultiply(input);
-    return vec4<f32>(tonemap_channel(tonemap_params, p.r), tonemap_channel(tonemap_params, p.g), tonemap_channel(tonemap_params, p.b), p.a);
+    return vec4<f32>(tonemap_channel(p.r), tonemap_channel(p.g), tonemap_channel(p.b), p.a);
 }
 
 // @end-pixel-library
 
-@group(0) @binding(0) var<uniform> tonemap_uniform: TonemapParams;
+@group(0) @binding(0) var<uniform> tonemap_params: TonemapParams;
 @group(0) @binding(1) var tonemap_input: texture_2d<f32>;
 
 @fragment
 fn fs_tonemap(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let px = pixel_of(position);
-    return tonemap_pixel(tonemap_uniform, px, textureLoad(tonemap_input, px, 0));
+    return tonemap_pixel(px, textureLoad(tonemap_input, px, 0));
 }

@@ -31,12 +31,10 @@ impl GpuBackend {
         &self.gpu
     }
 
-    /// Allocates one texture per slot, creates the node instances (their pipelines come from the
-    /// device's cache) and the readback buffers of the outputs. The GPU backend does not fuse
-    /// yet (a fused pass would be one shader composed from its steps'): it runs the plan
-    /// [unfused](Plan::unfused), every step a pass of its own.
+    /// Creates the node instances (their pipelines come from the device's cache), the fused
+    /// passes the GPU can run (fused.rs; the others' steps run one by one), one texture per slot
+    /// and the readback buffers of the outputs.
     pub fn prepare(&self, plan: Arc<Plan>) -> Result<GpuExecution, NodeError> {
-        let plan = if plan.fused.is_empty() { plan } else { Arc::new(plan.unfused()) };
         GpuExecution::new(self.gpu.clone(), &self.nodes, plan)
     }
 }

@@ -13,6 +13,7 @@
 //! [`run_timed`](GpuExecution::run_timed) runs the same commands with each step's time taken
 //! around them (timing.rs: timestamp queries, or a submission per step).
 
+use crate::fused::{GpuFused, gpu_passes};
 use crate::node::{GpuNode, GpuNodes, GpuPass};
 use crate::pool::TexturePool;
 use crate::readback::{MapResult, Readback};
@@ -32,6 +33,8 @@ pub struct GpuExecution {
     gpu: Arc<GpuContext>,
     plan: Arc<Plan>,
     nodes: Vec<Box<dyn GpuNode>>,
+    /// The plan's fused passes, each recorded at its first step.
+    fused: Arc<Vec<GpuFused>>,
     pool: TexturePool,
     readbacks: Vec<Readback>,
     timer: StepTimer,
@@ -52,6 +55,15 @@ impl GpuExecution {
                 format!("{} cannot render to {} textures; use the CPU backend", gpu.adapter_name(), slot.format.name()),
             ));
         }
+        // Node instances first: which passes the GPU fuses depends on what they can do.
+        let mut nodes = Vec::with_capacity(plan.steps.len());
+        for step in &plan.steps {
+            let factory = factories
+                .get(step.kind)
+                .ok_or_else(|| NodeError::user(&step.node, format!("node kind `{}` has no GPU implementation", step.kind)))?;
+            nodes.push(gpu.capture(&step.node, || factory(step, &plan, &gpu))?);
+        }
+        let plan = if plan.fused.is_empty() { plan } else { Arc::new(plan.with_fused(gpu_passes(&gpu, &plan, &nodes))) };
         let (pool, readbacks) = gpu.capture("-", || {
             let pool = TexturePool::new(&gpu.device, &plan);
             let readbacks = plan
@@ -64,15 +76,10 @@ impl GpuExecution {
                 .collect::<Vec<_>>();
             Ok((pool, readbacks))
         })?;
-        let mut nodes = Vec::with_capacity(plan.steps.len());
-        for step in &plan.steps {
-            let factory = factories
-                .get(step.kind)
-                .ok_or_else(|| NodeError::user(&step.node, format!("node kind `{}` has no GPU implementation", step.kind)))?;
-            nodes.push(gpu.capture(&step.node, || factory(step, &plan, &gpu))?);
-        }
+        let view = |r: usize| &pool.slot(plan.resources[r].slot).view;
+        let fused = plan.fused.iter().map(|pass| gpu.capture(&plan.steps[pass.steps[0]].node, || GpuFused::new(&gpu, &plan, pass, &nodes, view))).collect::<Result<_, _>>()?;
         let timer = StepTimer::new(TimingMethod::of(&gpu));
-        Ok(Self { gpu, plan, nodes, pool, readbacks, timer, timed: false })
+        Ok(Self { gpu, plan, nodes, fused: Arc::new(fused), pool, readbacks, timer, timed: false })
     }
 
     pub fn plan(&self) -> &Plan {
@@ -92,8 +99,8 @@ impl GpuExecution {
         self.timer.set_method(method);
     }
 
-    /// Like [`run`](Self::run), and the time of each step (every unit is one step: the GPU
-    /// backend runs plans unfused), summed over the subframes of a loop; a driver's own entry
+    /// Like [`run`](Self::run), and the time of each step or fused pass, summed over the
+    /// subframes of a loop; a driver's own entry
     /// holds its per-subframe `accumulate` and its result. Entries come in the order the steps
     /// first ran. How steps are timed: [`timing_method`](Self::timing_method).
     pub fn run_timed(&mut self, subframe: &SubframeContext) -> Result<(Vec<(String, RgbaImage)>, Vec<StepTime>), NodeError> {
@@ -182,10 +189,26 @@ impl GpuExecution {
         top: bool,
         rec: &mut Recording,
     ) -> Result<(), NodeError> {
+        // The steps of a fused pass are recorded as one, at its first step.
+        let mut in_pass = 0;
         for &s in steps {
+            if in_pass > 0 {
+                in_pass -= 1;
+                continue;
+            }
             let node = &plan.steps[s].node;
             if top {
                 progress(s, node);
+            }
+            if let Some(index) = plan.fused_pass_at(s) {
+                let fused = self.fused.clone();
+                let pass = &fused[index];
+                in_pass = pass.steps.len() - 1;
+                self.record_step(&pass.steps, Some(&pass.targets), rec, ctx, |n, p| {
+                    let targets = p.outputs.iter().flatten().copied().collect();
+                    pass.record(n, p, targets)
+                })?;
+                continue;
             }
             if let Some(region) = plan.region_of(s) {
                 let subframes = self.nodes[s].subframes(ctx)?;
@@ -197,11 +220,11 @@ impl GpuExecution {
                         progress(s, &format!("{node}: subframe {}/{}", i + 1, subframes.len()));
                     }
                     self.run_steps(plan, &region.direct_steps, sub, progress, false, rec)?;
-                    self.record_step(s, rec, sub, |n, pass| n.accumulate(pass, i))?;
+                    self.record_step(&[s], None, rec, sub, |n, pass| n.accumulate(pass, i))?;
                     self.submit(rec)?;
                 }
             }
-            self.record_step(s, rec, ctx, |n, pass| n.encode(pass))?;
+            self.record_step(&[s], None, rec, ctx, |n, pass| n.encode(pass))?;
         }
         Ok(())
     }
@@ -210,29 +233,33 @@ impl GpuExecution {
     /// run is on, times it: timestamps around its commands, or (per submission) what was
     /// recorded before it submitted and waited for first, then the step alone, timed on the host
     /// from its recording to the end of its work.
+    /// `steps` is one step, or a fused pass recorded by its first step's node with `targets` as
+    /// the pass's outputs.
     fn record_step(
         &mut self,
-        index: usize,
+        steps: &[usize],
+        targets: Option<&[usize]>,
         rec: &mut Recording,
         subframe: &SubframeContext,
         f: impl FnOnce(&mut dyn GpuNode, &mut GpuPass<'_>) -> Result<(), NodeError>,
     ) -> Result<(), NodeError> {
+        let index = steps[0];
         if !self.timed {
-            return self.record(index, &mut rec.encoder, subframe, f);
+            return self.record(index, targets, &mut rec.encoder, subframe, f);
         }
         match self.timer.method() {
             TimingMethod::TimestampQueries => {
                 self.timer.begin(&self.gpu, &mut rec.encoder)?;
-                self.record(index, &mut rec.encoder, subframe, f)?;
-                self.timer.end(&mut rec.encoder, index);
+                self.record(index, targets, &mut rec.encoder, subframe, f)?;
+                self.timer.end(&mut rec.encoder, steps);
             }
             TimingMethod::PerSubmission => {
                 self.drain(rec, "-")?;
                 let start = Instant::now();
-                self.record(index, &mut rec.encoder, subframe, f)?;
+                self.record(index, targets, &mut rec.encoder, subframe, f)?;
                 let node = self.plan.steps[index].node.clone();
                 self.drain(rec, &node)?;
-                self.timer.host(index, start.elapsed().as_secs_f64());
+                self.timer.host(steps, start.elapsed().as_secs_f64());
             }
         }
         Ok(())
@@ -273,11 +300,12 @@ impl GpuExecution {
         Ok(())
     }
 
-    /// Sets up the pass of step `index` (with `subframe` as its context) and calls `f` with its
-    /// node, in the step's error scope.
+    /// Sets up the pass of step `index` (with `subframe` as its context; a fused pass's
+    /// `targets` in place of its outputs) and calls `f` with its node, in the step's error scope.
     fn record(
         &mut self,
         index: usize,
+        targets: Option<&[usize]>,
         encoder: &mut wgpu::CommandEncoder,
         subframe: &SubframeContext,
         f: impl FnOnce(&mut dyn GpuNode, &mut GpuPass<'_>) -> Result<(), NodeError>,
@@ -285,14 +313,11 @@ impl GpuExecution {
         let (gpu, plan, pool) = (&*self.gpu, &*self.plan, &self.pool);
         let step = &plan.steps[index];
         let view = |r: usize| &pool.slot(plan.resources[r].slot).view;
-        let mut pass = GpuPass {
-            step,
-            gpu,
-            encoder,
-            inputs: step.inputs.iter().map(|r| r.map(view)).collect(),
-            outputs: step.outputs.iter().map(|r| r.map(view)).collect(),
-            subframe,
+        let outputs = match targets {
+            Some(targets) => targets.iter().map(|&r| Some(view(r))).collect(),
+            None => step.outputs.iter().map(|r| r.map(view)).collect(),
         };
+        let mut pass = GpuPass { step, gpu, encoder, inputs: step.inputs.iter().map(|r| r.map(view)).collect(), outputs, subframe };
         let node = &mut *self.nodes[index];
         gpu.capture(&step.node, || f(node, &mut pass))
     }
@@ -308,11 +333,11 @@ impl GpuExecution {
                     && let Some(first) = self.nodes[i].subframes(subframe)?.first().copied()
                 {
                     let mut encoder = self.encoder("mirage diagnosis");
-                    self.record(i, &mut encoder, &first, |n, pass| n.accumulate(pass, 0))?;
+                    self.record(i, None, &mut encoder, &first, |n, pass| n.accumulate(pass, 0))?;
                     drop(encoder.finish());
                 }
                 let mut encoder = self.encoder("mirage diagnosis");
-                self.record(i, &mut encoder, subframe, |n, pass| n.encode(pass))?;
+                self.record(i, None, &mut encoder, subframe, |n, pass| n.encode(pass))?;
                 drop(encoder.finish());
                 Ok(())
             })

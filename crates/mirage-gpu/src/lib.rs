@@ -2,7 +2,8 @@
 //!
 //! It knows nothing of techniques: node kinds bring [`GpuNode`] implementations through a
 //! [`GpuNodes`] table and draw with the helpers here ([`FullscreenPass`], [`shader_source`]).
-//! Every resource of a plan lives in the texture of its slot, so the aliasing plan is honoured;
+//! Every resource of a plan lives in the texture of its slot, so the aliasing plan is honoured
+//! (the intermediates of a fused pass, one shader composed from its steps', in none: fused.rs);
 //! a frame is recorded into one command encoder and submitted once, except that each subframe
 //! of an accumulation is its own submission (nodes write their uniforms per encode).
 
@@ -10,6 +11,7 @@ mod backend;
 mod context;
 mod execution;
 mod fullscreen;
+mod fused;
 mod node;
 mod pipeline;
 mod pool;
@@ -21,7 +23,7 @@ pub use backend::GpuBackend;
 pub use context::{GpuContext, texture_format};
 pub use execution::GpuExecution;
 pub use fullscreen::FullscreenPass;
-pub use node::{GpuFactory, GpuNode, GpuNodes, GpuPass};
+pub use node::{ForwardDraw, ForwardHead, GpuFactory, GpuNode, GpuNodes, GpuPass, PixelParams, PixelShader, pixel_library};
 pub use pipeline::{CacheStats, CachedPipeline, PipelineCache, RenderPipelineDesc, VertexBufferDesc, texture_load_entry};
 pub use shader::{COMMON_WGSL, shader_source};
 /// The wgpu this backend is built on, for node crates (one version across the graph).

@@ -63,6 +63,89 @@ pub trait GpuNode: Send {
     fn accumulate(&mut self, _pass: &mut GpuPass<'_>, _index: usize) -> Result<(), NodeError> {
         Ok(())
     }
+
+    /// A per-pixel node's function for fused passes; `None` runs its passes unfused.
+    fn pixel_shader(&self) -> Option<PixelShader> {
+        None
+    }
+
+    /// A node that writes rows and can shade forward; `None` runs its passes unfused.
+    fn forward_head(&self) -> Option<ForwardHead> {
+        None
+    }
+
+    /// Draws this head's objects with a fused pass's pipelines into its targets (the frame's
+    /// uniforms for `pass.subframe` written first), then the background.
+    fn draw_forward(&mut self, pass: &mut GpuPass<'_>, _draw: &ForwardDraw<'_>) -> Result<(), NodeError> {
+        Err(NodeError::internal(&pass.step.node, "this node does not shade forward"))
+    }
+}
+
+/// A per-pixel node's WGSL for a pass the GPU backend fuses (see `fused.rs`): its pixel
+/// function, called with values instead of textures, and its parameters.
+pub struct PixelShader {
+    /// Declarations (structs, functions) whose names are its kind's own: a section of its
+    /// shader file ([`pixel_library`]). A fused pass includes each distinct text once.
+    pub library: &'static str,
+    /// `fn(px: vec2<i32>, input0: vec4<f32>, …) -> vec4<f32>`: the value of its one output at
+    /// pixel `px` from the values of its declared inputs (0 where unconnected).
+    pub function: &'static str,
+    /// Its parameters: the module-scope uniform the library reads (a name of its kind's own,
+    /// which the fused pass declares in its bind group), the WGSL type, and the bytes (fixed
+    /// per execution). A pass with two steps of one name runs unfused.
+    pub params: Option<PixelParams>,
+}
+
+pub struct PixelParams {
+    pub name: &'static str,
+    pub ty: &'static str,
+    pub bytes: Vec<u8>,
+}
+
+/// The part of a shader file a fused pass can include: the lines from `// @pixel-library NAME`
+/// to the next `// @end-pixel-library` (the bindings and entry points of the standalone pass
+/// are outside it). Empty when the file has no such section, which fails the pass's shader.
+pub fn pixel_library(shader: &'static str, name: &str) -> &'static str {
+    let start = format!("// @pixel-library {name}\n");
+    let Some(at) = shader.find(&start) else { return "" };
+    let rest = &shader[at + start.len()..];
+    &rest[..rest.find("// @end-pixel-library").unwrap_or(rest.len())]
+}
+
+/// A node that writes rows (the raster) and can run a fused pass's per-pixel chain in its
+/// fragment stage: forward shading. What the fused pass needs to build its pipelines.
+pub struct ForwardHead {
+    /// The module text the fragment stage needs after common.wgsl (types, bindings of group 0,
+    /// the vertex entry point).
+    pub module: &'static str,
+    pub vertex_entry: &'static str,
+    /// `fn(in: VARYINGS, front_facing: bool) -> STRUCT`, the struct with one vec4 field per
+    /// output port, named as `fields` says.
+    pub varyings: &'static str,
+    /// The field of the varyings that is `@builtin(position)`.
+    pub position: &'static str,
+    pub values: &'static str,
+    pub fields: Vec<&'static str>,
+    /// Per output port, its value where nothing is drawn (a WGSL expression).
+    pub empty: Vec<String>,
+    pub vertex_buffers: Vec<crate::VertexBufferDesc>,
+    pub group0: Vec<wgpu::BindGroupLayoutEntry>,
+    /// By culling: `[none, back]`.
+    pub primitives: [wgpu::PrimitiveState; 2],
+    pub depth_stencil: wgpu::DepthStencilState,
+}
+
+/// What a fused pass hands its head to draw with (see [`GpuNode::draw_forward`]).
+pub struct ForwardDraw<'a> {
+    /// By culling: `[none, back]`, with the chain's bind group at group 1.
+    pub pipelines: &'a [wgpu::RenderPipeline; 2],
+    pub chain: &'a wgpu::BindGroup,
+    /// After the objects: draws the chain's value where nothing was drawn (depth still at the
+    /// far plane), with `background_chain` at group 0.
+    pub background: &'a wgpu::RenderPipeline,
+    pub background_chain: &'a wgpu::BindGroup,
+    /// The pass's targets, in its fragment outputs' order.
+    pub targets: Vec<&'a wgpu::TextureView>,
 }
 
 pub type GpuFactory = Arc<dyn Fn(&Step, &Plan, &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> + Send + Sync>;

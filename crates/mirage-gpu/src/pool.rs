@@ -18,9 +18,12 @@ impl TexturePool {
             .iter()
             .enumerate()
             .map(|(i, slot)| {
+                // A slot of fused intermediates is never written: the fused pass keeps them in
+                // its shader. 1×1 stands in for it.
+                let (width, height) = if slot.fused { (1, 1) } else { slot.size };
                 let texture = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some(&format!("mirage slot {i}")),
-                    size: wgpu::Extent3d { width: slot.size.0, height: slot.size.1, depth_or_array_layers: 1 },
+                    size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,

@@ -52,7 +52,7 @@ pub(crate) struct StepTimer {
     sets: Vec<QuerySet>,
     /// The step of each timed step run whose timestamps are not read yet: run `k` wrote
     /// timestamps `2k` and `2k + 1`, counted across the sets.
-    pending: Vec<usize>,
+    pending: Vec<Vec<usize>>,
     /// Host-timed entries ([`TimingMethod::PerSubmission`]).
     times: Vec<StepTime>,
 }
@@ -89,17 +89,18 @@ impl StepTimer {
         Ok(())
     }
 
-    /// Writes the timestamp after the commands of `step`, which [`begin`](Self::begin) opened.
-    pub(crate) fn end(&mut self, encoder: &mut wgpu::CommandEncoder, step: usize) {
+    /// Writes the timestamp after the commands of `steps` (one step, or a fused pass), which
+    /// [`begin`](Self::begin) opened.
+    pub(crate) fn end(&mut self, encoder: &mut wgpu::CommandEncoder, steps: &[usize]) {
         let query = 2 * self.pending.len() + 1;
         let set = &self.sets[query / QUERIES_PER_SET as usize];
         encoder.write_timestamp(&set.set, (query % QUERIES_PER_SET as usize) as u32);
-        self.pending.push(step);
+        self.pending.push(steps.to_vec());
     }
 
-    /// Adds a host-timed run of `step`.
-    pub(crate) fn host(&mut self, step: usize, seconds: f64) {
-        mirage_graph::profile::record(&mut self.times, &[step], seconds);
+    /// Adds a host-timed run of `steps`.
+    pub(crate) fn host(&mut self, steps: &[usize], seconds: f64) {
+        mirage_graph::profile::record(&mut self.times, steps, seconds);
     }
 
     /// The times of the run, in the order the steps first ran: the timestamps are resolved in a
@@ -108,10 +109,10 @@ impl StepTimer {
         if !self.pending.is_empty() {
             let ticks = self.read_timestamps(gpu)?;
             let period = f64::from(gpu.queue.get_timestamp_period());
-            for (k, &step) in self.pending.iter().enumerate() {
+            for (k, steps) in self.pending.iter().enumerate() {
                 // Timestamps out of order (a driver may reorder commands) count as no time.
                 let ticks = ticks[2 * k + 1].saturating_sub(ticks[2 * k]);
-                mirage_graph::profile::record(&mut self.times, &[step], ticks as f64 * period * 1e-9);
+                mirage_graph::profile::record(&mut self.times, steps, ticks as f64 * period * 1e-9);
             }
             self.pending.clear();
         }

@@ -241,8 +241,13 @@ impl Plan {
     /// image, with lifetimes and slots for that order. Running it must give bit for bit what the
     /// fused plan gives.
     pub fn unfused(&self) -> Plan {
+        self.with_fused(Vec::new())
+    }
+    /// The same plan with these fused passes instead of its own (a backend that fuses less than
+    /// the compiler, or differently), lifetimes and slots allocated again.
+    pub fn with_fused(&self, fused: Vec<FusedPass>) -> Plan {
         let mut plan = self.clone();
-        plan.fused.clear();
+        plan.fused = fused;
         crate::compile::allocate(&mut plan);
         plan
     }

@@ -209,7 +209,7 @@ fn aliased_chain_matches_and_reruns_identically() {
         "m2": Mix(a: "o2", b: "o", t: 0.75),
         "t": Tonemap(input: "m2", exposure: 1.5, curve: Reinhard),
     }, outputs: { "beauty": "t", "mixed": "m2" })"#;
-    // Step by step, as the GPU backend runs it (fused, the chain is one pass and nothing aliases).
+    // Step by step (fused, the chain is one pass and nothing aliases).
     let p = Arc::new(plan(text, Path::new(".")).unfused());
     assert!(p.slots.len() < p.resources.len(), "expected aliasing: {} slots for {} resources", p.slots.len(), p.resources.len());
     let m = parity("aliased chain", text).metrics;

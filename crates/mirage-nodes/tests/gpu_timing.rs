@@ -48,17 +48,20 @@ fn check(label: &str, text: &str, runs: &[(&str, usize)]) -> Vec<StepTime> {
     assert!(outputs == untimed, "{label}: run_timed's outputs differ from run's");
     assert!(e.run(&Default::default(), |_, _| {}).unwrap_or_else(|e| panic!("{label}: {e}")) == untimed, "{label}: run after run_timed");
 
-    // The GPU runs the plan unfused: each entry is one step of the plan it was prepared with.
+    // Each entry is one step of the plan the GPU runs, or one of its fused passes (all its
+    // steps, named by the first).
     let steps = &e.plan().steps;
     let index = |n: &str| steps.iter().position(|s| s.node == n).unwrap_or_else(|| panic!("{label}: no step `{n}`"));
-    let expected: Vec<(Vec<usize>, usize)> = runs.iter().map(|&(n, r)| (vec![index(n)], r)).collect();
+    let unit = |i: usize| e.plan().fused.iter().find(|p| p.steps.contains(&i)).map_or(vec![i], |p| p.steps.clone());
+    let mut expected: Vec<(Vec<usize>, usize)> = runs.iter().map(|&(n, r)| (unit(index(n)), r)).collect();
+    expected.dedup();
     let got: Vec<(Vec<usize>, usize)> = times.iter().map(|t| (t.steps.clone(), t.runs)).collect();
     assert_eq!(got, expected, "{label}: {times:?}");
     assert!(times.iter().all(|t| t.seconds.is_finite() && t.seconds >= 0.0), "{label}: {times:?}");
     let sum: f64 = times.iter().map(|t| t.seconds).sum();
     assert!(sum <= wall, "{label}: the steps took {sum} s of a {wall} s run");
 
-    // The CPU backend counts the same runs of the same unfused plan.
+    // The CPU backend counts the same runs of the same plan.
     let cpu = mirage_cpu::CpuBackend::new(registry().cpu.clone(), None).expect("CPU backend");
     let (_, cpu_times) = cpu.prepare(Arc::new(e.plan().clone())).and_then(|mut c| c.run_timed(&Default::default())).unwrap_or_else(|e| panic!("{label}: CPU: {e}"));
     let cpu_runs: Vec<(Vec<usize>, usize)> = cpu_times.iter().map(|t| (t.steps.clone(), t.runs)).collect();
@@ -90,7 +93,7 @@ fn a_chain_times_each_step_once() {
 fn an_accumulation_times_its_loop_per_subframe() {
     // The raster and shading run per subframe; the driver accumulates 4 times and gives its
     // result once; the tone map runs once.
-    check(
+    let times = check(
         "Accumulate(4) over Raster → Shade",
         r#"Graph(size: (64, 64), scene: "scenes/gallery.ron", nodes: {
             "gbuf": Raster,
@@ -100,6 +103,8 @@ fn an_accumulation_times_its_loop_per_subframe() {
         }, outputs: { "out": "show" })"#,
         &[("gbuf", 4), ("lit", 4), ("aa", 5), ("show", 1)],
     );
+    // Raster → Shade is one forward pass on the GPU, timed as one.
+    assert!(times.iter().any(|t| t.steps.len() == 2 && t.runs == 4), "{times:?}");
 }
 
 #[test]

@@ -1,6 +1,5 @@
-//! Fusion: the peer scenes (graphs/peer/) at 1920×1080, fused and unfused on the CPU backend and
-//! on the GPU backend (which runs every plan unfused), side by side in one run, in the steady
-//! state (`run_into`).
+//! Fusion: the peer scenes (graphs/peer/) at 1920×1080, fused and unfused on both backends, side
+//! by side in one run, in the steady state (`run_into`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mirage::backend::Backend;
@@ -22,7 +21,7 @@ fn bench(c: &mut Criterion) {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../graphs/peer/{scene}.ron"));
         let plan = load_graph(&path, &registry.specs, &[], &Limits::default()).expect("valid").plan;
         let unfused = Arc::new(plan.unfused());
-        for (name, backend, plan) in [("cpu_fused", &cpu, &plan), ("cpu_unfused", &cpu, &unfused), ("gpu", &gpu, &plan)] {
+        for (name, backend, plan) in [("cpu_fused", &cpu, &plan), ("cpu_unfused", &cpu, &unfused), ("gpu_fused", &gpu, &plan), ("gpu_unfused", &gpu, &unfused)] {
             // The steady state: each run overwrites the last one's outputs.
             let mut exec = backend.prepare(plan.clone()).expect("prepares");
             let mut outputs = Vec::new();

@@ -104,7 +104,7 @@ impl Execution {
         }
     }
 
-    /// The plan as this backend runs it (the GPU backend's is unfused).
+    /// The plan as this backend runs it (the GPU backend's holds the fused passes it can run).
     pub fn plan(&self) -> &mirage_graph::Plan {
         match self {
             Execution::Cpu(e) => e.plan(),

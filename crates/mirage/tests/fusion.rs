@@ -1,7 +1,6 @@
 //! Fusion changes no result: every example graph and graph test runs on the CPU backend from its
 //! fused plan and from the same plan unfused (every step on its own, every intermediate an image),
-//! and the outputs agree bit for bit. The GPU backend runs every plan step by step, so the parity
-//! tests cover it.
+//! and the outputs agree bit for bit. gpu_fusion.rs does the same on the GPU backend.
 
 use mirage::Registry;
 use mirage::load::load_graph;

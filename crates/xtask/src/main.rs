@@ -431,13 +431,14 @@ fn bench_table() -> Result<(), String> {
             live[2] / live[0]
         );
     }
-    // Fusion: the peer scenes at 1080p, fused and unfused on the CPU, and on the GPU (unfused).
+    // Fusion: the peer scenes at 1080p, fused and unfused on both backends.
     for scene in ["fog_floor", "accum_sphere"] {
-        let [fused, unfused, gpu] = ["cpu_fused", "cpu_unfused", "gpu"].map(|b| median_ms(&format!("fusion_1080p/{scene}_{b}")));
-        let (fused, unfused, gpu) = (fused?, unfused?, gpu?);
+        let [fused, unfused, gpu_fused, gpu_unfused] = ["cpu_fused", "cpu_unfused", "gpu_fused", "gpu_unfused"].map(|b| median_ms(&format!("fusion_1080p/{scene}_{b}")));
+        let (fused, unfused, gpu_fused, gpu_unfused) = (fused?, unfused?, gpu_fused?, gpu_unfused?);
         println!(
-            "| fusion, peer scene {scene} 1080p: CPU fused / CPU unfused / GPU (unfused) | {fused:.1} / {unfused:.1} / {gpu:.1} ms | fused takes {:.2}× the unfused time |",
-            fused / unfused
+            "| fusion, peer scene {scene} 1080p: fused / unfused, CPU; GPU | {fused:.1} / {unfused:.1}; {gpu_fused:.1} / {gpu_unfused:.1} ms | fused takes {:.2}× the unfused time on the CPU, {:.2}× on the GPU |",
+            fused / unfused,
+            gpu_fused / gpu_unfused
         );
     }
     // Accumulation: N subframes against N × varying + invariant.

@@ -2,7 +2,7 @@ use super::{FogFunction, FogSettings};
 use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_primitive, scene_vertex_buffers};
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::PixelFormat;
-use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, shader_source, wgpu};
+use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, PixelParams, PixelShader, RenderPipelineDesc, pixel_library, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
 use std::num::NonZeroU64;
 
@@ -47,6 +47,11 @@ impl GpuNode for FogGpu {
         } else {
             self.pass.draw(pass, uniforms, &[color, depth], target)
         }
+    }
+
+    /// Per-pixel fog only: per-vertex factors come from a texture a fused pass does not bind.
+    fn pixel_shader(&self) -> Option<PixelShader> {
+        (!self.with_factor).then(|| PixelShader { library: pixel_library(SHADER, "fog"), function: "fog_pixel", params: Some(PixelParams { name: "fog", ty: "FogParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }) })
     }
 }
 

@@ -27,7 +27,8 @@
 
 use super::{FrameSetup, RasterJob, background};
 use mirage_core::{PixelFormat, RgbaImage};
-use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
+use mirage_core::SubframeContext;
+use mirage_gpu::{CachedPipeline, ForwardDraw, ForwardHead, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Mesh;
 use std::collections::HashMap;
@@ -420,6 +421,66 @@ fn upload_mesh(gpu: &GpuContext, label: &str, mesh: &Mesh) -> MeshBuffers {
 }
 
 impl GpuNode for RasterGpu {
+    /// Forward shading: the fused chain runs on `raster_gbuffer`'s values (single-sampled only:
+    /// shading each sample and averaging is not the deferred chain's result).
+    fn forward_head(&self) -> Option<ForwardHead> {
+        if self.job.samples != 1 {
+            return None;
+        }
+        let far = FrameSetup::new(&self.job, &SubframeContext::default()).far;
+        // Exact values, as bit patterns: a decimal literal goes through f64 on its way to f32.
+        let empty = background(far).iter().map(|p| format!("vec4<f32>({})", p.map(|c| format!("bitcast<f32>({}u)", c.to_bits())).join(", "))).collect();
+        Some(ForwardHead {
+            module: SHADER,
+            vertex_entry: "vs_raster",
+            varyings: "RasterVaryings",
+            position: "clip",
+            values: "raster_gbuffer",
+            fields: vec!["depth", "position", "normal", "tangent", "bitangent", "uv", "albedo", "material"],
+            empty,
+            vertex_buffers: scene_vertex_buffers(),
+            group0: scene_bind_group_entries(),
+            primitives: [scene_primitive(false), scene_primitive(true)],
+            depth_stencil: scene_depth_state(),
+        })
+    }
+
+    fn draw_forward(&mut self, pass: &mut GpuPass<'_>, draw: &ForwardDraw<'_>) -> Result<(), NodeError> {
+        let frame = FrameSetup::new(&self.job, pass.subframe);
+        self.scene.write(&pass.gpu.queue, &frame);
+        // Every pixel is written: by the objects, or by the background where none is drawn.
+        let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = draw
+            .targets
+            .iter()
+            .map(|view| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                })
+            })
+            .collect();
+        let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(&self.label),
+            color_attachments: &attachments,
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        rpass.set_bind_group(1, draw.chain, &[]);
+        self.scene.draw(&mut rpass, &frame, draw.pipelines);
+        rpass.set_pipeline(draw.background);
+        rpass.set_bind_group(0, draw.background_chain, &[]);
+        rpass.draw(0..3, 0..1);
+        Ok(())
+    }
+
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let frame = FrameSetup::new(&self.job, pass.subframe);
         self.scene.write(&pass.gpu.queue, &frame);

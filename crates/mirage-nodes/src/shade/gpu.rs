@@ -2,7 +2,7 @@
 //! lights are a uniform block written once at creation.
 
 use super::{MAX_LIGHTS, ShadeSettings};
-use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, PixelParams, PixelShader, pixel_library, shader_source};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Light;
 
@@ -76,6 +76,10 @@ impl GpuNode for ShadeGpu {
         let inputs = [depth, pass.inputs[1].unwrap_or(depth), pass.inputs[2].unwrap_or(depth), pass.input(3)?];
         let target = pass.output(0)?;
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
+    }
+
+    fn pixel_shader(&self) -> Option<PixelShader> {
+        Some(PixelShader { library: pixel_library(SHADER, "shade"), function: "shade_pixel", params: Some(PixelParams { name: "shade_params", ty: "ShadeParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }) })
     }
 }
 

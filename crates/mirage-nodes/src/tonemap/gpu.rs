@@ -1,4 +1,4 @@
-use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, PixelParams, PixelShader, pixel_library, shader_source};
 use mirage_graph::{NodeError, Plan, Step};
 
 const SHADER: &str = include_str!("../../../../shaders/tonemap.wgsl");
@@ -30,6 +30,10 @@ impl GpuNode for TonemapGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let (input, target) = (pass.input(0)?, pass.output(0)?);
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[input], target)
+    }
+
+    fn pixel_shader(&self) -> Option<PixelShader> {
+        Some(PixelShader { library: pixel_library(SHADER, "tonemap"), function: "tonemap_pixel", params: Some(PixelParams { name: "tonemap_params", ty: "TonemapParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }) })
     }
 }
 

@@ -1,0 +1,301 @@
+//! Fused passes on the GPU: a chain of per-pixel steps becomes one fragment shader composed from
+//! the steps' pixel functions ([`PixelShader`]), with one texture write per value that leaves
+//! the pass and none for what stays inside. Behind a raster ([`ForwardHead`]) the chain runs in
+//! the raster's fragment stage (forward shading): each fragment that passes the depth test is
+//! shaded and overwrites what a farther one wrote, so the pixel ends with the chain's value of
+//! its nearest fragment, as the deferred chain computes it; a full-screen triangle at the far
+//! plane then gives the chain's value of an empty G-buffer to the pixels nothing covers.
+//!
+//! What the GPU runs fused, of the compiler's passes ([`gpu_passes`]): every step has its
+//! function (a plugin without one leaves its pass unfused), a head shades forward (no
+//! multisampling), the values that stay inside are Rgba32Float (a shader would have to round
+//! them as a store does; unfused they are stored), and the targets fit the device. A pass that
+//! feeds an accumulating driver is fused up to the driver: the driver's accumulation reads the
+//! pass's result as a texture, as it does unfused.
+
+use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PixelShader};
+use crate::{GpuContext, RenderPipelineDesc, texture_load_entry};
+use mirage_core::PixelFormat;
+use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
+use std::collections::HashSet;
+use std::fmt::Write;
+use std::num::NonZeroU64;
+
+/// The compiler's fused passes as the GPU runs them (see the module docs); the others are left
+/// out, so their steps run one by one.
+pub(crate) fn gpu_passes(gpu: &GpuContext, plan: &Plan, nodes: &[Box<dyn GpuNode>]) -> Vec<FusedPass> {
+    plan.fused
+        .iter()
+        .filter_map(|pass| {
+            let head = pass.rows_head.then(|| pass.steps[0]);
+            if head.is_some_and(|h| nodes[h].forward_head().is_none()) {
+                return None;
+            }
+            let chain = &pass.steps[usize::from(pass.rows_head)..];
+            let shaders: Option<Vec<PixelShader>> = chain.iter().map(|&s| nodes[s].pixel_shader().filter(|_| plan.steps[s].outputs.len() == 1)).collect();
+            let mut names: Vec<&str> = shaders?.iter().filter_map(|s| s.params.as_ref().map(|p| p.name)).collect();
+            let count = names.len();
+            names.sort_unstable();
+            names.dedup();
+            if chain.is_empty() || names.len() != count {
+                return None;
+            }
+            // The driver's accumulation reads the pass's result as a texture.
+            let mut internal = pass.internal.clone();
+            if let Some(d) = pass.accumulates {
+                internal.retain(|&r| Some(r) != plan.steps[d].inputs[0]);
+            }
+            if internal.iter().any(|&r| plan.resources[r].format != PixelFormat::Rgba32Float) {
+                return None;
+            }
+            let pass = FusedPass { steps: pass.steps.clone(), rows_head: pass.rows_head, internal, accumulates: None };
+            let targets = exported(plan, &pass);
+            let limits = gpu.device.limits();
+            let bytes = targets.iter().fold(0u32, |sum, &r| {
+                let f = crate::texture_format(plan.resources[r].format);
+                sum.next_multiple_of(f.target_component_alignment().unwrap_or(1)) + f.target_pixel_byte_cost().unwrap_or(16)
+            });
+            (targets.len() as u32 <= limits.max_color_attachments && bytes <= limits.max_color_attachment_bytes_per_sample).then_some(pass)
+        })
+        .collect()
+}
+
+/// What leaves `pass` as textures, in the order of its fragment outputs: every live output of
+/// its steps that is not internal.
+fn exported(plan: &Plan, pass: &FusedPass) -> Vec<ResourceId> {
+    let internal: HashSet<ResourceId> = pass.internal.iter().copied().collect();
+    pass.steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).filter(|r| !internal.contains(r)).collect()
+}
+
+/// A fused pass ready to record: its pipelines and bind groups, made once per execution.
+pub(crate) struct GpuFused {
+    /// Its steps (the first is where it runs; a head is the first).
+    pub steps: Vec<usize>,
+    /// Its targets' resources, in the order of the fragment outputs.
+    pub targets: Vec<ResourceId>,
+    kind: Kind,
+}
+
+enum Kind {
+    Forward { pipelines: [wgpu::RenderPipeline; 2], chain: wgpu::BindGroup, background: wgpu::RenderPipeline, background_chain: wgpu::BindGroup },
+    Fullscreen { pipeline: wgpu::RenderPipeline, chain: wgpu::BindGroup },
+}
+
+/// The WGSL of a chain and what its bind group holds.
+struct Chain {
+    /// Pixel libraries, bindings, `FusedOut` and `fused_chain(px, h0, …)`.
+    wgsl: String,
+    entries: Vec<wgpu::BindGroupLayoutEntry>,
+    /// One uniform block per step with parameters, then one texture per image read.
+    uniforms: Vec<Vec<u8>>,
+    images: Vec<ResourceId>,
+}
+
+/// The chain of `pass` (its steps after a head) as WGSL whose bindings are in `group`.
+fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: usize, group: u32, targets: &[ResourceId]) -> Result<Chain, NodeError> {
+    let chain = &pass.steps[usize::from(pass.rows_head)..];
+    let mut wgsl = String::new();
+    let mut included: Vec<&str> = Vec::new();
+    for s in shaders {
+        if !included.contains(&s.library) {
+            included.push(s.library);
+            wgsl.push_str(s.library);
+            wgsl.push('\n');
+        }
+    }
+    let (mut entries, mut uniforms, mut images) = (Vec::new(), Vec::new(), Vec::<ResourceId>::new());
+    let mut binding = 0u32;
+    for s in shaders {
+        if let Some(p) = &s.params {
+            let _ = writeln!(wgsl, "@group({group}) @binding({binding}) var<uniform> {}: {};", p.name, p.ty);
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: NonZeroU64::new(p.bytes.len() as u64) },
+                count: None,
+            });
+            uniforms.push(p.bytes.clone());
+            binding += 1;
+        }
+    }
+    // Where each value comes from: a head port, an earlier step, or an image read at the pixel.
+    let head = pass.rows_head.then(|| &plan.steps[pass.steps[0]]);
+    let mut value_of = |r: Option<ResourceId>, wgsl: &mut String| -> String {
+        let Some(r) = r else { return "vec4<f32>(0.0)".into() };
+        if let Some(port) = head.and_then(|h| h.outputs.iter().position(|o| *o == Some(r))) {
+            return format!("h{port}");
+        }
+        if let Some(k) = chain.iter().position(|&s| plan.steps[s].outputs[0] == Some(r)) {
+            return format!("v{k}");
+        }
+        let i = images.iter().position(|&x| x == r).unwrap_or_else(|| {
+            let _ = writeln!(wgsl, "@group({group}) @binding({}) var fused_image{}: texture_2d<f32>;", binding + images.len() as u32, images.len());
+            images.push(r);
+            images.len() - 1
+        });
+        format!("textureLoad(fused_image{i}, px, 0)")
+    };
+    let mut body = String::new();
+    for (k, (&s, shader)) in chain.iter().zip(shaders).enumerate() {
+        let args: Vec<String> = plan.steps[s].inputs.iter().map(|&r| value_of(r, &mut wgsl)).collect();
+        let _ = writeln!(body, "    let v{k} = {}(px{});", shader.function, args.iter().map(|a| format!(", {a}")).collect::<String>());
+    }
+    // What leaves the pass: a head port or a step's value, never an image.
+    let outs: Vec<String> = targets.iter().map(|&r| value_of(Some(r), &mut String::new())).collect();
+    for i in 0..images.len() {
+        entries.push(texture_load_entry(binding + i as u32));
+    }
+    wgsl.push_str("struct FusedOut {\n");
+    for i in 0..targets.len() {
+        let _ = writeln!(wgsl, "    @location({i}) o{i}: vec4<f32>,");
+    }
+    wgsl.push_str("}\n");
+    let heads: String = (0..head_ports).map(|p| format!(", h{p}: vec4<f32>")).collect();
+    let _ = writeln!(wgsl, "fn fused_chain(px: vec2<i32>{heads}) -> FusedOut {{");
+    wgsl.push_str(&body);
+    wgsl.push_str("    var out: FusedOut;\n");
+    for (i, v) in outs.iter().enumerate() {
+        let _ = writeln!(wgsl, "    out.o{i} = {v};");
+    }
+    wgsl.push_str("    return out;\n}\n");
+    if images.iter().any(|r| pass.internal.contains(r)) {
+        return Err(NodeError::internal("-", "a fused pass reads one of its own internal values as an image"));
+    }
+    Ok(Chain { wgsl, entries, uniforms, images })
+}
+
+impl GpuFused {
+    /// Pipelines and bind groups of `pass` (one of [`gpu_passes`]), its images read from `view`.
+    pub fn new<'v>(gpu: &GpuContext, plan: &Plan, pass: &FusedPass, nodes: &[Box<dyn GpuNode>], view: impl Fn(ResourceId) -> &'v wgpu::TextureView) -> Result<Self, NodeError> {
+        let first = &plan.steps[pass.steps[0]].node;
+        let chain_steps = &pass.steps[usize::from(pass.rows_head)..];
+        let shaders: Vec<PixelShader> = chain_steps
+            .iter()
+            .map(|&s| nodes[s].pixel_shader().ok_or_else(|| NodeError::internal(&plan.steps[s].node, "no pixel function (gpu_passes checks)")))
+            .collect::<Result<_, _>>()?;
+        let targets = exported(plan, pass);
+        let formats: Vec<Option<PixelFormat>> = targets.iter().map(|&r| Some(plan.resources[r].format)).collect();
+        let head: Option<ForwardHead> = pass.rows_head.then(|| nodes[pass.steps[0]].forward_head()).flatten();
+        let head_ports = pass.rows_head.then(|| plan.steps[pass.steps[0]].outputs.len()).unwrap_or(0);
+        let bind = |chain: &Chain, layout: &wgpu::BindGroupLayout| -> wgpu::BindGroup {
+            let buffers: Vec<wgpu::Buffer> = chain.uniforms.iter().map(|u| gpu.upload_buffer(&format!("{first} fused parameters"), wgpu::BufferUsages::UNIFORM, u)).collect();
+            let mut entries: Vec<wgpu::BindGroupEntry<'_>> =
+                buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            for (i, &r) in chain.images.iter().enumerate() {
+                entries.push(wgpu::BindGroupEntry { binding: (buffers.len() + i) as u32, resource: wgpu::BindingResource::TextureView(view(r)) });
+            }
+            gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&format!("{first} fused chain")), layout, entries: &entries })
+        };
+        let build = |source: &str, desc: &RenderPipelineDesc| {
+            gpu.pipelines()
+                .render(&gpu.device, &format!("{first} fused pass"), source, desc)
+                .map_err(|e| NodeError::internal(first, format!("cannot build the fused pass's pipeline: {e}")))
+        };
+        let kind = match head {
+            Some(head) => {
+                let chain = compose(plan, pass, &shaders, head_ports, 1, &targets)?;
+                let fields: String = head.fields.iter().map(|f| format!(", g.{f}")).collect();
+                let source = format!(
+                    "{}\n{}\n{}\n@fragment\nfn fs_fused_forward(in: {}, @builtin(front_facing) front_facing: bool) -> FusedOut {{\n    let g = {}(in, front_facing);\n    return fused_chain(pixel_of(in.{}){fields});\n}}\n",
+                    crate::COMMON_WGSL, head.module, chain.wgsl, head.varyings, head.values, head.position
+                );
+                let desc = |primitive: wgpu::PrimitiveState| RenderPipelineDesc {
+                    vertex_entry: head.vertex_entry.into(),
+                    fragment_entry: "fs_fused_forward".into(),
+                    vertex_buffers: head.vertex_buffers.clone(),
+                    bind_groups: vec![head.group0.clone(), chain.entries.clone()],
+                    targets: formats.clone(),
+                    primitive,
+                    depth_stencil: Some(head.depth_stencil.clone()),
+                };
+                let none = build(&source, &desc(head.primitives[0]))?;
+                let back = build(&source, &desc(head.primitives[1]))?;
+                let chain_group = bind(&chain, &back.bind_group_layouts[1]);
+
+                // The background: the chain of an empty G-buffer where the depth is still 1.
+                let far = compose(plan, pass, &shaders, head_ports, 0, &targets)?;
+                let empty: String = head.empty.iter().map(|e| format!(", {e}")).collect();
+                let source = format!(
+                    "{}\n{}\n@vertex\nfn vs_fused_far(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {{\n    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));\n    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);\n}}\n@fragment\nfn fs_fused_background(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position){empty});\n}}\n",
+                    crate::COMMON_WGSL, far.wgsl
+                );
+                let depth = wgpu::DepthStencilState {
+                    depth_write_enabled: Some(false),
+                    depth_compare: Some(wgpu::CompareFunction::Equal),
+                    ..head.depth_stencil.clone()
+                };
+                let background = build(
+                    &source,
+                    &RenderPipelineDesc {
+                        vertex_entry: "vs_fused_far".into(),
+                        fragment_entry: "fs_fused_background".into(),
+                        vertex_buffers: Vec::new(),
+                        bind_groups: vec![far.entries.clone()],
+                        targets: formats.clone(),
+                        primitive: wgpu::PrimitiveState::default(),
+                        depth_stencil: Some(depth),
+                    },
+                )?;
+                let background_chain = bind(&far, &background.bind_group_layouts[0]);
+                Kind::Forward { pipelines: [none.pipeline, back.pipeline], chain: chain_group, background: background.pipeline, background_chain }
+            }
+            None => {
+                let chain = compose(plan, pass, &shaders, 0, 0, &targets)?;
+                let source = format!(
+                    "{}\n{}\n@fragment\nfn fs_fused(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position));\n}}\n",
+                    crate::COMMON_WGSL, chain.wgsl
+                );
+                let pipeline = build(
+                    &source,
+                    &RenderPipelineDesc {
+                        vertex_entry: "vs_fullscreen".into(),
+                        fragment_entry: "fs_fused".into(),
+                        vertex_buffers: Vec::new(),
+                        bind_groups: vec![chain.entries.clone()],
+                        targets: formats.clone(),
+                        primitive: wgpu::PrimitiveState::default(),
+                        depth_stencil: None,
+                    },
+                )?;
+                let chain_group = bind(&chain, &pipeline.bind_group_layouts[0]);
+                Kind::Fullscreen { pipeline: pipeline.pipeline, chain: chain_group }
+            }
+        };
+        Ok(Self { steps: pass.steps.clone(), targets, kind })
+    }
+
+    /// Records the pass into `pass.encoder`; `pass` is its first step's (the head's, if any),
+    /// with `targets` the views of [`Self::targets`].
+    pub fn record(&self, node: &mut dyn GpuNode, pass: &mut GpuPass<'_>, targets: Vec<&wgpu::TextureView>) -> Result<(), NodeError> {
+        match &self.kind {
+            Kind::Forward { pipelines, chain, background, background_chain } => {
+                node.draw_forward(pass, &ForwardDraw { pipelines, chain, background, background_chain, targets })
+            }
+            Kind::Fullscreen { pipeline, chain } => {
+                let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = targets
+                    .iter()
+                    .map(|view| {
+                        Some(wgpu::RenderPassColorAttachment {
+                            view,
+                            depth_slice: None,
+                            resolve_target: None,
+                            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                        })
+                    })
+                    .collect();
+                let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("mirage fused pass"),
+                    color_attachments: &attachments,
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                rpass.set_pipeline(pipeline);
+                rpass.set_bind_group(0, chain, &[]);
+                rpass.draw(0..3, 0..1);
+                Ok(())
+            }
+        }
+    }
+}

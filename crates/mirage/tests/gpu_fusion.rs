@@ -1,0 +1,78 @@
+//! Fused passes on the GPU: every example graph and graph test runs on the GPU backend from its
+//! fused plan and from the same plan unfused, and the outputs agree. The fused shader calls the
+//! same pixel functions on the same f32 values the unfused passes store as Rgba32Float, so the
+//! difference is only what a shader compiler may do differently in a larger shader (contracting
+//! a multiply and an add): bounded here by 2e-6 absolute, measured 0 on lavapipe.
+
+use mirage::Registry;
+use mirage::backend::Backend;
+use mirage::load::load_graph;
+use mirage::testing::collect_test_files;
+use mirage_graph::{Limits, Plan};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The outputs of `plan` on `gpu`, and the fused passes the GPU ran of it.
+fn run(gpu: &Backend, plan: Plan) -> (Vec<(String, mirage_core::RgbaImage)>, usize) {
+    let mut exec = gpu.prepare(Arc::new(plan)).expect("prepares");
+    let fused = exec.plan().fused.len();
+    (exec.run(&Default::default(), |_, _| {}).expect("runs"), fused)
+}
+
+#[test]
+fn fused_and_unfused_plans_agree_on_the_gpu() {
+    let registry = Registry::with_builtins();
+    let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
+    let (mut ran, mut fused_graphs) = (0, 0);
+    for file in collect_test_files(&root().join("graphs")).into_iter().chain(collect_test_files(&root().join("tests/graphs"))) {
+        if file.components().any(|c| c.as_os_str() == "bad" || c.as_os_str() == "peer") {
+            continue;
+        }
+        let Ok(loaded) = load_graph(&file, &registry.specs, &[], &Limits::default()) else { continue };
+        ran += 1;
+        if loaded.plan.fused.is_empty() {
+            continue;
+        }
+        let (fused, passes) = run(&gpu, (*loaded.plan).clone());
+        let (unfused, none) = run(&gpu, loaded.plan.unfused());
+        assert_eq!(none, 0);
+        fused_graphs += usize::from(passes > 0);
+        for ((name, a), (_, b)) in fused.iter().zip(&unfused) {
+            let worst = a.pixels().iter().zip(b.pixels()).flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| if x == y { 0.0 } else { (x - y).abs() })).fold(0.0f32, f32::max);
+            assert!(worst <= 2e-6, "{}: output `{name}` differs by {worst} fused and unfused", file.display());
+        }
+    }
+    assert!(ran >= 15, "only {ran} graphs loaded");
+    assert!(fused_graphs >= 8, "only {fused_graphs} graphs ran a fused pass on the GPU");
+}
+
+#[test]
+fn the_fog_scene_is_one_forward_pass_on_the_gpu() {
+    let registry = Registry::with_builtins();
+    let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
+    let loaded = load_graph(&root().join("graphs/peer/fog_floor.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let exec = gpu.prepare(loaded.plan.clone()).expect("prepares");
+    let plan = exec.plan();
+    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
+    let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
+    assert_eq!(names, ["gbuf", "lit", "fogged"]);
+    // The G-buffer and the shaded colour stay in the shader: only the 8-bit result is a texture.
+    assert_eq!(plan.memory.aliased_bytes, 4 * 1920 * 1080);
+}
+
+#[test]
+fn a_pass_that_feeds_an_accumulation_stops_at_the_driver_on_the_gpu() {
+    let registry = Registry::with_builtins();
+    let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
+    let loaded = load_graph(&root().join("graphs/peer/accum_sphere.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let exec = gpu.prepare(loaded.plan.clone()).expect("prepares");
+    let plan = exec.plan();
+    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
+    assert_eq!(pass.accumulates, None, "the driver reads the shaded subframe as a texture");
+    let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
+    assert_eq!(internal, ["gbuf.depth", "gbuf.albedo"]);
+}

@@ -1,5 +1,6 @@
 // pattern.wgsl: mirage_core::pattern::Pattern::eval at each pixel, then premultiply.
 
+// @pixel-library pattern
 struct PatternParams {
     // Constant: a. Gradient: from a to b. Checker: a and b.
     a: vec4<f32>,
@@ -12,8 +13,6 @@ struct PatternParams {
     size: vec2<u32>,
     _pad1: vec2<u32>,
 }
-
-@group(0) @binding(0) var<uniform> pattern: PatternParams;
 
 fn pattern_eval(x: u32, y: u32) -> vec4<f32> {
     switch pattern.kind {
@@ -44,8 +43,17 @@ fn pattern_eval(x: u32, y: u32) -> vec4<f32> {
     }
 }
 
+// The node's pixel function (the library reads its parameters from `pattern`, see fog.wgsl).
+fn pattern_pixel(px: vec2<i32>) -> vec4<f32> {
+    let p = vec2<u32>(px);
+    return premultiply(pattern_eval(p.x, p.y));
+}
+
+// @end-pixel-library
+
+@group(0) @binding(0) var<uniform> pattern: PatternParams;
+
 @fragment
 fn fs_pattern(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let p = vec2<u32>(pixel_of(position));
-    return premultiply(pattern_eval(p.x, p.y));
+    return pattern_pixel(pixel_of(position));
 }

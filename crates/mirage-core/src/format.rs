@@ -91,7 +91,7 @@ impl PixelFormat {
         let rounded = match self.precision() {
             Precision::F32 => p,
             Precision::F16 => p.map(|c| half::f16::from_f32(c).to_f32()),
-            Precision::Unorm8 => p.map(unorm8),
+            Precision::Unorm8 => unorm8_codes(p).map(|c| UNORM8[c as usize]),
         };
         widen(self.channels(), rounded)
     }

@@ -8,8 +8,8 @@
 //!
 //! What the GPU runs fused, of the compiler's passes ([`gpu_passes`]): every step has its
 //! function (a plugin without one leaves its pass unfused), a head shades forward (no
-//! multisampling), the values that stay inside are Rgba32Float (a shader would have to round
-//! them as a store does; unfused they are stored), and the targets fit the device. A pass that
+//! multisampling), the values its steps read from each other are Rgba32Float (a shader would
+//! have to round them as a store does; unfused they are stored), and the targets fit the device. A pass that
 //! feeds an accumulating driver is fused up to the driver: the driver's accumulation reads the
 //! pass's result as a texture, as it does unfused.
 
@@ -32,12 +32,7 @@ pub(crate) fn gpu_passes(gpu: &GpuContext, plan: &Plan, nodes: &[Box<dyn GpuNode
                 return None;
             }
             let chain = &pass.steps[usize::from(pass.rows_head)..];
-            let shaders: Option<Vec<PixelShader>> = chain.iter().map(|&s| nodes[s].pixel_shader().filter(|_| plan.steps[s].outputs.len() == 1)).collect();
-            let mut names: Vec<&str> = shaders?.iter().filter_map(|s| s.params.as_ref().map(|p| p.name)).collect();
-            let count = names.len();
-            names.sort_unstable();
-            names.dedup();
-            if chain.is_empty() || names.len() != count {
+            if chain.is_empty() || chain.iter().any(|&s| nodes[s].pixel_shader().is_none() || plan.steps[s].outputs.len() != 1) {
                 return None;
             }
             // The driver's accumulation reads the pass's result as a texture.
@@ -45,7 +40,11 @@ pub(crate) fn gpu_passes(gpu: &GpuContext, plan: &Plan, nodes: &[Box<dyn GpuNode
             if let Some(d) = pass.accumulates {
                 internal.retain(|&r| Some(r) != plan.steps[d].inputs[0]);
             }
-            if internal.iter().any(|&r| plan.resources[r].format != PixelFormat::Rgba32Float) {
+            // A value a later step reads is used as computed, so it must be one its store would
+            // not round (internal or not).
+            let produced: HashSet<ResourceId> = pass.steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).collect();
+            let read_inside = chain.iter().flat_map(|&s| plan.steps[s].inputs.iter().flatten()).filter(|r| produced.contains(r));
+            if read_inside.into_iter().any(|&r| plan.resources[r].format != PixelFormat::Rgba32Float) {
                 return None;
             }
             let pass = FusedPass { steps: pass.steps.clone(), rows_head: pass.rows_head, internal, accumulates: None };
@@ -94,20 +93,21 @@ struct Chain {
 /// The chain of `pass` (its steps after a head) as WGSL whose bindings are in `group`.
 fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: usize, group: u32, targets: &[ResourceId]) -> Result<Chain, NodeError> {
     let chain = &pass.steps[usize::from(pass.rows_head)..];
+    // Each step's library under names of its own (`NAME_k`), so that two steps of one kind have
+    // two uniforms and never share a declaration.
     let mut wgsl = String::new();
-    let mut included: Vec<&str> = Vec::new();
-    for s in shaders {
-        if !included.contains(&s.library) {
-            included.push(s.library);
-            wgsl.push_str(s.library);
-            wgsl.push('\n');
-        }
+    let mut functions = Vec::new();
+    for (k, s) in shaders.iter().enumerate() {
+        let (library, renamed) = instance(s, k);
+        wgsl.push_str(&library);
+        wgsl.push('\n');
+        functions.push(renamed);
     }
     let (mut entries, mut uniforms, mut images) = (Vec::new(), Vec::new(), Vec::<ResourceId>::new());
     let mut binding = 0u32;
-    for s in shaders {
+    for (k, s) in shaders.iter().enumerate() {
         if let Some(p) = &s.params {
-            let _ = writeln!(wgsl, "@group({group}) @binding({binding}) var<uniform> {}: {};", p.name, p.ty);
+            let _ = writeln!(wgsl, "@group({group}) @binding({binding}) var<uniform> {}_{k}: {}_{k};", p.name, p.ty);
             entries.push(wgpu::BindGroupLayoutEntry {
                 binding,
                 visibility: wgpu::ShaderStages::FRAGMENT,
@@ -136,9 +136,9 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         format!("textureLoad(fused_image{i}, px, 0)")
     };
     let mut body = String::new();
-    for (k, (&s, shader)) in chain.iter().zip(shaders).enumerate() {
+    for (k, &s) in chain.iter().enumerate() {
         let args: Vec<String> = plan.steps[s].inputs.iter().map(|&r| value_of(r, &mut wgsl)).collect();
-        let _ = writeln!(body, "    let v{k} = {}(px{});", shader.function, args.iter().map(|a| format!(", {a}")).collect::<String>());
+        let _ = writeln!(body, "    let v{k} = {}(px{});", functions[k], args.iter().map(|a| format!(", {a}")).collect::<String>());
     }
     // What leaves the pass: a head port or a step's value, never an image.
     let outs: Vec<String> = targets.iter().map(|&r| value_of(Some(r), &mut String::new())).collect();
@@ -162,6 +162,40 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         return Err(NodeError::internal("-", "a fused pass reads one of its own internal values as an image"));
     }
     Ok(Chain { wgsl, entries, uniforms, images })
+}
+
+/// Step `k`'s library with every name it declares, and its uniform, renamed `NAME_k`; and the
+/// renamed pixel function. Field accesses (`.name`) are left alone.
+fn instance(shader: &PixelShader, k: usize) -> (String, String) {
+    let mut declared: HashSet<&str> = HashSet::new();
+    let mut words = shader.library.split(|c: char| !(c.is_alphanumeric() || c == '_')).filter(|w| !w.is_empty()).peekable();
+    while let Some(w) = words.next() {
+        if matches!(w, "fn" | "struct" | "const" | "alias")
+            && let Some(&name) = words.peek()
+        {
+            declared.insert(name);
+        }
+    }
+    if let Some(p) = &shader.params {
+        declared.insert(p.name);
+    }
+    let mut out = String::with_capacity(shader.library.len() + 64);
+    let mut rest = shader.library;
+    while let Some(start) = rest.find(|c: char| c.is_alphabetic() || c == '_') {
+        out.push_str(&rest[..start]);
+        let word_len = rest[start..].find(|c: char| !(c.is_alphanumeric() || c == '_')).unwrap_or(rest.len() - start);
+        let word = &rest[start..start + word_len];
+        // A comment is copied as it is.
+        let in_comment = out.rsplit('\n').next().is_some_and(|line| line.contains("//"));
+        let field = out.ends_with('.');
+        out.push_str(word);
+        if declared.contains(word) && !field && !in_comment {
+            let _ = write!(out, "_{k}");
+        }
+        rest = &rest[start + word_len..];
+    }
+    out.push_str(rest);
+    (out, format!("{}_{k}", shader.function))
 }
 
 impl GpuFused {

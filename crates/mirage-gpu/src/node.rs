@@ -84,15 +84,15 @@ pub trait GpuNode: Send {
 /// A per-pixel node's WGSL for a pass the GPU backend fuses (see `fused.rs`): its pixel
 /// function, called with values instead of textures, and its parameters.
 pub struct PixelShader {
-    /// Declarations (structs, functions) whose names are its kind's own: a section of its
-    /// shader file ([`pixel_library`]). A fused pass includes each distinct text once.
+    /// Declarations (structs, functions, consts): a section of its shader file
+    /// ([`pixel_library`]). A fused pass includes it once per step, every name it declares and
+    /// its uniform renamed for that step.
     pub library: &'static str,
     /// `fn(px: vec2<i32>, input0: vec4<f32>, …) -> vec4<f32>`: the value of its one output at
     /// pixel `px` from the values of its declared inputs (0 where unconnected).
     pub function: &'static str,
-    /// Its parameters: the module-scope uniform the library reads (a name of its kind's own,
-    /// which the fused pass declares in its bind group), the WGSL type, and the bytes (fixed
-    /// per execution). A pass with two steps of one name runs unfused.
+    /// Its parameters: the module-scope uniform the library reads (which the fused pass
+    /// declares in its bind group), the WGSL type, and the bytes (fixed per execution).
     pub params: Option<PixelParams>,
 }
 

@@ -100,60 +100,68 @@ pub fn collect_test_files(path: &Path) -> Vec<PathBuf> {
     }
 }
 
-/// Runs one test file (a `GraphTest(...)` or a plain graph) on both backends.
-pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestOutcome {
-    let mut outcome = TestOutcome { name: path.display().to_string(), ..Default::default() };
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) => {
-            outcome.failures.push(format!("cannot read test file: {e}"));
-            return outcome;
-        }
-    };
+/// A test file parsed: its plan (or why it did not load) and what it expects.
+struct LoadedTest {
+    plan: Result<Arc<Plan>, LoadFailure>,
+    expect: Vec<Expectation>,
+}
+
+/// Reads and loads a test file (a `GraphTest(...)` or a plain graph); `Err` when the file itself
+/// is unreadable or no valid test.
+fn load_test(path: &Path, registry: &mirage_graph::Registry) -> Result<LoadedTest, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read test file: {e}"))?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     let mut sources = SourceMap::default();
     let id = sources.add(path.display().to_string(), text, Some(path));
 
     let is_test = first_identifier(sources.text(id)) == Some("GraphTest");
     let (graph, expect) = if is_test {
-        match parse_with(TestSeed { graph: None }, id, &sources) {
-            Ok((graph, expect)) => (graph, expect),
-            Err(d) => {
-                outcome.failures.push(format!("invalid test file:\n{}", Diagnostics::from(d).render(&sources)));
-                return outcome;
-            }
-        }
+        parse_with(TestSeed { graph: None }, id, &sources).map_err(|d| format!("invalid test file:\n{}", Diagnostics::from(d).render(&sources)))?
     } else {
         let bound = stated_parity(sources.text(id)).unwrap_or(DEFAULT_PARITY_RMSE);
         (GraphRef::Inline, vec![Expectation::Parity { output: None, max_rmse: bound }])
     };
 
-    let registry = backends.registry().specs.clone();
-    let loaded: Result<(Arc<Plan>, SourceMap), LoadFailure> = match &graph {
-        GraphRef::File(p) => {
-            let file = dir.join(p);
-            load_graph(&file, &registry, &[], &Limits::default()).map(|l| (l.plan, l.sources)).map_err(LoadFailure::Other)
-        }
+    let plan = match &graph {
+        GraphRef::File(p) => load_graph(&dir.join(p), registry, &[], &Limits::default()).map(|l| l.plan).map_err(LoadFailure::Other),
         GraphRef::Inline => {
             let parsed = if is_test {
-                parse_with(TestSeed { graph: Some(DocumentSeed::new(&registry, id, sources.text(id), &dir)) }, id, &sources)
-                    .map(|(g, _)| match g {
-                        GraphRef::Parsed(doc) => Ok(*doc),
-                        _ => Err(()),
-                    })
+                parse_with(TestSeed { graph: Some(DocumentSeed::new(registry, id, sources.text(id), &dir)) }, id, &sources).map(|(g, _)| match g {
+                    GraphRef::Parsed(doc) => Ok(*doc),
+                    _ => Err(()),
+                })
             } else {
-                parse_with(DocumentSeed::new(&registry, id, sources.text(id), &dir), id, &sources).map(Ok)
+                parse_with(DocumentSeed::new(registry, id, sources.text(id), &dir), id, &sources).map(Ok)
             };
             match parsed {
                 Err(d) => Err(LoadFailure::Located(d.into(), std::mem::take(&mut sources))),
                 Ok(Err(())) => Err(LoadFailure::Other(MirageError::Internal("inline graph not parsed".into()))),
-                Ok(Ok(doc)) => match finish(doc, &mut sources, &dir, &registry, &[], &Limits::default()) {
-                    Ok((_, plan)) => Ok((plan, sources)),
-                    Err(e) => Err(LoadFailure::Other(e)),
-                },
+                Ok(Ok(doc)) => finish(doc, &mut sources, &dir, registry, &[], &Limits::default()).map(|(_, plan)| plan).map_err(LoadFailure::Other),
             }
         }
         GraphRef::Parsed(_) => unreachable!("only the second pass parses the graph"),
+    };
+    Ok(LoadedTest { plan, expect })
+}
+
+/// The plan of a test file that loads and expects no error (a plain graph or a `GraphTest`), for
+/// tests that run every graph some other way.
+pub fn test_plan(path: &Path, registry: &mirage_graph::Registry) -> Option<Arc<Plan>> {
+    let test = load_test(path, registry).ok()?;
+    let expects_error = test.expect.iter().any(|e| matches!(e, Expectation::Error { .. }));
+    test.plan.ok().filter(|_| !expects_error)
+}
+
+/// Runs one test file (a `GraphTest(...)` or a plain graph) on both backends.
+pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestOutcome {
+    let mut outcome = TestOutcome { name: path.display().to_string(), ..Default::default() };
+    let registry = backends.registry().specs.clone();
+    let (loaded, expect) = match load_test(path, &registry) {
+        Ok(test) => (test.plan, test.expect),
+        Err(e) => {
+            outcome.failures.push(e);
+            return outcome;
+        }
     };
 
     let expected_error = expect.iter().find_map(|e| match e {
@@ -161,7 +169,7 @@ pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestO
         _ => None,
     });
     let plan = match (loaded, &expected_error) {
-        (Ok((plan, _)), _) => plan,
+        (Ok(plan), _) => plan,
         (Err(failure), Some((contains, at))) => {
             check_error(&failure.describe(), failure.location(), contains, *at, &mut outcome);
             return outcome;
@@ -203,7 +211,7 @@ pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestO
         return outcome;
     }
     for e in &expect {
-        check(e, &results, &dir, bless, &mut outcome);
+        check(e, &results, path.parent().unwrap_or(Path::new("")), bless, &mut outcome);
     }
     outcome
 }

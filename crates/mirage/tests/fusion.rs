@@ -1,10 +1,11 @@
-//! Fusion changes no result: every example graph and graph test runs on the CPU backend from its
-//! fused plan and from the same plan unfused (every step on its own, every intermediate an image),
-//! and the outputs agree bit for bit. gpu_fusion.rs does the same on the GPU backend.
+//! Fusion changes no result: every example graph and graph test (that expects no error) runs on
+//! the CPU backend from its fused plan and from the same plan unfused (every step on its own,
+//! every intermediate an image), and the outputs agree bit for bit. gpu_fusion.rs does the same
+//! on the GPU backend.
 
 use mirage::Registry;
 use mirage::load::load_graph;
-use mirage::testing::collect_test_files;
+use mirage::testing::{collect_test_files, test_plan};
 use mirage_cpu::CpuBackend;
 use mirage_graph::{Limits, Plan};
 use std::path::{Path, PathBuf};
@@ -28,14 +29,14 @@ fn fused_and_unfused_plans_of_every_graph_give_identical_bits() {
         if file.components().any(|c| c.as_os_str() == "bad" || c.as_os_str() == "peer") {
             continue;
         }
-        let Ok(loaded) = load_graph(&file, &registry.specs, &[], &Limits::default()) else { continue };
+        let Some(plan) = test_plan(&file, &registry.specs) else { continue };
         ran += 1;
-        if loaded.plan.fused.is_empty() {
+        if plan.fused.is_empty() {
             continue;
         }
         fused += 1;
-        let unfused = loaded.plan.unfused();
-        for ((name, a), (_, b)) in run(&cpu, (*loaded.plan).clone()).into_iter().zip(run(&cpu, unfused)) {
+        let unfused = plan.unfused();
+        for ((name, a), (_, b)) in run(&cpu, (*plan).clone()).into_iter().zip(run(&cpu, unfused)) {
             let differ = a.pixels().iter().zip(b.pixels()).position(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits));
             assert!(differ.is_none(), "{}: output `{name}` differs at pixel {differ:?}", file.display());
         }

@@ -7,7 +7,7 @@
 use mirage::Registry;
 use mirage::backend::Backend;
 use mirage::load::load_graph;
-use mirage::testing::collect_test_files;
+use mirage::testing::{collect_test_files, test_plan};
 use mirage_graph::{Limits, Plan};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -32,13 +32,13 @@ fn fused_and_unfused_plans_agree_on_the_gpu() {
         if file.components().any(|c| c.as_os_str() == "bad" || c.as_os_str() == "peer") {
             continue;
         }
-        let Ok(loaded) = load_graph(&file, &registry.specs, &[], &Limits::default()) else { continue };
+        let Some(plan) = test_plan(&file, &registry.specs) else { continue };
         ran += 1;
-        if loaded.plan.fused.is_empty() {
+        if plan.fused.is_empty() {
             continue;
         }
-        let (fused, passes) = run(&gpu, (*loaded.plan).clone());
-        let (unfused, none) = run(&gpu, loaded.plan.unfused());
+        let (fused, passes) = run(&gpu, (*plan).clone());
+        let (unfused, none) = run(&gpu, plan.unfused());
         assert_eq!(none, 0);
         fused_graphs += usize::from(passes > 0);
         for ((name, a), (_, b)) in fused.iter().zip(&unfused) {

@@ -2,10 +2,8 @@
 //! 8-bit image takes a quarter of an f32 one), fused intermediates in no image at all.
 
 use mirage::Registry;
-use mirage::load::load_graph;
-use mirage::testing::collect_test_files;
+use mirage::testing::{collect_test_files, test_plan};
 use mirage_cpu::CpuBackend;
-use mirage_graph::Limits;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -19,8 +17,8 @@ fn the_cpu_backend_holds_the_bytes_the_memory_report_counts() {
         if file.components().any(|c| c.as_os_str() == "bad") {
             continue;
         }
-        let Ok(loaded) = load_graph(&file, &registry.specs, &[], &Limits::default()) else { continue };
-        for plan in [(*loaded.plan).clone(), loaded.plan.unfused()] {
+        let Some(plan) = test_plan(&file, &registry.specs) else { continue };
+        for plan in [(*plan).clone(), plan.unfused()] {
             let memory = plan.memory;
             narrow += plan.slots.iter().any(|s| s.format.bytes_per_pixel() < 16) as usize;
             let execution = cpu.prepare(Arc::new(plan)).expect("prepares");

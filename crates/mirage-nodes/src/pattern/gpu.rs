@@ -1,5 +1,5 @@
 use mirage_core::pattern::Pattern;
-use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, PixelParams, PixelShader, pixel_library, shader_source};
 use mirage_graph::{NodeError, Plan, Step};
 
 const SHADER: &str = include_str!("../../../../shaders/pattern.wgsl");
@@ -41,6 +41,11 @@ impl GpuNode for PatternGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let target = pass.output(0)?;
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[], target)
+    }
+
+    fn pixel_shader(&self) -> Option<PixelShader> {
+        let params = PixelParams { name: "pattern", ty: "PatternParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() };
+        Some(PixelShader { library: pixel_library(SHADER, "pattern"), function: "pattern_pixel", params: Some(params) })
     }
 }
 

@@ -80,23 +80,8 @@ impl FullscreenPass {
             pass.gpu.queue.write_buffer(buffer, 0, uniforms);
         }
         let bind_group = self.bind_group(&pass.gpu.device, inputs);
-        let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some(&self.label),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                // The triangle covers every pixel: nothing to load.
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        rpass.set_pipeline(&self.pipeline);
-        rpass.set_bind_group(0, &bind_group, &[]);
-        rpass.draw(0..3, 0..1);
+        // The triangle covers every pixel: nothing to load.
+        draw_fullscreen(pass.encoder, &self.label, &self.pipeline, &bind_group, &[target]);
         Ok(())
     }
 
@@ -117,4 +102,36 @@ impl FullscreenPass {
         self.bind_group = Some((inputs.iter().map(|v| (*v).clone()).collect(), group.clone()));
         group
     }
+}
+
+/// Colour attachments for `views`, each cleared to transparent and stored: for a pass that
+/// writes every pixel of its targets.
+pub fn cleared_attachments<'a>(views: &[&'a wgpu::TextureView]) -> Vec<Option<wgpu::RenderPassColorAttachment<'a>>> {
+    views
+        .iter()
+        .map(|view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+            })
+        })
+        .collect()
+}
+
+/// Records one full-screen triangle with `pipeline` and `group` (at group 0) into `targets`,
+/// every pixel written.
+pub fn draw_fullscreen(encoder: &mut wgpu::CommandEncoder, label: &str, pipeline: &wgpu::RenderPipeline, group: &wgpu::BindGroup, targets: &[&wgpu::TextureView]) {
+    let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &cleared_attachments(targets),
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    rpass.set_pipeline(pipeline);
+    rpass.set_bind_group(0, group, &[]);
+    rpass.draw(0..3, 0..1);
 }

@@ -306,28 +306,7 @@ impl GpuFused {
                 node.draw_forward(pass, &ForwardDraw { pipelines, chain, background, background_chain, targets })
             }
             Kind::Fullscreen { pipeline, chain } => {
-                let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = targets
-                    .iter()
-                    .map(|view| {
-                        Some(wgpu::RenderPassColorAttachment {
-                            view,
-                            depth_slice: None,
-                            resolve_target: None,
-                            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-                        })
-                    })
-                    .collect();
-                let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("mirage fused pass"),
-                    color_attachments: &attachments,
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                rpass.set_pipeline(pipeline);
-                rpass.set_bind_group(0, chain, &[]);
-                rpass.draw(0..3, 0..1);
+                crate::draw_fullscreen(pass.encoder, "mirage fused pass", pipeline, chain, &targets);
                 Ok(())
             }
         }

@@ -22,7 +22,7 @@ mod timing;
 pub use backend::GpuBackend;
 pub use context::{GpuContext, texture_format};
 pub use execution::GpuExecution;
-pub use fullscreen::FullscreenPass;
+pub use fullscreen::{FullscreenPass, cleared_attachments, draw_fullscreen};
 pub use node::{ForwardDraw, ForwardHead, GpuFactory, GpuNode, GpuNodes, GpuPass, PixelParams, PixelShader, pixel_library};
 pub use pipeline::{CacheStats, CachedPipeline, PipelineCache, RenderPipelineDesc, VertexBufferDesc, texture_load_entry};
 pub use shader::{COMMON_WGSL, shader_source};

@@ -152,6 +152,17 @@ pub fn test_plan(path: &Path, registry: &mirage_graph::Registry) -> Option<Arc<P
     test.plan.ok().filter(|_| !expects_error)
 }
 
+/// Every example graph (`graphs/` under `root`) and graph test (`tests/graphs/`) that loads and
+/// expects no error, with its plan; without the 1080p peer scenes unless `peer`.
+pub fn example_plans(root: &Path, registry: &mirage_graph::Registry, peer: bool) -> Vec<(PathBuf, Arc<Plan>)> {
+    collect_test_files(&root.join("graphs"))
+        .into_iter()
+        .chain(collect_test_files(&root.join("tests/graphs")))
+        .filter(|file| peer || !file.components().any(|c| c.as_os_str() == "peer"))
+        .filter_map(|file| test_plan(&file, registry).map(|plan| (file, plan)))
+        .collect()
+}
+
 /// Runs one test file (a `GraphTest(...)` or a plain graph) on both backends.
 pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestOutcome {
     let mut outcome = TestOutcome { name: path.display().to_string(), ..Default::default() };

@@ -5,7 +5,7 @@
 
 use mirage::Registry;
 use mirage::load::load_graph;
-use mirage::testing::{collect_test_files, test_plan};
+use mirage::testing::example_plans;
 use mirage_cpu::CpuBackend;
 use mirage_graph::{Limits, Plan};
 use std::path::{Path, PathBuf};
@@ -24,12 +24,8 @@ fn fused_and_unfused_plans_of_every_graph_give_identical_bits() {
     let registry = Registry::with_builtins();
     let cpu = CpuBackend::new(registry.cpu.clone(), None).expect("CPU backend");
     let (mut ran, mut fused) = (0, 0);
-    for file in collect_test_files(&root().join("graphs")).into_iter().chain(collect_test_files(&root().join("tests/graphs"))) {
-        // Graph tests that expect an error, and the 1080p peer scenes (slow in a debug build).
-        if file.components().any(|c| c.as_os_str() == "bad" || c.as_os_str() == "peer") {
-            continue;
-        }
-        let Some(plan) = test_plan(&file, &registry.specs) else { continue };
+    // Not the 1080p peer scenes (slow in a debug build).
+    for (file, plan) in example_plans(&root(), &registry.specs, false) {
         ran += 1;
         if plan.fused.is_empty() {
             continue;

@@ -7,7 +7,7 @@
 use mirage::Registry;
 use mirage::backend::Backend;
 use mirage::load::load_graph;
-use mirage::testing::{collect_test_files, test_plan};
+use mirage::testing::example_plans;
 use mirage_graph::{Limits, Plan};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -28,11 +28,7 @@ fn fused_and_unfused_plans_agree_on_the_gpu() {
     let registry = Registry::with_builtins();
     let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
     let (mut ran, mut fused_graphs) = (0, 0);
-    for file in collect_test_files(&root().join("graphs")).into_iter().chain(collect_test_files(&root().join("tests/graphs"))) {
-        if file.components().any(|c| c.as_os_str() == "bad" || c.as_os_str() == "peer") {
-            continue;
-        }
-        let Some(plan) = test_plan(&file, &registry.specs) else { continue };
+    for (file, plan) in example_plans(&root(), &registry.specs, false) {
         ran += 1;
         if plan.fused.is_empty() {
             continue;
@@ -75,4 +71,18 @@ fn a_pass_that_feeds_an_accumulation_stops_at_the_driver_on_the_gpu() {
     assert_eq!(pass.accumulates, None, "the driver reads the shaded subframe as a texture");
     let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
     assert_eq!(internal, ["gbuf.depth", "gbuf.albedo"]);
+}
+
+#[test]
+fn steps_of_one_kind_fuse_under_names_of_their_own() {
+    // Three Tonemaps (three `tonemap_params` uniforms, three copies of the library) after one
+    // Pattern, each tone map an output of the pass.
+    let registry = Registry::with_builtins();
+    let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
+    let loaded = load_graph(&root().join("graphs/exposure_bracket.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let exec = gpu.prepare(loaded.plan.clone()).expect("prepares");
+    let plan = exec.plan();
+    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
+    let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
+    assert_eq!(names, ["ramp", "linear", "reinhard", "aces"]);
 }

@@ -2,7 +2,7 @@
 //! 8-bit image takes a quarter of an f32 one), fused intermediates in no image at all.
 
 use mirage::Registry;
-use mirage::testing::{collect_test_files, test_plan};
+use mirage::testing::example_plans;
 use mirage_cpu::CpuBackend;
 use std::path::Path;
 use std::sync::Arc;
@@ -13,11 +13,7 @@ fn the_cpu_backend_holds_the_bytes_the_memory_report_counts() {
     let cpu = CpuBackend::new(registry.cpu.clone(), None).expect("CPU backend");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let (mut checked, mut narrow) = (0, 0);
-    for file in collect_test_files(&root.join("graphs")).into_iter().chain(collect_test_files(&root.join("tests/graphs"))) {
-        if file.components().any(|c| c.as_os_str() == "bad") {
-            continue;
-        }
-        let Some(plan) = test_plan(&file, &registry.specs) else { continue };
+    for (file, plan) in example_plans(&root, &registry.specs, true) {
         for plan in [(*plan).clone(), plan.unfused()] {
             let memory = plan.memory;
             narrow += plan.slots.iter().any(|s| s.format.bytes_per_pixel() < 16) as usize;

@@ -208,32 +208,6 @@ fn bind_group(device: &wgpu::Device, label: &str, pipeline: &CachedPipeline, uni
     device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: &pipeline.bind_group_layouts[0], entries: &entries })
 }
 
-/// One full-screen triangle into `targets` (every pixel is written: nothing to load).
-fn draw(pass: &mut GpuPass<'_>, label: &str, pipeline: &wgpu::RenderPipeline, group: &wgpu::BindGroup, targets: &[&wgpu::TextureView]) {
-    let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = targets
-        .iter()
-        .map(|view| {
-            Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-            })
-        })
-        .collect();
-    let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some(label),
-        color_attachments: &attachments,
-        depth_stencil_attachment: None,
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
-    rpass.set_pipeline(pipeline);
-    rpass.set_bind_group(0, group, &[]);
-    rpass.draw(0..3, 0..1);
-}
-
 impl GpuNode for AccumulateGpu {
     fn subframes(&mut self, outer: &SubframeContext) -> Result<Vec<SubframeContext>, NodeError> {
         let done = if self.settings.progressive.is_some() { self.done } else { 0 };
@@ -264,7 +238,7 @@ impl GpuNode for AccumulateGpu {
         let target = &self.states[written];
         let mut targets = vec![&target.sum];
         targets.extend(target.comp.as_ref());
-        draw(pass, &self.label, &self.accum.pipeline, &groups[written], &targets);
+        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, &self.accum.pipeline, &groups[written], &targets);
         self.done += 1;
         Ok(())
     }
@@ -287,7 +261,7 @@ impl GpuNode for AccumulateGpu {
         } else {
             &self.return_groups[(self.done - 1) % 2]
         };
-        draw(pass, &self.label, &self.ret.pipeline, group, &[target]);
+        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, &self.ret.pipeline, group, &[target]);
         Ok(())
     }
 }

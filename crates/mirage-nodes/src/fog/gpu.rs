@@ -1,5 +1,5 @@
 use super::{FogFunction, FogSettings};
-use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_primitive, scene_vertex_buffers};
+use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_pass, scene_primitive, scene_vertex_buffers};
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::PixelFormat;
 use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, PixelParams, PixelShader, RenderPipelineDesc, pixel_library, shader_source, wgpu};
@@ -136,24 +136,14 @@ impl GpuNode for VertexFogGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let frame = FrameSetup::new(&self.job, pass.subframe);
         self.scene.write(&pass.gpu.queue, &frame);
-        let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some(&self.label),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: pass.output(0)?,
-                depth_slice: None,
-                resolve_target: None,
-                // 1 (no fog) where nothing is drawn, as on the CPU.
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 }), store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let attachment = wgpu::RenderPassColorAttachment {
+            view: pass.output(0)?,
+            depth_slice: None,
+            resolve_target: None,
+            // 1 (no fog) where nothing is drawn, as on the CPU.
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 }), store: wgpu::StoreOp::Store },
+        };
+        let mut rpass = scene_pass(pass.encoder, &self.label, &[Some(attachment)], &self.depth);
         rpass.set_bind_group(1, &self.params, &[]);
         self.scene.draw(&mut rpass, &frame, &self.pipelines);
         Ok(())

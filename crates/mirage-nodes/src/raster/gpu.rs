@@ -449,30 +449,8 @@ impl GpuNode for RasterGpu {
         let frame = FrameSetup::new(&self.job, pass.subframe);
         self.scene.write(&pass.gpu.queue, &frame);
         // Every pixel is written: by the objects, or by the background where none is drawn.
-        let attachments: Vec<Option<wgpu::RenderPassColorAttachment<'_>>> = draw
-            .targets
-            .iter()
-            .map(|view| {
-                Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-                })
-            })
-            .collect();
-        let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some(&self.label),
-            color_attachments: &attachments,
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let attachments = mirage_gpu::cleared_attachments(&draw.targets);
+        let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
         rpass.set_bind_group(1, draw.chain, &[]);
         self.scene.draw(&mut rpass, &frame, draw.pipelines);
         rpass.set_pipeline(draw.background);
@@ -510,21 +488,32 @@ impl GpuNode for RasterGpu {
                 })
             })
             .collect();
-        let mut rpass = pass.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some(&self.label),
-            color_attachments: &attachments,
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
         self.scene.draw(&mut rpass, &frame, &self.pipelines);
         Ok(())
     }
+}
+
+/// A render pass that draws the scene into `attachments`, depth-tested against `depth` cleared
+/// to 1 (the far plane) and discarded after.
+pub(crate) fn scene_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    attachments: &[Option<wgpu::RenderPassColorAttachment<'_>>],
+    depth: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: attachments,
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 #[cfg(test)]

@@ -133,7 +133,7 @@ impl CpuExecution {
             let node = &mut *self.nodes[index];
             self.pool.install(|| f(node, &mut pass))
         };
-        // Storing rounded every output to its format already.
+        // Every output is in its format already: storing it rounded it.
         for (out, r) in outputs.into_iter().zip(&step.outputs) {
             if let Some(r) = *r {
                 self.slots[plan.resources[r].slot] = out;

@@ -10,6 +10,9 @@
 //! of the frame go on in a new encoder. Steps outside every region run once per frame whatever
 //! the number of subframes.
 //!
+//! The plan it runs keeps the compiler's fused passes the GPU can run (fused.rs): each is one
+//! render pass, recorded at its first step by that step's node.
+//!
 //! [`run_timed`](GpuExecution::run_timed) runs the same commands with each step's time taken
 //! around them (timing.rs: timestamp queries, or a submission per step).
 
@@ -100,9 +103,9 @@ impl GpuExecution {
     }
 
     /// Like [`run`](Self::run), and the time of each step or fused pass, summed over the
-    /// subframes of a loop; a driver's own entry
-    /// holds its per-subframe `accumulate` and its result. Entries come in the order the steps
-    /// first ran. How steps are timed: [`timing_method`](Self::timing_method).
+    /// subframes of a loop; a driver's own entry holds its per-subframe `accumulate` and its
+    /// result. Entries come in the order the steps first ran. How steps are timed:
+    /// [`timing_method`](Self::timing_method).
     pub fn run_timed(&mut self, subframe: &SubframeContext) -> Result<(Vec<(String, RgbaImage)>, Vec<StepTime>), NodeError> {
         self.timer.start();
         self.timed = true;
@@ -204,10 +207,7 @@ impl GpuExecution {
                 let fused = self.fused.clone();
                 let pass = &fused[index];
                 in_pass = pass.steps.len() - 1;
-                self.record_step(&pass.steps, Some(&pass.targets), rec, ctx, |n, p| {
-                    let targets = p.outputs.iter().flatten().copied().collect();
-                    pass.record(n, p, targets)
-                })?;
+                self.record_step(&pass.steps, Some(&pass.targets), rec, ctx, |n, p| pass.record(n, p))?;
                 continue;
             }
             if let Some(region) = plan.region_of(s) {
@@ -337,7 +337,17 @@ impl GpuExecution {
                     drop(encoder.finish());
                 }
                 let mut encoder = self.encoder("mirage diagnosis");
-                self.record(i, None, &mut encoder, subframe, |n, pass| n.encode(pass))?;
+                // A fused pass is recorded as a whole, at its first step; its other steps have
+                // no textures of their own to record into.
+                let fused = self.fused.clone();
+                match plan.fused.iter().position(|p| p.steps.contains(&i)) {
+                    Some(index) if plan.fused[index].steps[0] == i => {
+                        let pass = &fused[index];
+                        self.record(i, Some(&pass.targets), &mut encoder, subframe, |n, p| pass.record(n, p))?
+                    }
+                    Some(_) => {}
+                    None => self.record(i, None, &mut encoder, subframe, |n, pass| n.encode(pass))?,
+                }
                 drop(encoder.finish());
                 Ok(())
             })

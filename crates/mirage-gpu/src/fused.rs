@@ -299,8 +299,9 @@ impl GpuFused {
     }
 
     /// Records the pass into `pass.encoder`; `pass` is its first step's (the head's, if any),
-    /// with `targets` the views of [`Self::targets`].
-    pub fn record(&self, node: &mut dyn GpuNode, pass: &mut GpuPass<'_>, targets: Vec<&wgpu::TextureView>) -> Result<(), NodeError> {
+    /// its outputs the views of [`Self::targets`].
+    pub fn record(&self, node: &mut dyn GpuNode, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let targets: Vec<&wgpu::TextureView> = pass.outputs.iter().flatten().copied().collect();
         match &self.kind {
             Kind::Forward { pipelines, chain, background, background_chain } => {
                 node.draw_forward(pass, &ForwardDraw { pipelines, chain, background, background_chain, targets })

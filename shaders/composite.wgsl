@@ -31,12 +31,12 @@ fn over_pixel(px: vec2<i32>, src: vec4<f32>, dst: vec4<f32>) -> vec4<f32> {
 @fragment
 fn fs_mix(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let p = pixel_of(position);
-    return mix_pixel(p, textureLoad(input0, p, 0), textureLoad(input1, p, 0));
+    return round_to(TARGET_FORMAT_0, mix_pixel(p, textureLoad(input0, p, 0), textureLoad(input1, p, 0)));
 }
 
 // input0 is src, input1 dst.
 @fragment
 fn fs_over(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let p = pixel_of(position);
-    return over_pixel(p, textureLoad(input0, p, 0), textureLoad(input1, p, 0));
+    return round_to(TARGET_FORMAT_0, over_pixel(p, textureLoad(input0, p, 0), textureLoad(input1, p, 0)));
 }

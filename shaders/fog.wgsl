@@ -69,12 +69,12 @@ fn fog_pixel(px: vec2<i32>, color: vec4<f32>, depth: vec4<f32>, factor: vec4<f32
 @fragment
 fn fs_fog(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let p = pixel_of(position);
-    return fog_pixel(p, textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), vec4<f32>(0.0));
+    return round_to(TARGET_FORMAT_0, fog_pixel(p, textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), vec4<f32>(0.0)));
 }
 
 // With per-vertex factors from a VertexFog (r channel).
 @fragment
 fn fs_fog_factor(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let p = pixel_of(position);
-    return fog_apply(textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), textureLoad(factor_in, p, 0).r);
+    return round_to(TARGET_FORMAT_0, fog_apply(textureLoad(color_in, p, 0), textureLoad(depth_in, p, 0), textureLoad(factor_in, p, 0).r));
 }

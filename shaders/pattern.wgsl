@@ -55,5 +55,5 @@ fn pattern_pixel(px: vec2<i32>) -> vec4<f32> {
 
 @fragment
 fn fs_pattern(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    return pattern_pixel(pixel_of(position));
+    return round_to(TARGET_FORMAT_0, pattern_pixel(pixel_of(position)));
 }

@@ -183,7 +183,18 @@ fn raster_gbuffer(in: RasterVaryings, front_facing: bool) -> GBuffer {
     return g;
 }
 
+// Each output rounded to its target's format as the CPU stores it (common.wgsl's `round_to`).
 @fragment
 fn fs_raster(in: RasterVaryings, @builtin(front_facing) front_facing: bool) -> GBuffer {
-    return raster_gbuffer(in, front_facing);
+    let g = raster_gbuffer(in, front_facing);
+    return GBuffer(
+        round_to(TARGET_FORMAT_0, g.depth),
+        round_to(TARGET_FORMAT_1, g.position),
+        round_to(TARGET_FORMAT_2, g.normal),
+        round_to(TARGET_FORMAT_3, g.tangent),
+        round_to(TARGET_FORMAT_4, g.bitangent),
+        round_to(TARGET_FORMAT_5, g.uv),
+        round_to(TARGET_FORMAT_6, g.albedo),
+        round_to(TARGET_FORMAT_7, g.material),
+    );
 }

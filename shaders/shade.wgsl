@@ -105,5 +105,5 @@ fn fs_shade(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
         position_in = textureLoad(shade_position, px, 0);
         normal_in = textureLoad(shade_normal, px, 0);
     }
-    return shade_pixel(px, depth, position_in, normal_in, textureLoad(shade_albedo, px, 0));
+    return round_to(TARGET_FORMAT_0, shade_pixel(px, depth, position_in, normal_in, textureLoad(shade_albedo, px, 0)));
 }

@@ -30,5 +30,5 @@ fn fs_shift(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let d = textureLoad(shift_input, up, 0);
     let top = a + (b - a) * f.x;
     let bottom = c + (d - c) * f.x;
-    return top + (bottom - top) * f.y;
+    return round_to(TARGET_FORMAT_0, top + (bottom - top) * f.y);
 }

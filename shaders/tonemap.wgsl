@@ -52,5 +52,5 @@ fn tonemap_pixel(px: vec2<i32>, input: vec4<f32>) -> vec4<f32> {
 @fragment
 fn fs_tonemap(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let px = pixel_of(position);
-    return tonemap_pixel(px, textureLoad(tonemap_input, px, 0));
+    return round_to(TARGET_FORMAT_0, tonemap_pixel(px, textureLoad(tonemap_input, px, 0)));
 }

@@ -8,14 +8,15 @@
 //!
 //! What the GPU runs fused, of the compiler's passes ([`gpu_passes`]): every step has its
 //! function (a plugin without one leaves its pass unfused), a head shades forward (no
-//! multisampling), the values its steps read from each other are Rgba32Float (a shader would
-//! have to round them as a store does; unfused they are stored), and the targets fit the device. A pass that
+//! multisampling), and the targets fit the device. Every value is rounded to its format in the
+//! shader, as the CPU rounds it and as the unfused passes store it. A pass that
 //! feeds an accumulating driver is fused up to the driver: the driver's accumulation reads the
 //! pass's result as a texture, as it does unfused.
 
 use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PixelShader};
 use crate::{GpuContext, RenderPipelineDesc, texture_load_entry};
 use mirage_core::PixelFormat;
+use mirage_core::format::Precision;
 use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
 use std::collections::HashSet;
 use std::fmt::Write;
@@ -39,13 +40,6 @@ pub(crate) fn gpu_passes(gpu: &GpuContext, plan: &Plan, nodes: &[Box<dyn GpuNode
             let mut internal = pass.internal.clone();
             if let Some(d) = pass.accumulates {
                 internal.retain(|&r| Some(r) != plan.steps[d].inputs[0]);
-            }
-            // A value a later step reads is used as computed, so it must be one its store would
-            // not round (internal or not).
-            let produced: HashSet<ResourceId> = pass.steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).collect();
-            let read_inside = chain.iter().flat_map(|&s| plan.steps[s].inputs.iter().flatten()).filter(|r| produced.contains(r));
-            if read_inside.into_iter().any(|&r| plan.resources[r].format != PixelFormat::Rgba32Float) {
-                return None;
             }
             let pass = FusedPass { steps: pass.steps.clone(), rows_head: pass.rows_head, internal, accumulates: None };
             let targets = exported(plan, &pass);
@@ -133,12 +127,24 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
             images.push(r);
             images.len() - 1
         });
-        format!("textureLoad(fused_image{i}, px, 0)")
+        // An 8-bit texel as the CPU holds it (a device may widen it an ulp away from code / 255).
+        match plan.resources[r].format.precision() {
+            Precision::Unorm8 => format!("decode(2u, textureLoad(fused_image{i}, px, 0))"),
+            _ => format!("textureLoad(fused_image{i}, px, 0)"),
+        }
     };
+    // Every value as its format stores it, as the CPU rounds each intermediate: what a later step
+    // reads, and what is stored (which then converts nothing).
     let mut body = String::new();
+    if let Some(h) = head {
+        for (p, f) in h.formats.iter().enumerate() {
+            let _ = writeln!(body, "    let h{p} = {};", stored(*f, &format!("g{p}")));
+        }
+    }
     for (k, &s) in chain.iter().enumerate() {
         let args: Vec<String> = plan.steps[s].inputs.iter().map(|&r| value_of(r, &mut wgsl)).collect();
-        let _ = writeln!(body, "    let v{k} = {}(px{});", functions[k], args.iter().map(|a| format!(", {a}")).collect::<String>());
+        let call = format!("{}(px{})", functions[k], args.iter().map(|a| format!(", {a}")).collect::<String>());
+        let _ = writeln!(body, "    let v{k} = {};", stored(plan.steps[s].formats[0], &call));
     }
     // What leaves the pass: a head port or a step's value, never an image.
     let outs: Vec<String> = targets.iter().map(|&r| value_of(Some(r), &mut String::new())).collect();
@@ -150,7 +156,7 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         let _ = writeln!(wgsl, "    @location({i}) o{i}: vec4<f32>,");
     }
     wgsl.push_str("}\n");
-    let heads: String = (0..head_ports).map(|p| format!(", h{p}: vec4<f32>")).collect();
+    let heads: String = (0..head_ports).map(|p| format!(", g{p}: vec4<f32>")).collect();
     let _ = writeln!(wgsl, "fn fused_chain(px: vec2<i32>{heads}) -> FusedOut {{");
     wgsl.push_str(&body);
     wgsl.push_str("    var out: FusedOut;\n");
@@ -162,6 +168,21 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         return Err(NodeError::internal("-", "a fused pass reads one of its own internal values as an image"));
     }
     Ok(Chain { wgsl, entries, uniforms, images })
+}
+
+/// `value` as a resource of `format` holds it: rounded as the CPU stores it, the channels the
+/// format lacks as a sampler reads them (green and blue 0, alpha 1).
+fn stored(format: PixelFormat, value: &str) -> String {
+    let rounded = match format.precision() {
+        Precision::F32 => value.to_owned(),
+        Precision::F16 => format!("round_to(1u, {value})"),
+        Precision::Unorm8 => format!("round_to(2u, {value})"),
+    };
+    match format.channels() {
+        4 => rounded,
+        2 => format!("vec4<f32>(({rounded}).xy, 0.0, 1.0)"),
+        _ => format!("vec4<f32>(({rounded}).x, 0.0, 0.0, 1.0)"),
+    }
 }
 
 /// Step `k`'s library with every name it declares, and its uniform, renamed `NAME_k`; and the

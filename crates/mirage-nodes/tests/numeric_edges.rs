@@ -99,3 +99,26 @@ fn kahan_accumulation_keeps_infinities_as_f32_does() {
         }
     }
 }
+
+#[test]
+fn f16_stores_overflow_to_infinity_on_both_backends() {
+    // IEEE round to nearest: up to 65520 (half a step above the largest f16, 65504) a value
+    // stores as 65504, from there on as ∞; NaN stays NaN; ties go to even. lavapipe's own f16
+    // store truncates (65504 for any huge value, 1.0 for 1 + 2⁻¹¹·3): mirage rounds in the
+    // shader before storing, so the store converts nothing.
+    let dir = tempfile::tempdir().unwrap();
+    let inf = f32::INFINITY;
+    exr_of(dir.path(), [65519.0, 65520.0, 1e30, -1e30, f32::NAN, 1.0 + 3.0 * 2f32.powi(-11), inf, 1.0 + 2f32.powi(-11), -65520.0]);
+    let want = [65504.0, inf, inf, -inf, f32::NAN, 1.0 + 2f32.powi(-9), inf, 1.0, -inf];
+    // Alone (ImageFile into an f16 output), and at the end of a fused pass (a transparent
+    // Pattern over the image: src + dst·(1 − 0) is the image).
+    let over = r#""q": ImageFile(path: "edges.exr"), "z": Pattern(pattern: Constant(color: (0, 0, 0, 0))), "h": Over(src: "z", dst: "q", format: Rgba16Float)"#;
+    for node in [r#""h": ImageFile(path: "edges.exr", format: Rgba16Float)"#, over] {
+        let text = format!(r#"Graph(size: (3, 1), nodes: {{ {node} }}, outputs: {{ "o": "h" }})"#);
+        for (backend, outputs) in ["CPU", "GPU"].iter().zip(both(&text, dir.path())) {
+            let got: Vec<f32> = output(&outputs, "o").pixels().iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+            let same = got.iter().zip(&want).all(|(g, w)| g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan()));
+            assert!(same, "{node} on the {backend}: {got:?}, want {want:?}");
+        }
+    }
+}

@@ -14,6 +14,7 @@ struct InvertParams {
 fn fs_invert(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let c = textureLoad(input0, pixel_of(position), 0);
     let inv = vec4<f32>(vec3<f32>(c.a) - c.rgb, c.a);
-    // mirage_core::composite::mix, as the CPU side calls it: a·(1 − t) + b·t.
-    return c * (1.0 - params.amount) + inv * params.amount;
+    // mirage_core::composite::mix, as the CPU side calls it: a·(1 − t) + b·t, rounded to the
+    // output's format as the CPU stores it (common.wgsl).
+    return round_to(TARGET_FORMAT_0, c * (1.0 - params.amount) + inv * params.amount);
 }

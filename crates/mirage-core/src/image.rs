@@ -1,7 +1,5 @@
 //! `Image<P>`: a width × height grid of pixels, row 0 at the top.
 
-use crate::{PixelFormat, StoredImage};
-
 /// One linear-light RGBA pixel.
 pub type Rgba = [f32; 4];
 
@@ -114,24 +112,4 @@ impl RgbaImage {
         let (ya, yb) = (wrap(y0, h), wrap(y0 + 1.0, h));
         self.blend4([xa, xb], [ya, yb], fx, fy)
     }
-}
-
-/// Entry `index` of a list of named outputs that is filled again on every run: the image there
-/// when its format and size fit (so a repeated run allocates no image memory and takes no page
-/// faults), else a new one. Entries past `index` are left for the caller to truncate.
-pub fn reused_output<'a>(outputs: &'a mut Vec<(String, StoredImage)>, index: usize, name: &str, format: PixelFormat, size: (u32, u32)) -> &'a mut StoredImage {
-    let fits = outputs.get(index).is_some_and(|(_, image)| image.size() == size && image.format() == format);
-    if !fits {
-        let entry = (name.to_owned(), StoredImage::new(format, size.0, size.1));
-        if index < outputs.len() {
-            outputs[index] = entry;
-        } else {
-            outputs.push(entry);
-        }
-    }
-    let entry = &mut outputs[index];
-    if entry.0 != name {
-        entry.0 = name.to_owned();
-    }
-    &mut entry.1
 }

@@ -19,6 +19,6 @@ pub mod subframe;
 pub mod tonemap;
 
 pub use format::PixelFormat;
-pub use image::{Image, Rgba, RgbaImage, reused_output};
-pub use stored::{StoredImage, StoredRowsMut, widened};
+pub use image::{Image, Rgba, RgbaImage};
+pub use stored::{StoredImage, StoredRowsMut, reused_output, widened};
 pub use subframe::{ContextDims, SubframeContext};

@@ -282,6 +282,26 @@ impl StoredRowsMut<'_> {
     }
 }
 
+/// Entry `index` of a list of named outputs that is filled again on every run: the image there
+/// when its format and size fit (so a repeated run allocates no image memory and takes no page
+/// faults), else a new one. Entries past `index` are left for the caller to truncate.
+pub fn reused_output<'a>(outputs: &'a mut Vec<(String, StoredImage)>, index: usize, name: &str, format: PixelFormat, size: (u32, u32)) -> &'a mut StoredImage {
+    let fits = outputs.get(index).is_some_and(|(_, image)| image.size() == size && image.format() == format);
+    if !fits {
+        let entry = (name.to_owned(), StoredImage::new(format, size.0, size.1));
+        if index < outputs.len() {
+            outputs[index] = entry;
+        } else {
+            outputs.push(entry);
+        }
+    }
+    let entry = &mut outputs[index];
+    if entry.0 != name {
+        entry.0 = name.to_owned();
+    }
+    &mut entry.1
+}
+
 /// Named outputs in their formats, widened to f32 RGBA.
 pub fn widened(outputs: Vec<(String, StoredImage)>) -> Vec<(String, RgbaImage)> {
     outputs.into_iter().map(|(name, image)| (name, image.to_rgba())).collect()

@@ -46,15 +46,22 @@ fn fused_and_unfused_plans_agree_on_the_gpu() {
     assert!(fused_graphs >= 8, "only {fused_graphs} graphs ran a fused pass on the GPU");
 }
 
-#[test]
-fn the_fog_scene_is_one_forward_pass_on_the_gpu() {
+/// The plan the GPU backend runs of `graph` (under the repository root), which must hold exactly
+/// one fused pass: the plan, the pass, and the names of its steps.
+fn gpu_plan(graph: &str) -> (Plan, mirage_graph::FusedPass, Vec<String>) {
     let registry = Registry::with_builtins();
     let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
-    let loaded = load_graph(&root().join("graphs/peer/fog_floor.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
-    let exec = gpu.prepare(loaded.plan.clone()).expect("prepares");
-    let plan = exec.plan();
-    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
-    let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
+    let loaded = load_graph(&root().join(graph), &registry.specs, &[], &Limits::default()).expect("loads");
+    let plan = gpu.prepare(loaded.plan.clone()).expect("prepares").plan().clone();
+    let [pass] = &plan.fused[..] else { panic!("{graph}: one fused pass expected: {plan}") };
+    let pass = pass.clone();
+    let names = pass.steps.iter().map(|&s| plan.steps[s].node.clone()).collect();
+    (plan, pass, names)
+}
+
+#[test]
+fn the_fog_scene_is_one_forward_pass_on_the_gpu() {
+    let (plan, _, names) = gpu_plan("graphs/peer/fog_floor.ron");
     assert_eq!(names, ["gbuf", "lit", "fogged"]);
     // The G-buffer and the shaded colour stay in the shader: only the 8-bit result is a texture.
     assert_eq!(plan.memory.aliased_bytes, 4 * 1920 * 1080);
@@ -62,12 +69,7 @@ fn the_fog_scene_is_one_forward_pass_on_the_gpu() {
 
 #[test]
 fn a_pass_that_feeds_an_accumulation_stops_at_the_driver_on_the_gpu() {
-    let registry = Registry::with_builtins();
-    let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
-    let loaded = load_graph(&root().join("graphs/peer/accum_sphere.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
-    let exec = gpu.prepare(loaded.plan.clone()).expect("prepares");
-    let plan = exec.plan();
-    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
+    let (plan, pass, _) = gpu_plan("graphs/peer/accum_sphere.ron");
     assert_eq!(pass.accumulates, None, "the driver reads the shaded subframe as a texture");
     let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
     assert_eq!(internal, ["gbuf.depth", "gbuf.albedo"]);
@@ -77,12 +79,6 @@ fn a_pass_that_feeds_an_accumulation_stops_at_the_driver_on_the_gpu() {
 fn steps_of_one_kind_fuse_under_names_of_their_own() {
     // Three Tonemaps (three `tonemap_params` uniforms, three copies of the library) after one
     // Pattern, each tone map an output of the pass.
-    let registry = Registry::with_builtins();
-    let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
-    let loaded = load_graph(&root().join("graphs/exposure_bracket.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
-    let exec = gpu.prepare(loaded.plan.clone()).expect("prepares");
-    let plan = exec.plan();
-    let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
-    let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
+    let (_, _, names) = gpu_plan("graphs/exposure_bracket.ron");
     assert_eq!(names, ["ramp", "linear", "reinhard", "aces"]);
 }

@@ -8,7 +8,7 @@
 //! ```
 
 use mirage::core::composite::mix;
-use mirage::gpu::{FullscreenPass, shader_source};
+use mirage::gpu::{FullscreenPass, PixelParams, PixelShader, pixel_library, shader_source};
 use mirage::core::{Rgba, SubframeContext};
 use mirage::{CpuNode, GpuContext, GpuNode, GpuPass, NodeError, NodeKind, NodeSpec, OutputFormat, ParamSpec, PixelKernel, PixelNode, Plan, PortPattern, PortType, Step};
 use std::sync::Arc;
@@ -50,9 +50,11 @@ struct InvertGpu {
     uniforms: [f32; 4],
 }
 
+const SHADER: &str = include_str!("invert.wgsl");
+
 fn create_gpu(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let amount = step.params.float("amount").map_err(|e| NodeError::param(&step.node, e))?;
-    let source = shader_source(include_str!("invert.wgsl"));
+    let source = shader_source(SHADER);
     let pass = FullscreenPass::new(gpu, &step.node, &source, "fs_invert", 1, 16, plan.output_format(step, 0))?;
     Ok(Box::new(InvertGpu { pass, uniforms: [amount, 0.0, 0.0, 0.0] }))
 }
@@ -61,5 +63,11 @@ impl GpuNode for InvertGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let (input, target) = (pass.input(0)?, pass.output(0)?);
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[input], target)
+    }
+
+    /// Its WGSL function, so that the GPU runs it inside fused passes too.
+    fn pixel_shader(&self) -> Option<PixelShader> {
+        let params = PixelParams { name: "invert_params", ty: "InvertParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() };
+        Some(PixelShader { library: pixel_library(SHADER, "invert"), function: "invert_pixel", params: Some(params) })
     }
 }

@@ -27,3 +27,18 @@ fn registering_twice_is_refused() {
     registry.register(mirage_plugin_example::invert()).unwrap();
     assert!(registry.register(mirage_plugin_example::invert()).is_err());
 }
+
+#[test]
+fn the_plugin_node_fuses_on_the_gpu_from_its_wgsl_function() {
+    // The pattern and both Inverts (two copies of the plugin's pixel library, under names of
+    // their own) are one pass on the GPU, as on the CPU; the parity test above holds its result.
+    let mut registry = Registry::with_builtins();
+    registry.register(mirage_plugin_example::invert()).unwrap();
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/graphs/invert.ron")).unwrap();
+    let graph = &text[text.find("Graph(").unwrap()..text.find("    expect").unwrap()].trim_end().trim_end_matches(',');
+    let plan = mirage::graph::compile_text("invert.ron", graph, Path::new("."), &registry.specs, &Default::default()).unwrap();
+    let gpu = mirage::backend::Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
+    let exec = gpu.prepare(std::sync::Arc::new(plan)).expect("prepares");
+    let passes: Vec<Vec<&str>> = exec.plan().fused.iter().map(|p| p.steps.iter().map(|&s| exec.plan().steps[s].node.as_str()).collect()).collect();
+    assert_eq!(passes, [["tiles", "inv", "half"]]);
+}

@@ -16,7 +16,6 @@
 use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PixelShader};
 use crate::{GpuContext, RenderPipelineDesc, texture_load_entry};
 use mirage_core::PixelFormat;
-use mirage_core::format::Precision;
 use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
 use std::collections::HashSet;
 use std::fmt::Write;
@@ -85,7 +84,7 @@ struct Chain {
 }
 
 /// The chain of `pass` (its steps after a head) as WGSL whose bindings are in `group`.
-fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: usize, group: u32, targets: &[ResourceId]) -> Result<Chain, NodeError> {
+fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: usize, group: u32, targets: &[ResourceId]) -> Chain {
     let chain = &pass.steps[usize::from(pass.rows_head)..];
     // Each step's library under names of its own (`NAME_k`), so that two steps of one kind have
     // two uniforms and never share a declaration.
@@ -128,10 +127,7 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
             images.len() - 1
         });
         // An 8-bit texel as the CPU holds it (a device may widen it an ulp away from code / 255).
-        match plan.resources[r].format.precision() {
-            Precision::Unorm8 => format!("decode(2u, textureLoad(fused_image{i}, px, 0))"),
-            _ => format!("textureLoad(fused_image{i}, px, 0)"),
-        }
+        format!("decode({}u, textureLoad(fused_image{i}, px, 0))", crate::format_code(plan.resources[r].format))
     };
     // Every value as its format stores it, as the CPU rounds each intermediate: what a later step
     // reads, and what is stored (which then converts nothing).
@@ -164,19 +160,15 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         let _ = writeln!(wgsl, "    out.o{i} = {v};");
     }
     wgsl.push_str("    return out;\n}\n");
-    if images.iter().any(|r| pass.internal.contains(r)) {
-        return Err(NodeError::internal("-", "a fused pass reads one of its own internal values as an image"));
-    }
-    Ok(Chain { wgsl, entries, uniforms, images })
+    Chain { wgsl, entries, uniforms, images }
 }
 
 /// `value` as a resource of `format` holds it: rounded as the CPU stores it, the channels the
 /// format lacks as a sampler reads them (green and blue 0, alpha 1).
 fn stored(format: PixelFormat, value: &str) -> String {
-    let rounded = match format.precision() {
-        Precision::F32 => value.to_owned(),
-        Precision::F16 => format!("round_to(1u, {value})"),
-        Precision::Unorm8 => format!("round_to(2u, {value})"),
+    let rounded = match crate::format_code(format) {
+        0 => value.to_owned(),
+        code => format!("round_to({code}u, {value})"),
     };
     match format.channels() {
         4 => rounded,
@@ -248,7 +240,7 @@ impl GpuFused {
         };
         let kind = match head {
             Some(head) => {
-                let chain = compose(plan, pass, &shaders, head_ports, 1, &targets)?;
+                let chain = compose(plan, pass, &shaders, head_ports, 1, &targets);
                 let fields: String = head.fields.iter().map(|f| format!(", g.{f}")).collect();
                 let source = format!(
                     "{}\n{}\n{}\n@fragment\nfn fs_fused_forward(in: {}, @builtin(front_facing) front_facing: bool) -> FusedOut {{\n    let g = {}(in, front_facing);\n    return fused_chain(pixel_of(in.{}){fields});\n}}\n",
@@ -268,7 +260,7 @@ impl GpuFused {
                 let chain_group = bind(&chain, &back.bind_group_layouts[1]);
 
                 // The background: the chain of an empty G-buffer where the depth is still 1.
-                let far = compose(plan, pass, &shaders, head_ports, 0, &targets)?;
+                let far = compose(plan, pass, &shaders, head_ports, 0, &targets);
                 let empty: String = head.empty.iter().map(|e| format!(", {e}")).collect();
                 let source = format!(
                     "{}\n{}\n@vertex\nfn vs_fused_far(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {{\n    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));\n    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);\n}}\n@fragment\nfn fs_fused_background(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position){empty});\n}}\n",
@@ -295,7 +287,7 @@ impl GpuFused {
                 Kind::Forward { pipelines: [none.pipeline, back.pipeline], chain: chain_group, background: background.pipeline, background_chain }
             }
             None => {
-                let chain = compose(plan, pass, &shaders, 0, 0, &targets)?;
+                let chain = compose(plan, pass, &shaders, 0, 0, &targets);
                 let source = format!(
                     "{}\n{}\n@fragment\nfn fs_fused(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position));\n}}\n",
                     crate::COMMON_WGSL, chain.wgsl

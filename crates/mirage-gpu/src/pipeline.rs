@@ -295,18 +295,6 @@ pub fn texture_load_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 /// The format code (common.wgsl's `round_to`) of each target, as the fragment stage's
 /// `TARGET_FORMAT_i` overrides: by them a pass rounds what it stores as the CPU does.
 pub(crate) fn target_formats(targets: &[Option<PixelFormat>]) -> Vec<(&'static str, f64)> {
-    use mirage_core::format::Precision;
     const NAMES: [&str; 8] = ["TARGET_FORMAT_0", "TARGET_FORMAT_1", "TARGET_FORMAT_2", "TARGET_FORMAT_3", "TARGET_FORMAT_4", "TARGET_FORMAT_5", "TARGET_FORMAT_6", "TARGET_FORMAT_7"];
-    NAMES
-        .iter()
-        .zip(targets)
-        .filter_map(|(&name, f)| {
-            let code = match f.as_ref()?.precision() {
-                Precision::F32 => 0.0,
-                Precision::F16 => 1.0,
-                Precision::Unorm8 => 2.0,
-            };
-            Some((name, code))
-        })
-        .collect()
+    NAMES.iter().zip(targets).filter_map(|(&name, f)| Some((name, crate::format_code((*f)?) as f64))).collect()
 }

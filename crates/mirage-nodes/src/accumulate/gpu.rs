@@ -23,7 +23,6 @@
 //! created per subframe.
 
 use super::{AccumSettings, Buffer};
-use mirage_core::format::Precision;
 use mirage_core::{PixelFormat, SubframeContext};
 use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
@@ -45,21 +44,11 @@ struct Uniforms {
 
 impl Uniforms {
     fn new(weight: f32, mult: f32, input_format: PixelFormat, format: PixelFormat) -> Self {
-        Self { weight, mult, one: 1.0, input_format: format_code(input_format), format: format_code(format), _pad: [0; 3] }
+        Self { weight, mult, one: 1.0, input_format: mirage_gpu::format_code(input_format), format: mirage_gpu::format_code(format), _pad: [0; 3] }
     }
 }
 
 const UNIFORM_SIZE: u64 = std::mem::size_of::<Uniforms>() as u64;
-
-/// The format codes of accumulate.wgsl (`round_to`, `decode`): a channel's precision (the
-/// texture holds the format's channels; missing ones read as a sampler gives them).
-fn format_code(format: PixelFormat) -> u32 {
-    match format.precision() {
-        Precision::F32 => 0,
-        Precision::F16 => 1,
-        Precision::Unorm8 => 2,
-    }
-}
 
 /// One state of the buffer: the sum and, for Kahan, its compensation.
 struct State {

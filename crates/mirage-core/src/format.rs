@@ -91,7 +91,7 @@ impl PixelFormat {
         let rounded = match self.precision() {
             Precision::F32 => p,
             Precision::F16 => p.map(|c| half::f16::from_f32(c).to_f32()),
-            Precision::Unorm8 => unorm8_codes(p).map(|c| UNORM8[c as usize]),
+            Precision::Unorm8 => p.map(|c| UNORM8[unorm8_code(c) as usize]),
         };
         widen(self.channels(), rounded)
     }
@@ -134,21 +134,19 @@ pub fn unorm8_code(c: f32) -> u8 {
     // `max` returns the number when one operand is NaN: NaN stores 0.
     let c = c.max(0.0).min(1.0);
     // Round to nearest, ties to even: adding 2²³ leaves no fraction bits (the addition itself
-    // rounds to even), subtracting it again is exact. `round_ties_even` is a library call on
-    // x86-64's baseline SSE2; this is two additions, and vectorises.
+    // rounds to even), and the integer, at most 255, is then the low bits of the mantissa. No
+    // float-to-int conversion (Rust's saturates, lane by lane): it vectorises.
     const SHIFT: f32 = 8_388_608.0;
-    ((c * 255.0 + SHIFT) - SHIFT) as i32 as u8
+    (c * 255.0 + SHIFT).to_bits() as u8
 }
 
-/// [`unorm8_code`] of each channel, four at a time (SSE2 on x86-64): the same rounding.
+/// [`unorm8_code`] of every channel of `channels` into `codes`, a whole slice at a time so
+/// that it vectorises: the same rounding.
 #[inline]
-pub fn unorm8_codes(p: Rgba) -> [u8; 4] {
-    use glam::Vec4;
-    const SHIFT: f32 = 8_388_608.0;
-    // `max` with the number second gives the number for a NaN channel, as `unorm8_code` does.
-    let c = Vec4::from_array(p).max(Vec4::ZERO).min(Vec4::ONE);
-    let codes = ((c * 255.0 + Vec4::splat(SHIFT)) - Vec4::splat(SHIFT)).as_ivec4();
-    [codes.x as u8, codes.y as u8, codes.z as u8, codes.w as u8]
+pub fn unorm8_codes_into(channels: &[f32], codes: &mut [u8]) {
+    for (code, &c) in codes.iter_mut().zip(channels) {
+        *code = unorm8_code(c);
+    }
 }
 
 /// The value of each 8-bit code, `code / 255` in f32: a lookup, not a division per channel.
@@ -200,14 +198,18 @@ mod tests {
         for i in 0..=1_000_000u32 {
             check(i as f32 / 1_000_000.0);
         }
-        // Four at a time: the same codes, NaN and infinities included.
-        for i in 0..=400_000u32 {
-            let c = i as f32 / 200_000.0 - 0.5;
-            let p = [c, 1.0 - c, c * 0.37, f32::from_bits(i.wrapping_mul(2_654_435_761))];
-            assert_eq!(unorm8_codes(p), p.map(unorm8_code), "{p:?}");
-        }
-        for special in [f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, f32::MAX, f32::MIN_POSITIVE] {
-            assert_eq!(unorm8_codes([special; 4]), [unorm8_code(special); 4], "{special}");
+        // A slice at a time: the same codes, NaN and infinities included.
+        let channels: Vec<f32> = (0..=400_000u32)
+            .flat_map(|i| {
+                let c = i as f32 / 200_000.0 - 0.5;
+                [c, 1.0 - c, c * 0.37, f32::from_bits(i.wrapping_mul(2_654_435_761))]
+            })
+            .chain([f32::NAN, -f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, f32::MAX, f32::MIN_POSITIVE])
+            .collect();
+        let mut codes = vec![0u8; channels.len()];
+        unorm8_codes_into(&channels, &mut codes);
+        for (&c, &code) in channels.iter().zip(&codes) {
+            assert_eq!(code, unorm8_code(c), "{c}");
         }
     }
 

@@ -13,6 +13,7 @@ pub mod io;
 pub mod jitter;
 pub mod metrics;
 pub mod pattern;
+pub mod read_policy;
 pub mod shading;
 pub mod stored;
 pub mod subframe;
@@ -20,5 +21,6 @@ pub mod tonemap;
 
 pub use format::PixelFormat;
 pub use image::{Image, Rgba, RgbaImage};
+pub use read_policy::ReadPolicy;
 pub use stored::{StoredImage, StoredRowsMut, reused_output, widened};
 pub use subframe::{ContextDims, SubframeContext};

@@ -4,7 +4,7 @@
 //! Kernels compute in f32 RGBA; writing a pixel rounds it to the format and reading it back
 //! widens it, so that `read(write(p)) == format.quantize_pixel(p)` bit for bit.
 
-use crate::format::{Precision, UNORM8, unorm8_code, unorm8_codes, widen};
+use crate::format::{Precision, UNORM8, unorm8_code, unorm8_codes_into, widen};
 use crate::{PixelFormat, Rgba, RgbaImage};
 use half::f16;
 use half::slice::HalfFloatSliceExt;
@@ -272,11 +272,7 @@ impl StoredRowsMut<'_> {
                     narrow_into(c, pixels, v, f16::from_f32);
                 }
             }
-            TexelsMut::U8(v) if c == 4 => {
-                for (t, p) in v[range].as_chunks_mut::<4>().0.iter_mut().zip(pixels) {
-                    *t = unorm8_codes(*p);
-                }
-            }
+            TexelsMut::U8(v) if c == 4 => unorm8_codes_into(pixels.as_flattened(), &mut v[range]),
             TexelsMut::U8(v) => narrow_into(c, pixels, &mut v[range], unorm8_code),
         }
     }

@@ -189,22 +189,95 @@ impl SetupTriangle {
                 }
             }
             let row = self.row_weights(y as f64 + 0.5);
-            let mut e = [0, 1, 2].map(|i| e0[i] + step[i] * (first - x0 as i64));
-            for x in first..=last {
-                debug_assert!((0..3).all(|i| e[i] + bias[i] >= 0), "span pixel outside the triangle");
-                let l = self.span_weights(&row, x as f64 + 0.5, e);
-                let depth = l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2];
-                let q = [l[0] * self.inv_w[0], l[1] * self.inv_w[1], l[2] * self.inv_w[2]];
-                let norm = 1.0 / (q[0] + q[1] + q[2]);
-                let m = q.map(|v| v * norm);
-                // An unclipped triangle's vertices are its own: the weights are the barycentrics.
-                let bary = if identity { m.map(|v| v + 0.0) } else { std::array::from_fn(|k| m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k]) };
-                f(Fragment { x: x as u32, y, depth, bary, front_facing: self.front_facing });
-                for i in 0..3 {
-                    e[i] += step[i];
+            let e_first = [0, 1, 2].map(|i| e0[i] + step[i] * (first - x0 as i64));
+            // The span in batches: weights, depth and barycentrics of a batch in loops over
+            // arrays, which vectorise, then the fragments one by one.
+            let mut batch = SpanBatch::default();
+            let mut x = first;
+            while x <= last {
+                let n = ((last - x + 1) as usize).min(SPAN_BATCH);
+                let e = [0, 1, 2].map(|i| e_first[i] + step[i] * (x - first));
+                debug_assert!((0..n as i64).all(|j| (0..3).all(|i| e[i] + step[i] * j + bias[i] >= 0)), "span pixel outside the triangle");
+                self.span_batch(&row, x, n, e, step, identity, &mut batch);
+                for j in 0..n {
+                    let bary = [batch.bary[0][j], batch.bary[1][j], batch.bary[2][j]];
+                    f(Fragment { x: (x + j as i64) as u32, y, depth: batch.depth[j], bary, front_facing: self.front_facing });
+                }
+                x += n as i64;
+            }
+        }
+    }
+
+    /// Depth and perspective-correct barycentrics of the `n` pixels of a row from `x` on (edge
+    /// values `e` at `x`, changing by `step` per pixel), into `batch`. With AVX2 where the CPU
+    /// has it: the same operations on every pixel, so the same bits, more pixels at a time.
+    #[inline]
+    fn span_batch(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.span_batch_avx2(row, x, n, e, step, identity, batch) };
+        }
+        self.span_batch_portable(row, x, n, e, step, identity, batch)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn span_batch_avx2(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
+        self.span_batch_portable(row, x, n, e, step, identity, batch)
+    }
+
+    #[inline(always)]
+    fn span_batch_portable(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
+        let n = n.min(SPAN_BATCH);
+        let mut l = [[0.0f32; SPAN_BATCH]; 3];
+        match (row, &self.exact) {
+            // `weights` at each pixel centre from the row's constant parts: the same operations
+            // in the same order, so the same bits.
+            (Some(row), Some((_, inv_area))) => {
+                for (i, l) in l.iter_mut().enumerate() {
+                    let (across, dy, ax) = row.along[i];
+                    for (j, l) in l[..n].iter_mut().enumerate() {
+                        let px = (x + j as i64) as f64 + 0.5;
+                        *l = ((across - dy * (px - ax)) * inv_area) as f32;
+                    }
+                }
+            }
+            _ => {
+                for (i, l) in l.iter_mut().enumerate() {
+                    for (j, l) in l[..n].iter_mut().enumerate() {
+                        *l = ((e[i] + step[i] * j as i64) as f64 / self.area as f64) as f32;
+                    }
                 }
             }
         }
+        let (z, w) = (self.z, self.inv_w);
+        for j in 0..n {
+            let l = [l[0][j], l[1][j], l[2][j]];
+            batch.depth[j] = l[0] * z[0] + l[1] * z[1] + l[2] * z[2];
+            let q = [l[0] * w[0], l[1] * w[1], l[2] * w[2]];
+            let norm = 1.0 / (q[0] + q[1] + q[2]);
+            let m = q.map(|v| v * norm);
+            // An unclipped triangle's vertices are its own: the weights are the barycentrics.
+            for k in 0..3 {
+                batch.bary[k][j] = if identity { m[k] + 0.0 } else { m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k] };
+            }
+        }
+    }
+}
+
+/// Pixels of a span computed together.
+const SPAN_BATCH: usize = 32;
+
+/// Depth and barycentrics of up to [`SPAN_BATCH`] pixels of a span.
+struct SpanBatch {
+    depth: [f32; SPAN_BATCH],
+    bary: [[f32; SPAN_BATCH]; 3],
+}
+
+impl Default for SpanBatch {
+    fn default() -> Self {
+        SpanBatch { depth: [0.0; SPAN_BATCH], bary: [[0.0; SPAN_BATCH]; 3] }
     }
 }
 
@@ -280,19 +353,6 @@ impl SetupTriangle {
                 ((b[0] - a[0]) * (y - a[1]), b[1] - a[1], a[0])
             }),
         })
-    }
-
-    /// [`weights`](Self::weights) at `(x, y)` from the row's constant parts: the same operations
-    /// in the same order, so the same bits.
-    #[inline]
-    fn span_weights(&self, row: &Option<RowWeights>, x: f64, e: [i64; 3]) -> [f32; 3] {
-        match (row, &self.exact) {
-            (Some(row), Some((_, inv_area))) => [0, 1, 2].map(|i| {
-                let (across, dy, ax) = row.along[i];
-                ((across - dy * (x - ax)) * inv_area) as f32
-            }),
-            _ => e.map(|v| (v as f64 / self.area as f64) as f32),
-        }
     }
 
     /// Screen-space barycentric weights at pixel position `p` (pixels): from the unsnapped

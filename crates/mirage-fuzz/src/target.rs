@@ -136,7 +136,7 @@ impl Fuzzer {
 fn compile_graph(registry: &Registry, text: &str, dir: &Path, name: &str) -> Result<Outcome, String> {
     let mut sources = SourceMap::default();
     let id = sources.add(name, text, None);
-    let plan = parse_document(id, dir, registry, &sources).and_then(|doc| resolve(&doc, registry, &Limits::default(), &mut sources)).and_then(|g| compile(&g));
+    let plan = parse_document(id, dir, registry, &Default::default(), &sources).and_then(|doc| resolve(&doc, registry, &Limits::default(), &mut sources)).and_then(|g| compile(&g));
     Ok(match plan {
         Ok(_) => Outcome::Accepted,
         Err(d) => {

@@ -7,21 +7,24 @@ use crate::param::{ParamSpec, ParamType, ParamValue, Params};
 use crate::spec::OutputFormat;
 use crate::types::PortType;
 use petgraph::graph::{DiGraph, NodeIndex};
+use mirage_core::ReadPolicy;
 use std::collections::HashMap;
 
-/// What the backend that will run the graph can take.
-#[derive(Clone, Copy, Debug)]
+/// What a graph may ask for: what the backend that will run it can take, and which files it may read.
+#[derive(Clone, Debug)]
 pub struct Limits {
     /// Largest width or height of an image.
     pub max_dimension: u32,
     /// Largest total of image memory a plan may allocate.
     pub max_bytes: u64,
+    /// The files the graph, its scene and their parameters may read.
+    pub read: ReadPolicy,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         // The smallest max 2D texture size of the adapters mirage targets (lavapipe: 16384).
-        Self { max_dimension: 16384, max_bytes: 8 << 30 }
+        Self { max_dimension: 16384, max_bytes: 8 << 30, read: ReadPolicy::Anywhere }
     }
 }
 
@@ -31,7 +34,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
     let scene = match &doc.scene {
         None => None,
         Some((SceneSource::Inline(scene), _)) => Some(scene.clone()),
-        Some((SceneSource::File(path), span)) => match load_scene(path, *span, sources) {
+        Some((SceneSource::File(path), span)) => match load_scene(path, *span, &limits.read, sources) {
             Ok(scene) => Some(scene),
             Err(d) => {
                 errors.push(d);
@@ -49,7 +52,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
             continue;
         }
         let before = errors.len();
-        let params = check_params(decl, scene.as_deref(), doc.scene.is_some(), &mut errors);
+        let params = check_params(decl, scene.as_deref(), doc.scene.is_some(), &limits.read, &mut errors);
         let params_ok = errors.len() == before;
         let output_formats = decl
             .spec
@@ -193,12 +196,15 @@ fn bundle_ports(spec: &crate::NodeSpec, bundle: &str) -> String {
 }
 
 /// Reads and checks a scene file; its errors point into it (it joins `sources`).
-fn load_scene(path: &std::path::Path, span: Option<Span>, sources: &mut SourceMap) -> Result<std::sync::Arc<mirage_scene::Scene>, Diagnostic> {
+fn load_scene(path: &std::path::Path, span: Option<Span>, read: &ReadPolicy, sources: &mut SourceMap) -> Result<std::sync::Arc<mirage_scene::Scene>, Diagnostic> {
+    if let Some(why) = read.problem(path) {
+        return Err(Diagnostic::new(format!("scene file `{}` {why}", path.display())).at(span));
+    }
     let text = std::fs::read_to_string(path)
         .map_err(|e| Diagnostic::new(format!("scene file `{}` cannot be read: {e}", path.display())).at(span))?;
     let id = sources.add(path.display().to_string(), text, Some(path));
     let dir = path.parent().unwrap_or(std::path::Path::new(""));
-    mirage_scene::parse_scene(sources.text(id), "", dir).map(std::sync::Arc::new).map_err(|e| {
+    mirage_scene::parse_scene(sources.text(id), "", dir, read).map(std::sync::Arc::new).map_err(|e| {
         let at = (e.line > 0).then(|| sources.offset(id, e.line, e.col));
         Diagnostic::new(e.message).at(at.map(|o| Span { source: id, start: o, end: o }).or(span))
     })
@@ -271,10 +277,10 @@ fn lookup(
 }
 
 /// Fills defaults and checks each parameter against its declared type and range.
-fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_named: bool, errors: &mut Vec<Diagnostic>) -> Params {
+fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_named: bool, read: &ReadPolicy, errors: &mut Vec<Diagnostic>) -> Params {
     let mut params = Params::default();
     let before = errors.len();
-    fill(&decl.spec.params, &decl.params, &mut params, decl, decl.kind_span, errors);
+    fill(&decl.spec.params, &decl.params, &mut params, decl, decl.kind_span, read, errors);
     if errors.len() > before {
         return params;
     }
@@ -294,7 +300,7 @@ fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_name
     params
 }
 
-fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, owner_span: Option<Span>, errors: &mut Vec<Diagnostic>) {
+fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, owner_span: Option<Span>, read: &ReadPolicy, errors: &mut Vec<Diagnostic>) {
     for spec in specs {
         let (value, span) = match (given.get(spec.name), &spec.default) {
             (Some(v), _) => (v.clone(), given.span(spec.name)),
@@ -311,11 +317,11 @@ fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, 
                 let ParamType::Enum(variants) = &spec.ty else { unreachable!("enum values come from enum types") };
                 let vspec = variants.iter().find(|v| v.name == variant).expect("parsed variants are declared");
                 let mut filled = Params::default();
-                fill(&vspec.fields, &fields, &mut filled, decl, span.or(owner_span), errors);
+                fill(&vspec.fields, &fields, &mut filled, decl, span.or(owner_span), read, errors);
                 ParamValue::Enum { variant, fields: filled }
             }
             other => {
-                if let Some(problem) = check_value(spec, &other) {
+                if let Some(problem) = check_value(spec, &other, read) {
                     errors.push(Diagnostic::new(problem).at(span.or(owner_span)).node(&decl.id));
                 }
                 other
@@ -325,7 +331,7 @@ fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, 
     }
 }
 
-fn check_value(spec: &ParamSpec, value: &ParamValue) -> Option<String> {
+fn check_value(spec: &ParamSpec, value: &ParamValue, read: &ReadPolicy) -> Option<String> {
     let name = spec.name;
     match (&spec.ty, value) {
         (ParamType::Float { min, max }, ParamValue::Float(v)) => {
@@ -359,7 +365,7 @@ fn check_value(spec: &ParamSpec, value: &ParamValue) -> Option<String> {
         (ParamType::Points, ParamValue::Points(points)) => {
             points.iter().flatten().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
         }
-        (ParamType::Path, ParamValue::Path(p)) => mirage_core::io::not_a_regular_file(p).map(|why| format!("file `{}` {why}", p.display())),
+        (ParamType::Path, ParamValue::Path(p)) => read.problem(p).map(|why| format!("file `{}` {why}", p.display())),
         _ => None,
     }
 }

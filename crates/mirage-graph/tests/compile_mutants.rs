@@ -45,7 +45,7 @@ fn plan_of(text: &str) -> Result<Plan, String> {
     let reg = registry();
     let mut sources = SourceMap::default();
     let id = sources.add("test.ron", text, None);
-    let doc = parse_document(id, Path::new("."), &reg, &sources).map_err(|d| d.first().headline(&sources))?;
+    let doc = parse_document(id, Path::new("."), &reg, &Default::default(), &sources).map_err(|d| d.first().headline(&sources))?;
     let graph = resolve(&doc, &reg, &Limits::default(), &mut sources).map_err(|d| d.first().headline(&sources))?;
     compile(&graph).map_err(|d| d.first().headline(&sources))
 }

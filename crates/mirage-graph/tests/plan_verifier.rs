@@ -116,7 +116,7 @@ fn check(reg: &Registry, g: &RandomGraph) -> Result<Outcome, String> {
     let text = g.text();
     let mut sources = SourceMap::default();
     let id = sources.add("random.ron", text.as_str(), None);
-    let doc = parse_document(id, Path::new("."), reg, &sources).map_err(|d| format!("{}\n{text}", d.render(&sources)))?;
+    let doc = parse_document(id, Path::new("."), reg, &Default::default(), &sources).map_err(|d| format!("{}\n{text}", d.render(&sources)))?;
     let graph = resolve(&doc, reg, &Limits::default(), &mut sources).map_err(|d| format!("{}\n{text}", d.render(&sources)))?;
     match compile(&graph) {
         Ok(plan) => {
@@ -160,7 +160,7 @@ fn random_graphs_cover_regions_and_rejections() {
         let text = g.text();
         let mut sources = SourceMap::default();
         let id = sources.add("random.ron", text.as_str(), None);
-        let doc = parse_document(id, Path::new("."), &reg, &sources).unwrap();
+        let doc = parse_document(id, Path::new("."), &reg, &Default::default(), &sources).unwrap();
         let graph = resolve(&doc, &reg, &Limits::default(), &mut sources).unwrap();
         if let Ok(plan) = compile(&graph) {
             nested += usize::from(plan.regions.iter().any(|r| plan.regions.iter().any(|o| o.varying_steps.contains(&r.driver))));
@@ -177,7 +177,7 @@ fn random_graphs_cover_regions_and_rejections() {
 fn compile_str(reg: &Registry, text: &str) -> Result<Plan, String> {
     let mut sources = SourceMap::default();
     let id = sources.add("t.ron", text, None);
-    let doc = parse_document(id, Path::new("."), reg, &sources).map_err(|d| d.first().headline(&sources))?;
+    let doc = parse_document(id, Path::new("."), reg, &Default::default(), &sources).map_err(|d| d.first().headline(&sources))?;
     let graph = resolve(&doc, reg, &Limits::default(), &mut sources).map_err(|d| d.first().headline(&sources))?;
     compile(&graph).map_err(|d| d.first().headline(&sources))
 }

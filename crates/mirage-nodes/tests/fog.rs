@@ -74,7 +74,7 @@ fn fog_factors_match_opengl_on_both_backends() {
         for distance in ["EyeZ", "Radial"] {
             let mut sources = SourceMap::default();
             let id = sources.add("fog.ron", graph(mode, distance), None);
-            let doc = parse_document(id, Path::new("."), &reg.specs, &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
+            let doc = parse_document(id, Path::new("."), &reg.specs, &Default::default(), &sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
             let g = resolve(&doc, &reg.specs, &Limits::default(), &mut sources).unwrap_or_else(|d| panic!("{}", d.render(&sources)));
             let plan = Arc::new(compile(&g).unwrap_or_else(|d| panic!("{}", d.render(&sources))));
             let c = cpu.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).expect("CPU run");

@@ -17,7 +17,7 @@ pub fn load(registry: &Registry, path: &Path, size: (u32, u32)) -> Result<Arc<Pl
     let mut sources = SourceMap::default();
     let id = sources.add(path.display().to_string(), text, Some(path));
     let dir = path.parent().unwrap_or(Path::new(""));
-    let mut doc = parse_with(DocumentSeed::new(&registry.specs, id, sources.text(id), dir), id, &sources)
+    let mut doc = parse_with(DocumentSeed::new(&registry.specs, id, sources.text(id), dir, &Default::default()), id, &sources)
         .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources).to_string())?;
     doc.size = Some((size, None));
     let (_, plan) = mirage::load::finish(doc, &mut sources, dir, &registry.specs, &[], &Limits::default()).map_err(|e| e.to_string())?;

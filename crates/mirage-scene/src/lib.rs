@@ -17,6 +17,7 @@
 //!     )"#,
 //!     "inline.ron",
 //!     Path::new("."),
+//!     &mirage_core::ReadPolicy::Anywhere,
 //! ).unwrap();
 //! let camera = scene.camera("main").unwrap();
 //! let clip_from_world = camera.clip_from_world(16.0 / 9.0, glam::Vec2::ZERO, glam::Vec2::ZERO);

@@ -6,6 +6,7 @@ use crate::error::{Locator, SceneError, nearest};
 use crate::light::Light;
 use crate::material::{Material, load_color_map, load_data_map};
 use crate::mesh::{MAX_SEGMENTS, Mesh};
+use mirage_core::ReadPolicy;
 use crate::object::{Object, Spin, Transform};
 use glam::{Quat, UVec2, Vec2, Vec3, Vec4};
 use mirage_core::RgbaImage;
@@ -26,7 +27,8 @@ pub struct Scene {
     pub environment: Option<PathBuf>,
 }
 
-/// Reads and checks the scene file at `path`; relative paths in it resolve against its directory.
+/// Reads and checks the scene file at `path`; relative paths in it resolve against its directory,
+/// and it may read any regular file.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
         message: format!("cannot read scene file: {e}"),
@@ -35,12 +37,12 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
         col: 0,
     })?;
     let dir = path.parent().unwrap_or(Path::new(""));
-    parse_scene(&text, &path.display().to_string(), dir)
+    parse_scene(&text, &path.display().to_string(), dir, &mirage_core::read_policy::ANYWHERE)
 }
 
 /// Parses and checks scene `text`; `name` is what errors call it (usually its path) and
-/// relative paths resolve against `base_dir`.
-pub fn parse_scene(text: &str, name: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+/// relative paths resolve against `base_dir`; it reads the files `read` allows.
+pub fn parse_scene(text: &str, name: &str, base_dir: &Path, read: &ReadPolicy) -> Result<Scene, SceneError> {
     let locator = Locator { text, name };
     // Optional fields are written plainly (`texture: "a.png"`), as in graph files.
     let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
@@ -51,15 +53,16 @@ pub fn parse_scene(text: &str, name: &str, base_dir: &Path) -> Result<Scene, Sce
         };
         SceneError { message, path: locator.path(), line: e.span.start.line, col: e.span.start.col }
     })?;
-    Scene::from_desc(desc, text, name, base_dir)
+    Scene::from_desc(desc, text, name, base_dir, read)
 }
 
 impl Scene {
     /// Checks a description and loads what it names. `source_text` is the text `desc` was
     /// deserialized from (a scene file, or a bigger file that embeds the scene): errors
-    /// are located in it and named `name`. Relative paths resolve against `base_dir`.
-    pub fn from_desc(desc: SceneDesc<'_>, source_text: &str, name: &str, base_dir: &Path) -> Result<Scene, SceneError> {
-        Builder { at: Locator { text: source_text, name }, base_dir, images: HashMap::new(), meshes: HashMap::new(), triangles: 0 }.build(desc)
+    /// are located in it and named `name`. Relative paths resolve against `base_dir`; it reads
+    /// the files `read` allows.
+    pub fn from_desc(desc: SceneDesc<'_>, source_text: &str, name: &str, base_dir: &Path, read: &ReadPolicy) -> Result<Scene, SceneError> {
+        Builder { at: Locator { text: source_text, name }, base_dir, read, images: HashMap::new(), meshes: HashMap::new(), triangles: 0 }.build(desc)
     }
 
     pub fn camera(&self, name: &str) -> Option<&Camera> {
@@ -89,6 +92,7 @@ impl Scene {
 struct Builder<'s> {
     at: Locator<'s>,
     base_dir: &'s Path,
+    read: &'s ReadPolicy,
     /// Loaded maps by (resolved path, is data), so materials naming one file share it.
     images: HashMap<(PathBuf, bool), Arc<RgbaImage>>,
     /// Built meshes by shape (procedural parameters or resolved OBJ path).
@@ -447,7 +451,7 @@ impl<'s> Builder<'s> {
     /// The resolved path of a file the scene names, which must exist.
     fn existing_file(&self, path: &Str, context: &str) -> Result<PathBuf, SceneError> {
         let resolved = self.base_dir.join(path.as_str());
-        match mirage_core::io::not_a_regular_file(&resolved) {
+        match self.read.problem(&resolved) {
             None => Ok(resolved),
             Some(why) => Err(self.at.error(self.offset(path.as_str()), format!("{context}: file `{}` {why}", resolved.display()))),
         }

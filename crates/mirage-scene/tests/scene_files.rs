@@ -51,7 +51,7 @@ fn assets() -> tempfile::TempDir {
 }
 
 fn parse(text: &str, dir: &Path) -> Result<Scene, SceneError> {
-    parse_scene(text, "s.ron", dir)
+    parse_scene(text, "s.ron", dir, &Default::default())
 }
 
 /// (line, col, message) of the error `text` gives (with the example's files at hand).
@@ -411,7 +411,7 @@ fn a_scene_embedded_in_another_file_is_located_there() {
     let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
     let outer: Outer = options.from_str(text).unwrap();
     let dir = assets();
-    let e = Scene::from_desc(outer.scene, text, "graph.ron", dir.path()).unwrap_err();
+    let e = Scene::from_desc(outer.scene, text, "graph.ron", dir.path(), &Default::default()).unwrap_err();
     assert_eq!(e.to_string(), "graph.ron:4:28: object `o`: Sphere: rings must be at least 2 (got 1)");
 }
 

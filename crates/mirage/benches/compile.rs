@@ -25,12 +25,12 @@ fn bench(c: &mut Criterion) {
         let text = graph_text(n);
         let mut sources = SourceMap::default();
         let id = sources.add("bench.ron", text, None);
-        let doc = parse_document(id, Path::new("."), &registry.specs, &sources).expect("parses");
+        let doc = parse_document(id, Path::new("."), &registry.specs, &Default::default(), &sources).expect("parses");
         let graph = resolve(&doc, &registry.specs, &Limits::default(), &mut sources).expect("valid");
         group.bench_with_input(BenchmarkId::new("compile", n), &graph, |b, g| b.iter(|| black_box(compile(g).expect("compiles"))));
         group.bench_with_input(BenchmarkId::new("parse_validate_compile", n), &id, |b, &id| {
             b.iter(|| {
-                let doc = parse_document(id, Path::new("."), &registry.specs, &sources).expect("parses");
+                let doc = parse_document(id, Path::new("."), &registry.specs, &Default::default(), &sources).expect("parses");
                 let graph = resolve(&doc, &registry.specs, &Limits::default(), &mut sources).expect("valid");
                 black_box(compile(&graph).expect("compiles"))
             })

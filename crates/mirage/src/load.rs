@@ -44,7 +44,7 @@ pub fn load_graph(path: &Path, registry: &Registry, overrides: &[Override], limi
 
 /// Like [`load_graph`] for a text already in `sources`.
 pub fn load_source(mut sources: SourceMap, id: SourceId, dir: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
-    let doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir), id, &sources)
+    let doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir, &limits.read), id, &sources)
         .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))?;
     finish(doc, &mut sources, dir, registry, overrides, limits).map(|(graph, plan)| Loaded { sources, graph, plan })
 }

@@ -376,3 +376,62 @@ fn test_without_an_adapter_exits_2() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("the GPU backend could not be opened"), "{}", text(&o));
 }
+
+/// Issue 10: with `--sandbox` a graph reads only under its own directory and those
+/// `--allow-read` names: not through `..`, an absolute path, a scene file's texture or a link.
+#[test]
+fn a_sandboxed_graph_reads_only_where_it_is_allowed() {
+    let root_dir = tempfile::tempdir().unwrap();
+    let (farm, shared) = (root_dir.path().join("job"), root_dir.path().join("shared"));
+    std::fs::create_dir_all(&farm).unwrap();
+    std::fs::create_dir_all(&shared).unwrap();
+    let plate = root().join("graphs/assets/plate.png");
+    std::fs::copy(&plate, farm.join("own.png")).unwrap();
+    std::fs::copy(&plate, shared.join("secret.png")).unwrap();
+    let secret = shared.join("secret.png");
+    let image_graph = |path: &str| format!("Graph(size: (8, 8), nodes: {{ \"p\": ImageFile(path: \"{path}\") }}, outputs: {{ \"o\": \"p\" }})");
+    let scene_graph = "Graph(size: (8, 8), scene: \"scene.ron\", nodes: { \"g\": Raster }, outputs: { \"o\": \"g.albedo\" })";
+    std::fs::write(
+        farm.join("scene.ron"),
+        "Scene(cameras: { \"main\": (position: (0, 0, 2), look_at: (0, 0, 0)) },\n materials: { \"m\": (texture: \"../shared/secret.png\") },\n objects: { \"o\": (mesh: Plane(size: (1, 1)), material: \"m\") })",
+    )
+    .unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&secret, farm.join("link.png")).unwrap();
+    let check = |graph: &str, extra: &[&str]| {
+        let path = farm.join("g.ron");
+        std::fs::write(&path, graph).unwrap();
+        let mut args = vec!["check", path.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        mirage(&args)
+    };
+    let refused = |o: Output, at: &str| {
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        assert!(text(&o).contains("outside the directories this sandboxed run may read") && text(&o).contains(at), "{at}: {}", text(&o));
+    };
+    // Its own directory is readable; every way out is refused, each located.
+    assert!(check(&image_graph("own.png"), &["--sandbox"]).status.success());
+    refused(check(&image_graph("../shared/secret.png"), &["--sandbox"]), "g.ron:1:");
+    refused(check(&image_graph(secret.to_str().unwrap()), &["--sandbox"]), "g.ron:1:");
+    refused(check(scene_graph, &["--sandbox"]), "scene.ron:2:");
+    #[cfg(unix)]
+    refused(check(&image_graph("link.png"), &["--sandbox"]), "g.ron:1:");
+    // Without the sandbox, or with the directory allowed, the same graphs load.
+    let shared_dir = shared.to_str().unwrap();
+    assert!(check(&image_graph("../shared/secret.png"), &[]).status.success());
+    for graph in [image_graph("../shared/secret.png"), image_graph(secret.to_str().unwrap()), scene_graph.to_string()] {
+        let o = check(&graph, &["--sandbox", "--allow-read", shared_dir]);
+        assert!(o.status.success(), "{graph}: {}", text(&o));
+    }
+    // A run is refused before it renders, and writes nothing.
+    let out = root_dir.path().join("out");
+    std::fs::write(farm.join("g.ron"), image_graph("../shared/secret.png")).unwrap();
+    let o = mirage(&["run", farm.join("g.ron").to_str().unwrap(), "--backend", "cpu", "--sandbox", "--out", out.to_str().unwrap()]);
+    refused(o, "g.ron:1:");
+    assert!(!out.exists());
+    // `--allow-read` needs `--sandbox`, and a directory that exists.
+    assert_eq!(check(&image_graph("own.png"), &["--allow-read", shared_dir]).status.code(), Some(1));
+    let o = check(&image_graph("own.png"), &["--sandbox", "--allow-read", root_dir.path().join("missing").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("missing"), "{}", text(&o));
+}

@@ -3,7 +3,7 @@ use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, draw};
 use crate::raster::Varyings;
 use mirage_cpu::raster::Fragment;
 use crate::raster::{FrameSetup, RasterJob};
-use mirage_core::fog::fog_factor;
+use mirage_core::fog::{FogMode, fog_factor};
 use mirage_core::{Rgba, SubframeContext};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, PixelKernel, PixelNode, store_bands};
 use mirage_graph::{NodeError, Plan, Step};
@@ -17,8 +17,28 @@ pub fn create_fog(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeErr
 impl PixelKernel for FogKernel {
     fn row(&self, _y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
         let (c, d, f) = (inputs[0], inputs[1], inputs[2]);
-        for (x, o) in outputs[0].iter_mut().enumerate() {
-            *o = self.0.pixel(c[x], d[x], f.get(x).map(|f| f[0]));
+        let out = &mut *outputs[0];
+        if !f.is_empty() {
+            for (((o, c), d), f) in out.iter_mut().zip(c).zip(d).zip(f) {
+                *o = self.0.pixel(*c, *d, Some(f[0]));
+            }
+            return;
+        }
+        // One loop per kind of fog function, each with its kind known.
+        match self.0.function.mode {
+            mode @ FogMode::Linear { .. } => self.computed(mode, c, d, out),
+            mode @ FogMode::Exp { .. } => self.computed(mode, c, d, out),
+            mode @ FogMode::Exp2 { .. } => self.computed(mode, c, d, out),
+        }
+    }
+}
+
+impl FogKernel {
+    /// Fogs a row by the factor `mode` gives.
+    #[inline(always)]
+    fn computed(&self, mode: FogMode, color: &[Rgba], depth: &[Rgba], out: &mut [Rgba]) {
+        for ((o, c), d) in out.iter_mut().zip(color).zip(depth) {
+            *o = self.0.pixel_in(mode, *c, *d, None);
         }
     }
 }
@@ -61,7 +81,7 @@ struct FactorShader;
 
 impl FragmentShader<1> for FactorShader {
     #[inline(always)]
-    fn shade(&self, _: &Fragment, v: &Varyings, _: &Hit<'_>) -> [Rgba; 1] {
-        [[v.extra, 0.0, 0.0, 1.0]]
+    fn shade(&self, _: &Fragment, v: &Varyings, _: &Hit<'_>, mut store: impl FnMut(usize, Rgba)) {
+        store(0, [v.extra, 0.0, 0.0, 1.0]);
     }
 }

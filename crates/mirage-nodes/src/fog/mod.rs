@@ -150,10 +150,17 @@ impl FogSettings {
 
     /// One fogged pixel (mirrored by `fs_fog`); `factor` overrides the computed f.
     pub fn pixel(&self, color: [f32; 4], depth: [f32; 4], factor: Option<f32>) -> [f32; 4] {
+        self.pixel_in(self.function.mode, color, depth, factor)
+    }
+
+    /// [`pixel`](Self::pixel) with the fog function `mode` (this fog's own): a loop that calls it
+    /// with a mode of known kind computes no `match` per pixel.
+    #[inline(always)]
+    pub fn pixel_in(&self, mode: FogMode, color: [f32; 4], depth: [f32; 4], factor: Option<f32>) -> [f32; 4] {
         if depth[3] <= 0.0 {
             return if self.fog_background { [self.color[0], self.color[1], self.color[2], 1.0] } else { color };
         }
-        let f = factor.unwrap_or_else(|| fog_factor(self.function.mode, self.distance(depth)));
+        let f = factor.unwrap_or_else(|| fog_factor(mode, self.distance(depth)));
         apply_fog(color, self.color, f)
     }
 }

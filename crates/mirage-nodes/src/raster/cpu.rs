@@ -77,22 +77,11 @@ impl CpuNode for RasterCpu {
     }
 }
 
-/// What a draw computes for each fragment that passes the depth test: its N texels.
-/// Implementations mark `shade` `#[inline(always)]`: called, it returned the texels through
-/// memory, written in pieces and read back whole before the stores had landed, a
-/// store-forwarding stall on every fragment.
+/// What a draw computes for each fragment that passes the depth test: the texels of its live
+/// outputs, each handed to `store` (output index, texel) as it is computed. Implementations mark
+/// `shade` `#[inline(always)]`, so that the texels go straight into the band buffers.
 pub(crate) trait FragmentShader<const N: usize>: Sync {
-    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> [Rgba; N];
-
-    /// Writes the fragment's texels at pixel `i` of the live outputs (culled ones are empty).
-    #[inline(always)]
-    fn write(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, outs: &mut [&mut [Rgba]], i: usize) {
-        for (out, value) in outs.iter_mut().zip(self.shade(f, v, hit)) {
-            if !out.is_empty() {
-                out[i] = value;
-            }
-        }
-    }
+    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, store: impl FnMut(usize, Rgba));
 }
 
 /// The raster's G-buffer texels.
@@ -106,8 +95,8 @@ struct GBufferShader<'a> {
 
 impl FragmentShader<8> for GBufferShader<'_> {
     #[inline(always)]
-    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> [Rgba; 8] {
-        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, self.eye_from_world, &self.live, self.depth_channels)
+    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, store: impl FnMut(usize, Rgba)) {
+        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, self.eye_from_world, &self.live, self.depth_channels, store)
     }
 }
 
@@ -229,7 +218,8 @@ pub(crate) fn draw<const N: usize>(
                                     let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
                                     // Shaded once per pixel and triangle, as MSAA does (depth aside).
                                     let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary, needs), f));
-                                    texels[i * 4 + s] = shader.shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit);
+                                    let texel = &mut texels[i * 4 + s];
+                                    shader.shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit, |o, value| texel[o] = value);
                                 }
                             }
                         });
@@ -255,7 +245,11 @@ pub(crate) fn draw<const N: usize>(
                             }
                             depth[i][0] = f.depth;
                             let v = interpolate(vs, t.vertices, f.bary, needs);
-                            shader.write(&f, &v, &hit, outs, i);
+                            shader.shade(&f, &v, &hit, |o, value| {
+                                if let Some(texel) = outs[o].get_mut(i) {
+                                    *texel = value;
+                                }
+                            });
                         });
                     }
                 }

@@ -185,9 +185,10 @@ pub(crate) struct Varyings {
     pub extra: f32,
 }
 
-/// The eight G-buffer texels of one covered fragment (mirrored by `fs_raster` in WGSL).
-/// Inlined into the rasteriser's span loop: returned through memory, its texels were read back
-/// before their stores had landed, a store-forwarding stall on every fragment.
+/// The live G-buffer texels of one covered fragment (mirrored by `fs_raster` in WGSL), each
+/// handed to `store` as it is computed: inlined into the rasteriser's span loop, they go
+/// straight to the band buffers (returned as an array of all eight, they were zeroed, built
+/// and copied on every fragment).
 #[inline(always)]
 pub(crate) fn texel(
     v: &Varyings,
@@ -200,11 +201,11 @@ pub(crate) fn texel(
     eye_from_world: &Mat4,
     live: &[bool; 8],
     depth_channels: u8,
-) -> [[f32; 4]; 8] {
-    // Only the live outputs are evaluated (the rest are never stored): an unlit, fogged scene
-    // pays for depth and albedo, not for normals, frames and texture coordinates. Of depth, the
-    // eye-space point only when something reads eye z or distance (the rest left 0).
-    let mut out = [[0.0; 4]; 8];
+    mut store: impl FnMut(usize, [f32; 4]),
+) {
+    // Only the live outputs are evaluated and handed to `store` (output index, texel): an unlit,
+    // fogged scene pays for depth and albedo, not for normals, frames and texture coordinates.
+    // Of depth, the eye-space point only when something reads eye z or distance (the rest 0).
     if live[0] {
         let (z, distance) = if depth_channels & 0b0110 != 0 {
             let eye = eye_from_world.transform_point3(v.position);
@@ -212,38 +213,37 @@ pub(crate) fn texel(
         } else {
             (0.0, 0.0)
         };
-        out[0] = [ndc_depth, z, distance, 1.0];
+        store(0, [ndc_depth, z, distance, 1.0]);
     }
     if live[1] {
-        out[1] = [v.position.x, v.position.y, v.position.z, 1.0];
+        store(1, [v.position.x, v.position.y, v.position.z, 1.0]);
     }
     if live[2] {
         // Back faces of double-sided materials are shaded from the side the viewer sees.
         let facing = if front_facing { 1.0 } else { -1.0 };
         let n = v.normal.normalize_or_zero() * facing;
-        out[2] = [n.x, n.y, n.z, 1.0];
+        store(2, [n.x, n.y, n.z, 1.0]);
     }
     if live[3] {
         let t = v.tangent.normalize_or_zero();
-        out[3] = [t.x, t.y, t.z, handedness];
+        store(3, [t.x, t.y, t.z, handedness]);
     }
     if live[4] {
         let b = v.bitangent.normalize_or_zero();
-        out[4] = [b.x, b.y, b.z, 1.0];
+        store(4, [b.x, b.y, b.z, 1.0]);
     }
     if live[5] {
-        out[5] = [v.uv.x, v.uv.y, material_index as f32, object_index as f32];
+        store(5, [v.uv.x, v.uv.y, material_index as f32, object_index as f32]);
     }
     if live[6] {
         let tex = material.texture.as_ref().map_or([1.0; 4], |t| t.bilinear_repeat(v.uv.x, v.uv.y));
         let k = material.base_color.w * material.opacity;
         let c = material.base_color;
-        out[6] = [c.x * tex[0] * k, c.y * tex[1] * k, c.z * tex[2] * k, k * tex[3]];
+        store(6, [c.x * tex[0] * k, c.y * tex[1] * k, c.z * tex[2] * k, k * tex[3]]);
     }
     if live[7] {
-        out[7] = [material.specular.x, material.specular.y, material.specular.z, material.shininess];
+        store(7, [material.specular.x, material.specular.y, material.specular.z, material.shininess]);
     }
-    out
 }
 
 /// What uncovered pixels hold.

@@ -96,6 +96,7 @@ impl ShadeSettings {
     /// One shaded pixel from the G-buffer texels (depth, position, normal, albedo). Coverage
     /// (depth.a) below 1 — a multisampled edge — lets the background show through; the resolved
     /// albedo already carries the coverage, and a resolved normal is renormalised.
+    #[inline]
     pub fn shade(&self, depth: [f32; 4], position: [f32; 4], normal: [f32; 4], albedo: [f32; 4]) -> [f32; 4] {
         let coverage = depth[3].clamp(0.0, 1.0);
         if coverage <= 0.0 {

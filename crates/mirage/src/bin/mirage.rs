@@ -35,11 +35,15 @@ enum Command {
         /// Run every step on its own: no fused passes (the results are the same, bit for bit).
         #[arg(long)]
         unfused: bool,
+        #[command(flatten)]
+        input: InputArgs,
     },
     /// Validate graph files without running them.
     Check {
         #[arg(required = true)]
         graphs: Vec<PathBuf>,
+        #[command(flatten)]
+        input: InputArgs,
     },
     /// Print the compiled plan: order, culled nodes, resources, memory, subframe regions.
     Plan {
@@ -54,6 +58,8 @@ enum Command {
         /// Show the plan with every step on its own: no fused passes (the results are the same, bit for bit).
         #[arg(long)]
         unfused: bool,
+        #[command(flatten)]
+        input: InputArgs,
     },
     /// The reference of every node kind: ports, parameters, defaults, ranges.
     Nodes {
@@ -85,6 +91,8 @@ enum Command {
         /// Run every step on its own: no fused passes (the results are the same, bit for bit).
         #[arg(long)]
         unfused: bool,
+        #[command(flatten)]
+        input: InputArgs,
     },
     /// Draw a chart as SVG: `fog` (f against distance for the three modes), `vertex-fog`
     /// (per-vertex against per-pixel fog error as the mesh gets finer), `accum-patterns`
@@ -104,6 +112,30 @@ enum Command {
         #[arg(long)]
         bless: bool,
     },
+}
+
+/// What a graph file may ask of this machine.
+#[derive(clap::Args)]
+struct InputArgs {
+    /// For graphs from elsewhere (a render farm's): read files only under the graph file's own
+    /// directory and the directories `--allow-read` names (links and `..` resolved first).
+    #[arg(long)]
+    sandbox: bool,
+    /// With `--sandbox`, a further directory the graph may read from. Repeatable.
+    #[arg(long = "allow-read", value_name = "DIR", requires = "sandbox")]
+    allow_read: Vec<PathBuf>,
+}
+
+impl InputArgs {
+    /// The limits for the graph file at `graph`.
+    fn limits(&self, graph: &Path) -> Result<Limits, MirageError> {
+        let mut limits = Limits::default();
+        if self.sandbox {
+            let own = graph.parent().unwrap_or(Path::new(""));
+            limits.read = mirage_core::ReadPolicy::sandbox(std::iter::once(own).chain(self.allow_read.iter().map(PathBuf::as_path))).map_err(MirageError::User)?;
+        }
+        Ok(limits)
+    }
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -142,12 +174,12 @@ fn main() -> ExitCode {
 fn run(command: Command) -> Result<(), MirageError> {
     let registry = Registry::with_builtins();
     match command {
-        Command::Run { graph, backend, out, set, unfused } => run_graph(&registry, &graph, backend, &out, &set, unfused),
-        Command::Check { graphs } => {
+        Command::Run { graph, backend, out, set, unfused, input } => run_graph(&registry, &graph, backend, &out, &set, unfused, &input.limits(&graph)?),
+        Command::Check { graphs, input } => {
             // Each graph's errors are printed once, as it is checked; the result is a summary.
             let mut failed = Vec::new();
             for g in &graphs {
-                match load_graph(g, &registry.specs, &[], &Limits::default()) {
+                match input.limits(g).and_then(|limits| load_graph(g, &registry.specs, &[], &limits)) {
                     Ok(l) => println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len()),
                     Err(e) if graphs.len() == 1 => return Err(e),
                     Err(e) => {
@@ -164,8 +196,8 @@ fn run(command: Command) -> Result<(), MirageError> {
                 None => Ok(()),
             }
         }
-        Command::Plan { graph, json, dot, set, unfused } => {
-            let mut loaded = load_graph(&graph, &registry.specs, &set, &Limits::default())?;
+        Command::Plan { graph, json, dot, set, unfused, input } => {
+            let mut loaded = load_graph(&graph, &registry.specs, &set, &input.limits(&graph)?)?;
             if unfused {
                 loaded.plan = Arc::new(loaded.plan.unfused());
             }
@@ -184,20 +216,21 @@ fn run(command: Command) -> Result<(), MirageError> {
         }
         Command::Compare { a, b, json } => compare(&a, &b, json),
         Command::Test { paths, bless } => test(registry, paths, bless),
-        Command::Bench { graph, runs, backend, steps, unfused } => bench(&registry, &graph, runs, &backend, steps, unfused),
+        Command::Bench { graph, runs, backend, steps, unfused, input } => bench(&registry, &graph, runs, &backend, steps, unfused, &input.limits(&graph)?),
         Command::Chart { chart, out } => chart_command(&registry, chart, out),
     }
 }
 
-fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool) -> Result<(), MirageError> {
+fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool, limits: &Limits) -> Result<(), MirageError> {
     // Validate first (cheap, and the user's mistakes come before the machine's).
-    load_graph(graph, &registry.specs, set, &Limits::default())?;
+    load_graph(graph, &registry.specs, set, limits)?;
     let (backend, note) = Backend::select(choice, registry)?;
     if let Some(note) = note {
         eprintln!("note: {note}");
     }
     eprintln!("running {} on the {}", graph.display(), backend.description());
-    let mut loaded = load_graph(graph, &registry.specs, set, &backend.limits())?;
+    let limits = Limits { max_dimension: backend.limits().max_dimension.min(limits.max_dimension), ..limits.clone() };
+    let mut loaded = load_graph(graph, &registry.specs, set, &limits)?;
     if unfused {
         loaded.plan = Arc::new(loaded.plan.unfused());
     }
@@ -219,8 +252,8 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     Ok(())
 }
 
-fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], steps: bool, unfused: bool) -> Result<(), MirageError> {
-    let mut loaded = load_graph(graph, &registry.specs, &[], &Limits::default())?;
+fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], steps: bool, unfused: bool, limits: &Limits) -> Result<(), MirageError> {
+    let mut loaded = load_graph(graph, &registry.specs, &[], limits)?;
     if unfused {
         loaded.plan = Arc::new(loaded.plan.unfused());
     }

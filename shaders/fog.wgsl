@@ -12,17 +12,21 @@ struct FogParams {
     // Linear: (start, end); Exp, Exp2: (density, 0).
     p0: f32,
     p1: f32,
-    // 0 Linear, 1 Exp, 2 Exp2 (FogMode::index).
-    mode: u32,
-    // bit 0: radial distance; bit 1: empty pixels become the fog colour.
-    flags: u32,
+    _pad0: f32,
+    _pad1: f32,
 }
+
+// Set per node when its pipeline is made (branches on them compile away):
+// 0 Linear, 1 Exp, 2 Exp2 (FogMode::index).
+override fog_mode: u32 = 2u;
+// bit 0: radial distance; bit 1: empty pixels become the fog colour.
+override fog_flags: u32 = 0u;
 
 fn fog_factor(d: f32) -> f32 {
     var f: f32;
-    if fog.mode == 0u {
+    if fog_mode == 0u {
         f = (fog.p1 - d) / (fog.p1 - fog.p0);
-    } else if fog.mode == 1u {
+    } else if fog_mode == 1u {
         f = exp(-fog.p0 * d);
     } else {
         let x = fog.p0 * d;
@@ -37,7 +41,7 @@ fn fog_factor(d: f32) -> f32 {
 
 fn fog_apply(c: vec4<f32>, depth: vec4<f32>, f: f32) -> vec4<f32> {
     if depth.a <= 0.0 {
-        if (fog.flags & 2u) != 0u {
+        if (fog_flags & 2u) != 0u {
             return vec4<f32>(fog.color.rgb, 1.0);
         }
         return c;
@@ -47,7 +51,7 @@ fn fog_apply(c: vec4<f32>, depth: vec4<f32>, f: f32) -> vec4<f32> {
 }
 
 fn fog_distance(depth: vec4<f32>) -> f32 {
-    if (fog.flags & 1u) != 0u {
+    if (fog_flags & 1u) != 0u {
         return depth.b;
     }
     return depth.g;

@@ -28,9 +28,13 @@ struct RasterObject {
     k: f32,
     material_index: f32,
     object_index: f32,
-    // 0: no texture (white), 1: sample `raster_texture`, 2: an empty texture (zeros).
-    texture_mode: u32,
+    _pad: f32,
 }
+
+// Set per pipeline (an object is drawn with the pipeline of its material's mode, so the
+// branches compile away): 0 no texture (white), 1 sample `raster_texture`, 2 an empty texture
+// (zeros).
+override raster_texture_mode: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> raster_frame: RasterFrame;
 @group(0) @binding(1) var<uniform> raster_object: RasterObject;
@@ -145,7 +149,7 @@ fn raster_bilinear_repeat(uv: vec2<f32>) -> vec4<f32> {
 }
 
 fn raster_texel(uv: vec2<f32>) -> vec4<f32> {
-    switch raster_object.texture_mode {
+    switch raster_texture_mode {
         case 1u: {
             return raster_bilinear_repeat(uv);
         }

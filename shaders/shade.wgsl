@@ -13,15 +13,17 @@ struct ShadeLight {
 }
 
 struct ShadeParams {
-    // 1: Lambert, 0: unlit.
-    lit: u32,
     light_count: u32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
     // Premultiplied.
     background: vec4<f32>,
     lights: array<ShadeLight, 16>,
 }
+
+// Set per node when its pipeline is made (the branches on it compile away): 1 Lambert, 0 unlit.
+override shade_lit: u32 = 1u;
 
 fn shade_is_finite(x: f32) -> bool {
     return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
@@ -76,7 +78,7 @@ fn shade_pixel(px: vec2<i32>, depth: vec4<f32>, position: vec4<f32>, normal: vec
         return shade_params.background;
     }
     var lit = albedo;
-    if shade_params.lit != 0u {
+    if shade_lit != 0u {
         let p = position.xyz / coverage;
         let n = shade_normalize_or_zero(normal.xyz);
         let e = shade_irradiance(p, n);
@@ -101,7 +103,7 @@ fn fs_shade(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     // Only lit shading reads positions and normals (unlit binds the depth in their place).
     var position_in = vec4<f32>(0.0);
     var normal_in = vec4<f32>(0.0);
-    if shade_params.lit != 0u {
+    if shade_lit != 0u {
         position_in = textureLoad(shade_position, px, 0);
         normal_in = textureLoad(shade_normal, px, 0);
     }

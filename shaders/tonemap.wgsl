@@ -5,11 +5,14 @@
 struct TonemapParams {
     // 2^exposure (mirage_core::tonemap::exposure_scale).
     scale: f32,
-    // mirage_core::tonemap::ToneCurve::index: 0 linear, 1 Reinhard, 2 ACES.
-    curve: u32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
 }
+
+// Set per node when its pipeline is made (the curve's switch compiles away):
+// mirage_core::tonemap::ToneCurve::index, 0 linear, 1 Reinhard, 2 ACES.
+override tonemap_curve: u32 = 0u;
 
 // mirage_core::tonemap::hdr_input: NaN and negatives to 0, huge values capped.
 fn hdr_input(c: f32, cap: f32) -> f32 {
@@ -35,7 +38,7 @@ fn tone_curve(curve: u32, c_in: f32) -> f32 {
 }
 
 fn tonemap_channel(c: f32) -> f32 {
-    let t = tone_curve(tonemap_params.curve, c * tonemap_params.scale);
+    let t = tone_curve(tonemap_curve, c * tonemap_params.scale);
     return srgb_encode(max(t, 0.0));
 }
 

@@ -136,10 +136,10 @@ fn curve_and_fog_indices_are_the_shaders_labels() {
     assert_eq!(wgsl_case_containing(tonemap_wgsl, "2.51 * c"), Some(ToneCurve::Aces.index()));
     // Linear is the shader's `default`: no case label may claim its index.
     assert!(!tonemap_wgsl.contains(&format!("case {}u", ToneCurve::Linear.index())));
-    // fog.wgsl: `if fog.mode == 0u { linear } else if fog.mode == 1u { exp } else { exp2 }`.
+    // fog.wgsl: `if fog_mode == 0u { linear } else if fog_mode == 1u { exp } else { exp2 }`.
     let fog_wgsl = include_str!("../../../shaders/fog.wgsl");
     let branch = |n: u32| {
-        let at = fog_wgsl.find(&format!("fog.mode == {n}u")).unwrap();
+        let at = fog_wgsl.find(&format!("fog_mode == {n}u")).unwrap();
         fog_wgsl[at..].split('}').next().unwrap().to_string()
     };
     assert!(branch(FogMode::Linear { start: 0.0, end: 1.0 }.index()).contains("(fog.p1 - d) / (fog.p1 - fog.p0)"));

@@ -1,6 +1,6 @@
 //! A full-screen triangle with a fragment shader: the shape of every per-pixel technique.
 
-use crate::pipeline::LayoutKey;
+use crate::pipeline::{LayoutKey, Overrides};
 use crate::{GpuContext, GpuPass};
 use mirage_core::PixelFormat;
 use mirage_graph::NodeError;
@@ -37,13 +37,28 @@ impl FullscreenPass {
         uniform_size: u64,
         target: PixelFormat,
     ) -> Result<Self, NodeError> {
+        Self::specialized(gpu, label, source, entry, inputs, uniform_size, target, &Overrides::default())
+    }
+
+    /// [`Self::new`] with values for the fragment stage's `override` declarations.
+    #[allow(clippy::too_many_arguments)]
+    pub fn specialized(
+        gpu: &GpuContext,
+        label: &str,
+        source: &str,
+        entry: &str,
+        inputs: usize,
+        uniform_size: u64,
+        target: PixelFormat,
+        overrides: &Overrides,
+    ) -> Result<Self, NodeError> {
         if !uniform_size.is_multiple_of(16) {
             return Err(NodeError::internal(label, format!("uniform block of {uniform_size} bytes is not a multiple of 16")));
         }
         let key = LayoutKey { inputs: inputs as u32, uniform_size };
         let (pipeline, layout) = gpu
             .pipelines()
-            .fullscreen(&gpu.device, label, source, entry, target, key)
+            .fullscreen(&gpu.device, label, source, entry, target, key, overrides)
             .map_err(|e| NodeError::internal(label, format!("cannot build the `{entry}` pipeline: {e}")))?;
         let uniforms = (uniform_size > 0).then(|| {
             gpu.device.create_buffer(&wgpu::BufferDescriptor {

@@ -14,7 +14,7 @@
 //! pass's result as a texture, as it does unfused.
 
 use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PixelShader};
-use crate::{GpuContext, RenderPipelineDesc, texture_load_entry};
+use crate::{GpuContext, Overrides, RenderPipelineDesc, texture_load_entry};
 use mirage_core::PixelFormat;
 use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
 use std::collections::HashSet;
@@ -69,7 +69,7 @@ pub(crate) struct GpuFused {
 }
 
 enum Kind {
-    Forward { pipelines: [wgpu::RenderPipeline; 2], chain: wgpu::BindGroup, background: wgpu::RenderPipeline, background_chain: wgpu::BindGroup },
+    Forward { pipelines: Vec<wgpu::RenderPipeline>, chain: wgpu::BindGroup, background: wgpu::RenderPipeline, background_chain: wgpu::BindGroup },
     Fullscreen { pipeline: wgpu::RenderPipeline, chain: wgpu::BindGroup },
 }
 
@@ -81,6 +81,8 @@ struct Chain {
     /// One uniform block per step with parameters, then one texture per image read.
     uniforms: Vec<Vec<u8>>,
     images: Vec<ResourceId>,
+    /// The steps' `override` values, under their renamed names.
+    overrides: Overrides,
 }
 
 /// The chain of `pass` (its steps after a head) as WGSL whose bindings are in `group`.
@@ -96,6 +98,7 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         wgsl.push('\n');
         functions.push(renamed);
     }
+    let overrides = Overrides::new(shaders.iter().enumerate().flat_map(|(k, s)| s.overrides.iter().map(move |&(name, value)| (format!("{name}_{k}"), value))));
     let (mut entries, mut uniforms, mut images) = (Vec::new(), Vec::new(), Vec::<ResourceId>::new());
     let mut binding = 0u32;
     for (k, s) in shaders.iter().enumerate() {
@@ -160,7 +163,7 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         let _ = writeln!(wgsl, "    out.o{i} = {v};");
     }
     wgsl.push_str("    return out;\n}\n");
-    Chain { wgsl, entries, uniforms, images }
+    Chain { wgsl, entries, uniforms, images, overrides }
 }
 
 /// `value` as a resource of `format` holds it: rounded as the CPU stores it, the channels the
@@ -183,7 +186,7 @@ fn instance(shader: &PixelShader, k: usize) -> (String, String) {
     let mut declared: HashSet<&str> = HashSet::new();
     let mut words = shader.library.split(|c: char| !(c.is_alphanumeric() || c == '_')).filter(|w| !w.is_empty()).peekable();
     while let Some(w) = words.next() {
-        if matches!(w, "fn" | "struct" | "const" | "alias")
+        if matches!(w, "fn" | "struct" | "const" | "override" | "alias")
             && let Some(&name) = words.peek()
         {
             declared.insert(name);
@@ -246,18 +249,30 @@ impl GpuFused {
                     "{}\n{}\n{}\n@fragment\nfn fs_fused_forward(in: {}, @builtin(front_facing) front_facing: bool) -> FusedOut {{\n    let g = {}(in, front_facing);\n    return fused_chain(pixel_of(in.{}){fields});\n}}\n",
                     crate::COMMON_WGSL, head.module, chain.wgsl, head.varyings, head.values, head.position
                 );
-                let desc = |primitive: wgpu::PrimitiveState| RenderPipelineDesc {
-                    vertex_entry: head.vertex_entry.into(),
-                    fragment_entry: "fs_fused_forward".into(),
-                    vertex_buffers: head.vertex_buffers.clone(),
-                    bind_groups: vec![head.group0.clone(), chain.entries.clone()],
-                    targets: formats.clone(),
-                    primitive,
-                    depth_stencil: Some(head.depth_stencil.clone()),
-                };
-                let none = build(&source, &desc(head.primitives[0]))?;
-                let back = build(&source, &desc(head.primitives[1]))?;
-                let chain_group = bind(&chain, &back.bind_group_layouts[1]);
+                let pipelines = head
+                    .variants
+                    .iter()
+                    .map(|v| {
+                        let mut overrides = v.overrides.clone();
+                        overrides.0.extend(chain.overrides.0.iter().cloned());
+                        build(
+                            &source,
+                            &RenderPipelineDesc {
+                                vertex_entry: head.vertex_entry.into(),
+                                fragment_entry: "fs_fused_forward".into(),
+                                vertex_buffers: head.vertex_buffers.clone(),
+                                bind_groups: vec![head.group0.clone(), chain.entries.clone()],
+                                targets: formats.clone(),
+                                primitive: v.primitive,
+                                depth_stencil: Some(head.depth_stencil.clone()),
+                                overrides,
+                            },
+                        )
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                // Every variant has the same layouts (the head's group 0, the chain's group 1).
+                let layouts = &pipelines.first().ok_or_else(|| NodeError::internal(first, "a forward head with no pipelines"))?.bind_group_layouts;
+                let chain_group = bind(&chain, &layouts[1]);
 
                 // The background: the chain of an empty G-buffer where the depth is still 1.
                 let far = compose(plan, pass, &shaders, head_ports, 0, &targets);
@@ -281,10 +296,11 @@ impl GpuFused {
                         targets: formats.clone(),
                         primitive: wgpu::PrimitiveState::default(),
                         depth_stencil: Some(depth),
+                        overrides: far.overrides.clone(),
                     },
                 )?;
                 let background_chain = bind(&far, &background.bind_group_layouts[0]);
-                Kind::Forward { pipelines: [none.pipeline, back.pipeline], chain: chain_group, background: background.pipeline, background_chain }
+                Kind::Forward { pipelines: pipelines.into_iter().map(|p| p.pipeline).collect(), chain: chain_group, background: background.pipeline, background_chain }
             }
             None => {
                 let chain = compose(plan, pass, &shaders, 0, 0, &targets);
@@ -302,6 +318,7 @@ impl GpuFused {
                         targets: formats.clone(),
                         primitive: wgpu::PrimitiveState::default(),
                         depth_stencil: None,
+                        overrides: chain.overrides.clone(),
                     },
                 )?;
                 let chain_group = bind(&chain, &pipeline.bind_group_layouts[0]);

@@ -94,6 +94,10 @@ pub struct PixelShader {
     /// Its parameters: the module-scope uniform the library reads (which the fused pass
     /// declares in its bind group), the WGSL type, and the bytes (fixed per execution).
     pub params: Option<PixelParams>,
+    /// Values of the library's `override` declarations (see [`Overrides`](crate::Overrides)):
+    /// the parameters it branches on. A fused pass renames them per step, as it renames the
+    /// library's other declarations.
+    pub overrides: Vec<(&'static str, f64)>,
 }
 
 pub struct PixelParams {
@@ -130,15 +134,23 @@ pub struct ForwardHead {
     pub empty: Vec<String>,
     pub vertex_buffers: Vec<crate::VertexBufferDesc>,
     pub group0: Vec<wgpu::BindGroupLayoutEntry>,
-    /// By culling: `[none, back]`.
-    pub primitives: [wgpu::PrimitiveState; 2],
+    /// The pipelines the head draws with (one per culling mode and set of the module's
+    /// `override` values it needs), in the order [`ForwardDraw::pipelines`] hands them back.
+    pub variants: Vec<HeadVariant>,
     pub depth_stencil: wgpu::DepthStencilState,
+}
+
+/// One pipeline of a [`ForwardHead`]: its primitive state and its `override` values.
+#[derive(Clone, Debug)]
+pub struct HeadVariant {
+    pub primitive: wgpu::PrimitiveState,
+    pub overrides: crate::Overrides,
 }
 
 /// What a fused pass hands its head to draw with (see [`GpuNode::draw_forward`]).
 pub struct ForwardDraw<'a> {
-    /// By culling: `[none, back]`, with the chain's bind group at group 1.
-    pub pipelines: &'a [wgpu::RenderPipeline; 2],
+    /// One per [`ForwardHead::variants`], in its order, with the chain's bind group at group 1.
+    pub pipelines: &'a [wgpu::RenderPipeline],
     pub chain: &'a wgpu::BindGroup,
     /// After the objects: draws the chain's value where nothing was drawn (depth still at the
     /// far plane), with `background_chain` at group 0.

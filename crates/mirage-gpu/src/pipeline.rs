@@ -20,6 +20,46 @@ struct PipelineKey {
     entry: String,
     format: PixelFormat,
     layout: LayoutKey,
+    overrides: Overrides,
+}
+
+/// Values for a fragment stage's WGSL `override` declarations (specialisation constants), by
+/// name. A node passes its parameters this way where its shader branches on them: a branch on
+/// a constant compiles away, and a branch on a uniform costs every pixel on a software rasteriser
+/// such as lavapipe (its fog-mode and texture-mode branches took a third of the fog scene's
+/// forward pass).
+#[derive(Clone, Debug, Default)]
+pub struct Overrides(pub Vec<(String, f64)>);
+
+impl Overrides {
+    pub fn new<S: Into<String>>(values: impl IntoIterator<Item = (S, f64)>) -> Self {
+        Overrides(values.into_iter().map(|(name, value)| (name.into(), value)).collect())
+    }
+
+    /// The pipeline constants of a fragment stage: its targets' formats, then these.
+    fn with_target_formats(&self, targets: &[Option<PixelFormat>]) -> Vec<(&str, f64)> {
+        let mut constants = target_formats(targets);
+        constants.extend(self.0.iter().map(|(name, value)| (name.as_str(), *value)));
+        constants
+    }
+}
+
+// Equal by bits: a cache key.
+impl PartialEq for Overrides {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.len() == other.0.len() && self.0.iter().zip(&other.0).all(|(a, b)| a.0 == b.0 && a.1.to_bits() == b.1.to_bits())
+    }
+}
+
+impl Eq for Overrides {}
+
+impl std::hash::Hash for Overrides {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        for (name, value) in &self.0 {
+            name.hash(state);
+            value.to_bits().hash(state);
+        }
+    }
 }
 
 /// How much the cache holds (for tests and reports).
@@ -63,6 +103,8 @@ pub struct RenderPipelineDesc {
     pub targets: Vec<Option<PixelFormat>>,
     pub primitive: wgpu::PrimitiveState,
     pub depth_stencil: Option<wgpu::DepthStencilState>,
+    /// The fragment stage's `override` values besides the targets' `TARGET_FORMAT_i`.
+    pub overrides: Overrides,
 }
 
 /// One vertex buffer's layout (an owned `wgpu::VertexBufferLayout`).
@@ -159,7 +201,7 @@ impl PipelineCache {
                 fragment: Some(wgpu::FragmentState {
                     module: &key.0,
                     entry_point: Some(&desc.fragment_entry),
-                    compilation_options: wgpu::PipelineCompilationOptions { constants: &target_formats(&desc.targets), ..Default::default() },
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: &desc.overrides.with_target_formats(&desc.targets), ..Default::default() },
                     targets: &targets,
                 }),
                 multiview_mask: None,
@@ -170,8 +212,10 @@ impl PipelineCache {
         Ok(CachedPipeline { pipeline, bind_group_layouts })
     }
 
-    /// The full-screen pipeline for (module source, fragment entry, target format, layout) and
-    /// its bind-group layout. A failure (a shader that does not compile) is not cached.
+    /// The full-screen pipeline for (module source, fragment entry, target format, layout,
+    /// overrides) and its bind-group layout. A failure (a shader that does not compile) is not
+    /// cached.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn fullscreen(
         &self,
         device: &wgpu::Device,
@@ -180,6 +224,7 @@ impl PipelineCache {
         entry: &str,
         format: PixelFormat,
         layout: LayoutKey,
+        overrides: &Overrides,
     ) -> Result<(wgpu::RenderPipeline, wgpu::BindGroupLayout), String> {
         let mut inner = self.lock();
         let module = inner.module(device, label, source)?;
@@ -191,7 +236,7 @@ impl PipelineCache {
                 l
             }
         };
-        let key = PipelineKey { module, entry: entry.to_owned(), format, layout };
+        let key = PipelineKey { module, entry: entry.to_owned(), format, layout, overrides: overrides.clone() };
         if let Some(p) = inner.pipelines.get(&key) {
             return Ok((p.clone(), bind_layout));
         }
@@ -211,7 +256,7 @@ impl PipelineCache {
                 fragment: Some(wgpu::FragmentState {
                     module: &key.module,
                     entry_point: Some(entry),
-                    compilation_options: wgpu::PipelineCompilationOptions { constants: &target_formats(&[Some(format)]), ..Default::default() },
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: &overrides.with_target_formats(&[Some(format)]), ..Default::default() },
                     targets: &[Some(wgpu::ColorTargetState {
                         format: crate::texture_format(format),
                         blend: None,

@@ -68,6 +68,6 @@ impl GpuNode for InvertGpu {
     /// Its WGSL function, so that the GPU runs it inside fused passes too.
     fn pixel_shader(&self) -> Option<PixelShader> {
         let params = PixelParams { name: "invert_params", ty: "InvertParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() };
-        Some(PixelShader { library: pixel_library(SHADER, "invert"), function: "invert_pixel", params: Some(params) })
+        Some(PixelShader { library: pixel_library(SHADER, "invert"), function: "invert_pixel", params: Some(params) , overrides: Vec::new() })
     }
 }

@@ -112,6 +112,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
             targets: targets.into_iter().map(Some).collect(),
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: None,
+            overrides: Default::default(),
         };
         gpu.pipelines()
             .render(&gpu.device, &label, &source, &desc)

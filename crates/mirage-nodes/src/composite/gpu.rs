@@ -52,7 +52,7 @@ impl GpuNode for CompositeGpu {
 
     fn pixel_shader(&self) -> Option<PixelShader> {
         let params = self.shader.params.map(|(name, ty)| PixelParams { name, ty, bytes: self.uniforms.clone() });
-        Some(PixelShader { library: pixel_library(SHADER, self.shader.library), function: self.shader.function, params })
+        Some(PixelShader { library: pixel_library(SHADER, self.shader.library), function: self.shader.function, params , overrides: Vec::new() })
     }
 }
 

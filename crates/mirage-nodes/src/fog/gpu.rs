@@ -2,7 +2,7 @@ use super::{FogFunction, FogSettings};
 use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_pass, scene_primitive, scene_vertex_buffers};
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::PixelFormat;
-use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, PixelParams, PixelShader, RenderPipelineDesc, pixel_library, shader_source, wgpu};
+use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelParams, PixelShader, RenderPipelineDesc, pixel_library, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
 use std::num::NonZeroU64;
 
@@ -15,13 +15,14 @@ struct Uniforms {
     color: [f32; 4],
     p0: f32,
     p1: f32,
-    mode: u32,
-    flags: u32,
+    _pad: [f32; 2],
 }
 
 struct FogGpu {
     pass: FullscreenPass,
     uniforms: Uniforms,
+    /// `fog_mode` and `fog_flags`, the library's overrides.
+    overrides: [(&'static str, f64); 2],
     with_factor: bool,
 }
 
@@ -29,12 +30,14 @@ pub fn create_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn 
     let s = FogSettings::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
     let [p0, p1] = s.function.mode.params();
     let flags = u32::from(s.function.radial) | (u32::from(s.fog_background) << 1);
-    let uniforms = Uniforms { color: [s.color[0], s.color[1], s.color[2], 1.0], p0, p1, mode: s.function.mode.index(), flags };
+    let uniforms = Uniforms { color: [s.color[0], s.color[1], s.color[2], 1.0], p0, p1, _pad: [0.0; 2] };
+    let overrides = [("fog_mode", s.function.mode.index() as f64), ("fog_flags", flags as f64)];
     let with_factor = step.inputs[2].is_some();
     let (entry, inputs) = if with_factor { ("fs_fog_factor", 3) } else { ("fs_fog", 2) };
     let size = std::mem::size_of::<Uniforms>() as u64;
-    let pass = FullscreenPass::new(gpu, &step.node, &shader_source(SHADER), entry, inputs, size, plan.output_format(step, 0))?;
-    Ok(Box::new(FogGpu { pass, uniforms, with_factor }))
+    let format = plan.output_format(step, 0);
+    let pass = FullscreenPass::specialized(gpu, &step.node, &shader_source(SHADER), entry, inputs, size, format, &Overrides::new(overrides))?;
+    Ok(Box::new(FogGpu { pass, uniforms, overrides, with_factor }))
 }
 
 impl GpuNode for FogGpu {
@@ -51,7 +54,12 @@ impl GpuNode for FogGpu {
 
     /// Per-pixel fog only: per-vertex factors come from a texture a fused pass does not bind.
     fn pixel_shader(&self) -> Option<PixelShader> {
-        (!self.with_factor).then(|| PixelShader { library: pixel_library(SHADER, "fog"), function: "fog_pixel", params: Some(PixelParams { name: "fog", ty: "FogParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }) })
+        (!self.with_factor).then(|| PixelShader {
+            library: pixel_library(SHADER, "fog"),
+            function: "fog_pixel",
+            params: Some(PixelParams { name: "fog", ty: "FogParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }),
+            overrides: self.overrides.to_vec(),
+        })
     }
 }
 
@@ -100,6 +108,7 @@ fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
         targets: vec![Some(PixelFormat::R32Float)],
         primitive: scene_primitive(cull_back),
         depth_stencil: Some(scene_depth_state()),
+        overrides: Default::default(),
     }
 }
 
@@ -145,7 +154,8 @@ impl GpuNode for VertexFogGpu {
         };
         let mut rpass = scene_pass(pass.encoder, &self.label, &[Some(attachment)], &self.depth);
         rpass.set_bind_group(1, &self.params, &[]);
-        self.scene.draw(&mut rpass, &frame, &self.pipelines);
+        // Without textures every object is NO_TEXTURE (mode 0): by culling, `[none, back]`.
+        self.scene.draw(&mut rpass, &frame, &[(0, false), (0, true)], &self.pipelines);
         Ok(())
     }
 }
@@ -154,7 +164,7 @@ impl GpuNode for VertexFogGpu {
 pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     use crate::uniform_layout::{Mirror, rust_layout};
     vec![
-        Mirror { source: shader_source(SHADER), wgsl: "FogParams", rust: rust_layout!(Uniforms { color, p0, p1, mode, flags }) },
+        Mirror { source: shader_source(SHADER), wgsl: "FogParams", rust: rust_layout!(Uniforms { color, p0, p1, _pad }) },
         Mirror { source: shader_source(&VERTEX_FOG_SHADER.join("\n")), wgsl: "VertexFogParams", rust: rust_layout!(VertexFogUniforms { p0, p1, mode, flags }) },
     ]
 }

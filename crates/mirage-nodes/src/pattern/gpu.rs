@@ -45,7 +45,7 @@ impl GpuNode for PatternGpu {
 
     fn pixel_shader(&self) -> Option<PixelShader> {
         let params = PixelParams { name: "pattern", ty: "PatternParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() };
-        Some(PixelShader { library: pixel_library(SHADER, "pattern"), function: "pattern_pixel", params: Some(params) })
+        Some(PixelShader { library: pixel_library(SHADER, "pattern"), function: "pattern_pixel", params: Some(params) , overrides: Vec::new() })
     }
 }
 

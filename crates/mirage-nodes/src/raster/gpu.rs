@@ -28,9 +28,9 @@
 use super::{FrameSetup, RasterJob, background};
 use mirage_core::{PixelFormat, RgbaImage};
 use mirage_core::SubframeContext;
-use mirage_gpu::{CachedPipeline, ForwardDraw, ForwardHead, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
+use mirage_gpu::{CachedPipeline, ForwardDraw, ForwardHead, GpuContext, GpuNode, GpuPass, HeadVariant, Overrides, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
-use mirage_scene::Mesh;
+use mirage_scene::{Material, Mesh};
 use std::collections::HashMap;
 use std::num::NonZeroU64;
 use std::sync::Arc;
@@ -58,7 +58,7 @@ struct ObjectUniform {
     k: f32,
     material_index: f32,
     object_index: f32,
-    texture_mode: u32,
+    _pad: f32,
 }
 
 /// One vertex as `vs_raster` reads it: position, normal, uv, tangent.
@@ -81,10 +81,43 @@ struct MeshBuffers {
     index_count: u32,
 }
 
+/// The texture mode of a material as `raster_texture_mode` takes it (always NO_TEXTURE for a
+/// draw without `textures`).
+fn texture_mode(material: &Material, textures: bool) -> u32 {
+    match &material.texture {
+        _ if !textures => NO_TEXTURE,
+        None => NO_TEXTURE,
+        Some(image) if image.width() == 0 || image.height() == 0 => EMPTY_TEXTURE,
+        Some(_) => TEXTURE,
+    }
+}
+
+/// The pipeline variants a draw of `job`'s objects needs, as (texture mode, back faces culled):
+/// one per pair its objects use, in a fixed order (at least one, so that a draw of nothing
+/// still has a pipeline and its layouts).
+pub(crate) fn scene_variants(job: &RasterJob, textures: bool) -> Vec<(u32, bool)> {
+    let mut keys: Vec<(u32, bool)> = job
+        .objects
+        .iter()
+        .filter_map(|&oi| {
+            let material = job.scene.materials.get(job.scene.objects[oi].material)?;
+            Some((texture_mode(material, textures), !material.double_sided))
+        })
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    if keys.is_empty() {
+        keys.push((NO_TEXTURE, true));
+    }
+    keys
+}
+
 /// One object to draw.
 struct Draw {
     /// Index into `FrameSetup::objects` (and into the uniform slots).
     frame_object: usize,
+    /// Its material's texture mode: which pipeline variant draws it.
+    texture_mode: u32,
     mesh: Arc<MeshBuffers>,
     bind_group: wgpu::BindGroup,
     /// Everything of the object's uniform slot but its matrices, fixed per execution.
@@ -107,8 +140,9 @@ pub(crate) struct SceneDraws {
 struct RasterGpu {
     job: RasterJob,
     label: String,
-    /// By culling: `[none, back]`.
-    pipelines: [wgpu::RenderPipeline; 2],
+    /// The pipeline variants its objects need ([`scene_variants`]) and their pipelines.
+    variants: Vec<(u32, bool)>,
+    pipelines: Vec<wgpu::RenderPipeline>,
     scene: SceneDraws,
     depth: wgpu::TextureView,
     /// With `samples: 4`: the multisampled colour targets of the live outputs, resolved into them.
@@ -167,8 +201,14 @@ pub(crate) fn scene_depth_state() -> wgpu::DepthStencilState {
     }
 }
 
-/// One pipeline per set of live outputs and their formats: a culled output has no target.
-fn pipeline_desc(cull_back: bool, targets: &[Option<PixelFormat>; OUTPUTS]) -> RenderPipelineDesc {
+/// The `override` values of a pipeline that draws objects of `texture_mode`.
+fn texture_overrides(texture_mode: u32) -> Overrides {
+    Overrides::new([("raster_texture_mode", texture_mode as f64)])
+}
+
+/// One pipeline per set of live outputs and their formats (a culled output has no target) and
+/// per variant.
+fn pipeline_desc((texture_mode, cull_back): (u32, bool), targets: &[Option<PixelFormat>; OUTPUTS]) -> RenderPipelineDesc {
     RenderPipelineDesc {
         vertex_entry: "vs_raster".into(),
         fragment_entry: "fs_raster".into(),
@@ -177,6 +217,7 @@ fn pipeline_desc(cull_back: bool, targets: &[Option<PixelFormat>; OUTPUTS]) -> R
         targets: targets.to_vec(),
         primitive: scene_primitive(cull_back),
         depth_stencil: Some(scene_depth_state()),
+        overrides: texture_overrides(texture_mode),
     }
 }
 
@@ -255,13 +296,18 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     }
 
     let source = shader_source(SHADER);
-    let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
-        gpu.pipelines()
-            .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(cull_back, &targets), job.samples)
-            .map_err(|e| NodeError::internal(node, format!("cannot build the raster pipeline: {e}")))
-    };
-    let (none, back) = (build(false)?, build(true)?);
-    let scene = SceneDraws::new(gpu, node, &job, &back.bind_group_layouts[0], true)?;
+    let variants = scene_variants(&job, true);
+    let pipelines = variants
+        .iter()
+        .map(|&v| {
+            gpu.pipelines()
+                .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(v, &targets), job.samples)
+                .map_err(|e| NodeError::internal(node, format!("cannot build the raster pipeline: {e}")))
+        })
+        .collect::<Result<Vec<CachedPipeline>, _>>()?;
+    // Every variant has the same group 0 layout; `scene_variants` gives at least one.
+    let layout = &pipelines.first().ok_or_else(|| NodeError::internal(node, "no pipeline variant"))?.bind_group_layouts[0];
+    let scene = SceneDraws::new(gpu, node, &job, layout, true)?;
     let depth = attachment(gpu, &format!("{node} depth"), job.size, DEPTH_FORMAT, job.samples);
     let multisampled = if job.samples > 1 {
         (0..OUTPUTS)
@@ -270,7 +316,8 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     } else {
         Vec::new()
     };
-    Ok(Box::new(RasterGpu { job, label: node.to_owned(), pipelines: [none.pipeline, back.pipeline], scene, depth, multisampled }))
+    let pipelines = pipelines.into_iter().map(|p| p.pipeline).collect();
+    Ok(Box::new(RasterGpu { job, label: node.to_owned(), variants, pipelines, scene, depth, multisampled }))
 }
 
 impl SceneDraws {
@@ -314,11 +361,9 @@ impl SceneDraws {
                     b
                 }
             };
-            let (texture_mode, view) = match &material.texture {
-                _ if !textures => (NO_TEXTURE, white.clone()),
-                None => (NO_TEXTURE, white.clone()),
-                Some(image) if image.width() == 0 || image.height() == 0 => (EMPTY_TEXTURE, white.clone()),
-                Some(image) => {
+            let texture_mode = texture_mode(material, textures);
+            let view = match &material.texture {
+                Some(image) if texture_mode == TEXTURE => {
                     let max = gpu.max_dimension();
                     if image.width() > max || image.height() > max {
                         return Err(NodeError::user(
@@ -326,12 +371,9 @@ impl SceneDraws {
                             format!("the texture of material `{}` is {}×{}; this GPU holds at most {max} per side", material.name, image.width(), image.height()),
                         ));
                     }
-                    let view = uploaded
-                        .entry(Arc::as_ptr(image))
-                        .or_insert_with(|| gpu.upload_image(&format!("{node} {}", material.name), image))
-                        .clone();
-                    (TEXTURE, view)
+                    uploaded.entry(Arc::as_ptr(image)).or_insert_with(|| gpu.upload_image(&format!("{node} {}", material.name), image)).clone()
                 }
+                _ => white.clone(),
             };
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(&format!("{node} {}", object.name)),
@@ -359,9 +401,9 @@ impl SceneDraws {
                 k: material.base_color.w * material.opacity,
                 material_index: object.material as f32,
                 object_index: oi as f32,
-                texture_mode,
+                _pad: 0.0,
             };
-            draws.push(Draw { frame_object, mesh: buffers, bind_group, uniform });
+            draws.push(Draw { frame_object, texture_mode, mesh: buffers, bind_group, uniform });
         }
         let staging = vec![0; slot_size * job.objects.len()];
         Ok(Self { frame_buffer, object_buffer, slot_size, draws, staging })
@@ -388,12 +430,15 @@ impl SceneDraws {
         }
     }
 
-    /// Draws every object with `pipelines` (`[none, back]` by culling), binding group 0.
-    pub(crate) fn draw(&self, rpass: &mut wgpu::RenderPass<'_>, frame: &FrameSetup, pipelines: &[wgpu::RenderPipeline; 2]) {
+    /// Draws every object with the pipeline of its variant (`pipelines[i]` draws the objects of
+    /// `variants[i]`, as [`scene_variants`] lists them), binding group 0.
+    pub(crate) fn draw(&self, rpass: &mut wgpu::RenderPass<'_>, frame: &FrameSetup, variants: &[(u32, bool)], pipelines: &[wgpu::RenderPipeline]) {
         // In submission order, as the CPU's bins keep them: ties in depth go to the first.
         for draw in &self.draws {
-            let cull_back = frame.objects[draw.frame_object].cull_back;
-            rpass.set_pipeline(&pipelines[cull_back as usize]);
+            let variant = (draw.texture_mode, frame.objects[draw.frame_object].cull_back);
+            // `scene_variants` lists every object's variant: none is skipped.
+            let Some(pipeline) = variants.iter().position(|&v| v == variant).and_then(|i| pipelines.get(i)) else { continue };
+            rpass.set_pipeline(pipeline);
             rpass.set_bind_group(0, &draw.bind_group, &[]);
             rpass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
             rpass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -440,7 +485,7 @@ impl GpuNode for RasterGpu {
             empty,
             vertex_buffers: scene_vertex_buffers(),
             group0: scene_bind_group_entries(),
-            primitives: [scene_primitive(false), scene_primitive(true)],
+            variants: self.variants.iter().map(|&(mode, cull_back)| HeadVariant { primitive: scene_primitive(cull_back), overrides: texture_overrides(mode) }).collect(),
             depth_stencil: scene_depth_state(),
         })
     }
@@ -452,7 +497,7 @@ impl GpuNode for RasterGpu {
         let attachments = mirage_gpu::cleared_attachments(&draw.targets);
         let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
         rpass.set_bind_group(1, draw.chain, &[]);
-        self.scene.draw(&mut rpass, &frame, draw.pipelines);
+        self.scene.draw(&mut rpass, &frame, &self.variants, draw.pipelines);
         rpass.set_pipeline(draw.background);
         rpass.set_bind_group(0, draw.background_chain, &[]);
         rpass.draw(0..3, 0..1);
@@ -489,7 +534,7 @@ impl GpuNode for RasterGpu {
             })
             .collect();
         let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
-        self.scene.draw(&mut rpass, &frame, &self.pipelines);
+        self.scene.draw(&mut rpass, &frame, &self.variants, &self.pipelines);
         Ok(())
     }
 }
@@ -521,6 +566,6 @@ pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     use crate::uniform_layout::{Mirror, rust_layout};
     vec![
         Mirror { source: shader_source(SHADER), wgsl: "RasterFrame", rust: rust_layout!(FrameUniform { clip_from_world, eye_from_world }) },
-        Mirror { source: shader_source(SHADER), wgsl: "RasterObject", rust: rust_layout!(ObjectUniform { world, normal, base_color, material, k, material_index, object_index, texture_mode }) },
+        Mirror { source: shader_source(SHADER), wgsl: "RasterObject", rust: rust_layout!(ObjectUniform { world, normal, base_color, material, k, material_index, object_index, _pad }) },
     ]
 }

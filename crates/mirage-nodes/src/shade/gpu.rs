@@ -2,7 +2,7 @@
 //! lights are a uniform block written once at creation.
 
 use super::{MAX_LIGHTS, ShadeSettings};
-use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, PixelParams, PixelShader, pixel_library, shader_source};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelParams, PixelShader, pixel_library, shader_source};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Light;
 
@@ -22,9 +22,8 @@ struct LightUniform {
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Uniforms {
-    lit: u32,
     light_count: u32,
-    _pad: [u32; 2],
+    _pad: [u32; 3],
     background: [f32; 4],
     lights: [LightUniform; MAX_LIGHTS],
 }
@@ -34,7 +33,7 @@ const POINT: f32 = 1.0;
 const AMBIENT: f32 = 2.0;
 
 fn uniforms(s: &ShadeSettings) -> Uniforms {
-    let mut u = Uniforms { lit: s.lit as u32, light_count: 0, _pad: [0; 2], background: s.background, lights: [LightUniform::default(); MAX_LIGHTS] };
+    let mut u = Uniforms { light_count: 0, _pad: [0; 3], background: s.background, lights: [LightUniform::default(); MAX_LIGHTS] };
     // Unlit shading reads no light, so a scene with more than the block holds is fine there.
     if s.lit {
         for (slot, light) in u.lights.iter_mut().zip(&s.lights) {
@@ -55,6 +54,8 @@ fn uniforms(s: &ShadeSettings) -> Uniforms {
 struct ShadeGpu {
     pass: FullscreenPass,
     uniforms: Uniforms,
+    /// `shade_lit`, the library's override.
+    overrides: [(&'static str, f64); 1],
 }
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
@@ -64,8 +65,9 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         return Err(NodeError::internal(&step.node, format!("{} lights; Lambert shading takes at most {MAX_LIGHTS}", settings.lights.len())));
     }
     let size = std::mem::size_of::<Uniforms>() as u64;
-    let pass = FullscreenPass::new(gpu, &step.node, &shader_source(SHADER), "fs_shade", 4, size, plan.output_format(step, 0))?;
-    Ok(Box::new(ShadeGpu { pass, uniforms: uniforms(&settings) }))
+    let overrides = [("shade_lit", f64::from(u8::from(settings.lit)))];
+    let pass = FullscreenPass::specialized(gpu, &step.node, &shader_source(SHADER), "fs_shade", 4, size, plan.output_format(step, 0), &Overrides::new(overrides))?;
+    Ok(Box::new(ShadeGpu { pass, uniforms: uniforms(&settings), overrides }))
 }
 
 impl GpuNode for ShadeGpu {
@@ -79,7 +81,7 @@ impl GpuNode for ShadeGpu {
     }
 
     fn pixel_shader(&self) -> Option<PixelShader> {
-        Some(PixelShader { library: pixel_library(SHADER, "shade"), function: "shade_pixel", params: Some(PixelParams { name: "shade_params", ty: "ShadeParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }) })
+        Some(PixelShader { library: pixel_library(SHADER, "shade"), function: "shade_pixel", params: Some(PixelParams { name: "shade_params", ty: "ShadeParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }), overrides: self.overrides.to_vec() })
     }
 }
 
@@ -94,7 +96,7 @@ impl crate::uniform_layout::Words for LightUniform {
 pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     use crate::uniform_layout::{Mirror, rust_layout};
     vec![
-        Mirror { source: shader_source(SHADER), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { lit, light_count, _pad, background, lights }) },
+        Mirror { source: shader_source(SHADER), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, lights }) },
         Mirror { source: shader_source(SHADER), wgsl: "ShadeLight", rust: rust_layout!(LightUniform { a, b }) },
     ]
 }

@@ -2,7 +2,7 @@
 //
 // Each operation reads the buffer as it stands and writes the next one (the node ping-pongs
 // between two textures), rounded to what the buffer's format holds exactly as the CPU rounds it
-// after every operation (common.wgsl's `round_to`, by the format codes in its uniforms, which
+// after every operation (common.wgsl's `round_to`, by the format codes of its overrides, which
 // also say how its input is held). 8-bit texels are read back as the CPU holds them (`decode`).
 
 // One subframe's op, acc = mult·acc + weight·C (mirage_nodes' SubframeOp): mult 0 is LOAD,
@@ -14,15 +14,15 @@ struct AccumParams {
     // Always 1.0: an opaque factor that keeps the shader compiler from simplifying Kahan's
     // (t − acc) − y, which is 0 in exact arithmetic, to 0.
     one: f32,
-    // How the texture at binding 1 holds its values (a format code, see `round_to`).
-    input_format: u32,
-    // What the buffer holds (fs_accum: how binding 2 is read and how the result is rounded), or
-    // the output's format (fs_accum_return: how the result is rounded).
-    format: u32,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
+
+// Set per pipeline (format codes, see `round_to`; the branches on them compile away):
+// how the texture at binding 1 holds its values,
+override accum_input_format: u32 = 0u;
+// and what the buffer holds (fs_accum: how binding 2 is read and how the result is rounded), or
+// the output's format (fs_accum_return: how the result is rounded).
+override accum_format: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> accum_params: AccumParams;
 // The subframe's colour (fs_accum*) or the texture to return (fs_accum_return).
@@ -36,8 +36,8 @@ struct AccumParams {
 @fragment
 fn fs_accum(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let px = pixel_of(position);
-    let format = accum_params.format;
-    let c = decode(accum_params.input_format, textureLoad(accum_input, px, 0));
+    let format = accum_format;
+    let c = decode(accum_input_format, textureLoad(accum_input, px, 0));
     let w = accum_params.weight;
     let mult = accum_params.mult;
     if mult == 0.0 {
@@ -60,7 +60,7 @@ struct KahanBuffer {
 @fragment
 fn fs_accum_kahan(@builtin(position) position: vec4<f32>) -> KahanBuffer {
     let px = pixel_of(position);
-    let c = decode(accum_params.input_format, textureLoad(accum_input, px, 0));
+    let c = decode(accum_input_format, textureLoad(accum_input, px, 0));
     let w = accum_params.weight;
     let mult = accum_params.mult;
     if mult == 0.0 {
@@ -83,6 +83,6 @@ fn fs_accum_kahan(@builtin(position) position: vec4<f32>) -> KahanBuffer {
 // output's format as the CPU backend rounds a node's output.
 @fragment
 fn fs_accum_return(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
-    let p = decode(accum_params.input_format, textureLoad(accum_input, pixel_of(position), 0));
-    return round_to(accum_params.format, p);
+    let p = decode(accum_input_format, textureLoad(accum_input, pixel_of(position), 0));
+    return round_to(accum_format, p);
 }

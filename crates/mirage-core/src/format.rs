@@ -111,6 +111,12 @@ impl PixelFormat {
                     halves.convert_to_f32_slice(chunk);
                 }
             }
+            // Channel by channel over the slice: the codes vectorise, the values are a lookup.
+            PixelFormat::Rgba8Unorm => {
+                for c in pixels.as_flattened_mut() {
+                    *c = UNORM8[unorm8_code(*c) as usize];
+                }
+            }
             _ => {
                 for p in pixels {
                     *p = self.quantize_pixel(*p);
@@ -210,6 +216,26 @@ mod tests {
         unorm8_codes_into(&channels, &mut codes);
         for (&c, &code) in channels.iter().zip(&codes) {
             assert_eq!(code, unorm8_code(c), "{c}");
+        }
+    }
+
+    #[test]
+    fn quantizing_a_row_is_quantizing_each_pixel() {
+        // Every format's row path (vectorised where it has one) against the per-pixel rule,
+        // over ties, edges, NaN and infinities.
+        let pixels: Vec<Rgba> = (0..20_000u32)
+            .map(|i| {
+                let c = i as f32 / 10_000.0 - 0.5;
+                [c, (i as f32 + 0.5) / 255.0, f32::from_bits(i.wrapping_mul(2_654_435_761)), [f32::NAN, f32::INFINITY, -1e30, 65520.0][i as usize % 4]]
+            })
+            .collect();
+        for format in PixelFormat::ALL {
+            let mut row = pixels.clone();
+            format.quantize(&mut row);
+            for (q, p) in row.iter().zip(&pixels) {
+                let want = format.quantize_pixel(*p);
+                assert!(q.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())), "{format:?} {p:?}: {q:?} != {want:?}");
+            }
         }
     }
 

@@ -24,7 +24,7 @@
 
 use super::{AccumSettings, Buffer};
 use mirage_core::{PixelFormat, SubframeContext};
-use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, shader_source, wgpu};
+use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, Overrides, RenderPipelineDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
 use std::num::NonZeroU64;
 
@@ -37,15 +37,18 @@ struct Uniforms {
     weight: f32,
     mult: f32,
     one: f32,
-    input_format: u32,
-    format: u32,
-    _pad: [u32; 3],
+    _pad: u32,
 }
 
 impl Uniforms {
-    fn new(weight: f32, mult: f32, input_format: PixelFormat, format: PixelFormat) -> Self {
-        Self { weight, mult, one: 1.0, input_format: mirage_gpu::format_code(input_format), format: mirage_gpu::format_code(format), _pad: [0; 3] }
+    fn new(weight: f32, mult: f32) -> Self {
+        Self { weight, mult, one: 1.0, _pad: 0 }
     }
+}
+
+/// The overrides of a pipeline that reads its input as `input` and rounds to `format`.
+fn formats(input: PixelFormat, format: PixelFormat) -> Overrides {
+    Overrides::new([("accum_input_format", f64::from(mirage_gpu::format_code(input))), ("accum_format", f64::from(mirage_gpu::format_code(format)))])
 }
 
 const UNIFORM_SIZE: u64 = std::mem::size_of::<Uniforms>() as u64;
@@ -64,18 +67,16 @@ struct AccumulateGpu {
     /// Subframes in the buffer so far (progressive runs keep it across frames); the last one
     /// wrote state `(done − 1) % 2`.
     done: usize,
-    /// The format the sum is held in.
-    buffer_format: PixelFormat,
-    /// The input's format (8-bit texels are decoded as the CPU holds them).
-    input_format: PixelFormat,
     states: [State; 2],
     accum: CachedPipeline,
+    /// RETURN: from the buffer's format to the output's.
     ret: CachedPipeline,
+    /// The pass-through: from the input's format to the output's.
+    through: CachedPipeline,
     /// Weight and operation of the subframe being recorded.
     accum_uniforms: wgpu::Buffer,
-    /// The pass-through's uniforms (from the input's format): written once. RETURN's (from the
-    /// buffer's) live in `return_groups`.
-    through_uniforms: wgpu::Buffer,
+    /// RETURN's and the pass-through's (weight 1, mult 1): written once.
+    constant_uniforms: wgpu::Buffer,
     /// Per written state, the bind group reading the other one, and the input view it was built
     /// for (slots are fixed per execution, so these are built once).
     accum_groups: Option<(wgpu::TextureView, [wgpu::BindGroup; 2])>,
@@ -103,7 +104,8 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     }
     let output_format = plan.output_format(step, 0);
     let source = shader_source(SHADER);
-    let pipeline = |entry: &str, textures: u32, targets: Vec<PixelFormat>| {
+    let input_format = step.inputs[0].map_or(PixelFormat::Rgba32Float, |r| plan.resources[r].format);
+    let pipeline = |entry: &str, textures: u32, targets: Vec<PixelFormat>, overrides: Overrides| {
         let desc = RenderPipelineDesc {
             vertex_entry: "vs_fullscreen".into(),
             fragment_entry: entry.into(),
@@ -112,18 +114,19 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
             targets: targets.into_iter().map(Some).collect(),
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: None,
-            overrides: Default::default(),
+            overrides,
         };
         gpu.pipelines()
             .render(&gpu.device, &label, &source, &desc)
             .map_err(|e| NodeError::internal(&label, format!("cannot build the `{entry}` pipeline: {e}")))
     };
     let accum = if kahan {
-        pipeline("fs_accum_kahan", 3, vec![PixelFormat::Rgba32Float; 2])?
+        pipeline("fs_accum_kahan", 3, vec![PixelFormat::Rgba32Float; 2], formats(input_format, PixelFormat::Rgba32Float))?
     } else {
-        pipeline("fs_accum", 2, vec![buffer_format])?
+        pipeline("fs_accum", 2, vec![buffer_format], formats(input_format, buffer_format))?
     };
-    let ret = pipeline("fs_accum_return", 1, vec![output_format])?;
+    let ret = pipeline("fs_accum_return", 1, vec![output_format], formats(buffer_format, output_format))?;
+    let through = pipeline("fs_accum_return", 1, vec![output_format], formats(input_format, output_format))?;
 
     let texture = |what: &str, format: PixelFormat| {
         let (width, height) = plan.size;
@@ -152,26 +155,19 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         usage: uniform_usage,
         mapped_at_creation: false,
     });
-    let input_format = step.inputs[0].map_or(PixelFormat::Rgba32Float, |r| plan.resources[r].format);
-    let constant = |what: &str, source: PixelFormat| {
-        let u = Uniforms::new(1.0, 1.0, source, output_format);
-        gpu.upload_buffer(&format!("{label} {what}"), uniform_usage, bytemuck::bytes_of(&u))
-    };
-    let return_uniforms = constant("return", buffer_format);
-    let through_uniforms = constant("pass-through", input_format);
-    let return_groups = [0, 1].map(|i| bind_group(&gpu.device, &label, &ret, &return_uniforms, &[&states[i].sum]));
+    let constant_uniforms = gpu.upload_buffer(&format!("{label} return"), uniform_usage, bytemuck::bytes_of(&Uniforms::new(1.0, 1.0)));
+    let return_groups = [0, 1].map(|i| bind_group(&gpu.device, &label, &ret, &constant_uniforms, &[&states[i].sum]));
     Ok(Box::new(AccumulateGpu {
         label,
         settings,
         ops: Vec::new(),
         done: 0,
-        buffer_format,
-        input_format,
         states,
         accum,
         ret,
+        through,
         accum_uniforms,
-        through_uniforms,
+        constant_uniforms,
         accum_groups: None,
         return_groups,
         through_group: None,
@@ -210,7 +206,7 @@ impl GpuNode for AccumulateGpu {
         let input = pass.input(0)?;
         let (mult, weight) = self.ops.get(index).copied().unwrap_or((1.0, 0.0));
         // LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
-        let uniforms = Uniforms::new(weight, mult, self.input_format, self.buffer_format);
+        let uniforms = Uniforms::new(weight, mult);
         pass.gpu.queue.write_buffer(&self.accum_uniforms, 0, bytemuck::bytes_of(&uniforms));
         if self.accum_groups.as_ref().is_none_or(|(view, _)| view != input) {
             let groups = [0, 1].map(|target| {
@@ -238,20 +234,20 @@ impl GpuNode for AccumulateGpu {
     /// that has stopped returns its buffer as it stands.
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
         let target = pass.output(0)?;
-        let group = if self.done == 0 {
+        let (pipeline, group) = if self.done == 0 {
             let input = pass.input(0)?;
             if self.through_group.as_ref().is_none_or(|(view, _)| view != input) {
-                let group = bind_group(&pass.gpu.device, &self.label, &self.ret, &self.through_uniforms, &[input]);
+                let group = bind_group(&pass.gpu.device, &self.label, &self.through, &self.constant_uniforms, &[input]);
                 self.through_group = Some((input.clone(), group));
             }
             let Some((_, group)) = &self.through_group else {
                 return Err(NodeError::internal(&self.label, "no pass-through bind group"));
             };
-            group
+            (&self.through.pipeline, group)
         } else {
-            &self.return_groups[(self.done - 1) % 2]
+            (&self.ret.pipeline, &self.return_groups[(self.done - 1) % 2])
         };
-        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, &self.ret.pipeline, group, &[target]);
+        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, pipeline, group, &[target]);
         Ok(())
     }
 }
@@ -260,6 +256,6 @@ impl GpuNode for AccumulateGpu {
 pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     use crate::uniform_layout::{Mirror, rust_layout};
     vec![
-        Mirror { source: shader_source(SHADER), wgsl: "AccumParams", rust: rust_layout!(Uniforms { weight, mult, one, input_format, format, _pad }) },
+        Mirror { source: shader_source(SHADER), wgsl: "AccumParams", rust: rust_layout!(Uniforms { weight, mult, one, _pad }) },
     ]
 }

@@ -13,6 +13,12 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> 
     return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
 }
 
+// mirage_core::image::lerp_texel: a + (b − a)·t, and `a` as it is where t = 0 (a neighbour of
+// weight 0 cannot make NaN of an infinite or NaN texel).
+fn lerp_texel(a: vec4<f32>, b: vec4<f32>, t: f32) -> vec4<f32> {
+    return select(a + (b - a) * t, a, t == 0.0);
+}
+
 // The integer pixel (x, y) of a fragment, row 0 at the top (pixel centres are at +0.5).
 fn pixel_of(position: vec4<f32>) -> vec2<i32> {
     return vec2<i32>(floor(position.xy));

@@ -143,9 +143,9 @@ fn raster_bilinear_repeat(uv: vec2<f32>) -> vec4<f32> {
     let b = textureLoad(raster_texture, vec2<i32>(xb, ya), 0);
     let c = textureLoad(raster_texture, vec2<i32>(xa, yb), 0);
     let d = textureLoad(raster_texture, vec2<i32>(xb, yb), 0);
-    let top = a + (b - a) * fx;
-    let bottom = c + (d - c) * fx;
-    return top + (bottom - top) * fy;
+    let top = lerp_texel(a, b, fx);
+    let bottom = lerp_texel(c, d, fx);
+    return lerp_texel(top, bottom, fy);
 }
 
 fn raster_texel(uv: vec2<f32>) -> vec4<f32> {

@@ -28,7 +28,7 @@ fn fs_shift(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let b = textureLoad(shift_input, vec2<i32>(up.x, lo.y), 0);
     let c = textureLoad(shift_input, vec2<i32>(lo.x, up.y), 0);
     let d = textureLoad(shift_input, up, 0);
-    let top = a + (b - a) * f.x;
-    let bottom = c + (d - c) * f.x;
-    return round_to(TARGET_FORMAT_0, top + (bottom - top) * f.y);
+    let top = lerp_texel(a, b, f.x);
+    let bottom = lerp_texel(c, d, f.x);
+    return round_to(TARGET_FORMAT_0, lerp_texel(top, bottom, f.y));
 }

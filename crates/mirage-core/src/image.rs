@@ -68,14 +68,15 @@ impl RgbaImage {
         self.blend4([xa, xb], [ya, yb], fx, fy)
     }
 
-    /// The bilinear blend of the four texels at columns `xs` and rows `ys`.
+    /// The bilinear blend of the four texels at columns `xs` and rows `ys` (mirrored by
+    /// shift.wgsl and raster.wgsl's `lerp_texel`).
     fn blend4(&self, xs: [u32; 2], ys: [u32; 2], fx: f32, fy: f32) -> Rgba {
         let p = |x: u32, y: u32| self.data[(y * self.width + x) as usize];
         let (a, b, c, d) = (p(xs[0], ys[0]), p(xs[1], ys[0]), p(xs[0], ys[1]), p(xs[1], ys[1]));
         std::array::from_fn(|i| {
-            let top = a[i] + (b[i] - a[i]) * fx;
-            let bottom = c[i] + (d[i] - c[i]) * fx;
-            top + (bottom - top) * fy
+            let top = lerp_texel(a[i], b[i], fx);
+            let bottom = lerp_texel(c[i], d[i], fx);
+            lerp_texel(top, bottom, fy)
         })
     }
 
@@ -112,4 +113,12 @@ impl RgbaImage {
         let (ya, yb) = (wrap(y0, h), wrap(y0 + 1.0, h));
         self.blend4([xa, xb], [ya, yb], fx, fy)
     }
+}
+
+/// `a + (b − a)·t`, where a weight of 0 takes `a` as it is: a neighbour that does not count
+/// cannot turn a pixel into NaN (∞·0), so a lookup at a texel centre returns the texel, whatever
+/// its neighbours hold. (WGSL: common.wgsl's `lerp_texel`.)
+#[inline]
+pub fn lerp_texel(a: f32, b: f32, t: f32) -> f32 {
+    if t == 0.0 { a } else { a + (b - a) * t }
 }

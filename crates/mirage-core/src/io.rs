@@ -45,15 +45,11 @@ pub fn not_a_regular_file(path: &Path) -> Option<String> {
     }
 }
 
-/// The most pixels an image file may decode to (1 GiB as f32 RGBA). It is checked against the
-/// size the file's header claims, before anything is decoded: a small file that claims a huge
-/// image is an error, not an allocation.
-pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
-
 /// What an image file holds, read from its header alone: checks the extension, that it is a
-/// regular file (a directory, FIFO or device is an error, not a hang) and that its size is
-/// within [`MAX_IMAGE_PIXELS`]. `check` calls it; [`load_image`] calls it before decoding.
-pub fn probe_image(path: &Path) -> Result<(u64, u64), IoError> {
+/// regular file (a directory, FIFO or device is an error, not a hang) and that its size is at
+/// most `max_pixels` (a small file that claims a huge image is an error, not an allocation).
+/// Validation calls it; [`load_image_within`] calls it before decoding.
+pub fn probe_image(path: &Path, max_pixels: u64) -> Result<(u64, u64), IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
     let ext = extension(path);
     if !matches!(ext.as_str(), "exr" | "png" | "hdr") {
@@ -77,8 +73,8 @@ pub fn probe_image(path: &Path) -> Result<(u64, u64), IoError> {
             .map(|(w, h)| (w as u64, h as u64))
             .map_err(|e| err(e.to_string()))?,
     };
-    if w * h > MAX_IMAGE_PIXELS {
-        return Err(err(format!("the file says it is {w}×{h}, more than the limit of {MAX_IMAGE_PIXELS} pixels")));
+    if w * h > max_pixels {
+        return Err(err(format!("the file says it is {w}×{h}, more than the limit of {max_pixels} pixels (raise it with `--limit image-pixels=N`)")));
     }
     Ok((w, h))
 }
@@ -87,11 +83,16 @@ fn extension(path: &Path) -> String {
     path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }
 
-/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension, after
-/// [`probe_image`] has accepted it.
+/// [`load_image_within`] the default limit of [`DEFAULT_INPUTS`](crate::inputs::DEFAULT_INPUTS).
 pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
+    load_image_within(path, crate::inputs::DEFAULT_INPUTS.image_pixels)
+}
+
+/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension, after
+/// [`probe_image`] has accepted it against `max_pixels`.
+pub fn load_image_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
-    probe_image(path)?;
+    probe_image(path, max_pixels)?;
     let ext = extension(path);
     match ext.as_str() {
         "exr" => load_exr(path).map_err(err),

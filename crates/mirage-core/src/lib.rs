@@ -9,6 +9,7 @@ pub mod composite;
 pub mod fog;
 pub mod format;
 pub mod image;
+pub mod inputs;
 pub mod io;
 pub mod jitter;
 pub mod metrics;
@@ -21,6 +22,7 @@ pub mod tonemap;
 
 pub use format::PixelFormat;
 pub use image::{Image, Rgba, RgbaImage};
+pub use inputs::InputLimits;
 pub use read_policy::ReadPolicy;
 pub use stored::{StoredImage, StoredRowsMut, reused_output, widened};
 pub use subframe::{ContextDims, SubframeContext};

@@ -16,9 +16,6 @@ pub enum ReadPolicy {
     Under(Vec<PathBuf>),
 }
 
-/// [`ReadPolicy::Anywhere`], for what borrows a policy and must read anything.
-pub static ANYWHERE: ReadPolicy = ReadPolicy::Anywhere;
-
 impl ReadPolicy {
     /// Reads only under `dirs`. Each must be an existing directory.
     pub fn sandbox<P: AsRef<Path>>(dirs: impl IntoIterator<Item = P>) -> Result<Self, String> {

@@ -492,6 +492,47 @@ mod tests {
     }
 
     #[test]
+    fn span_batches_give_each_pixel_the_bits_of_its_own_weights() {
+        // The batched span (AVX2 where the CPU has it) against `weights` evaluated pixel by
+        // pixel, as the rasteriser computed them before: depth and barycentrics bit for bit,
+        // over triangles of every size, spans longer than a batch, clipped ones among them.
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let size = (97, 53);
+        let mut fragments = 0;
+        for _ in 0..200 {
+            let clip = [0, 1, 2].map(|_| Vec4::new(next() * 3.0 - 1.5, next() * 3.0 - 1.5, next() * 1.4 - 0.2, 0.5 + next()));
+            let mut tris = Vec::new();
+            setup(clip, size, Cull::None, &mut tris);
+            for t in &tris {
+                t.scan([0, 0, size.0, size.1], |f| {
+                    fragments += 1;
+                    let p = [((f.x as i64) << SUBPIXEL_BITS) + ONE / 2, ((f.y as i64) << SUBPIXEL_BITS) + ONE / 2];
+                    let e = [0, 1, 2].map(|i| {
+                        let a = t.p[(i + 1) % 3];
+                        cross(sub(t.p[(i + 2) % 3], a), [p[0] - a[0], p[1] - a[1]])
+                    });
+                    let l = t.weights([f.x as f64 + 0.5, f.y as f64 + 0.5], e);
+                    let depth = l[0] * t.z[0] + l[1] * t.z[1] + l[2] * t.z[2];
+                    let q = [l[0] * t.inv_w[0], l[1] * t.inv_w[1], l[2] * t.inv_w[2]];
+                    let norm = 1.0 / (q[0] + q[1] + q[2]);
+                    let m = q.map(|v| v * norm);
+                    let bary: [f32; 3] = std::array::from_fn(|k| m[0] * t.bary[0][k] + m[1] * t.bary[1][k] + m[2] * t.bary[2][k]);
+                    assert_eq!(f.depth.to_bits(), depth.to_bits(), "depth at ({}, {})", f.x, f.y);
+                    // An unclipped triangle's barycentrics are m itself (+0.0 makes −0 into 0).
+                    for k in 0..3 {
+                        assert!(f.bary[k].to_bits() == bary[k].to_bits() || f.bary[k].to_bits() == (m[k] + 0.0).to_bits(), "barycentric {k} at ({}, {}): {:?} against {bary:?}", f.x, f.y, f.bary);
+                    }
+                });
+            }
+        }
+        assert!(fragments > 10_000, "{fragments} fragments");
+    }
+
+    #[test]
     fn back_faces_are_culled_and_front_faces_kept() {
         let ccw = [ndc(-1.0, -1.0), ndc(1.0, -1.0), ndc(0.0, 1.0)];
         let cw = [ccw[0], ccw[2], ccw[1]];

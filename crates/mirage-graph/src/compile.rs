@@ -97,6 +97,7 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
         fused,
         outputs,
         scene: graph.scene.clone(),
+        inputs: graph.inputs.clone(),
     };
     allocate(&mut plan);
     // Every plan of a debug build (and so of every test) is replayed by the independent verifier.

@@ -6,7 +6,7 @@ use crate::diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, offs
 use crate::param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};
 use crate::registry::Registry;
 use crate::spec::NodeSpec;
-use mirage_core::ReadPolicy;
+use mirage_core::InputLimits;
 use mirage_core::io::FileFormat;
 use serde::Deserialize;
 use serde::de::{self, DeserializeSeed, EnumAccess, Error as _, MapAccess, SeqAccess, VariantAccess, Visitor};
@@ -67,19 +67,19 @@ pub struct OutputDecl {
     pub file: String,
 }
 
-/// Reads and parses a graph file, adding it to `sources`; an inline scene reads what `read` allows.
-pub fn parse_file(path: &Path, registry: &Registry, read: &ReadPolicy, sources: &mut SourceMap) -> Result<Document, Diagnostics> {
+/// Reads and parses a graph file, adding it to `sources`; an inline scene stays within `inputs`.
+pub fn parse_file(path: &Path, registry: &Registry, inputs: &InputLimits, sources: &mut SourceMap) -> Result<Document, Diagnostics> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Diagnostic::new(format!("cannot read graph file `{}`: {e}", path.display())))?;
     let id = sources.add(path.display().to_string(), text, Some(path));
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse_document(id, &dir, registry, read, sources)
+    parse_document(id, &dir, registry, inputs, sources)
 }
 
 /// Parses the source `id` of `sources` as a graph document.
-pub fn parse_document(id: SourceId, dir: &Path, registry: &Registry, read: &ReadPolicy, sources: &SourceMap) -> Result<Document, Diagnostics> {
+pub fn parse_document(id: SourceId, dir: &Path, registry: &Registry, inputs: &InputLimits, sources: &SourceMap) -> Result<Document, Diagnostics> {
     let text = sources.text(id);
-    let seed = DocumentSeed::new(registry, id, text, dir, read);
+    let seed = DocumentSeed::new(registry, id, text, dir, inputs);
     parse_with(seed, id, sources).map_err(Diagnostics::from)
 }
 
@@ -140,8 +140,8 @@ pub struct ParseCtx<'a> {
     pub source: SourceId,
     pub text: &'a str,
     pub dir: &'a Path,
-    /// The files an inline scene may read (its textures and meshes).
-    pub read: &'a ReadPolicy,
+    /// What an inline scene may read and build (its textures and meshes).
+    pub inputs: &'a InputLimits,
 }
 
 impl ParseCtx<'_> {
@@ -157,8 +157,8 @@ pub struct DocumentSeed<'a> {
 }
 
 impl<'a> DocumentSeed<'a> {
-    pub fn new(registry: &'a Registry, source: SourceId, text: &'a str, dir: &'a Path, read: &'a ReadPolicy) -> Self {
-        Self { ctx: ParseCtx { registry, source, text, dir, read } }
+    pub fn new(registry: &'a Registry, source: SourceId, text: &'a str, dir: &'a Path, inputs: &'a InputLimits) -> Self {
+        Self { ctx: ParseCtx { registry, source, text, dir, inputs } }
     }
 }
 
@@ -238,7 +238,7 @@ impl<'de> Visitor<'de> for SceneSeed<'_> {
     }
     fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
         let desc = mirage_scene::SceneDesc::deserialize(de::value::MapAccessDeserializer::new(map))?;
-        let scene = mirage_scene::Scene::from_desc(desc, self.ctx.text, "", self.ctx.dir, self.ctx.read).map_err(|e| {
+        let scene = mirage_scene::Scene::from_desc(desc, self.ctx.text, "", self.ctx.dir, self.ctx.inputs).map_err(|e| {
             let at = (e.line > 0).then(|| offset_of_line_col(self.ctx.text, e.line, e.col));
             located::<A::Error>(at.map(|o| Span { source: self.ctx.source, start: o, end: o }), e.message)
         })?;
@@ -768,7 +768,7 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
 /// Parses a `--set NODE.PARAM=VALUE` value through the parameter's declared type.
 pub fn parse_param_value(spec: &ParamSpec, owner: &str, id: SourceId, dir: &Path, registry: &Registry, sources: &SourceMap) -> Result<(ParamValue, Option<Span>), Diagnostic> {
     // A value set on the command line names no inline scene: it reads nothing while parsed.
-    let ctx = ParseCtx { registry, source: id, text: sources.text(id), dir, read: &mirage_core::read_policy::ANYWHERE };
+    let ctx = ParseCtx { registry, source: id, text: sources.text(id), dir, inputs: &mirage_core::inputs::DEFAULT_INPUTS };
     parse_with(ValueSeed { ctx, owner, spec, key_span: None }, id, sources)
 }
 

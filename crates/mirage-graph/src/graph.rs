@@ -60,6 +60,8 @@ pub struct Graph {
     pub source: SourceId,
     pub size: (u32, u32),
     pub scene: Option<Arc<mirage_scene::Scene>>,
+    /// The limits it was validated against, which what its nodes read later stays within.
+    pub inputs: mirage_core::InputLimits,
     pub dag: DiGraph<GraphNode, Edge>,
     pub outputs: Vec<GraphOutput>,
 }

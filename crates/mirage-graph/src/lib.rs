@@ -40,7 +40,7 @@ pub use verify::verify;
 
 /// Parses, validates and compiles a graph file in one call.
 pub fn load_plan(path: &std::path::Path, registry: &Registry, limits: &Limits, sources: &mut SourceMap) -> Result<Plan, Diagnostics> {
-    let doc = document::parse_file(path, registry, &limits.read, sources)?;
+    let doc = document::parse_file(path, registry, &limits.inputs, sources)?;
     let graph = resolve(&doc, registry, limits, sources)?;
     compile(&graph)
 }
@@ -50,6 +50,6 @@ pub fn load_plan(path: &std::path::Path, registry: &Registry, limits: &Limits, s
 pub fn compile_text(name: &str, text: &str, dir: &std::path::Path, registry: &Registry, limits: &Limits) -> Result<Plan, String> {
     let mut sources = SourceMap::default();
     let id = sources.add(name, text, None);
-    let plan = parse_document(id, dir, registry, &limits.read, &sources).and_then(|doc| resolve(&doc, registry, limits, &mut sources)).and_then(|g| compile(&g));
+    let plan = parse_document(id, dir, registry, &limits.inputs, &sources).and_then(|doc| resolve(&doc, registry, limits, &mut sources)).and_then(|g| compile(&g));
     plan.map_err(|d| d.render(&sources))
 }

@@ -202,6 +202,10 @@ pub struct Plan {
     /// The scene the graph names, shared by the nodes that draw it.
     #[serde(skip)]
     pub scene: Option<Arc<mirage_scene::Scene>>,
+    /// The limits the graph was validated against: what its nodes read when they are created
+    /// (image files) stays within them too.
+    #[serde(skip)]
+    pub inputs: mirage_core::InputLimits,
 }
 
 impl Plan {

@@ -7,7 +7,7 @@ use crate::param::{ParamSpec, ParamType, ParamValue, Params};
 use crate::spec::OutputFormat;
 use crate::types::PortType;
 use petgraph::graph::{DiGraph, NodeIndex};
-use mirage_core::ReadPolicy;
+use mirage_core::InputLimits;
 use std::collections::HashMap;
 
 /// What a graph may ask for: what the backend that will run it can take, and which files it may read.
@@ -17,14 +17,14 @@ pub struct Limits {
     pub max_dimension: u32,
     /// Largest total of image memory a plan may allocate.
     pub max_bytes: u64,
-    /// The files the graph, its scene and their parameters may read.
-    pub read: ReadPolicy,
+    /// What the files the graph, its scene and their parameters name may be (where, how big).
+    pub inputs: InputLimits,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         // The smallest max 2D texture size of the adapters mirage targets (lavapipe: 16384).
-        Self { max_dimension: 16384, max_bytes: 8 << 30, read: ReadPolicy::Anywhere }
+        Self { max_dimension: 16384, max_bytes: 8 << 30, inputs: InputLimits::default() }
     }
 }
 
@@ -34,7 +34,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
     let scene = match &doc.scene {
         None => None,
         Some((SceneSource::Inline(scene), _)) => Some(scene.clone()),
-        Some((SceneSource::File(path), span)) => match load_scene(path, *span, &limits.read, sources) {
+        Some((SceneSource::File(path), span)) => match load_scene(path, *span, &limits.inputs, sources) {
             Ok(scene) => Some(scene),
             Err(d) => {
                 errors.push(d);
@@ -52,7 +52,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
             continue;
         }
         let before = errors.len();
-        let params = check_params(decl, scene.as_deref(), doc.scene.is_some(), &limits.read, &mut errors);
+        let params = check_params(decl, scene.as_deref(), doc.scene.is_some(), &limits.inputs, &mut errors);
         let params_ok = errors.len() == before;
         let output_formats = decl
             .spec
@@ -188,7 +188,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
     if !errors.is_empty() {
         return Err(Diagnostics(errors));
     }
-    Ok(Graph { source: doc.source, size: size.unwrap_or((1, 1)), scene, dag, outputs })
+    Ok(Graph { source: doc.source, size: size.unwrap_or((1, 1)), scene, inputs: limits.inputs.clone(), dag, outputs })
 }
 
 fn bundle_ports(spec: &crate::NodeSpec, bundle: &str) -> String {
@@ -196,15 +196,15 @@ fn bundle_ports(spec: &crate::NodeSpec, bundle: &str) -> String {
 }
 
 /// Reads and checks a scene file; its errors point into it (it joins `sources`).
-fn load_scene(path: &std::path::Path, span: Option<Span>, read: &ReadPolicy, sources: &mut SourceMap) -> Result<std::sync::Arc<mirage_scene::Scene>, Diagnostic> {
-    if let Some(why) = read.problem(path) {
+fn load_scene(path: &std::path::Path, span: Option<Span>, inputs: &InputLimits, sources: &mut SourceMap) -> Result<std::sync::Arc<mirage_scene::Scene>, Diagnostic> {
+    if let Some(why) = inputs.read.problem(path) {
         return Err(Diagnostic::new(format!("scene file `{}` {why}", path.display())).at(span));
     }
     let text = std::fs::read_to_string(path)
         .map_err(|e| Diagnostic::new(format!("scene file `{}` cannot be read: {e}", path.display())).at(span))?;
     let id = sources.add(path.display().to_string(), text, Some(path));
     let dir = path.parent().unwrap_or(std::path::Path::new(""));
-    mirage_scene::parse_scene(sources.text(id), "", dir, read).map(std::sync::Arc::new).map_err(|e| {
+    mirage_scene::parse_scene(sources.text(id), "", dir, inputs).map(std::sync::Arc::new).map_err(|e| {
         let at = (e.line > 0).then(|| sources.offset(id, e.line, e.col));
         Diagnostic::new(e.message).at(at.map(|o| Span { source: id, start: o, end: o }).or(span))
     })
@@ -277,10 +277,10 @@ fn lookup(
 }
 
 /// Fills defaults and checks each parameter against its declared type and range.
-fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_named: bool, read: &ReadPolicy, errors: &mut Vec<Diagnostic>) -> Params {
+fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_named: bool, inputs: &InputLimits, errors: &mut Vec<Diagnostic>) -> Params {
     let mut params = Params::default();
     let before = errors.len();
-    fill(&decl.spec.params, &decl.params, &mut params, decl, decl.kind_span, read, errors);
+    fill(&decl.spec.params, &decl.params, &mut params, decl, decl.kind_span, inputs, errors);
     if errors.len() > before {
         return params;
     }
@@ -300,7 +300,7 @@ fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_name
     params
 }
 
-fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, owner_span: Option<Span>, read: &ReadPolicy, errors: &mut Vec<Diagnostic>) {
+fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, owner_span: Option<Span>, inputs: &InputLimits, errors: &mut Vec<Diagnostic>) {
     for spec in specs {
         let (value, span) = match (given.get(spec.name), &spec.default) {
             (Some(v), _) => (v.clone(), given.span(spec.name)),
@@ -317,11 +317,11 @@ fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, 
                 let ParamType::Enum(variants) = &spec.ty else { unreachable!("enum values come from enum types") };
                 let vspec = variants.iter().find(|v| v.name == variant).expect("parsed variants are declared");
                 let mut filled = Params::default();
-                fill(&vspec.fields, &fields, &mut filled, decl, span.or(owner_span), read, errors);
+                fill(&vspec.fields, &fields, &mut filled, decl, span.or(owner_span), inputs, errors);
                 ParamValue::Enum { variant, fields: filled }
             }
             other => {
-                if let Some(problem) = check_value(spec, &other, read) {
+                if let Some(problem) = check_value(spec, &other, inputs) {
                     errors.push(Diagnostic::new(problem).at(span.or(owner_span)).node(&decl.id));
                 }
                 other
@@ -331,7 +331,7 @@ fn fill(specs: &[ParamSpec], given: &Params, out: &mut Params, decl: &NodeDecl, 
     }
 }
 
-fn check_value(spec: &ParamSpec, value: &ParamValue, read: &ReadPolicy) -> Option<String> {
+fn check_value(spec: &ParamSpec, value: &ParamValue, inputs: &InputLimits) -> Option<String> {
     let name = spec.name;
     match (&spec.ty, value) {
         (ParamType::Float { min, max }, ParamValue::Float(v)) => {
@@ -365,7 +365,11 @@ fn check_value(spec: &ParamSpec, value: &ParamValue, read: &ReadPolicy) -> Optio
         (ParamType::Points, ParamValue::Points(points)) => {
             points.iter().flatten().any(|x| !x.is_finite()).then(|| format!("`{name}` must be finite, found {value}"))
         }
-        (ParamType::Path, ParamValue::Path(p)) => read.problem(p).map(|why| format!("file `{}` {why}", p.display())),
+        // A path names an image file: readable, and its header within the budget.
+        (ParamType::Path, ParamValue::Path(p)) => match inputs.read.problem(p) {
+            Some(why) => Some(format!("file `{}` {why}", p.display())),
+            None => mirage_core::io::probe_image(p, inputs.image_pixels).err().map(|e| e.to_string()),
+        },
         _ => None,
     }
 }

@@ -59,6 +59,9 @@ pub enum Fusion {
 pub struct NodeSpec {
     pub kind: &'static str,
     pub doc: &'static str,
+    /// What it does with NaN, ±∞, negative and huge values (the same on every backend; `mirage
+    /// nodes` prints it). Empty where not stated.
+    pub numbers: &'static str,
     pub inputs: Vec<InputSpec>,
     /// The first output is the default one (what `"node"` refers to).
     pub outputs: Vec<OutputSpec>,
@@ -89,6 +92,7 @@ impl NodeSpec {
         Self {
             kind,
             doc,
+            numbers: "",
             inputs: Vec::new(),
             outputs: Vec::new(),
             params: Vec::new(),
@@ -119,6 +123,11 @@ impl NodeSpec {
     }
     pub fn output(mut self, name: &'static str, ty: PortType, format: OutputFormat, doc: &'static str) -> Self {
         self.outputs.push(OutputSpec { name, ty, format, doc });
+        self
+    }
+    /// States what the node does with NaN, ±∞, negative and huge values.
+    pub fn numbers(mut self, doc: &'static str) -> Self {
+        self.numbers = doc;
         self
     }
     pub fn param(mut self, p: ParamSpec) -> Self {

@@ -122,3 +122,120 @@ fn f16_stores_overflow_to_infinity_on_both_backends() {
         }
     }
 }
+
+/// The edge values every colour node is tried on, three channels a pixel (alpha 1).
+const EDGES: [f32; 9] = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -1.0, 1e30, -1e30, 0.25, 3e38, 0.0];
+
+/// How a node's output must agree with its documented rule: bit for bit (NaN as NaN), or to a
+/// relative error where the rule calls a transcendental function each backend approximates.
+#[derive(Clone, Copy, Debug)]
+enum Agree {
+    Exactly,
+    Within(f32),
+}
+
+impl Agree {
+    fn holds(self, got: f32, want: f32) -> bool {
+        match self {
+            _ if got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()) => true,
+            Agree::Exactly => false,
+            Agree::Within(r) => got.is_finite() && want.is_finite() && (got - want).abs() <= r * want.abs(),
+        }
+    }
+}
+
+/// An 8-bit channel as the rule states it: clamped, the nearest of 256 levels, ties to even, NaN 0.
+fn unorm8(x: f32) -> f32 {
+    if x.is_nan() { 0.0 } else { (x.clamp(0.0, 1.0) * 255.0).round_ties_even() / 255.0 }
+}
+
+/// Every colour node, on both backends, over NaN, ±∞, negatives and huge values: each channel of
+/// each output is the node's documented rule (the numeric-edge table of the README) applied to
+/// the input channel. Shade, VertexFog and Raster read only the scene (finite by validation) and
+/// Pattern only its parameters (finite in f32 by validation; huge Gradient endpoints above).
+#[test]
+fn every_colour_node_follows_its_rule_at_the_edges() {
+    let dir = tempfile::tempdir().unwrap();
+    exr_of(dir.path(), EDGES);
+    let quarter_sum = |x: f32| {
+        // LOAD 0.25·x, then three ACCUMs of 0.25·x, each rounded by the buffer's format.
+        let (w, mut acc) = (0.25f32, 0.25 * x);
+        for _ in 0..3 {
+            acc += w * x;
+        }
+        acc
+    };
+    let quarter_sum_8 = |x: f32| {
+        let mut acc = unorm8(0.25 * x);
+        for _ in 0..3 {
+            acc = unorm8(acc + 0.25 * x);
+        }
+        acc
+    };
+    let srgb = |x: f32| {
+        let c = x.max(0.0);
+        if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    };
+    let grey = r#""g": Pattern(pattern: Constant(color: (0.5, 0.5, 0.5, 0.5)))"#;
+    let cases: Vec<(&str, String, Box<dyn Fn(f32) -> f32>, Agree)> = vec![
+        ("ImageFile", r#""o": ImageFile(path: "edges.exr")"#.into(), Box::new(|x| x), Agree::Exactly),
+        ("ImageFile into 8 bits", r#""o": ImageFile(path: "edges.exr", format: Rgba8Unorm)"#.into(), Box::new(unorm8), Agree::Exactly),
+        // Premultiplied grey at α 0.5 over the edges: 0.25 + x·(1 − 0.5).
+        ("Over, edges behind", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Over(src: "g", dst: "p")"#), Box::new(|x| 0.25 + x * 0.5), Agree::Exactly),
+        // Opaque edges in front: x + 0.25·(1 − 1).
+        ("Over, edges in front", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Over(src: "p", dst: "g")"#), Box::new(|x| x + 0.25 * 0.0), Agree::Exactly),
+        ("Mix", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Mix(a: "p", b: "g", t: 0.5)"#), Box::new(|x| x * 0.5 + 0.25 * 0.5), Agree::Exactly),
+        // At offset 0 every weight but the texel's own is 0: the image as it is.
+        ("Shift", r#""p": ImageFile(path: "edges.exr"), "o": Shift(input: "p")"#.into(), Box::new(|x| x), Agree::Exactly),
+        ("Accumulate, Rgba32Float", r#""p": ImageFile(path: "edges.exr"), "o": Accumulate(input: "p", subframes: 4, buffer: Rgba32Float)"#.into(), Box::new(quarter_sum), Agree::Exactly),
+        ("Accumulate, Rgba8Unorm", r#""p": ImageFile(path: "edges.exr"), "o": Accumulate(input: "p", subframes: 4, buffer: Rgba8Unorm)"#.into(), Box::new(quarter_sum_8), Agree::Exactly),
+        // sRGB encode of max(x, 0): NaN and negatives 0, +∞ stays +∞; powf differs by ulps.
+        ("Tonemap, Linear", r#""p": ImageFile(path: "edges.exr"), "o": Tonemap(input: "p", curve: Linear)"#.into(), Box::new(srgb), Agree::Within(4e-6)),
+    ];
+    for (name, nodes, rule, agree) in &cases {
+        let text = format!(r#"Graph(size: (3, 1), nodes: {{ {nodes} }}, outputs: {{ "o": "o" }})"#);
+        for (backend, outputs) in ["CPU", "GPU"].iter().zip(both(&text, dir.path())) {
+            let got: Vec<f32> = output(&outputs, "o").pixels().iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+            for (&x, &g) in EDGES.iter().zip(&got) {
+                assert!(agree.holds(g, rule(x)), "{name} on the {backend}: {x} gave {g}, the rule says {}", rule(x));
+            }
+        }
+    }
+}
+
+/// Fog of edge colours (linear fog, no transcendental: exact): `f·C + (1 − f)·α·fog`, f from the
+/// depth the raster wrote. NaN and ±∞ propagate through f·C.
+#[test]
+fn fog_of_edge_colours_follows_its_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    exr_of(dir.path(), EDGES);
+    // A wall filling the view at eye depth 3, fog from 1 to 5: f = 0.5.
+    let text = r#"Graph(size: (3, 1), scene: Scene(
+            cameras: { "main": (position: (0, 0, 0), look_at: (0, 0, -1), near: 0.5, far: 10) },
+            materials: { "m": (base_color: (1, 1, 1)) },
+            objects: { "wall": (mesh: Plane(size: (40, 40)), material: "m", translate: (0, 0, -3), rotate: (axis: (1, 0, 0), degrees: 90)) }),
+        nodes: { "gbuf": Raster, "p": ImageFile(path: "edges.exr"),
+            "o": Fog(color: "p", depth: "gbuf.depth", mode: Linear(start: 1, end: 5), fog_color: (0.5, 0.25, 1)) },
+        outputs: { "o": "o", "depth": "gbuf.depth" })"#;
+    for (backend, outputs) in ["CPU", "GPU"].iter().zip(both(text, dir.path())) {
+        let depth = output(&outputs, "depth").pixels();
+        let got = output(&outputs, "o").pixels();
+        for (i, (p, d)) in got.iter().zip(depth).enumerate() {
+            assert_eq!(d[3], 1.0, "{backend}: the wall covers pixel {i}");
+            let f = ((5.0 - d[1]) / (5.0 - 1.0)).clamp(0.0, 1.0);
+            let k = (1.0 - f) * 1.0;
+            for (c, fog) in [0.5f32, 0.25, 1.0].into_iter().enumerate() {
+                let (x, want) = (EDGES[i * 3 + c], EDGES[i * 3 + c] * f + fog * k);
+                assert!(Agree::Exactly.holds(p[c], want), "{backend}: fog of {x} at eye depth {} gave {}, the rule says {want}", d[1], p[c]);
+            }
+        }
+    }
+}
+
+/// `mirage nodes` states every kind's numbers (the table above holds them to it).
+#[test]
+fn every_kind_states_what_it_does_with_edge_values() {
+    for spec in registry().specs.specs() {
+        assert!(!spec.numbers.is_empty(), "{} does not say what it does with NaN, ±∞ and huge values", spec.kind);
+    }
+}

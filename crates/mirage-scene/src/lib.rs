@@ -17,7 +17,7 @@
 //!     )"#,
 //!     "inline.ron",
 //!     Path::new("."),
-//!     &mirage_core::ReadPolicy::Anywhere,
+//!     &mirage_core::InputLimits::default(),
 //! ).unwrap();
 //! let camera = scene.camera("main").unwrap();
 //! let clip_from_world = camera.clip_from_world(16.0 / 9.0, glam::Vec2::ZERO, glam::Vec2::ZERO);
@@ -42,4 +42,4 @@ pub use light::Light;
 pub use material::Material;
 pub use mesh::{MAX_SEGMENTS, Mesh, ObjError};
 pub use object::{Object, Spin, Transform};
-pub use scene::{MAX_SCENE_TRIANGLES, Scene, load_scene, parse_scene};
+pub use scene::{Scene, load_scene, parse_scene};

@@ -4,7 +4,7 @@
 use glam::{Vec3, Vec4};
 use mirage_core::RgbaImage;
 use mirage_core::color::{srgb_encode, unpremultiply};
-use mirage_core::io::load_image;
+use mirage_core::io::load_image_within;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -57,14 +57,14 @@ impl Default for Material {
 }
 
 /// Loads a colour image: linear, premultiplied.
-pub(crate) fn load_color_map(path: &Path) -> Result<RgbaImage, String> {
-    load_image(path).map_err(|e| e.to_string())
+pub(crate) fn load_color_map(path: &Path, max_pixels: u64) -> Result<RgbaImage, String> {
+    load_image_within(path, max_pixels).map_err(|e| e.to_string())
 }
 
 /// Loads a data image (normal or height map): the values as stored. `load_image` decodes a
 /// PNG's sRGB and premultiplies; both are undone here, since a map's numbers are not light.
-pub(crate) fn load_data_map(path: &Path) -> Result<RgbaImage, String> {
-    let mut image = load_image(path).map_err(|e| e.to_string())?;
+pub(crate) fn load_data_map(path: &Path, max_pixels: u64) -> Result<RgbaImage, String> {
+    let mut image = load_image_within(path, max_pixels).map_err(|e| e.to_string())?;
     let is_png = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if is_png {
         for p in image.pixels_mut() {
@@ -89,8 +89,8 @@ mod tests {
         let img = RgbaImage::from_pixels(1, 1, vec![stored]).unwrap();
         // Written as already-encoded values, i.e. the file holds exactly these bytes.
         write_image(&path, &img, FileFormat::Png8, Transfer::Srgb, Alpha::Straight).unwrap();
-        let data = load_data_map(&path).unwrap();
-        let colour = load_color_map(&path).unwrap();
+        let data = load_data_map(&path, u64::MAX).unwrap();
+        let colour = load_color_map(&path, u64::MAX).unwrap();
         // The sRGB decode and re-encode: measured 0 on 128/255 and 64/255, 6.0e-8 (1 ulp
         // below 1) on 1.0; ×3.
         for (got, want) in data.pixels()[0].iter().zip(stored) {
@@ -98,6 +98,6 @@ mod tests {
         }
         // The colour path decodes sRGB: mid grey is darker in linear light.
         assert!(colour.pixels()[0][0] < 0.25);
-        assert!(load_data_map(&dir.path().join("missing.png")).is_err());
+        assert!(load_data_map(&dir.path().join("missing.png"), u64::MAX).is_err());
     }
 }

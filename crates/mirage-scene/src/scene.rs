@@ -6,7 +6,7 @@ use crate::error::{Locator, SceneError, nearest};
 use crate::light::Light;
 use crate::material::{Material, load_color_map, load_data_map};
 use crate::mesh::{MAX_SEGMENTS, Mesh};
-use mirage_core::ReadPolicy;
+use mirage_core::InputLimits;
 use crate::object::{Object, Spin, Transform};
 use glam::{Quat, UVec2, Vec2, Vec3, Vec4};
 use mirage_core::RgbaImage;
@@ -28,7 +28,7 @@ pub struct Scene {
 }
 
 /// Reads and checks the scene file at `path`; relative paths in it resolve against its directory,
-/// and it may read any regular file.
+/// within the default limits.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
         message: format!("cannot read scene file: {e}"),
@@ -37,12 +37,12 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
         col: 0,
     })?;
     let dir = path.parent().unwrap_or(Path::new(""));
-    parse_scene(&text, &path.display().to_string(), dir, &mirage_core::read_policy::ANYWHERE)
+    parse_scene(&text, &path.display().to_string(), dir, &mirage_core::inputs::DEFAULT_INPUTS)
 }
 
 /// Parses and checks scene `text`; `name` is what errors call it (usually its path) and
-/// relative paths resolve against `base_dir`; it reads the files `read` allows.
-pub fn parse_scene(text: &str, name: &str, base_dir: &Path, read: &ReadPolicy) -> Result<Scene, SceneError> {
+/// relative paths resolve against `base_dir`; what it reads and builds stays within `limits`.
+pub fn parse_scene(text: &str, name: &str, base_dir: &Path, limits: &InputLimits) -> Result<Scene, SceneError> {
     let locator = Locator { text, name };
     // Optional fields are written plainly (`texture: "a.png"`), as in graph files.
     let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
@@ -53,16 +53,16 @@ pub fn parse_scene(text: &str, name: &str, base_dir: &Path, read: &ReadPolicy) -
         };
         SceneError { message, path: locator.path(), line: e.span.start.line, col: e.span.start.col }
     })?;
-    Scene::from_desc(desc, text, name, base_dir, read)
+    Scene::from_desc(desc, text, name, base_dir, limits)
 }
 
 impl Scene {
     /// Checks a description and loads what it names. `source_text` is the text `desc` was
     /// deserialized from (a scene file, or a bigger file that embeds the scene): errors
-    /// are located in it and named `name`. Relative paths resolve against `base_dir`; it reads
-    /// the files `read` allows.
-    pub fn from_desc(desc: SceneDesc<'_>, source_text: &str, name: &str, base_dir: &Path, read: &ReadPolicy) -> Result<Scene, SceneError> {
-        Builder { at: Locator { text: source_text, name }, base_dir, read, images: HashMap::new(), meshes: HashMap::new(), triangles: 0 }.build(desc)
+    /// are located in it and named `name`. Relative paths resolve against `base_dir`; what it
+    /// reads and builds stays within `limits`.
+    pub fn from_desc(desc: SceneDesc<'_>, source_text: &str, name: &str, base_dir: &Path, limits: &InputLimits) -> Result<Scene, SceneError> {
+        Builder { at: Locator { text: source_text, name }, base_dir, limits, images: HashMap::new(), meshes: HashMap::new(), triangles: 0 }.build(desc)
     }
 
     pub fn camera(&self, name: &str) -> Option<&Camera> {
@@ -92,21 +92,17 @@ impl Scene {
 struct Builder<'s> {
     at: Locator<'s>,
     base_dir: &'s Path,
-    read: &'s ReadPolicy,
+    limits: &'s InputLimits,
     /// Loaded maps by (resolved path, is data), so materials naming one file share it.
     images: HashMap<(PathBuf, bool), Arc<RgbaImage>>,
     /// Built meshes by shape (procedural parameters or resolved OBJ path).
     meshes: HashMap<String, Arc<Mesh>>,
-    /// Triangles of the meshes built so far, against [`MAX_SCENE_TRIANGLES`].
+    /// Triangles of the meshes built so far, against `limits.scene_triangles`.
     triangles: u64,
 }
 
 /// The largest far / near ratio a camera may have.
 pub const MAX_FAR_OVER_NEAR: f64 = 1e7;
-
-/// The most triangles a scene's distinct meshes may have together (about 0.8 GB of vertices and
-/// indices at 48 bytes a triangle): a cap per mesh alone lets a few large meshes exhaust memory.
-pub const MAX_SCENE_TRIANGLES: u64 = 1 << 24;
 
 /// Triangles of a procedural mesh, from its parameters (two a grid cell; counts past the per-mesh
 /// cap, which is reported on its own, taken at the cap); OBJ meshes are counted once loaded.
@@ -191,8 +187,8 @@ impl<'s> Builder<'s> {
             if shapes.insert(format!("{:?}", o.mesh.value)) {
                 planned += procedural_triangles(&o.mesh.value);
             }
-            if planned > MAX_SCENE_TRIANGLES {
-                let m = format!("object `{}`: the scene's meshes would have {planned} triangles, more than the limit of {MAX_SCENE_TRIANGLES}", name.as_str());
+            if planned > self.limits.scene_triangles {
+                let m = format!("object `{}`: the scene's meshes would have {planned} triangles, more than the limit of {} (raise it with `--limit triangles=N`)", name.as_str(), self.limits.scene_triangles);
                 return Err(self.at.error(self.offset(o.mesh.kind.0.as_ref()).or(self.offset(name.as_str())), m));
             }
         }
@@ -413,8 +409,8 @@ impl<'s> Builder<'s> {
 
     fn count_triangles(&mut self, at: &str, context: &str, triangles: u64) -> Result<(), SceneError> {
         self.triangles += triangles;
-        if self.triangles > MAX_SCENE_TRIANGLES {
-            let m = format!("{context}: the scene's meshes would have {} triangles, more than the limit of {MAX_SCENE_TRIANGLES}", self.triangles);
+        if self.triangles > self.limits.scene_triangles {
+            let m = format!("{context}: the scene's meshes would have {} triangles, more than the limit of {} (raise it with `--limit triangles=N`)", self.triangles, self.limits.scene_triangles);
             return Err(self.at.error(self.offset(at), m));
         }
         Ok(())
@@ -451,7 +447,7 @@ impl<'s> Builder<'s> {
     /// The resolved path of a file the scene names, which must exist.
     fn existing_file(&self, path: &Str, context: &str) -> Result<PathBuf, SceneError> {
         let resolved = self.base_dir.join(path.as_str());
-        match self.read.problem(&resolved) {
+        match self.limits.read.problem(&resolved) {
             None => Ok(resolved),
             Some(why) => Err(self.at.error(self.offset(path.as_str()), format!("{context}: file `{}` {why}", resolved.display()))),
         }
@@ -463,7 +459,8 @@ impl<'s> Builder<'s> {
         if let Some(img) = self.images.get(&key) {
             return Ok(img.clone());
         }
-        let loaded = if data { load_data_map(&resolved) } else { load_color_map(&resolved) };
+        let max = self.limits.image_pixels;
+        let loaded = if data { load_data_map(&resolved, max) } else { load_color_map(&resolved, max) };
         let img = Arc::new(loaded.map_err(|e| self.at.error(self.offset(path.as_str()), format!("{context}: {e}")))?);
         self.images.insert(key, img.clone());
         Ok(img)

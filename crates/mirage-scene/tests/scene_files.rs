@@ -460,8 +460,8 @@ fn the_scene_has_a_triangle_budget() {
     let objects: String = (0..8).map(|i| format!("\"p{i}\": (mesh: Plane(size: ({}, 1), subdivisions: (4096, 4096)), material: \"m\"),\n", i + 1)).collect();
     let text = format!("Scene(\n materials: {{ \"m\": () }},\n objects: {{\n{objects} }},\n)");
     // 2 · 4096² = 2^25 triangles a plane: the first plane is over the limit of 2^24 already.
-    assert_eq!(mirage_scene::MAX_SCENE_TRIANGLES, 1 << 24);
-    assert_error(&text, 4, 14, "object `p0`: the scene's meshes would have 33554432 triangles, more than the limit of 16777216");
+    assert_eq!(mirage_core::inputs::DEFAULT_INPUTS.scene_triangles, 1 << 24);
+    assert_error(&text, 4, 14, "object `p0`: the scene's meshes would have 33554432 triangles, more than the limit of 16777216 (raise it with `--limit triangles=N`)");
     let shared: String = (0..8).map(|i| format!("\"p{i}\": (mesh: Sphere(segments: 1024, rings: 512), material: \"m\", translate: ({i}, 0, 0)),\n")).collect();
     let text = format!("Scene(\n materials: {{ \"m\": () }},\n objects: {{\n{shared} }},\n)");
     let scene = parse(&text, Path::new(".")).expect("one 1 M-triangle sphere, eight times");

@@ -44,7 +44,7 @@ pub fn load_graph(path: &Path, registry: &Registry, overrides: &[Override], limi
 
 /// Like [`load_graph`] for a text already in `sources`.
 pub fn load_source(mut sources: SourceMap, id: SourceId, dir: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
-    let doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir, &limits.read), id, &sources)
+    let doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir, &limits.inputs), id, &sources)
         .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))?;
     finish(doc, &mut sources, dir, registry, overrides, limits).map(|(graph, plan)| Loaded { sources, graph, plan })
 }
@@ -81,23 +81,28 @@ fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir
 /// (the GPU's staging buffer, or the encoded file's bytes).
 /// Fused intermediates count too: a backend that runs fused passes step by step allocates them.
 fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
+    let bytes = |b: u64| match b {
+        b if b >= 1 << 30 => format!("{:.1} GiB", b as f64 / (1u64 << 30) as f64),
+        b if b >= 1 << 20 => format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64),
+        b if b >= 1 << 10 => format!("{:.1} KiB", b as f64 / (1u64 << 10) as f64),
+        b => format!("{b} bytes"),
+    };
     let outputs: u64 = plan.outputs.iter().map(|o| plan.resources[o.resource].bytes).sum();
     let images = plan.memory.aliased_bytes.saturating_add(plan.memory.fused_bytes);
     let needed = images.saturating_add(outputs.saturating_mul(2));
     if needed > limits.max_bytes {
-        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
         let span = doc.size.and_then(|(_, s)| s);
         return Err(Diagnostic::new(format!(
-            "image size {}×{} needs {:.1} GiB ({:.1} GiB of images, {:.1} GiB of output copies), more than the limit of {:.1} GiB",
+            "image size {}×{} needs {} ({} of images, {} of output copies), more than the limit of {}",
             plan.size.0,
             plan.size.1,
-            gib(needed),
-            gib(images),
-            gib(2 * outputs),
-            gib(limits.max_bytes)
+            bytes(needed),
+            bytes(images),
+            bytes(2 * outputs),
+            bytes(limits.max_bytes)
         ))
         .at(span)
-        .help("use a smaller size or cheaper formats"));
+        .help("use a smaller size or cheaper formats, or raise the limit with `--limit memory=BYTES`"));
     }
     Ok(())
 }

@@ -75,6 +75,9 @@ fn write_text(out: &mut String, spec: &NodeSpec) {
     for p in &spec.params {
         write_param_text(out, p, 4);
     }
+    if !spec.numbers.is_empty() {
+        let _ = writeln!(out, "    numbers: {}", spec.numbers);
+    }
     if let Some(c) = context_line(spec) {
         let _ = writeln!(out, "    {c}");
     }
@@ -120,6 +123,9 @@ fn write_markdown(out: &mut String, spec: &NodeSpec) {
             write_param_markdown(out, p, "");
         }
         out.push('\n');
+    }
+    if !spec.numbers.is_empty() {
+        let _ = writeln!(out, "Numbers: {}\n", spec.numbers);
     }
     if let Some(c) = context_line(spec) {
         let _ = writeln!(out, "{c}.\n");

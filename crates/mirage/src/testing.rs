@@ -24,7 +24,7 @@ use mirage_core::color::{Alpha, Transfer};
 use mirage_core::metrics::{compare, difference_image};
 use mirage_core::{RgbaImage, SubframeContext};
 use mirage_graph::document::{DocumentSeed, parse_with};
-use mirage_core::read_policy::ANYWHERE;
+use mirage_core::inputs::DEFAULT_INPUTS;
 use mirage_graph::{Diagnostics, Limits, Plan, SourceMap};
 use serde::Deserialize;
 use serde::de::{self, DeserializeSeed, IgnoredAny, MapAccess, Visitor};
@@ -127,12 +127,12 @@ fn load_test(path: &Path, registry: &mirage_graph::Registry) -> Result<LoadedTes
         GraphRef::File(p) => load_graph(&dir.join(p), registry, &[], &Limits::default()).map(|l| l.plan).map_err(LoadFailure::Other),
         GraphRef::Inline => {
             let parsed = if is_test {
-                parse_with(TestSeed { graph: Some(DocumentSeed::new(registry, id, sources.text(id), &dir, &ANYWHERE)) }, id, &sources).map(|(g, _)| match g {
+                parse_with(TestSeed { graph: Some(DocumentSeed::new(registry, id, sources.text(id), &dir, &DEFAULT_INPUTS)) }, id, &sources).map(|(g, _)| match g {
                     GraphRef::Parsed(doc) => Ok(*doc),
                     _ => Err(()),
                 })
             } else {
-                parse_with(DocumentSeed::new(registry, id, sources.text(id), &dir, &ANYWHERE), id, &sources).map(Ok)
+                parse_with(DocumentSeed::new(registry, id, sources.text(id), &dir, &DEFAULT_INPUTS), id, &sources).map(Ok)
             };
             match parsed {
                 Err(d) => Err(LoadFailure::Located(d.into(), std::mem::take(&mut sources))),

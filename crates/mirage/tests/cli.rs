@@ -308,7 +308,7 @@ fn image_bombs_are_refused_before_decoding() {
     std::fs::write(d.join("bomb.exr"), exr_header_claiming(d, 100_000, 100_000)).unwrap();
     std::fs::write(d.join("bomb.png"), png_header_claiming(20_000, 20_000)).unwrap();
     std::fs::create_dir(d.join("folder.png")).unwrap();
-    let limit = format!("more than the limit of {} pixels", mirage_core::io::MAX_IMAGE_PIXELS);
+    let limit = format!("more than the limit of {} pixels (raise it with `--limit image-pixels=N`)", mirage_core::inputs::DEFAULT_INPUTS.image_pixels);
     for (file, says) in [("bomb.exr", "100000×100000"), ("bomb.png", "20000×20000"), ("folder.png", "is a directory, not a file")] {
         let graph = d.join("g.ron");
         std::fs::write(&graph, format!("Graph(size: (8, 8), nodes: {{ \"p\": ImageFile(path: \"{file}\") }}, outputs: {{ \"o\": \"p\" }})")).unwrap();
@@ -434,4 +434,44 @@ fn a_sandboxed_graph_reads_only_where_it_is_allowed() {
     let o = check(&image_graph("own.png"), &["--sandbox", "--allow-read", root_dir.path().join("missing").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("missing"), "{}", text(&o));
+}
+
+/// Issue 10: one budget, each limit named in the error with how to raise it, and `--limit`
+/// raising or lowering it: image pixels (from the header), a scene's triangles, plan memory.
+#[test]
+fn limit_sets_each_budget_and_errors_name_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(root().join("graphs/assets/plate.png"), d.join("plate.png")).unwrap();
+    let check = |graph: &str, limits: &[&str]| {
+        let path = d.join("g.ron");
+        std::fs::write(&path, graph).unwrap();
+        let mut args = vec!["check", path.to_str().unwrap()];
+        for l in limits {
+            args.extend(["--limit", l]);
+        }
+        mirage(&args)
+    };
+    let refused = |o: Output, says: &str| {
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        assert!(text(&o).contains(says), "{says}: {}", text(&o));
+    };
+    // The 128×96 plate: over a limit of 100 pixels (located where the graph names it), within 12Ki.
+    let image = r#"Graph(size: (8, 8), nodes: { "p": ImageFile(path: "plate.png") }, outputs: { "o": "p" })"#;
+    refused(check(image, &["image-pixels=100"]), "g.ron:1:52: node `p`: cannot read image");
+    refused(check(image, &["image-pixels=100"]), "128×96, more than the limit of 100 pixels (raise it with `--limit image-pixels=N`)");
+    assert!(check(image, &["image-pixels=12Ki"]).status.success());
+    // A 16 × 8 sphere has 256 triangles.
+    let sphere = r#"Graph(size: (8, 8), scene: Scene(cameras: { "main": (position: (0, 0, 3), look_at: (0, 0, 0)) }, materials: { "m": () }, objects: { "s": (mesh: Sphere(segments: 16, rings: 8), material: "m") }), nodes: { "r": Raster }, outputs: { "o": "r.albedo" })"#;
+    refused(check(sphere, &["triangles=100"]), "would have 256 triangles, more than the limit of 100 (raise it with `--limit triangles=N`)");
+    assert!(check(sphere, &["triangles=256"]).status.success());
+    // 16384² passes with the memory limit raised (check only: nothing is allocated).
+    let big = r#"Graph(size: (16384, 16384), nodes: { "p": Pattern }, outputs: { "o": "p" })"#;
+    refused(check(big, &[]), "raise the limit with `--limit memory=BYTES`");
+    assert!(check(big, &["memory=16Gi"]).status.success());
+    refused(check(r#"Graph(size: (64, 64), nodes: { "p": Pattern }, outputs: { "o": "p" })"#, &["memory=1Ki"]), "more than the limit of 1.0 KiB");
+    // Unknown limits and values that are not numbers are usage errors (exit 1).
+    refused(check(image, &["pixels=3"]), "no limit `pixels`: expected memory, image-pixels or triangles");
+    refused(check(image, &["memory=12x"]), "`12x` is not a whole number");
+    refused(check(image, &["memory=99999999999Gi"]), "fits 64 bits");
 }

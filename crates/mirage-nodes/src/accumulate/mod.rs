@@ -21,6 +21,7 @@ pub fn kind() -> NodeKind {
         "Accumulate",
         "Runs its upstream subgraph once per subframe — only the nodes that depend on what it drives; the rest run once — and returns the weighted mean of the subframes, summed in an accumulation buffer of the chosen precision (glAccum's ACCUM, then RETURN). Drives pixel jitter (anti-aliasing), lens samples (depth of field), shutter time (motion blur) and image offsets (filtering, read by Shift).",
     )
+    .numbers("each weight·C is added in f32 and the sum rounded to the buffer's format after every operation: NaN propagates; ±∞ stays ±∞ (Kahan too: no compensation once the sum is infinite); Rgba16Float overflows to ±∞ from 65520; Rgba8Unorm clamps each step to [0, 1], NaN to 0")
     .accumulates_per_pixel()
     .input("input", PortPattern::COLOR, "the image to accumulate")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the weighted mean of the subframes")

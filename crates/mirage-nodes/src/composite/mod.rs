@@ -12,6 +12,7 @@ use std::sync::Arc;
 
 pub fn mix_kind() -> NodeKind {
     let spec = NodeSpec::new("Mix", "Per-channel linear interpolation `a·(1 − t) + b·t` of premultiplied colour.")
+    .numbers("a·(1 − t) + b·t in f32: NaN and ±∞ propagate; t = 0 gives a and t = 1 gives b exactly when the other is finite, however large")
         .per_pixel()
         .input("a", PortPattern::COLOR, "at t = 0")
         .input("b", PortPattern::COLOR, "at t = 1")
@@ -23,6 +24,7 @@ pub fn mix_kind() -> NodeKind {
 
 pub fn over_kind() -> NodeKind {
     let spec = NodeSpec::new("Over", "Porter-Duff `src over dst` on premultiplied colour: `src + dst·(1 − src.a)`.")
+    .numbers("src + dst·(1 − src.a) in f32: NaN and ±∞ propagate (an opaque src hides a finite dst exactly; ∞·0 is NaN)")
         .per_pixel()
         .input("src", PortPattern::COLOR, "the layer in front")
         .input("dst", PortPattern::COLOR, "the layer behind")

@@ -76,6 +76,7 @@ pub fn fog_kind() -> NodeKind {
         "Fog",
         "C' = f·Cs + (1 − f)·Cf per pixel, f from the distance in `depth` (or from `factor`, a VertexFog). Alpha is not fogged: premultiplied colour becomes f·Cs + (1 − f)·α·Cf. Pixels no object covers become the fog colour (background: Fog) or keep theirs (Keep).",
     )
+    .numbers("f·C + (1 − f)·α·fog in f32: NaN and ±∞ in the colour propagate through f·C (∞·0 is NaN where f = 0); a NaN distance means no fog (f = 1); f is clamped to [0, 1]")
     .per_pixel()
     .input("color", PortPattern::COLOR, "the image to fog")
     .input("depth", PortPattern::Exactly(PortType::Depth), "a Raster's depth: eye z, distance, coverage")
@@ -107,6 +108,7 @@ pub fn vertex_fog_kind() -> NodeKind {
         "VertexFog",
         "The classic per-vertex fog: the fog factor f computed at each vertex from its distance and interpolated across triangles (perspective-correct), drawn like a Raster. Feed it to Fog's `factor`; r: f, 1 where nothing is drawn.",
     )
+    .numbers("reads only the scene (finite by validation); a NaN distance means no fog (f = 1); f is clamped to [0, 1]")
     .writes_rows()
     .output("factor", PortType::Scalar, OutputFormat::Fixed(PixelFormat::R32Float), "the interpolated fog factor")
     .param(mode_param())

@@ -13,23 +13,22 @@ pub fn kind() -> NodeKind {
         "ImageFile",
         "Loads an image file, decoded to linear premultiplied RGBA and resampled (bilinear) to the graph size. PNG is taken as sRGB with straight alpha; EXR and HDR as linear.",
     )
+    .numbers("the values the file holds (an EXR may hold NaN and ±∞), stored in its format: Rgba32Float as they are, f16 rounded with ±∞ from 65520, 8 bits clamped to [0, 1] with NaN 0")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the decoded image")
     .param(ParamSpec::path("path", "the file, relative to the graph file (.png, .exr, .hdr)"))
-    .param(crate::color_format_param())
-    .check(check);
+    .param(crate::color_format_param());
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
-/// `check` reads the file's header: an unsupported kind of file, or one too large to decode, is
-/// a located error before anything runs (not a failure in `run`).
-fn check(params: &mirage_graph::Params) -> Result<(), (&'static str, String)> {
-    let path = params.path("path").map_err(|e| ("path", e.to_string()))?;
-    mirage_core::io::probe_image(path).map(drop).map_err(|e| ("path", e.to_string()))
-}
-
-/// Decodes the file once per execution, on the host, for either backend.
+/// Decodes the file once per execution, on the host, for either backend, within the limits the
+/// graph was validated against (validation read the header already: an unsupported kind of
+/// file, or one too large to decode, is a located error before anything runs). The file is
+/// checked against the read policy again: it may have changed since.
 pub(crate) fn decode(step: &Step, plan: &Plan) -> Result<RgbaImage, NodeError> {
     let path = step.params.path("path").map_err(|e| NodeError::param(&step.node, e))?;
-    let image = mirage_core::io::load_image(path).map_err(|e| NodeError::user(&step.node, e.to_string()))?;
+    if let Some(why) = plan.inputs.read.problem(path) {
+        return Err(NodeError::user(&step.node, format!("file `{}` {why}", path.display())));
+    }
+    let image = mirage_core::io::load_image_within(path, plan.inputs.image_pixels).map_err(|e| NodeError::user(&step.node, e.to_string()))?;
     Ok(image.resized(plan.size.0, plan.size.1))
 }

@@ -14,6 +14,7 @@ use std::sync::Arc;
 
 pub fn kind() -> NodeKind {
     let spec = NodeSpec::new("Pattern", "A procedural image: constant, gradient or checker. Colours are straight alpha; the output is premultiplied.")
+    .numbers("its parameters are finite in f32 (validated); a Gradient's endpoints are exact and every pixel finite up to ±3.4e38")
         .per_pixel()
         .output("out", PortType::COLOR, OutputFormat::FromParam, "the pattern")
         .param(ParamSpec::choice(

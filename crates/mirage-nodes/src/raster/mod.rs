@@ -24,6 +24,7 @@ pub fn kind() -> NodeKind {
         "Raster",
         "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0). Only the outputs something reads are computed and stored (a pipeline per set of live outputs on the GPU); the others are culled. Each output is stored in its `<output>_format` (Rgba32Float unless the graph asks for less; a format must keep every channel its readers read, and `samples: 4` needs Rgba32Float).",
     )
+    .numbers("reads only the scene (finite by validation; far / near at most 1e7); the CPU rasteriser also leaves out a triangle with a vertex that is not finite")
     .writes_rows()
     .output("depth", PortType::Depth, OutputFormat::Param("depth_format"), "r: NDC depth in [0, 1], g: eye-space depth −z, b: eye distance |p|, a: coverage")
     .output("position", PortType::GBuffer("position"), OutputFormat::Param("position_format"), "world position, a: coverage")
@@ -76,6 +77,9 @@ pub(crate) fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), 
     };
     let camera = params.str("camera").map_err(|e| ("camera", e.to_string()))?;
     if scene.camera(camera).is_none() {
+        if scene.cameras.is_empty() {
+            return Err(("camera", format!("the scene has no cameras: add `cameras: {{ \"{camera}\": (position: …, look_at: …) }}` to it")));
+        }
         let names: Vec<&str> = scene.cameras.iter().map(|c| c.name.as_str()).collect();
         return Err(("camera", format!("the scene has no camera `{camera}`; {}", mirage_graph::diagnostic::suggest(camera, names))));
     }

@@ -23,6 +23,7 @@ pub fn kind() -> NodeKind {
         "Shade",
         "Shades a G-buffer: Unlit (the albedo) or Lambert (albedo × (ambient + Σ lights · max(0, n·l) · falloff)). Pixels no object covers get `background` (straight alpha).",
     )
+    .numbers("reads only a Raster's G-buffer and the scene's lights (finite by validation)")
     .per_pixel()
     .bundle(
         "gbuffer",

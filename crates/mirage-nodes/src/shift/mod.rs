@@ -14,6 +14,7 @@ use std::sync::Arc;
 
 pub fn kind() -> NodeKind {
     let spec = NodeSpec::new("Shift", "Its input moved by the subframe context's image offset, in pixels (bilinear, clamped at the edges); reads the offset, so an Accumulate with `offset` re-runs it per subframe.")
+    .numbers("bilinear a + (b − a)·t with a texel of weight 0 left out: at a whole-pixel offset the image moves as it is, NaN and ±∞ included; between texels they spread to their neighbours by IEEE arithmetic")
         .input("input", PortPattern::COLOR, "the image to move")
         .output("out", PortType::COLOR, OutputFormat::FromParam, "the moved image")
         .param(crate::color_format_param())

@@ -18,6 +18,7 @@ pub fn kind() -> NodeKind {
         "Tonemap",
         "Exposure (2^stops), a tone curve on the colour channels, then sRGB encode. Takes premultiplied linear colour, gives sRGB-encoded colour with straight alpha, ready for an 8-bit file.",
     )
+    .numbers("Linear: the sRGB encoding of max(c·2^exposure, 0): NaN and negatives 0, +∞ stays +∞, huge values finite (above 1 the encoder's pow differs between backends by a few ulps); Reinhard and Aces: NaN and negatives 0, huge values and +∞ 1")
     .per_pixel()
     .input("input", PortPattern::COLOR, "linear premultiplied colour")
     .output("out", PortType::Color { alpha: Alpha::Straight, transfer: Transfer::Srgb }, OutputFormat::FromParam, "display-encoded colour")

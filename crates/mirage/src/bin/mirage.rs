@@ -124,6 +124,49 @@ struct InputArgs {
     /// With `--sandbox`, a further directory the graph may read from. Repeatable.
     #[arg(long = "allow-read", value_name = "DIR", requires = "sandbox")]
     allow_read: Vec<PathBuf>,
+    /// Set a limit on what the graph may ask for, checked before anything is allocated:
+    /// `memory` (bytes of images a plan may hold, default 8Gi), `image-pixels` (pixels an image
+    /// file may decode to, default 64Mi), `triangles` (a scene's triangles together, default
+    /// 16Mi). Values may end in Ki, Mi or Gi. Repeatable.
+    #[arg(long = "limit", value_name = "NAME=VALUE")]
+    limit: Vec<LimitArg>,
+}
+
+/// One `--limit NAME=VALUE`.
+#[derive(Clone, Debug)]
+struct LimitArg {
+    name: LimitName,
+    value: u64,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum LimitName {
+    Memory,
+    ImagePixels,
+    Triangles,
+}
+
+impl std::str::FromStr for LimitArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (name, value) = s.split_once('=').ok_or_else(|| format!("expected NAME=VALUE, not `{s}`"))?;
+        let name = match name {
+            "memory" => LimitName::Memory,
+            "image-pixels" => LimitName::ImagePixels,
+            "triangles" => LimitName::Triangles,
+            other => return Err(format!("no limit `{other}`: expected memory, image-pixels or triangles")),
+        };
+        let (digits, scale) = [("Gi", 1u64 << 30), ("Mi", 1 << 20), ("Ki", 1 << 10)]
+            .iter()
+            .find_map(|&(suffix, scale)| value.strip_suffix(suffix).map(|d| (d, scale)))
+            .unwrap_or((value, 1));
+        let value = digits
+            .parse::<u64>()
+            .ok()
+            .and_then(|v| v.checked_mul(scale))
+            .ok_or_else(|| format!("`{value}` is not a whole number (optionally ending in Ki, Mi or Gi) that fits 64 bits"))?;
+        Ok(LimitArg { name, value })
+    }
 }
 
 impl InputArgs {
@@ -132,7 +175,14 @@ impl InputArgs {
         let mut limits = Limits::default();
         if self.sandbox {
             let own = graph.parent().unwrap_or(Path::new(""));
-            limits.read = mirage_core::ReadPolicy::sandbox(std::iter::once(own).chain(self.allow_read.iter().map(PathBuf::as_path))).map_err(MirageError::User)?;
+            limits.inputs.read = mirage_core::ReadPolicy::sandbox(std::iter::once(own).chain(self.allow_read.iter().map(PathBuf::as_path))).map_err(MirageError::User)?;
+        }
+        for l in &self.limit {
+            match l.name {
+                LimitName::Memory => limits.max_bytes = l.value,
+                LimitName::ImagePixels => limits.inputs.image_pixels = l.value,
+                LimitName::Triangles => limits.inputs.scene_triangles = l.value,
+            }
         }
         Ok(limits)
     }

@@ -2,7 +2,7 @@
 
 use crate::corpus::{GraphSeed, graph_seeds, image_seeds, obj_seeds};
 use crate::mutate::{Rng, mutate_bytes, mutate_text};
-use mirage_graph::{Limits, Registry, SourceMap, compile, parse_document, resolve};
+use mirage_graph::{Limits, Plan, Registry, SourceMap, compile, parse_document, resolve};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -12,9 +12,18 @@ use std::time::{Duration, Instant};
 pub enum Outcome {
     /// Parsed, validated and compiled (or decoded).
     Accepted,
-    /// Refused with an error, as it should be.
+    /// Accepted, and its plan small enough to run: run on the CPU backend to its outputs.
+    Ran,
+    /// Refused with an error, as it should be (a run that fails with an error counts here too).
     Rejected,
 }
+
+/// The largest plans the graph target runs (a run must stay far below the time limit): pixels,
+/// subframes and scene triangles.
+const RUN_SIDE: u32 = 48;
+const RUN_PIXELS: u64 = RUN_SIDE as u64 * RUN_SIDE as u64;
+const RUN_SUBFRAMES: u64 = 64;
+const RUN_TRIANGLES: usize = 20_000;
 
 /// An input that did harm: a panic, an execution over the time limit, or a peak allocation
 /// over the budget.
@@ -28,6 +37,8 @@ pub struct Finding {
 /// The three targets over their seed corpora, driven by one seeded generator.
 pub struct Fuzzer {
     registry: Registry,
+    /// Runs the accepted graphs whose plans are small.
+    cpu: mirage_cpu::CpuBackend,
     graphs: Vec<GraphSeed>,
     images: Vec<(&'static str, Vec<u8>)>,
     objs: Vec<Vec<u8>>,
@@ -42,18 +53,23 @@ pub struct Fuzzer {
 pub struct Counts {
     pub executions: u64,
     pub accepted: u64,
+    /// Of the accepted graphs, those run on the CPU backend.
+    pub ran: u64,
     pub rejected: u64,
 }
 
 impl Fuzzer {
     /// Seeds from the repository at `root` (graphs/, tests/graphs/, graphs/assets/plate.png).
     pub fn new(root: &Path, seed: u64) -> std::io::Result<Self> {
-        let registry = mirage_nodes::Registry::with_builtins().specs;
+        let nodes = mirage_nodes::Registry::with_builtins();
+        let cpu = mirage_cpu::CpuBackend::new(nodes.cpu.clone(), None).map_err(|e| std::io::Error::other(e.to_string()))?;
+        let registry = nodes.specs;
         let graphs = graph_seeds(&[root.join("graphs"), root.join("tests/graphs")]);
         let scratch = tempfile::tempdir()?;
         let images = image_seeds(scratch.path(), Some(&root.join("graphs/assets/plate.png")));
         Ok(Self {
             registry,
+            cpu,
             graphs,
             images,
             objs: obj_seeds(),
@@ -86,6 +102,10 @@ impl Fuzzer {
             self.counts.executions += 1;
             match result {
                 Ok(Outcome::Accepted) => self.counts.accepted += 1,
+                Ok(Outcome::Ran) => {
+                    self.counts.accepted += 1;
+                    self.counts.ran += 1;
+                }
                 Ok(Outcome::Rejected) => self.counts.rejected += 1,
                 Err(panic) => findings.push(Finding { target, what: format!("panic: {panic}"), input: input.clone() }),
             }
@@ -103,7 +123,13 @@ impl Fuzzer {
     fn graph_once(&mut self) -> (&'static str, Vec<u8>, Result<Outcome, String>, Duration, usize) {
         let seed = &self.graphs[self.rng.below(self.graphs.len())];
         let text = mutate_text(&seed.text, &mut self.rng);
-        let (result, elapsed, peak) = measure(|| compile_graph(&self.registry, &text, &seed.dir, &seed.name));
+        let (result, elapsed, peak) = measure(|| {
+            Ok(match compile_graph(&self.registry, &text, &seed.dir, &seed.name) {
+                None => Outcome::Rejected,
+                Some(plan) if small(&plan) => run_graph(&self.cpu, plan),
+                Some(_) => Outcome::Accepted,
+            })
+        });
         ("graph", text.into_bytes(), result, elapsed, peak)
     }
 
@@ -132,19 +158,49 @@ impl Fuzzer {
     }
 }
 
-/// Parse, validate and compile, as `mirage check` does.
-fn compile_graph(registry: &Registry, text: &str, dir: &Path, name: &str) -> Result<Outcome, String> {
+/// Parse, validate and compile, as `mirage check` does; `None` when refused. Accepted, the plan
+/// to run: the graph again at no more than [`RUN_SIDE`]² pixels, so that every accepted mutant
+/// can run (the plan as validated where the smaller one does not compile).
+fn compile_graph(registry: &Registry, text: &str, dir: &Path, name: &str) -> Option<Plan> {
     let mut sources = SourceMap::default();
     let id = sources.add(name, text, None);
-    let plan = parse_document(id, dir, registry, &Default::default(), &sources).and_then(|doc| resolve(&doc, registry, &Limits::default(), &mut sources)).and_then(|g| compile(&g));
-    Ok(match plan {
-        Ok(_) => Outcome::Accepted,
+    let doc = match parse_document(id, dir, registry, &Default::default(), &sources) {
+        Ok(doc) => doc,
         Err(d) => {
             // Rendering the diagnostics is part of what a user's run does.
             let _ = d.render(&sources);
-            Outcome::Rejected
+            return None;
         }
-    })
+    };
+    let plan = match resolve(&doc, registry, &Limits::default(), &mut sources).and_then(|g| compile(&g)) {
+        Ok(plan) => plan,
+        Err(d) => {
+            let _ = d.render(&sources);
+            return None;
+        }
+    };
+    let mut smaller = doc;
+    if let Some(((w, h), _)) = &mut smaller.size {
+        (*w, *h) = ((*w).min(RUN_SIDE), (*h).min(RUN_SIDE));
+    }
+    Some(resolve(&smaller, registry, &Limits::default(), &mut sources).and_then(|g| compile(&g)).unwrap_or(plan))
+}
+
+/// Whether a plan is small enough to run within the time limit: few pixels, subframes and
+/// triangles.
+fn small(plan: &Plan) -> bool {
+    let pixels = plan.size.0 as u64 * plan.size.1 as u64;
+    let subframes = plan.steps.iter().filter_map(|s| s.params.int("subframes").ok()).map(|n| n.max(0) as u64).product::<u64>();
+    let triangles = plan.scene.as_ref().map_or(0, |s| s.objects.iter().map(|o| o.mesh.triangle_count()).sum());
+    pixels <= RUN_PIXELS && subframes <= RUN_SUBFRAMES && triangles <= RUN_TRIANGLES
+}
+
+/// Runs a validated plan on the CPU backend, as `mirage run` does (without writing files).
+fn run_graph(cpu: &mirage_cpu::CpuBackend, plan: Plan) -> Outcome {
+    match cpu.prepare(std::sync::Arc::new(plan)).and_then(|mut e| e.run(&Default::default(), |_, _| {})) {
+        Ok(_) => Outcome::Ran,
+        Err(_) => Outcome::Rejected,
+    }
 }
 
 /// Runs `f`, catching a panic; with its wall time and its peak allocation.

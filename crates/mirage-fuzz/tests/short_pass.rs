@@ -11,6 +11,7 @@ fn a_short_pass_finds_nothing() {
     let findings = fuzzer.run(3000);
     let c = fuzzer.counts;
     assert!(findings.is_empty(), "{findings:#?}");
-    // The pass is only worth something if mutants get both answers.
-    assert!(c.accepted > 100 && c.rejected > 100, "{c:?}");
+    // The pass is only worth something if mutants get both answers, and accepted graphs run
+    // (most graph mutants fail to parse: a few dozen of 3,000 executions are accepted graphs).
+    assert!(c.accepted > 100 && c.rejected > 100 && c.ran >= 10, "{c:?}");
 }

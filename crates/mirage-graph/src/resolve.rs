@@ -17,6 +17,9 @@ pub struct Limits {
     pub max_dimension: u32,
     /// Largest total of image memory a plan may allocate.
     pub max_bytes: u64,
+    /// Largest number of pixel evaluations a frame may take: each step's pixels times the
+    /// subframes it runs for (an estimate of the run's time, checked before it starts).
+    pub max_work: u64,
     /// What the files the graph, its scene and their parameters name may be (where, how big).
     pub inputs: InputLimits,
 }
@@ -24,7 +27,7 @@ pub struct Limits {
 impl Default for Limits {
     fn default() -> Self {
         // The smallest max 2D texture size of the adapters mirage targets (lavapipe: 16384).
-        Self { max_dimension: 16384, max_bytes: 8 << 30, inputs: InputLimits::default() }
+        Self { max_dimension: 16384, max_bytes: 8 << 30, max_work: 1 << 37, inputs: InputLimits::default() }
     }
 }
 

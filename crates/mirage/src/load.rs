@@ -57,6 +57,7 @@ pub fn finish(mut doc: Document, sources: &mut SourceMap, dir: &Path, registry: 
     let graph = resolve(&doc, registry, limits, sources).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
     let plan = compile(&graph).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
     check_memory(&plan, &doc, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
+    check_work(&plan, &doc, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     Ok((graph, Arc::new(plan)))
 }
 
@@ -74,6 +75,43 @@ fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir
     let (value, span) = parse_param_value(spec, &node.id, id, dir, registry, sources)?;
     node.params.set(spec.name, value, span.or(Some(mirage_graph::Span { source: id, start: 0, end: o.value.len() })));
     Ok(())
+}
+
+/// How often each step touches every pixel in a frame: once, times the subframes of every driver
+/// whose region re-runs it; a driver takes in each of its subframes too (a driver's subframe
+/// count is its `subframes` parameter).
+fn step_runs(plan: &Plan) -> Vec<u64> {
+    let mut runs = vec![1u64; plan.steps.len()];
+    for region in &plan.regions {
+        let subframes = plan.steps[region.driver].params.int("subframes").map_or(1, |n| n.max(1) as u64);
+        for &s in region.varying_steps.iter().chain([&region.driver]) {
+            runs[s] = runs[s].saturating_mul(subframes);
+        }
+    }
+    runs
+}
+
+/// Refuses plans whose frame would take absurdly long, before anything runs: the pixels each
+/// step computes, times the subframes it runs for, against `limits.max_work`.
+fn check_work(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
+    let pixels = plan.size.0 as u64 * plan.size.1 as u64;
+    let runs = step_runs(plan);
+    let work = runs.iter().fold(0u64, |sum, &r| sum.saturating_add(r.saturating_mul(pixels)));
+    if work <= limits.max_work {
+        return Ok(());
+    }
+    let (most, step) = runs.iter().zip(&plan.steps).max_by_key(|(r, _)| **r).map(|(r, s)| (*r, s.node.as_str())).unwrap_or((1, ""));
+    let span = doc.size.and_then(|(_, s)| s);
+    Err(Diagnostic::new(format!(
+        "{}×{} pixels through {} steps ({most} runs of `{step}`) is {:.3e} pixel evaluations a frame, more than the limit of {:.3e}",
+        plan.size.0,
+        plan.size.1,
+        plan.steps.len(),
+        work as f64,
+        limits.max_work as f64
+    ))
+    .at(span)
+    .help("use fewer subframes or a smaller size, or raise the limit with `--limit work=N`"))
 }
 
 /// Refuses plans whose images would not fit in memory, before anything is allocated. A run holds

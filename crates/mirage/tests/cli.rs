@@ -470,8 +470,13 @@ fn limit_sets_each_budget_and_errors_name_it() {
     refused(check(big, &[]), "raise the limit with `--limit memory=BYTES`");
     assert!(check(big, &["memory=16Gi"]).status.success());
     refused(check(r#"Graph(size: (64, 64), nodes: { "p": Pattern }, outputs: { "o": "p" })"#, &["memory=1Ki"]), "more than the limit of 1.0 KiB");
+    // A million subframes at 1080p is 2.2e12 pixel evaluations a frame: refused before it runs.
+    let long = r#"Graph(size: (1920, 1080), nodes: { "p": Pattern, "aa": Accumulate(input: "p", subframes: 1048576) }, outputs: { "o": "aa" })"#;
+    refused(check(long, &[]), "g.ron:1:7: 1920×1080 pixels through 2 steps (1048576 runs of `aa`) is 2.174e12 pixel evaluations a frame");
+    refused(check(long, &[]), "raise the limit with `--limit work=N`");
+    assert!(check(long, &["work=4Ti"]).status.success());
     // Unknown limits and values that are not numbers are usage errors (exit 1).
-    refused(check(image, &["pixels=3"]), "no limit `pixels`: expected memory, image-pixels or triangles");
+    refused(check(image, &["pixels=3"]), "no limit `pixels`: expected memory, work, image-pixels or triangles");
     refused(check(image, &["memory=12x"]), "`12x` is not a whole number");
     refused(check(image, &["memory=99999999999Gi"]), "fits 64 bits");
 }

@@ -125,9 +125,10 @@ struct InputArgs {
     #[arg(long = "allow-read", value_name = "DIR", requires = "sandbox")]
     allow_read: Vec<PathBuf>,
     /// Set a limit on what the graph may ask for, checked before anything is allocated:
-    /// `memory` (bytes of images a plan may hold, default 8Gi), `image-pixels` (pixels an image
-    /// file may decode to, default 64Mi), `triangles` (a scene's triangles together, default
-    /// 16Mi). Values may end in Ki, Mi or Gi. Repeatable.
+    /// `memory` (bytes of images a plan may hold, default 8Gi), `work` (pixel evaluations a
+    /// frame may take: each step's pixels times the subframes it runs for, default 128Gi),
+    /// `image-pixels` (pixels an image file may decode to, default 64Mi), `triangles` (a scene's
+    /// triangles together, default 16Mi). Values may end in Ki, Mi, Gi or Ti. Repeatable.
     #[arg(long = "limit", value_name = "NAME=VALUE")]
     limit: Vec<LimitArg>,
 }
@@ -142,6 +143,7 @@ struct LimitArg {
 #[derive(Clone, Copy, Debug)]
 enum LimitName {
     Memory,
+    Work,
     ImagePixels,
     Triangles,
 }
@@ -152,11 +154,12 @@ impl std::str::FromStr for LimitArg {
         let (name, value) = s.split_once('=').ok_or_else(|| format!("expected NAME=VALUE, not `{s}`"))?;
         let name = match name {
             "memory" => LimitName::Memory,
+            "work" => LimitName::Work,
             "image-pixels" => LimitName::ImagePixels,
             "triangles" => LimitName::Triangles,
-            other => return Err(format!("no limit `{other}`: expected memory, image-pixels or triangles")),
+            other => return Err(format!("no limit `{other}`: expected memory, work, image-pixels or triangles")),
         };
-        let (digits, scale) = [("Gi", 1u64 << 30), ("Mi", 1 << 20), ("Ki", 1 << 10)]
+        let (digits, scale) = [("Ti", 1u64 << 40), ("Gi", 1 << 30), ("Mi", 1 << 20), ("Ki", 1 << 10)]
             .iter()
             .find_map(|&(suffix, scale)| value.strip_suffix(suffix).map(|d| (d, scale)))
             .unwrap_or((value, 1));
@@ -164,7 +167,7 @@ impl std::str::FromStr for LimitArg {
             .parse::<u64>()
             .ok()
             .and_then(|v| v.checked_mul(scale))
-            .ok_or_else(|| format!("`{value}` is not a whole number (optionally ending in Ki, Mi or Gi) that fits 64 bits"))?;
+            .ok_or_else(|| format!("`{value}` is not a whole number (optionally ending in Ki, Mi, Gi or Ti) that fits 64 bits"))?;
         Ok(LimitArg { name, value })
     }
 }
@@ -180,6 +183,7 @@ impl InputArgs {
         for l in &self.limit {
             match l.name {
                 LimitName::Memory => limits.max_bytes = l.value,
+                LimitName::Work => limits.max_work = l.value,
                 LimitName::ImagePixels => limits.inputs.image_pixels = l.value,
                 LimitName::Triangles => limits.inputs.scene_triangles = l.value,
             }

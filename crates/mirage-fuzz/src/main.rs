@@ -34,10 +34,10 @@ fn main() -> ExitCode {
         findings.extend(fuzzer.run(n));
         done += n;
         let c = fuzzer.counts;
-        eprintln!("  {done} executions ({} accepted, {} of them run, {} rejected), {} findings, {:.0} s", c.accepted, c.ran, c.rejected, findings.len(), started.elapsed().as_secs_f64());
+        eprintln!("  {done} executions ({} accepted, {} of them run, {} on the GPU too, {} rejected), {} findings, {:.0} s", c.accepted, c.ran, c.ran_gpu, c.rejected, findings.len(), started.elapsed().as_secs_f64());
     }
     let c = fuzzer.counts;
-    println!("{} executions in {:.1} s: {} accepted ({} run on the CPU backend), {} rejected, {} findings", c.executions, started.elapsed().as_secs_f64(), c.accepted, c.ran, c.rejected, findings.len());
+    println!("{} executions in {:.1} s: {} accepted ({} run on the CPU backend, {} of them on the GPU backend too), {} rejected, {} findings", c.executions, started.elapsed().as_secs_f64(), c.accepted, c.ran, c.ran_gpu, c.rejected, findings.len());
     if findings.is_empty() {
         return ExitCode::SUCCESS;
     }

@@ -12,8 +12,9 @@ use std::time::{Duration, Instant};
 pub enum Outcome {
     /// Parsed, validated and compiled (or decoded).
     Accepted,
-    /// Accepted, and its plan small enough to run: run on the CPU backend to its outputs.
-    Ran,
+    /// Accepted, and its plan small enough to run: run on the CPU backend to its outputs (and
+    /// on the GPU backend too, one in [`GPU_EVERY`]).
+    Ran { on_gpu: bool },
     /// Refused with an error, as it should be (a run that fails with an error counts here too).
     Rejected,
 }
@@ -24,6 +25,8 @@ const RUN_SIDE: u32 = 48;
 const RUN_PIXELS: u64 = RUN_SIDE as u64 * RUN_SIDE as u64;
 const RUN_SUBFRAMES: u64 = 64;
 const RUN_TRIANGLES: usize = 20_000;
+/// One in this many runs also runs on the GPU backend (its pipelines cost a compile each).
+const GPU_EVERY: u64 = 4;
 
 /// An input that did harm: a panic, an execution over the time limit, or a peak allocation
 /// over the budget.
@@ -39,6 +42,8 @@ pub struct Fuzzer {
     registry: Registry,
     /// Runs the accepted graphs whose plans are small.
     cpu: mirage_cpu::CpuBackend,
+    /// Runs some of them too, where the machine has an adapter (`None` without one).
+    gpu: Option<mirage_gpu::GpuBackend>,
     graphs: Vec<GraphSeed>,
     images: Vec<(&'static str, Vec<u8>)>,
     objs: Vec<Vec<u8>>,
@@ -53,8 +58,9 @@ pub struct Fuzzer {
 pub struct Counts {
     pub executions: u64,
     pub accepted: u64,
-    /// Of the accepted graphs, those run on the CPU backend.
+    /// Of the accepted graphs, those run on the CPU backend, and of those, on the GPU backend.
     pub ran: u64,
+    pub ran_gpu: u64,
     pub rejected: u64,
 }
 
@@ -63,6 +69,7 @@ impl Fuzzer {
     pub fn new(root: &Path, seed: u64) -> std::io::Result<Self> {
         let nodes = mirage_nodes::Registry::with_builtins();
         let cpu = mirage_cpu::CpuBackend::new(nodes.cpu.clone(), None).map_err(|e| std::io::Error::other(e.to_string()))?;
+        let gpu = mirage_gpu::GpuBackend::new(nodes.gpu.clone()).ok();
         let registry = nodes.specs;
         let graphs = graph_seeds(&[root.join("graphs"), root.join("tests/graphs")]);
         let scratch = tempfile::tempdir()?;
@@ -70,6 +77,7 @@ impl Fuzzer {
         Ok(Self {
             registry,
             cpu,
+            gpu,
             graphs,
             images,
             objs: obj_seeds(),
@@ -102,9 +110,10 @@ impl Fuzzer {
             self.counts.executions += 1;
             match result {
                 Ok(Outcome::Accepted) => self.counts.accepted += 1,
-                Ok(Outcome::Ran) => {
+                Ok(Outcome::Ran { on_gpu }) => {
                     self.counts.accepted += 1;
                     self.counts.ran += 1;
+                    self.counts.ran_gpu += u64::from(on_gpu);
                 }
                 Ok(Outcome::Rejected) => self.counts.rejected += 1,
                 Err(panic) => findings.push(Finding { target, what: format!("panic: {panic}"), input: input.clone() }),
@@ -123,10 +132,12 @@ impl Fuzzer {
     fn graph_once(&mut self) -> (&'static str, Vec<u8>, Result<Outcome, String>, Duration, usize) {
         let seed = &self.graphs[self.rng.below(self.graphs.len())];
         let text = mutate_text(&seed.text, &mut self.rng);
+        // Should it run, the GPU takes every GPU_EVERY-th run.
+        let gpu = self.gpu.as_ref().filter(|_| self.counts.ran % GPU_EVERY == 0);
         let (result, elapsed, peak) = measure(|| {
             Ok(match compile_graph(&self.registry, &text, &seed.dir, &seed.name) {
                 None => Outcome::Rejected,
-                Some(plan) if small(&plan) => run_graph(&self.cpu, plan),
+                Some(plan) if small(&plan) => run_graph(&self.cpu, gpu, plan),
                 Some(_) => Outcome::Accepted,
             })
         });
@@ -195,11 +206,16 @@ fn small(plan: &Plan) -> bool {
     pixels <= RUN_PIXELS && subframes <= RUN_SUBFRAMES && triangles <= RUN_TRIANGLES
 }
 
-/// Runs a validated plan on the CPU backend, as `mirage run` does (without writing files).
-fn run_graph(cpu: &mirage_cpu::CpuBackend, plan: Plan) -> Outcome {
-    match cpu.prepare(std::sync::Arc::new(plan)).and_then(|mut e| e.run(&Default::default(), |_, _| {})) {
-        Ok(_) => Outcome::Ran,
-        Err(_) => Outcome::Rejected,
+/// Runs a validated plan on the CPU backend, and on `gpu` where given, as `mirage run` does
+/// (without writing files). An error on either is a refusal; a panic is a finding.
+fn run_graph(cpu: &mirage_cpu::CpuBackend, gpu: Option<&mirage_gpu::GpuBackend>, plan: Plan) -> Outcome {
+    let plan = std::sync::Arc::new(plan);
+    let on_cpu = cpu.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {}));
+    let on_gpu = gpu.map(|g| g.prepare(plan).and_then(|mut e| e.run(&Default::default(), |_, _| {})));
+    match (on_cpu, on_gpu) {
+        (Ok(_), None) => Outcome::Ran { on_gpu: false },
+        (Ok(_), Some(Ok(_))) => Outcome::Ran { on_gpu: true },
+        _ => Outcome::Rejected,
     }
 }
 

@@ -14,4 +14,6 @@ fn a_short_pass_finds_nothing() {
     // The pass is only worth something if mutants get both answers, and accepted graphs run
     // (most graph mutants fail to parse: a few dozen of 3,000 executions are accepted graphs).
     assert!(c.accepted > 100 && c.rejected > 100 && c.ran >= 10, "{c:?}");
+    // The test command runs where there is an adapter (lavapipe without a GPU): some run there.
+    assert!(c.ran_gpu >= 2, "{c:?}");
 }

@@ -73,6 +73,32 @@ pub fn offset_of_line_col(text: &str, line: usize, col: usize) -> usize {
     text.len()
 }
 
+/// The most bytes a graph or scene file may have.
+pub const MAX_SOURCE_BYTES: u64 = 64 << 20;
+
+/// The text of a source file: a regular file (a FIFO or `/dev/zero` would never end) of at most
+/// [`MAX_SOURCE_BYTES`]. A file that is not UTF-8 is an error located at its first bad byte
+/// (`path:line:col`), as a parse error would be.
+pub fn read_source(path: &std::path::Path) -> Result<String, String> {
+    if let Some(why) = mirage_core::io::not_a_regular_file(path) {
+        return Err(format!("`{}` {why}", path.display()));
+    }
+    let len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    if len > MAX_SOURCE_BYTES {
+        return Err(format!("`{}` has {len} bytes, more than the {MAX_SOURCE_BYTES} a graph or scene file may have", path.display()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        // The prefix up to the bad byte is valid UTF-8 by definition.
+        let before = std::str::from_utf8(&bytes[..valid]).unwrap_or_default();
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        format!("{}:{line}:{col}: not valid UTF-8 (byte 0x{:02x}); graph and scene files are UTF-8 text", path.display(), bytes[valid])
+    })
+}
+
 /// One user-facing error.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {

@@ -69,8 +69,7 @@ pub struct OutputDecl {
 
 /// Reads and parses a graph file, adding it to `sources`; an inline scene stays within `inputs`.
 pub fn parse_file(path: &Path, registry: &Registry, inputs: &InputLimits, sources: &mut SourceMap) -> Result<Document, Diagnostics> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Diagnostic::new(format!("cannot read graph file `{}`: {e}", path.display())))?;
+    let text = crate::read_source(path).map_err(|e| Diagnostic::new(format!("graph file: {e}")))?;
     let id = sources.add(path.display().to_string(), text, Some(path));
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse_document(id, &dir, registry, inputs, sources)

@@ -25,7 +25,7 @@ pub mod types;
 pub mod verify;
 
 pub use compile::compile;
-pub use diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span};
+pub use diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, read_source};
 pub use document::{Document, parse_document};
 pub use graph::{Graph, GraphNode};
 pub use node_error::{NodeError, NodeErrorKind};

@@ -203,8 +203,7 @@ fn load_scene(path: &std::path::Path, span: Option<Span>, inputs: &InputLimits, 
     if let Some(why) = inputs.read.problem(path) {
         return Err(Diagnostic::new(format!("scene file `{}` {why}", path.display())).at(span));
     }
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Diagnostic::new(format!("scene file `{}` cannot be read: {e}", path.display())).at(span))?;
+    let text = crate::read_source(path).map_err(|e| Diagnostic::new(format!("scene file: {e}")).at(span))?;
     let id = sources.add(path.display().to_string(), text, Some(path));
     let dir = path.parent().unwrap_or(std::path::Path::new(""));
     mirage_scene::parse_scene(sources.text(id), "", dir, inputs).map(std::sync::Arc::new).map_err(|e| {

@@ -36,7 +36,7 @@ pub struct Loaded {
 
 /// Loads a graph file, applies overrides, validates against `limits` and compiles.
 pub fn load_graph(path: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
-    let text = std::fs::read_to_string(path).map_err(|e| MirageError::User(format!("cannot read graph file `{}`: {e}", path.display())))?;
+    let text = mirage_graph::read_source(path).map_err(|e| MirageError::User(format!("graph file: {e}")))?;
     let mut sources = SourceMap::default();
     let id = sources.add(path.display().to_string(), text, Some(path));
     load_source(sources, id, path.parent().unwrap_or(Path::new("")), registry, overrides, limits)

@@ -110,7 +110,7 @@ struct LoadedTest {
 /// Reads and loads a test file (a `GraphTest(...)` or a plain graph); `Err` when the file itself
 /// is unreadable or no valid test.
 fn load_test(path: &Path, registry: &mirage_graph::Registry) -> Result<LoadedTest, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read test file: {e}"))?;
+    let text = mirage_graph::read_source(path).map_err(|e| format!("test file: {e}"))?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     let mut sources = SourceMap::default();
     let id = sources.add(path.display().to_string(), text, Some(path));

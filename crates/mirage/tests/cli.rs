@@ -480,3 +480,27 @@ fn limit_sets_each_budget_and_errors_name_it() {
     refused(check(image, &["memory=12x"]), "`12x` is not a whole number");
     refused(check(image, &["memory=99999999999Gi"]), "fits 64 bits");
 }
+
+/// Issue 10, finding 9: a graph or scene file that is not UTF-8 is located at its first bad byte
+/// (1,517 invalid-UTF-8 mutants got no position); a graph "file" that is a device, FIFO or
+/// directory is refused, not read (`/dev/zero` would never end).
+#[test]
+fn graph_files_are_utf8_regular_files_and_errors_say_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = dir.path().join("g.ron");
+    std::fs::write(&graph, b"Graph(size: (8, 8),\n nodes: { \"p\": Pattern(pattern: Constant(color: (1, \xff 1, 1))) }, outputs: { \"o\": \"p\" })").unwrap();
+    let o = mirage(&["check", graph.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("g.ron:2:53: not valid UTF-8 (byte 0xff)"), "{}", text(&o));
+    // In a scene file, located there, and where the graph names it.
+    std::fs::write(dir.path().join("s.ron"), b"Scene(\n  cam\xffras: {})").unwrap();
+    std::fs::write(&graph, "Graph(size: (8, 8), scene: \"s.ron\", nodes: { \"g\": Raster }, outputs: { \"o\": \"g.albedo\" })").unwrap();
+    let o = mirage(&["check", graph.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("g.ron:1:29: scene file:") && text(&o).contains("s.ron:2:6: not valid UTF-8"), "{}", text(&o));
+    for (path, says) in [("/dev/zero", "is not a regular file"), (dir.path().to_str().unwrap(), "is a directory, not a file")] {
+        let o = mirage(&["check", path]);
+        assert_eq!(o.status.code(), Some(1), "{path}: {}", text(&o));
+        assert!(text(&o).contains(says), "{path}: {}", text(&o));
+    }
+}

@@ -69,6 +69,8 @@ impl ParamSpec {
     pub fn vec2(name: &'static str, default: [f32; 2], doc: &'static str) -> Self {
         Self { name, ty: ParamType::Vec2, default: Some(ParamValue::Vec2(default)), doc }
     }
+    /// An image file's path, relative to the graph file: validation checks that it may be read
+    /// and that its header is within the budget (`Limits::inputs`).
     pub fn path(name: &'static str, doc: &'static str) -> Self {
         Self { name, ty: ParamType::Path, default: None, doc }
     }

@@ -10,7 +10,8 @@ use petgraph::graph::{DiGraph, NodeIndex};
 use mirage_core::InputLimits;
 use std::collections::HashMap;
 
-/// What a graph may ask for: what the backend that will run it can take, and which files it may read.
+/// What a graph may ask for, checked before anything is allocated: what the backend that will
+/// run it can take, the memory and work a frame may cost, and what the files it names may be.
 #[derive(Clone, Debug)]
 pub struct Limits {
     /// Largest width or height of an image.

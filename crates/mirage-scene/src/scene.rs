@@ -101,6 +101,11 @@ struct Builder<'s> {
     triangles: u64,
 }
 
+/// The most bytes of OBJ text a triangle may take (a face and its share of vertices, normals
+/// and texture coordinates, with room for comments): an OBJ file larger than its triangle budget
+/// times this is refused before it is read.
+const OBJ_BYTES_PER_TRIANGLE: u64 = 256;
+
 /// The largest far / near ratio a camera may have.
 pub const MAX_FAR_OVER_NEAR: f64 = 1e7;
 
@@ -382,6 +387,17 @@ impl<'s> Builder<'s> {
             let key = format!("obj:{}", path.display());
             if let Some(m) = self.meshes.get(&key) {
                 return Ok(m.clone());
+            }
+            // Its triangles are counted once it is loaded; its size is bounded before it is read,
+            // by what the triangles left in the budget could take.
+            let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+            let allowed = OBJ_BYTES_PER_TRIANGLE.saturating_mul(self.limits.scene_triangles.saturating_sub(self.triangles));
+            if bytes > allowed {
+                let m = format!(
+                    "{context}: the OBJ file `{}` has {bytes} bytes, more than the {allowed} that the triangles left in the budget allow ({OBJ_BYTES_PER_TRIANGLE} a triangle; raise it with `--limit triangles=N`)",
+                    path.display()
+                );
+                return Err(self.at.error(self.offset(obj.path.as_str()), m));
             }
             let loaded = Mesh::load_obj(&path).map_err(|e| {
                 self.at.error(self.offset(obj.path.as_str()), format!("{context}: cannot load OBJ `{}`: {e}", path.display()))

@@ -467,3 +467,21 @@ fn the_scene_has_a_triangle_budget() {
     let scene = parse(&text, Path::new(".")).expect("one 1 M-triangle sphere, eight times");
     assert!(Arc::ptr_eq(&scene.objects[0].mesh, &scene.objects[7].mesh));
 }
+
+/// An OBJ file's triangles are counted once it is loaded, so its size is bounded before it is
+/// read: a file larger than its share of the triangle budget allows (256 bytes a triangle) is
+/// refused where the scene names it, and the same file loads within a larger budget.
+#[test]
+fn an_obj_file_is_bounded_by_the_triangle_budget_before_it_is_read() {
+    let dir = assets();
+    // Two triangles and 4 KiB of comments.
+    let text = format!("{}v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n", "# padding\n".repeat(410));
+    std::fs::write(dir.path().join("padded.obj"), &text).unwrap();
+    let scene = object("Obj(path: \"padded.obj\")", "");
+    let tight = mirage_core::InputLimits { scene_triangles: 10, ..Default::default() };
+    let e = parse_scene(&scene, "s.ron", dir.path(), &tight).unwrap_err();
+    assert_eq!((e.line, e.col), (4, 30));
+    assert!(e.message.contains(&format!("has {} bytes, more than the 2560 that the triangles left in the budget allow", text.len())), "{}", e.message);
+    let roomy = mirage_core::InputLimits { scene_triangles: 100, ..Default::default() };
+    assert_eq!(parse_scene(&scene, "s.ron", dir.path(), &roomy).expect("within 100 triangles").objects[0].mesh.triangle_count(), 2);
+}

@@ -1,5 +1,5 @@
 use super::{FogFunction, FogSettings};
-use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_pass, scene_primitive, scene_vertex_buffers};
+use crate::raster::gpu::{DEPTH_FORMAT, NO_TEXTURE, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_pass, scene_primitive, scene_vertex_buffers};
 use crate::raster::{FrameSetup, RasterJob};
 use mirage_core::PixelFormat;
 use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelParams, PixelShader, RenderPipelineDesc, pixel_library, shader_source, wgpu};
@@ -154,8 +154,8 @@ impl GpuNode for VertexFogGpu {
         };
         let mut rpass = scene_pass(pass.encoder, &self.label, &[Some(attachment)], &self.depth);
         rpass.set_bind_group(1, &self.params, &[]);
-        // Without textures every object is NO_TEXTURE (mode 0): by culling, `[none, back]`.
-        self.scene.draw(&mut rpass, &frame, &[(0, false), (0, true)], &self.pipelines);
+        // Without textures every object is NO_TEXTURE: by culling, `[none, back]`.
+        self.scene.draw(&mut rpass, &frame, &[(NO_TEXTURE, false), (NO_TEXTURE, true)], &self.pipelines);
         Ok(())
     }
 }

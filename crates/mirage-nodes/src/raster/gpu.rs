@@ -25,7 +25,7 @@
 //! weights would differ from the CPU by up to 1/512 of a texel step, and Rgba32Float would need
 //! FLOAT32_FILTERABLE.
 
-use super::{FrameSetup, RasterJob, background};
+use super::{FrameSetup, RasterJob, background, culls_back};
 use mirage_core::{PixelFormat, RgbaImage};
 use mirage_core::SubframeContext;
 use mirage_gpu::{CachedPipeline, ForwardDraw, ForwardHead, GpuContext, GpuNode, GpuPass, HeadVariant, Overrides, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
@@ -71,7 +71,7 @@ struct Vertex {
     tangent: [f32; 4],
 }
 
-const NO_TEXTURE: u32 = 0;
+pub(crate) const NO_TEXTURE: u32 = 0;
 const TEXTURE: u32 = 1;
 const EMPTY_TEXTURE: u32 = 2;
 
@@ -101,7 +101,7 @@ pub(crate) fn scene_variants(job: &RasterJob, textures: bool) -> Vec<(u32, bool)
         .iter()
         .filter_map(|&oi| {
             let material = job.scene.materials.get(job.scene.objects[oi].material)?;
-            Some((texture_mode(material, textures), !material.double_sided))
+            Some((texture_mode(material, textures), culls_back(&job.scene, oi)))
         })
         .collect();
     keys.sort_unstable();

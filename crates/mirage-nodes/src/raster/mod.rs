@@ -142,6 +142,12 @@ pub(crate) struct ObjectFrame {
     pub cull_back: bool,
 }
 
+/// Whether scene object `object` is drawn with its back faces culled: unless its material is
+/// double-sided (the one rule for both backends and every pipeline variant).
+pub(crate) fn culls_back(scene: &Scene, object: usize) -> bool {
+    !scene.material_of(&scene.objects[object]).is_some_and(|m| m.double_sided)
+}
+
 /// The matrices of one subframe.
 #[derive(Clone, Debug)]
 pub(crate) struct FrameSetup {
@@ -164,8 +170,7 @@ impl FrameSetup {
             .iter()
             .map(|&i| {
                 let o = &job.scene.objects[i];
-                let cull_back = !job.scene.material_of(o).is_some_and(|m| m.double_sided);
-                ObjectFrame { object: i, world: o.world_matrix(ctx.time), normal: o.normal_matrix(ctx.time), cull_back }
+                ObjectFrame { object: i, world: o.world_matrix(ctx.time), normal: o.normal_matrix(ctx.time), cull_back: culls_back(&job.scene, i) }
             })
             .collect();
         FrameSetup {

@@ -5,6 +5,7 @@
 // after every operation (common.wgsl's `round_to`, by the format codes of its overrides, which
 // also say how its input is held). 8-bit texels are read back as the CPU holds them (`decode`).
 
+// @pixel-library accumulate
 // One subframe's op, acc = mult·acc + weight·C (mirage_nodes' SubframeOp): mult 0 is LOAD,
 // 1 ACCUM, anything else a running mean's MULT (rounded) before the ACCUM.
 struct AccumParams {
@@ -17,12 +18,32 @@ struct AccumParams {
     _pad0: u32,
 }
 
-// Set per pipeline (format codes, see `round_to`; the branches on them compile away):
-// how the texture at binding 1 holds its values,
-override accum_input_format: u32 = 0u;
-// and what the buffer holds (fs_accum: how binding 2 is read and how the result is rounded), or
-// the output's format (fs_accum_return: how the result is rounded).
+// What the buffer holds (how its texel is read and every result rounded), or the output's
+// format (fs_accum_return: how the result is rounded).
 override accum_format: u32 = 0u;
+
+// LOAD, or MULT then ACCUM, into a rounded buffer (mirage_core::accum::apply, each followed by
+// quantize_pixel): the buffer's next texel from the subframe's colour `c` (as its format holds
+// it) and the buffer's texel as it stands (`texel`, unread for LOAD). `accum_params` is the
+// module-scope uniform: a fused pass that takes the subframe in declares it.
+fn accum_op(c: vec4<f32>, texel: vec4<f32>) -> vec4<f32> {
+    let format = accum_format;
+    let w = accum_params.weight;
+    let mult = accum_params.mult;
+    if mult == 0.0 {
+        return round_to(format, w * c);
+    }
+    var acc = decode(format, texel);
+    if mult != 1.0 {
+        acc = round_to(format, mult * acc);
+    }
+    return round_to(format, acc + w * c);
+}
+// @end-pixel-library
+
+// Set per pipeline (format codes, see `round_to`; the branches on them compile away): how the
+// texture at binding 1 holds its values (fs_accum*), or the output's format (fs_accum_return).
+override accum_input_format: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> accum_params: AccumParams;
 // The subframe's colour (fs_accum*) or the texture to return (fs_accum_return).
@@ -31,23 +52,11 @@ override accum_format: u32 = 0u;
 @group(0) @binding(2) var accum_sum: texture_2d<f32>;
 @group(0) @binding(3) var accum_comp: texture_2d<f32>;
 
-// LOAD, or MULT then ACCUM, into a rounded buffer (mirage_core::accum::apply, each followed by
-// quantize_pixel).
+// One subframe taken in by a pass of its own (`accum_op`).
 @fragment
 fn fs_accum(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     let px = pixel_of(position);
-    let format = accum_format;
-    let c = decode(accum_input_format, textureLoad(accum_input, px, 0));
-    let w = accum_params.weight;
-    let mult = accum_params.mult;
-    if mult == 0.0 {
-        return round_to(format, w * c);
-    }
-    var acc = decode(format, textureLoad(accum_sum, px, 0));
-    if mult != 1.0 {
-        acc = round_to(format, mult * acc);
-    }
-    return round_to(format, acc + w * c);
+    return accum_op(decode(accum_input_format, textureLoad(accum_input, px, 0)), textureLoad(accum_sum, px, 0));
 }
 
 struct KahanBuffer {

@@ -5,7 +5,9 @@
 //! submit each: every node instance owns its uniform buffers and writes them with
 //! `queue.write_buffer` while it records, and such writes land before the next submit, so a
 //! node recorded twice into one submission would run twice with its last values. Per subframe
-//! the region's direct steps and the driver's `accumulate` make one submission; what the frame
+//! the region's direct steps and the driver's `accumulate` make one submission (a fused pass
+//! that takes the subframe in replaces `accumulate`: the driver's `take_in_pass` only writes
+//! its uniforms before the pass is recorded); what the frame
 //! recorded before the driver is submitted first, and the driver's result (`encode`) and the rest
 //! of the frame go on in a new encoder. Steps outside every region run once per frame whatever
 //! the number of subframes.
@@ -43,6 +45,9 @@ pub struct GpuExecution {
     timer: StepTimer,
     /// While [`run_timed`](Self::run_timed) runs: each step is recorded with its timing.
     timed: bool,
+    /// Per driver whose subframes a fused pass takes in: the state of its buffer the current
+    /// subframe writes.
+    taking_in: Vec<Option<usize>>,
 }
 
 impl GpuExecution {
@@ -82,7 +87,8 @@ impl GpuExecution {
         let view = |r: usize| &pool.slot(plan.resources[r].slot).view;
         let fused = plan.fused.iter().map(|pass| gpu.capture(&plan.steps[pass.steps[0]].node, || GpuFused::new(&gpu, &plan, pass, &nodes, view))).collect::<Result<_, _>>()?;
         let timer = StepTimer::new(TimingMethod::of(&gpu));
-        Ok(Self { gpu, plan, nodes, fused: Arc::new(fused), pool, readbacks, timer, timed: false })
+        let taking_in = vec![None; plan.steps.len()];
+        Ok(Self { gpu, plan, nodes, fused: Arc::new(fused), pool, readbacks, timer, timed: false, taking_in })
     }
 
     pub fn plan(&self) -> &Plan {
@@ -207,7 +213,8 @@ impl GpuExecution {
                 let fused = self.fused.clone();
                 let pass = &fused[index];
                 in_pass = pass.steps.len() - 1;
-                self.record_step(&pass.steps, Some(&pass.targets), rec, ctx, |n, p| pass.record(n, p))?;
+                let written = pass.accumulates().and_then(|d| self.taking_in[d]);
+                self.record_step(&pass.steps, Some(&pass.targets), rec, ctx, |n, p| pass.record(n, p, written))?;
                 continue;
             }
             if let Some(region) = plan.region_of(s) {
@@ -215,12 +222,20 @@ impl GpuExecution {
                 if !subframes.is_empty() {
                     self.submit(rec)?;
                 }
+                // A fused pass that takes the driver's subframes in adds each one itself.
+                let in_pass = self.fused.iter().any(|f| f.accumulates() == Some(s));
                 for (i, sub) in subframes.iter().enumerate() {
                     if top {
                         progress(s, &format!("{node}: subframe {}/{}", i + 1, subframes.len()));
                     }
+                    if in_pass {
+                        let gpu = self.gpu.clone();
+                        self.taking_in[s] = Some(gpu.capture(node, || self.nodes[s].take_in_pass(&gpu.queue, i))?);
+                    }
                     self.run_steps(plan, &region.direct_steps, sub, progress, false, rec)?;
-                    self.record_step(&[s], None, rec, sub, |n, pass| n.accumulate(pass, i))?;
+                    if !in_pass {
+                        self.record_step(&[s], None, rec, sub, |n, pass| n.accumulate(pass, i))?;
+                    }
                     self.submit(rec)?;
                 }
             }
@@ -329,7 +344,9 @@ impl GpuExecution {
         let (gpu, plan) = (self.gpu.clone(), self.plan.clone());
         (0..plan.steps.len()).find_map(|i| {
             gpu.capture(&plan.steps[i].node, || {
+                // (A driver whose subframes a fused pass takes in records nothing of its own.)
                 if plan.region_of(i).is_some()
+                    && !self.fused.iter().any(|f| f.accumulates() == Some(i))
                     && let Some(first) = self.nodes[i].subframes(subframe)?.first().copied()
                 {
                     let mut encoder = self.encoder("mirage diagnosis");
@@ -343,7 +360,7 @@ impl GpuExecution {
                 match plan.fused.iter().position(|p| p.steps.contains(&i)) {
                     Some(index) if plan.fused[index].steps[0] == i => {
                         let pass = &fused[index];
-                        self.record(i, Some(&pass.targets), &mut encoder, subframe, |n, p| pass.record(n, p))?
+                        self.record(i, Some(&pass.targets), &mut encoder, subframe, |n, p| pass.record(n, p, Some(0)))?
                     }
                     Some(_) => {}
                     None => self.record(i, None, &mut encoder, subframe, |n, pass| n.encode(pass))?,

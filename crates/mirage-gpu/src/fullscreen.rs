@@ -96,7 +96,7 @@ impl FullscreenPass {
         }
         let bind_group = self.bind_group(&pass.gpu.device, inputs);
         // The triangle covers every pixel: nothing to load.
-        draw_fullscreen(pass.encoder, &self.label, &self.pipeline, &bind_group, &[target]);
+        draw_fullscreen(pass.encoder, &self.label, &self.pipeline, &[&bind_group], &[target]);
         Ok(())
     }
 
@@ -135,9 +135,9 @@ pub fn cleared_attachments<'a>(views: &[&'a wgpu::TextureView]) -> Vec<Option<wg
         .collect()
 }
 
-/// Records one full-screen triangle with `pipeline` and `group` (at group 0) into `targets`,
-/// every pixel written.
-pub fn draw_fullscreen(encoder: &mut wgpu::CommandEncoder, label: &str, pipeline: &wgpu::RenderPipeline, group: &wgpu::BindGroup, targets: &[&wgpu::TextureView]) {
+/// Records one full-screen triangle with `pipeline` and `groups` (from group 0 on) into
+/// `targets`, every pixel written.
+pub fn draw_fullscreen(encoder: &mut wgpu::CommandEncoder, label: &str, pipeline: &wgpu::RenderPipeline, groups: &[&wgpu::BindGroup], targets: &[&wgpu::TextureView]) {
     let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
         color_attachments: &cleared_attachments(targets),
@@ -147,6 +147,8 @@ pub fn draw_fullscreen(encoder: &mut wgpu::CommandEncoder, label: &str, pipeline
         multiview_mask: None,
     });
     rpass.set_pipeline(pipeline);
-    rpass.set_bind_group(0, group, &[]);
+    for (i, group) in groups.iter().enumerate() {
+        rpass.set_bind_group(i as u32, *group, &[]);
+    }
     rpass.draw(0..3, 0..1);
 }

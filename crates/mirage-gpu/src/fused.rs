@@ -9,11 +9,13 @@
 //! What the GPU runs fused, of the compiler's passes ([`gpu_passes`]): every step has its
 //! function (a plugin without one leaves its pass unfused), a head shades forward (no
 //! multisampling), and the targets fit the device. Every value is rounded to its format in the
-//! shader, as the CPU rounds it and as the unfused passes store it. A pass that
-//! feeds an accumulating driver is fused up to the driver: the driver's accumulation reads the
-//! pass's result as a texture, as it does unfused.
+//! shader, as the CPU rounds it and as the unfused passes store it. A pass that feeds an
+//! accumulating driver takes each subframe in itself where the driver can do that in a shader
+//! ([`PassAccumulation`]): the pass writes the buffer's next state, read from the current one at
+//! the pixel, instead of the subframe. Otherwise it is fused up to the driver, whose
+//! accumulation reads the pass's result as a texture, as it does unfused.
 
-use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PixelShader};
+use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PassAccumulation, PixelParams, PixelShader};
 use crate::{GpuContext, Overrides, RenderPipelineDesc, texture_load_entry};
 use mirage_core::PixelFormat;
 use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
@@ -35,19 +37,28 @@ pub(crate) fn gpu_passes(gpu: &GpuContext, plan: &Plan, nodes: &[Box<dyn GpuNode
             if chain.is_empty() || chain.iter().any(|&s| nodes[s].pixel_shader().is_none() || plan.steps[s].outputs.len() != 1) {
                 return None;
             }
-            // The driver's accumulation reads the pass's result as a texture.
+            // The driver takes the subframe in inside the pass (its buffer one more target), or
+            // its accumulation reads the pass's result as a texture.
             let mut internal = pass.internal.clone();
+            let mut accumulates = None;
+            let mut formats = Vec::new();
             if let Some(d) = pass.accumulates {
-                internal.retain(|&r| Some(r) != plan.steps[d].inputs[0]);
+                match nodes[d].pass_accumulation() {
+                    Some(a) => {
+                        accumulates = Some(d);
+                        formats.push(a.format);
+                    }
+                    None => internal.retain(|&r| Some(r) != plan.steps[d].inputs[0]),
+                }
             }
-            let pass = FusedPass { steps: pass.steps.clone(), rows_head: pass.rows_head, internal, accumulates: None };
-            let targets = exported(plan, &pass);
+            let pass = FusedPass { steps: pass.steps.clone(), rows_head: pass.rows_head, internal, accumulates };
+            formats.splice(0..0, exported(plan, &pass).into_iter().map(|r| plan.resources[r].format));
             let limits = gpu.device.limits();
-            let bytes = targets.iter().fold(0u32, |sum, &r| {
-                let f = crate::texture_format(plan.resources[r].format);
+            let bytes = formats.iter().fold(0u32, |sum, &format| {
+                let f = crate::texture_format(format);
                 sum.next_multiple_of(f.target_component_alignment().unwrap_or(1)) + f.target_pixel_byte_cost().unwrap_or(16)
             });
-            (targets.len() as u32 <= limits.max_color_attachments && bytes <= limits.max_color_attachment_bytes_per_sample).then_some(pass)
+            (formats.len() as u32 <= limits.max_color_attachments && bytes <= limits.max_color_attachment_bytes_per_sample).then_some(pass)
         })
         .collect()
 }
@@ -63,14 +74,27 @@ fn exported(plan: &Plan, pass: &FusedPass) -> Vec<ResourceId> {
 pub(crate) struct GpuFused {
     /// Its steps (the first is where it runs; a head is the first).
     pub steps: Vec<usize>,
-    /// Its targets' resources, in the order of the fragment outputs.
+    /// Its targets' resources, in the order of the fragment outputs (then the accumulation's
+    /// state, if it takes a subframe in).
     pub targets: Vec<ResourceId>,
     kind: Kind,
+    accumulation: Option<Accumulation>,
 }
 
 enum Kind {
     Forward { pipelines: Vec<wgpu::RenderPipeline>, chain: wgpu::BindGroup, background: wgpu::RenderPipeline, background_chain: wgpu::BindGroup },
     Fullscreen { pipeline: wgpu::RenderPipeline, chain: wgpu::BindGroup },
+}
+
+/// A pass that takes its driver's subframes in: the buffer's states, and per state written the
+/// bind groups (uniform and the other state) of the pass's pipelines.
+struct Accumulation {
+    driver: usize,
+    states: [wgpu::TextureView; 2],
+    /// For the objects' pipelines (group 2) or the full-screen one (group 1).
+    groups: [wgpu::BindGroup; 2],
+    /// For a forward pass's background (group 1).
+    background_groups: Option<[wgpu::BindGroup; 2]>,
 }
 
 /// The WGSL of a chain and what its bind group holds.
@@ -83,10 +107,13 @@ struct Chain {
     images: Vec<ResourceId>,
     /// The steps' `override` values, under their renamed names.
     overrides: Overrides,
+    /// The accumulation's group: its uniform and the state it reads (empty without one).
+    accumulation_entries: Vec<wgpu::BindGroupLayoutEntry>,
 }
 
-/// The chain of `pass` (its steps after a head) as WGSL whose bindings are in `group`.
-fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: usize, group: u32, targets: &[ResourceId]) -> Chain {
+/// The chain of `pass` (its steps after a head) as WGSL whose bindings are in `group`, and the
+/// accumulation that takes its driver's input in, with its bindings in `group + 1`.
+fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], accumulation: Option<&PassAccumulation>, head_ports: usize, group: u32, targets: &[ResourceId]) -> Chain {
     let chain = &pass.steps[usize::from(pass.rows_head)..];
     // Each step's library under names of its own (`NAME_k`), so that two steps of one kind have
     // two uniforms and never share a declaration.
@@ -98,7 +125,35 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         wgsl.push('\n');
         functions.push(renamed);
     }
-    let overrides = Overrides::new(shaders.iter().enumerate().flat_map(|(k, s)| s.overrides.iter().map(move |&(name, value)| (format!("{name}_{k}"), value))));
+    // The accumulation is one more step, `k` after the chain's, with a uniform of its own.
+    let accumulation = accumulation.map(|a| PixelShader {
+        library: a.library,
+        function: a.function,
+        params: Some(PixelParams { name: a.params.0, ty: a.params.1, bytes: Vec::new() }),
+        overrides: a.overrides.clone(),
+    });
+    let mut accumulation_entries = Vec::new();
+    let accumulation_function = accumulation.as_ref().map(|a| {
+        let k = shaders.len();
+        let (library, renamed) = instance(a, k);
+        wgsl.push_str(&library);
+        let (name, ty) = a.params.as_ref().map_or(("", ""), |p| (p.name, p.ty));
+        let _ = writeln!(wgsl, "@group({}) @binding(0) var<uniform> {name}_{k}: {ty}_{k};", group + 1);
+        let _ = writeln!(wgsl, "@group({}) @binding(1) var fused_accumulation_state: texture_2d<f32>;", group + 1);
+        accumulation_entries.push(wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        });
+        accumulation_entries.push(texture_load_entry(1));
+        renamed
+    });
+    let mut overrides = Overrides::new(shaders.iter().enumerate().flat_map(|(k, s)| s.overrides.iter().map(move |&(name, value)| (format!("{name}_{k}"), value))));
+    if let Some(a) = &accumulation {
+        let k = shaders.len();
+        overrides.0.extend(a.overrides.iter().map(|&(name, value)| (format!("{name}_{k}"), value)));
+    }
     let (mut entries, mut uniforms, mut images) = (Vec::new(), Vec::new(), Vec::<ResourceId>::new());
     let mut binding = 0u32;
     for (k, s) in shaders.iter().enumerate() {
@@ -145,13 +200,18 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         let call = format!("{}(px{})", functions[k], args.iter().map(|a| format!(", {a}")).collect::<String>());
         let _ = writeln!(body, "    let v{k} = {};", stored(plan.steps[s].formats[0], &call));
     }
-    // What leaves the pass: a head port or a step's value, never an image.
-    let outs: Vec<String> = targets.iter().map(|&r| value_of(Some(r), &mut String::new())).collect();
+    // What leaves the pass: a head port or a step's value, never an image; then the buffer's next
+    // state from the driver's input.
+    let mut outs: Vec<String> = targets.iter().map(|&r| value_of(Some(r), &mut String::new())).collect();
+    if let (Some(function), Some(d)) = (&accumulation_function, pass.accumulates) {
+        let input = value_of(plan.steps[d].inputs[0], &mut String::new());
+        outs.push(format!("{function}({input}, textureLoad(fused_accumulation_state, px, 0))"));
+    }
     for i in 0..images.len() {
         entries.push(texture_load_entry(binding + i as u32));
     }
     wgsl.push_str("struct FusedOut {\n");
-    for i in 0..targets.len() {
+    for i in 0..outs.len() {
         let _ = writeln!(wgsl, "    @location({i}) o{i}: vec4<f32>,");
     }
     wgsl.push_str("}\n");
@@ -163,7 +223,7 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], head_ports: u
         let _ = writeln!(wgsl, "    out.o{i} = {v};");
     }
     wgsl.push_str("    return out;\n}\n");
-    Chain { wgsl, entries, uniforms, images, overrides }
+    Chain { wgsl, entries, uniforms, images, overrides, accumulation_entries }
 }
 
 /// `value` as a resource of `format` holds it: rounded as the CPU stores it, the channels the
@@ -224,7 +284,32 @@ impl GpuFused {
             .map(|&s| nodes[s].pixel_shader().ok_or_else(|| NodeError::internal(&plan.steps[s].node, "no pixel function (gpu_passes checks)")))
             .collect::<Result<_, _>>()?;
         let targets = exported(plan, pass);
-        let formats: Vec<Option<PixelFormat>> = targets.iter().map(|&r| Some(plan.resources[r].format)).collect();
+        let mut formats: Vec<Option<PixelFormat>> = targets.iter().map(|&r| Some(plan.resources[r].format)).collect();
+        let driver = pass.accumulates;
+        let accumulation = driver
+            .map(|d| nodes[d].pass_accumulation().ok_or_else(|| NodeError::internal(&plan.steps[d].node, "no accumulation in a fused pass (gpu_passes checks)")))
+            .transpose()?;
+        formats.extend(accumulation.as_ref().map(|a| Some(a.format)));
+        // Per state written, the group of `layout` with the uniform and the other state.
+        let accumulation_groups = |layout: &wgpu::BindGroupLayout| -> Option<[wgpu::BindGroup; 2]> {
+            let a = accumulation.as_ref()?;
+            Some([0, 1].map(|written| {
+                gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&format!("{first} fused accumulation")),
+                    layout,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: a.uniforms.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&a.states[1 - written]) },
+                    ],
+                })
+            }))
+        };
+        let with_accumulation = |mut groups: Vec<Vec<wgpu::BindGroupLayoutEntry>>, chain: &Chain| {
+            if accumulation.is_some() {
+                groups.push(chain.accumulation_entries.clone());
+            }
+            groups
+        };
         let head: Option<ForwardHead> = pass.rows_head.then(|| nodes[pass.steps[0]].forward_head()).flatten();
         let head_ports = pass.rows_head.then(|| plan.steps[pass.steps[0]].outputs.len()).unwrap_or(0);
         let bind = |chain: &Chain, layout: &wgpu::BindGroupLayout| -> wgpu::BindGroup {
@@ -243,7 +328,7 @@ impl GpuFused {
         };
         let kind = match head {
             Some(head) => {
-                let chain = compose(plan, pass, &shaders, head_ports, 1, &targets);
+                let chain = compose(plan, pass, &shaders, accumulation.as_ref(), head_ports, 1, &targets);
                 let fields: String = head.fields.iter().map(|f| format!(", g.{f}")).collect();
                 let source = format!(
                     "{}\n{}\n{}\n@fragment\nfn fs_fused_forward(in: {}, @builtin(front_facing) front_facing: bool) -> FusedOut {{\n    let g = {}(in, front_facing);\n    return fused_chain(pixel_of(in.{}){fields});\n}}\n",
@@ -261,7 +346,7 @@ impl GpuFused {
                                 vertex_entry: head.vertex_entry.into(),
                                 fragment_entry: "fs_fused_forward".into(),
                                 vertex_buffers: head.vertex_buffers.clone(),
-                                bind_groups: vec![head.group0.clone(), chain.entries.clone()],
+                                bind_groups: with_accumulation(vec![head.group0.clone(), chain.entries.clone()], &chain),
                                 targets: formats.clone(),
                                 primitive: v.primitive,
                                 depth_stencil: Some(head.depth_stencil.clone()),
@@ -273,9 +358,10 @@ impl GpuFused {
                 // Every variant has the same layouts (the head's group 0, the chain's group 1).
                 let layouts = &pipelines.first().ok_or_else(|| NodeError::internal(first, "a forward head with no pipelines"))?.bind_group_layouts;
                 let chain_group = bind(&chain, &layouts[1]);
+                let groups = layouts.get(2).and_then(accumulation_groups);
 
                 // The background: the chain of an empty G-buffer where the depth is still 1.
-                let far = compose(plan, pass, &shaders, head_ports, 0, &targets);
+                let far = compose(plan, pass, &shaders, accumulation.as_ref(), head_ports, 0, &targets);
                 let empty: String = head.empty.iter().map(|e| format!(", {e}")).collect();
                 let source = format!(
                     "{}\n{}\n@vertex\nfn vs_fused_far(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {{\n    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));\n    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);\n}}\n@fragment\nfn fs_fused_background(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position){empty});\n}}\n",
@@ -292,7 +378,7 @@ impl GpuFused {
                         vertex_entry: "vs_fused_far".into(),
                         fragment_entry: "fs_fused_background".into(),
                         vertex_buffers: Vec::new(),
-                        bind_groups: vec![far.entries.clone()],
+                        bind_groups: with_accumulation(vec![far.entries.clone()], &far),
                         targets: formats.clone(),
                         primitive: wgpu::PrimitiveState::default(),
                         depth_stencil: Some(depth),
@@ -300,10 +386,12 @@ impl GpuFused {
                     },
                 )?;
                 let background_chain = bind(&far, &background.bind_group_layouts[0]);
-                Kind::Forward { pipelines: pipelines.into_iter().map(|p| p.pipeline).collect(), chain: chain_group, background: background.pipeline, background_chain }
+                let background_groups = background.bind_group_layouts.get(1).and_then(accumulation_groups);
+                let kind = Kind::Forward { pipelines: pipelines.into_iter().map(|p| p.pipeline).collect(), chain: chain_group, background: background.pipeline, background_chain };
+                (kind, groups, background_groups)
             }
             None => {
-                let chain = compose(plan, pass, &shaders, 0, 0, &targets);
+                let chain = compose(plan, pass, &shaders, accumulation.as_ref(), 0, 0, &targets);
                 let source = format!(
                     "{}\n{}\n@fragment\nfn fs_fused(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position));\n}}\n",
                     crate::COMMON_WGSL, chain.wgsl
@@ -314,7 +402,7 @@ impl GpuFused {
                         vertex_entry: "vs_fullscreen".into(),
                         fragment_entry: "fs_fused".into(),
                         vertex_buffers: Vec::new(),
-                        bind_groups: vec![chain.entries.clone()],
+                        bind_groups: with_accumulation(vec![chain.entries.clone()], &chain),
                         targets: formats.clone(),
                         primitive: wgpu::PrimitiveState::default(),
                         depth_stencil: None,
@@ -322,22 +410,51 @@ impl GpuFused {
                     },
                 )?;
                 let chain_group = bind(&chain, &pipeline.bind_group_layouts[0]);
-                Kind::Fullscreen { pipeline: pipeline.pipeline, chain: chain_group }
+                let groups = pipeline.bind_group_layouts.get(1).and_then(accumulation_groups);
+                (Kind::Fullscreen { pipeline: pipeline.pipeline, chain: chain_group }, groups, None)
             }
         };
-        Ok(Self { steps: pass.steps.clone(), targets, kind })
+        let (kind, groups, background_groups) = kind;
+        let accumulation = match (driver, accumulation, groups) {
+            (Some(driver), Some(a), Some(groups)) => Some(Accumulation { driver, states: a.states, groups, background_groups }),
+            (None, ..) => None,
+            _ => return Err(NodeError::internal(first, "the fused pass's accumulation has no bind group layout")),
+        };
+        Ok(Self { steps: pass.steps.clone(), targets, kind, accumulation })
+    }
+
+    /// The driver this pass takes subframes in for, if it does.
+    pub fn accumulates(&self) -> Option<usize> {
+        self.accumulation.as_ref().map(|a| a.driver)
     }
 
     /// Records the pass into `pass.encoder`; `pass` is its first step's (the head's, if any),
-    /// its outputs the views of [`Self::targets`].
-    pub fn record(&self, node: &mut dyn GpuNode, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let targets: Vec<&wgpu::TextureView> = pass.outputs.iter().flatten().copied().collect();
+    /// its outputs the views of [`Self::targets`]. A pass that [`accumulates`](Self::accumulates)
+    /// writes state `written` of the driver's buffer (from [`GpuNode::take_in_pass`]).
+    pub fn record(&self, node: &mut dyn GpuNode, pass: &mut GpuPass<'_>, written: Option<usize>) -> Result<(), NodeError> {
+        let mut targets: Vec<&wgpu::TextureView> = pass.outputs.iter().flatten().copied().collect();
+        let state = match (&self.accumulation, written) {
+            (None, _) => None,
+            (Some(a), Some(w)) if w < 2 => {
+                targets.push(&a.states[w]);
+                Some((a, w))
+            }
+            (Some(_), _) => return Err(NodeError::internal(&pass.step.node, "a fused pass that accumulates ran with no subframe taken in")),
+        };
         match &self.kind {
             Kind::Forward { pipelines, chain, background, background_chain } => {
-                node.draw_forward(pass, &ForwardDraw { pipelines, chain, background, background_chain, targets })
+                let mut groups = vec![chain];
+                let mut background_groups = vec![background_chain];
+                if let Some((a, w)) = state {
+                    groups.push(&a.groups[w]);
+                    background_groups.extend(a.background_groups.as_ref().map(|g| &g[w]));
+                }
+                node.draw_forward(pass, &ForwardDraw { pipelines, groups, background, background_groups, targets })
             }
             Kind::Fullscreen { pipeline, chain } => {
-                crate::draw_fullscreen(pass.encoder, "mirage fused pass", pipeline, chain, &targets);
+                let mut groups = vec![chain];
+                groups.extend(state.map(|(a, w)| &a.groups[w]));
+                crate::draw_fullscreen(pass.encoder, "mirage fused pass", pipeline, &groups, &targets);
                 Ok(())
             }
         }

@@ -23,7 +23,7 @@ pub use backend::GpuBackend;
 pub use context::{GpuContext, texture_format};
 pub use execution::GpuExecution;
 pub use fullscreen::{FullscreenPass, cleared_attachments, draw_fullscreen};
-pub use node::{ForwardDraw, ForwardHead, GpuFactory, HeadVariant, GpuNode, GpuNodes, GpuPass, PixelParams, PixelShader, pixel_library};
+pub use node::{ForwardDraw, ForwardHead, GpuFactory, HeadVariant, GpuNode, GpuNodes, GpuPass, PassAccumulation, PixelParams, PixelShader, pixel_library};
 pub use pipeline::{CacheStats, CachedPipeline, Overrides, PipelineCache, RenderPipelineDesc, VertexBufferDesc, texture_load_entry};
 pub use shader::{COMMON_WGSL, format_code, shader_source};
 /// The wgpu this backend is built on, for node crates (one version across the graph).

@@ -64,6 +64,21 @@ pub trait GpuNode: Send {
         Ok(())
     }
 
+    /// A driver that can take its subframes in inside the fused pass that computes them (the
+    /// pass writes the buffer's next state instead of the subframe); `None` takes each in with
+    /// `accumulate`, from the pass's result as a texture.
+    fn pass_accumulation(&self) -> Option<PassAccumulation> {
+        None
+    }
+
+    /// In place of `accumulate`, when [`pass_accumulation`](Self::pass_accumulation) is used:
+    /// subframe `index` is about to be recorded by the fused pass that takes it in. Writes its
+    /// operation into the uniform buffer and returns the state the pass writes (it reads the
+    /// other one).
+    fn take_in_pass(&mut self, _queue: &wgpu::Queue, _index: usize) -> Result<usize, NodeError> {
+        Err(NodeError::internal("-", "this node does not accumulate in a fused pass"))
+    }
+
     /// A per-pixel node's function for fused passes; `None` runs its passes unfused.
     fn pixel_shader(&self) -> Option<PixelShader> {
         None
@@ -104,6 +119,28 @@ pub struct PixelParams {
     pub name: &'static str,
     pub ty: &'static str,
     pub bytes: Vec<u8>,
+}
+
+/// How a driver takes a subframe in inside a fused pass (see [`GpuNode::pass_accumulation`]):
+/// one more step at the end of the chain, whose value is the buffer's next state. The buffer is a
+/// pair of textures: the pass reads one state at the pixel and writes the other, so a fragment
+/// drawn over an earlier one in the same pass recomputes the pixel from the same state, and the
+/// pixel ends with its nearest fragment's sum, as the unfused pass computes it.
+pub struct PassAccumulation {
+    /// Declarations (a [`pixel_library`] section), renamed in the pass as a step's are.
+    pub library: &'static str,
+    /// `fn(c: vec4<f32>, texel: vec4<f32>) -> vec4<f32>`: the next state's value from the
+    /// subframe's value `c` and the current state's texel at the pixel.
+    pub function: &'static str,
+    /// The module-scope uniform the library reads: its name and WGSL type, and the buffer that
+    /// holds it ([`GpuNode::take_in_pass`] writes it per subframe).
+    pub params: (&'static str, &'static str),
+    pub uniforms: wgpu::Buffer,
+    /// Values of the library's `override` declarations.
+    pub overrides: Vec<(&'static str, f64)>,
+    /// The buffer's two states and their format.
+    pub states: [wgpu::TextureView; 2],
+    pub format: mirage_core::PixelFormat,
 }
 
 /// The part of a shader file a fused pass can include: the lines from `// @pixel-library NAME`
@@ -149,13 +186,14 @@ pub struct HeadVariant {
 
 /// What a fused pass hands its head to draw with (see [`GpuNode::draw_forward`]).
 pub struct ForwardDraw<'a> {
-    /// One per [`ForwardHead::variants`], in its order, with the chain's bind group at group 1.
+    /// One per [`ForwardHead::variants`], in its order, with `groups` (the chain's, then an
+    /// accumulation's) from group 1 on.
     pub pipelines: &'a [wgpu::RenderPipeline],
-    pub chain: &'a wgpu::BindGroup,
+    pub groups: Vec<&'a wgpu::BindGroup>,
     /// After the objects: draws the chain's value where nothing was drawn (depth still at the
-    /// far plane), with `background_chain` at group 0.
+    /// far plane), with `background_groups` from group 0 on.
     pub background: &'a wgpu::RenderPipeline,
-    pub background_chain: &'a wgpu::BindGroup,
+    pub background_groups: Vec<&'a wgpu::BindGroup>,
     /// The pass's targets, in its fragment outputs' order.
     pub targets: Vec<&'a wgpu::TextureView>,
 }

@@ -6,7 +6,9 @@
 //!   few edge pixels, averaged over the subframes, are all of it).
 //! * The Gaussian blur by shifted copies, and every GPU buffer precision (Rgba8Unorm,
 //!   Rgba16Float, Rgba32Float, Kahan) against the same precision on the CPU over a pattern
-//!   shifted by the subframes' offsets: identical (see [`EXACT`]).
+//!   shifted by the subframes' offsets, taken in by the driver's own pass and, after one more
+//!   per-pixel step, by the fused pass that computes the subframe (progressive runs too):
+//!   identical (see [`EXACT`]).
 //! * Kahan's compensation survives the shader compiler.
 //! * Steps that depend on nothing driven run once per frame whatever the number of subframes;
 //!   driven ones once per subframe, nested loops multiplying (counted by a test-only node kind
@@ -214,6 +216,18 @@ fn shifted(size: u32, subframes: u32, buffer: &str, format: &str) -> String {
     )
 }
 
+/// `shifted` with one per-pixel step after the Shift (a Mix with the checker): a fused pass
+/// that takes each subframe in itself, on the CPU band by band, on the GPU by writing the
+/// buffer's next state (all but Kahan's pair, which the driver takes in from a texture).
+fn shifted_then_mixed(size: u32, subframes: u32, buffer: &str, format: &str) -> String {
+    shifted(size, subframes, buffer, format).replace(r#""acc": Accumulate(input: "s","#, r#""t": Mix(a: "s", b: "c", t: 0.25), "acc": Accumulate(input: "t","#)
+}
+
+/// Whether the GPU's plan of `plan` has a fused pass that takes the subframes in.
+fn gpu_takes_in_inside_a_pass(plan: &Arc<Plan>) -> bool {
+    gpu().prepare(plan.clone()).unwrap_or_else(|e| panic!("GPU prepare: {e}")).plan().fused.iter().any(|p| p.accumulates.is_some())
+}
+
 #[test]
 fn every_buffer_precision_matches_the_cpu() {
     let _serial = serial();
@@ -222,6 +236,10 @@ fn every_buffer_precision_matches_the_cpu() {
             let label = format!("{buffer} buffer, {subframes} subframes");
             let m = parity(&label, &shifted(64, subframes, buffer, "Rgba32Float"), "out");
             assert_rmse(&label, m, EXACT);
+            let label = format!("{buffer} buffer, {subframes} subframes taken in by a fused pass");
+            let text = shifted_then_mixed(64, subframes, buffer, "Rgba32Float");
+            assert_eq!(gpu_takes_in_inside_a_pass(&plan(&text)), buffer != "Kahan", "{label}");
+            assert_rmse(&label, parity(&label, &text, "out"), EXACT);
         }
     }
     // The output's own precision after RETURN.
@@ -399,12 +417,13 @@ fn a_thousand_subframes_without_memory_growth() {
 fn progressive_accumulation_matches_the_cpu_frame_by_frame() {
     let _serial = serial();
     for progressive in ["Stop(max: 40)", "Ema(max: 24)"] {
-        for buffer in ["Rgba8Unorm", "Rgba16Float", "Rgba32Float", "Kahan"] {
+        for (buffer, graph) in ["Rgba8Unorm", "Rgba16Float", "Rgba32Float", "Kahan"].into_iter().flat_map(|b| [(b, shifted as fn(u32, u32, &str, &str) -> String), (b, shifted_then_mixed)]) {
             // A running mean weighs subframes equally, so progressive runs take box offsets.
-            let text = shifted(32, 16, buffer, "Rgba32Float")
+            let text = graph(32, 16, buffer, "Rgba32Float")
                 .replace("offset: Gaussian(sigma: 1.5, radius: 3)", "offset: Box(radius: 3)")
                 .replace("buffer:", &format!("progressive: {progressive}, buffer:"));
             let plan = plan(&text);
+            let in_pass = gpu_takes_in_inside_a_pass(&plan);
             let cpu = mirage_cpu::CpuBackend::new(registry().cpu.clone(), None).expect("CPU backend");
             let mut cpu = cpu.prepare(plan.clone()).expect("CPU prepare");
             let gpu = gpu();
@@ -415,7 +434,7 @@ fn progressive_accumulation_matches_the_cpu_frame_by_frame() {
                 let c = cpu.run(&Default::default(), |_, w| subframes[0] += usize::from(w.contains("subframe"))).expect("CPU run").remove(0).1;
                 let g = gpu.run(&Default::default(), |_, w| subframes[1] += usize::from(w.contains("subframe"))).unwrap_or_else(|e| panic!("GPU run: {e}")).remove(0).1;
                 assert_eq!(subframes[0], subframes[1], "both backends run as many subframes");
-                let label = format!("{progressive} {buffer} frame {frame} ({} subframes)", subframes[1]);
+                let label = format!("{progressive} {buffer} frame {frame} ({} subframes{})", subframes[1], if in_pass { ", taken in by a fused pass" } else { "" });
                 assert_rmse(&label, metrics(&label, &c, &g), EXACT);
                 if progressive.starts_with("Stop") && frame == 4 {
                     assert_eq!(subframes[1], 0, "the mean has stopped");

@@ -68,11 +68,11 @@ fn the_fog_scene_is_one_forward_pass_on_the_gpu() {
 }
 
 #[test]
-fn a_pass_that_feeds_an_accumulation_stops_at_the_driver_on_the_gpu() {
+fn a_pass_that_feeds_an_accumulation_takes_each_subframe_in_on_the_gpu() {
     let (plan, pass, _) = gpu_plan("graphs/peer/accum_sphere.ron");
-    assert_eq!(pass.accumulates, None, "the driver reads the shaded subframe as a texture");
+    assert_eq!(pass.accumulates.map(|d| plan.steps[d].node.as_str()), Some("aa"), "the pass writes the buffer's next state");
     let internal: Vec<&str> = pass.internal.iter().map(|&r| plan.resources[r].name.as_str()).collect();
-    assert_eq!(internal, ["gbuf.depth", "gbuf.albedo"]);
+    assert_eq!(internal, ["gbuf.depth", "gbuf.albedo", "lit.out"], "the shaded subframe stays in the shader");
 }
 
 #[test]

@@ -24,7 +24,7 @@
 
 use super::{AccumSettings, Buffer};
 use mirage_core::{PixelFormat, SubframeContext};
-use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, Overrides, RenderPipelineDesc, shader_source, wgpu};
+use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, Overrides, PassAccumulation, RenderPipelineDesc, pixel_library, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
 use std::num::NonZeroU64;
 
@@ -62,6 +62,9 @@ struct State {
 struct AccumulateGpu {
     label: String,
     settings: AccumSettings,
+    /// What the buffer holds (Kahan: the sum's and the compensation's Rgba32Float).
+    buffer_format: PixelFormat,
+    kahan: bool,
     /// This frame's (mult, weight) per subframe.
     ops: Vec<(f32, f32)>,
     /// Subframes in the buffer so far (progressive runs keep it across frames); the last one
@@ -160,6 +163,8 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     Ok(Box::new(AccumulateGpu {
         label,
         settings,
+        buffer_format,
+        kahan,
         ops: Vec::new(),
         done: 0,
         states,
@@ -194,6 +199,18 @@ fn bind_group(device: &wgpu::Device, label: &str, pipeline: &CachedPipeline, uni
     device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: &pipeline.bind_group_layouts[0], entries: &entries })
 }
 
+impl AccumulateGpu {
+    /// Writes the operation of subframe `index` and returns the state it writes (it reads the
+    /// other). LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
+    fn take_in(&mut self, queue: &wgpu::Queue, index: usize) -> usize {
+        let (mult, weight) = self.ops.get(index).copied().unwrap_or((1.0, 0.0));
+        queue.write_buffer(&self.accum_uniforms, 0, bytemuck::bytes_of(&Uniforms::new(weight, mult)));
+        let written = self.done % 2;
+        self.done += 1;
+        written
+    }
+}
+
 impl GpuNode for AccumulateGpu {
     fn subframes(&mut self, outer: &SubframeContext) -> Result<Vec<SubframeContext>, NodeError> {
         let done = if self.settings.progressive.is_some() { self.done } else { 0 };
@@ -204,10 +221,7 @@ impl GpuNode for AccumulateGpu {
 
     fn accumulate(&mut self, pass: &mut GpuPass<'_>, index: usize) -> Result<(), NodeError> {
         let input = pass.input(0)?;
-        let (mult, weight) = self.ops.get(index).copied().unwrap_or((1.0, 0.0));
-        // LOAD (mult 0) needs no clear; a running mean first MULTs the buffer, then ACCUMs.
-        let uniforms = Uniforms::new(weight, mult);
-        pass.gpu.queue.write_buffer(&self.accum_uniforms, 0, bytemuck::bytes_of(&uniforms));
+        let written = self.take_in(&pass.gpu.queue, index);
         if self.accum_groups.as_ref().is_none_or(|(view, _)| view != input) {
             let groups = [0, 1].map(|target| {
                 let source = &self.states[1 - target];
@@ -220,13 +234,29 @@ impl GpuNode for AccumulateGpu {
         let Some((_, groups)) = &self.accum_groups else {
             return Err(NodeError::internal(&self.label, "no accumulation bind groups"));
         };
-        let written = self.done % 2;
         let target = &self.states[written];
         let mut targets = vec![&target.sum];
         targets.extend(target.comp.as_ref());
-        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, &self.accum.pipeline, &groups[written], &targets);
-        self.done += 1;
+        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, &self.accum.pipeline, &[&groups[written]], &targets);
         Ok(())
+    }
+
+    /// `accum_op` in the fused pass that computes the subframe, the buffer's states its targets
+    /// (not Kahan's pair of sum and compensation).
+    fn pass_accumulation(&self) -> Option<PassAccumulation> {
+        (!self.kahan).then(|| PassAccumulation {
+            library: pixel_library(SHADER, "accumulate"),
+            function: "accum_op",
+            params: ("accum_params", "AccumParams"),
+            uniforms: self.accum_uniforms.clone(),
+            overrides: vec![("accum_format", f64::from(mirage_gpu::format_code(self.buffer_format)))],
+            states: [self.states[0].sum.clone(), self.states[1].sum.clone()],
+            format: self.buffer_format,
+        })
+    }
+
+    fn take_in_pass(&mut self, queue: &wgpu::Queue, index: usize) -> Result<usize, NodeError> {
+        Ok(self.take_in(queue, index))
     }
 
     /// RETURN with value 1 (the weights sum to 1). With nothing to drive there are no
@@ -247,7 +277,7 @@ impl GpuNode for AccumulateGpu {
         } else {
             (&self.ret.pipeline, &self.return_groups[(self.done - 1) % 2])
         };
-        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, pipeline, group, &[target]);
+        mirage_gpu::draw_fullscreen(pass.encoder, &self.label, pipeline, &[group], &[target]);
         Ok(())
     }
 }

@@ -496,10 +496,14 @@ impl GpuNode for RasterGpu {
         // Every pixel is written: by the objects, or by the background where none is drawn.
         let attachments = mirage_gpu::cleared_attachments(&draw.targets);
         let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
-        rpass.set_bind_group(1, draw.chain, &[]);
+        for (i, group) in draw.groups.iter().enumerate() {
+            rpass.set_bind_group(1 + i as u32, *group, &[]);
+        }
         self.scene.draw(&mut rpass, &frame, &self.variants, draw.pipelines);
         rpass.set_pipeline(draw.background);
-        rpass.set_bind_group(0, draw.background_chain, &[]);
+        for (i, group) in draw.background_groups.iter().enumerate() {
+            rpass.set_bind_group(i as u32, *group, &[]);
+        }
         rpass.draw(0..3, 0..1);
         Ok(())
     }

@@ -52,8 +52,8 @@ pub fn not_a_regular_file(path: &Path) -> Option<String> {
 pub fn probe_image(path: &Path, max_pixels: u64) -> Result<(u64, u64), IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
     let ext = extension(path);
-    if !matches!(ext.as_str(), "exr" | "png" | "hdr") {
-        return Err(err(format!("unsupported extension `.{ext}` (expected .png, .exr or .hdr)")));
+    if !matches!(ext.as_str(), "exr" | "png" | "hdr" | "jpg" | "jpeg") {
+        return Err(err(format!("unsupported extension `.{ext}` (expected .png, .jpg, .exr or .hdr)")));
     }
     if let Some(problem) = not_a_regular_file(path) {
         return Err(err(problem));
@@ -88,7 +88,7 @@ pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
     load_image_within(path, crate::inputs::DEFAULT_INPUTS.image_pixels)
 }
 
-/// Loads PNG (8/16-bit, sRGB), OpenEXR or Radiance HDR (linear) by extension, after
+/// Loads PNG (8/16-bit, sRGB), JPEG (sRGB), OpenEXR or Radiance HDR (linear) by extension, after
 /// [`probe_image`] has accepted it against `max_pixels`.
 pub fn load_image_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
@@ -97,7 +97,12 @@ pub fn load_image_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoEr
     match ext.as_str() {
         "exr" => load_exr(path).map_err(err),
         _ => {
-            let decoded = image::open(path).map_err(|e| err(e.to_string()))?;
+            // Decoded as what the bytes are, as `probe_image` read the header.
+            let decoded = image::ImageReader::open(path)
+                .and_then(|r| r.with_guessed_format())
+                .map_err(|e| err(e.to_string()))?
+                .decode()
+                .map_err(|e| err(e.to_string()))?;
             let (w, h) = (decoded.width(), decoded.height());
             let linear_source = ext == "hdr";
             let pixels: Vec<Rgba> = decoded

@@ -6,6 +6,7 @@
 pub mod accum;
 pub mod color;
 pub mod composite;
+pub mod envmap;
 pub mod fog;
 pub mod format;
 pub mod image;

@@ -57,6 +57,9 @@ impl GpuExecution {
         if w == 0 || h == 0 || w > max || h > max {
             return Err(NodeError::user("-", format!("image size {w}×{h} is outside what this GPU can hold (1 to {max} per side)")));
         }
+        if let Some(slot) = plan.slots.iter().find(|s| s.size.0 > max || s.size.1 > max) {
+            return Err(NodeError::user("-", format!("an image of {}×{} is larger than this GPU holds ({max} per side)", slot.size.0, slot.size.1)));
+        }
         if let Some(slot) = plan.slots.iter().find(|s| !gpu.is_renderable(s.format)) {
             return Err(NodeError::environment(
                 "-",

@@ -35,14 +35,15 @@ pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
                 continue;
             }
             let format = node.output_formats[port];
+            let size = out.size.map_or(graph.size, |size| size(&node.params));
             resource_of_port[n.index()].push(Some(resources.len()));
             resources.push(Resource {
                 id: resources.len(),
                 name,
                 ty: out.ty,
                 format,
-                size: graph.size,
-                bytes: bytes_of(format, graph.size),
+                size,
+                bytes: bytes_of(format, size),
                 channels: 0,
                 first_use: i,
                 last_use: i,

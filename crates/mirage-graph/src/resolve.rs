@@ -170,11 +170,8 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
         }
         let span = out.reference_span.or(out.name_span);
         let Some(from) = lookup(&out.reference, span, &format!("output {}", out.name), &dag, &by_id, &mut errors) else { continue };
+        // Every port is an image: an environment map is written in its layout.
         let ty = dag[from.node].output_type(from.port);
-        if matches!(ty, PortType::EnvMap) {
-            errors.push(Diagnostic::new(format!("output `{}` names `{}`, which gives {ty}: only images can be outputs", out.name, out.reference)).at(span));
-            continue;
-        }
         outputs.push(GraphOutput { name: out.name.clone(), from, ty, format: out.format, file: out.file.clone(), span });
     }
     if doc.outputs.is_empty() {

@@ -27,12 +27,15 @@ pub enum OutputFormat {
     Param(&'static str),
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct OutputSpec {
     pub name: &'static str,
     pub ty: PortType,
     pub format: OutputFormat,
     pub doc: &'static str,
+    /// Its size from the node's parameters (an environment map's layout and resolution);
+    /// `None`: the graph's size.
+    pub size: Option<fn(&Params) -> (u32, u32)>,
 }
 
 /// How a node takes part in fusion: the compiler merges a run of fusable steps into one pass
@@ -122,7 +125,12 @@ impl NodeSpec {
         self
     }
     pub fn output(mut self, name: &'static str, ty: PortType, format: OutputFormat, doc: &'static str) -> Self {
-        self.outputs.push(OutputSpec { name, ty, format, doc });
+        self.outputs.push(OutputSpec { name, ty, format, doc, size: None });
+        self
+    }
+    /// An output whose size its parameters give, not the graph's (see [`OutputSpec::size`]).
+    pub fn output_sized(mut self, name: &'static str, ty: PortType, format: OutputFormat, size: fn(&Params) -> (u32, u32), doc: &'static str) -> Self {
+        self.outputs.push(OutputSpec { name, ty, format, doc, size: Some(size) });
         self
     }
     /// States what the node does with NaN, ±∞, negative and huge values.

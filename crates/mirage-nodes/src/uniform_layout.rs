@@ -104,6 +104,7 @@ mod tests {
         vec![
             ("accumulate", crate::accumulate::uniform_mirrors()),
             ("composite", crate::composite::uniform_mirrors()),
+            ("envmap", crate::envmap::uniform_mirrors()),
             ("fog", crate::fog::uniform_mirrors()),
             ("pattern", crate::pattern::uniform_mirrors()),
             ("raster", crate::raster::uniform_mirrors()),
@@ -282,7 +283,9 @@ mod tests {
         let src = concat!(env!("CARGO_MANIFEST_DIR"), "/src");
         for entry in std::fs::read_dir(src).expect("src/") {
             let folder = entry.expect("a folder").path();
-            let Ok(text) = std::fs::read_to_string(folder.join("gpu.rs")) else { continue };
+            // gpu.rs, or the *_gpu.rs files of a folder with several nodes.
+            let Ok(files) = std::fs::read_dir(&folder) else { continue };
+            let text: String = files.flatten().map(|f| f.path()).filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().ends_with("gpu.rs"))).filter_map(|p| std::fs::read_to_string(p).ok()).collect();
             let name = folder.file_name().unwrap().to_string_lossy().to_string();
             let mine = all.iter().find(|(f, _)| *f == name).map(|(_, ms)| ms.as_slice()).unwrap_or(&[]);
             for part in text.split("bytemuck::Pod").skip(1) {

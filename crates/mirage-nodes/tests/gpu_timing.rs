@@ -91,8 +91,8 @@ fn a_chain_times_each_step_once() {
 
 #[test]
 fn an_accumulation_times_its_loop_per_subframe() {
-    // The raster and shading run per subframe; the driver accumulates 4 times and gives its
-    // result once; the tone map runs once.
+    // The raster and shading run per subframe, as one forward pass that also takes each
+    // subframe into the driver's buffer; the driver gives its result once; the tone map runs once.
     let times = check(
         "Accumulate(4) over Raster → Shade",
         r#"Graph(size: (64, 64), scene: "scenes/gallery.ron", nodes: {
@@ -101,7 +101,7 @@ fn an_accumulation_times_its_loop_per_subframe() {
             "aa":   Accumulate(input: "lit", subframes: 4, pattern: Halton),
             "show": Tonemap(input: "aa", curve: Aces),
         }, outputs: { "out": "show" })"#,
-        &[("gbuf", 4), ("lit", 4), ("aa", 5), ("show", 1)],
+        &[("gbuf", 4), ("lit", 4), ("aa", 1), ("show", 1)],
     );
     // Raster → Shade is one forward pass on the GPU, timed as one.
     assert!(times.iter().any(|t| t.steps.len() == 2 && t.runs == 4), "{times:?}");
@@ -109,9 +109,9 @@ fn an_accumulation_times_its_loop_per_subframe() {
 
 #[test]
 fn nested_accumulations_count_every_inner_run() {
-    // 3 outer subframes × 4 inner: the raster runs 12 times; the inner driver accumulates 4 times
-    // and gives its result once per outer subframe (15); the outer one accumulates 3 times and
-    // gives its result (4).
+    // 3 outer subframes × 4 inner: the raster runs 12 times, its pass taking each subframe into
+    // the inner driver's buffer; the inner driver gives its result once per outer subframe (3);
+    // the outer one accumulates 3 times (from the inner one's result) and gives its result (4).
     check(
         "Accumulate(3, time) over Accumulate(4) over Raster → Shade",
         r#"Graph(size: (64, 64), scene: "scenes/gallery.ron", nodes: {
@@ -120,6 +120,6 @@ fn nested_accumulations_count_every_inner_run() {
             "aa":   Accumulate(input: "lit", subframes: 4, pattern: Halton),
             "mb":   Accumulate(input: "aa", subframes: 3, pattern: R2, jitter: false, time: true, shutter: (0, 1)),
         }, outputs: { "out": "mb" })"#,
-        &[("gbuf", 12), ("lit", 12), ("aa", 15), ("mb", 4)],
+        &[("gbuf", 12), ("lit", 12), ("aa", 3), ("mb", 4)],
     );
 }

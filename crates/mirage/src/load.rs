@@ -94,9 +94,11 @@ fn step_runs(plan: &Plan) -> Vec<u64> {
 /// Refuses plans whose frame would take absurdly long, before anything runs: the pixels each
 /// step computes, times the subframes it runs for, against `limits.max_work`.
 fn check_work(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
-    let pixels = plan.size.0 as u64 * plan.size.1 as u64;
+    // A step computes the pixels of its largest output (an environment map has a size of its own).
+    let area = |size: (u32, u32)| size.0 as u64 * size.1 as u64;
+    let pixels = |step: &mirage_graph::Step| step.outputs.iter().flatten().map(|&r| area(plan.resources[r].size)).max().unwrap_or(area(plan.size));
     let runs = step_runs(plan);
-    let work = runs.iter().fold(0u64, |sum, &r| sum.saturating_add(r.saturating_mul(pixels)));
+    let work = runs.iter().zip(&plan.steps).fold(0u64, |sum, (&r, step)| sum.saturating_add(r.saturating_mul(pixels(step))));
     if work <= limits.max_work {
         return Ok(());
     }

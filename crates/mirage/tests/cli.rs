@@ -345,15 +345,15 @@ fn the_memory_limit_counts_output_copies() {
     assert!(o.status.success(), "{}", text(&o));
 }
 
-/// Issue 10, finding 9: `.jpg` and extension-less image paths passed `check` and failed in
+/// Issue 10, finding 9: `.tiff` and extension-less image paths passed `check` and failed in
 /// `run`; `check` now reads what the file is, and says so where the graph names it.
 #[test]
 fn check_reads_image_files_it_cannot_load() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(root().join("graphs/assets/plate.png"), dir.path().join("photo.jpg")).unwrap();
+    std::fs::copy(root().join("graphs/assets/plate.png"), dir.path().join("photo.tiff")).unwrap();
     std::fs::copy(root().join("graphs/assets/plate.png"), dir.path().join("noext")).unwrap();
     std::fs::write(dir.path().join("bomb.png"), png_header_claiming(20_000, 20_000)).unwrap();
-    for (file, says) in [("photo.jpg", "unsupported extension `.jpg`"), ("noext", "unsupported extension `.`"), ("bomb.png", "20000×20000")] {
+    for (file, says) in [("photo.tiff", "unsupported extension `.tiff`"), ("noext", "unsupported extension `.`"), ("bomb.png", "20000×20000")] {
         let graph = dir.path().join("g.ron");
         std::fs::write(&graph, format!("Graph(size: (8, 8), nodes: {{ \"p\": ImageFile(path: \"{file}\") }}, outputs: {{ \"o\": \"p\" }})")).unwrap();
         let o = mirage(&["check", graph.to_str().unwrap()]);

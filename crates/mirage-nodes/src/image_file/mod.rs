@@ -11,24 +11,29 @@ use std::sync::Arc;
 pub fn kind() -> NodeKind {
     let spec = NodeSpec::new(
         "ImageFile",
-        "Loads an image file, decoded to linear premultiplied RGBA and resampled (bilinear) to the graph size. PNG is taken as sRGB with straight alpha; EXR and HDR as linear.",
+        "Loads an image file, decoded to linear premultiplied RGBA and resampled (bilinear) to the graph size. PNG and JPEG are taken as sRGB with straight alpha; EXR and HDR as linear.",
     )
     .numbers("the values the file holds (an EXR may hold NaN and ±∞), stored in its format: Rgba32Float as they are, f16 rounded with ±∞ from 65520, 8 bits clamped to [0, 1] with NaN 0")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the decoded image")
-    .param(ParamSpec::path("path", "the file, relative to the graph file (.png, .exr, .hdr)"))
+    .param(ParamSpec::path("path", "the file, relative to the graph file (.png, .jpg, .exr, .hdr)"))
     .param(crate::color_format_param());
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
-/// Decodes the file once per execution, on the host, for either backend, within the limits the
-/// graph was validated against (validation read the header already: an unsupported kind of
-/// file, or one too large to decode, is a located error before anything runs). The file is
-/// checked against the read policy again: it may have changed since.
+/// Decodes the file once per execution, on the host, for either backend, resampled to the
+/// graph's size (see [`load`]).
 pub(crate) fn decode(step: &Step, plan: &Plan) -> Result<RgbaImage, NodeError> {
     let path = step.params.path("path").map_err(|e| NodeError::param(&step.node, e))?;
+    Ok(load(&step.node, path, plan)?.resized(plan.size.0, plan.size.1))
+}
+
+/// Decodes the image file at `path` for node `node` within the limits the graph was validated
+/// against (validation read the header already: an unsupported kind of file, or one too large
+/// to decode, is a located error before anything runs). The file is checked against the read
+/// policy again: it may have changed since.
+pub(crate) fn load(node: &str, path: &std::path::Path, plan: &Plan) -> Result<RgbaImage, NodeError> {
     if let Some(why) = plan.inputs.read.problem(path) {
-        return Err(NodeError::user(&step.node, format!("file `{}` {why}", path.display())));
+        return Err(NodeError::user(node, format!("file `{}` {why}", path.display())));
     }
-    let image = mirage_core::io::load_image_within(path, plan.inputs.image_pixels).map_err(|e| NodeError::user(&step.node, e.to_string()))?;
-    Ok(image.resized(plan.size.0, plan.size.1))
+    mirage_core::io::load_image_within(path, plan.inputs.image_pixels).map_err(|e| NodeError::user(node, e.to_string()))
 }

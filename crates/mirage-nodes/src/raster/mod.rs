@@ -72,6 +72,19 @@ const FORMAT_PARAMS: [(&str, &str); 8] = [
 ];
 
 pub(crate) fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
+    check_camera(params, scene)?;
+    let Some(scene) = scene else { return Ok(()) };
+    for name in params.names("objects").map_err(|e| ("objects", e.to_string()))? {
+        if scene.object(name).is_none() {
+            let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+            return Err(("objects", format!("the scene has no object `{name}`; {}", mirage_graph::diagnostic::suggest(name, names))));
+        }
+    }
+    Ok(())
+}
+
+/// The graph has a scene, and the scene the `camera` parameter names.
+pub(crate) fn check_camera(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
     let Some(scene) = scene else {
         return Err(("camera", "this node draws the scene, so the graph needs one: add `scene: \"file.ron\"` (or an inline `Scene(...)`) to the graph".into()));
     };
@@ -82,12 +95,6 @@ pub(crate) fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), 
         }
         let names: Vec<&str> = scene.cameras.iter().map(|c| c.name.as_str()).collect();
         return Err(("camera", format!("the scene has no camera `{camera}`; {}", mirage_graph::diagnostic::suggest(camera, names))));
-    }
-    for name in params.names("objects").map_err(|e| ("objects", e.to_string()))? {
-        if scene.object(name).is_none() {
-            let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
-            return Err(("objects", format!("the scene has no object `{name}`; {}", mirage_graph::diagnostic::suggest(name, names))));
-        }
     }
     Ok(())
 }

@@ -1,0 +1,148 @@
+//! `EnvReflect`: mirror reflection of an environment map on the G-buffer's surfaces, mixed
+//! with their shading by reflectivity, and the map itself behind them.
+
+use crate::NodeKind;
+use glam::{Mat3, Vec3};
+use mirage_core::Rgba;
+use mirage_core::envmap::{EnvImage, Layout, reflect};
+use mirage_graph::param::ParamError;
+use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortPattern, PortType, Step, VariantSpec};
+use mirage_scene::Scene;
+use std::sync::Arc;
+
+/// At most this many materials' reflectivities reach the GPU's uniform block.
+pub(crate) const MAX_MATERIALS: usize = 64;
+
+pub fn reflect_kind() -> NodeKind {
+    let spec = NodeSpec::new(
+        "EnvReflect",
+        "Mirror reflection of an environment map: per pixel r = e − 2(n·e)n, with e the unit vector from the camera's position to the surface point and n the unit surface normal (world space), looked up in `env` along r (a sphere map along r in the camera's eye space, as it is view-dependent; latitude-longitude and cube maps in world space); out = (1 − w)·color + w·(env(r), 1) with w = coverage · reflectivity. Pixels no object covers show the map along the camera's ray through the pixel centre (background: true) or keep `color`.",
+    )
+    .numbers("finite G-buffer values give finite directions; a zero normal reflects nothing (r = e); NaN or ±∞ in the map spread to the pixels that look them up")
+    .bundle(
+        "gbuffer",
+        &[
+            ("depth", PortPattern::Exactly(PortType::Depth)),
+            ("position", PortPattern::Exactly(PortType::GBuffer("position"))),
+            ("normal", PortPattern::Exactly(PortType::GBuffer("normal"))),
+            ("uv", PortPattern::Exactly(PortType::GBuffer("uv"))),
+        ],
+        "a Raster node (its uv output carries the material index)",
+    )
+    .input("color", PortPattern::COLOR, "the surfaces' own shading (premultiplied)")
+    .input("env", PortPattern::Exactly(PortType::EnvMap), "an EnvMap (its shape says its layout)")
+    .output("out", PortType::COLOR, OutputFormat::FromParam, "reflected and shaded colour, premultiplied")
+    .param(ParamSpec::string("camera", Some("main"), "the scene camera the G-buffer was drawn with"))
+    .param(ParamSpec::choice(
+        "reflectivity",
+        "Material",
+        vec![
+            VariantSpec::unit("Material", "each surface's material `reflectivity`"),
+            VariantSpec::with("Fixed", "one value for every surface", vec![ParamSpec::float("value", 1.0, 0.0, 1.0, "")]),
+        ],
+        "how much of the environment a surface reflects",
+    ))
+    .param(ParamSpec::bool("background", true, "show the environment where no object is drawn"))
+    .param(crate::color_format_param())
+    // Of depth only the coverage; of positions and normals xyz; of uv the material index.
+    .reads_channels_by(|_, input| match input {
+        "depth" => 0b1000,
+        "position" | "normal" => 0b0111,
+        "uv" => 0b0100,
+        _ => 0b1111,
+    })
+    .scene_check(check_scene);
+    NodeKind { spec, cpu: Arc::new(super::reflect_cpu::create), gpu: Arc::new(super::reflect_gpu::create) }
+}
+
+fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
+    crate::raster::check_camera(params, scene)?;
+    match scene {
+        Some(s) if s.materials.len() > MAX_MATERIALS => Err(("reflectivity", format!("the scene has {} materials; EnvReflect takes at most {MAX_MATERIALS}", s.materials.len()))),
+        _ => Ok(()),
+    }
+}
+
+/// The `reflectivity` parameter: one value for every surface, or `None` for the materials'.
+pub(crate) fn fixed_reflectivity(params: &Params) -> Result<Option<f32>, ParamError> {
+    match params.variant("reflectivity")? {
+        ("Fixed", f) => Ok(Some(f.float("value")?)),
+        _ => Ok(None),
+    }
+}
+
+/// Everything a pixel's reflection needs, resolved once per execution.
+#[derive(Clone, Debug)]
+pub(crate) struct ReflectSettings {
+    /// The camera's position (world) and its world → eye rotation (for sphere maps).
+    pub eye: Vec3,
+    pub eye_from_world: Mat3,
+    /// The camera's frame scaled to the image: the ray through NDC (x, y) is
+    /// forward + x·right + y·up.
+    pub forward: Vec3,
+    pub right: Vec3,
+    pub up: Vec3,
+    /// Per material index.
+    pub reflectivity: Vec<f32>,
+    pub background: bool,
+    pub layout: Layout,
+    pub size: (u32, u32),
+}
+
+impl ReflectSettings {
+    pub fn new(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+        let node = &step.node;
+        let p = |e: ParamError| NodeError::param(node, e);
+        let scene = plan.scene.as_deref().ok_or_else(|| NodeError::internal(node, "no scene (the scene check requires one)"))?;
+        let name = step.params.str("camera").map_err(p)?;
+        let camera = scene.camera(name).ok_or_else(|| NodeError::internal(node, format!("no camera `{name}`")))?;
+        let env = step.inputs[5].map(|r| plan.resources[r].size).ok_or_else(|| NodeError::internal(node, "`env` is not connected"))?;
+        let layout = Layout::of_size(env.0, env.1).ok_or_else(|| NodeError::user(node, format!("`env` is {}×{}, which is no environment map's shape", env.0, env.1)))?;
+        let b = camera.basis();
+        let (w, h) = (plan.size.0 as f32, plan.size.1 as f32);
+        let tan = (camera.fov_y.to_radians() * 0.5).tan();
+        let reflectivity = match fixed_reflectivity(&step.params).map_err(p)? {
+            Some(value) => vec![value; scene.materials.len().max(1)],
+            None => scene.materials.iter().map(|m| m.reflectivity).collect(),
+        };
+        Ok(Self {
+            eye: camera.position,
+            eye_from_world: Mat3::from_mat4(camera.view_matrix()),
+            forward: b.forward,
+            right: b.right * (tan * w / h),
+            up: b.up * tan,
+            reflectivity,
+            background: step.params.bool("background").map_err(p)?,
+            layout,
+            size: plan.size,
+        })
+    }
+
+    /// The direction `env` is looked up along for world direction `r`.
+    fn lookup_dir(&self, r: Vec3) -> Vec3 {
+        if self.layout == Layout::Sphere { self.eye_from_world * r } else { r }
+    }
+
+    /// Pixel (x, y): the node's formula (see its spec) from the G-buffer's texels, the colour and the map.
+    #[allow(clippy::too_many_arguments)]
+    pub fn pixel(&self, x: u32, y: u32, depth: Rgba, position: Rgba, normal: Rgba, uv: Rgba, color: Rgba, env: &EnvImage) -> Rgba {
+        let k = depth[3].clamp(0.0, 1.0);
+        if !(k > 0.0) {
+            if !self.background {
+                return color;
+            }
+            let ndc_x = 2.0 * (x as f32 + 0.5) / self.size.0 as f32 - 1.0;
+            let ndc_y = 1.0 - 2.0 * (y as f32 + 0.5) / self.size.1 as f32;
+            let c = env.lookup(self.lookup_dir(self.forward + self.right * ndc_x + self.up * ndc_y));
+            return [c[0], c[1], c[2], 1.0];
+        }
+        let p = Vec3::new(position[0], position[1], position[2]) / k;
+        let e = (p - self.eye).normalize_or_zero();
+        let n = Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero();
+        let c = env.lookup(self.lookup_dir(reflect(e, n)));
+        let material = (uv[2] / k).round().max(0.0) as usize;
+        let w = k * self.reflectivity.get(material).copied().unwrap_or(0.0);
+        let keep = 1.0 - w;
+        [color[0] * keep + c[0] * w, color[1] * keep + c[1] * w, color[2] * keep + c[2] * w, color[3] * keep + w]
+    }
+}

@@ -16,9 +16,6 @@ struct EnvBakeParams {
     env: EnvProcedural,
 }
 
-// The output's format code (common.wgsl's `round_to`).
-override env_bake_format: u32 = 0u;
-
 @group(0) @binding(0) var<uniform> bake: EnvBakeParams;
 @group(0) @binding(1) var bake_source: texture_2d<f32>;
 
@@ -40,5 +37,5 @@ fn fs_env_bake(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32>
             }
         }
     }
-    return round_to(env_bake_format, sum * (1.0 / f32(k * k)));
+    return round_to(TARGET_FORMAT_0, sum * (1.0 / f32(k * k)));
 }

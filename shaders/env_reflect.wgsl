@@ -3,26 +3,17 @@
 // coverage × reflectivity; the map along the camera's ray where nothing is drawn.
 
 struct EnvReflectParams {
-    eye: vec4<f32>,
-    // World → eye rotation (columns), for sphere maps.
-    eye_from_world0: vec4<f32>,
-    eye_from_world1: vec4<f32>,
-    eye_from_world2: vec4<f32>,
-    // The ray through NDC (x, y) is forward + x·right + y·up.
-    forward: vec4<f32>,
-    right: vec4<f32>,
-    up: vec4<f32>,
-    width: f32,
-    height: f32,
+    camera: EnvCamera,
     background: u32,
     material_count: u32,
+    _pad0: u32,
+    _pad1: u32,
     // Per material index, four to a vec4.
     reflectivity: array<vec4<f32>, 16>,
 }
 
-// The map's layout code (ENV_LATLONG …) and the output's format code (`round_to`).
+// The map's layout code (ENV_LATLONG …); TARGET_FORMAT_0 (common.wgsl) rounds the result.
 override env_layout: u32 = 0u;
-override env_reflect_format: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> refl: EnvReflectParams;
 @group(0) @binding(1) var refl_depth: texture_2d<f32>;
@@ -48,11 +39,7 @@ fn refl_reflect(e: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 }
 
 fn refl_lookup(r: vec3<f32>) -> vec4<f32> {
-    var d = r;
-    if env_layout == ENV_SPHERE {
-        d = refl.eye_from_world0.xyz * r.x + refl.eye_from_world1.xyz * r.y + refl.eye_from_world2.xyz * r.z;
-    }
-    return env_lookup(env_layout, refl_env, d);
+    return env_lookup(env_layout, refl_env, env_camera_dir(refl.camera, env_layout, r));
 }
 
 @fragment
@@ -62,15 +49,13 @@ fn fs_env_reflect(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f
     let k = clamp(textureLoad(refl_depth, px, 0).w, 0.0, 1.0);
     if !(k > 0.0) {
         if refl.background == 0u {
-            return round_to(env_reflect_format, color);
+            return round_to(TARGET_FORMAT_0, color);
         }
-        let ndc_x = 2.0 * (f32(px.x) + 0.5) / refl.width - 1.0;
-        let ndc_y = 1.0 - 2.0 * (f32(px.y) + 0.5) / refl.height;
-        let c = refl_lookup(refl.forward.xyz + refl.right.xyz * ndc_x + refl.up.xyz * ndc_y);
-        return round_to(env_reflect_format, vec4<f32>(c.xyz, 1.0));
+        let c = refl_lookup(env_camera_ray(refl.camera, px));
+        return round_to(TARGET_FORMAT_0, vec4<f32>(c.xyz, 1.0));
     }
     let p = textureLoad(refl_position, px, 0).xyz / k;
-    let e = refl_normalize_or_zero(p - refl.eye.xyz);
+    let e = refl_normalize_or_zero(p - refl.camera.eye.xyz);
     let n = refl_normalize_or_zero(textureLoad(refl_normal, px, 0).xyz);
     let c = refl_lookup(refl_reflect(e, n));
     let material = u32(max(round(textureLoad(refl_uv, px, 0).z / k), 0.0));
@@ -80,5 +65,5 @@ fn fs_env_reflect(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f
     }
     let w = k * rho;
     let keep = 1.0 - w;
-    return round_to(env_reflect_format, vec4<f32>(color.xyz * keep + c.xyz * w, color.w * keep + w));
+    return round_to(TARGET_FORMAT_0, vec4<f32>(color.xyz * keep + c.xyz * w, color.w * keep + w));
 }

@@ -164,6 +164,39 @@ fn env_lookup(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>) -> vec4<f32> 
     }
 }
 
+// envmap::reflect's EnvCamera: a camera's rays through the image, and the direction a world
+// direction is looked up along in a map's layout.
+struct EnvCamera {
+    eye: vec4<f32>,
+    // World → eye rotation (columns), for sphere maps.
+    eye_from_world0: vec4<f32>,
+    eye_from_world1: vec4<f32>,
+    eye_from_world2: vec4<f32>,
+    // The ray through NDC (x, y) is forward + x·right + y·up.
+    forward: vec4<f32>,
+    right: vec4<f32>,
+    up: vec4<f32>,
+    width: f32,
+    height: f32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// EnvCamera::ray: through the centre of pixel `px`.
+fn env_camera_ray(cam: EnvCamera, px: vec2<i32>) -> vec3<f32> {
+    let ndc_x = 2.0 * (f32(px.x) + 0.5) / cam.width - 1.0;
+    let ndc_y = 1.0 - 2.0 * (f32(px.y) + 0.5) / cam.height;
+    return cam.forward.xyz + cam.right.xyz * ndc_x + cam.up.xyz * ndc_y;
+}
+
+// EnvCamera::lookup_dir: a sphere map is looked up in eye space.
+fn env_camera_dir(cam: EnvCamera, map_layout: u32, r: vec3<f32>) -> vec3<f32> {
+    if map_layout == ENV_SPHERE {
+        return cam.eye_from_world0.xyz * r.x + cam.eye_from_world1.xyz * r.y + cam.eye_from_world2.xyz * r.z;
+    }
+    return r;
+}
+
 // procedural::Procedural, in f32: kind 0 Sky, 1 Checker, 2 Lights (up to 8).
 struct EnvProcedural {
     kind: u32,

@@ -74,6 +74,23 @@ impl crate::GpuContext {
 }
 
 impl crate::GpuContext {
+    /// A texture of `format` and `size` that only its owner renders to and reads (a node's own
+    /// state, never a plan resource).
+    pub fn render_texture(&self, label: &str, (width, height): (u32, u32), format: mirage_core::PixelFormat) -> wgpu::TextureView {
+        self.device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: crate::texture_format(format),
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&wgpu::TextureViewDescriptor::default())
+    }
+
     /// A buffer holding `bytes` from creation (vertex, index or constant data uploaded once);
     /// wgpu pads its size to a multiple of 4 bytes.
     pub fn upload_buffer(&self, label: &str, usage: wgpu::BufferUsages, bytes: &[u8]) -> wgpu::Buffer {

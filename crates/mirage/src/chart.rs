@@ -237,3 +237,47 @@ pub fn accumulation_precision(registry: &Registry) -> Result<Vec<Series>, Mirage
     }
     Ok(out)
 }
+
+/// One measurement of the environment-map chart.
+pub struct EnvPoint {
+    pub layout: &'static str,
+    pub resolution: u32,
+    pub backend: &'static str,
+    /// Median wall time of a steady-state frame (the CPU backend bakes the map once per
+    /// execution, outside the frame; the GPU bakes it in every frame).
+    pub ms: f64,
+    pub rmse: f64,
+}
+
+/// Environment mapping, error against time: the mirror ball (256²) reflecting the sky baked
+/// into each layout at 32…1024, on each of `backends`; the error against the exact sky along
+/// the exact reflections ([`mirror_ball`](crate::mirror_ball)), the time the median of five
+/// frames after a warm-up.
+pub fn envmap_error_time(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>, Vec<EnvPoint>), MirageError> {
+    let truth = crate::mirror_ball::sky();
+    let (mut series, mut points) = (Vec::new(), Vec::new());
+    for backend in backends {
+        for (layout, field) in [("LatLong", "height"), ("Cube", "size"), ("Sphere", "size")] {
+            let mut curve = Vec::new();
+            for n in [32u32, 64, 128, 256, 512, 1024] {
+                let mut sources = SourceMap::default();
+                let id = sources.add(format!("mirror-ball-{layout}-{n}"), crate::mirror_ball::graph(crate::mirror_ball::SKY, &format!("{layout}({field}: {n})"), 256, false), None);
+                let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+                let mut exec = backend.prepare(loaded.plan)?;
+                let mut outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
+                let mut times = Vec::new();
+                for _ in 0..5 {
+                    let start = std::time::Instant::now();
+                    outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
+                    times.push(start.elapsed().as_secs_f64() * 1e3);
+                }
+                times.sort_by(f64::total_cmp);
+                let (ms, rmse) = (times[2], crate::mirror_ball::reflection_error(&outputs, &truth)?);
+                curve.push((ms, rmse));
+                points.push(EnvPoint { layout, resolution: n, backend: backend.name(), ms, rmse });
+            }
+            series.push(Series { name: format!("{layout} ({})", backend.name()), points: curve });
+        }
+    }
+    Ok((series, points))
+}

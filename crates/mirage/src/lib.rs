@@ -9,6 +9,7 @@ pub mod chart;
 pub mod error;
 pub mod flip;
 pub mod load;
+pub mod mirror_ball;
 pub mod output;
 pub mod reference;
 pub mod steps;

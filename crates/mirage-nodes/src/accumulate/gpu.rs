@@ -131,21 +131,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     let ret = pipeline("fs_accum_return", 1, vec![output_format], formats(buffer_format, output_format))?;
     let through = pipeline("fs_accum_return", 1, vec![output_format], formats(input_format, output_format))?;
 
-    let texture = |what: &str, format: PixelFormat| {
-        let (width, height) = plan.size;
-        gpu.device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some(&format!("{label} {what}")),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: mirage_gpu::texture_format(format),
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&wgpu::TextureViewDescriptor::default())
-    };
+    let texture = |what: &str, format: PixelFormat| gpu.render_texture(&format!("{label} {what}"), plan.size, format);
     let state = |i: usize| State {
         sum: texture(&format!("accumulation buffer {i}"), buffer_format),
         comp: kahan.then(|| texture(&format!("Kahan compensation {i}"), PixelFormat::Rgba32Float)),

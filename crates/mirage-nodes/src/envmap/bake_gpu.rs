@@ -1,13 +1,16 @@
-//! `EnvMap` on the GPU: env_bake.wgsl bakes the map in a full-screen pass over it, each texel
-//! the mean of its samples' lookups of the source (a texture in its layout, or the formula),
-//! rounded in the shader to the output's format.
+//! `EnvMap` on the GPU: env_bake.wgsl bakes the map once per execution, in a full-screen pass
+//! over a texture of the node's own, each texel the mean of its samples' lookups of the source
+//! (a texture in its layout, or the formula), rounded in the shader to the output's format; each
+//! frame copies it into the output (as the CPU bakes at creation and stores the result per run).
 
 use super::{Source, layout_of};
 use mirage_core::envmap::{Layout, Procedural};
-use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, format_code, shader_source, wgpu};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
 
 const SHADER: [&str; 2] = [include_str!("../../../../shaders/envmap.wgsl"), include_str!("../../../../shaders/env_bake.wgsl")];
+/// The copy into the output (ImageFile's).
+const COPY: &str = include_str!("../../../../shaders/image_file.wgsl");
 
 /// At most this many lights reach the shader (mirage_core's `Procedural::Lights`).
 const MAX_LIGHTS: usize = 8;
@@ -81,10 +84,14 @@ struct Uniforms {
 }
 
 struct EnvMapGpu {
-    pass: FullscreenPass,
+    bake: FullscreenPass,
     uniforms: Uniforms,
     /// The source map, or a 1×1 stand-in for a procedural source.
     source: wgpu::TextureView,
+    /// The baked map, in the output's format; baked by the first frame.
+    baked: wgpu::TextureView,
+    is_baked: bool,
+    copy: FullscreenPass,
 }
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
@@ -98,17 +105,21 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     };
     let uniforms = Uniforms { map_layout: layout.code(), samples, source_layout: source_layout.code(), procedural, width: width as f32, height: height as f32, _pad: [0; 2], env };
     let format = plan.output_format(step, 0);
-    let overrides = Overrides::new([("env_bake_format", f64::from(format_code(format)))]);
-    let source_text = shader_source(&SHADER.join("\n"));
-    let pass = FullscreenPass::specialized(gpu, &step.node, &source_text, "fs_env_bake", 1, std::mem::size_of::<Uniforms>() as u64, format, &overrides)?;
-    Ok(Box::new(EnvMapGpu { pass, uniforms, source }))
+    let bake = FullscreenPass::new(gpu, &step.node, &shader_source(&SHADER.join("\n")), "fs_env_bake", 1, std::mem::size_of::<Uniforms>() as u64, format)?;
+    let baked = gpu.render_texture(&format!("{} baked map", step.node), (width, height), format);
+    let copy = FullscreenPass::new(gpu, &step.node, &shader_source(COPY), "fs_copy", 1, 0, format)?;
+    Ok(Box::new(EnvMapGpu { bake, uniforms, source, baked, is_baked: false, copy }))
 }
 
 impl GpuNode for EnvMapGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let (source, baked) = (self.source.clone(), self.baked.clone());
+        if !self.is_baked {
+            self.bake.draw(pass, bytemuck::bytes_of(&self.uniforms), &[&source], &baked)?;
+            self.is_baked = true;
+        }
         let target = pass.output(0)?;
-        let source = self.source.clone();
-        self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &[&source], target)
+        self.copy.draw(pass, &[], &[&baked], target)
     }
 }
 

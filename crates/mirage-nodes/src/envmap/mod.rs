@@ -1,8 +1,11 @@
 //! Environment mapping: `EnvMap` makes an environment map in a layout from a file, six cube
 //! faces or a formula (a bake, on either backend); `EnvReflect` reflects it in the scene's
-//! mirror-like surfaces and shows it behind them. The layouts, lookups and procedural
+//! mirror-like surfaces and shows it behind them; `EnvBackground` is the map as the camera
+//! sees it. The layouts, lookups and procedural
 //! environments are mirage_core::envmap's (shaders/envmap.wgsl).
 
+mod background;
+mod background_gpu;
 mod bake_cpu;
 mod bake_gpu;
 mod reflect;
@@ -11,7 +14,9 @@ mod reflect_gpu;
 
 #[cfg(test)]
 pub(crate) use bake_gpu::uniform_mirrors;
+pub use background::background_kind;
 pub use reflect::reflect_kind;
+#[cfg(test)]
 pub(crate) use reflect::fixed_reflectivity;
 
 use crate::NodeKind;

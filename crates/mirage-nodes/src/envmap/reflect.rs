@@ -71,9 +71,10 @@ pub(crate) fn fixed_reflectivity(params: &Params) -> Result<Option<f32>, ParamEr
     }
 }
 
-/// Everything a pixel's reflection needs, resolved once per execution.
+/// A camera's view of an environment map: the rays through the image's pixels, and the
+/// direction a world direction is looked up along in the map's layout.
 #[derive(Clone, Debug)]
-pub(crate) struct ReflectSettings {
+pub(crate) struct EnvCamera {
     /// The camera's position (world) and its world → eye rotation (for sphere maps).
     pub eye: Vec3,
     pub eye_from_world: Mat3,
@@ -82,45 +83,73 @@ pub(crate) struct ReflectSettings {
     pub forward: Vec3,
     pub right: Vec3,
     pub up: Vec3,
-    /// Per material index.
-    pub reflectivity: Vec<f32>,
-    pub background: bool,
-    pub layout: Layout,
     pub size: (u32, u32),
+    /// The map's layout, from the shape of the resource `env` reads.
+    pub layout: Layout,
 }
 
-impl ReflectSettings {
-    pub fn new(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+impl EnvCamera {
+    /// The camera `step`'s `camera` parameter names, looking at the map its input `env` reads.
+    pub fn new(step: &Step, plan: &Plan, env: usize) -> Result<Self, NodeError> {
         let node = &step.node;
-        let p = |e: ParamError| NodeError::param(node, e);
         let scene = plan.scene.as_deref().ok_or_else(|| NodeError::internal(node, "no scene (the scene check requires one)"))?;
-        let name = step.params.str("camera").map_err(p)?;
+        let name = step.params.str("camera").map_err(|e| NodeError::param(node, e))?;
         let camera = scene.camera(name).ok_or_else(|| NodeError::internal(node, format!("no camera `{name}`")))?;
-        let env = step.inputs[5].map(|r| plan.resources[r].size).ok_or_else(|| NodeError::internal(node, "`env` is not connected"))?;
+        let env = step.inputs[env].map(|r| plan.resources[r].size).ok_or_else(|| NodeError::internal(node, "`env` is not connected"))?;
         let layout = Layout::of_size(env.0, env.1).ok_or_else(|| NodeError::user(node, format!("`env` is {}×{}, which is no environment map's shape", env.0, env.1)))?;
         let b = camera.basis();
         let (w, h) = (plan.size.0 as f32, plan.size.1 as f32);
         let tan = (camera.fov_y.to_radians() * 0.5).tan();
-        let reflectivity = match fixed_reflectivity(&step.params).map_err(p)? {
-            Some(value) => vec![value; scene.materials.len().max(1)],
-            None => scene.materials.iter().map(|m| m.reflectivity).collect(),
-        };
         Ok(Self {
             eye: camera.position,
             eye_from_world: Mat3::from_mat4(camera.view_matrix()),
             forward: b.forward,
             right: b.right * (tan * w / h),
             up: b.up * tan,
-            reflectivity,
-            background: step.params.bool("background").map_err(p)?,
-            layout,
             size: plan.size,
+            layout,
         })
     }
 
-    /// The direction `env` is looked up along for world direction `r`.
-    fn lookup_dir(&self, r: Vec3) -> Vec3 {
+    /// The camera's ray (world, not unit length) through the centre of pixel (x, y).
+    pub fn ray(&self, x: u32, y: u32) -> Vec3 {
+        let ndc_x = 2.0 * (x as f32 + 0.5) / self.size.0 as f32 - 1.0;
+        let ndc_y = 1.0 - 2.0 * (y as f32 + 0.5) / self.size.1 as f32;
+        self.forward + self.right * ndc_x + self.up * ndc_y
+    }
+
+    /// The direction the map is looked up along for world direction `r`: a sphere map's in eye
+    /// space (it is view-dependent), the others' in world space.
+    pub fn lookup_dir(&self, r: Vec3) -> Vec3 {
         if self.layout == Layout::Sphere { self.eye_from_world * r } else { r }
+    }
+
+    /// The map along the ray through pixel (x, y), opaque.
+    pub fn background(&self, x: u32, y: u32, env: &EnvImage) -> Rgba {
+        let c = env.lookup(self.lookup_dir(self.ray(x, y)));
+        [c[0], c[1], c[2], 1.0]
+    }
+}
+
+/// Everything a pixel's reflection needs, resolved once per execution.
+#[derive(Clone, Debug)]
+pub(crate) struct ReflectSettings {
+    pub camera: EnvCamera,
+    /// Per material index.
+    pub reflectivity: Vec<f32>,
+    pub background: bool,
+}
+
+impl ReflectSettings {
+    pub fn new(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+        let p = |e: ParamError| NodeError::param(&step.node, e);
+        let camera = EnvCamera::new(step, plan, 5)?;
+        let materials = plan.scene.as_deref().map_or(&[][..], |s| &s.materials[..]);
+        let reflectivity = match fixed_reflectivity(&step.params).map_err(p)? {
+            Some(value) => vec![value; materials.len().max(1)],
+            None => materials.iter().map(|m| m.reflectivity).collect(),
+        };
+        Ok(Self { camera, reflectivity, background: step.params.bool("background").map_err(p)? })
     }
 
     /// Pixel (x, y): the node's formula (see its spec) from the G-buffer's texels, the colour and the map.
@@ -128,18 +157,12 @@ impl ReflectSettings {
     pub fn pixel(&self, x: u32, y: u32, depth: Rgba, position: Rgba, normal: Rgba, uv: Rgba, color: Rgba, env: &EnvImage) -> Rgba {
         let k = depth[3].clamp(0.0, 1.0);
         if !(k > 0.0) {
-            if !self.background {
-                return color;
-            }
-            let ndc_x = 2.0 * (x as f32 + 0.5) / self.size.0 as f32 - 1.0;
-            let ndc_y = 1.0 - 2.0 * (y as f32 + 0.5) / self.size.1 as f32;
-            let c = env.lookup(self.lookup_dir(self.forward + self.right * ndc_x + self.up * ndc_y));
-            return [c[0], c[1], c[2], 1.0];
+            return if self.background { self.camera.background(x, y, env) } else { color };
         }
         let p = Vec3::new(position[0], position[1], position[2]) / k;
-        let e = (p - self.eye).normalize_or_zero();
+        let e = (p - self.camera.eye).normalize_or_zero();
         let n = Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero();
-        let c = env.lookup(self.lookup_dir(reflect(e, n)));
+        let c = env.lookup(self.camera.lookup_dir(reflect(e, n)));
         let material = (uv[2] / k).round().max(0.0) as usize;
         let w = k * self.reflectivity.get(material).copied().unwrap_or(0.0);
         let keep = 1.0 - w;

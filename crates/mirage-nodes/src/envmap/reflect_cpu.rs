@@ -13,7 +13,7 @@ struct EnvReflectCpu {
 
 pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     let settings = ReflectSettings::new(step, plan)?;
-    let env = EnvImage { layout: settings.layout, image: RgbaImage::filled(0, 0, [0.0; 4]) };
+    let env = EnvImage { layout: settings.camera.layout, image: RgbaImage::filled(0, 0, [0.0; 4]) };
     Ok(Box::new(EnvReflectCpu { settings, env, inputs: std::array::from_fn(|_| RgbaImage::filled(0, 0, [0.0; 4])) }))
 }
 

@@ -97,7 +97,8 @@ enum Command {
     /// Draw a chart as SVG: `fog` (f against distance for the three modes), `vertex-fog`
     /// (per-vertex against per-pixel fog error as the mesh gets finer), `accum-patterns`
     /// (anti-aliasing error against N per jitter pattern), `accum-precision` (accumulation
-    /// buffer precision against N).
+    /// buffer precision against N), `envmap` (a mirror ball's reflection error against frame
+    /// time per layout, resolution and backend).
     Chart {
         #[arg(value_enum)]
         chart: ChartKind,
@@ -198,6 +199,7 @@ enum ChartKind {
     VertexFog,
     AccumPatterns,
     AccumPrecision,
+    Envmap,
 }
 
 fn main() -> ExitCode {
@@ -355,6 +357,7 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::VertexFog => "vertex-fog",
         ChartKind::AccumPatterns => "accum-patterns",
         ChartKind::AccumPrecision => "accum-precision",
+        ChartKind::Envmap => "envmap",
     };
     let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
     let table = |series: &[Series], unit: &str| {
@@ -379,6 +382,21 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
             let series = accumulation_precision(registry)?;
             table(&series, "subframes");
             line_chart(&path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
+        }
+        ChartKind::Envmap => {
+            // Both backends: a machine without a GPU adapter charts the CPU alone, and says so.
+            let mut backends = vec![mirage::Backend::cpu(registry, None)?];
+            match mirage::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            let (series, points) = mirage::chart::envmap_error_time(registry, &backends)?;
+            println!("| layout | resolution | backend | frame ms | RMSE |");
+            println!("|---|---|---|---|---|");
+            for p in &points {
+                println!("| {} | {} | {} | {:.1} | {:.4} |", p.layout, p.resolution, p.backend, p.ms, p.rmse);
+            }
+            line_chart(&path, "Mirror ball: reflection error against frame time (256², sky)", "frame time, ms", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
     }
     println!("wrote {name} chart to {}", path.display());

@@ -1,9 +1,10 @@
 //! Environment mapping against its ground truth and across backends:
 //!
-//! * A mirror ball reflecting a procedural sky baked into each layout: the error of the
-//!   reflection against the sky's exact value along the exact reflection direction (computed
-//!   here in f64 from the G-buffer's position and normal) falls as the map's resolution grows,
-//!   on both backends; printed as a table with `--nocapture`.
+//! * A mirror ball reflecting a procedural sky baked into each layout (`mirage::mirror_ball`,
+//!   which the `envmap` chart measures too): the error of the reflection against the sky's exact
+//!   value along the exact reflection direction (in f64 from the G-buffer's position and
+//!   normal) falls as the map's resolution grows, on both backends; printed as a table with
+//!   `--nocapture`.
 //! * CPU against GPU: the baked maps and the reflections agree (RMSE ≤ 1e-3) in every layout,
 //!   for the sky, the checker of directions and the area lights (the maps of the last two, with
 //!   their hard edges, within 3e-3).
@@ -15,107 +16,54 @@
 //!   the round trip through a cube map.
 
 use glam::DVec3;
+use mirage::backend::Backend;
+use mirage::mirror_ball::{self, SKY, sky};
+use mirage::Registry;
 use mirage_core::RgbaImage;
 use mirage_core::envmap::Procedural;
 use mirage_core::metrics::compare;
-use mirage_gpu::GpuBackend;
 use mirage_graph::{Limits, Plan, compile_text};
-use mirage_nodes::Registry;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+use std::sync::{Arc, OnceLock};
 
 fn registry() -> &'static Registry {
     static REG: OnceLock<Registry> = OnceLock::new();
     REG.get_or_init(Registry::with_builtins)
 }
 
-fn gpu() -> MutexGuard<'static, GpuBackend> {
-    static GPU: OnceLock<Result<Mutex<GpuBackend>, String>> = OnceLock::new();
-    match GPU.get_or_init(|| GpuBackend::new(registry().gpu.clone()).map(Mutex::new).map_err(|e| e.to_string())) {
-        Ok(m) => m.lock().unwrap_or_else(|p| p.into_inner()),
-        Err(e) => panic!("the GPU backend is required for these tests: {e}"),
-    }
+/// The CPU backend, and the GPU one (lavapipe where there is no GPU; a missing adapter fails).
+fn backends() -> &'static [Backend; 2] {
+    static BACKENDS: OnceLock<[Backend; 2]> = OnceLock::new();
+    BACKENDS.get_or_init(|| {
+        let cpu = Backend::cpu(registry(), None).expect("CPU backend");
+        let gpu = Backend::gpu(registry()).unwrap_or_else(|e| panic!("the GPU backend is required for these tests: {e}"));
+        [cpu, gpu]
+    })
 }
 
-fn graphs_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../graphs")
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn plan(text: &str) -> Arc<Plan> {
-    Arc::new(compile_text("t.ron", text, &graphs_dir(), &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")))
+    Arc::new(compile_text("t.ron", text, &root().join("graphs"), &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")))
 }
 
 fn run(plan: &Arc<Plan>, on_gpu: bool) -> Vec<(String, RgbaImage)> {
-    if on_gpu {
-        gpu().prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap_or_else(|e| panic!("GPU run: {e}"))
-    } else {
-        let cpu = mirage_cpu::CpuBackend::new(registry().cpu.clone(), None).expect("CPU backend");
-        cpu.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).expect("CPU run")
-    }
+    let backend = &backends()[usize::from(on_gpu)];
+    backend.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap_or_else(|e| panic!("{} run: {e}", backend.name()))
 }
 
 fn output<'a>(images: &'a [(String, RgbaImage)], name: &str) -> &'a RgbaImage {
     &images.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no output `{name}`")).1
 }
 
-/// The sky of these tests, as the graph states it and as the EnvMap spec documents the sun's
-/// direction: (cos e · sin a, sin e, −cos e · cos a) for elevation e and azimuth a.
-const SKY: &str = "Sky(zenith: (0.1, 0.3, 0.9, 1), horizon: (0.8, 0.85, 0.95, 1), ground: (0.3, 0.25, 0.2, 1), sun_elevation: 30, sun_azimuth: 160, sun_radius: 6, sun_color: (4, 3.5, 3, 1))";
-
-fn sky() -> Procedural {
-    let (e, a) = (30f64.to_radians(), 160f64.to_radians());
-    Procedural::Sky {
-        zenith: [0.1, 0.3, 0.9],
-        horizon: [0.8, 0.85, 0.95],
-        ground: [0.3, 0.25, 0.2],
-        sun: [e.cos() * a.sin(), e.sin(), -e.cos() * a.cos()],
-        sun_radius: 6f64.to_radians(),
-        sun_color: [4.0, 3.5, 3.0],
-    }
-}
-
-/// A mirror ball (reflectivity 1, black) filling most of a 96² view, reflecting `source` baked
-/// into `layout`; the G-buffer's depth, position and normal as outputs.
 fn mirror_ball(source: &str, layout: &str) -> String {
-    format!(
-        r#"Graph(
-            size: (96, 96),
-            scene: Scene(
-                cameras: {{ "main": (position: (0, 0, 0), look_at: (0, 0, -3), fov_y: 45) }},
-                materials: {{ "mirror": (base_color: (0, 0, 0), reflectivity: 1) }},
-                objects: {{ "ball": (mesh: Sphere(radius: 1, segments: 96, rings: 48), material: "mirror", translate: (0, 0, -3)) }},
-            ),
-            nodes: {{
-                "env":  EnvMap(source: {source}, layout: {layout}),
-                "gbuf": Raster,
-                "lit":  Shade(gbuffer: "gbuf", model: Unlit),
-                "refl": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env"),
-            }},
-            outputs: {{ "refl": "refl", "map": "env", "depth": "gbuf.depth", "position": "gbuf.position", "normal": "gbuf.normal" }},
-        )"#
-    )
+    mirror_ball::graph(source, layout, 96, true)
 }
 
-/// RMSE (over RGB of the pixels the ball covers) of the reflection against `truth` along the
-/// exact reflection of the eye ray (at the origin) by the G-buffer's surface.
 fn reflection_error(out: &[(String, RgbaImage)], truth: &Procedural) -> f64 {
-    let (refl, depth, position, normal) = (output(out, "refl"), output(out, "depth"), output(out, "position"), output(out, "normal"));
-    let (mut sum, mut n) = (0.0, 0usize);
-    for i in 0..refl.pixels().len() {
-        if depth.pixels()[i][3] != 1.0 {
-            continue;
-        }
-        let v = |p: [f32; 4]| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-        let (p, nrm) = (v(position.pixels()[i]), v(normal.pixels()[i]).normalize());
-        let e = p.normalize();
-        let r = e - 2.0 * nrm.dot(e) * nrm;
-        let exact = truth.radiance(r);
-        let got = v(refl.pixels()[i]);
-        sum += (got - exact).length_squared() / 3.0;
-        n += 1;
-    }
-    assert!(n > 3000, "the ball covers only {n} pixels");
-    (sum / n as f64).sqrt()
+    mirror_ball::reflection_error(out, truth).expect("the mirror ball's outputs")
 }
 
 const LAYOUTS: [(&str, &str); 3] = [("LatLong", "height"), ("Cube", "size"), ("Sphere", "size")];

@@ -281,3 +281,36 @@ pub fn envmap_error_time(registry: &Registry, backends: &[Backend]) -> Result<(V
     }
     Ok((series, points))
 }
+
+/// What environment mapping assumes away, against distance: the mirror ball (Cube 256, 128²)
+/// with an unlit ball beside it at each distance (centre to centre), the environment-mapped
+/// reflection against a ray tracer's ([`mirror_ball::traced`](crate::mirror_ball::traced)),
+/// on the CPU; and the map's own error with no neighbour, for scale. Also the two pictures at
+/// the closest distance (environment-mapped, ray-traced).
+pub fn envmap_parallax(registry: &Registry) -> Result<(Vec<Series>, [mirage_core::RgbaImage; 2]), MirageError> {
+    use crate::mirror_ball::{Neighbour, SKY, graph, graph_with_neighbour, reflection_error, sky, traced};
+    let backend = Backend::cpu(registry, None)?;
+    let layout = "Cube(size: 256)";
+    let run = |text: String| -> Result<Vec<(String, mirage_core::RgbaImage)>, MirageError> {
+        let mut sources = SourceMap::default();
+        let id = sources.add("parallax.ron", text, None);
+        let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+        Ok(backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?)
+    };
+    let alone = reflection_error(&run(graph(SKY, layout, 128, false))?, &sky())?;
+    let distances = [8.0, 6.0, 4.0, 3.0, 2.4, 2.0, 1.7, 1.5];
+    let (mut errors, mut pictures) = (Vec::new(), None);
+    for d in distances {
+        let n = Neighbour::at(d);
+        let outputs = run(graph_with_neighbour(layout, 128, &n))?;
+        let (picture, error) = traced(&outputs, &sky(), &n)?;
+        errors.push((d, error));
+        let mapped = outputs.into_iter().find(|(k, _)| k == "refl").map(|(_, i)| i).ok_or_else(|| MirageError::Internal("no reflection".into()))?;
+        pictures = Some([mapped, picture]);
+    }
+    let series = vec![
+        Series { name: "environment-mapped against ray-traced".into(), points: errors },
+        Series { name: "the map's own error (no neighbour)".into(), points: distances.iter().map(|&d| (d, alone)).collect() },
+    ];
+    Ok((series, pictures.ok_or_else(|| MirageError::Internal("no distances".into()))?))
+}

@@ -71,3 +71,74 @@ pub fn reflection_error(outputs: &[(String, RgbaImage)], truth: &Procedural) -> 
     }
     Ok((sum / n as f64).sqrt())
 }
+
+/// A second ball near the mirror ball, outside the camera's view: what environment mapping
+/// assumes away (the environment is far, nothing nearby is reflected). Unlit: its colour is its
+/// radiance, as `Shade(model: Unlit)` draws it.
+#[derive(Clone, Copy, Debug)]
+pub struct Neighbour {
+    pub centre: DVec3,
+    pub radius: f64,
+    pub color: DVec3,
+}
+
+impl Neighbour {
+    /// At `distance` from the mirror ball's centre, towards the camera's upper right (the side
+    /// the mirror shows), radius 0.4, orange.
+    pub fn at(distance: f64) -> Self {
+        let centre = DVec3::new(0.0, 0.0, -3.0) + DVec3::new(0.6, 0.3, 0.75).normalize() * distance;
+        Neighbour { centre, radius: 0.4, color: DVec3::new(1.0, 0.45, 0.1) }
+    }
+
+    /// Where the ray from `p` along unit `d` first meets the ball, if it does.
+    fn hit(&self, p: DVec3, d: DVec3) -> Option<f64> {
+        let oc = p - self.centre;
+        let b = oc.dot(d);
+        let disc = b * b - (oc.length_squared() - self.radius * self.radius);
+        (disc >= 0.0).then(|| -b - disc.sqrt()).filter(|&t| t > 0.0)
+    }
+}
+
+/// [`graph`] with `neighbour` in the scene (`layout` at 96², the map in the outputs too).
+pub fn graph_with_neighbour(layout: &str, size: u32, n: &Neighbour) -> String {
+    let c = n.centre;
+    graph(SKY, layout, size, false)
+        .replace(
+            r#"materials: { "mirror": (base_color: (0, 0, 0), reflectivity: 1) },"#,
+            &format!(r#"materials: {{ "mirror": (base_color: (0, 0, 0), reflectivity: 1), "paint": (base_color: ({}, {}, {})) }},"#, n.color.x, n.color.y, n.color.z),
+        )
+        .replace(
+            r#"material: "mirror", translate: (0, 0, -3)) },"#,
+            &format!(r#"material: "mirror", translate: (0, 0, -3)), "near": (mesh: Sphere(radius: {}, segments: 48, rings: 24), material: "paint", translate: ({}, {}, {})) }},"#, n.radius, c.x, c.y, c.z),
+        )
+}
+
+/// The ray tracer's picture of the mirror ball with `n` beside it: each of the ball's pixels the
+/// reflected ray traced from the G-buffer's surface point (the neighbour where it meets it, else
+/// the sky's exact value); the other pixels as the graph drew them. And the RMSE over RGB of the
+/// ball's pixels between that and the environment-mapped reflection.
+pub fn traced(outputs: &[(String, RgbaImage)], sky: &Procedural, n: &Neighbour) -> Result<(RgbaImage, f64), MirageError> {
+    let get = |name: &str| outputs.iter().find(|(k, _)| k == name).map(|(_, i)| i).ok_or_else(|| MirageError::Internal(format!("mirror ball: no output `{name}`")));
+    let (refl, depth, position, normal) = (get("refl")?, get("depth")?, get("position")?, get("normal")?);
+    let v = |p: [f32; 4]| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+    let mut picture = refl.clone();
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (i, out) in picture.pixels_mut().iter_mut().enumerate() {
+        let p = v(position.pixels()[i]);
+        // The mirror ball's pixels only (the neighbour is placed outside the view, but be sure).
+        if depth.pixels()[i][3] != 1.0 || (p - n.centre).length() < n.radius * 1.1 {
+            continue;
+        }
+        let nrm = v(normal.pixels()[i]).normalize();
+        let e = p.normalize();
+        let r = (e - 2.0 * nrm.dot(e) * nrm).normalize();
+        let c = if n.hit(p, r).is_some() { n.color } else { sky.radiance(r) };
+        sum += (v(*out) - c).length_squared() / 3.0;
+        count += 1;
+        *out = [c.x as f32, c.y as f32, c.z as f32, 1.0];
+    }
+    if count == 0 {
+        return Err(MirageError::Internal("mirror ball: the ball covers no pixel".into()));
+    }
+    Ok((picture, (sum / count as f64).sqrt()))
+}

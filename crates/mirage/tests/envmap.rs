@@ -12,8 +12,10 @@
 //!   sky without a seam: every pixel within a texel's worth of error of the exact value.
 //! * Near the sphere map's singularity (the ball's rim reflects directions straight away from
 //!   the viewer) every value is finite.
-//! * The real probe and cube map in graphs/assets decode, and a latitude-longitude map survives
-//!   the round trip through a cube map.
+//! * The real probe in graphs/assets decodes, and survives the round trip through a cube map.
+//! * What environment mapping assumes away: a second ball beside the mirror, which a ray tracer
+//!   sees in it (`mirage::mirror_ball::traced`) and the map cannot; the difference grows as it
+//!   approaches.
 
 use glam::DVec3;
 use mirage::backend::Backend;
@@ -222,4 +224,31 @@ fn the_real_probe_survives_a_round_trip_through_a_cube_map() {
     println!("Venice probe (1024×512 RLE, at 128 rows) through a 256² cube map and back: RMSE {:.4} as displayed; mean {:.4} → {:.4}", m.rmse, mean(probe), mean(back));
     assert!(m.rmse < 0.02, "the round trip moved the probe by RMSE {} as displayed", m.rmse);
     assert!((mean(back) / mean(probe) - 1.0).abs() < 0.02, "the round trip changed the mean radiance from {} to {}", mean(probe), mean(back));
+}
+
+#[test]
+fn what_the_environment_map_assumes_away_grows_as_a_neighbour_approaches() {
+    // A second ball beside the mirror: the ray tracer sees it in the mirror, the environment map
+    // cannot (it holds only what is far away). The difference grows as it comes closer, from the
+    // map's own error when it is far.
+    let layout = "Cube(size: 64)";
+    let alone = reflection_error(&run(&plan(&mirror_ball::graph(SKY, layout, 96, false)), false), &sky());
+    let mut previous = 0.0;
+    for d in [8.0, 4.0, 2.4, 1.7, 1.5] {
+        let n = mirror_ball::Neighbour::at(d);
+        for on_gpu in [false, true] {
+            let (_, error) = mirror_ball::traced(&run(&plan(&mirror_ball::graph_with_neighbour(layout, 96, &n)), on_gpu), &sky(), &n).expect("the mirror ball's outputs");
+            println!("neighbour {d} apart ({}): environment map against ray tracing RMSE {error:.4} (the map alone {alone:.4})", if on_gpu { "GPU" } else { "CPU" });
+            if on_gpu {
+                continue;
+            }
+            assert!(error > previous, "{d} apart: {error} is not above {previous} farther away");
+            if d == 8.0 {
+                assert!(error < 1.5 * alone, "far away the neighbour should barely matter: {error} against {alone}");
+            }
+            previous = error;
+        }
+    }
+    // Measured 0.140 at 1.5 apart against the map's own 0.051 (2.8×).
+    assert!(previous > 2.0 * alone, "close by the neighbour should dominate: {previous} against {alone}");
 }

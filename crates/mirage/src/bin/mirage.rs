@@ -98,7 +98,8 @@ enum Command {
     /// (per-vertex against per-pixel fog error as the mesh gets finer), `accum-patterns`
     /// (anti-aliasing error against N per jitter pattern), `accum-precision` (accumulation
     /// buffer precision against N), `envmap` (a mirror ball's reflection error against frame
-    /// time per layout, resolution and backend).
+    /// time per layout, resolution and backend), `envmap-parallax` (the environment-mapped
+    /// mirror against a ray-traced one as a second ball approaches).
     Chart {
         #[arg(value_enum)]
         chart: ChartKind,
@@ -200,6 +201,7 @@ enum ChartKind {
     AccumPatterns,
     AccumPrecision,
     Envmap,
+    EnvmapParallax,
 }
 
 fn main() -> ExitCode {
@@ -358,11 +360,12 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::AccumPatterns => "accum-patterns",
         ChartKind::AccumPrecision => "accum-precision",
         ChartKind::Envmap => "envmap",
+        ChartKind::EnvmapParallax => "envmap-parallax",
     };
     let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
     let table = |series: &[Series], unit: &str| {
         for s in series {
-            let row: Vec<String> = s.points.iter().map(|(x, e)| format!("{x:.0} {unit}: {e:.2e}")).collect();
+            let row: Vec<String> = s.points.iter().map(|(x, e)| format!("{x} {unit}: {e:.2e}")).collect();
             println!("{:<12} {}", s.name, row.join(", "));
         }
     };
@@ -397,6 +400,18 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
                 println!("| {} | {} | {} | {:.1} | {:.4} |", p.layout, p.resolution, p.backend, p.ms, p.rmse);
             }
             line_chart(&path, "Mirror ball: reflection error against frame time (256², sky)", "frame time, ms", "RMSE, linear light", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::EnvmapParallax => {
+            let (series, pictures) = mirage::chart::envmap_parallax(registry)?;
+            table(&series, "apart");
+            line_chart(&path, "Mirror ball beside another ball: environment map against ray tracing", "distance between the centres", "RMSE, linear light", &series, true, Legend::UpperRight)?;
+            // The closest distance as pictures, beside the chart.
+            for (picture, what) in pictures.iter().zip(["mapped", "traced"]) {
+                let file = path.with_file_name(format!("{}-{what}.png", path.file_stem().and_then(|s| s.to_str()).unwrap_or(name)));
+                let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
+                mirage_core::io::write_image(&file, picture, mirage_core::io::FileFormat::Png8, linear, premultiplied).map_err(|e| MirageError::Environment(e.to_string()))?;
+                println!("wrote {}", file.display());
+            }
         }
     }
     println!("wrote {name} chart to {}", path.display());

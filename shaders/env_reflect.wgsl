@@ -14,6 +14,8 @@ struct EnvReflectParams {
 
 // The map's layout code (ENV_LATLONG …); TARGET_FORMAT_0 (common.wgsl) rounds the result.
 override env_layout: u32 = 0u;
+// 1: a sphere map looked up at the per-vertex coordinates at binding 7 (SphereTexgen).
+override env_texgen: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> refl: EnvReflectParams;
 @group(0) @binding(1) var refl_depth: texture_2d<f32>;
@@ -22,6 +24,8 @@ override env_layout: u32 = 0u;
 @group(0) @binding(4) var refl_uv: texture_2d<f32>;
 @group(0) @binding(5) var refl_color: texture_2d<f32>;
 @group(0) @binding(6) var refl_env: texture_2d<f32>;
+@group(0) @binding(7) var refl_texgen: texture_2d<f32>;
+
 
 // glam's normalize_or_zero.
 fn refl_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
@@ -57,7 +61,13 @@ fn fs_env_reflect(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f
     let p = textureLoad(refl_position, px, 0).xyz / k;
     let e = refl_normalize_or_zero(p - refl.camera.eye.xyz);
     let n = refl_normalize_or_zero(textureLoad(refl_normal, px, 0).xyz);
-    let c = refl_lookup(refl_reflect(e, n));
+    var c: vec4<f32>;
+    if env_texgen == 1u {
+        let st = textureLoad(refl_texgen, px, 0);
+        c = env_bilinear(refl_env, st.x, 1.0 - st.y);
+    } else {
+        c = refl_lookup(refl_reflect(e, n));
+    }
     let material = u32(max(round(textureLoad(refl_uv, px, 0).z / k), 0.0));
     var rho = 0.0;
     if material < min(refl.material_count, 64u) {

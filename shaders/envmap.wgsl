@@ -114,6 +114,22 @@ fn env_blend(a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, d: vec4<f32>, fx: f32, fy
     return lerp_texel(lerp_texel(a, b, fx), lerp_texel(c, d, fx), fy);
 }
 
+// RgbaImage::bilinear at (u, v): texel centres at +0.5, clamped to the edges.
+fn env_bilinear(map: texture_2d<f32>, u: f32, v: f32) -> vec4<f32> {
+    let size = textureDimensions(map);
+    let w = i32(size.x);
+    let h = i32(size.y);
+    let x = u * f32(size.x) - 0.5;
+    let y = v * f32(size.y) - 0.5;
+    let x0 = floor(x);
+    let y0 = floor(y);
+    let xa = min(i32(max(x0, 0.0)), w - 1);
+    let xb = min(i32(max(x0 + 1.0, 0.0)), w - 1);
+    let ya = min(i32(max(y0, 0.0)), h - 1);
+    let yb = min(i32(max(y0 + 1.0, 0.0)), h - 1);
+    return env_blend(textureLoad(map, vec2<i32>(xa, ya), 0), textureLoad(map, vec2<i32>(xb, ya), 0), textureLoad(map, vec2<i32>(xa, yb), 0), textureLoad(map, vec2<i32>(xb, yb), 0), x - x0, y - y0);
+}
+
 // EnvImage::lookup: bilinear by direction, seams handled as the CPU handles them.
 fn env_lookup(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>) -> vec4<f32> {
     if !(all(abs(d) <= vec3<f32>(3.40282347e38))) || all(d == vec3<f32>(0.0)) {
@@ -149,17 +165,8 @@ fn env_lookup(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>) -> vec4<f32> 
             return env_blend(a, b, c, e, x - x0, y - y0);
         }
         default: {
-            // RgbaImage::bilinear at (s, 1 − t): clamp to the edges.
             let st = env_sphere_st(normalize(d));
-            let x = st.x * f32(size.x) - 0.5;
-            let y = (1.0 - st.y) * f32(size.y) - 0.5;
-            let x0 = floor(x);
-            let y0 = floor(y);
-            let xa = min(i32(max(x0, 0.0)), w - 1);
-            let xb = min(i32(max(x0 + 1.0, 0.0)), w - 1);
-            let ya = min(i32(max(y0, 0.0)), h - 1);
-            let yb = min(i32(max(y0 + 1.0, 0.0)), h - 1);
-            return env_blend(textureLoad(map, vec2<i32>(xa, ya), 0), textureLoad(map, vec2<i32>(xb, ya), 0), textureLoad(map, vec2<i32>(xa, yb), 0), textureLoad(map, vec2<i32>(xb, yb), 0), x - x0, y - y0);
+            return env_bilinear(map, st.x, 1.0 - st.y);
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Every WGSL file in the top-level `shaders/` parses and validates with naga, composed with
-//! common.wgsl exactly as the nodes compose it (and after the technique its first line names
-//! with "compiled after X.wgsl", for one that builds on another).
+//! common.wgsl exactly as the nodes compose it (and after the techniques its first line names
+//! with "compiled after X.wgsl" or "compiled after X.wgsl and Y.wgsl", for one that builds on
+//! others).
 
 use std::path::Path;
 
@@ -28,12 +29,11 @@ fn every_shader_validates_with_naga() {
         .iter()
         .filter_map(|name| {
             let text = std::fs::read_to_string(dir.join(name)).expect("readable shader");
-            // A technique compiled after another one says so on its first line ("compiled after X.wgsl").
+            // A technique compiled after others says so on its first line ("compiled after X.wgsl"
+            // or "compiled after X.wgsl and Y.wgsl", in order).
             let after = text.lines().next().and_then(|l| l.split("compiled after ").nth(1)).and_then(|r| r.split(',').next());
-            let text = match after {
-                Some(base) => format!("{}\n{text}", std::fs::read_to_string(dir.join(base.trim())).expect("readable base shader")),
-                None => text,
-            };
+            let bases: Vec<String> = after.map_or(Vec::new(), |a| a.split(" and ").map(|b| std::fs::read_to_string(dir.join(b.trim())).expect("readable base shader")).collect());
+            let text = bases.iter().map(|b| format!("{b}\n")).collect::<String>() + &text;
             let source = if name == "common.wgsl" { text } else { mirage_gpu::shader_source(&text) };
             validate(name, &source).err()
         })

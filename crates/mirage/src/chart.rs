@@ -314,3 +314,22 @@ pub fn envmap_parallax(registry: &Registry) -> Result<(Vec<Series>, [mirage_core
     ];
     Ok((series, pictures.ok_or_else(|| MirageError::Internal("no distances".into()))?))
 }
+
+/// Per-vertex against per-pixel sphere mapping as the ball's mesh gets finer (CPU backend, 192²):
+/// over the whole ball and over its rim ([`mirror_ball::texgen_error`](crate::mirror_ball::texgen_error)),
+/// against the number of triangles.
+pub fn sphere_texgen_error(registry: &Registry) -> Result<Vec<Series>, MirageError> {
+    let backend = Backend::cpu(registry, None)?;
+    let (mut all, mut rim) = (Vec::new(), Vec::new());
+    for segments in [8u32, 16, 32, 64, 128, 256] {
+        let mut sources = SourceMap::default();
+        let id = sources.add(format!("texgen-{segments}"), crate::mirror_ball::texgen_graph(segments, 192), None);
+        let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+        let outputs = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
+        let (e_all, e_rim) = crate::mirror_ball::texgen_error(&outputs)?;
+        let triangles = f64::from(segments * (segments / 2) * 2);
+        all.push((triangles, e_all));
+        rim.push((triangles, e_rim));
+    }
+    Ok(vec![Series { name: "the whole ball".into(), points: all }, Series { name: "its rim (n·v < 0.26)".into(), points: rim }])
+}

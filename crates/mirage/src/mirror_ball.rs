@@ -142,3 +142,52 @@ pub fn traced(outputs: &[(String, RgbaImage)], sky: &Procedural, n: &Neighbour) 
     }
     Ok((picture, (sum / count as f64).sqrt()))
 }
+
+/// Per-vertex against per-pixel sphere mapping: the mirror ball with `segments` × `segments/2`
+/// segments, a checker of directions as a sphere map looked up per pixel (`per_pixel`) and at
+/// SphereTexgen's interpolated coordinates (`per_vertex`); the positions and normals too.
+pub fn texgen_graph(segments: u32, size: u32) -> String {
+    format!(
+        r#"Graph(
+    size: ({size}, {size}),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 0, 0), look_at: (0, 0, -3), fov_y: 45) }},
+        materials: {{ "mirror": (base_color: (0, 0, 0), reflectivity: 1) }},
+        objects: {{ "ball": (mesh: Sphere(radius: 1, segments: {segments}, rings: {rings}), material: "mirror", translate: (0, 0, -3)) }},
+    ),
+    nodes: {{
+        "env":        EnvMap(source: Checker(cells: 8, a: (1, 0.85, 0.3, 1), b: (0.1, 0.2, 0.5, 1)), layout: Sphere(size: 256)),
+        "gbuf":       Raster,
+        "tg":         SphereTexgen,
+        "lit":        Shade(gbuffer: "gbuf", model: Unlit),
+        "per_pixel":  EnvReflect(gbuffer: "gbuf", color: "lit", env: "env"),
+        "per_vertex": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env", texgen: "tg"),
+    }},
+    outputs: {{ "per_pixel": "per_pixel", "per_vertex": "per_vertex", "depth": "gbuf.depth", "position": "gbuf.position", "normal": "gbuf.normal" }},
+)"#,
+        rings = (segments / 2).max(2)
+    )
+}
+
+/// RMSE over RGB between the per-vertex and the per-pixel lookups of [`texgen_graph`]'s outputs:
+/// over the whole ball, and over its rim (the pixels whose normal turns more than 75° from the
+/// direction to the eye, n·v < 0.26, where r swings towards the sphere map's singularity).
+pub fn texgen_error(outputs: &[(String, RgbaImage)]) -> Result<(f64, f64), MirageError> {
+    let get = |name: &str| outputs.iter().find(|(k, _)| k == name).map(|(_, i)| i).ok_or_else(|| MirageError::Internal(format!("texgen: no output `{name}`")));
+    let (vertex, pixel, depth, position, normal) = (get("per_vertex")?, get("per_pixel")?, get("depth")?, get("position")?, get("normal")?);
+    let v = |p: [f32; 4]| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+    let (mut all, mut rim) = ((0.0, 0usize), (0.0, 0usize));
+    for i in 0..pixel.pixels().len() {
+        if depth.pixels()[i][3] != 1.0 {
+            continue;
+        }
+        let d: f64 = (0..3).map(|c| f64::from(vertex.pixels()[i][c] - pixel.pixels()[i][c]).powi(2)).sum::<f64>() / 3.0;
+        all = (all.0 + d, all.1 + 1);
+        // The eye is at the origin.
+        if v(normal.pixels()[i]).normalize().dot(-v(position.pixels()[i]).normalize()) < 0.26 {
+            rim = (rim.0 + d, rim.1 + 1);
+        }
+    }
+    let rmse = |(sum, n): (f64, usize)| if n == 0 { 0.0 } else { (sum / n as f64).sqrt() };
+    Ok((rmse(all), rmse(rim)))
+}

@@ -252,3 +252,30 @@ fn what_the_environment_map_assumes_away_grows_as_a_neighbour_approaches() {
     // Measured 0.140 at 1.5 apart against the map's own 0.051 (2.8×).
     assert!(previous > 2.0 * alone, "close by the neighbour should dominate: {previous} against {alone}");
 }
+
+#[test]
+fn per_vertex_sphere_mapping_converges_to_per_pixel_and_is_worst_at_the_rim() {
+    // GL_SPHERE_MAP texgen interpolates s, t linearly across triangles: the error against the
+    // per-pixel lookup falls about as the triangles' area (O(h²)) once they are small, and is
+    // larger near the rim, where r swings fastest towards the map's singularity.
+    let mut previous = f64::INFINITY;
+    let mut errors = Vec::new();
+    for segments in [16u32, 32, 64, 128] {
+        let plan = plan(&mirror_ball::texgen_graph(segments, 96));
+        let cpu = run(&plan, false);
+        let (all, rim) = mirror_ball::texgen_error(&cpu).expect("the texgen graph's outputs");
+        let gpu = run(&plan, true);
+        let parity = compare(output(&cpu, "per_vertex"), output(&gpu, "per_vertex")).expect("same sizes");
+        println!("{segments} segments: per-vertex against per-pixel RMSE {all:.4} (rim {rim:.4}); per-vertex CPU vs GPU RMSE {:.2e}", parity.rmse);
+        // The GPU interpolates s and t with the hardware's arithmetic (the CPU raster matches its
+        // coverage and depth, not its varyings to the bit): ulps in s, t that the checker's
+        // sharp cell edges turn into 1.4e-3 at every mesh size measured.
+        assert!(parity.rmse <= 3e-3, "{segments} segments: the backends' per-vertex lookups differ by RMSE {}", parity.rmse);
+        assert!(all < previous, "{segments} segments: {all} is not below {previous} with half as many");
+        assert!(rim > all, "{segments} segments: the rim ({rim}) is not worse than the whole ball ({all})");
+        previous = all;
+        errors.push(all);
+    }
+    // Measured ×3.6 and ×3.9 for the last two refinements (×4 is O(h²)).
+    assert!(errors[2] / errors[3] > 3.0, "the last refinement lowered the error only from {} to {}", errors[2], errors[3]);
+}

@@ -28,3 +28,8 @@ impl GpuNode for EnvBackgroundGpu {
         self.pass.draw(pass, bytemuck::bytes_of(&self.camera), &[env], target)
     }
 }
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    vec![super::reflect_gpu::camera_mirror(shader_source(&SHADER.join("\n")))]
+}

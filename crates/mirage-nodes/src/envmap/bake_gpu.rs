@@ -139,5 +139,6 @@ pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
         Mirror { source, wgsl: "EnvProcedural", rust: rust_layout!(ProceduralUniform { kind, cells, light_count, _pad0, c0, c1, c2, sun, sun_color, light_dir, light_color }) },
     ];
     mirrors.extend(super::reflect_gpu::uniform_mirrors());
+    mirrors.extend(super::background_gpu::uniform_mirrors());
     mirrors
 }

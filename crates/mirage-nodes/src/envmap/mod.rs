@@ -1,7 +1,7 @@
 //! Environment mapping: `EnvMap` makes an environment map in a layout from a file, six cube
 //! faces or a formula (a bake, on either backend); `EnvReflect` reflects it in the scene's
 //! mirror-like surfaces and shows it behind them; `EnvBackground` is the map as the camera
-//! sees it. The layouts, lookups and procedural
+//! sees it; `SphereTexgen` is OpenGL's per-vertex sphere mapping, for comparison. The layouts, lookups and procedural
 //! environments are mirage_core::envmap's (shaders/envmap.wgsl).
 
 mod background;
@@ -11,11 +11,14 @@ mod bake_gpu;
 mod reflect;
 mod reflect_cpu;
 mod reflect_gpu;
+mod texgen;
+mod texgen_gpu;
 
 #[cfg(test)]
 pub(crate) use bake_gpu::uniform_mirrors;
 pub use background::background_kind;
 pub use reflect::reflect_kind;
+pub use texgen::texgen_kind;
 #[cfg(test)]
 pub(crate) use reflect::fixed_reflectivity;
 

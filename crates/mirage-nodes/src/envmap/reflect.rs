@@ -31,6 +31,7 @@ pub fn reflect_kind() -> NodeKind {
     )
     .input("color", PortPattern::COLOR, "the surfaces' own shading (premultiplied)")
     .input("env", PortPattern::Exactly(PortType::EnvMap), "an EnvMap (its shape says its layout)")
+    .optional_input("texgen", PortPattern::Exactly(PortType::GBuffer("st")), "per-vertex sphere-map coordinates (a SphereTexgen): a sphere map is looked up at them, bilinear at (s, 1 − t), instead of along the per-pixel r")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "reflected and shaded colour, premultiplied")
     .param(ParamSpec::string("camera", Some("main"), "the scene camera the G-buffer was drawn with"))
     .param(ParamSpec::choice(
@@ -138,6 +139,8 @@ pub(crate) struct ReflectSettings {
     /// Per material index.
     pub reflectivity: Vec<f32>,
     pub background: bool,
+    /// Whether a sphere map is looked up at per-vertex coordinates (`texgen` is connected).
+    pub texgen: bool,
 }
 
 impl ReflectSettings {
@@ -149,12 +152,17 @@ impl ReflectSettings {
             Some(value) => vec![value; materials.len().max(1)],
             None => materials.iter().map(|m| m.reflectivity).collect(),
         };
-        Ok(Self { camera, reflectivity, background: step.params.bool("background").map_err(p)? })
+        let texgen = step.inputs[6].is_some();
+        if texgen && camera.layout != Layout::Sphere {
+            return Err(NodeError::user(&step.node, format!("`texgen` gives sphere-map coordinates, but `env` is a {} map: make it `layout: Sphere(…)`", camera.layout.name())));
+        }
+        Ok(Self { camera, reflectivity, background: step.params.bool("background").map_err(p)?, texgen })
     }
 
-    /// Pixel (x, y): the node's formula (see its spec) from the G-buffer's texels, the colour and the map.
+    /// Pixel (x, y): the node's formula (see its spec) from the G-buffer's texels, the colour,
+    /// the per-vertex coordinates (when `texgen`) and the map.
     #[allow(clippy::too_many_arguments)]
-    pub fn pixel(&self, x: u32, y: u32, depth: Rgba, position: Rgba, normal: Rgba, uv: Rgba, color: Rgba, env: &EnvImage) -> Rgba {
+    pub fn pixel(&self, x: u32, y: u32, depth: Rgba, position: Rgba, normal: Rgba, uv: Rgba, color: Rgba, texgen: Rgba, env: &EnvImage) -> Rgba {
         let k = depth[3].clamp(0.0, 1.0);
         if !(k > 0.0) {
             return if self.background { self.camera.background(x, y, env) } else { color };
@@ -162,7 +170,7 @@ impl ReflectSettings {
         let p = Vec3::new(position[0], position[1], position[2]) / k;
         let e = (p - self.camera.eye).normalize_or_zero();
         let n = Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero();
-        let c = env.lookup(self.camera.lookup_dir(reflect(e, n)));
+        let c = if self.texgen { env.image.bilinear(texgen[0], 1.0 - texgen[1]) } else { env.lookup(self.camera.lookup_dir(reflect(e, n))) };
         let material = (uv[2] / k).round().max(0.0) as usize;
         let w = k * self.reflectivity.get(material).copied().unwrap_or(0.0);
         let keep = 1.0 - w;

@@ -71,15 +71,17 @@ struct EnvReflectGpu {
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let settings = ReflectSettings::new(step, plan)?;
     let format = plan.output_format(step, 0);
-    let overrides = Overrides::new([("env_layout", f64::from(settings.camera.layout.code()))]);
+    let overrides = Overrides::new([("env_layout", f64::from(settings.camera.layout.code())), ("env_texgen", f64::from(u8::from(settings.texgen)))]);
     let source = shader_source(&SHADER.join("\n"));
-    let pass = FullscreenPass::specialized(gpu, &step.node, &source, "fs_env_reflect", 6, std::mem::size_of::<Uniforms>() as u64, format, &overrides)?;
+    let pass = FullscreenPass::specialized(gpu, &step.node, &source, "fs_env_reflect", 7, std::mem::size_of::<Uniforms>() as u64, format, &overrides)?;
     Ok(Box::new(EnvReflectGpu { pass, uniforms: uniforms(&settings) }))
 }
 
 impl GpuNode for EnvReflectGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let inputs = [pass.input(0)?, pass.input(1)?, pass.input(2)?, pass.input(3)?, pass.input(4)?, pass.input(5)?];
+        let color = pass.input(4)?;
+        // Without `texgen` the colour stands in for its texture (the shader reads none).
+        let inputs = [pass.input(0)?, pass.input(1)?, pass.input(2)?, pass.input(3)?, color, pass.input(5)?, pass.inputs[6].unwrap_or(color)];
         let target = pass.output(0)?;
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
     }
@@ -98,6 +100,13 @@ pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     let source = shader_source(&SHADER.join("\n"));
     vec![
         Mirror { source: source.clone(), wgsl: "EnvReflectParams", rust: rust_layout!(Uniforms { camera, background, material_count, _pad, reflectivity }) },
-        Mirror { source, wgsl: "EnvCamera", rust: rust_layout!(CameraUniform { eye, eye_from_world, forward, right, up, width, height, _pad }) },
+        camera_mirror(source),
     ]
+}
+
+/// `CameraUniform` against `EnvCamera` in the module `source` (each shader that binds one).
+#[cfg(test)]
+pub(crate) fn camera_mirror(source: String) -> crate::uniform_layout::Mirror {
+    use crate::uniform_layout::{Mirror, rust_layout};
+    Mirror { source, wgsl: "EnvCamera", rust: rust_layout!(CameraUniform { eye, eye_from_world, forward, right, up, width, height, _pad }) }
 }

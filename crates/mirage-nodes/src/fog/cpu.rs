@@ -68,7 +68,7 @@ impl CpuNode for VertexFogCpu {
         // f at each vertex from the vertex's own distance; the rasteriser interpolates it.
         let vertex_factor = |v: &crate::raster::Varyings| {
             let p = eye.transform_point3(v.position);
-            fog_factor(s.mode, if s.radial { p.length() } else { -p.z })
+            glam::Vec2::new(fog_factor(s.mode, if s.radial { p.length() } else { -p.z }), 0.0)
         };
         let needs = Needs { position: false, normal: false, tangent: false, bitangent: false, uv: false, extra: true };
         draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, &FactorShader, &mut self.scratch);
@@ -82,6 +82,6 @@ struct FactorShader;
 impl FragmentShader<1> for FactorShader {
     #[inline(always)]
     fn shade(&self, _: &Fragment, v: &Varyings, _: &Hit<'_>, mut store: impl FnMut(usize, Rgba)) {
-        store(0, [v.extra, 0.0, 0.0, 1.0]);
+        store(0, [v.extra.x, 0.0, 0.0, 1.0]);
     }
 }

@@ -197,8 +197,9 @@ pub(crate) struct Varyings {
     pub tangent: Vec3,
     pub bitangent: Vec3,
     pub uv: Vec2,
-    /// One more value computed per vertex and interpolated (the fog factor of per-vertex fog).
-    pub extra: f32,
+    /// Values computed per vertex and interpolated (per-vertex fog's factor in x; per-vertex
+    /// sphere mapping's s, t).
+    pub extra: Vec2,
 }
 
 /// The live G-buffer texels of one covered fragment (mirrored by `fs_raster` in WGSL), each
@@ -277,5 +278,5 @@ pub(crate) fn transform_vertex(frame: &FrameSetup, o: &ObjectFrame, position: Ve
     let t = (o.world.transform_vector3(tangent.truncate())).normalize_or_zero();
     let b = n.cross(t) * tangent.w;
     let clip = frame.clip_from_world * world.extend(1.0);
-    (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv, extra: 0.0 })
+    (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv, extra: Vec2::ZERO })
 }

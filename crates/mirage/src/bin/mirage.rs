@@ -99,7 +99,8 @@ enum Command {
     /// (anti-aliasing error against N per jitter pattern), `accum-precision` (accumulation
     /// buffer precision against N), `envmap` (a mirror ball's reflection error against frame
     /// time per layout, resolution and backend), `envmap-parallax` (the environment-mapped
-    /// mirror against a ray-traced one as a second ball approaches).
+    /// mirror against a ray-traced one as a second ball approaches), `sphere-texgen` (per-vertex
+    /// against per-pixel sphere mapping as the mesh gets finer).
     Chart {
         #[arg(value_enum)]
         chart: ChartKind,
@@ -202,6 +203,7 @@ enum ChartKind {
     AccumPrecision,
     Envmap,
     EnvmapParallax,
+    SphereTexgen,
 }
 
 fn main() -> ExitCode {
@@ -361,6 +363,7 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::AccumPrecision => "accum-precision",
         ChartKind::Envmap => "envmap",
         ChartKind::EnvmapParallax => "envmap-parallax",
+        ChartKind::SphereTexgen => "sphere-texgen",
     };
     let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
     let table = |series: &[Series], unit: &str| {
@@ -400,6 +403,11 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
                 println!("| {} | {} | {} | {:.1} | {:.4} |", p.layout, p.resolution, p.backend, p.ms, p.rmse);
             }
             line_chart(&path, "Mirror ball: reflection error against frame time (256², sky)", "frame time, ms", "RMSE, linear light", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::SphereTexgen => {
+            let series = mirage::chart::sphere_texgen_error(registry)?;
+            table(&series, "tris");
+            line_chart(&path, "Per-vertex against per-pixel sphere mapping (RMSE)", "ball triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
         ChartKind::EnvmapParallax => {
             let (series, pictures) = mirage::chart::envmap_parallax(registry)?;

@@ -26,28 +26,48 @@ pub fn sky() -> Procedural {
     }
 }
 
-/// A mirror ball (reflectivity 1, black) filling most of a `size`² view from the origin,
-/// reflecting `source` baked into `layout` (EnvMap's parameters); outputs the reflection, the
-/// G-buffer's depth, position and normal, and (`with_map`) the map.
-pub fn graph(source: &str, layout: &str, size: u32, with_map: bool) -> String {
-    let map = if with_map { r#""map": "env", "# } else { "" };
+/// The mirror ball (reflectivity 1, black, radius 1, `segments` × `segments/2`) at (0, 0, −3),
+/// seen from the origin, and the `neighbour` beside it.
+fn scene(segments: u32, neighbour: Option<&Neighbour>) -> String {
+    let (mut materials, mut objects) = (String::new(), String::new());
+    if let Some(n) = neighbour {
+        let (c, k) = (n.centre, n.color);
+        materials = format!(r#", "paint": (base_color: ({}, {}, {}))"#, k.x, k.y, k.z);
+        objects = format!(r#", "near": (mesh: Sphere(radius: {}, segments: 48, rings: 24), material: "paint", translate: ({}, {}, {}))"#, n.radius, c.x, c.y, c.z);
+    }
+    let rings = (segments / 2).max(2);
+    format!(
+        r#"Scene(
+        cameras: {{ "main": (position: (0, 0, 0), look_at: (0, 0, -3), fov_y: 45) }},
+        materials: {{ "mirror": (base_color: (0, 0, 0), reflectivity: 1){materials} }},
+        objects: {{ "ball": (mesh: Sphere(radius: 1, segments: {segments}, rings: {rings}), material: "mirror", translate: (0, 0, -3)){objects} }},
+    )"#
+    )
+}
+
+/// A `size`² graph of `scene` with the G-buffer, unlit shading, and `nodes` after them.
+fn graph_of(scene: &str, size: u32, nodes: &str, outputs: &str) -> String {
     format!(
         r#"Graph(
     size: ({size}, {size}),
-    scene: Scene(
-        cameras: {{ "main": (position: (0, 0, 0), look_at: (0, 0, -3), fov_y: 45) }},
-        materials: {{ "mirror": (base_color: (0, 0, 0), reflectivity: 1) }},
-        objects: {{ "ball": (mesh: Sphere(radius: 1, segments: 96, rings: 48), material: "mirror", translate: (0, 0, -3)) }},
-    ),
+    scene: {scene},
     nodes: {{
-        "env":  EnvMap(source: {source}, layout: {layout}),
         "gbuf": Raster,
         "lit":  Shade(gbuffer: "gbuf", model: Unlit),
-        "refl": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env"),
+        {nodes}
     }},
-    outputs: {{ "refl": "refl", {map}"depth": "gbuf.depth", "position": "gbuf.position", "normal": "gbuf.normal" }},
+    outputs: {{ {outputs}"depth": "gbuf.depth", "position": "gbuf.position", "normal": "gbuf.normal" }},
 )"#
     )
+}
+
+/// The mirror ball filling most of a `size`² view, reflecting `source` baked into `layout`
+/// (EnvMap's parameters); outputs the reflection, the G-buffer's depth, position and normal,
+/// and (`with_map`) the map.
+pub fn graph(source: &str, layout: &str, size: u32, with_map: bool) -> String {
+    let nodes = format!(r#""env":  EnvMap(source: {source}, layout: {layout}),
+        "refl": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env"),"#);
+    graph_of(&scene(96, None), size, &nodes, if with_map { r#""refl": "refl", "map": "env", "# } else { r#""refl": "refl", "# })
 }
 
 /// RMSE over RGB of the pixels the ball covers: the reflection against `truth` along the exact
@@ -99,18 +119,11 @@ impl Neighbour {
     }
 }
 
-/// [`graph`] with `neighbour` in the scene (`layout` at 96², the map in the outputs too).
+/// [`graph`] of the sky with `n` in the scene.
 pub fn graph_with_neighbour(layout: &str, size: u32, n: &Neighbour) -> String {
-    let c = n.centre;
-    graph(SKY, layout, size, false)
-        .replace(
-            r#"materials: { "mirror": (base_color: (0, 0, 0), reflectivity: 1) },"#,
-            &format!(r#"materials: {{ "mirror": (base_color: (0, 0, 0), reflectivity: 1), "paint": (base_color: ({}, {}, {})) }},"#, n.color.x, n.color.y, n.color.z),
-        )
-        .replace(
-            r#"material: "mirror", translate: (0, 0, -3)) },"#,
-            &format!(r#"material: "mirror", translate: (0, 0, -3)), "near": (mesh: Sphere(radius: {}, segments: 48, rings: 24), material: "paint", translate: ({}, {}, {})) }},"#, n.radius, c.x, c.y, c.z),
-        )
+    let nodes = format!(r#""env":  EnvMap(source: {SKY}, layout: {layout}),
+        "refl": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env"),"#);
+    graph_of(&scene(96, Some(n)), size, &nodes, r#""refl": "refl", "#)
 }
 
 /// The ray tracer's picture of the mirror ball with `n` beside it: each of the ball's pixels the
@@ -147,26 +160,11 @@ pub fn traced(outputs: &[(String, RgbaImage)], sky: &Procedural, n: &Neighbour) 
 /// segments, a checker of directions as a sphere map looked up per pixel (`per_pixel`) and at
 /// SphereTexgen's interpolated coordinates (`per_vertex`); the positions and normals too.
 pub fn texgen_graph(segments: u32, size: u32) -> String {
-    format!(
-        r#"Graph(
-    size: ({size}, {size}),
-    scene: Scene(
-        cameras: {{ "main": (position: (0, 0, 0), look_at: (0, 0, -3), fov_y: 45) }},
-        materials: {{ "mirror": (base_color: (0, 0, 0), reflectivity: 1) }},
-        objects: {{ "ball": (mesh: Sphere(radius: 1, segments: {segments}, rings: {rings}), material: "mirror", translate: (0, 0, -3)) }},
-    ),
-    nodes: {{
-        "env":        EnvMap(source: Checker(cells: 8, a: (1, 0.85, 0.3, 1), b: (0.1, 0.2, 0.5, 1)), layout: Sphere(size: 256)),
-        "gbuf":       Raster,
+    let nodes = r#""env":        EnvMap(source: Checker(cells: 8, a: (1, 0.85, 0.3, 1), b: (0.1, 0.2, 0.5, 1)), layout: Sphere(size: 256)),
         "tg":         SphereTexgen,
-        "lit":        Shade(gbuffer: "gbuf", model: Unlit),
         "per_pixel":  EnvReflect(gbuffer: "gbuf", color: "lit", env: "env"),
-        "per_vertex": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env", texgen: "tg"),
-    }},
-    outputs: {{ "per_pixel": "per_pixel", "per_vertex": "per_vertex", "depth": "gbuf.depth", "position": "gbuf.position", "normal": "gbuf.normal" }},
-)"#,
-        rings = (segments / 2).max(2)
-    )
+        "per_vertex": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env", texgen: "tg"),"#;
+    graph_of(&scene(segments, None), size, nodes, r#""per_pixel": "per_pixel", "per_vertex": "per_vertex", "#)
 }
 
 /// RMSE over RGB between the per-vertex and the per-pixel lookups of [`texgen_graph`]'s outputs:

@@ -2,8 +2,8 @@
 //! own) drawn into one Rgba32Float target cleared to 0, s and t computed per vertex
 //! (sphere_texgen.wgsl) and interpolated by the hardware.
 
-use crate::raster::gpu::{DEPTH_FORMAT, NO_TEXTURE, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_pass, scene_primitive, scene_vertex_buffers};
-use crate::raster::{FrameSetup, RasterJob};
+use crate::raster::RasterJob;
+use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, draw_per_vertex, scene_bind_group_entries, scene_depth_state, scene_primitive, scene_vertex_buffers};
 use mirage_core::PixelFormat;
 use mirage_gpu::{CachedPipeline, GpuContext, GpuNode, GpuPass, RenderPipelineDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
@@ -47,16 +47,6 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
 
 impl GpuNode for SphereTexgenGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let frame = FrameSetup::new(&self.job, pass.subframe);
-        self.scene.write(&pass.gpu.queue, &frame);
-        let attachment = wgpu::RenderPassColorAttachment {
-            view: pass.output(0)?,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-        };
-        let mut rpass = scene_pass(pass.encoder, &self.label, &[Some(attachment)], &self.depth);
-        self.scene.draw(&mut rpass, &frame, &[(NO_TEXTURE, false), (NO_TEXTURE, true)], &self.pipelines);
-        Ok(())
+        draw_per_vertex(pass, &self.label, &self.job, &mut self.scene, &self.pipelines, None, &self.depth, wgpu::Color::TRANSPARENT)
     }
 }

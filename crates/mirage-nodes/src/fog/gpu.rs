@@ -1,6 +1,6 @@
 use super::{FogFunction, FogSettings};
-use crate::raster::gpu::{DEPTH_FORMAT, NO_TEXTURE, SceneDraws, attachment, scene_bind_group_entries, scene_depth_state, scene_pass, scene_primitive, scene_vertex_buffers};
-use crate::raster::{FrameSetup, RasterJob};
+use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, draw_per_vertex, scene_bind_group_entries, scene_depth_state, scene_primitive, scene_vertex_buffers};
+use crate::raster::RasterJob;
 use mirage_core::PixelFormat;
 use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelParams, PixelShader, RenderPipelineDesc, pixel_library, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
@@ -143,20 +143,9 @@ pub fn create_vertex_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<B
 
 impl GpuNode for VertexFogGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        let frame = FrameSetup::new(&self.job, pass.subframe);
-        self.scene.write(&pass.gpu.queue, &frame);
-        let attachment = wgpu::RenderPassColorAttachment {
-            view: pass.output(0)?,
-            depth_slice: None,
-            resolve_target: None,
-            // 1 (no fog) where nothing is drawn, as on the CPU.
-            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 }), store: wgpu::StoreOp::Store },
-        };
-        let mut rpass = scene_pass(pass.encoder, &self.label, &[Some(attachment)], &self.depth);
-        rpass.set_bind_group(1, &self.params, &[]);
-        // Without textures every object is NO_TEXTURE: by culling, `[none, back]`.
-        self.scene.draw(&mut rpass, &frame, &[(NO_TEXTURE, false), (NO_TEXTURE, true)], &self.pipelines);
-        Ok(())
+        // 1 (no fog) where nothing is drawn, as on the CPU.
+        let clear = wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 };
+        draw_per_vertex(pass, &self.label, &self.job, &mut self.scene, &self.pipelines, Some(&self.params), &self.depth, clear)
     }
 }
 

@@ -543,6 +543,37 @@ impl GpuNode for RasterGpu {
     }
 }
 
+/// The pass of a node that computes its one output per vertex (VertexFog, SphereTexgen): the
+/// job's objects for `pass.subframe`, without textures, drawn with `pipelines` (by culling:
+/// `[none, back]`, `params` at group 1 if any) into the output cleared to `clear`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn draw_per_vertex(
+    pass: &mut GpuPass<'_>,
+    label: &str,
+    job: &RasterJob,
+    scene: &mut SceneDraws,
+    pipelines: &[wgpu::RenderPipeline; 2],
+    params: Option<&wgpu::BindGroup>,
+    depth: &wgpu::TextureView,
+    clear: wgpu::Color,
+) -> Result<(), NodeError> {
+    let frame = FrameSetup::new(job, pass.subframe);
+    scene.write(&pass.gpu.queue, &frame);
+    let attachment = wgpu::RenderPassColorAttachment {
+        view: pass.output(0)?,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
+    };
+    let mut rpass = scene_pass(pass.encoder, label, &[Some(attachment)], depth);
+    if let Some(params) = params {
+        rpass.set_bind_group(1, params, &[]);
+    }
+    // Without textures every object is NO_TEXTURE: by culling, `[none, back]`.
+    scene.draw(&mut rpass, &frame, &[(NO_TEXTURE, false), (NO_TEXTURE, true)], pipelines);
+    Ok(())
+}
+
 /// A render pass that draws the scene into `attachments`, depth-tested against `depth` cleared
 /// to 1 (the far plane) and discarded after.
 pub(crate) fn scene_pass<'e>(

@@ -576,7 +576,7 @@ struct PointList;
 impl<'de> Visitor<'de> for PointList {
     type Value = Vec<[f32; 3]>;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a list of points [(x, y, weight), ...]")
+        f.write_str("a list of number triples [(x, y, z), ...] (a pair (x, y) is (x, y, 1))")
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<[f32; 3]>, A::Error> {
         let mut v = Vec::new();

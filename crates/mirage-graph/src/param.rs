@@ -165,7 +165,7 @@ impl fmt::Display for ParamType {
                 write!(f, "one of {}", names.join(" | "))
             }
             ParamType::Names => f.write_str("list of names [\"a\", ...]"),
-            ParamType::Points => f.write_str("list of points [(x, y, weight), ...]"),
+            ParamType::Points => f.write_str("list of number triples [(x, y, z), ...]"),
         }
     }
 }

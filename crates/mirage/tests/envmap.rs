@@ -279,3 +279,37 @@ fn per_vertex_sphere_mapping_converges_to_per_pixel_and_is_worst_at_the_rim() {
     // Measured ×3.6 and ×3.9 for the last two refinements (×4 is O(h²)).
     assert!(errors[2] / errors[3] > 3.0, "the last refinement lowered the error only from {} to {}", errors[2], errors[3]);
 }
+
+#[test]
+fn a_cross_image_is_the_cube_its_faces_make() {
+    // The castle's six faces laid out as a horizontal cross (one EXR) bake into the same map as
+    // the six files.
+    let faces = ["px", "nx", "py", "ny", "pz", "nz"];
+    let dir = root().join("graphs/assets/cube_swedish_royal_castle");
+    let load = |f: &str| mirage_core::io::load_image(&dir.join(format!("{f}.jpg"))).expect("a cube face");
+    let images: Vec<RgbaImage> = faces.iter().map(|f| load(f)).collect();
+    let n = images[0].width();
+    // Where the table's faces sit in the horizontal cross (in faces): −x, +z, +x, −z across.
+    let places = [(2, 1), (0, 1), (1, 0), (1, 2), (1, 1), (3, 1)];
+    let mut cross = RgbaImage::filled(4 * n, 3 * n, [0.0; 4]);
+    for (face, (fx, fy)) in images.iter().zip(places) {
+        for y in 0..n {
+            for x in 0..n {
+                cross.pixels_mut()[((fy * n + y) * 4 * n + fx * n + x) as usize] = face.pixels()[(y * n + x) as usize];
+            }
+        }
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("cross.exr");
+    let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
+    mirage_core::io::write_image(&path, &cross, mirage_core::io::FileFormat::Exr, linear, premultiplied).expect("writes the cross");
+    let bake = |source: String| {
+        let text = format!(r#"Graph(size: (8, 8), nodes: {{ "m": EnvMap(source: {source}, layout: LatLong(height: 64), samples: 2) }}, outputs: {{ "m": "m" }})"#);
+        output(&run(&plan(&text), false), "m").clone()
+    };
+    let files: Vec<String> = faces.iter().map(|f| format!("{f}: {:?}", dir.join(format!("{f}.jpg")).to_str().unwrap())).collect();
+    let from_faces = bake(format!("Faces({})", files.join(", ")));
+    let from_cross = bake(format!("File(path: {:?})", path.to_str().unwrap()));
+    let m = compare(&from_faces, &from_cross).expect("same sizes");
+    assert_eq!(m.max_abs, 0.0, "the cross and the faces bake apart by {}", m.max_abs);
+}

@@ -98,7 +98,7 @@ fn source_param() -> ParamSpec {
         vec![
             VariantSpec::with(
                 "File",
-                "an image file (.hdr, .exr, .png) whose shape says its layout: 2:1 latitude-longitude, 1:6 a cube's faces stacked, 1:1 a sphere map (a photo of a mirror ball, the top of the file up)",
+                "an image file (.hdr, .exr, .png, .jpg) whose shape says its layout: 2:1 latitude-longitude, 1:6 a cube's faces stacked, 4:3 a horizontal cross (−x, +z, +x, −z across the middle, +y above +z, −y below, faces as the table orients them), 3:4 a vertical cross (−x, +z, +x across, +y above, −y below +z and −z below −y turned by 180°), 1:1 a sphere map (a photo of a mirror ball, the top of the file up)",
                 vec![ParamSpec::path("path", "the file, relative to the graph file")],
             ),
             VariantSpec::with("Faces", "six square cube faces of one size (px nx py ny pz nz)", ["px", "nx", "py", "ny", "pz", "nz"].map(face).to_vec()),
@@ -209,8 +209,11 @@ impl Source {
             "File" => {
                 let image = crate::image_file::load(node, f.path("path").map_err(p)?, plan)?;
                 let (w, h) = image.size();
+                if let Some(strip) = mirage_core::envmap::cross::cube_from_cross(&image) {
+                    return Ok(Source::Map(EnvImage { layout: Layout::Cube, image: strip }));
+                }
                 EnvImage::new(image).map(Source::Map).ok_or_else(|| {
-                    NodeError::user(node, format!("the image is {w}×{h}: an environment map is 2:1 (latitude-longitude), 1:6 (cube faces stacked) or 1:1 (a sphere map)"))
+                    NodeError::user(node, format!("the image is {w}×{h}: an environment map is 2:1 (latitude-longitude), 1:6 (cube faces stacked), 4:3 or 3:4 (a cube's cross) or 1:1 (a sphere map)"))
                 })
             }
             "Faces" => {

@@ -88,6 +88,8 @@ pub struct NodeSpec {
     pub check: Option<fn(&Params) -> Result<(), (&'static str, String)>>,
     /// Validation against the graph's scene (camera and object names); errors name a parameter.
     pub scene_check: Option<fn(&Params, Option<&mirage_scene::Scene>) -> Result<(), (&'static str, String)>>,
+    /// Evaluations per output pixel, for the work budget (a bake's samples per texel); `None`: 1.
+    pub work_per_pixel: Option<fn(&Params) -> u64>,
 }
 
 impl NodeSpec {
@@ -107,6 +109,7 @@ impl NodeSpec {
             drives_from: None,
             check: None,
             scene_check: None,
+            work_per_pixel: None,
         }
     }
     pub fn input(mut self, name: &'static str, accepts: PortPattern, doc: &'static str) -> Self {
@@ -192,6 +195,11 @@ impl NodeSpec {
     }
     pub fn scene_check(mut self, f: fn(&Params, Option<&mirage_scene::Scene>) -> Result<(), (&'static str, String)>) -> Self {
         self.scene_check = Some(f);
+        self
+    }
+    /// What one output pixel costs the work budget (see [`NodeSpec::work_per_pixel`]).
+    pub fn work_per_pixel(mut self, f: fn(&Params) -> u64) -> Self {
+        self.work_per_pixel = Some(f);
         self
     }
 

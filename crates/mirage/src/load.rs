@@ -57,7 +57,7 @@ pub fn finish(mut doc: Document, sources: &mut SourceMap, dir: &Path, registry: 
     let graph = resolve(&doc, registry, limits, sources).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
     let plan = compile(&graph).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
     check_memory(&plan, &doc, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
-    check_work(&plan, &doc, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
+    check_work(&plan, &doc, registry, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     Ok((graph, Arc::new(plan)))
 }
 
@@ -93,27 +93,37 @@ fn step_runs(plan: &Plan) -> Vec<u64> {
 
 /// Refuses plans whose frame would take absurdly long, before anything runs: the pixels each
 /// step computes, times the subframes it runs for, against `limits.max_work`.
-fn check_work(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
-    // A step computes the pixels of its largest output (an environment map has a size of its own).
+fn check_work(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits) -> Result<(), Diagnostic> {
+    // A step computes the pixels of its largest output (an environment map has a size of its
+    // own), each at the cost its spec states (a bake's samples).
     let area = |size: (u32, u32)| size.0 as u64 * size.1 as u64;
-    let pixels = |step: &mirage_graph::Step| step.outputs.iter().flatten().map(|&r| area(plan.resources[r].size)).max().unwrap_or(area(plan.size));
+    let pixels = |step: &mirage_graph::Step| {
+        let each = registry.get(step.kind).and_then(|s| s.work_per_pixel).map_or(1, |f| f(&step.params));
+        step.outputs.iter().flatten().map(|&r| area(plan.resources[r].size)).max().unwrap_or(area(plan.size)).saturating_mul(each)
+    };
     let runs = step_runs(plan);
-    let work = runs.iter().zip(&plan.steps).fold(0u64, |sum, (&r, step)| sum.saturating_add(r.saturating_mul(pixels(step))));
+    let costs: Vec<u64> = runs.iter().zip(&plan.steps).map(|(&r, step)| r.saturating_mul(pixels(step))).collect();
+    let work = costs.iter().fold(0u64, |sum, &c| sum.saturating_add(c));
     if work <= limits.max_work {
         return Ok(());
     }
-    let (most, step) = runs.iter().zip(&plan.steps).max_by_key(|(r, _)| **r).map(|(r, s)| (*r, s.node.as_str())).unwrap_or((1, ""));
+    // The step that costs most (the first of equals), to say where the work is.
+    let (i, _) = costs.iter().enumerate().rev().max_by_key(|(_, c)| **c).unwrap_or((0, &0));
+    let (step, each) = (&plan.steps[i], pixels(&plan.steps[i]));
     let span = doc.size.and_then(|(_, s)| s);
     Err(Diagnostic::new(format!(
-        "{}×{} pixels through {} steps ({most} runs of `{step}`) is {:.3e} pixel evaluations a frame, more than the limit of {:.3e}",
+        "{} steps at {}×{} are {:.3e} pixel evaluations a frame, more than the limit of {:.3e} (most in `{}`: {} runs of {:.3e})",
+        plan.steps.len(),
         plan.size.0,
         plan.size.1,
-        plan.steps.len(),
         work as f64,
-        limits.max_work as f64
+        limits.max_work as f64,
+        step.node,
+        runs[i],
+        each as f64
     ))
     .at(span)
-    .help("use fewer subframes or a smaller size, or raise the limit with `--limit work=N`"))
+    .help("use fewer subframes, samples or a smaller size, or raise the limit with `--limit work=N`"))
 }
 
 /// Refuses plans whose images would not fit in memory, before anything is allocated. A run holds

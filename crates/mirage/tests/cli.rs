@@ -472,7 +472,7 @@ fn limit_sets_each_budget_and_errors_name_it() {
     refused(check(r#"Graph(size: (64, 64), nodes: { "p": Pattern }, outputs: { "o": "p" })"#, &["memory=1Ki"]), "more than the limit of 1.0 KiB");
     // A million subframes at 1080p is 2.2e12 pixel evaluations a frame: refused before it runs.
     let long = r#"Graph(size: (1920, 1080), nodes: { "p": Pattern, "aa": Accumulate(input: "p", subframes: 1048576) }, outputs: { "o": "aa" })"#;
-    refused(check(long, &[]), "g.ron:1:7: 1920×1080 pixels through 2 steps (1048576 runs of `aa`) is 2.174e12 pixel evaluations a frame");
+    refused(check(long, &[]), "g.ron:1:7: 2 steps at 1920×1080 are 2.174e12 pixel evaluations a frame, more than the limit of 1.374e11 (most in `aa`: 1048576 runs of 2.074e6)");
     refused(check(long, &[]), "raise the limit with `--limit work=N`");
     assert!(check(long, &["work=4Ti"]).status.success());
     // Unknown limits and values that are not numbers are usage errors (exit 1).

@@ -146,7 +146,9 @@ pub fn kind() -> NodeKind {
     .param(layout_param())
     .param(ParamSpec::int("samples", 4, 1, 16, "samples per texel side (the bake's box filter)"))
     .param(crate::color_format_param())
-    .check(check_source);
+    .check(check_source)
+    // Each texel is samples² lookups.
+    .work_per_pixel(|p| p.int("samples").map_or(1, |k| (k * k).max(1) as u64));
     NodeKind { spec, cpu: Arc::new(bake_cpu::create), gpu: Arc::new(bake_gpu::create) }
 }
 

@@ -9,7 +9,8 @@
 //!   for the sky, the checker of directions and the area lights (the maps of the last two, with
 //!   their hard edges, within 3e-3).
 //! * Views straight at the latitude-longitude seam and pole and at a cube corner show the smooth
-//!   sky without a seam: every pixel within a texel's worth of error of the exact value.
+//!   sky without a seam: every pixel within a texel's worth of error of the exact value; and a
+//!   map of its own directions, whose smooth content makes a mishandled seam a first-order error.
 //! * Near the sphere map's singularity (the ball's rim reflects directions straight away from
 //!   the viewer) every value is finite.
 //! * The real probe in graphs/assets decodes, and survives the round trip through a cube map.
@@ -312,4 +313,59 @@ fn a_cross_image_is_the_cube_its_faces_make() {
     let from_cross = bake(format!("File(path: {:?})", path.to_str().unwrap()));
     let m = compare(&from_faces, &from_cross).expect("same sizes");
     assert_eq!(m.max_abs, 0.0, "the cross and the faces bake apart by {}", m.max_abs);
+}
+
+#[test]
+fn a_map_of_directions_has_no_seam() {
+    // A latitude-longitude file whose every texel holds its own direction: smooth content that
+    // bilinear filtering reproduces to second order, so a seam handled wrongly (a column clamped
+    // instead of wrapped, a cube tap from the wrong face) shows as a first-order error. Seen
+    // through EnvBackground straight at the seam (+z), at a pole, and at a cube corner and edge
+    // after a bake into a cube map. An odd image size puts the middle column's rays on the seam.
+    let (w, h) = (256u32, 128u32);
+    let mut image = RgbaImage::filled(w, h, [0.0; 4]);
+    for (i, p) in image.pixels_mut().iter_mut().enumerate() {
+        let d = mirage_core::envmap::layout::texel_dir(mirage_core::envmap::Layout::LatLong, (w, h), (i as u32 % w) as f32 + 0.5, (i as u32 / w) as f32 + 0.5);
+        *p = [d.x, d.y, d.z, 1.0];
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("directions.exr");
+    let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
+    mirage_core::io::write_image(&path, &image, mirage_core::io::FileFormat::Exr, linear, premultiplied).expect("writes the map");
+    let views = [
+        // Bounds about twice what was measured. At the pole the ray through the middle pixel is
+        // the pole itself, which the top row's texels (half a texel, π/256, away from it) can only
+        // approach: 0.0123 there, inherent to the layout.
+        ("LatLong(height: 128)", [0.0, 0.0, 1.0], [0.0, 1.0, 0.0], 6e-4),
+        ("LatLong(height: 128)", [0.0, 1.0, 0.0], [0.0, 0.0, -1.0], 0.016),
+        ("Cube(size: 128)", [1.0, 1.0, 1.0], [0.0, 1.0, 0.0], 2.5e-3),
+        ("Cube(size: 128)", [1.0, 0.0, 1.0], [0.0, 1.0, 0.0], 2.5e-3),
+    ];
+    for (layout, look, up, bound) in views {
+        let text = format!(
+            r#"Graph(size: (63, 63),
+                scene: Scene(cameras: {{ "main": (position: (0, 0, 0), look_at: ({}, {}, {}), up: ({}, {}, {}), fov_y: 90) }}),
+                nodes: {{
+                    "env": EnvMap(source: File(path: {:?}), layout: {layout}, samples: 1),
+                    "bg":  EnvBackground(env: "env"),
+                }},
+                outputs: {{ "bg": "bg" }})"#,
+            look[0], look[1], look[2], up[0], up[1], up[2], path.to_str().unwrap()
+        );
+        let plan = plan(&text);
+        let f = DVec3::from(look).normalize();
+        let r = f.cross(DVec3::from(up)).normalize();
+        let u = r.cross(f);
+        for on_gpu in [false, true] {
+            let out = run(&plan, on_gpu);
+            let mut worst = 0.0f64;
+            for (i, p) in output(&out, "bg").pixels().iter().enumerate() {
+                let (x, y) = ((i % 63) as f64, (i / 63) as f64);
+                let d = (f + r * (2.0 * (x + 0.5) / 63.0 - 1.0) + u * (1.0 - 2.0 * (y + 0.5) / 63.0)).normalize();
+                worst = worst.max((DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) - d).abs().max_element());
+            }
+            println!("{layout} looking along {look:?} ({}): worst error {worst:.5}", if on_gpu { "GPU" } else { "CPU" });
+            assert!(worst < bound, "{layout} looking along {look:?}: an error of {worst} (bound {bound}: a seam?)");
+        }
+    }
 }

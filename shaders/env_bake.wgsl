@@ -1,4 +1,4 @@
-// env_bake.wgsl, compiled after envmap.wgsl, is EnvMap's bake (mirage_nodes' envmap::bake). Each
+// env_bake.wgsl, compiled after envmap.wgsl, is EnvMap's bake (mirage_core::envmap::bake). Each
 // texel of the map made is the mean of samples × samples radiances at directions spread evenly
 // over it, summed in row-major sample order; rounded to the output's format as the CPU stores it.
 

@@ -53,6 +53,10 @@ fn plan(text: &str) -> Arc<Plan> {
 }
 
 fn run(plan: &Arc<Plan>, on_gpu: bool) -> Vec<(String, RgbaImage)> {
+    // One test at a time on the shared device, as the other GPU test files do (a run's error
+    // scopes are the device's).
+    static GPU: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one = on_gpu.then(|| GPU.lock().unwrap_or_else(|p| p.into_inner()));
     let backend = &backends()[usize::from(on_gpu)];
     backend.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap_or_else(|e| panic!("{} run: {e}", backend.name()))
 }

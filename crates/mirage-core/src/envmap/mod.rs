@@ -4,12 +4,13 @@
 //!
 //! An environment map is a plain image whose shape says its layout ([`Layout`]): a
 //! latitude-longitude map is 2N × N, a cube map N × 6N (its six faces stacked), a sphere map
-//! N × N. [`layout`] holds each layout's direction ↔ texel-coordinate mapping and the orientation
+//! N × N. [`bake`] samples an environment into a map; [`layout`] holds each layout's direction ↔ texel-coordinate mapping and the orientation
 //! convention it states; [`cross`] unfolds a cube map stored as one cross-shaped image;
 //! [`lookup`] the bilinear lookup by direction with the seams handled;
 //! [`procedural`] environments with an exact value for every direction (the ground truth); and
 //! [`reflect`] the mirror reflection `r = e − 2(n·e)n`. `shaders/envmap.wgsl` mirrors all of it.
 
+pub mod bake;
 pub mod cross;
 pub mod layout;
 pub mod lookup;

@@ -64,7 +64,6 @@ struct AccumulateGpu {
     settings: AccumSettings,
     /// What the buffer holds (Kahan: the sum's and the compensation's Rgba32Float).
     buffer_format: PixelFormat,
-    kahan: bool,
     /// This frame's (mult, weight) per subframe.
     ops: Vec<(f32, f32)>,
     /// Subframes in the buffer so far (progressive runs keep it across frames); the last one
@@ -150,7 +149,6 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         label,
         settings,
         buffer_format,
-        kahan,
         ops: Vec::new(),
         done: 0,
         states,
@@ -230,7 +228,8 @@ impl GpuNode for AccumulateGpu {
     /// `accum_op` in the fused pass that computes the subframe, the buffer's states its targets
     /// (not Kahan's pair of sum and compensation).
     fn pass_accumulation(&self) -> Option<PassAccumulation> {
-        (!self.kahan).then(|| PassAccumulation {
+        // Kahan's states hold a compensation too.
+        self.states[0].comp.is_none().then(|| PassAccumulation {
             library: pixel_library(SHADER, "accumulate"),
             function: "accum_op",
             params: ("accum_params", "AccumParams"),

@@ -1,4 +1,5 @@
-use super::{Source, bake, layout_of};
+use super::{Source, layout_of};
+use mirage_core::envmap::bake::bake;
 use mirage_core::RgbaImage;
 use mirage_cpu::{CpuNode, CpuPass};
 use mirage_graph::{NodeError, Plan, Step};
@@ -10,7 +11,7 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     let (layout, n) = layout_of(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
     let samples = step.params.int("samples").map_err(|e| NodeError::param(&step.node, e))?;
     let source = Source::new(step, plan)?;
-    Ok(Box::new(EnvMapCpu(bake(&source, layout, n, samples.clamp(1, 16) as u32))))
+    Ok(Box::new(EnvMapCpu(bake(|d| source.radiance(d), layout, n, samples.clamp(1, 16) as u32))))
 }
 
 impl CpuNode for EnvMapCpu {

@@ -23,13 +23,11 @@ pub use texgen::texgen_kind;
 pub(crate) use reflect::fixed_reflectivity;
 
 use crate::NodeKind;
-use mirage_core::envmap::layout::texel_dir;
 use mirage_core::envmap::{EnvImage, Layout, Procedural};
 use mirage_core::{Rgba, RgbaImage};
 use mirage_graph::param::ParamError;
 use mirage_graph::param::{ParamType, ParamValue};
 use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortType, Step, VariantSpec};
-use rayon::prelude::*;
 use std::sync::Arc;
 
 /// The `layout` parameter's variants and resolution bounds.
@@ -248,31 +246,4 @@ impl Source {
             }
         }
     }
-}
-
-/// The bake on the host: texel (x, y) of a `layout` map of resolution `n` is the mean of
-/// `samples`² radiances at directions spread evenly over the texel (sample (a, b) at
-/// (x + (a + ½)/k, y + (b + ½)/k)), summed in row-major sample order.
-pub(crate) fn bake(source: &Source, layout: Layout, n: u32, samples: u32) -> RgbaImage {
-    let size = layout.size(n);
-    let k = samples.max(1);
-    let mut image = RgbaImage::filled(size.0, size.1, [0.0; 4]);
-    image.pixels_mut().par_chunks_mut(size.0 as usize).enumerate().for_each(|(y, row)| {
-        for (x, px) in row.iter_mut().enumerate() {
-            let mut sum = [0.0f32; 4];
-            for b in 0..k {
-                for a in 0..k {
-                    let sx = x as f32 + (a as f32 + 0.5) / k as f32;
-                    let sy = y as f32 + (b as f32 + 0.5) / k as f32;
-                    let c = source.radiance(texel_dir(layout, size, sx, sy));
-                    for i in 0..4 {
-                        sum[i] += c[i];
-                    }
-                }
-            }
-            let norm = 1.0 / (k * k) as f32;
-            *px = sum.map(|s| s * norm);
-        }
-    });
-    image
 }

@@ -3,7 +3,8 @@
 // (matrix products are written out column by column, as glam evaluates them).
 //
 // Bindings, all in group 0 (one bind group per drawn object):
-//   0  the frame: clip_from_world for this subframe, eye_from_world of the pinhole camera
+//   0  the frame: clip_from_world for this subframe, eye_from_world of the pinhole camera, the
+//      plane fragments behind which are discarded (a mirror's; (0, 0, 0, 1) clips nothing)
 //   1  the object's slot: world and normal matrices, material parameters, indices
 //   2  the material's colour texture (linear, premultiplied), read with textureLoad
 // Outputs, in the order of Raster's ports: depth, position, normal, tangent, bitangent, uv,
@@ -12,6 +13,7 @@
 struct RasterFrame {
     clip_from_world: mat4x4<f32>,
     eye_from_world: mat4x4<f32>,
+    clip_plane: vec4<f32>,
 }
 
 struct RasterObject {
@@ -162,8 +164,19 @@ fn raster_texel(uv: vec2<f32>) -> vec4<f32> {
     }
 }
 
+// FrameSetup::clipped: whether world position p lies behind the clip plane, n·p + w < 0
+// (glam's dot order).
+fn raster_clipped(p: vec3<f32>) -> bool {
+    let c = raster_frame.clip_plane;
+    return c.x * p.x + c.y * p.y + c.z * p.z + c.w < 0.0;
+}
+
 // The G-buffer values of a fragment: `fs_raster` stores them, a fused pass shades them forward.
+// A fragment behind the clip plane is discarded here, so a fused pass clips as the raster does.
 fn raster_gbuffer(in: RasterVaryings, front_facing: bool) -> GBuffer {
+    if raster_clipped(in.position) {
+        discard;
+    }
     let o = raster_object;
     let eye = raster_point(raster_frame.eye_from_world, in.position);
     // Back faces of double-sided materials are shaded from the side the viewer sees.

@@ -16,6 +16,20 @@ pub fn over(src: Rgba, dst: Rgba) -> Rgba {
     std::array::from_fn(|i| src[i] + dst[i] * k)
 }
 
+/// A flat mirror's view laid on the mirror's pixels (`PlanarMirror`): `mix(color, reflection,
+/// w)` with `w = k·coverage` where the pixel's object (`object_at`, divided by the coverage as
+/// a resolved G-buffer holds it, rounded) is the mirror `object`, and `color` unchanged
+/// elsewhere (so nothing of the reflection, not even a NaN, leaks off the mirror).
+#[inline]
+pub fn planar_mirror(color: Rgba, reflection: Rgba, coverage: f32, object_at: f32, object: f32, k: f32) -> Rgba {
+    let coverage = coverage.clamp(0.0, 1.0);
+    if !(coverage > 0.0) || (object_at / coverage).round() != object {
+        return color;
+    }
+    let w = k * coverage;
+    if w == 0.0 { color } else { mix(color, reflection, w) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -23,6 +37,20 @@ mod tests {
     /// Within one f32 rounding of values ≤ 1 (each channel is one multiply-add).
     fn close(a: Rgba, b: [f64; 4]) -> bool {
         a.iter().zip(b).all(|(x, y)| (*x as f64 - y).abs() <= 1.2e-7)
+    }
+
+    #[test]
+    fn a_planar_mirror_shows_its_view_on_its_own_pixels_only() {
+        let (color, view) = ([0.2, 0.4, 0.6, 1.0], [1.0, 0.0, 0.5, 1.0]);
+        assert_eq!(planar_mirror(color, view, 1.0, 3.0, 3.0, 1.0), view);
+        assert!(close(planar_mirror(color, view, 1.0, 3.0, 3.0, 0.25), [0.4, 0.3, 0.575, 1.0]));
+        // Another object, an uncovered pixel, a mirror that reflects nothing: the colour as it is.
+        let nan = [f32::NAN; 4];
+        assert_eq!(planar_mirror(color, nan, 1.0, 2.0, 3.0, 1.0), color);
+        assert_eq!(planar_mirror(color, nan, 0.0, 0.0, 0.0, 1.0), color);
+        assert_eq!(planar_mirror(color, nan, 1.0, 3.0, 3.0, 0.0), color);
+        // Half coverage of a resolved G-buffer: the object index is 3·0.5, the weight halves.
+        assert!(close(planar_mirror(color, view, 0.5, 1.5, 3.0, 1.0), [0.6, 0.2, 0.55, 1.0]));
     }
 
     #[test]

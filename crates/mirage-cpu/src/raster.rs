@@ -17,11 +17,19 @@ const ONE: i64 = 1 << SUBPIXEL_BITS;
 /// coordinates small enough for exact i64 edge functions and changes no visible pixel.
 const GUARD_BAND: f32 = 16.0;
 
-/// Which faces to discard. Front faces wind counter-clockwise in NDC (+y up), as wgpu's default.
+/// Which faces to discard.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Cull {
     None,
     Back,
+}
+
+/// Which winding in NDC (+y up) is a front face, as wgpu's `FrontFace`: counter-clockwise by
+/// default; clockwise for a view through a mirror, which reverses every triangle's winding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrontFace {
+    Ccw,
+    Cw,
 }
 
 /// One covered pixel.
@@ -59,7 +67,7 @@ pub struct SetupTriangle {
 
 /// Clips a clip-space triangle and sets up the triangles to scan (none if culled, degenerate,
 /// outside, or not finite).
-pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupTriangle>) {
+pub fn setup(clip: [Vec4; 3], size: (u32, u32), front: FrontFace, cull: Cull, out: &mut Vec<SetupTriangle>) {
     if clip.iter().any(|c| !c.is_finite()) {
         return;
     }
@@ -109,12 +117,12 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), cull: Cull, out: &mut Vec<SetupT
     for i in 1..poly.len() - 1 {
         let idx = [0, i, i + 1];
         let p = idx.map(|k| screen[k].0);
-        // Twice the signed area in y-down screen space; CCW in NDC (front) is negative here.
+        // Twice the signed area in y-down screen space; CCW in NDC is negative here.
         let area = cross(sub(p[1], p[0]), sub(p[2], p[0]));
         if area == 0 {
             continue;
         }
-        let front_facing = area < 0;
+        let front_facing = (area < 0) == (front == FrontFace::Ccw);
         if cull == Cull::Back && !front_facing {
             continue;
         }
@@ -432,7 +440,7 @@ mod tests {
 
     fn covered(clip: [Vec4; 3], size: (u32, u32), cull: Cull) -> Vec<(u32, u32)> {
         let mut tris = Vec::new();
-        setup(clip, size, cull, &mut tris);
+        setup(clip, size, FrontFace::Ccw, cull, &mut tris);
         let mut px = Vec::new();
         for t in &tris {
             t.scan([0, 0, size.0, size.1], |f| px.push((f.x, f.y)));
@@ -475,8 +483,8 @@ mod tests {
         let to_ndc = |sx: f32, sy: f32| ndc(sx / 4.0 - 1.0, 1.0 - sy / 4.0);
         let (a, b, c, d) = (to_ndc(0.0, 0.0), to_ndc(4.5, 0.0), to_ndc(4.5, 8.0), to_ndc(0.0, 8.0));
         let mut tris = Vec::new();
-        setup([a, d, c], (8, 8), Cull::None, &mut tris);
-        setup([a, c, b], (8, 8), Cull::None, &mut tris);
+        setup([a, d, c], (8, 8), FrontFace::Ccw, Cull::None, &mut tris);
+        setup([a, c, b], (8, 8), FrontFace::Ccw, Cull::None, &mut tris);
         let mut masks = std::collections::HashMap::new();
         for t in &tris {
             t.scan_multisample([0, 0, 8, 8], &STANDARD_4X, |f| *masks.entry((f.x, f.y)).or_insert(0u8) |= f.mask);
@@ -506,7 +514,7 @@ mod tests {
         for _ in 0..200 {
             let clip = [0, 1, 2].map(|_| Vec4::new(next() * 3.0 - 1.5, next() * 3.0 - 1.5, next() * 1.4 - 0.2, 0.5 + next()));
             let mut tris = Vec::new();
-            setup(clip, size, Cull::None, &mut tris);
+            setup(clip, size, FrontFace::Ccw, Cull::None, &mut tris);
             for t in &tris {
                 t.scan([0, 0, size.0, size.1], |f| {
                     fragments += 1;
@@ -539,6 +547,16 @@ mod tests {
         assert!(!covered(ccw, (8, 8), Cull::Back).is_empty());
         assert!(covered(cw, (8, 8), Cull::Back).is_empty());
         assert_eq!(covered(cw, (8, 8), Cull::None), covered(ccw, (8, 8), Cull::None));
+        // With clockwise front faces (a view through a mirror) the roles swap.
+        let facing = |clip, front, cull| {
+            let mut tris = Vec::new();
+            setup(clip, (8, 8), front, cull, &mut tris);
+            tris.iter().map(|t| t.front_facing).collect::<Vec<_>>()
+        };
+        assert_eq!(facing(cw, FrontFace::Cw, Cull::Back), [true]);
+        assert!(facing(ccw, FrontFace::Cw, Cull::Back).is_empty());
+        assert_eq!(facing(ccw, FrontFace::Cw, Cull::None), [false]);
+        assert_eq!(facing(ccw, FrontFace::Ccw, Cull::None), [true]);
     }
 
     #[test]
@@ -546,7 +564,7 @@ mod tests {
         // One vertex behind the near plane (z < 0): the rest still renders, weights stay sane.
         let tri = [Vec4::new(-1.0, -1.0, 0.5, 1.0), Vec4::new(1.0, -1.0, 0.5, 1.0), Vec4::new(0.0, 1.0, -1.0, 0.5)];
         let mut tris = Vec::new();
-        setup(tri, (16, 16), Cull::None, &mut tris);
+        setup(tri, (16, 16), FrontFace::Ccw, Cull::None, &mut tris);
         assert!(!tris.is_empty());
         let mut n = 0;
         for t in &tris {

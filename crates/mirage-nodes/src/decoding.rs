@@ -18,7 +18,7 @@ fn decoder(kind: &str) -> Option<Decoder> {
         "VertexFog" => |p| Ok(format!("{:?}", crate::fog::FogFunction::new(p)?)),
         "Accumulate" => |p| Ok(format!("{:?}", crate::accumulate::AccumSettings::new(p)?)),
         "Shade" => |p| Ok(format!("{:?}", crate::shade::ShadeSettings::new(p, None)?.lit)),
-        "EnvReflect" => |p| Ok(format!("{:?}", crate::envmap::fixed_reflectivity(p)?)),
+        "EnvReflect" | "PlanarMirror" => |p| Ok(format!("{:?}", crate::envmap::fixed_reflectivity(p)?)),
         "EnvMap" => |p| Ok(format!("{:?} {:?}", crate::envmap::layout_of(p)?, crate::envmap::procedural_of(p).map_or_else(|file| file.0, |formula| format!("{formula:?}")))),
         _ => return None,
     })

@@ -106,6 +106,7 @@ mod tests {
             ("composite", crate::composite::uniform_mirrors()),
             ("envmap", crate::envmap::uniform_mirrors()),
             ("fog", crate::fog::uniform_mirrors()),
+            ("mirror", crate::mirror::uniform_mirrors()),
             ("pattern", crate::pattern::uniform_mirrors()),
             ("raster", crate::raster::uniform_mirrors()),
             ("shade", crate::shade::uniform_mirrors()),

@@ -3,6 +3,7 @@
 //! World space is right-handed with +Y up, eye space looks down −Z, and clip space is
 //! wgpu's (x, y in [−1, 1] with +y up, z in [0, 1]).
 
+use crate::mirror::Mirror;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
 /// A validated camera (the scene loader guarantees: finite values, `position != look_at`,
@@ -24,6 +25,11 @@ pub struct Camera {
     pub focus_distance: f32,
     /// Shutter open and close times, seconds.
     pub shutter: (f32, f32),
+    /// The mirror this camera is reflected in: then `position`, `look_at` and `up` are the
+    /// reflected ones and the camera's frame is left-handed (its right is −forward × up), so
+    /// that its view is the unreflected view of the mirrored world (`view_matrix` = the
+    /// unreflected camera's view · the reflection). None for an ordinary camera.
+    pub mirror: Option<Mirror>,
 }
 
 /// The camera's orthonormal frame in world space.
@@ -52,19 +58,36 @@ impl Camera {
             aperture: 0.0,
             focus_distance: (look_at - position).length(),
             shutter: (0.0, 0.0),
+            mirror: None,
+        }
+    }
+
+    /// This camera reflected in `mirror`: the camera a flat mirror's view is drawn with.
+    pub fn reflected_in(&self, mirror: Mirror) -> Camera {
+        Camera {
+            position: mirror.reflect_point(self.position),
+            look_at: mirror.reflect_point(self.look_at),
+            up: mirror.reflect_vector(self.up),
+            mirror: Some(mirror),
+            ..self.clone()
         }
     }
 
     pub fn basis(&self) -> CameraBasis {
         let forward = (self.look_at - self.position).try_normalize().unwrap_or(Vec3::NEG_Z);
         let right = forward.cross(self.up).try_normalize().unwrap_or_else(|| forward.any_orthonormal_vector());
-        CameraBasis { forward, right, up: right.cross(forward) }
+        let up = right.cross(forward);
+        // A reflected frame is left-handed: the reflection of right = forward × up.
+        let right = if self.mirror.is_some() { -right } else { right };
+        CameraBasis { forward, right, up }
     }
 
-    /// World → eye: right-handed, looking down −Z.
+    /// World → eye: looking down −Z; right-handed, except for a camera reflected in a mirror,
+    /// whose eye x is its (left-handed) right.
     pub fn view_matrix(&self) -> Mat4 {
         let b = self.basis();
-        Mat4::look_to_rh(self.position, b.forward, b.up)
+        let view = Mat4::look_to_rh(self.position, b.forward, b.up);
+        if self.mirror.is_some() { Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)) * view } else { view }
     }
 
     /// Eye → clip: right-handed perspective with depth 0 at `near` and 1 at `far` (wgpu).
@@ -216,6 +239,36 @@ mod tests {
             // projection · view's z and w rows (products by 0 and 1).
             assert_eq!(pb.z, pa.z);
         }
+    }
+
+    #[test]
+    fn a_reflected_camera_sees_the_mirror_image_of_the_world() {
+        let c = camera();
+        // A mirror plane tilted against the camera's axes, in front of it.
+        let n = Vec3::new(0.2, 1.0, 0.3).normalize();
+        let mirror = Mirror { object: 0, plane: n.extend(0.4) };
+        let m = c.reflected_in(mirror);
+        let r = mirror.matrix();
+        for lens in [Vec2::ZERO, Vec2::new(0.6, -0.4)] {
+            let (vm, v) = (m.view_from_lens(lens), c.view_from_lens(lens));
+            for q in [Vec3::new(0.3, 1.0, -1.0), Vec3::new(-2.0, 3.0, 0.5), Vec3::new(1.0, 0.2, 2.0)] {
+                // The reflected view of q is the unreflected view of q's mirror image.
+                // Measured at most 1.4e-6 (coordinates ≈ 8), ×3.
+                let d = vm.transform_point3(q) - v.transform_point3(r.transform_point3(q));
+                assert!(d.length() < 4.5e-6, "lens {lens}, q {q}: {d}");
+            }
+        }
+        // Its frame is the reflected frame: left-handed, and the eye is the mirrored eye.
+        let (b, bm) = (c.basis(), m.basis());
+        for (x, y) in [(b.forward, bm.forward), (b.right, bm.right), (b.up, bm.up)] {
+            // Measured at most 1.2e-7, ×3.
+            assert!((mirror.reflect_vector(x) - y).length() < 4e-7);
+        }
+        assert!((bm.right.cross(bm.up) - bm.forward).length() < 4e-7);
+        assert!(mirror.distance(m.position) < 0.0 && mirror.distance(c.position) > 0.0);
+        // The eye-space depth of a point is its distance along the reflected path.
+        let q = Vec3::new(0.3, 1.0, -1.0);
+        assert!((m.view_matrix().transform_point3(q).length() - (m.position - q).length()).abs() < 2e-6);
     }
 
     #[test]

@@ -21,7 +21,7 @@ use std::marker::PhantomData;
 pub struct SceneDesc<'a> {
     /// Cameras by name. Default: none.
     #[serde(default, borrow)]
-    pub cameras: NamedMap<'a, CameraDesc>,
+    pub cameras: NamedMap<'a, CameraDesc<'a>>,
     /// Materials by name. Default: none.
     #[serde(default, borrow)]
     pub materials: NamedMap<'a, MaterialDesc<'a>>,
@@ -39,7 +39,7 @@ pub struct SceneDesc<'a> {
 /// A pinhole or thin-lens perspective camera aimed at a point.
 #[derive(Clone, Debug, PartialEq, serde::Deserialize)]
 #[serde(rename = "Camera", deny_unknown_fields)]
-pub struct CameraDesc {
+pub struct CameraDesc<'a> {
     /// Eye position in world space. Required.
     pub position: [f32; 3],
     /// The point the camera looks at. Required; must differ from `position`.
@@ -66,6 +66,11 @@ pub struct CameraDesc {
     /// Shutter open and close times in seconds, open ≤ close. Default `(0, 0)`: no motion blur.
     #[serde(default)]
     pub shutter: (f32, f32),
+    /// Name of a flat object that does not move: the camera is this one reflected in the
+    /// object's plane, the view a flat mirror shows (drawn without the mirror, clipped at its
+    /// plane). Default none.
+    #[serde(default, borrow)]
+    pub mirror: Option<Str<'a>>,
 }
 
 /// A Phong / Blinn-Phong material with optional maps. Every field has a default.

@@ -32,6 +32,7 @@ pub mod error;
 pub mod light;
 pub mod material;
 pub mod mesh;
+pub mod mirror;
 pub mod object;
 pub mod scene;
 
@@ -41,5 +42,6 @@ pub use error::SceneError;
 pub use light::Light;
 pub use material::Material;
 pub use mesh::{MAX_SEGMENTS, Mesh, ObjError};
+pub use mirror::Mirror;
 pub use object::{Object, Spin, Transform};
 pub use scene::{Scene, load_scene, parse_scene};

@@ -201,6 +201,12 @@ impl<'s> Builder<'s> {
             let object = self.object(name, o, &desc.materials)?;
             scene.objects.push(object);
         }
+        // Mirrors name objects, so cameras reflected in one are resolved once objects are built.
+        for ((name, c), camera) in desc.cameras.0.iter().zip(&mut scene.cameras) {
+            if let Some(mirror) = &c.mirror {
+                *camera = self.reflected(name, camera, mirror, &scene.objects)?;
+            }
+        }
         for l in &desc.lights {
             scene.lights.push(self.light(l)?);
         }
@@ -275,9 +281,23 @@ impl<'s> Builder<'s> {
                 aperture: c.aperture,
                 focus_distance,
                 shutter: c.shutter,
+                mirror: None,
             })
         };
         self.locate(name.as_str(), &context, check())
+    }
+
+    /// `camera` reflected in the plane of the object named `mirror`.
+    fn reflected(&self, name: &Str, camera: &Camera, mirror: &Str, objects: &[Object]) -> Result<Camera, SceneError> {
+        let context = format!("camera `{}`: mirror", name.as_str());
+        let at = mirror.as_str();
+        let Some(index) = objects.iter().position(|o| o.name == at) else {
+            let near = nearest(at, objects.iter().map(|o| o.name.as_str()));
+            let hint = if near.is_empty() { String::new() } else { format!(" (did you mean {}?)", near.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(" or ")) };
+            return self.locate(at, &context, Err(format!("the scene has no object `{at}`{hint}")));
+        };
+        let m = self.locate(at, &context, crate::mirror::Mirror::of_object(index, &objects[index], camera.position))?;
+        Ok(camera.reflected_in(m))
     }
 
     fn material(&mut self, name: &Str, m: &crate::desc::MaterialDesc) -> Result<Material, SceneError> {

@@ -266,6 +266,31 @@ fn camera_checks_point_at_the_camera() {
     assert_error(far, 3, 6, "too far apart");
 }
 
+#[test]
+fn a_mirror_must_name_a_flat_object_that_stays_put() {
+    let scene = |mirror: &str, objects: &str| {
+        format!(
+            "Scene(\n  cameras: {{\n    \"cam\": (position: (0, 1, 5), look_at: (0, 1, 0), mirror: \"{mirror}\"),\n  }},\n  materials: {{ \"m\": () }},\n  objects: {{\n{objects}\n  }},\n)"
+        )
+    };
+    let wall = "    \"wall\": (mesh: Plane(size: (2, 2)), material: \"m\", rotate: (axis: (1, 0, 0), degrees: 90)),";
+    // The error points at the mirror's name in the camera.
+    assert_error(&scene("wal", wall), 3, 63, "no object `wal` (did you mean `wall`?)");
+    let ball = "    \"wall\": (mesh: Sphere(radius: 1), material: \"m\"),";
+    assert_error(&scene("wall", ball), 3, 63, "not flat");
+    let moving = "    \"wall\": (mesh: Plane(), material: \"m\", rotate: (axis: (1, 0, 0), degrees: 90), velocity: (0, 1, 0)),";
+    assert_error(&scene("wall", moving), 3, 63, "moves");
+    let edge_on = "    \"wall\": (mesh: Plane(), material: \"m\", translate: (0, 1, 0)),";
+    assert_error(&scene("wall", edge_on), 3, 63, "edge-on");
+    // A wall mirror at z = 0: the reflected camera stands behind it, looking back through it.
+    let dir = assets();
+    let s = parse(&scene("wall", wall), dir.path()).unwrap_or_else(|e| panic!("{e}"));
+    let cam = s.camera("cam").unwrap();
+    assert_eq!(cam.mirror.map(|m| m.object), Some(0));
+    assert!((cam.position - glam::Vec3::new(0.0, 1.0, -5.0)).length() < 1e-5, "{}", cam.position);
+    assert!((cam.look_at - glam::Vec3::new(0.0, 1.0, 0.0)).length() < 1e-5, "{}", cam.look_at);
+}
+
 fn object(mesh: &str, fields: &str) -> String {
     format!("Scene(\n{MAT}  objects: {{\n    \"obj\": (mesh: {mesh}, material: \"red\"{fields}),\n  }},\n)")
 }

@@ -19,8 +19,7 @@ pub(crate) use bake_gpu::uniform_mirrors;
 pub use background::background_kind;
 pub use reflect::reflect_kind;
 pub use texgen::texgen_kind;
-#[cfg(test)]
-pub(crate) use reflect::fixed_reflectivity;
+pub(crate) use reflect::{fixed_reflectivity, reflectivity_param};
 
 use crate::NodeKind;
 use mirage_core::envmap::{EnvImage, Layout, Procedural};

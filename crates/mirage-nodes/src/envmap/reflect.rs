@@ -34,15 +34,7 @@ pub fn reflect_kind() -> NodeKind {
     .optional_input("texgen", PortPattern::Exactly(PortType::GBuffer("st")), "per-vertex sphere-map coordinates (a SphereTexgen): a sphere map is looked up at them, bilinear at (s, 1 − t), instead of along the per-pixel r")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "reflected and shaded colour, premultiplied")
     .param(ParamSpec::string("camera", Some("main"), "the scene camera the G-buffer was drawn with"))
-    .param(ParamSpec::choice(
-        "reflectivity",
-        "Material",
-        vec![
-            VariantSpec::unit("Material", "each surface's material `reflectivity`"),
-            VariantSpec::with("Fixed", "one value for every surface", vec![ParamSpec::float("value", 1.0, 0.0, 1.0, "")]),
-        ],
-        "how much of the environment a surface reflects",
-    ))
+    .param(reflectivity_param("how much of the environment a surface reflects"))
     .param(ParamSpec::bool("background", true, "show the environment where no object is drawn"))
     .param(crate::color_format_param())
     // Of depth only the coverage; of positions and normals xyz; of uv the material index.
@@ -62,6 +54,19 @@ fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static s
         Some(s) if s.materials.len() > MAX_MATERIALS => Err(("reflectivity", format!("the scene has {} materials; EnvReflect takes at most {MAX_MATERIALS}", s.materials.len()))),
         _ => Ok(()),
     }
+}
+
+/// The `reflectivity` parameter of a reflecting node: the materials' or one fixed value.
+pub(crate) fn reflectivity_param(doc: &'static str) -> ParamSpec {
+    ParamSpec::choice(
+        "reflectivity",
+        "Material",
+        vec![
+            VariantSpec::unit("Material", "each surface's material `reflectivity`"),
+            VariantSpec::with("Fixed", "one value for every surface", vec![ParamSpec::float("value", 1.0, 0.0, 1.0, "")]),
+        ],
+        doc,
+    )
 }
 
 /// The `reflectivity` parameter: one value for every surface, or `None` for the materials'.

@@ -22,7 +22,7 @@ pub fn texgen_kind() -> NodeKind {
     .numbers("reads only the scene (finite by validation); at r = (0, 0, −1) (m = 0) s, t = (1, ½), never NaN")
     .writes_rows()
     .output("st", PortType::GBuffer("st"), OutputFormat::Fixed(PixelFormat::Rgba32Float), "the interpolated sphere-map coordinates, and coverage in alpha");
-    let spec = crate::raster::scene_params(spec);
+    let spec = crate::raster::per_vertex_scene_params(spec);
     NodeKind { spec, cpu: Arc::new(create), gpu: Arc::new(super::texgen_gpu::create) }
 }
 

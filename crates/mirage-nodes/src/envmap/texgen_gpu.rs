@@ -32,7 +32,8 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
             vertex_buffers: scene_vertex_buffers(),
             bind_groups: vec![scene_bind_group_entries()],
             targets: vec![Some(PixelFormat::Rgba32Float)],
-            primitive: scene_primitive(cull_back),
+            // Per-vertex nodes refuse reflected cameras: never mirrored.
+            primitive: scene_primitive(cull_back, false),
             depth_stencil: Some(scene_depth_state()),
             overrides: Default::default(),
         };

@@ -106,7 +106,8 @@ fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
         vertex_buffers: scene_vertex_buffers(),
         bind_groups: vec![scene_bind_group_entries(), vec![params]],
         targets: vec![Some(PixelFormat::R32Float)],
-        primitive: scene_primitive(cull_back),
+        // Per-vertex nodes refuse reflected cameras: never mirrored.
+            primitive: scene_primitive(cull_back, false),
         depth_stencil: Some(scene_depth_state()),
         overrides: Default::default(),
     }

@@ -114,7 +114,7 @@ pub fn vertex_fog_kind() -> NodeKind {
     .param(mode_param())
     .param(distance_param())
     .check(check_mode);
-    let spec = crate::raster::scene_params(spec);
+    let spec = crate::raster::per_vertex_scene_params(spec);
     NodeKind { spec, cpu: Arc::new(cpu::create_vertex_fog), gpu: Arc::new(gpu::create_vertex_fog) }
 }
 

@@ -4,7 +4,7 @@
 
 use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
 use mirage_core::Rgba;
-use mirage_cpu::raster::{Cull, Fragment, STANDARD_4X, SetupTriangle, setup};
+use mirage_cpu::raster::{Cull, Fragment, FrontFace, STANDARD_4X, SetupTriangle, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Material;
@@ -138,6 +138,9 @@ pub(crate) fn draw<const N: usize>(
 ) {
     let band_rows = bands.rows();
     let (w, h) = job.size;
+    // Through a mirror: positions decide which fragments are clipped, and the winding is reversed.
+    let needs = Needs { position: needs.position || frame.mirror.is_some(), ..needs };
+    let front = if frame.mirror.is_some() { FrontFace::Cw } else { FrontFace::Ccw };
         // Vertex stage, per object; then triangle setup in chunks, in parallel, kept in
         // submission order (the depth test breaks ties by order, as on a GPU). The lists are the
         // last run's, refilled: a repeated run allocates nothing for them.
@@ -174,7 +177,7 @@ pub(crate) fn draw<const N: usize>(
             for t in mesh.indices[start * 3..end * 3].chunks_exact(3) {
                 let tri = [t[0] as usize, t[1] as usize, t[2] as usize];
                 let clip = tri.map(|i| frame.clip_from_world * varyings[oi].0[i].position.extend(1.0));
-                setup(clip, (w, h), cull, clipped);
+                setup(clip, (w, h), front, cull, clipped);
                 out.extend(clipped.drain(..).map(|setup| Triangle { setup, object: oi, vertices: tri }));
             }
             bins.resize_with(band_count, Vec::new);
@@ -211,6 +214,10 @@ pub(crate) fn draw<const N: usize>(
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
                         t.setup.scan_multisample(rect, &STANDARD_4X, |m| {
                             let i = ((m.y - y0) * w + m.x) as usize;
+                            // Attributes at the pixel centre, so the clip is per pixel, as a discard is.
+                            if frame.mirror.is_some() && frame.clipped(interpolate(vs, t.vertices, m.bary, needs).position) {
+                                return;
+                            }
                             let mut value = None;
                             for s in 0..4 {
                                 if m.mask & (1 << s) != 0 && m.depth[s] < depth[i * 4 + s][0] {
@@ -243,8 +250,12 @@ pub(crate) fn draw<const N: usize>(
                             if !(f.depth < depth[i][0]) {
                                 return;
                             }
-                            depth[i][0] = f.depth;
                             let v = interpolate(vs, t.vertices, f.bary, needs);
+                            // A discarded fragment writes nothing, depth included.
+                            if frame.clipped(v.position) {
+                                return;
+                            }
+                            depth[i][0] = f.depth;
                             shader.shade(&f, &v, &hit, |o, value| {
                                 if let Some(texel) = outs[o].get_mut(i) {
                                     *texel = value;

@@ -45,6 +45,7 @@ pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth3
 struct FrameUniform {
     clip_from_world: [f32; 16],
     eye_from_world: [f32; 16],
+    clip_plane: [f32; 4],
 }
 
 /// Mirrors `RasterObject` in raster.wgsl.
@@ -180,11 +181,11 @@ pub(crate) fn scene_vertex_buffers() -> Vec<VertexBufferDesc> {
     }]
 }
 
-/// Triangle lists, CCW front faces, back faces culled or not.
-pub(crate) fn scene_primitive(cull_back: bool) -> wgpu::PrimitiveState {
+/// Triangle lists, back faces culled or not; front faces CCW, or CW through a mirror.
+pub(crate) fn scene_primitive(cull_back: bool, mirrored: bool) -> wgpu::PrimitiveState {
     wgpu::PrimitiveState {
         topology: wgpu::PrimitiveTopology::TriangleList,
-        front_face: wgpu::FrontFace::Ccw,
+        front_face: if mirrored { wgpu::FrontFace::Cw } else { wgpu::FrontFace::Ccw },
         cull_mode: cull_back.then_some(wgpu::Face::Back),
         ..Default::default()
     }
@@ -208,14 +209,14 @@ fn texture_overrides(texture_mode: u32) -> Overrides {
 
 /// One pipeline per set of live outputs and their formats (a culled output has no target) and
 /// per variant.
-fn pipeline_desc((texture_mode, cull_back): (u32, bool), targets: &[Option<PixelFormat>; OUTPUTS]) -> RenderPipelineDesc {
+fn pipeline_desc((texture_mode, cull_back): (u32, bool), mirrored: bool, targets: &[Option<PixelFormat>; OUTPUTS]) -> RenderPipelineDesc {
     RenderPipelineDesc {
         vertex_entry: "vs_raster".into(),
         fragment_entry: "fs_raster".into(),
         vertex_buffers: scene_vertex_buffers(),
         bind_groups: vec![scene_bind_group_entries()],
         targets: targets.to_vec(),
-        primitive: scene_primitive(cull_back),
+        primitive: scene_primitive(cull_back, mirrored),
         depth_stencil: Some(scene_depth_state()),
         overrides: texture_overrides(texture_mode),
     }
@@ -301,7 +302,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         .iter()
         .map(|&v| {
             gpu.pipelines()
-                .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(v, &targets), job.samples)
+                .render_multisampled(&gpu.device, "mirage raster", &source, &pipeline_desc(v, job.mirrored(), &targets), job.samples)
                 .map_err(|e| NodeError::internal(node, format!("cannot build the raster pipeline: {e}")))
         })
         .collect::<Result<Vec<CachedPipeline>, _>>()?;
@@ -411,8 +412,11 @@ impl SceneDraws {
 
     /// Writes this subframe's matrices and object slots.
     pub(crate) fn write(&mut self, queue: &wgpu::Queue, frame: &FrameSetup) {
-        let frame_uniform =
-            FrameUniform { clip_from_world: frame.clip_from_world.to_cols_array(), eye_from_world: frame.eye_from_world.to_cols_array() };
+        let frame_uniform = FrameUniform {
+            clip_from_world: frame.clip_from_world.to_cols_array(),
+            eye_from_world: frame.eye_from_world.to_cols_array(),
+            clip_plane: frame.clip_plane().to_array(),
+        };
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame_uniform));
         for draw in &self.draws {
             let o = &frame.objects[draw.frame_object];
@@ -485,7 +489,7 @@ impl GpuNode for RasterGpu {
             empty,
             vertex_buffers: scene_vertex_buffers(),
             group0: scene_bind_group_entries(),
-            variants: self.variants.iter().map(|&(mode, cull_back)| HeadVariant { primitive: scene_primitive(cull_back), overrides: texture_overrides(mode) }).collect(),
+            variants: self.variants.iter().map(|&(mode, cull_back)| HeadVariant { primitive: scene_primitive(cull_back, self.job.mirrored()), overrides: texture_overrides(mode) }).collect(),
             depth_stencil: scene_depth_state(),
         })
     }
@@ -600,7 +604,7 @@ pub(crate) fn scene_pass<'e>(
 pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     use crate::uniform_layout::{Mirror, rust_layout};
     vec![
-        Mirror { source: shader_source(SHADER), wgsl: "RasterFrame", rust: rust_layout!(FrameUniform { clip_from_world, eye_from_world }) },
+        Mirror { source: shader_source(SHADER), wgsl: "RasterFrame", rust: rust_layout!(FrameUniform { clip_from_world, eye_from_world, clip_plane }) },
         Mirror { source: shader_source(SHADER), wgsl: "RasterObject", rust: rust_layout!(ObjectUniform { world, normal, base_color, material, k, material_index, object_index, _pad }) },
     ]
 }

@@ -16,13 +16,13 @@ use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use mirage_core::{ContextDims, PixelFormat, SubframeContext};
 use mirage_graph::types::{Alpha, Transfer};
 use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortType, Step};
-use mirage_scene::{Material, Scene};
+use mirage_scene::{Material, Mirror, Scene};
 use std::sync::Arc;
 
 pub fn kind() -> NodeKind {
     let spec = NodeSpec::new(
         "Raster",
-        "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. Pixels no object covers hold 0, except depth (1, far, far, 0). Only the outputs something reads are computed and stored (a pipeline per set of live outputs on the GPU); the others are culled. Each output is stored in its `<output>_format` (Rgba32Float unless the graph asks for less; a format must keep every channel its readers read, and `samples: 4` needs Rgba32Float).",
+        "Draws scene objects with a camera into a G-buffer (Vulkan rasterisation rules on both backends: pixel centres at +0.5, top-left fill, perspective-correct interpolation, near-plane clipping, depth test LESS, back faces culled unless the material is double-sided). Reads the subframe context: pixel jitter, lens sample, time. A camera reflected in a mirror (the scene camera's `mirror`) draws every object but the mirror, clockwise triangles as front faces, and discards each fragment whose interpolated world position lies behind the mirror's plane (n·p + w < 0, the plane's normal towards the unreflected camera): the view the mirror shows, pixel for pixel at the same size (`PlanarMirror` lays it on the mirror). Pixels no object covers hold 0, except depth (1, far, far, 0). Only the outputs something reads are computed and stored (a pipeline per set of live outputs on the GPU); the others are culled. Each output is stored in its `<output>_format` (Rgba32Float unless the graph asks for less; a format must keep every channel its readers read, and `samples: 4` needs Rgba32Float).",
     )
     .numbers("reads only the scene (finite by validation; far / near at most 1e7); the CPU rasteriser also leaves out a triangle with a vertex that is not finite")
     .writes_rows()
@@ -107,6 +107,19 @@ pub(crate) fn scene_params(spec: NodeSpec) -> NodeSpec {
         .scene_check(check_scene)
 }
 
+/// `scene_params` of a node that computes its output per vertex (VertexFog, SphereTexgen): its
+/// fragments carry no world position to clip at a mirror's plane, so a reflected camera is refused.
+pub(crate) fn per_vertex_scene_params(spec: NodeSpec) -> NodeSpec {
+    scene_params(spec).scene_check(|params, scene| {
+        check_scene(params, scene)?;
+        let camera = params.str("camera").ok().and_then(|c| scene?.camera(c));
+        match camera.and_then(|c| c.mirror) {
+            Some(_) => Err(("camera", "this camera is reflected in a mirror, and a per-vertex node does not clip at the mirror's plane: draw the mirror's view with `Raster`".into())),
+            None => Ok(()),
+        }
+    })
+}
+
 /// What a Raster step draws: resolved once per execution.
 #[derive(Clone)]
 pub(crate) struct RasterJob {
@@ -131,12 +144,21 @@ impl RasterJob {
         let camera_name = step.params.str("camera").map_err(|e| NodeError::param(&step.node, e))?;
         let camera = scene.camera_index(camera_name).ok_or_else(|| NodeError::internal(&step.node, format!("no camera `{camera_name}`")))?;
         let names = step.params.names("objects").map_err(|e| NodeError::param(&step.node, e))?;
-        let objects = if names.is_empty() {
+        let mut objects: Vec<usize> = if names.is_empty() {
             (0..scene.objects.len()).filter(|&i| scene.material_of(&scene.objects[i]).is_none_or(|m| m.opacity >= 1.0)).collect()
         } else {
             names.iter().filter_map(|n| scene.object_index(n)).collect()
         };
+        // A mirror does not see itself (it lies in the plane its view is clipped at).
+        if let Some(m) = scene.cameras[camera].mirror {
+            objects.retain(|&i| i != m.object);
+        }
         Ok(Self { scene, camera, objects, size: plan.size, samples })
+    }
+
+    /// Whether the camera is reflected in a mirror (its front faces wind clockwise).
+    pub fn mirrored(&self) -> bool {
+        self.scene.cameras[self.camera].mirror.is_some()
     }
 }
 
@@ -163,6 +185,9 @@ pub(crate) struct FrameSetup {
     pub eye_from_world: Mat4,
     pub far: f32,
     pub objects: Vec<ObjectFrame>,
+    /// The mirror the camera is reflected in: fragments behind its plane are discarded, and
+    /// front faces wind clockwise.
+    pub mirror: Option<Mirror>,
 }
 
 impl FrameSetup {
@@ -185,7 +210,20 @@ impl FrameSetup {
             eye_from_world: camera.view_matrix(),
             far: camera.far,
             objects,
+            mirror: camera.mirror,
         }
+    }
+
+    /// Whether a fragment at world position `p` is discarded: it lies behind the mirror
+    /// (mirrored by `raster_clipped` in WGSL, in the same order of operations).
+    #[inline(always)]
+    pub fn clipped(&self, p: Vec3) -> bool {
+        self.mirror.is_some_and(|m| m.distance(p) < 0.0)
+    }
+
+    /// The clip plane as `RasterFrame` holds it: one no point is behind without a mirror.
+    pub fn clip_plane(&self) -> Vec4 {
+        self.mirror.map_or(Vec4::W, |m| m.plane)
     }
 }
 

@@ -25,6 +25,9 @@ const RUN_SIDE: u32 = 48;
 const RUN_PIXELS: u64 = RUN_SIDE as u64 * RUN_SIDE as u64;
 const RUN_SUBFRAMES: u64 = 64;
 const RUN_TRIANGLES: usize = 20_000;
+/// And pixel evaluations a frame (mirage_graph::work): an environment map's bake at a size of
+/// its own, with samples² lookups a texel, costs far more than the graph's pixels say.
+const RUN_WORK: u64 = 2_000_000;
 /// One in this many runs also runs on the GPU backend (its pipelines cost a compile each).
 const GPU_EVERY: u64 = 4;
 
@@ -137,7 +140,7 @@ impl Fuzzer {
         let (result, elapsed, peak) = measure(|| {
             Ok(match compile_graph(&self.registry, &text, &seed.dir, &seed.name) {
                 None => Outcome::Rejected,
-                Some(plan) if small(&plan) => run_graph(&self.cpu, gpu, plan),
+                Some(plan) if small(&plan, &self.registry) => run_graph(&self.cpu, gpu, plan),
                 Some(_) => Outcome::Accepted,
             })
         });
@@ -197,13 +200,14 @@ fn compile_graph(registry: &Registry, text: &str, dir: &Path, name: &str) -> Opt
     Some(resolve(&smaller, registry, &Limits::default(), &mut sources).and_then(|g| compile(&g)).unwrap_or(plan))
 }
 
-/// Whether a plan is small enough to run within the time limit: few pixels, subframes and
-/// triangles.
-fn small(plan: &Plan) -> bool {
+/// Whether a plan is small enough to run within the time limit: few pixels, subframes,
+/// triangles and pixel evaluations.
+fn small(plan: &Plan, registry: &Registry) -> bool {
+    let work = mirage_graph::work::frame_work(&mirage_graph::work::step_costs(plan, registry));
     let pixels = plan.size.0 as u64 * plan.size.1 as u64;
     let subframes = plan.steps.iter().filter_map(|s| s.params.int("subframes").ok()).map(|n| n.max(0) as u64).product::<u64>();
     let triangles = plan.scene.as_ref().map_or(0, |s| s.objects.iter().map(|o| o.mesh.triangle_count()).sum());
-    pixels <= RUN_PIXELS && subframes <= RUN_SUBFRAMES && triangles <= RUN_TRIANGLES
+    pixels <= RUN_PIXELS && subframes <= RUN_SUBFRAMES && triangles <= RUN_TRIANGLES && work <= RUN_WORK
 }
 
 /// Runs a validated plan on the CPU backend, and on `gpu` where given, as `mirage run` does

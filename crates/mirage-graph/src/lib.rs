@@ -23,6 +23,7 @@ pub mod resolve;
 pub mod spec;
 pub mod types;
 pub mod verify;
+pub mod work;
 
 pub use compile::compile;
 pub use diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, read_source};

@@ -77,39 +77,17 @@ fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir
     Ok(())
 }
 
-/// How often each step touches every pixel in a frame: once, times the subframes of every driver
-/// whose region re-runs it; a driver takes in each of its subframes too (a driver's subframe
-/// count is its `subframes` parameter).
-fn step_runs(plan: &Plan) -> Vec<u64> {
-    let mut runs = vec![1u64; plan.steps.len()];
-    for region in &plan.regions {
-        let subframes = plan.steps[region.driver].params.int("subframes").map_or(1, |n| n.max(1) as u64);
-        for &s in region.varying_steps.iter().chain([&region.driver]) {
-            runs[s] = runs[s].saturating_mul(subframes);
-        }
-    }
-    runs
-}
-
 /// Refuses plans whose frame would take absurdly long, before anything runs: the pixels each
 /// step computes, times the subframes it runs for, against `limits.max_work`.
 fn check_work(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits) -> Result<(), Diagnostic> {
-    // A step computes the pixels of its largest output (an environment map has a size of its
-    // own), each at the cost its spec states (a bake's samples).
-    let area = |size: (u32, u32)| size.0 as u64 * size.1 as u64;
-    let pixels = |step: &mirage_graph::Step| {
-        let each = registry.get(step.kind).and_then(|s| s.work_per_pixel).map_or(1, |f| f(&step.params));
-        step.outputs.iter().flatten().map(|&r| area(plan.resources[r].size)).max().unwrap_or(area(plan.size)).saturating_mul(each)
-    };
-    let runs = step_runs(plan);
-    let costs: Vec<u64> = runs.iter().zip(&plan.steps).map(|(&r, step)| r.saturating_mul(pixels(step))).collect();
-    let work = costs.iter().fold(0u64, |sum, &c| sum.saturating_add(c));
+    let costs = mirage_graph::work::step_costs(plan, registry);
+    let work = mirage_graph::work::frame_work(&costs);
     if work <= limits.max_work {
         return Ok(());
     }
     // The step that costs most (the first of equals), to say where the work is.
-    let (i, _) = costs.iter().enumerate().rev().max_by_key(|(_, c)| **c).unwrap_or((0, &0));
-    let (step, each) = (&plan.steps[i], pixels(&plan.steps[i]));
+    let (i, cost) = costs.iter().enumerate().rev().max_by_key(|(_, c)| c.total()).map_or((0, Default::default()), |(i, c)| (i, *c));
+    let step = &plan.steps[i];
     let span = doc.size.and_then(|(_, s)| s);
     Err(Diagnostic::new(format!(
         "{} steps at {}×{} are {:.3e} pixel evaluations a frame, more than the limit of {:.3e} (most in `{}`: {} runs of {:.3e})",
@@ -119,8 +97,8 @@ fn check_work(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits)
         work as f64,
         limits.max_work as f64,
         step.node,
-        runs[i],
-        each as f64
+        cost.runs,
+        cost.pixels as f64
     ))
     .at(span)
     .help("use fewer subframes, samples or a smaller size, or raise the limit with `--limit work=N`"))

@@ -2,15 +2,16 @@
  * The peer benchmark's OpenGL side: the classic scenes with fixed-function OpenGL through OSMesa
  * (Mesa's llvmpipe, software), as the red book draws them.
  *
- *   peer_gl SCENE WIDTH HEIGHT RUNS OUT.rgba
+ *   peer_gl SCENE WIDTH HEIGHT RUNS OUT.rgba [TEXTURE.rgb]
  *
- * SCENE is `fog_floor` or `accum_sphere`. One warm-up frame, then RUNS timed frames; each frame
+ * SCENE is `fog_floor`, `sphere_map` (which needs TEXTURE.rgb: 256 × 256 RGB8, row 0 at the
+ * top) or `accum_sphere`. One warm-up frame, then RUNS timed frames; each frame
  * is rendered and read back into host memory with glReadPixels (RGBA, 8 bits). Prints
  * `renderer ...` and `version ...`, then one `time_ms T` line per timed frame, on stdout. Writes
  * the last frame's pixels to OUT.rgba: raw RGBA8, WIDTH × HEIGHT, row 0 at the top (glReadPixels'
  * rows flipped). Any failure: a message on stderr and exit status 1.
  *
- * Fixed-function GL only: glFrustum, glFog, glAccum, vertex arrays. The sphere is tessellated as
+ * Fixed-function GL only: glFrustum, glFog, glTexGen, glAccum, vertex arrays. The sphere is tessellated as
  * mirage's `Sphere(segments, rings)` is (crates/mirage-scene/src/mesh/sphere.rs; mirage-peer's
  * `sphere` mirrors it in Rust and is tested against it).
  *
@@ -162,6 +163,63 @@ static void accum_frame(int w, int h) {
     glAccum(GL_RETURN, 1.0f);
 }
 
+/* ---- scene (b): a mirror sphere with GL_SPHERE_MAP texgen from a 256² RGB texture --------- */
+
+#define MAP_SEGMENTS 256
+#define MAP_RINGS 128
+#define MAP_SIZE 256
+
+/* The sphere map's texels, RGB8, row 0 at the top of the image (t = 1), as the driver reads it. */
+static unsigned char *sphere_map_texels;
+
+static void sphere_map_setup(int w, int h) {
+    if (!sphere_map_texels) die("scene sphere_map needs its texture (TEXTURE.rgb)");
+    sphere_build(MAP_SEGMENTS, MAP_RINGS);
+    glViewport(0, 0, w, h);
+    perspective(45.0, w, h, 0.1, 10.0, 0.0, 0.0);
+    glClearColor(0, 0, 0, 1);
+    glEnable(GL_DEPTH_TEST);
+    glEnable(GL_CULL_FACE);
+    glDisable(GL_LIGHTING);
+    /* GL's t = 0 is the first row it is given: hand it the image's rows bottom first, so the
+     * top of the file is t = 1 (the sphere map's up). */
+    unsigned char *rows = malloc((size_t)MAP_SIZE * MAP_SIZE * 3);
+    if (!rows) die("out of memory");
+    for (int y = 0; y < MAP_SIZE; y++)
+        memcpy(rows + (size_t)y * MAP_SIZE * 3, sphere_map_texels + (size_t)(MAP_SIZE - 1 - y) * MAP_SIZE * 3, (size_t)MAP_SIZE * 3);
+    GLuint texture;
+    glGenTextures(1, &texture);
+    glBindTexture(GL_TEXTURE_2D, texture);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, MAP_SIZE, MAP_SIZE, 0, GL_RGB, GL_UNSIGNED_BYTE, rows);
+    free(rows);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR); /* bilinear, no mip chain */
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_REPLACE);
+    glEnable(GL_TEXTURE_2D);
+    glTexGeni(GL_S, GL_TEXTURE_GEN_MODE, GL_SPHERE_MAP);
+    glTexGeni(GL_T, GL_TEXTURE_GEN_MODE, GL_SPHERE_MAP);
+    glEnable(GL_TEXTURE_GEN_S);
+    glEnable(GL_TEXTURE_GEN_T);
+    glEnable(GL_NORMALIZE); /* as mirage normalises each vertex normal */
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, sphere_vertices);
+    /* A unit sphere's normals are its positions. */
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glNormalPointer(GL_FLOAT, 0, sphere_vertices);
+}
+
+static void sphere_map_frame(int w, int h) {
+    (void)w;
+    (void)h;
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glLoadIdentity();
+    glTranslatef(0, 0, -3);
+    glDrawElements(GL_TRIANGLES, sphere_index_count, GL_UNSIGNED_INT, sphere_indices);
+}
+
 /* ---- the driver --------------------------------------------------------------------------- */
 
 struct scene {
@@ -173,15 +231,24 @@ struct scene {
 
 static const struct scene scenes[] = {
     {"fog_floor", 0, fog_setup, fog_frame},
+    {"sphere_map", 0, sphere_map_setup, sphere_map_frame},
     {"accum_sphere", 16, accum_setup, accum_frame},
 };
 
 int main(int argc, char **argv) {
-    if (argc != 6) die("usage: peer_gl SCENE WIDTH HEIGHT RUNS OUT.rgba");
+    if (argc != 6 && argc != 7) die("usage: peer_gl SCENE WIDTH HEIGHT RUNS OUT.rgba [TEXTURE.rgb]");
     const struct scene *scene = NULL;
     for (size_t i = 0; i < sizeof scenes / sizeof scenes[0]; i++)
         if (strcmp(argv[1], scenes[i].name) == 0) scene = &scenes[i];
-    if (!scene) die("unknown scene (fog_floor, accum_sphere)");
+    if (!scene) die("unknown scene (fog_floor, sphere_map, accum_sphere)");
+    if (argc == 7) {
+        size_t texture_bytes = (size_t)MAP_SIZE * MAP_SIZE * 3;
+        sphere_map_texels = malloc(texture_bytes);
+        FILE *t = fopen(argv[6], "rb");
+        if (!sphere_map_texels || !t) die("cannot read the texture file");
+        if (fread(sphere_map_texels, 1, texture_bytes, t) != texture_bytes || fgetc(t) != EOF) die("the texture file is not 256 x 256 RGB8");
+        fclose(t);
+    }
     char *end;
     long w = strtol(argv[2], &end, 10);
     if (*end || w < 1 || w > 16384) die("WIDTH must be 1 to 16384");

@@ -129,10 +129,12 @@ struct GlRun {
 /// LP_NUM_THREADS, passed on from this process's environment (2 where it is unset).
 fn run_gl(gl: &Path, scene: &Scene, size: (u32, u32), runs: usize, out: &Path) -> Result<GlRun, String> {
     let raw = out.join(format!("{}_gl.rgba", scene.name));
+    let texture = scene.texture.map(|file| write_texture(&root().join(file), &out.join(format!("{}_texture.rgb", scene.name)))).transpose()?;
     let threads = std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "2".into());
     let output = Command::new(gl)
         .args([scene.name.to_string(), size.0.to_string(), size.1.to_string(), runs.to_string()])
         .arg(&raw)
+        .args(texture.as_ref())
         .env("LP_NUM_THREADS", threads)
         .output()
         .map_err(|e| format!("cannot run the OpenGL program `{}`: {e} (`cargo xtask peer` builds it)", gl.display()))?;
@@ -160,9 +162,19 @@ fn run_gl(gl: &Path, scene: &Scene, size: (u32, u32), runs: usize, out: &Path) -
     Ok(GlRun { times, renderer, version, pixels })
 }
 
+/// The image file `file` as the OpenGL program takes a texture: RGB, 8 bits, row 0 at the top,
+/// each channel round(v·255) of the linear values mirage decodes (so that an 8-bit texture of
+/// mirage's, from the same file, holds the same bytes), written to `raw`.
+fn write_texture(file: &Path, raw: &Path) -> Result<PathBuf, String> {
+    let image = mirage::core::io::load_image(file).map_err(|e| format!("cannot read the texture {}: {e}", file.display()))?;
+    let bytes: Vec<u8> = linear_rgba8(&image).chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    std::fs::write(raw, bytes).map_err(|e| format!("cannot write {}: {e}", raw.display()))?;
+    Ok(raw.to_path_buf())
+}
+
 /// The baseline's timed frames and last image.
-fn run_baseline(gpu: &baseline::Gpu, scene: &Scene, size: (u32, u32), runs: usize) -> Result<(Vec<f64>, Vec<u8>), String> {
-    let mut program = (scene.baseline)(gpu, size)?;
+fn run_baseline(gpu: &baseline::Gpu, build: baseline::Build, size: (u32, u32), runs: usize) -> Result<(Vec<f64>, Vec<u8>), String> {
+    let mut program = build(gpu, size)?;
     let mut pixels = Vec::new();
     program.frame(gpu, &mut pixels)?;
     let mut times = Vec::with_capacity(runs);
@@ -179,10 +191,12 @@ struct Row {
     gl: f64,
     cpu: f64,
     gpu: f64,
-    baseline: f64,
+    /// None for a scene without a hand-written wgpu program.
+    baseline: Option<f64>,
     gl_cpu: Difference,
-    baseline_gpu: Difference,
-    gl_baseline: Difference,
+    gl_gpu: Difference,
+    baseline_gpu: Option<Difference>,
+    gl_baseline: Option<Difference>,
 }
 
 /// Today's date (UTC), from the system clock: days since 1970 to a civil date.
@@ -216,8 +230,10 @@ fn run(args: Args) -> Result<(), String> {
         let g = run_gl(&gl, scene, size, runs, &out)?;
         eprintln!("  OpenGL ({}):       {}", g.renderer, summary(&g.times));
         gl_name = format!("{}, {}", g.renderer, g.version);
-        let (baseline_times, baseline_pixels) = run_baseline(&device, scene, size, runs)?;
-        eprintln!("  wgpu baseline ({}): {}", device.adapter, summary(&baseline_times));
+        let baseline = scene.baseline.map(|build| run_baseline(&device, build, size, runs)).transpose()?;
+        if let Some((times, _)) = &baseline {
+            eprintln!("  wgpu baseline ({}): {}", device.adapter, summary(times));
+        }
         let c = mirage_run::measure(&cpu, &plan, runs)?;
         eprintln!("  mirage {}:  {}", c.backend, summary(&c.times));
         let m = mirage_run::measure(&gpu, &plan, runs)?;
@@ -231,19 +247,23 @@ fn run(args: Args) -> Result<(), String> {
             gl: median(&g.times),
             cpu: median(&c.times),
             gpu: median(&m.times),
-            baseline: median(&baseline_times),
+            baseline: baseline.as_ref().map(|(times, _)| median(times)),
             gl_cpu: differ(&g.pixels, &cpu_pixels, "OpenGL and mirage CPU")?,
-            baseline_gpu: differ(&baseline_pixels, &gpu_pixels, "baseline and mirage GPU")?,
-            gl_baseline: differ(&g.pixels, &baseline_pixels, "OpenGL and baseline")?,
+            gl_gpu: differ(&g.pixels, &gpu_pixels, "OpenGL and mirage GPU")?,
+            baseline_gpu: baseline.as_ref().map(|(_, pixels)| differ(pixels, &gpu_pixels, "baseline and mirage GPU")).transpose()?,
+            gl_baseline: baseline.as_ref().map(|(_, pixels)| differ(&g.pixels, pixels, "OpenGL and baseline")).transpose()?,
         };
         let png = |what: &str, pixels: &[u8]| write_png(&out.join(format!("{}_{what}.png", scene.name)), pixels, size);
         png("gl", &g.pixels)?;
         png("mirage_cpu", &cpu_pixels)?;
-        png("baseline", &baseline_pixels)?;
+        if let Some((_, pixels)) = &baseline {
+            png("baseline", pixels)?;
+            png("diff_baseline_mirage_gpu", &difference_image(pixels, &gpu_pixels, 32))?;
+        }
         png("mirage_gpu", &gpu_pixels)?;
         png("diff_gl_mirage_cpu", &difference_image(&g.pixels, &cpu_pixels, 32))?;
-        png("diff_baseline_mirage_gpu", &difference_image(&baseline_pixels, &gpu_pixels, 32))?;
         let _ = std::fs::remove_file(out.join(format!("{}_gl.rgba", scene.name)));
+        let _ = std::fs::remove_file(out.join(format!("{}_texture.rgb", scene.name)));
         rows.push(row);
     }
 
@@ -260,26 +280,29 @@ fn run(args: Args) -> Result<(), String> {
     println!();
     println!("| scene | OpenGL | mirage CPU | mirage GPU | wgpu baseline | mirage CPU / OpenGL | mirage GPU / OpenGL | mirage GPU / baseline |");
     println!("|---|---|---|---|---|---|---|---|");
+    // A scene without a hand-written wgpu program has no baseline column.
+    let or_dash = |v: Option<String>| v.unwrap_or_else(|| "—".into());
     for r in &rows {
         println!(
-            "| {} | {:.1} ms | {:.1} ms | {:.1} ms | {:.1} ms | {:.2}× | {:.2}× | {:.2}× |",
+            "| {} | {:.1} ms | {:.1} ms | {:.1} ms | {} | {:.2}× | {:.2}× | {} |",
             r.title,
             r.gl,
             r.cpu,
             r.gpu,
-            r.baseline,
+            or_dash(r.baseline.map(|b| format!("{b:.1} ms"))),
             r.cpu / r.gl,
             r.gpu / r.gl,
-            r.gpu / r.baseline
+            or_dash(r.baseline.map(|b| format!("{:.2}×", r.gpu / b)))
         );
     }
     println!();
     println!("Image differences in linear 8-bit levels (R, G, B; mirage's f32 output as round(v·255)):");
     println!();
-    println!("| scene | OpenGL vs mirage CPU | wgpu baseline vs mirage GPU | OpenGL vs wgpu baseline |");
-    println!("|---|---|---|---|");
+    println!("| scene | OpenGL vs mirage CPU | OpenGL vs mirage GPU | wgpu baseline vs mirage GPU | OpenGL vs wgpu baseline |");
+    println!("|---|---|---|---|---|");
     for r in &rows {
-        println!("| {} | {} | {} | {} |", r.title, r.gl_cpu, r.baseline_gpu, r.gl_baseline);
+        let or_dash = |d: Option<Difference>| d.map_or_else(|| "—".into(), |d| d.to_string());
+        println!("| {} | {} | {} | {} | {} |", r.title, r.gl_cpu, r.gl_gpu, or_dash(r.baseline_gpu), or_dash(r.gl_baseline));
     }
     println!();
     println!("Images (linear 8-bit values, not sRGB-encoded) and differences (×32) in {}.", out.display());

@@ -16,13 +16,23 @@ pub struct Scene {
     pub title: &'static str,
     /// The mirage graph, relative to the workspace root.
     pub graph: &'static str,
-    /// The hand-written wgpu program for this scene, at (width, height).
-    pub baseline: Build,
+    /// The hand-written wgpu program for this scene, at (width, height); the issue asks for one
+    /// for scenes (a) and (c) only.
+    pub baseline: Option<Build>,
+    /// An image file (relative to the workspace root) the OpenGL program takes as its texture.
+    pub texture: Option<&'static str>,
 }
 
 pub const SCENES: &[Scene] = &[
-    Scene { name: "fog_floor", title: "(a) fog: exp2 floor", graph: "graphs/peer/fog_floor.ron", baseline: baseline::fog_floor },
-    Scene { name: "accum_sphere", title: "(c) accumulation: 16 subframes", graph: "graphs/peer/accum_sphere.ron", baseline: baseline::accum_sphere },
+    Scene { name: "fog_floor", title: "(a) fog: exp2 floor", graph: "graphs/peer/fog_floor.ron", baseline: Some(baseline::fog_floor), texture: None },
+    Scene {
+        name: "sphere_map",
+        title: "(b) sphere map: GL_SPHERE_MAP texgen",
+        graph: "graphs/peer/sphere_map.ron",
+        baseline: None,
+        texture: Some("graphs/assets/venice_sphere_256.png"),
+    },
+    Scene { name: "accum_sphere", title: "(c) accumulation: 16 subframes", graph: "graphs/peer/accum_sphere.ron", baseline: Some(baseline::accum_sphere), texture: None },
 ];
 
 /// Scene (a): the floor quad at y = −1, x ∈ [−60, 60], z ∈ [−50.5, −0.5] (two triangles).
@@ -167,6 +177,12 @@ mod tests {
         let c = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("gl/peer_gl.c")).unwrap();
         for s in SCENES {
             assert!(c.contains(&format!("{{\"{}\",", s.name)), "peer_gl.c has no scene {}", s.name);
+        }
+        // A texture is the 256² image peer_gl.c reads (its MAP_SIZE).
+        for file in SCENES.iter().filter_map(|s| s.texture) {
+            let image = mirage::core::io::load_image(&root.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!((image.width(), image.height()), (256, 256), "{file}");
+            assert!(c.contains("#define MAP_SIZE 256"));
         }
     }
 }

@@ -19,6 +19,7 @@ fn decoder(kind: &str) -> Option<Decoder> {
         "Accumulate" => |p| Ok(format!("{:?}", crate::accumulate::AccumSettings::new(p)?)),
         "Shade" => |p| Ok(format!("{:?}", crate::shade::ShadeSettings::new(p, None)?.lit)),
         "EnvReflect" | "PlanarMirror" => |p| Ok(format!("{:?}", crate::envmap::fixed_reflectivity(p)?)),
+        "EnvIrradiance" => |p| Ok(format!("{:?}", crate::envmap::IrradianceSettings::new(p)?)),
         "EnvMap" => |p| Ok(format!("{:?} {:?}", crate::envmap::layout_of(p)?, crate::envmap::procedural_of(p).map_or_else(|file| file.0, |formula| format!("{formula:?}")))),
         _ => return None,
     })

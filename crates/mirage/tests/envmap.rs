@@ -14,6 +14,9 @@
 //! * Near the sphere map's singularity (the ball's rim reflects directions straight away from
 //!   the viewer) every value is finite.
 //! * The real probe in graphs/assets decodes, and survives the round trip through a cube map.
+//! * Diffuse lighting by an environment (EnvIrradiance, EnvDiffuse): the sky's map converges to
+//!   the f64 integral of the exact sky as the grid grows, on both backends; a ball under half a
+//!   sky shows ρ·c·(1 + n_y)/2 at its normals.
 //! * What environment mapping assumes away: a second ball beside the mirror, which a ray tracer
 //!   sees in it (`mirage::mirror_ball::traced`) and the map cannot; the difference grows as it
 //!   approaches.
@@ -371,5 +374,109 @@ fn a_map_of_directions_has_no_seam() {
             println!("{layout} looking along {look:?} ({}): worst error {worst:.5}", if on_gpu { "GPU" } else { "CPU" });
             assert!(worst < bound, "{layout} looking along {look:?}: an error of {worst} (bound {bound}: a seam?)");
         }
+    }
+}
+
+/// `D(n) = (1/π) ∫ L(ω) max(0, n·ω) dω` of the exact `truth` for each unit normal, by the midpoint
+/// rule in f64 on a 1024 × 512 latitude-longitude grid with exact solid angles: independent of
+/// mirage's f32 grid (another resolution, the exact radiance rather than a baked map).
+fn diffuse_truth(truth: &Procedural, normals: &[DVec3]) -> Vec<DVec3> {
+    use std::f64::consts::PI;
+    let (w, h) = (1024usize, 512usize);
+    let mut weighted = Vec::with_capacity(w * h);
+    for y in 0..h {
+        let (t0, t1) = (PI * y as f64 / h as f64, PI * (y + 1) as f64 / h as f64);
+        let solid = (2.0 * PI / w as f64) * (t0.cos() - t1.cos());
+        let theta = 0.5 * (t0 + t1);
+        for x in 0..w {
+            let phi = 2.0 * PI * (x as f64 + 0.5) / w as f64;
+            // Any parametrisation of the sphere will do: this one is not mirage's.
+            let d = DVec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            weighted.push((d, truth.radiance(d) * solid));
+        }
+    }
+    normals.iter().map(|n| weighted.iter().map(|(d, l)| *l * n.dot(*d).max(0.0)).sum::<DVec3>() / PI).collect()
+}
+
+#[test]
+fn diffuse_lighting_by_the_sky_converges_to_its_integral() {
+    // The irradiance map of the sky (a sun of 6° radius in it) at 32 × 16, from grids of 8 to 64
+    // rows, against the integral of the exact sky at each texel's centre direction.
+    let truth = sky();
+    let (w, h) = (32u32, 16u32);
+    let centres: Vec<DVec3> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| mirage_core::envmap::layout::texel_dir(mirage_core::envmap::Layout::LatLong, (w, h), x as f32 + 0.5, y as f32 + 0.5).as_dvec3())
+        .collect();
+    let exact = diffuse_truth(&truth, &centres);
+    println!("irradiance of the sky, RMSE against the exact integral (32 × 16 map):");
+    let mut previous = [f64::INFINITY; 2];
+    for grid in [8, 16, 32, 64] {
+        let graph = format!(
+            r#"Graph(size: (8, 8), nodes: {{ "sky": EnvMap(source: {SKY}, layout: LatLong(height: 128)), "irr": EnvIrradiance(env: "sky", layout: LatLong(height: {h}), grid: {grid}) }}, outputs: {{ "irr": "irr" }})"#
+        );
+        let plan = plan(&graph);
+        let errors = [false, true].map(|on_gpu| {
+            let out = run(&plan, on_gpu);
+            let map = output(&out, "irr");
+            let sum: f64 = map.pixels().iter().zip(&exact).map(|(p, e)| (DVec3::new(p[0].into(), p[1].into(), p[2].into()) - *e).length_squared() / 3.0).sum();
+            (sum / exact.len() as f64).sqrt()
+        });
+        println!("  grid {grid}: CPU {:.2e}, GPU {:.2e}", errors[0], errors[1]);
+        for b in 0..2 {
+            assert!(errors[b] < previous[b], "grid {grid}: {} after {}", errors[b], previous[b]);
+            previous[b] = errors[b];
+        }
+        assert!((errors[0] - errors[1]).abs() < 1e-4, "the backends differ at grid {grid}");
+    }
+    // Measured 6.1e-3, 1.0e-3, 2.7e-4 and 5.1e-5 (GPU 5.3e-5) from 8 to 64 rows, D up to ~0.9.
+    assert!(previous[0] < 1.5e-4 && previous[1] < 1.5e-4, "{previous:?}");
+}
+
+#[test]
+fn a_ball_under_half_a_sky_is_lit_as_the_formula_says() {
+    // Radiance c above the horizon, none below (a Sky whose zenith is its horizon, with a black
+    // ground and no sun): D(n) = c·(1 + n_y)/2 exactly, so a ball of albedo ρ shows ρ·c·(1 + n_y)/2
+    // at the G-buffer's normal. The whole chain: EnvMap, EnvIrradiance, EnvDiffuse over Shade.
+    let half = "Sky(zenith: (1, 0.5, 0.25, 1), horizon: (1, 0.5, 0.25, 1), ground: (0, 0, 0, 1), sun_radius: 0, sun_color: (0, 0, 0, 1))";
+    let graph = format!(
+        r#"Graph(
+    size: (96, 96),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 0, 0), look_at: (0, 0, -3), fov_y: 45) }},
+        materials: {{ "plaster": (base_color: (0.8, 0.6, 0.4)) }},
+        objects: {{ "ball": (mesh: Sphere(radius: 1, segments: 96, rings: 48), material: "plaster", translate: (0, 0, -3)) }},
+    ),
+    nodes: {{
+        "sky":  EnvMap(source: {half}, layout: LatLong(height: 128)),
+        "irr":  EnvIrradiance(env: "sky", layout: LatLong(height: 32), grid: 64),
+        "gbuf": Raster,
+        "lit":  EnvDiffuse(gbuffer: "gbuf", irradiance: "irr"),
+    }},
+    outputs: {{ "lit": "lit", "normal": "gbuf.normal", "depth": "gbuf.depth" }},
+)"#
+    );
+    let plan = plan(&graph);
+    for on_gpu in [false, true] {
+        let out = run(&plan, on_gpu);
+        let (lit, normal, depth) = (output(&out, "lit"), output(&out, "normal"), output(&out, "depth"));
+        let (mut worst, mut covered) = (0.0f64, 0);
+        for i in 0..lit.pixels().len() {
+            if depth.pixels()[i][3] != 1.0 {
+                assert_eq!(lit.pixels()[i], [0.0; 4], "uncovered pixels stay transparent");
+                continue;
+            }
+            covered += 1;
+            let n = DVec3::new(normal.pixels()[i][0].into(), normal.pixels()[i][1].into(), normal.pixels()[i][2].into()).normalize();
+            let d = (1.0 + n.y) / 2.0;
+            for (c, (albedo, radiance)) in [(0.8, 1.0), (0.6, 0.5), (0.4, 0.25)].into_iter().enumerate() {
+                worst = worst.max((f64::from(lit.pixels()[i][c]) - albedo * radiance * d).abs());
+            }
+        }
+        println!("{}: {covered} pixels, worst {worst:.2e}", if on_gpu { "GPU" } else { "CPU" });
+        assert!(covered > 2000);
+        // The grid's quadrature and the map's bilinear lookup of the smooth D: measured 4.4e-4
+        // (GPU 4.5e-4).
+        assert!(worst < 1.5e-3, "{worst}");
     }
 }

@@ -7,11 +7,13 @@
 //! N × N. [`bake`] samples an environment into a map; [`layout`] holds each layout's direction ↔ texel-coordinate mapping and the orientation
 //! convention it states; [`cross`] unfolds a cube map stored as one cross-shaped image;
 //! [`lookup`] the bilinear lookup by direction with the seams handled;
-//! [`procedural`] environments with an exact value for every direction (the ground truth); and
+//! [`procedural`] environments with an exact value for every direction (the ground truth);
+//! [`irradiance`] diffuse lighting by an environment (its cosine-weighted integral); and
 //! [`reflect`] the mirror reflection `r = e − 2(n·e)n`. `shaders/envmap.wgsl` mirrors all of it.
 
 pub mod bake;
 pub mod cross;
+pub mod irradiance;
 pub mod layout;
 pub mod lookup;
 pub mod procedural;

@@ -72,7 +72,7 @@ impl ProceduralUniform {
 /// Mirrors `EnvBakeParams` in env_bake.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Uniforms {
+pub(crate) struct Uniforms {
     map_layout: u32,
     samples: u32,
     source_layout: u32,
@@ -81,6 +81,21 @@ struct Uniforms {
     height: f32,
     _pad: [u32; 2],
     env: ProceduralUniform,
+}
+
+impl Uniforms {
+    /// A bake of a map in `source_layout` (the texture bound at 1) into `layout` at `n`.
+    pub(crate) fn from_map(layout: Layout, n: u32, samples: u32, source_layout: Layout) -> Self {
+        let (width, height) = layout.size(n);
+        let blank = Procedural::Lights { background: [0.0; 3], lights: Vec::new() };
+        let env = ProceduralUniform::new(&blank);
+        Uniforms { map_layout: layout.code(), samples, source_layout: source_layout.code(), procedural: 0, width: width as f32, height: height as f32, _pad: [0; 2], env }
+    }
+}
+
+/// The bake's pass, into targets of `format`.
+pub(crate) fn bake_pass(gpu: &GpuContext, node: &str, format: mirage_core::PixelFormat) -> Result<FullscreenPass, NodeError> {
+    FullscreenPass::new(gpu, node, &shader_source(&SHADER.join("\n")), "fs_env_bake", 1, std::mem::size_of::<Uniforms>() as u64, format)
 }
 
 struct EnvMapGpu {
@@ -105,7 +120,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     };
     let uniforms = Uniforms { map_layout: layout.code(), samples, source_layout: source_layout.code(), procedural, width: width as f32, height: height as f32, _pad: [0; 2], env };
     let format = plan.output_format(step, 0);
-    let bake = FullscreenPass::new(gpu, &step.node, &shader_source(&SHADER.join("\n")), "fs_env_bake", 1, std::mem::size_of::<Uniforms>() as u64, format)?;
+    let bake = bake_pass(gpu, &step.node, format)?;
     let baked = gpu.render_texture(&format!("{} baked map", step.node), (width, height), format);
     let copy = FullscreenPass::new(gpu, &step.node, &shader_source(COPY), "fs_copy", 1, 0, format)?;
     Ok(Box::new(EnvMapGpu { bake, uniforms, source, baked, is_baked: false, copy }))
@@ -140,5 +155,6 @@ pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     ];
     mirrors.extend(super::reflect_gpu::uniform_mirrors());
     mirrors.extend(super::background_gpu::uniform_mirrors());
+    mirrors.extend(super::irradiance_gpu::uniform_mirrors());
     mirrors
 }

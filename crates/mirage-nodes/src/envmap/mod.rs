@@ -8,6 +8,12 @@ mod background;
 mod background_gpu;
 mod bake_cpu;
 mod bake_gpu;
+mod diffuse;
+mod diffuse_cpu;
+mod diffuse_gpu;
+mod irradiance;
+mod irradiance_cpu;
+mod irradiance_gpu;
 mod reflect;
 mod reflect_cpu;
 mod reflect_gpu;
@@ -17,6 +23,10 @@ mod texgen_gpu;
 #[cfg(test)]
 pub(crate) use bake_gpu::uniform_mirrors;
 pub use background::background_kind;
+pub use diffuse::diffuse_kind;
+pub use irradiance::irradiance_kind;
+#[cfg(test)]
+pub(crate) use irradiance::IrradianceSettings;
 pub use reflect::reflect_kind;
 pub use texgen::texgen_kind;
 pub(crate) use reflect::{fixed_reflectivity, reflectivity_param};
@@ -32,8 +42,11 @@ use std::sync::Arc;
 /// The `layout` parameter's variants and resolution bounds.
 const MAX_RESOLUTION: i64 = 4096;
 
-fn layout_param() -> ParamSpec {
+/// The `layout` parameter, with the default resolution of each layout (latitude-longitude
+/// height, cube face, sphere side).
+pub(crate) fn layout_param(defaults: [i64; 3]) -> ParamSpec {
     let n = |name, default, doc| vec![ParamSpec::int(name, default, 1, MAX_RESOLUTION, doc)];
+    let [latlong, cube, sphere] = defaults;
     ParamSpec::choice(
         "layout",
         "LatLong",
@@ -41,17 +54,17 @@ fn layout_param() -> ParamSpec {
             VariantSpec::with(
                 "LatLong",
                 "latitude-longitude (equirectangular), 2·height × height: +y up (the top row), the centre column looking down −z, u = ¾ along +x, the seam (u = 0 = 1) along +z",
-                n("height", 256, "rows (the map is twice as wide)"),
+                n("height", latlong, "rows (the map is twice as wide)"),
             ),
             VariantSpec::with(
                 "Cube",
                 "cube (box) map, size × 6·size: the faces +x, −x, +y, −y, +z, −z stacked top to bottom, each as in the Vulkan/OpenGL face-selection table (s = (sc/|ma| + 1)/2, t = (tc/|ma| + 1)/2, t = 0 the face's top row as stored)",
-                n("size", 128, "a face's side"),
+                n("size", cube, "a face's side"),
             ),
             VariantSpec::with(
                 "Sphere",
                 "sphere map in eye space (GL_SPHERE_MAP: m = 2·sqrt(rx² + ry² + (rz + 1)²), s = rx/m + ½, t = ry/m + ½, t = 1 the top row), size × size; converted to and from world space as seen from +z looking down −z",
-                n("size", 256, "its side"),
+                n("size", sphere, "its side"),
             ),
         ],
         "the layout and resolution of the map made (an environment map's shape says its layout: 2:1 latitude-longitude, 1:6 cube, 1:1 sphere)",
@@ -140,7 +153,7 @@ pub fn kind() -> NodeKind {
     .numbers("the source's values as they are (an EXR may hold NaN and ±∞, which spread to the texels whose samples read them); procedural sources are finite")
     .output_sized("out", PortType::EnvMap, OutputFormat::FromParam, output_size, "the environment map, linear, alpha 1 for procedural sources")
     .param(source_param())
-    .param(layout_param())
+    .param(layout_param([256, 128, 256]))
     .param(ParamSpec::int("samples", 4, 1, 16, "samples per texel side (the bake's box filter)"))
     .param(crate::color_format_param())
     .check(check_source)
@@ -160,7 +173,7 @@ pub(crate) fn layout_of(params: &Params) -> Result<(Layout, u32), ParamError> {
     Ok((layout, fields.int(field)?.clamp(1, MAX_RESOLUTION) as u32))
 }
 
-fn output_size(params: &Params) -> (u32, u32) {
+pub(crate) fn output_size(params: &Params) -> (u32, u32) {
     layout_of(params).map_or((1, 1), |(layout, n)| layout.size(n))
 }
 

@@ -114,9 +114,39 @@ fn env_blend(a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, d: vec4<f32>, fx: f32, fy
     return lerp_texel(lerp_texel(a, b, fx), lerp_texel(c, d, fx), fy);
 }
 
+// A map's place in a texture: all of it, or one mip level of an atlas (env_atlas_region).
+struct EnvRegion {
+    origin: vec2<i32>,
+    size: vec2<u32>,
+}
+
+fn env_whole(map: texture_2d<f32>) -> EnvRegion {
+    return EnvRegion(vec2<i32>(0), textureDimensions(map));
+}
+
+// Mip `level` of a map of `base` texels packed in an atlas (base.x + base.x/2 wide, base.y
+// high): level 0 at the origin, each further level right of it, below the level before. One
+// texture read at level 0, since lavapipe's textureLoad reads the wrong level where the
+// invocations of a quad ask for different ones.
+fn env_atlas_region(base: vec2<u32>, level: u32) -> EnvRegion {
+    if level == 0u {
+        return EnvRegion(vec2<i32>(0), base);
+    }
+    var y = 0u;
+    for (var k = 1u; k < level; k++) {
+        y += base.y >> k;
+    }
+    return EnvRegion(vec2<i32>(i32(base.x), i32(y)), max(base >> vec2<u32>(level), vec2<u32>(1u)));
+}
+
 // RgbaImage::bilinear at (u, v): texel centres at +0.5, clamped to the edges.
 fn env_bilinear(map: texture_2d<f32>, u: f32, v: f32) -> vec4<f32> {
-    let size = textureDimensions(map);
+    return env_bilinear_in(map, u, v, env_whole(map));
+}
+
+// env_bilinear of the map in `region`.
+fn env_bilinear_in(map: texture_2d<f32>, u: f32, v: f32, region: EnvRegion) -> vec4<f32> {
+    let size = region.size;
     let w = i32(size.x);
     let h = i32(size.y);
     let x = u * f32(size.x) - 0.5;
@@ -127,15 +157,20 @@ fn env_bilinear(map: texture_2d<f32>, u: f32, v: f32) -> vec4<f32> {
     let xb = min(i32(max(x0 + 1.0, 0.0)), w - 1);
     let ya = min(i32(max(y0, 0.0)), h - 1);
     let yb = min(i32(max(y0 + 1.0, 0.0)), h - 1);
-    return env_blend(textureLoad(map, vec2<i32>(xa, ya), 0), textureLoad(map, vec2<i32>(xb, ya), 0), textureLoad(map, vec2<i32>(xa, yb), 0), textureLoad(map, vec2<i32>(xb, yb), 0), x - x0, y - y0);
+    return env_blend(textureLoad(map, region.origin + vec2<i32>(xa, ya), 0), textureLoad(map, region.origin + vec2<i32>(xb, ya), 0), textureLoad(map, region.origin + vec2<i32>(xa, yb), 0), textureLoad(map, region.origin + vec2<i32>(xb, yb), 0), x - x0, y - y0);
 }
 
 // EnvImage::lookup: bilinear by direction, seams handled as the CPU handles them.
 fn env_lookup(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>) -> vec4<f32> {
+    return env_lookup_in(map_layout, map, d, env_whole(map));
+}
+
+// env_lookup of the map in `region` (EnvMips' levels are maps of their own on the CPU).
+fn env_lookup_in(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>, region: EnvRegion) -> vec4<f32> {
     if !(all(abs(d) <= vec3<f32>(3.40282347e38))) || all(d == vec3<f32>(0.0)) {
         return vec4<f32>(0.0);
     }
-    let size = textureDimensions(map);
+    let size = region.size;
     let w = i32(size.x);
     let h = i32(size.y);
     switch map_layout {
@@ -149,7 +184,7 @@ fn env_lookup(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>) -> vec4<f32> 
             let xb = ((i32(x0) + 1) % w + w) % w;
             let ya = min(i32(max(y0, 0.0)), h - 1);
             let yb = min(i32(max(y0 + 1.0, 0.0)), h - 1);
-            return env_blend(textureLoad(map, vec2<i32>(xa, ya), 0), textureLoad(map, vec2<i32>(xb, ya), 0), textureLoad(map, vec2<i32>(xa, yb), 0), textureLoad(map, vec2<i32>(xb, yb), 0), x - x0, y - y0);
+            return env_blend(textureLoad(map, region.origin + vec2<i32>(xa, ya), 0), textureLoad(map, region.origin + vec2<i32>(xb, ya), 0), textureLoad(map, region.origin + vec2<i32>(xa, yb), 0), textureLoad(map, region.origin + vec2<i32>(xb, yb), 0), x - x0, y - y0);
         }
         case ENV_CUBE: {
             let n = size.x;
@@ -158,15 +193,15 @@ fn env_lookup(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>) -> vec4<f32> 
             let y = f.st.y * f32(n) - 0.5;
             let x0 = floor(x);
             let y0 = floor(y);
-            let a = textureLoad(map, env_cube_texel(n, f.face, x0, y0), 0);
-            let b = textureLoad(map, env_cube_texel(n, f.face, x0 + 1.0, y0), 0);
-            let c = textureLoad(map, env_cube_texel(n, f.face, x0, y0 + 1.0), 0);
-            let e = textureLoad(map, env_cube_texel(n, f.face, x0 + 1.0, y0 + 1.0), 0);
+            let a = textureLoad(map, region.origin + env_cube_texel(n, f.face, x0, y0), 0);
+            let b = textureLoad(map, region.origin + env_cube_texel(n, f.face, x0 + 1.0, y0), 0);
+            let c = textureLoad(map, region.origin + env_cube_texel(n, f.face, x0, y0 + 1.0), 0);
+            let e = textureLoad(map, region.origin + env_cube_texel(n, f.face, x0 + 1.0, y0 + 1.0), 0);
             return env_blend(a, b, c, e, x - x0, y - y0);
         }
         default: {
             let st = env_sphere_st(normalize(d));
-            return env_bilinear(map, st.x, 1.0 - st.y);
+            return env_bilinear_in(map, st.x, 1.0 - st.y, region);
         }
     }
 }

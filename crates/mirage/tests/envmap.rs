@@ -17,6 +17,9 @@
 //! * Diffuse lighting by an environment (EnvIrradiance, EnvDiffuse): the sky's map converges to
 //!   the f64 integral of the exact sky as the grid grows, on both backends; a ball under half a
 //!   sky shows ρ·c·(1 + n_y)/2 at its normals.
+//! * Trilinear lookups (`filter: Trilinear`, a mip chain chosen by the reflection's angle): a
+//!   fine checker on the mirror ball nearer a supersampled trace than bilinear lookups in every
+//!   layout; the map of its own directions without a seam at the seam, the pole and cube edges.
 //! * What environment mapping assumes away: a second ball beside the mirror, which a ray tracer
 //!   sees in it (`mirage::mirror_ball::traced`) and the map cannot; the difference grows as it
 //!   approaches.
@@ -322,6 +325,20 @@ fn a_cross_image_is_the_cube_its_faces_make() {
     assert_eq!(m.max_abs, 0.0, "the cross and the faces bake apart by {}", m.max_abs);
 }
 
+/// A 256 × 128 latitude-longitude EXR in `dir` whose every texel holds its own direction.
+fn directions_exr(dir: &Path) -> PathBuf {
+    let (w, h) = (256u32, 128u32);
+    let mut image = RgbaImage::filled(w, h, [0.0; 4]);
+    for (i, p) in image.pixels_mut().iter_mut().enumerate() {
+        let d = mirage_core::envmap::layout::texel_dir(mirage_core::envmap::Layout::LatLong, (w, h), (i as u32 % w) as f32 + 0.5, (i as u32 / w) as f32 + 0.5);
+        *p = [d.x, d.y, d.z, 1.0];
+    }
+    let path = dir.join("directions.exr");
+    let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
+    mirage_core::io::write_image(&path, &image, mirage_core::io::FileFormat::Exr, linear, premultiplied).expect("writes the map");
+    path
+}
+
 #[test]
 fn a_map_of_directions_has_no_seam() {
     // A latitude-longitude file whose every texel holds its own direction: smooth content that
@@ -329,16 +346,8 @@ fn a_map_of_directions_has_no_seam() {
     // instead of wrapped, a cube tap from the wrong face) shows as a first-order error. Seen
     // through EnvBackground straight at the seam (+z), at a pole, and at a cube corner and edge
     // after a bake into a cube map. An odd image size puts the middle column's rays on the seam.
-    let (w, h) = (256u32, 128u32);
-    let mut image = RgbaImage::filled(w, h, [0.0; 4]);
-    for (i, p) in image.pixels_mut().iter_mut().enumerate() {
-        let d = mirage_core::envmap::layout::texel_dir(mirage_core::envmap::Layout::LatLong, (w, h), (i as u32 % w) as f32 + 0.5, (i as u32 / w) as f32 + 0.5);
-        *p = [d.x, d.y, d.z, 1.0];
-    }
     let tmp = tempfile::tempdir().unwrap();
-    let path = tmp.path().join("directions.exr");
-    let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
-    mirage_core::io::write_image(&path, &image, mirage_core::io::FileFormat::Exr, linear, premultiplied).expect("writes the map");
+    let path = directions_exr(tmp.path());
     let views = [
         // Bounds about twice what was measured. At the pole the ray through the middle pixel is
         // the pole itself, which the top row's texels (half a texel, π/256, away from it) can only
@@ -478,5 +487,129 @@ fn a_ball_under_half_a_sky_is_lit_as_the_formula_says() {
         // The grid's quadrature and the map's bilinear lookup of the smooth D: measured 4.4e-4
         // (GPU 4.5e-4).
         assert!(worst < 1.5e-3, "{worst}");
+    }
+}
+
+/// The mirror ball's pixels as a 4 × 4 supersampled ray tracer sees them: each sample's eye
+/// ray from the origin meets the exact unit ball at (0, 0, −3) and reflects into the exact
+/// `truth`; the mean over the pixel's samples, for pixels all of whose samples hit the ball.
+fn supersampled_ball(truth: &Procedural, size: u32) -> Vec<Option<DVec3>> {
+    let tan = (22.5f64).to_radians().tan();
+    let centre = DVec3::new(0.0, 0.0, -3.0);
+    (0..size * size)
+        .map(|i| {
+            let (x, y) = (i % size, i / size);
+            let mut sum = DVec3::ZERO;
+            for s in 0..16 {
+                let (sx, sy) = ((s % 4) as f64 + 0.5, (s / 4) as f64 + 0.5);
+                let ndc_x = 2.0 * (x as f64 + sx / 4.0) / size as f64 - 1.0;
+                let ndc_y = 1.0 - 2.0 * (y as f64 + sy / 4.0) / size as f64;
+                let d = DVec3::new(ndc_x * tan, ndc_y * tan, -1.0).normalize();
+                let b = d.dot(-centre);
+                let disc = b * b - (centre.length_squared() - 1.0);
+                if disc < 0.0 {
+                    return None;
+                }
+                let p = d * (-b - disc.sqrt());
+                let n = (p - centre).normalize();
+                sum += truth.radiance(d - 2.0 * n.dot(d) * n);
+            }
+            Some(sum / 16.0)
+        })
+        .collect()
+}
+
+#[test]
+fn trilinear_filtering_takes_the_aliasing_out_of_a_minified_map() {
+    // A fine checker of directions on the mirror ball: towards the rim a pixel's reflection
+    // spans many texels, and a bilinear lookup aliases. Against the mean over each pixel of a
+    // 4 × 4 supersampled exact trace, per layout, both backends.
+    let truth = Procedural::Checker { cells: 24, a: [1.0, 0.8, 0.3], b: [0.05, 0.1, 0.3] };
+    let source = "Checker(cells: 24, a: (1, 0.8, 0.3, 1), b: (0.05, 0.1, 0.3, 1))";
+    let size = 96;
+    let exact = supersampled_ball(&truth, size);
+    println!("checker on the mirror ball against a 4×4 supersampled trace, RMSE (CPU, GPU):");
+    for (layout, field, n) in [("LatLong", "height", 256), ("Cube", "size", 256), ("Sphere", "size", 512)] {
+        let mut errors = Vec::new();
+        for filter in ["Bilinear", "Trilinear"] {
+            let graph = mirror_ball::graph(source, &format!("{layout}({field}: {n})"), size, false).replace(
+                r#"EnvReflect(gbuffer: "gbuf", color: "lit", env: "env")"#,
+                &format!(r#"EnvReflect(gbuffer: "gbuf", color: "lit", env: "env", filter: {filter})"#),
+            );
+            assert!(graph.contains(filter));
+            let plan = plan(&graph);
+            let outs = [false, true].map(|on_gpu| run(&plan, on_gpu));
+            let rmse = |out: &[(String, RgbaImage)]| {
+                let refl = output(out, "refl");
+                let (mut sum, mut count) = (0.0, 0usize);
+                for (p, e) in refl.pixels().iter().zip(&exact) {
+                    if let Some(e) = e {
+                        sum += (DVec3::new(p[0].into(), p[1].into(), p[2].into()) - *e).length_squared() / 3.0;
+                        count += 1;
+                    }
+                }
+                (sum / count as f64).sqrt()
+            };
+            let e = [rmse(&outs[0]), rmse(&outs[1])];
+            let parity = compare(output(&outs[0], "refl"), output(&outs[1], "refl")).expect("same size").rmse;
+            println!("  {layout} {n}, {filter}: {:.4}, {:.4} (CPU against GPU {parity:.1e})", e[0], e[1]);
+            // Trilinear, as the bilinear maps above (the checker's hard edges, where the GPU's
+            // trig moves a sample across; measured ≤ 2.3e-3). Bilinear lookups of this finer
+            // checker are not this test's subject (4.4e-3 for the cube: three times the edges).
+            if filter == "Trilinear" {
+                assert!(parity < 3e-3, "{layout} {filter}: CPU against GPU {parity}");
+            }
+            errors.push(e);
+        }
+        // Measured 0.74× (latitude-longitude), 0.75× (cube) and 0.90× (sphere map: its texel
+        // angle is the centre's, and the rim's texels, which span far more, take most of the
+        // ball's rim pixels) of the bilinear error on both backends.
+        let bound = if layout == "Sphere" { 0.95 } else { 0.8 };
+        for b in 0..2 {
+            assert!(errors[1][b] < bound * errors[0][b], "{layout}: trilinear {} against bilinear {}", errors[1][b], errors[0][b]);
+        }
+    }
+}
+
+#[test]
+fn trilinear_lookups_choose_their_level_without_a_seam() {
+    // The map of its own directions on the mirror ball, trilinear: the ball's centre reflects
+    // the latitude-longitude seam (+z, back towards the viewer), higher up it reflects the pole,
+    // and in a cube map its reflections cross face edges and corners. A level chosen from
+    // texture-coordinate derivatives would jump to the coarsest at the seam (u wraps from 1 to
+    // 0) and average the map over half the sphere there; chosen by angle it is the level beside
+    // it, and a smooth map comes back close to the exact reflection everywhere.
+    let tmp = tempfile::tempdir().unwrap();
+    let path = directions_exr(tmp.path());
+    // Measured 0.0095 and 0.0055 at worst on both backends (the box-filtered levels of a map that
+    // curves, near the pole); the coarsest level at the seam would be off by ~0.5.
+    for (layout, bound) in [("LatLong(height: 128)", 0.02), ("Cube(size: 128)", 0.012)] {
+        let source = format!("File(path: {:?})", path.to_str().unwrap());
+        let graph = mirror_ball::graph(&source, layout, 96, false)
+            .replace(r#"EnvReflect(gbuffer: "gbuf", color: "lit", env: "env")"#, r#"EnvReflect(gbuffer: "gbuf", color: "lit", env: "env", filter: Trilinear)"#);
+        let plan = plan(&graph);
+        for on_gpu in [false, true] {
+            let out = run(&plan, on_gpu);
+            let (refl, depth, position, normal) = (output(&out, "refl"), output(&out, "depth"), output(&out, "position"), output(&out, "normal"));
+            let v = |p: [f32; 4]| DVec3::new(p[0].into(), p[1].into(), p[2].into());
+            let (mut worst, mut at_seam) = (0.0f64, 0usize);
+            for i in 0..refl.pixels().len() {
+                if depth.pixels()[i][3] != 1.0 {
+                    continue;
+                }
+                let e = v(position.pixels()[i]).normalize();
+                let n = v(normal.pixels()[i]).normalize();
+                // Away from the rim, where the footprint grows without bound.
+                if -n.dot(e) < 0.5 {
+                    continue;
+                }
+                let r = (e - 2.0 * n.dot(e) * n).normalize();
+                at_seam += usize::from(r.z > 0.5 && r.x.abs() < 0.02);
+                worst = worst.max((v(refl.pixels()[i]) - r).abs().max_element());
+            }
+            println!("{layout} trilinear ({}): worst {worst:.4} over the ball, {at_seam} pixels at the seam", if on_gpu { "GPU" } else { "CPU" });
+            assert!(at_seam > 10, "the view reaches the seam");
+            assert!(worst < bound, "{layout}: {worst}");
+        }
     }
 }

@@ -4,7 +4,8 @@
 use crate::NodeKind;
 use glam::{Mat3, Vec3};
 use mirage_core::Rgba;
-use mirage_core::envmap::{EnvImage, Layout, reflect};
+use mirage_core::envmap::mips::{footprint, level_of_detail};
+use mirage_core::envmap::{EnvImage, EnvMips, Layout, reflect};
 use mirage_graph::param::ParamError;
 use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortPattern, PortType, Step, VariantSpec};
 use mirage_scene::Scene;
@@ -36,6 +37,18 @@ pub fn reflect_kind() -> NodeKind {
     .param(ParamSpec::string("camera", Some("main"), "the scene camera the G-buffer was drawn with"))
     .param(reflectivity_param("how much of the environment a surface reflects"))
     .param(ParamSpec::bool("background", true, "show the environment where no object is drawn"))
+    .param(ParamSpec::choice(
+        "filter",
+        "Bilinear",
+        vec![
+            VariantSpec::unit("Bilinear", "the map itself, bilinear"),
+            VariantSpec::unit(
+                "Trilinear",
+                "a mip chain of the map made each run (each level the 2 × 2 box filter of the one before, while the resolution halves), looked up trilinearly at lod = log2(footprint / texel angle): the footprint the larger chord from the pixel's unit r to its x and y neighbours' (the next pixel, or the one before at the image's edge or where the next is not covered), the texel angle π/n (latitude-longitude, n rows), (π/2)/n (cube, face side n) or 4/n (sphere map, side n); chosen by angle, the level has no seam (texture-coordinate derivatives would jump at a seam). Per-vertex `texgen` lookups stay bilinear",
+            ),
+        ],
+        "how the map is filtered",
+    ))
     .param(crate::color_format_param())
     // Of depth only the coverage; of positions and normals xyz; of uv the material index.
     .reads_channels_by(|_, input| match input {
@@ -146,6 +159,8 @@ pub(crate) struct ReflectSettings {
     pub background: bool,
     /// Whether a sphere map is looked up at per-vertex coordinates (`texgen` is connected).
     pub texgen: bool,
+    /// `filter: Trilinear`.
+    pub trilinear: bool,
 }
 
 impl ReflectSettings {
@@ -161,21 +176,42 @@ impl ReflectSettings {
         if texgen && camera.layout != Layout::Sphere {
             return Err(NodeError::user(&step.node, format!("`texgen` gives sphere-map coordinates, but `env` is a {} map: make it `layout: Sphere(…)`", camera.layout.name())));
         }
-        Ok(Self { camera, reflectivity, background: step.params.bool("background").map_err(p)?, texgen })
+        let trilinear = step.params.variant("filter").map_err(p)?.0 == "Trilinear";
+        Ok(Self { camera, reflectivity, background: step.params.bool("background").map_err(p)?, texgen, trilinear })
+    }
+
+    /// The unit reflection at a covered pixel's G-buffer texels (world space), `None` where no
+    /// object covers it.
+    pub fn reflection(&self, depth: Rgba, position: Rgba, normal: Rgba) -> Option<Vec3> {
+        let k = depth[3].clamp(0.0, 1.0);
+        if !(k > 0.0) {
+            return None;
+        }
+        let p = Vec3::new(position[0], position[1], position[2]) / k;
+        let e = (p - self.camera.eye).normalize_or_zero();
+        let n = Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero();
+        Some(reflect(e, n))
+    }
+
+    /// The level of detail at a pixel of reflection `r` whose x and y neighbours reflect `rx`
+    /// and `ry` (see the `filter` parameter), in a map of resolution `n`; 0 when bilinear.
+    pub fn lod(&self, r: Vec3, rx: Option<Vec3>, ry: Option<Vec3>, n: u32) -> f32 {
+        if !self.trilinear || self.texgen {
+            return 0.0;
+        }
+        level_of_detail(self.camera.layout, n, footprint(r.normalize_or_zero(), rx.map(Vec3::normalize_or_zero), ry.map(Vec3::normalize_or_zero)))
     }
 
     /// Pixel (x, y): the node's formula (see its spec) from the G-buffer's texels, the colour,
     /// the per-vertex coordinates (when `texgen`) and the map.
     #[allow(clippy::too_many_arguments)]
-    pub fn pixel(&self, x: u32, y: u32, depth: Rgba, position: Rgba, normal: Rgba, uv: Rgba, color: Rgba, texgen: Rgba, env: &EnvImage) -> Rgba {
+    pub fn pixel(&self, x: u32, y: u32, depth: Rgba, position: Rgba, normal: Rgba, uv: Rgba, color: Rgba, texgen: Rgba, env: &EnvMips, lod: f32) -> Rgba {
+        let base = &env.levels[0];
+        let Some(r) = self.reflection(depth, position, normal) else {
+            return if self.background { self.camera.background(x, y, base) } else { color };
+        };
         let k = depth[3].clamp(0.0, 1.0);
-        if !(k > 0.0) {
-            return if self.background { self.camera.background(x, y, env) } else { color };
-        }
-        let p = Vec3::new(position[0], position[1], position[2]) / k;
-        let e = (p - self.camera.eye).normalize_or_zero();
-        let n = Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero();
-        let c = if self.texgen { env.image.bilinear(texgen[0], 1.0 - texgen[1]) } else { env.lookup(self.camera.lookup_dir(reflect(e, n))) };
+        let c = if self.texgen { base.image.bilinear(texgen[0], 1.0 - texgen[1]) } else { env.lookup(self.camera.lookup_dir(r), lod) };
         let material = (uv[2] / k).round().max(0.0) as usize;
         let w = k * self.reflectivity.get(material).copied().unwrap_or(0.0);
         let keep = 1.0 - w;

@@ -30,6 +30,8 @@ pub(crate) use irradiance::IrradianceSettings;
 pub use reflect::reflect_kind;
 pub use texgen::texgen_kind;
 pub(crate) use reflect::{fixed_reflectivity, reflectivity_param};
+#[cfg(test)]
+pub(crate) use reflect::trilinear_of;
 
 use crate::NodeKind;
 use mirage_core::envmap::{EnvImage, Layout, Procedural};

@@ -82,6 +82,11 @@ pub(crate) fn reflectivity_param(doc: &'static str) -> ParamSpec {
     )
 }
 
+/// The `filter` parameter: whether lookups are trilinear.
+pub(crate) fn trilinear_of(params: &Params) -> Result<bool, ParamError> {
+    Ok(params.variant("filter")?.0 == "Trilinear")
+}
+
 /// The `reflectivity` parameter: one value for every surface, or `None` for the materials'.
 pub(crate) fn fixed_reflectivity(params: &Params) -> Result<Option<f32>, ParamError> {
     match params.variant("reflectivity")? {
@@ -176,7 +181,7 @@ impl ReflectSettings {
         if texgen && camera.layout != Layout::Sphere {
             return Err(NodeError::user(&step.node, format!("`texgen` gives sphere-map coordinates, but `env` is a {} map: make it `layout: Sphere(…)`", camera.layout.name())));
         }
-        let trilinear = step.params.variant("filter").map_err(p)?.0 == "Trilinear";
+        let trilinear = trilinear_of(&step.params).map_err(p)?;
         Ok(Self { camera, reflectivity, background: step.params.bool("background").map_err(p)?, texgen, trilinear })
     }
 

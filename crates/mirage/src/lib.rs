@@ -14,6 +14,7 @@ pub mod output;
 pub mod reference;
 pub mod steps;
 pub mod testing;
+pub mod trace;
 
 pub use backend::{Backend, BackendChoice, Backends, Execution};
 pub use error::MirageError;

@@ -22,7 +22,9 @@
 //!   layout; the map of its own directions without a seam at the seam, the pole and cube edges.
 //! * What environment mapping assumes away: a second ball beside the mirror, which a ray tracer
 //!   sees in it (`mirage::mirror_ball::traced`) and the map cannot; the difference grows as it
-//!   approaches.
+//!   approaches. And two mirror balls and a matte one traced bounce by bounce over the scene's
+//!   triangles (`mirage::trace`): no bounce is the graph's picture, one adds the nearby objects,
+//!   more the balls' reflections of each other, converging.
 
 use glam::DVec3;
 use mirage::backend::Backend;
@@ -612,4 +614,70 @@ fn trilinear_lookups_choose_their_level_without_a_seam() {
             assert!(worst < bound, "{layout}: {worst}");
         }
     }
+}
+
+#[test]
+fn a_tracer_shows_what_environment_mapping_assumes_away_bounce_by_bounce() {
+    // Two mirror balls side by side and a matte red ball in front of them, under the sky. The
+    // tracer (mirage::trace, the scene's own triangles) with no bounce is environment mapping
+    // with the exact sky: the graph's picture must be it, up to the map's resolution. With one
+    // bounce the balls show each other and the red ball (parallax: nearby objects in their true
+    // places); with more, each other's reflections of each other (inter-reflection), converging
+    // as ρ^b.
+    let (w, h) = (96u32, 64u32);
+    let graph = format!(
+        r#"Graph(
+    size: ({w}, {h}),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 0.2, 0), look_at: (0, 0, -3), fov_y: 40) }},
+        materials: {{ "chrome": (base_color: (0.05, 0.05, 0.05), reflectivity: 0.9), "red": (base_color: (0.8, 0.1, 0.1)) }},
+        objects: {{
+            "left":  (mesh: Sphere(radius: 0.55, segments: 48, rings: 24), material: "chrome", translate: (-0.6, 0, -3)),
+            "right": (mesh: Sphere(radius: 0.55, segments: 48, rings: 24), material: "chrome", translate: (0.6, 0, -3)),
+            "red":   (mesh: Sphere(radius: 0.2, segments: 24, rings: 12), material: "red", translate: (0, -0.35, -2.3)),
+        }},
+    ),
+    nodes: {{
+        "env":  EnvMap(source: {SKY}, layout: Cube(size: 256)),
+        "gbuf": Raster,
+        "lit":  Shade(gbuffer: "gbuf", model: Unlit),
+        "refl": EnvReflect(gbuffer: "gbuf", color: "lit", env: "env", background: false),
+    }},
+    outputs: {{ "refl": "refl", "depth": "gbuf.depth" }},
+)"#
+    );
+    let plan = plan(&graph);
+    let scene = plan.scene.clone().expect("a scene");
+    let tracer = mirage::trace::Tracer::new(&scene, sky());
+    let traced = tracer.pictures(scene.camera("main").unwrap(), (w, h), 4);
+    let rmse = |a: &dyn Fn(usize) -> Option<DVec3>, b: &dyn Fn(usize) -> Option<DVec3>| {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for i in 0..(w * h) as usize {
+            if let (Some(x), Some(y)) = (a(i), b(i)) {
+                sum += (x - y).length_squared() / 3.0;
+                n += 1;
+            }
+        }
+        (sum / n.max(1) as f64).sqrt()
+    };
+    let traced = &traced;
+    let bounce = |b: usize| move |i: usize| traced[i].as_ref().map(|v| v[b]);
+    for on_gpu in [false, true] {
+        let out = run(&plan, on_gpu);
+        let (refl, depth) = (output(&out, "refl"), output(&out, "depth"));
+        // The pixels the raster and the tracer both cover.
+        let mirage = |i: usize| (depth.pixels()[i][3] == 1.0).then(|| DVec3::new(refl.pixels()[i][0].into(), refl.pixels()[i][1].into(), refl.pixels()[i][2].into()));
+        let errors: Vec<f64> = (0..=4).map(|b| rmse(&mirage, &bounce(b))).collect();
+        println!("{}: environment-mapped against traced with 0…4 bounces, RMSE {errors:.4?}", if on_gpu { "GPU" } else { "CPU" });
+        // Measured 0.0114 with no bounce on both backends (the cube map's resolution, the
+        // balls' silhouettes); 0.058 with one bounce, 0.061 with two to four.
+        assert!(errors[0] < 0.035, "the tracer without bounces is not the graph's model: {}", errors[0]);
+        // Nearby objects, then inter-reflection, each add to what the map misses.
+        assert!(errors[1] > 2.0 * errors[0] && errors[2] > errors[1], "{errors:?}");
+    }
+    // Converging: the fourth bounce changes far less than the second did (measured 0.0023
+    // against 0.0164).
+    let step = |b: usize| rmse(&bounce(b), &bounce(b - 1));
+    println!("traced, bounce b against b − 1: {:.4?}", (1..=4).map(step).collect::<Vec<_>>());
+    assert!(step(4) < 0.3 * step(2), "{} against {}", step(4), step(2));
 }

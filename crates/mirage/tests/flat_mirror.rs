@@ -1,7 +1,7 @@
 //! The flat mirror (graphs/scenes/flat_mirror.ron) against a ray tracer, on both backends.
 //!
-//! The tracer knows nothing of reflected cameras, winding or clip planes: it shoots the main
-//! camera's ray through each pixel centre at the scene's own triangles (in f64), and where the
+//! The tracer (mirage::trace) knows nothing of reflected cameras, winding or clip planes: it
+//! shoots the main camera's ray through each pixel centre at the scene's own triangles (in f64), and where the
 //! nearest one is the mirror's it reflects the ray there and traces on. The view the graph
 //! draws with the camera reflected in the mirror must see, at every such pixel, the object the
 //! traced ray meets, at the traced path length (eye → mirror → object), and nothing where the
@@ -10,8 +10,8 @@
 //! (longer paths); one that did not clip at the mirror's plane would show the floor behind
 //! the wall and the yellow ball hidden there, in front of everything.
 
-use glam::{DMat4, DVec3};
 use mirage::Registry;
+use mirage::trace::Tracer;
 use mirage::backend::Backend;
 use mirage_core::RgbaImage;
 use mirage_graph::{Limits, Plan, compile_text};
@@ -59,65 +59,21 @@ fn output<'a>(images: &'a [(String, RgbaImage)], name: &str) -> &'a RgbaImage {
     &images.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no output `{name}`")).1
 }
 
-/// Every triangle of the scene in world space, with its object's index.
-fn triangles(scene: &Scene) -> Vec<([DVec3; 3], usize)> {
-    let mut out = Vec::new();
-    for (i, o) in scene.objects.iter().enumerate() {
-        let world: DMat4 = o.world_matrix(0.0).as_dmat4();
-        let p: Vec<DVec3> = o.mesh.positions.iter().map(|v| world.transform_point3(v.as_dvec3())).collect();
-        for t in o.mesh.indices.chunks_exact(3) {
-            out.push(([p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]], i));
-        }
-    }
-    out
-}
-
-/// The nearest triangle along the ray from `p` along unit `d` beyond `t_min`, not of object
-/// `skip` (Möller–Trumbore, both sides): its distance and object.
-fn nearest(tris: &[([DVec3; 3], usize)], p: DVec3, d: DVec3, skip: Option<usize>) -> Option<(f64, usize)> {
-    let mut best: Option<(f64, usize)> = None;
-    for ([a, b, c], object) in tris {
-        if Some(*object) == skip {
-            continue;
-        }
-        let (e1, e2) = (*b - *a, *c - *a);
-        let q = d.cross(e2);
-        let det = e1.dot(q);
-        if det.abs() < 1e-14 {
-            continue;
-        }
-        let s = p - *a;
-        let u = s.dot(q) / det;
-        let r = s.cross(e1);
-        let v = d.dot(r) / det;
-        let t = e2.dot(r) / det;
-        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 1e-9 && best.is_none_or(|(bt, _)| t < bt) {
-            best = Some((t, *object));
-        }
-    }
-    best
-}
-
 /// What the tracer sees at pixel (x, y): whether the main ray meets the mirror first, and then
 /// the object the reflected ray meets and the whole path's length.
-fn traced(scene: &Scene, tris: &[([DVec3; 3], usize)], mirror: usize, x: u32, y: u32) -> Option<Option<(f64, usize)>> {
+fn traced(scene: &Scene, tracer: &Tracer, mirror: usize, x: u32, y: u32) -> Option<Option<(f64, usize)>> {
     let camera = scene.camera("main").unwrap();
-    let b = camera.basis();
-    let tan = (f64::from(camera.fov_y).to_radians() * 0.5).tan();
-    let aspect = f64::from(SIZE.0) / f64::from(SIZE.1);
-    let ndc_x = 2.0 * (f64::from(x) + 0.5) / f64::from(SIZE.0) - 1.0;
-    let ndc_y = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(SIZE.1);
-    let d = (b.forward.as_dvec3() + b.right.as_dvec3() * (ndc_x * tan * aspect) + b.up.as_dvec3() * (ndc_y * tan)).normalize();
+    let d = mirage::trace::camera_ray(camera, SIZE, x, y);
     let eye = camera.position.as_dvec3();
-    let (t, object) = nearest(tris, eye, d, None)?;
-    if object != mirror {
+    let first = tracer.nearest(eye, d)?;
+    if first.object != mirror {
         return None;
     }
     let m = scene.camera("in_mirror").unwrap().mirror.unwrap();
     let n = m.plane.truncate().as_dvec3();
-    let hit = eye + d * t;
     let r = d - 2.0 * n.dot(d) * n;
-    Some(nearest(tris, hit, r, Some(mirror)).map(|(s, o)| (t + s, o)))
+    // The reflected ray leaves the mirror's plane: it cannot meet the mirror again.
+    Some(tracer.nearest(first.point, r).map(|hit| (first.t + hit.t, hit.object)))
 }
 
 #[test]
@@ -126,8 +82,8 @@ fn the_mirror_shows_what_a_ray_tracer_sees_on_both_backends() {
     let scene = plan.scene.clone().expect("a scene");
     let mirror = scene.object_index("glass").unwrap();
     let hidden = scene.object_index("hidden").unwrap();
-    let tris = triangles(&scene);
-    let truth: Vec<Option<Option<(f64, usize)>>> = (0..SIZE.1).flat_map(|y| (0..SIZE.0).map(move |x| (x, y))).map(|(x, y)| traced(&scene, &tris, mirror, x, y)).collect();
+    let tracer = Tracer::new(&scene, mirage_core::envmap::Procedural::Lights { background: [0.0; 3], lights: Vec::new() });
+    let truth: Vec<Option<Option<(f64, usize)>>> = (0..SIZE.1).flat_map(|y| (0..SIZE.0).map(move |x| (x, y))).map(|(x, y)| traced(&scene, &tracer, mirror, x, y)).collect();
     let on_mirror = truth.iter().filter(|t| t.is_some()).count();
     let sees = |o: usize| truth.iter().filter(|t| matches!(t, Some(Some((_, k))) if *k == o)).count();
     // The mirror fills a good part of the view and shows the floor, the ball, the box and the pole.

@@ -14,14 +14,6 @@ override diffuse_has_color: u32 = 0u;
 @group(0) @binding(4) var diffuse_irradiance: texture_2d<f32>;
 @group(0) @binding(5) var diffuse_color: texture_2d<f32>;
 
-// glam's normalize_or_zero.
-fn diffuse_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let rcp = 1.0 / sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
-    if rcp > 0.0 && rcp <= 3.40282347e38 {
-        return v * rcp;
-    }
-    return vec3<f32>(0.0);
-}
 
 @fragment
 fn fs_env_diffuse(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
@@ -37,7 +29,7 @@ fn fs_env_diffuse(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f
         }
         return round_to(TARGET_FORMAT_0, vec4<f32>(0.0));
     }
-    let n = diffuse_normalize_or_zero(textureLoad(diffuse_normal, px, 0).xyz);
+    let n = env_normalize_or_zero(textureLoad(diffuse_normal, px, 0).xyz);
     let d = env_lookup(env_layout, diffuse_irradiance, n);
     return round_to(TARGET_FORMAT_0, vec4<f32>(color.xyz + albedo.xyz * d.xyz, color.w));
 }

@@ -33,14 +33,6 @@ override env_texgen: u32 = 0u;
 @group(0) @binding(7) var refl_texgen: texture_2d<f32>;
 
 
-// glam's normalize_or_zero.
-fn refl_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let rcp = 1.0 / sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
-    if rcp > 0.0 && rcp <= 3.40282347e38 {
-        return v * rcp;
-    }
-    return vec3<f32>(0.0);
-}
 
 // mirage_core::envmap::reflect
 fn refl_reflect(e: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
@@ -67,8 +59,8 @@ fn refl_reflection(px: vec2<i32>) -> vec4<f32> {
         return vec4<f32>(0.0);
     }
     let p = textureLoad(refl_position, px, 0).xyz / k;
-    let e = refl_normalize_or_zero(p - refl.camera.eye.xyz);
-    let n = refl_normalize_or_zero(textureLoad(refl_normal, px, 0).xyz);
+    let e = env_normalize_or_zero(p - refl.camera.eye.xyz);
+    let n = env_normalize_or_zero(textureLoad(refl_normal, px, 0).xyz);
     return vec4<f32>(refl_reflect(e, n), 1.0);
 }
 
@@ -92,15 +84,15 @@ fn refl_neighbour(px: vec2<i32>, step: vec2<i32>) -> vec4<f32> {
 // ReflectSettings::lod: log2(footprint / texel angle), the footprint the larger chord to the
 // neighbours' unit reflections (mirage_core::envmap::mips).
 fn refl_lod(r: vec3<f32>, px: vec2<i32>) -> f32 {
-    let u = refl_normalize_or_zero(r);
+    let u = env_normalize_or_zero(r);
     let rx = refl_neighbour(px, vec2<i32>(1, 0));
     let ry = refl_neighbour(px, vec2<i32>(0, 1));
     var f = 0.0;
     if rx.w > 0.0 {
-        f = length(refl_normalize_or_zero(rx.xyz) - u);
+        f = length(env_normalize_or_zero(rx.xyz) - u);
     }
     if ry.w > 0.0 {
-        f = max(f, length(refl_normalize_or_zero(ry.xyz) - u));
+        f = max(f, length(env_normalize_or_zero(ry.xyz) - u));
     }
     return log2(f / refl.texel_angle);
 }

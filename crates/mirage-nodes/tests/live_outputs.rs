@@ -78,8 +78,8 @@ fn live_subsets_equal_the_full_gbuffer_on_both_backends() {
     }
 }
 
-/// An input its parameters leave unread is no use: unlit shading reads neither positions nor
-/// normals, so the raster computes neither.
+/// An input its parameters leave unread is no use: unlit shading reads neither positions,
+/// normals nor the material, Lambert no material, so the raster computes none of them.
 #[test]
 fn unlit_shading_leaves_positions_and_normals_unread() {
     let text = |model: &str| {
@@ -96,13 +96,17 @@ fn unlit_shading_leaves_positions_and_normals_unread() {
     let compile = |model: &str| compile_text("unread.ron", &text(model), Path::new("."), &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}"));
     let unlit = compile("Unlit");
     let lit = unlit.step("lit").expect("lit");
-    assert_eq!(lit.inputs.iter().map(Option::is_some).collect::<Vec<_>>(), [true, false, false, true]);
-    for culled in ["gbuf.position", "gbuf.normal"] {
+    assert_eq!(lit.inputs.iter().map(Option::is_some).collect::<Vec<_>>(), [true, false, false, true, false]);
+    for culled in ["gbuf.position", "gbuf.normal", "gbuf.material"] {
         assert!(unlit.culled_outputs.iter().any(|c| c == culled), "{culled} computed: {unlit}");
     }
     let lambert = compile("Lambert");
-    assert!(lambert.step("lit").expect("lit").inputs.iter().all(Option::is_some));
+    assert_eq!(lambert.step("lit").expect("lit").inputs.iter().map(Option::is_some).collect::<Vec<_>>(), [true, true, true, true, false]);
     assert!(!lambert.culled_outputs.iter().any(|c| c == "gbuf.normal"));
+    assert!(lambert.culled_outputs.iter().any(|c| c == "gbuf.material"));
+    for specular in ["Phong", "BlinnPhong"] {
+        assert!(compile(specular).step("lit").expect("lit").inputs.iter().all(Option::is_some), "{specular} reads the whole G-buffer");
+    }
     // Unlit, both backends shade without them, as the full G-buffer would.
     let (cpu, gpu) = (run(&Arc::new(unlit.clone()), false), run(&Arc::new(unlit), true));
     assert!(cpu[0].1.pixels().iter().any(|p| p[3] > 0.0), "the sphere is drawn");

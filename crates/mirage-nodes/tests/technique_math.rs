@@ -396,10 +396,12 @@ fn gbuffer_kind() -> NodeKind {
         .output("position", PortType::GBuffer("position"), OutputFormat::Fixed(PixelFormat::Rgba32Float), "")
         .output("normal", PortType::GBuffer("normal"), OutputFormat::Fixed(PixelFormat::Rgba32Float), "")
         .output("albedo", PortType::COLOR, OutputFormat::Fixed(PixelFormat::Rgba32Float), "")
+        .output("material", PortType::GBuffer("material"), OutputFormat::Fixed(PixelFormat::Rgba32Float), "")
         .param(ParamSpec::color("depth", [0.0; 4], ""))
         .param(ParamSpec::color("position", [0.0; 4], ""))
         .param(ParamSpec::color("normal", [0.0; 4], ""))
-        .param(ParamSpec::color("albedo", [0.0; 4], ""));
+        .param(ParamSpec::color("albedo", [0.0; 4], ""))
+        .param(ParamSpec::color("material", [0.0; 4], ""));
     NodeKind {
         spec,
         cpu: Arc::new(gbuf_cpu),
@@ -407,11 +409,11 @@ fn gbuffer_kind() -> NodeKind {
     }
 }
 
-struct GbufCpu([Rgba; 4]);
+struct GbufCpu([Rgba; 5]);
 
 fn gbuf_cpu(step: &Step, _plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     let get = |n: &str| step.params.color(n).map_err(|e| NodeError::param(&step.node, e));
-    Ok(Box::new(GbufCpu([get("depth")?, get("position")?, get("normal")?, get("albedo")?])))
+    Ok(Box::new(GbufCpu([get("depth")?, get("position")?, get("normal")?, get("albedo")?, get("material")?])))
 }
 
 impl CpuNode for GbufCpu {
@@ -511,6 +513,24 @@ fn shade_pixels_by_hand() {
     // No coverage: the background, premultiplied.
     let empty = "depth: (0.0, 1.0, 1.0, 0.0), albedo: (0.25, 0.125, 0.5, 0.5)";
     assert_eq!(shade(empty, "Lambert", lights, "(1.0, 0.5, 0.0, 0.5)"), [0.5, 0.25, 0.0, 0.5]);
+    // The specular models: the eye is the camera at (0, 0, 5), straight above the texel
+    // (v = +z); the light 60° off the normal (l = (sin 60°, 0, cos 60°)). Phong: r = 2(n·l)n − l
+    // = (−sin 60°, 0, cos 60°), r·v = ½; Blinn-Phong: h = normalize(l + v), n·h = cos 30°.
+    // Specular (1, 0.5, 0.25), shininess 1 (the test node's colour parameter holds at most 1),
+    // E = 2: Phong adds 2·½·k, Blinn-Phong 2·cos 30°·k, to the Lambert value albedo·1.25.
+    let shiny = format!("{gbuf}, material: (1.0, 0.5, 0.25, 1.0)");
+    for (model, s) in [("Phong", 0.5), ("BlinnPhong", 0.75f64.sqrt())] {
+        let got = shade(&shiny, model, lights, none);
+        for (i, (a, k)) in [(0.5, 1.0), (0.25, 0.5), (1.0, 0.25)].iter().enumerate() {
+            // Measured within 1.2e-7 (one rounding of the cosines and the power).
+            assert!((got[i] as f64 - (a * e + 2.0 * s * k)).abs() < 5e-7, "{model} channel {i}: {got:?}");
+        }
+        assert_eq!(got[3], 1.0);
+        // A light from behind makes no highlight: only the ambient term is left.
+        assert_eq!(shade(&shiny, model, behind, none), [0.125, 0.0625, 0.25, 1.0]);
+    }
+    // Lambert ignores the material.
+    assert_eq!(shade(&shiny, "Lambert", lights, none), shade(gbuf, "Lambert", lights, none));
 }
 
 // ---- what the nodes' checks accept and reject, at each boundary ----

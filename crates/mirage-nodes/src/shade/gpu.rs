@@ -25,6 +25,7 @@ struct Uniforms {
     light_count: u32,
     _pad: [u32; 3],
     background: [f32; 4],
+    eye: [f32; 4],
     lights: [LightUniform; MAX_LIGHTS],
 }
 
@@ -33,9 +34,9 @@ const POINT: f32 = 1.0;
 const AMBIENT: f32 = 2.0;
 
 fn uniforms(s: &ShadeSettings) -> Uniforms {
-    let mut u = Uniforms { light_count: 0, _pad: [0; 3], background: s.background, lights: [LightUniform::default(); MAX_LIGHTS] };
+    let mut u = Uniforms { light_count: 0, _pad: [0; 3], background: s.background, eye: s.eye.extend(0.0).to_array(), lights: [LightUniform::default(); MAX_LIGHTS] };
     // Unlit shading reads no light, so a scene with more than the block holds is fine there.
-    if s.lit {
+    if s.lit() {
         for (slot, light) in u.lights.iter_mut().zip(&s.lights) {
             let r = light.radiance();
             let (a, kind) = match light {
@@ -54,28 +55,28 @@ fn uniforms(s: &ShadeSettings) -> Uniforms {
 struct ShadeGpu {
     pass: FullscreenPass,
     uniforms: Uniforms,
-    /// `shade_lit`, the library's override.
+    /// `shade_model`, the library's override.
     overrides: [(&'static str, f64); 1],
 }
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let settings = ShadeSettings::new(&step.params, plan.scene.as_deref()).map_err(|e| NodeError::param(&step.node, e))?;
-    if settings.lit && settings.lights.len() > MAX_LIGHTS {
+    if settings.lit() && settings.lights.len() > MAX_LIGHTS {
         // The scene check rejects this graph; never drop lights silently if it gets here.
         return Err(NodeError::internal(&step.node, format!("{} lights; Lambert shading takes at most {MAX_LIGHTS}", settings.lights.len())));
     }
     let size = std::mem::size_of::<Uniforms>() as u64;
-    let overrides = [("shade_lit", f64::from(u8::from(settings.lit)))];
-    let pass = FullscreenPass::specialized(gpu, &step.node, &shader_source(SHADER), "fs_shade", 4, size, plan.output_format(step, 0), &Overrides::new(overrides))?;
+    let overrides = [("shade_model", settings.model as u8 as f64)];
+    let pass = FullscreenPass::specialized(gpu, &step.node, &shader_source(SHADER), "fs_shade", 5, size, plan.output_format(step, 0), &Overrides::new(overrides))?;
     Ok(Box::new(ShadeGpu { pass, uniforms: uniforms(&settings), overrides }))
 }
 
 impl GpuNode for ShadeGpu {
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        // Unlit shading reads neither positions nor normals (the compiler leaves them
-        // unconnected): the depth view stands in for them in the bind group.
+        // What a model does not read (the compiler leaves it unconnected: unlit shading's
+        // positions, normals and material, Lambert's material) the depth view stands in for.
         let depth = pass.input(0)?;
-        let inputs = [depth, pass.inputs[1].unwrap_or(depth), pass.inputs[2].unwrap_or(depth), pass.input(3)?];
+        let inputs = [depth, pass.inputs[1].unwrap_or(depth), pass.inputs[2].unwrap_or(depth), pass.input(3)?, pass.inputs[4].unwrap_or(depth)];
         let target = pass.output(0)?;
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
     }
@@ -96,7 +97,7 @@ impl crate::uniform_layout::Words for LightUniform {
 pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     use crate::uniform_layout::{Mirror, rust_layout};
     vec![
-        Mirror { source: shader_source(SHADER), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, lights }) },
+        Mirror { source: shader_source(SHADER), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, eye, lights }) },
         Mirror { source: shader_source(SHADER), wgsl: "ShadeLight", rust: rust_layout!(LightUniform { a, b }) },
     ]
 }

@@ -23,7 +23,7 @@ struct PipelineKey {
     overrides: Overrides,
 }
 
-/// Values for a fragment stage's WGSL `override` declarations (specialisation constants), by
+/// Values for a pipeline's WGSL `override` declarations (specialisation constants), by
 /// name. A node passes its parameters this way where its shader branches on them: a branch on
 /// a constant compiles away, and a branch on a uniform costs every pixel on a software rasteriser
 /// such as lavapipe (its fog-mode and texture-mode branches took a third of the fog scene's
@@ -36,7 +36,7 @@ impl Overrides {
         Overrides(values.into_iter().map(|(name, value)| (name.into(), value)).collect())
     }
 
-    /// The pipeline constants of a fragment stage: its targets' formats, then these.
+    /// The pipeline constants: its targets' formats, then these.
     fn with_target_formats(&self, targets: &[Option<PixelFormat>]) -> Vec<(&str, f64)> {
         let mut constants = target_formats(targets);
         constants.extend(self.0.iter().map(|(name, value)| (name.as_str(), *value)));
@@ -185,6 +185,9 @@ impl PipelineCache {
             .iter()
             .map(|f| f.map(|f| wgpu::ColorTargetState { format: crate::texture_format(f), blend: None, write_mask: wgpu::ColorWrites::ALL }))
             .collect();
+        // The same constants for both stages: a per-vertex node computes in its vertex stage
+        // what another computes per fragment (Gouraud's lighting).
+        let constants = desc.overrides.with_target_formats(&desc.targets);
         let pipeline = validated(device, || {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
@@ -192,7 +195,7 @@ impl PipelineCache {
                 vertex: wgpu::VertexState {
                     module: &key.0,
                     entry_point: Some(&desc.vertex_entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                     buffers: &buffers,
                 },
                 primitive: desc.primitive,
@@ -201,7 +204,7 @@ impl PipelineCache {
                 fragment: Some(wgpu::FragmentState {
                     module: &key.0,
                     entry_point: Some(&desc.fragment_entry),
-                    compilation_options: wgpu::PipelineCompilationOptions { constants: &desc.overrides.with_target_formats(&desc.targets), ..Default::default() },
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                     targets: &targets,
                 }),
                 multiview_mask: None,

@@ -17,7 +17,7 @@ fn decoder(kind: &str) -> Option<Decoder> {
         "Fog" => |p| Ok(format!("{:?}", crate::fog::FogSettings::new(p)?)),
         "VertexFog" => |p| Ok(format!("{:?}", crate::fog::FogFunction::new(p)?)),
         "Accumulate" => |p| Ok(format!("{:?}", crate::accumulate::AccumSettings::new(p)?)),
-        "Shade" => |p| Ok(format!("{:?}", crate::shade::ShadeSettings::new(p, None)?.model)),
+        "Shade" | "Gouraud" => |p| Ok(format!("{:?}", crate::shade::ShadeSettings::new(p, None)?.model)),
         "EnvReflect" => |p| Ok(format!("{:?} {}", crate::envmap::fixed_reflectivity(p)?, crate::envmap::trilinear_of(p)?)),
         "PlanarMirror" => |p| Ok(format!("{:?}", crate::envmap::fixed_reflectivity(p)?)),
         "EnvIrradiance" => |p| Ok(format!("{:?}", crate::envmap::IrradianceSettings::new(p)?)),

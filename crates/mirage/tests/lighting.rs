@@ -146,3 +146,59 @@ fn phong_and_blinn_phong_match_the_formula_on_the_exact_surfaces() {
         }
     }
 }
+
+#[test]
+fn gouraud_converges_to_per_pixel_lighting_as_the_mesh_refines() {
+    // The same ball lit per vertex (Gouraud) and per pixel (Shade): the difference is the
+    // interpolation of the lighting across triangles, which falls as the triangles shrink; a
+    // highlight, which varies fastest, keeps more of it.
+    let registry = Registry::with_builtins();
+    let backends = [Backend::cpu(&registry, None).expect("CPU backend"), Backend::gpu(&registry).unwrap_or_else(|e| panic!("the GPU backend is required: {e}"))];
+    let graph = |model: &str, segments: u32| {
+        format!(
+            r#"Graph(size: (96, 96),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 0, 3), look_at: (0, 0, 0), fov_y: 45) }},
+        materials: {{ "red": (base_color: (0.8, 0.15, 0.1), specular: (0.6, 0.6, 0.6), shininess: 24) }},
+        objects: {{ "ball": (mesh: Sphere(radius: 1, segments: {segments}, rings: {}), material: "red") }},
+        lights: [Directional(direction: (-0.5, -0.6, -0.6), color: (1, 1, 1), intensity: 1.2), Ambient(color: (1, 1, 1), intensity: 0.1)],
+    ),
+    nodes: {{
+        "vertex": Gouraud(model: {model}),
+        "gbuf":   Raster,
+        "pixel":  Shade(gbuffer: "gbuf", model: {model}),
+    }},
+    outputs: {{ "vertex": "vertex", "pixel": "pixel", "depth": "gbuf.depth" }},
+)"#,
+            segments / 2
+        )
+    };
+    // Measured at 16…128 segments: Lambert 9.9e-3, 3.2e-3, 9.4e-4, 2.6e-4; Phong 7.7e-2, 4.1e-2,
+    // 1.1e-2, 3.0e-3 (both backends alike): about the square of the step once the triangles are
+    // small, the highlight's ten times the diffuse light's. Bounds: 3× the finest.
+    for (model, finest) in [("Lambert", 8e-4), ("Phong", 9e-3)] {
+        let mut previous = [f64::INFINITY; 2];
+        for segments in [16, 32, 64, 128] {
+            let plan = Arc::new(compile_text("t.ron", &graph(model, segments), Path::new("."), &registry.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")));
+            let rmse = backends.each_ref().map(|b| {
+                let out = b.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap();
+                let get = |name: &str| &out.iter().find(|(n, _)| n == name).unwrap().1;
+                let (v, p, d) = (get("vertex"), get("pixel"), get("depth"));
+                let (mut sum, mut n) = (0.0, 0usize);
+                for i in 0..d.pixels().len() {
+                    if d.pixels()[i][3] == 1.0 {
+                        sum += (0..3).map(|c| f64::from(v.pixels()[i][c] - p.pixels()[i][c]).powi(2)).sum::<f64>() / 3.0;
+                        n += 1;
+                    }
+                }
+                (sum / n as f64).sqrt()
+            });
+            println!("{model}, {segments} segments: Gouraud against per pixel, RMSE CPU {:.2e} GPU {:.2e}", rmse[0], rmse[1]);
+            for b in 0..2 {
+                assert!(rmse[b] < previous[b], "{model} at {segments}: {} after {}", rmse[b], previous[b]);
+                previous[b] = rmse[b];
+            }
+        }
+        assert!(previous[0] < finest && previous[1] < finest, "{model}: {previous:?}");
+    }
+}

@@ -53,7 +53,7 @@ impl CpuNode for SphereTexgenCpu {
         let frame = FrameSetup::new(&self.job, pass.subframe);
         let eye = frame.eye_from_world;
         let needs = Needs { position: false, normal: false, tangent: false, bitangent: false, uv: false, extra: true };
-        draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[0.0; 4]], |v| vertex_st(eye, v), bands, &StShader, &mut self.scratch);
+        draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[0.0; 4]], |_, v| vertex_st(eye, v).extend(0.0).extend(0.0), bands, &StShader, &mut self.scratch);
         Ok(())
     }
 }

@@ -66,9 +66,9 @@ impl CpuNode for VertexFogCpu {
         let s = self.settings;
         let eye = frame.eye_from_world;
         // f at each vertex from the vertex's own distance; the rasteriser interpolates it.
-        let vertex_factor = |v: &crate::raster::Varyings| {
+        let vertex_factor = |_, v: &crate::raster::Varyings| {
             let p = eye.transform_point3(v.position);
-            glam::Vec2::new(fog_factor(s.mode, if s.radial { p.length() } else { -p.z }), 0.0)
+            glam::Vec4::new(fog_factor(s.mode, if s.radial { p.length() } else { -p.z }), 0.0, 0.0, 0.0)
         };
         let needs = Needs { position: false, normal: false, tangent: false, bitangent: false, uv: false, extra: true };
         draw(&self.job, &frame, &[pass.step.is_live(0)], needs, &[[1.0, 0.0, 0.0, 1.0]], vertex_factor, bands, &FactorShader, &mut self.scratch);

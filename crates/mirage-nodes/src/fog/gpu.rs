@@ -107,7 +107,7 @@ fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
         bind_groups: vec![scene_bind_group_entries(), vec![params]],
         targets: vec![Some(PixelFormat::R32Float)],
         // Per-vertex nodes refuse reflected cameras: never mirrored.
-            primitive: scene_primitive(cull_back, false),
+        primitive: scene_primitive(cull_back, false),
         depth_stencil: Some(scene_depth_state()),
         overrides: Default::default(),
     }

@@ -72,7 +72,7 @@ impl CpuNode for RasterCpu {
         };
         let depth_channels = self.depth_channels;
         let shader = GBufferShader { eye_from_world: &frame.eye_from_world, live, depth_channels };
-        draw(job, &frame, &live, needs, &background(frame.far), |_| glam::Vec2::ZERO, bands, &shader, &mut self.scratch);
+        draw(job, &frame, &live, needs, &background(frame.far), |_, _| glam::Vec4::ZERO, bands, &shader, &mut self.scratch);
         Ok(())
     }
 }
@@ -123,7 +123,8 @@ pub(crate) struct Needs {
 }
 
 /// Rasterises the job's objects into N outputs (those `live` says, cleared to `clear`), band by
-/// band, handing each band to `bands`: `extra` gives each vertex two more values to interpolate,
+/// band, handing each band to `bands`: `extra` gives each vertex (of the scene object it is
+/// given the index of) four more values to interpolate,
 /// `shader` turns a fragment into N texels.
 pub(crate) fn draw<const N: usize>(
     job: &RasterJob,
@@ -131,7 +132,7 @@ pub(crate) fn draw<const N: usize>(
     live: &[bool; N],
     needs: Needs,
     clear: &[Rgba; N],
-    extra: impl Fn(&Varyings) -> glam::Vec2 + Sync,
+    extra: impl Fn(usize, &Varyings) -> glam::Vec4 + Sync,
     bands: &Bands<'_>,
     shader: &impl FragmentShader<N>,
     scratch: &mut DrawScratch,
@@ -150,7 +151,7 @@ pub(crate) fn draw<const N: usize>(
             vs.clear();
             vs.extend((0..mesh.positions.len()).map(|i| {
                 let mut v = transform_vertex(frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]).1;
-                v.extra = extra(&v);
+                v.extra = extra(o.object, &v);
                 v
             }));
             hand.clear();
@@ -289,6 +290,6 @@ fn interpolate(vs: &[Varyings], vertices: [usize; 3], bary: [f32; 3], needs: Nee
         tangent: mix3(needs.tangent, a.tangent, b.tangent, c.tangent),
         bitangent: mix3(needs.bitangent, a.bitangent, b.bitangent, c.bitangent),
         uv: if needs.uv { a.uv * l0 + b.uv * l1 + c.uv * l2 } else { glam::Vec2::ZERO },
-        extra: if needs.extra { a.extra * l0 + b.extra * l1 + c.extra * l2 } else { glam::Vec2::ZERO },
+        extra: if needs.extra { a.extra * l0 + b.extra * l1 + c.extra * l2 } else { glam::Vec4::ZERO },
     }
 }

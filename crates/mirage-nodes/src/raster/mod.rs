@@ -236,8 +236,8 @@ pub(crate) struct Varyings {
     pub bitangent: Vec3,
     pub uv: Vec2,
     /// Values computed per vertex and interpolated (per-vertex fog's factor in x; per-vertex
-    /// sphere mapping's s, t).
-    pub extra: Vec2,
+    /// sphere mapping's s, t; Gouraud shading's colour).
+    pub extra: Vec4,
 }
 
 /// The live G-buffer texels of one covered fragment (mirrored by `fs_raster` in WGSL), each
@@ -316,5 +316,5 @@ pub(crate) fn transform_vertex(frame: &FrameSetup, o: &ObjectFrame, position: Ve
     let t = (o.world.transform_vector3(tangent.truncate())).normalize_or_zero();
     let b = n.cross(t) * tangent.w;
     let clip = frame.clip_from_world * world.extend(1.0);
-    (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv, extra: Vec2::ZERO })
+    (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv, extra: Vec4::ZERO })
 }

@@ -6,7 +6,7 @@ use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelP
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Light;
 
-const SHADER: &str = include_str!("../../../../shaders/shade.wgsl");
+pub(crate) const SHADER: &str = include_str!("../../../../shaders/shade.wgsl");
 
 /// Mirrors `ShadeLight` in shade.wgsl.
 #[repr(C)]
@@ -21,7 +21,7 @@ struct LightUniform {
 /// Mirrors `ShadeParams` in shade.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Uniforms {
+pub(crate) struct Uniforms {
     light_count: u32,
     _pad: [u32; 3],
     background: [f32; 4],
@@ -33,7 +33,7 @@ const DIRECTIONAL: f32 = 0.0;
 const POINT: f32 = 1.0;
 const AMBIENT: f32 = 2.0;
 
-fn uniforms(s: &ShadeSettings) -> Uniforms {
+pub(crate) fn uniforms(s: &ShadeSettings) -> Uniforms {
     let mut u = Uniforms { light_count: 0, _pad: [0; 3], background: s.background, eye: s.eye.extend(0.0).to_array(), lights: [LightUniform::default(); MAX_LIGHTS] };
     // Unlit shading reads no light, so a scene with more than the block holds is fine there.
     if s.lit() {
@@ -99,5 +99,7 @@ pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     vec![
         Mirror { source: shader_source(SHADER), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, eye, lights }) },
         Mirror { source: shader_source(SHADER), wgsl: "ShadeLight", rust: rust_layout!(LightUniform { a, b }) },
+        // Gouraud binds the same block in its own shader.
+        Mirror { source: super::gouraud_gpu::shader(), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, eye, lights }) },
     ]
 }

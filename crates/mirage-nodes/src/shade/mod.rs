@@ -2,8 +2,11 @@
 //! so a raster graph makes a picture.
 
 mod cpu;
+mod gouraud;
+mod gouraud_gpu;
 mod gpu;
 
+pub use gouraud::gouraud_kind;
 #[cfg(test)]
 pub(crate) use gpu::uniform_mirrors;
 
@@ -37,17 +40,7 @@ pub fn kind() -> NodeKind {
         "a Raster node",
     )
     .output("out", PortType::COLOR, OutputFormat::FromParam, "shaded colour, premultiplied")
-    .param(ParamSpec::choice(
-        "model",
-        "Lambert",
-        vec![
-            VariantSpec::unit("Unlit", "the albedo as it is"),
-            VariantSpec::unit("Lambert", "diffuse lighting by the scene's lights"),
-            VariantSpec::unit("Phong", "Lambert plus Phong's specular term, max(0, r·v)^shininess"),
-            VariantSpec::unit("BlinnPhong", "Lambert plus Blinn's specular term, max(0, n·h)^shininess"),
-        ],
-        "shading model",
-    ))
+    .param(model_param())
     .param(ParamSpec::string("camera", Some("main"), "the scene camera whose position is the eye of the specular models (the one the G-buffer was drawn with)"))
     .param(ParamSpec::color("background", [0.0, 0.0, 0.0, 0.0], "colour where nothing is drawn"))
     .param(crate::color_format_param())
@@ -64,6 +57,21 @@ pub fn kind() -> NodeKind {
     })
     .scene_check(check_scene);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+/// The `model` parameter of Shade and Gouraud.
+pub(crate) fn model_param() -> ParamSpec {
+    ParamSpec::choice(
+        "model",
+        "Lambert",
+        vec![
+            VariantSpec::unit("Unlit", "the albedo as it is"),
+            VariantSpec::unit("Lambert", "diffuse lighting by the scene's lights"),
+            VariantSpec::unit("Phong", "Lambert plus Phong's specular term, max(0, r·v)^shininess"),
+            VariantSpec::unit("BlinnPhong", "Lambert plus Blinn's specular term, max(0, n·h)^shininess"),
+        ],
+        "shading model",
+    )
 }
 
 /// A shading model, in the order of its code (`shade_model` in shade.wgsl).

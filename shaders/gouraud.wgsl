@@ -1,5 +1,6 @@
-// gouraud.wgsl: `Gouraud` (crates/mirage-nodes/src/shade/gouraud.rs), compiled after raster.wgsl
-// (bindings, vertex layout, helpers) and shade.wgsl's pixel library (the lighting formula).
+// gouraud.wgsl, compiled after raster.wgsl and shade.wgsl's pixel library, is `Gouraud`
+// (crates/mirage-nodes/src/shade/gouraud.rs): raster.wgsl's bindings, vertex layout and helpers,
+// and Shade's lighting formula.
 // `vs_gouraud` places the vertex as `vs_raster` does and lights it as `vertex_color` does: Shade's
 // formula at a covered texel with the vertex's position, normal and the object's material; the
 // hardware interpolates the colour perspective-correctly.

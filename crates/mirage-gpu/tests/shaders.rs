@@ -1,7 +1,7 @@
 //! Every WGSL file in the top-level `shaders/` parses and validates with naga, composed with
 //! common.wgsl exactly as the nodes compose it (and after the techniques its first line names
 //! with "compiled after X.wgsl" or "compiled after X.wgsl and Y.wgsl", for one that builds on
-//! others).
+//! others; "Y.wgsl's pixel library" takes only the pixel-library section named Y).
 
 use std::path::Path;
 
@@ -32,7 +32,12 @@ fn every_shader_validates_with_naga() {
             // A technique compiled after others says so on its first line ("compiled after X.wgsl"
             // or "compiled after X.wgsl and Y.wgsl", in order).
             let after = text.lines().next().and_then(|l| l.split("compiled after ").nth(1)).and_then(|r| r.split(',').next());
-            let bases: Vec<String> = after.map_or(Vec::new(), |a| a.split(" and ").map(|b| std::fs::read_to_string(dir.join(b.trim())).expect("readable base shader")).collect());
+            let base = |b: &str| match b.trim().strip_suffix("'s pixel library") {
+                // pixel_library reads the nodes' `include_str!` shaders, which are 'static.
+                Some(file) => mirage_gpu::pixel_library(String::leak(std::fs::read_to_string(dir.join(file)).expect("readable base shader")), file.trim_end_matches(".wgsl")).to_owned(),
+                None => std::fs::read_to_string(dir.join(b.trim())).expect("readable base shader"),
+            };
+            let bases: Vec<String> = after.map_or(Vec::new(), |a| a.split(" and ").map(base).collect());
             let text = bases.iter().map(|b| format!("{b}\n")).collect::<String>() + &text;
             let source = if name == "common.wgsl" { text } else { mirage_gpu::shader_source(&text) };
             validate(name, &source).err()

@@ -42,11 +42,17 @@ impl EnvImage {
 impl EnvMips {
     /// The chain from `base` down, as long as each level halves.
     pub fn new(base: EnvImage) -> Self {
-        let mut levels = vec![base];
-        while let Some(next) = levels.last().and_then(EnvImage::half) {
-            levels.push(next);
+        let mut mips = EnvMips { levels: vec![base] };
+        mips.rebuild();
+        mips
+    }
+
+    /// Remakes the levels below level 0 (after level 0 changed).
+    pub fn rebuild(&mut self) {
+        self.levels.truncate(1);
+        while let Some(next) = self.levels.last().and_then(EnvImage::half) {
+            self.levels.push(next);
         }
-        EnvMips { levels }
     }
 
     /// Trilinear: the bilinear lookups of the two levels around `lod` (clamped to the chain),

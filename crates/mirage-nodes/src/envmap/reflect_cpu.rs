@@ -25,10 +25,10 @@ impl CpuNode for EnvReflectCpu {
         for (i, image) in self.inputs.iter_mut().enumerate() {
             pass.input(i)?.read_into(image);
         }
-        let mut base = std::mem::replace(&mut self.env.levels[0].image, RgbaImage::filled(0, 0, [0.0; 4]));
-        pass.input(5)?.read_into(&mut base);
-        let base = EnvImage { layout: self.settings.camera.layout, image: base };
-        self.env = if self.settings.trilinear { EnvMips::new(base) } else { EnvMips { levels: vec![base] } };
+        pass.input(5)?.read_into(&mut self.env.levels[0].image);
+        if self.settings.trilinear {
+            self.env.rebuild();
+        }
         if self.settings.texgen {
             pass.input(6)?.read_into(&mut self.texgen);
         }

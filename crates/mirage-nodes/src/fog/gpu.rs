@@ -1,10 +1,8 @@
 use super::{FogFunction, FogSettings};
-use crate::raster::gpu::{DEPTH_FORMAT, SceneDraws, attachment, draw_per_vertex, scene_bind_group_entries, scene_depth_state, scene_primitive, scene_vertex_buffers};
-use crate::raster::RasterJob;
+use crate::raster::gpu::{PerVertexDraw, PerVertexShader};
 use mirage_core::PixelFormat;
-use mirage_gpu::{CachedPipeline, FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelParams, PixelShader, RenderPipelineDesc, pixel_library, shader_source, wgpu};
+use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelParams, PixelShader, pixel_library, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
-use std::num::NonZeroU64;
 
 const SHADER: &str = include_str!("../../../../shaders/fog.wgsl");
 
@@ -79,75 +77,24 @@ struct VertexFogUniforms {
 /// `VertexFog` on the GPU: the Raster's objects, culling and depth test (a depth buffer of its
 /// own) drawn into one R32Float target cleared to 1, the fog factor computed per vertex and
 /// interpolated by the hardware.
-struct VertexFogGpu {
-    job: RasterJob,
-    label: String,
-    /// By culling: `[none, back]`.
-    pipelines: [wgpu::RenderPipeline; 2],
-    scene: SceneDraws,
-    params: wgpu::BindGroup,
-    depth: wgpu::TextureView,
-}
-
-fn vertex_fog_desc(cull_back: bool) -> RenderPipelineDesc {
-    let params = wgpu::BindGroupLayoutEntry {
-        binding: 0,
-        visibility: wgpu::ShaderStages::VERTEX,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: NonZeroU64::new(size_of::<VertexFogUniforms>() as u64),
-        },
-        count: None,
-    };
-    RenderPipelineDesc {
-        vertex_entry: "vs_vertex_fog".into(),
-        fragment_entry: "fs_vertex_fog".into(),
-        vertex_buffers: scene_vertex_buffers(),
-        bind_groups: vec![scene_bind_group_entries(), vec![params]],
-        targets: vec![Some(PixelFormat::R32Float)],
-        // Per-vertex nodes refuse reflected cameras: never mirrored.
-        primitive: scene_primitive(cull_back, false),
-        depth_stencil: Some(scene_depth_state()),
-        overrides: Default::default(),
-    }
-}
-
 pub fn create_vertex_fog(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
     let s = FogFunction::new(&step.params).map_err(|e| NodeError::param(node, e))?;
-    // Single-sampled: VertexFog has no `samples`.
-    let job = RasterJob::new(step, plan, 1)?;
     if plan.output_format(step, 0) != PixelFormat::R32Float {
         return Err(NodeError::internal(node, format!("output is {}, not R32Float", plan.output_format(step, 0).name())));
     }
-    let source = shader_source(&VERTEX_FOG_SHADER.join("\n"));
-    let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
-        gpu.pipelines()
-            .render(&gpu.device, "mirage vertex fog", &source, &vertex_fog_desc(cull_back))
-            .map_err(|e| NodeError::internal(node, format!("cannot build the vertex fog pipeline: {e}")))
-    };
-    let (none, back) = (build(false)?, build(true)?);
-    // No material textures: the factor does not read them.
-    let scene = SceneDraws::new(gpu, node, &job, &back.bind_group_layouts[0], false)?;
     let [p0, p1] = s.mode.params();
     let uniforms = VertexFogUniforms { p0, p1, mode: s.mode.index(), flags: u32::from(s.radial) };
-    let buffer = gpu.upload_buffer(&format!("{node} params"), wgpu::BufferUsages::UNIFORM, bytemuck::bytes_of(&uniforms));
-    let params = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(&format!("{node} params")),
-        layout: &back.bind_group_layouts[1],
-        entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
-    });
-    let depth = attachment(gpu, &format!("{node} depth"), job.size, DEPTH_FORMAT, 1);
-    Ok(Box::new(VertexFogGpu { job, label: node.to_owned(), pipelines: [none.pipeline, back.pipeline], scene, params, depth }))
-}
-
-impl GpuNode for VertexFogGpu {
-    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
-        // 1 (no fog) where nothing is drawn, as on the CPU.
-        let clear = wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 };
-        draw_per_vertex(pass, &self.label, &self.job, &mut self.scene, &self.pipelines, Some(&self.params), &self.depth, clear)
-    }
+    let shader = PerVertexShader {
+        source: shader_source(&VERTEX_FOG_SHADER.join("\n")),
+        vertex: "vs_vertex_fog",
+        fragment: "fs_vertex_fog",
+        format: PixelFormat::R32Float,
+        params: Some(bytemuck::bytes_of(&uniforms)),
+        overrides: Overrides::default(),
+    };
+    // 1 (no fog) where nothing is drawn, as on the CPU.
+    Ok(Box::new(PerVertexDraw::new(gpu, step, plan, shader, wgpu::Color { r: 1.0, g: 0.0, b: 0.0, a: 1.0 })?))
 }
 
 #[cfg(test)]

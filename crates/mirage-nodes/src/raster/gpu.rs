@@ -547,35 +547,90 @@ impl GpuNode for RasterGpu {
     }
 }
 
-/// The pass of a node that computes its one output per vertex (VertexFog, SphereTexgen): the
-/// job's objects for `pass.subframe`, without textures, drawn with `pipelines` (by culling:
-/// `[none, back]`, `params` at group 1 if any) into the output cleared to `clear`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn draw_per_vertex(
-    pass: &mut GpuPass<'_>,
-    label: &str,
-    job: &RasterJob,
-    scene: &mut SceneDraws,
-    pipelines: &[wgpu::RenderPipeline; 2],
-    params: Option<&wgpu::BindGroup>,
-    depth: &wgpu::TextureView,
+/// A node that computes its one output per vertex on the GPU (VertexFog, SphereTexgen,
+/// Gouraud): the job's objects without textures, by culling (`[none, back]` pipelines of its
+/// shader, its parameters at group 1 if any), drawn into the output cleared to `clear`,
+/// depth-tested against a buffer of its own.
+pub(crate) struct PerVertexDraw {
+    job: RasterJob,
+    label: String,
+    pipelines: [wgpu::RenderPipeline; 2],
+    scene: SceneDraws,
+    params: Option<wgpu::BindGroup>,
+    depth: wgpu::TextureView,
     clear: wgpu::Color,
-) -> Result<(), NodeError> {
-    let frame = FrameSetup::new(job, pass.subframe);
-    scene.write(&pass.gpu.queue, &frame);
-    let attachment = wgpu::RenderPassColorAttachment {
-        view: pass.output(0)?,
-        depth_slice: None,
-        resolve_target: None,
-        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
-    };
-    let mut rpass = scene_pass(pass.encoder, label, &[Some(attachment)], depth);
-    if let Some(params) = params {
-        rpass.set_bind_group(1, params, &[]);
+}
+
+/// The shader of a [`PerVertexDraw`]: its module (after raster.wgsl), entry points, target
+/// format, the bytes of its uniform block at group 1 (read by the vertex stage) and overrides.
+pub(crate) struct PerVertexShader<'a> {
+    pub source: String,
+    pub vertex: &'a str,
+    pub fragment: &'a str,
+    pub format: PixelFormat,
+    pub params: Option<&'a [u8]>,
+    pub overrides: Overrides,
+}
+
+impl PerVertexDraw {
+    pub fn new(gpu: &GpuContext, step: &Step, plan: &Plan, shader: PerVertexShader<'_>, clear: wgpu::Color) -> Result<Self, NodeError> {
+        let node = step.node.as_str();
+        // Single-sampled: a per-vertex node has no `samples`.
+        let job = RasterJob::new(step, plan, 1)?;
+        let params_entry = shader.params.map(|bytes| wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: NonZeroU64::new(bytes.len() as u64) },
+            count: None,
+        });
+        let build = |cull_back: bool| -> Result<CachedPipeline, NodeError> {
+            let desc = RenderPipelineDesc {
+                vertex_entry: shader.vertex.into(),
+                fragment_entry: shader.fragment.into(),
+                vertex_buffers: scene_vertex_buffers(),
+                bind_groups: std::iter::once(scene_bind_group_entries()).chain(params_entry.map(|e| vec![e])).collect(),
+                targets: vec![Some(shader.format)],
+                // Per-vertex nodes refuse reflected cameras: never mirrored.
+                primitive: scene_primitive(cull_back, false),
+                depth_stencil: Some(scene_depth_state()),
+                overrides: shader.overrides.clone(),
+            };
+            gpu.pipelines().render(&gpu.device, &format!("mirage {}", shader.vertex), &shader.source, &desc).map_err(|e| NodeError::internal(node, format!("cannot build the `{}` pipeline: {e}", shader.vertex)))
+        };
+        let (none, back) = (build(false)?, build(true)?);
+        // No material textures: what is computed per vertex does not read them.
+        let scene = SceneDraws::new(gpu, node, &job, &back.bind_group_layouts[0], false)?;
+        let params = shader.params.map(|bytes| {
+            let buffer = gpu.upload_buffer(&format!("{node} params"), wgpu::BufferUsages::UNIFORM, bytes);
+            gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&format!("{node} params")),
+                layout: &back.bind_group_layouts[1],
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+            })
+        });
+        let depth = attachment(gpu, &format!("{node} depth"), job.size, DEPTH_FORMAT, 1);
+        Ok(PerVertexDraw { job, label: node.to_owned(), pipelines: [none.pipeline, back.pipeline], scene, params, depth, clear })
     }
-    // Without textures every object is NO_TEXTURE: by culling, `[none, back]`.
-    scene.draw(&mut rpass, &frame, &[(NO_TEXTURE, false), (NO_TEXTURE, true)], pipelines);
-    Ok(())
+}
+
+impl GpuNode for PerVertexDraw {
+    fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        let frame = FrameSetup::new(&self.job, pass.subframe);
+        self.scene.write(&pass.gpu.queue, &frame);
+        let attachment = wgpu::RenderPassColorAttachment {
+            view: pass.output(0)?,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(self.clear), store: wgpu::StoreOp::Store },
+        };
+        let mut rpass = scene_pass(pass.encoder, &self.label, &[Some(attachment)], &self.depth);
+        if let Some(params) = &self.params {
+            rpass.set_bind_group(1, params, &[]);
+        }
+        // Without textures every object is NO_TEXTURE: by culling, `[none, back]`.
+        self.scene.draw(&mut rpass, &frame, &[(NO_TEXTURE, false), (NO_TEXTURE, true)], &self.pipelines);
+        Ok(())
+    }
 }
 
 /// A render pass that draws the scene into `attachments`, depth-tested against `depth` cleared

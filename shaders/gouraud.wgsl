@@ -17,13 +17,12 @@ struct GouraudVaryings {
 fn vs_gouraud(v: RasterVertex) -> GouraudVaryings {
     let o = raster_object;
     let world = raster_point(o.world, v.position);
-    let n = raster_normalize_or_zero(o.normal0.xyz * v.normal.x + o.normal1.xyz * v.normal.y + o.normal2.xyz * v.normal.z);
+    let n = raster_world_normal(v.normal);
     // Raster's untextured albedo (the texture's 1 included).
     let c = o.base_color;
     let albedo = vec4<f32>(c.x * 1.0 * o.k, c.y * 1.0 * o.k, c.z * 1.0 * o.k, o.k * 1.0);
-    let m = raster_frame.clip_from_world;
     var out: GouraudVaryings;
-    out.clip = m[0] * world.x + m[1] * world.y + m[2] * world.z + m[3] * 1.0;
+    out.clip = raster_clip(world);
     out.color = shade_pixel(vec2<i32>(0), vec4<f32>(0.0, 0.0, 0.0, 1.0), vec4<f32>(world, 1.0), vec4<f32>(n, 1.0), albedo, o.material);
     return out;
 }

@@ -94,20 +94,30 @@ fn raster_point(m: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
     return (m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3]).xyz;
 }
 
+// clip = C · (world, 1): Mat4 · Vec4 as glam evaluates it (every scene-drawing vertex stage).
+fn raster_clip(world: vec3<f32>) -> vec4<f32> {
+    let c = raster_frame.clip_from_world;
+    return c[0] * world.x + c[1] * world.y + c[2] * world.z + c[3] * 1.0;
+}
+
+// The object's unit world normal: Mat3 · normal, normalised (transform_vertex).
+fn raster_world_normal(normal: vec3<f32>) -> vec3<f32> {
+    let o = raster_object;
+    return raster_normalize_or_zero(o.normal0.xyz * normal.x + o.normal1.xyz * normal.y + o.normal2.xyz * normal.z);
+}
+
 @vertex
 fn vs_raster(v: RasterVertex) -> RasterVaryings {
     let o = raster_object;
     let world = raster_point(o.world, v.position);
     // Mat3 · normal, then Mat4::transform_vector3 of the tangent: ((c0·x + c1·y) + c2·z).
-    let n = raster_normalize_or_zero(o.normal0.xyz * v.normal.x + o.normal1.xyz * v.normal.y + o.normal2.xyz * v.normal.z);
+    let n = raster_world_normal(v.normal);
     let t = raster_normalize_or_zero(o.world[0].xyz * v.tangent.x + o.world[1].xyz * v.tangent.y + o.world[2].xyz * v.tangent.z);
     // glam's Vec3::cross, term by term.
     let nxt = vec3<f32>(n.y * t.z - t.y * n.z, n.z * t.x - t.z * n.x, n.x * t.y - t.x * n.y);
     let b = nxt * v.tangent.w;
-    // clip = C · (world, 1): Mat4 · Vec4 as glam evaluates it.
-    let c = raster_frame.clip_from_world;
     var out: RasterVaryings;
-    out.clip = c[0] * world.x + c[1] * world.y + c[2] * world.z + c[3] * 1.0;
+    out.clip = raster_clip(world);
     out.position = world;
     out.normal = n;
     out.tangent = t;

@@ -15,16 +15,15 @@ fn vs_sphere_texgen(v: RasterVertex) -> SphereTexgenVaryings {
     let o = raster_object;
     let world = raster_point(o.world, v.position);
     // vs_raster's world normal, then the view's rotation (Mat4::transform_vector3).
-    let n = raster_normalize_or_zero(o.normal0.xyz * v.normal.x + o.normal1.xyz * v.normal.y + o.normal2.xyz * v.normal.z);
+    let n = raster_world_normal(v.normal);
     let e = raster_frame.eye_from_world;
     let u = raster_normalize_or_zero(raster_point(e, world));
     let ne = raster_normalize_or_zero(e[0].xyz * n.x + e[1].xyz * n.y + e[2].xyz * n.z);
     // mirage_core::envmap::reflect
     let d = ne.x * u.x + ne.y * u.y + ne.z * u.z;
     let r = u - ne * (2.0 * d);
-    let c = raster_frame.clip_from_world;
     var out: SphereTexgenVaryings;
-    out.clip = c[0] * world.x + c[1] * world.y + c[2] * world.z + c[3] * 1.0;
+    out.clip = raster_clip(world);
     out.st = env_sphere_st(r);
     return out;
 }

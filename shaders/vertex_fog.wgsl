@@ -46,9 +46,8 @@ fn vs_vertex_fog(v: RasterVertex) -> VertexFogVaryings {
     let eye = raster_point(raster_frame.eye_from_world, world);
     // glam's Vec3::length: sqrt of the dot product, summed left to right.
     let d = select(-eye.z, sqrt(eye.x * eye.x + eye.y * eye.y + eye.z * eye.z), (vertex_fog.flags & 1u) != 0u);
-    let c = raster_frame.clip_from_world;
     var out: VertexFogVaryings;
-    out.clip = c[0] * world.x + c[1] * world.y + c[2] * world.z + c[3] * 1.0;
+    out.clip = raster_clip(world);
     out.factor = vertex_fog_factor(d);
     return out;
 }

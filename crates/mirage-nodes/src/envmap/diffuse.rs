@@ -14,7 +14,7 @@ pub fn diffuse_kind() -> NodeKind {
         "EnvDiffuse",
         "Diffuse lighting by an environment: out = color + albedo · D(n) in RGB (alpha: color's, or the albedo's without `color`), with n the unit world normal and D the `irradiance` map (an EnvIrradiance: D(n) = (1/π) ∫ L(ω) max(0, n·ω) dω) looked up bilinearly along n in the map's own convention (world space in every layout). Pixels no object covers keep `color` (transparent black without it). The lecture's CG object in a real scene is lit by the same probe it reflects: EnvDiffuse, then EnvReflect over it.",
     )
-    .numbers("finite inputs give finite results; a zero normal looks up direction 0 (the map's value there, finite)")
+    .numbers("finite inputs give finite results; a zero normal looks up nothing (D = 0: the colour alone)")
     .bundle(
         "gbuffer",
         &[

@@ -19,6 +19,55 @@ fn lerp_texel(a: vec4<f32>, b: vec4<f32>, t: f32) -> vec4<f32> {
     return select(a + (b - a) * t, a, t == 0.0);
 }
 
+// Whether x is neither infinite nor NaN, from its bits (no comparison a compiler may fold).
+fn is_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// glam's normalize_or_zero: v · (1/|v|) where that reciprocal is finite and > 0, else 0.
+// 1/|v| is finite and > 0 exactly when |v|² is finite and > 0, so no division by zero is done.
+fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let d = v.x * v.x + v.y * v.y + v.z * v.z;
+    if d > 0.0 && is_finite(d) {
+        return v * (1.0 / sqrt(d));
+    }
+    return vec3<f32>(0.0);
+}
+
+// (i as i64).rem_euclid(n) for a whole-number i (exact while |i| < 2³¹; WGSL's f32 → i32
+// conversion saturates beyond).
+fn wrap_index(i: f32, n: i32) -> i32 {
+    let r = i32(i) % n;
+    return select(r, r + n, r < 0);
+}
+
+// mirage_core::RgbaImage::bilinear_repeat: texel centres at +0.5, repeat wrapping, exact f32
+// weights (the same arithmetic as the CPU, not the sampler's 8-bit sub-texel weights); 0 for a
+// non-finite uv.
+fn bilinear_repeat(t: texture_2d<f32>, uv: vec2<f32>) -> vec4<f32> {
+    let size = vec2<i32>(textureDimensions(t));
+    if !is_finite(uv.x) || !is_finite(uv.y) {
+        return vec4<f32>(0.0);
+    }
+    let x = uv.x * f32(size.x) - 0.5;
+    let y = uv.y * f32(size.y) - 0.5;
+    let x0 = floor(x);
+    let y0 = floor(y);
+    let fx = x - x0;
+    let fy = y - y0;
+    let xa = wrap_index(x0, size.x);
+    let xb = wrap_index(x0 + 1.0, size.x);
+    let ya = wrap_index(y0, size.y);
+    let yb = wrap_index(y0 + 1.0, size.y);
+    let a = textureLoad(t, vec2<i32>(xa, ya), 0);
+    let b = textureLoad(t, vec2<i32>(xb, ya), 0);
+    let c = textureLoad(t, vec2<i32>(xa, yb), 0);
+    let d = textureLoad(t, vec2<i32>(xb, yb), 0);
+    let top = lerp_texel(a, b, fx);
+    let bottom = lerp_texel(c, d, fx);
+    return lerp_texel(top, bottom, fy);
+}
+
 // The integer pixel (x, y) of a fragment, row 0 at the top (pixel centres are at +0.5).
 fn pixel_of(position: vec4<f32>) -> vec2<i32> {
     return vec2<i32>(floor(position.xy));

@@ -29,7 +29,7 @@ fn fs_env_diffuse(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f
         }
         return round_to(TARGET_FORMAT_0, vec4<f32>(0.0));
     }
-    let n = env_normalize_or_zero(textureLoad(diffuse_normal, px, 0).xyz);
+    let n = normalize_or_zero(textureLoad(diffuse_normal, px, 0).xyz);
     let d = env_lookup(env_layout, diffuse_irradiance, n);
     return round_to(TARGET_FORMAT_0, vec4<f32>(color.xyz + albedo.xyz * d.xyz, color.w));
 }

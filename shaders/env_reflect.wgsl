@@ -59,8 +59,8 @@ fn refl_reflection(px: vec2<i32>) -> vec4<f32> {
         return vec4<f32>(0.0);
     }
     let p = textureLoad(refl_position, px, 0).xyz / k;
-    let e = env_normalize_or_zero(p - refl.camera.eye.xyz);
-    let n = env_normalize_or_zero(textureLoad(refl_normal, px, 0).xyz);
+    let e = normalize_or_zero(p - refl.camera.eye.xyz);
+    let n = normalize_or_zero(textureLoad(refl_normal, px, 0).xyz);
     return vec4<f32>(refl_reflect(e, n), 1.0);
 }
 
@@ -84,15 +84,15 @@ fn refl_neighbour(px: vec2<i32>, step: vec2<i32>) -> vec4<f32> {
 // ReflectSettings::lod: log2(footprint / texel angle), the footprint the larger chord to the
 // neighbours' unit reflections (mirage_core::envmap::mips).
 fn refl_lod(r: vec3<f32>, px: vec2<i32>) -> f32 {
-    let u = env_normalize_or_zero(r);
+    let u = normalize_or_zero(r);
     let rx = refl_neighbour(px, vec2<i32>(1, 0));
     let ry = refl_neighbour(px, vec2<i32>(0, 1));
     var f = 0.0;
     if rx.w > 0.0 {
-        f = length(env_normalize_or_zero(rx.xyz) - u);
+        f = length(normalize_or_zero(rx.xyz) - u);
     }
     if ry.w > 0.0 {
-        f = max(f, length(env_normalize_or_zero(ry.xyz) - u));
+        f = max(f, length(normalize_or_zero(ry.xyz) - u));
     }
     return log2(f / refl.texel_angle);
 }

@@ -206,15 +206,6 @@ fn env_lookup_in(map_layout: u32, map: texture_2d<f32>, d: vec3<f32>, region: En
     }
 }
 
-// glam's normalize_or_zero (EnvReflect's and EnvDiffuse's G-buffer vectors).
-fn env_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let rcp = 1.0 / sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
-    if rcp > 0.0 && rcp <= 3.40282347e38 {
-        return v * rcp;
-    }
-    return vec3<f32>(0.0);
-}
-
 // envmap::reflect's EnvCamera: a camera's rays through the image, and the direction a world
 // direction is looked up along in a map's layout.
 struct EnvCamera {

@@ -46,7 +46,9 @@ struct RasterVertex {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    // xyz: the unit tangent times |∂P/∂u| (tangent_vector), w: handedness.
     @location(3) tangent: vec4<f32>,
+    @location(4) dpdv: vec3<f32>,
 }
 
 struct RasterVaryings {
@@ -74,21 +76,6 @@ struct GBuffer {
     @location(7) material: vec4<f32>,
 }
 
-// Whether x is neither infinite nor NaN, from its bits (no comparison a compiler may fold).
-fn raster_is_finite(x: f32) -> bool {
-    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
-}
-
-// glam's normalize_or_zero: v · (1/|v|) where that reciprocal is finite and > 0, else 0.
-// 1/|v| is finite and > 0 exactly when |v|² is finite and > 0, so no division by zero is done.
-fn raster_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let d = v.x * v.x + v.y * v.y + v.z * v.z;
-    if d > 0.0 && raster_is_finite(d) {
-        return v * (1.0 / sqrt(d));
-    }
-    return vec3<f32>(0.0);
-}
-
 // glam's Mat4::transform_point3: ((c0·x + c1·y) + c2·z) + c3.
 fn raster_point(m: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
     return (m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3]).xyz;
@@ -103,19 +90,18 @@ fn raster_clip(world: vec3<f32>) -> vec4<f32> {
 // The object's unit world normal: Mat3 · normal, normalised (transform_vertex).
 fn raster_world_normal(normal: vec3<f32>) -> vec3<f32> {
     let o = raster_object;
-    return raster_normalize_or_zero(o.normal0.xyz * normal.x + o.normal1.xyz * normal.y + o.normal2.xyz * normal.z);
+    return normalize_or_zero(o.normal0.xyz * normal.x + o.normal1.xyz * normal.y + o.normal2.xyz * normal.z);
 }
 
 @vertex
 fn vs_raster(v: RasterVertex) -> RasterVaryings {
     let o = raster_object;
     let world = raster_point(o.world, v.position);
-    // Mat3 · normal, then Mat4::transform_vector3 of the tangent: ((c0·x + c1·y) + c2·z).
+    // Mat3 · normal, then Mat4::transform_vector3 of the tangent and ∂P/∂v: ((c0·x + c1·y) + c2·z),
+    // lengths kept.
     let n = raster_world_normal(v.normal);
-    let t = raster_normalize_or_zero(o.world[0].xyz * v.tangent.x + o.world[1].xyz * v.tangent.y + o.world[2].xyz * v.tangent.z);
-    // glam's Vec3::cross, term by term.
-    let nxt = vec3<f32>(n.y * t.z - t.y * n.z, n.z * t.x - t.z * n.x, n.x * t.y - t.x * n.y);
-    let b = nxt * v.tangent.w;
+    let t = o.world[0].xyz * v.tangent.x + o.world[1].xyz * v.tangent.y + o.world[2].xyz * v.tangent.z;
+    let b = o.world[0].xyz * v.dpdv.x + o.world[1].xyz * v.dpdv.y + o.world[2].xyz * v.dpdv.z;
     var out: RasterVaryings;
     out.clip = raster_clip(world);
     out.position = world;
@@ -127,43 +113,10 @@ fn vs_raster(v: RasterVertex) -> RasterVaryings {
     return out;
 }
 
-// (i as i64).rem_euclid(n) for a whole-number i (exact while |i| < 2³¹; WGSL's f32 → i32
-// conversion saturates beyond).
-fn raster_wrap(i: f32, n: i32) -> i32 {
-    let r = i32(i) % n;
-    return select(r, r + n, r < 0);
-}
-
-// mirage_core::RgbaImage::bilinear_repeat: texel centres at +0.5, repeat wrapping, exact f32
-// weights (the same arithmetic as the CPU, not the sampler's 8-bit sub-texel weights).
-fn raster_bilinear_repeat(uv: vec2<f32>) -> vec4<f32> {
-    let size = vec2<i32>(textureDimensions(raster_texture));
-    if !raster_is_finite(uv.x) || !raster_is_finite(uv.y) {
-        return vec4<f32>(0.0);
-    }
-    let x = uv.x * f32(size.x) - 0.5;
-    let y = uv.y * f32(size.y) - 0.5;
-    let x0 = floor(x);
-    let y0 = floor(y);
-    let fx = x - x0;
-    let fy = y - y0;
-    let xa = raster_wrap(x0, size.x);
-    let xb = raster_wrap(x0 + 1.0, size.x);
-    let ya = raster_wrap(y0, size.y);
-    let yb = raster_wrap(y0 + 1.0, size.y);
-    let a = textureLoad(raster_texture, vec2<i32>(xa, ya), 0);
-    let b = textureLoad(raster_texture, vec2<i32>(xb, ya), 0);
-    let c = textureLoad(raster_texture, vec2<i32>(xa, yb), 0);
-    let d = textureLoad(raster_texture, vec2<i32>(xb, yb), 0);
-    let top = lerp_texel(a, b, fx);
-    let bottom = lerp_texel(c, d, fx);
-    return lerp_texel(top, bottom, fy);
-}
-
 fn raster_texel(uv: vec2<f32>) -> vec4<f32> {
     switch raster_texture_mode {
         case 1u: {
-            return raster_bilinear_repeat(uv);
+            return bilinear_repeat(raster_texture, uv);
         }
         case 2u: {
             return vec4<f32>(0.0);
@@ -191,9 +144,7 @@ fn raster_gbuffer(in: RasterVaryings, front_facing: bool) -> GBuffer {
     let eye = raster_point(raster_frame.eye_from_world, in.position);
     // Back faces of double-sided materials are shaded from the side the viewer sees.
     let facing = select(-1.0, 1.0, front_facing);
-    let n = raster_normalize_or_zero(in.normal) * facing;
-    let t = raster_normalize_or_zero(in.tangent);
-    let b = raster_normalize_or_zero(in.bitangent);
+    let n = normalize_or_zero(in.normal) * facing;
     let tex = raster_texel(in.uv);
     let k = o.k;
     let c = o.base_color;
@@ -202,8 +153,8 @@ fn raster_gbuffer(in: RasterVaryings, front_facing: bool) -> GBuffer {
     g.depth = vec4<f32>(in.clip.z, -eye.z, sqrt(eye.x * eye.x + eye.y * eye.y + eye.z * eye.z), 1.0);
     g.position = vec4<f32>(in.position, 1.0);
     g.normal = vec4<f32>(n, 1.0);
-    g.tangent = vec4<f32>(t, in.handedness);
-    g.bitangent = vec4<f32>(b, 1.0);
+    g.tangent = vec4<f32>(in.tangent, in.handedness);
+    g.bitangent = vec4<f32>(in.bitangent, 1.0);
     g.uv = vec4<f32>(in.uv, o.material_index, o.object_index);
     g.albedo = vec4<f32>(c.x * tex.x * k, c.y * tex.y * k, c.z * tex.z * k, k * tex.w);
     g.material = o.material;

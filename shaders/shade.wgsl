@@ -28,10 +28,6 @@ struct ShadeParams {
 // 1 Lambert, 2 Phong, 3 Blinn-Phong.
 override shade_model: u32 = 1u;
 
-fn shade_is_finite(x: f32) -> bool {
-    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
-}
-
 // mirage_core::shading::lambert: max(0, n · l), with glam's dot order.
 fn shade_lambert(n: vec3<f32>, l: vec3<f32>) -> f32 {
     return max(n.x * l.x + n.y * l.y + n.z * l.z, 0.0);
@@ -58,7 +54,7 @@ fn shade_specular(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, shininess: f32) -> f
         let r = n * (2.0 * nl) - l;
         return shade_power(r.x * v.x + r.y * v.y + r.z * v.z, shininess);
     }
-    let h = shade_normalize_or_zero(l + v);
+    let h = normalize_or_zero(l + v);
     return shade_power(n.x * h.x + n.y * h.y + n.z * h.z, shininess);
 }
 
@@ -85,7 +81,7 @@ fn shade_irradiance(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, shininess: f32) ->
                 let d = light.a.xyz - p;
                 let d2 = d.x * d.x + d.y * d.y + d.z * d.z;
                 // At the light itself (or absurdly far) a point light adds nothing.
-                if d2 > 0.0 && shade_is_finite(d2) {
+                if d2 > 0.0 && is_finite(d2) {
                     l = d / sqrt(d2);
                     falloff = 1.0 / d2;
                 }
@@ -106,15 +102,6 @@ fn shade_irradiance(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, shininess: f32) ->
     return sums;
 }
 
-// glam's normalize_or_zero (as in raster.wgsl): a resolved (multisampled) normal is not unit.
-fn shade_normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let d = v.x * v.x + v.y * v.y + v.z * v.z;
-    if d > 0.0 && shade_is_finite(d) {
-        return v * (1.0 / sqrt(d));
-    }
-    return vec3<f32>(0.0);
-}
-
 // ShadeSettings::shade: coverage (depth.a) below 1, a multisampled edge, lets the background
 // show through; the resolved position is divided by the coverage, the normal renormalised.
 fn shade_pixel(px: vec2<i32>, depth: vec4<f32>, position: vec4<f32>, normal: vec4<f32>, albedo: vec4<f32>, material: vec4<f32>) -> vec4<f32> {
@@ -125,8 +112,8 @@ fn shade_pixel(px: vec2<i32>, depth: vec4<f32>, position: vec4<f32>, normal: vec
     var lit = albedo;
     if shade_model != 0u {
         let p = position.xyz / coverage;
-        let n = shade_normalize_or_zero(normal.xyz);
-        let v = shade_normalize_or_zero(shade_params.eye.xyz - p);
+        let n = normalize_or_zero(normal.xyz);
+        let v = normalize_or_zero(shade_params.eye.xyz - p);
         let sums = shade_irradiance(p, n, v, material.w / coverage);
         let e = sums.diffuse;
         var k = vec3<f32>(0.0);

@@ -17,8 +17,8 @@ fn vs_sphere_texgen(v: RasterVertex) -> SphereTexgenVaryings {
     // vs_raster's world normal, then the view's rotation (Mat4::transform_vector3).
     let n = raster_world_normal(v.normal);
     let e = raster_frame.eye_from_world;
-    let u = raster_normalize_or_zero(raster_point(e, world));
-    let ne = raster_normalize_or_zero(e[0].xyz * n.x + e[1].xyz * n.y + e[2].xyz * n.z);
+    let u = normalize_or_zero(raster_point(e, world));
+    let ne = normalize_or_zero(e[0].xyz * n.x + e[1].xyz * n.y + e[2].xyz * n.z);
     // mirage_core::envmap::reflect
     let d = ne.x * u.x + ne.y * u.y + ne.z * u.z;
     let r = u - ne * (2.0 * d);

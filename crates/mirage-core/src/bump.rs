@@ -6,21 +6,27 @@
 //! The lengths of `P_u` and `P_v` enter twice: `b_u`, `b_v` are per unit of u and v, and
 //! `P_u × P_v` is `|P_u × P_v| N`, not `N`. [`bump_normal`] keeps that factor, so the result does
 //! not depend on how the surface is parametrised; the lecture's `N + b_u (N × P_v) + b_v (P_u × N)`
-//! is the same where `|P_u × P_v| = 1`. The groundwork of issue 12's bump-mapping node: no node
-//! calls it yet.
+//! is the same where `|P_u × P_v| = 1`. `BumpMap` calls it with the G-buffer's `tangent`
+//! (∂P/∂u) and `bitangent` (∂P/∂v).
 
 use glam::Vec3;
 
 /// The bump-mapped unit normal from the unit normal `n`, the surface derivatives `p_u`, `p_v`
-/// and the height's derivatives `b_u`, `b_v` (times a strength scale, already applied):
-/// `normalize(|P_u × P_v| N + b_u (N × P_v) + b_v (P_u × N))`, N = P_u × P_v / |P_u × P_v|; `n`
-/// itself where the frame is degenerate (P_u × P_v = 0) or the result is zero or not finite.
+/// and the height's derivatives `b_u`, `b_v` (world units per unit of u and v):
+/// `normalize(|P_u × P_v| N + σ (b_u (N × P_v) + b_v (P_u × N)))` with σ = sign(N · (P_u × P_v));
+/// `n` itself where the frame is degenerate (P_u × P_v = 0) or the result is zero or not finite.
+///
+/// σ: the displaced surface's normal is ±(P'_u × P'_v), on the side of N. The meshes have
+/// (P_u, P_v, N) left-handed (v runs down the image: N = −P_u × P_v / |P_u × P_v|), where the
+/// lecture's right-handed formula would tilt the normal up the slope instead of down it.
 pub fn bump_normal(n: Vec3, p_u: Vec3, p_v: Vec3, b_u: f32, b_v: f32) -> Vec3 {
-    let area = p_u.cross(p_v).length();
+    let c = p_u.cross(p_v);
+    let area = c.length();
     if !(area > 0.0) {
         return n;
     }
-    let m = n * area + n.cross(p_v) * b_u + p_u.cross(n) * b_v;
+    let sigma = if n.dot(c) < 0.0 { -1.0 } else { 1.0 };
+    let m = n * area + (n.cross(p_v) * b_u + p_u.cross(n) * b_v) * sigma;
     m.try_normalize().unwrap_or(n)
 }
 
@@ -46,6 +52,14 @@ mod tests {
         assert!((a - b).length() < 3e-7);
         // A degenerate frame keeps the normal.
         assert_eq!(bump_normal(Vec3::Z, Vec3::ZERO, p_v, 1.0, 1.0), Vec3::Z);
+        // The meshes' left-handed frame, v running down the image: P = (2u, −3v, 0), N = +z.
+        // The displaced surface (2u, −3v, b) has P'_u × P'_v = (3 b_u, −2 b_v, −6), whose
+        // outward (+z) side is (−3 b_u, 2 b_v, 6): the normal tilts away from rising height.
+        for (b_u, b_v) in [(0.5, -0.25), (4.0, 7.0)] {
+            let exact = Vec3::new(-3.0 * b_u, 2.0 * b_v, 6.0).normalize();
+            let got = bump_normal(Vec3::Z, p_u, -p_v, b_u, b_v);
+            assert!((got - exact).length() < 3e-7, "left-handed, b = ({b_u}, {b_v}): {got} against {exact}");
+        }
     }
 
     /// On the unit sphere P(u, v) = (sin v cos u, cos v, sin v sin u), displaced by

@@ -91,6 +91,18 @@ pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
 /// Loads PNG (8/16-bit, sRGB), JPEG (sRGB), OpenEXR or Radiance HDR (linear) by extension, after
 /// [`probe_image`] has accepted it against `max_pixels`.
 pub fn load_image_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
+    load_within(path, max_pixels, Content::Color { transfer: Transfer::Srgb, alpha: Alpha::Straight })
+}
+
+/// Loads an image file of data (a normal or height map) as [`load_image_within`] does, with its
+/// channels as the file stores them: no transfer function, no alpha arithmetic (8- and 16-bit
+/// PNG channels are code / 255 and code / 65535).
+pub fn load_data_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
+    load_within(path, max_pixels, Content::Data)
+}
+
+/// `content`: what an sRGB file (PNG, JPEG) holds (colour with straight alpha, or data).
+fn load_within(path: &Path, max_pixels: u64, content: Content) -> Result<RgbaImage, IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
     probe_image(path, max_pixels)?;
     let ext = extension(path);
@@ -110,8 +122,11 @@ pub fn load_image_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoEr
                 .pixels()
                 .map(|p| {
                     let [r, g, b, a] = p.0;
-                    let rgb = if linear_source { [r, g, b] } else { [srgb_decode(r), srgb_decode(g), srgb_decode(b)] };
-                    premultiply([rgb[0], rgb[1], rgb[2], a])
+                    match content {
+                        Content::Data => [r, g, b, a],
+                        Content::Color { .. } if linear_source => premultiply([r, g, b, a]),
+                        Content::Color { .. } => premultiply([srgb_decode(r), srgb_decode(g), srgb_decode(b), a]),
+                    }
                 })
                 .collect();
             RgbaImage::from_pixels(w, h, pixels).ok_or_else(|| err("decoded size mismatch".into()))

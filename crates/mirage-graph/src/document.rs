@@ -464,11 +464,14 @@ impl<'de> Visitor<'de> for FieldsSeed<'_, '_> {
     }
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
         let mut inputs: Vec<InputDecl> = Vec::new();
+        // The bundles given, and the inputs given by name: a member named on its own wins over
+        // its bundle's (`Shade(gbuffer: "gbuf", normal: "bump.normal")`), in either order.
+        let mut bundles: Vec<&str> = Vec::new();
+        let mut named: Vec<&str> = Vec::new();
         let mut params = Params::default();
         while let Some((name, slice)) = map.next_key_seed(KeySeed)? {
             let key_span = slice.and_then(|s| self.ctx.span(s));
-            let given_bundle = self.inputs.is_some_and(|s| s.bundle_members(name).any(|m| inputs.iter().any(|i| i.port == m.name)));
-            if given_bundle || inputs.iter().any(|i| i.port == name) || params.get(name).is_some() {
+            if bundles.contains(&name) || named.contains(&name) || params.get(name).is_some() {
                 return Err(located(key_span, format!("node `{}`: field `{name}` is given twice", self.owner)));
             }
             if let Some(spec) = self.inputs
@@ -478,14 +481,17 @@ impl<'de> Visitor<'de> for FieldsSeed<'_, '_> {
                     relocate(e, key_span, &format!("node `{}`: bundle `{name}` takes a node id, \"node\"", self.owner))
                 })?;
                 let span = slice.and_then(|s| self.ctx.span(s)).or(key_span);
-                for member in spec.bundle_members(name) {
+                bundles.extend(spec.bundle_members(name).next().and_then(|m| m.bundle));
+                for member in spec.bundle_members(name).filter(|m| !named.contains(&m.name)) {
                     inputs.push(InputDecl { port: member.name, reference: format!("{node}.{}", member.name), span });
                 }
-            } else if let Some(input) = self.inputs.and_then(|s| s.find_input(name)) {
+            } else if let Some(input) = self.inputs.and_then(|s| s.find_input_or_member(name)) {
                 let (reference, ref_slice) = map.next_value_seed(StrSeed).map_err(|e| {
                     relocate(e, key_span, &format!("node `{}`: input `{name}` takes a reference, \"node\" or \"node.port\"", self.owner))
                 })?;
                 let span = ref_slice.and_then(|s| self.ctx.span(s)).or(key_span);
+                inputs.retain(|i| i.port != input.name);
+                named.push(input.name);
                 inputs.push(InputDecl { port: input.name, reference, span });
             } else if let Some(p) = self.params.iter().find(|p| p.name == name) {
                 let (value, value_span) = map.next_value_seed(ValueSeed { ctx: self.ctx, owner: self.owner, spec: p, key_span })?;

@@ -207,6 +207,11 @@ impl NodeSpec {
     pub fn find_input(&self, name: &str) -> Option<&InputSpec> {
         self.inputs.iter().find(|i| i.name == name && i.bundle.is_none())
     }
+    /// An input by name, a bundle's member included (a graph may bind a member on its own,
+    /// over its bundle's binding).
+    pub fn find_input_or_member(&self, name: &str) -> Option<&InputSpec> {
+        self.inputs.iter().find(|i| i.name == name)
+    }
     /// The members of the bundle `name` (empty if there is none).
     pub fn bundle_members(&self, name: &str) -> impl Iterator<Item = &InputSpec> {
         self.inputs.iter().filter(move |i| i.bundle == Some(name))

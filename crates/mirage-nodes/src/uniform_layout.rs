@@ -103,6 +103,7 @@ mod tests {
     fn mirrors() -> Vec<(&'static str, Vec<Mirror>)> {
         vec![
             ("accumulate", crate::accumulate::uniform_mirrors()),
+            ("bump", crate::bump::uniform_mirrors()),
             ("composite", crate::composite::uniform_mirrors()),
             ("envmap", crate::envmap::uniform_mirrors()),
             ("fog", crate::fog::uniform_mirrors()),

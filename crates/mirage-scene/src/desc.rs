@@ -196,6 +196,74 @@ pub struct SphereDesc {
     /// Divisions from pole to pole, ≥ 2. Default 16.
     #[serde(default = "default_rings")]
     pub rings: u32,
+    /// Moves each vertex along its normal by a height field (true displaced geometry, what a
+    /// bump map stands in for). Default none.
+    #[serde(default)]
+    pub displace: Option<DisplaceDesc>,
+}
+
+/// `displace: (height: Bumps(repeat_u: 8, repeat_v: 4), scale: 0.02)`: P' = P + b·N with
+/// b = scale · h(u, v), the heights of mirage-core's `Height` (BumpMap's `height` parameter).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisplaceDesc {
+    /// Required.
+    pub height: HeightDesc,
+    /// World units per unit of height; finite. Default 0.02.
+    #[serde(default = "default_displace_scale")]
+    pub scale: f32,
+}
+
+/// A procedural height field, with BumpMap's parameters and defaults.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum HeightDesc {
+    Bumps {
+        #[serde(default = "default_repeat_u")]
+        repeat_u: u32,
+        #[serde(default = "default_repeat_v")]
+        repeat_v: u32,
+    },
+    Bricks {
+        #[serde(default = "default_columns")]
+        columns: u32,
+        #[serde(default = "default_rows")]
+        rows: u32,
+        #[serde(default = "default_mortar")]
+        mortar: f32,
+        #[serde(default = "default_mortar")]
+        bevel: f32,
+    },
+    Noise {
+        #[serde(default = "default_noise_repeat")]
+        repeat: u32,
+        #[serde(default = "default_noise_repeat")]
+        octaves: u32,
+        #[serde(default)]
+        seed: u32,
+    },
+}
+
+fn default_displace_scale() -> f32 {
+    0.02
+}
+fn default_repeat_u() -> u32 {
+    8
+}
+fn default_repeat_v() -> u32 {
+    4
+}
+fn default_columns() -> u32 {
+    4
+}
+fn default_rows() -> u32 {
+    8
+}
+fn default_mortar() -> f32 {
+    0.01
+}
+fn default_noise_repeat() -> u32 {
+    4
 }
 
 /// Rectangle in the XZ plane facing +Y, centred at the origin.
@@ -208,6 +276,9 @@ pub struct PlaneDesc {
     /// Quads along X and Z, each ≥ 1 (more for per-vertex effects). Default `(1, 1)`.
     #[serde(default = "ones2u")]
     pub subdivisions: (u32, u32),
+    /// Moves each vertex along the normal by a height field. Default none.
+    #[serde(default)]
+    pub displace: Option<DisplaceDesc>,
 }
 
 /// Axis-aligned cube centred at the origin.

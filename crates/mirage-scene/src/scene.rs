@@ -5,7 +5,8 @@ use crate::desc::{LightKindDesc, MeshDesc, NamedMap, SceneDesc, ShapeDesc, Str};
 use crate::error::{Locator, SceneError, nearest};
 use crate::light::Light;
 use crate::material::{Material, load_color_map, load_data_map};
-use crate::mesh::{MAX_SEGMENTS, Mesh};
+use crate::mesh::{Displacement, MAX_SEGMENTS, Mesh};
+use mirage_core::height::Height;
 use mirage_core::InputLimits;
 use crate::object::{Object, Spin, Transform};
 use glam::{Quat, UVec2, Vec2, Vec3, Vec4};
@@ -124,6 +125,22 @@ fn procedural_triangles(shape: &ShapeDesc) -> u64 {
 
 /// What a check found wrong, before it is located.
 type Check = Result<(), String>;
+
+/// A shape's `displace`, checked.
+fn displacement(d: &Option<crate::desc::DisplaceDesc>) -> Result<Option<Displacement>, String> {
+    use crate::desc::HeightDesc;
+    let Some(d) = d else { return Ok(None) };
+    let height = match d.height {
+        HeightDesc::Bumps { repeat_u, repeat_v } => Height::Bumps { repeat: [repeat_u, repeat_v] },
+        HeightDesc::Bricks { columns, rows, mortar, bevel } => Height::Bricks { count: [columns, rows], mortar, bevel },
+        HeightDesc::Noise { repeat, octaves, seed } => Height::Noise { repeat, octaves, seed },
+    };
+    height.check().map_err(|e| format!("displace: {e}"))?;
+    if !d.scale.is_finite() {
+        return Err(format!("displace: scale must be finite, not {}", d.scale));
+    }
+    Ok(Some(Displacement { height, scale: d.scale }))
+}
 
 fn finite(what: &str, values: &[f32]) -> Check {
     if values.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(format!("{what} is not a finite number")) }
@@ -383,13 +400,15 @@ impl<'s> Builder<'s> {
                 ShapeDesc::Sphere(s) => {
                     positive("radius", s.radius)?;
                     count("segments", s.segments, 3)?;
-                    count("rings", s.rings, 2)
+                    count("rings", s.rings, 2)?;
+                    displacement(&s.displace).map(drop)
                 }
                 ShapeDesc::Plane(p) => {
                     positive("size.0", p.size.0)?;
                     positive("size.1", p.size.1)?;
                     count("subdivisions.0", p.subdivisions.0, 1)?;
-                    count("subdivisions.1", p.subdivisions.1, 1)
+                    count("subdivisions.1", p.subdivisions.1, 1)?;
+                    displacement(&p.displace).map(drop)
                 }
                 ShapeDesc::Cube(c) => positive("size", c.size),
                 ShapeDesc::Torus(t) => {
@@ -433,8 +452,11 @@ impl<'s> Builder<'s> {
         }
         let built = self.meshes.entry(key).or_insert_with(|| {
             Arc::new(match &mesh.value {
-                ShapeDesc::Sphere(s) => Mesh::sphere(s.radius, s.segments, s.rings),
-                ShapeDesc::Plane(p) => Mesh::plane(Vec2::new(p.size.0, p.size.1), UVec2::new(p.subdivisions.0, p.subdivisions.1)),
+                // Checked above: displacement() succeeds.
+                ShapeDesc::Sphere(s) => Mesh::sphere_displaced(s.radius, s.segments, s.rings, displacement(&s.displace).ok().flatten().as_ref()),
+                ShapeDesc::Plane(p) => {
+                    Mesh::plane_displaced(Vec2::new(p.size.0, p.size.1), UVec2::new(p.subdivisions.0, p.subdivisions.1), displacement(&p.displace).ok().flatten().as_ref())
+                }
                 ShapeDesc::Cube(c) => Mesh::cube(c.size),
                 ShapeDesc::Torus(t) => Mesh::torus(t.major, t.minor, t.segments, t.sides),
                 ShapeDesc::Obj(_) => Mesh::default(),

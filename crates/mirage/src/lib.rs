@@ -5,6 +5,7 @@
 //! node kinds with [`Registry::register`], as the built-ins do.
 
 pub mod backend;
+pub mod bump_truth;
 pub mod chart;
 pub mod error;
 pub mod flip;

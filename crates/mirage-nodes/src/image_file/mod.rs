@@ -32,8 +32,18 @@ pub(crate) fn decode(step: &Step, plan: &Plan) -> Result<RgbaImage, NodeError> {
 /// to decode, is a located error before anything runs). The file is checked against the read
 /// policy again: it may have changed since.
 pub(crate) fn load(node: &str, path: &std::path::Path, plan: &Plan) -> Result<RgbaImage, NodeError> {
+    read(node, path, plan, mirage_core::io::load_image_within)
+}
+
+/// [`load`] for a file of data (a normal or height map): the channels as stored, no transfer
+/// function, no alpha arithmetic.
+pub(crate) fn load_data(node: &str, path: &std::path::Path, plan: &Plan) -> Result<RgbaImage, NodeError> {
+    read(node, path, plan, mirage_core::io::load_data_within)
+}
+
+fn read(node: &str, path: &std::path::Path, plan: &Plan, decode: fn(&std::path::Path, u64) -> Result<RgbaImage, mirage_core::io::IoError>) -> Result<RgbaImage, NodeError> {
     if let Some(why) = plan.inputs.read.problem(path) {
         return Err(NodeError::user(node, format!("file `{}` {why}", path.display())));
     }
-    mirage_core::io::load_image_within(path, plan.inputs.image_pixels).map_err(|e| NodeError::user(node, e.to_string()))
+    decode(path, plan.inputs.image_pixels).map_err(|e| NodeError::user(node, e.to_string()))
 }

@@ -2,7 +2,7 @@
 //! rows, then scan the bands in parallel, each into band buffers of its own, and hand each
 //! finished band on (to be stored, or to the fused per-pixel chain that follows the raster).
 
-use super::{FrameSetup, RasterJob, Varyings, background, texel, transform_vertex};
+use super::{FrameSetup, RasterJob, Varyings, background, tangent_vector, texel, transform_vertex};
 use mirage_core::Rgba;
 use mirage_cpu::raster::{Cull, Fragment, FrontFace, STANDARD_4X, SetupTriangle, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, store_bands, with_band_buffers};
@@ -150,7 +150,7 @@ pub(crate) fn draw<const N: usize>(
             let mesh = &job.scene.objects[o.object].mesh;
             vs.clear();
             vs.extend((0..mesh.positions.len()).map(|i| {
-                let mut v = transform_vertex(frame, o, mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]).1;
+                let mut v = transform_vertex(frame, o, mesh.positions[i], mesh.normals[i], tangent_vector(mesh, i), mesh.dpdv.get(i).copied().unwrap_or_default(), mesh.uvs[i]).1;
                 v.extra = extra(o.object, &v);
                 v
             }));

@@ -62,7 +62,7 @@ struct ObjectUniform {
     _pad: f32,
 }
 
-/// One vertex as `vs_raster` reads it: position, normal, uv, tangent.
+/// One vertex as `vs_raster` reads it: position, normal, uv, tangent (`tangent_vector`), ∂P/∂v.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Vertex {
@@ -70,6 +70,7 @@ struct Vertex {
     normal: [f32; 3],
     uv: [f32; 2],
     tangent: [f32; 4],
+    dpdv: [f32; 3],
 }
 
 pub(crate) const NO_TEXTURE: u32 = 0;
@@ -177,6 +178,7 @@ pub(crate) fn scene_vertex_buffers() -> Vec<VertexBufferDesc> {
             attribute(wgpu::VertexFormat::Float32x3, 12, 1),
             attribute(wgpu::VertexFormat::Float32x2, 24, 2),
             attribute(wgpu::VertexFormat::Float32x4, 32, 3),
+            attribute(wgpu::VertexFormat::Float32x3, 48, 4),
         ],
     }]
 }
@@ -457,7 +459,8 @@ fn upload_mesh(gpu: &GpuContext, label: &str, mesh: &Mesh) -> MeshBuffers {
             position: mesh.positions[i].to_array(),
             normal: mesh.normals.get(i).copied().unwrap_or_default().to_array(),
             uv: mesh.uvs.get(i).copied().unwrap_or_default().to_array(),
-            tangent: mesh.tangents.get(i).copied().unwrap_or_default().to_array(),
+            tangent: super::tangent_vector(mesh, i).to_array(),
+            dpdv: mesh.dpdv.get(i).copied().unwrap_or_default().to_array(),
         })
         .collect();
     // Whole triangles only, as `Mesh::triangles` reads them.

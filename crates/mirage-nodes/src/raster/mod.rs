@@ -16,7 +16,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use mirage_core::{ContextDims, PixelFormat, SubframeContext};
 use mirage_graph::types::{Alpha, Transfer};
 use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortType, Step};
-use mirage_scene::{Material, Mirror, Scene};
+use mirage_scene::{Material, Mesh, Mirror, Scene};
 use std::sync::Arc;
 
 pub fn kind() -> NodeKind {
@@ -29,8 +29,8 @@ pub fn kind() -> NodeKind {
     .output("depth", PortType::Depth, OutputFormat::Param("depth_format"), "r: NDC depth in [0, 1], g: eye-space depth −z, b: eye distance |p|, a: coverage")
     .output("position", PortType::GBuffer("position"), OutputFormat::Param("position_format"), "world position, a: coverage")
     .output("normal", PortType::GBuffer("normal"), OutputFormat::Param("normal_format"), "unit world normal, towards the viewer on double-sided back faces; a: coverage")
-    .output("tangent", PortType::GBuffer("tangent"), OutputFormat::Param("tangent_format"), "unit world tangent along +u; a: handedness ±1")
-    .output("bitangent", PortType::GBuffer("bitangent"), OutputFormat::Param("bitangent_format"), "unit world bitangent along +v; a: coverage")
+    .output("tangent", PortType::GBuffer("tangent"), OutputFormat::Param("tangent_format"), "world tangent along +u with the length of ∂P/∂u (the procedural shapes' tangents follow ∂P/∂u, so this is ∂P/∂u; an OBJ mesh's is its MikkTSpace tangent's direction), interpolated, not normalised; a: handedness ±1 (the bitangent along +v is a·(n × t))")
+    .output("bitangent", PortType::GBuffer("bitangent"), OutputFormat::Param("bitangent_format"), "world ∂P/∂v, interpolated, not normalised; a: coverage")
     .output("uv", PortType::GBuffer("uv"), OutputFormat::Param("uv_format"), "u, v (origin top-left), material index, object index")
     .output(
         "albedo",
@@ -280,11 +280,11 @@ pub(crate) fn texel(
         store(2, [n.x, n.y, n.z, 1.0]);
     }
     if live[3] {
-        let t = v.tangent.normalize_or_zero();
+        let t = v.tangent;
         store(3, [t.x, t.y, t.z, handedness]);
     }
     if live[4] {
-        let b = v.bitangent.normalize_or_zero();
+        let b = v.bitangent;
         store(4, [b.x, b.y, b.z, 1.0]);
     }
     if live[5] {
@@ -308,13 +308,22 @@ pub(crate) fn background(far: f32) -> [[f32; 4]; 8] {
     t
 }
 
+/// Vertex `i`'s tangent as both backends' vertex stages read it: the unit tangent times
+/// |∂P/∂u| (so the bump formula gets the surface's own scale), w the handedness.
+pub(crate) fn tangent_vector(mesh: &Mesh, i: usize) -> Vec4 {
+    let t = mesh.tangents.get(i).copied().unwrap_or_default();
+    let scale = mesh.dpdu.get(i).map_or(0.0, |d| d.length());
+    (t.truncate() * scale).extend(t.w)
+}
+
 /// World-space vertex attributes of one object for one subframe (shared by both backends'
-/// vertex stages: the CPU runs it, `vs_raster` mirrors it).
-pub(crate) fn transform_vertex(frame: &FrameSetup, o: &ObjectFrame, position: Vec3, normal: Vec3, tangent: Vec4, uv: Vec2) -> (Vec4, Varyings) {
+/// vertex stages: the CPU runs it, `vs_raster` mirrors it). The tangent (from
+/// [`tangent_vector`]) and ∂P/∂v are transformed as vectors and keep their lengths.
+pub(crate) fn transform_vertex(frame: &FrameSetup, o: &ObjectFrame, position: Vec3, normal: Vec3, tangent: Vec4, dpdv: Vec3, uv: Vec2) -> (Vec4, Varyings) {
     let world = o.world.transform_point3(position);
     let n = (o.normal * normal).normalize_or_zero();
-    let t = (o.world.transform_vector3(tangent.truncate())).normalize_or_zero();
-    let b = n.cross(t) * tangent.w;
+    let t = o.world.transform_vector3(tangent.truncate());
+    let b = o.world.transform_vector3(dpdv);
     let clip = frame.clip_from_world * world.extend(1.0);
     (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv, extra: Vec4::ZERO })
 }

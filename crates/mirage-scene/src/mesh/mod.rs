@@ -12,11 +12,13 @@
 //!   shape's size): a bump map displaces by `N' ≈ N + b_u (N × P_v) + b_v (P_u × N)`.
 
 mod cube;
+mod displace;
 mod obj;
 mod plane;
 mod sphere;
 mod torus;
 
+pub use displace::Displacement;
 pub use obj::ObjError;
 
 use glam::{Vec2, Vec3, Vec4};

@@ -1,7 +1,7 @@
 //! Rectangle in the XZ plane facing +Y: u along +X, v along +Z (the top of the image is
 //! the −Z edge, as seen from above with −Z ahead).
 
-use super::{MAX_SEGMENTS, Mesh, Sample};
+use super::{Displacement, MAX_SEGMENTS, Mesh, Sample};
 use glam::{UVec2, Vec2, Vec3};
 
 pub(crate) fn point(size: Vec2, u: f32, v: f32) -> Vec3 {
@@ -12,16 +12,21 @@ impl Mesh {
     /// A `size.x` × `size.y` plane centred at the origin, `subdivisions` quads along X and Z
     /// (each clamped to [1, MAX_SEGMENTS]); uv spans [0, 1] over the whole plane.
     pub fn plane(size: Vec2, subdivisions: UVec2) -> Mesh {
+        Self::plane_displaced(size, subdivisions, None)
+    }
+
+    /// [`Mesh::plane`] with each vertex moved along the normal by `displace` (its derivatives and
+    /// normal the displaced surface's, exactly).
+    pub fn plane_displaced(size: Vec2, subdivisions: UVec2, displace: Option<&Displacement>) -> Mesh {
         let nu = subdivisions.x.clamp(1, MAX_SEGMENTS);
         let nv = subdivisions.y.clamp(1, MAX_SEGMENTS);
         let mut m = Mesh::default();
-        m.push_grid(nu, nv, |u, v| Sample {
-            p: point(size, u, v),
-            n: Vec3::Y,
-            uv: Vec2::new(u, v),
-            pu: Vec3::new(size.x, 0.0, 0.0),
-            pv: Vec3::new(0.0, 0.0, size.y),
-            t: Vec3::X,
+        m.push_grid(nu, nv, |u, v| {
+            let s = Sample { p: point(size, u, v), n: Vec3::Y, uv: Vec2::new(u, v), pu: Vec3::new(size.x, 0.0, 0.0), pv: Vec3::new(0.0, 0.0, size.y), t: Vec3::X };
+            match displace {
+                Some(d) => d.apply(s, 0.0),
+                None => s,
+            }
         });
         m
     }

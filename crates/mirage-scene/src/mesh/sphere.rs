@@ -1,6 +1,6 @@
 //! UV sphere: u around the Y axis, v from the north pole (v = 0) down to the south pole.
 
-use super::{MAX_SEGMENTS, Mesh, Sample, push_quad};
+use super::{Displacement, MAX_SEGMENTS, Mesh, Sample, push_quad};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
 
@@ -39,19 +39,32 @@ impl Mesh {
     /// row of zero-area triangles); there `dpdu` is exactly zero (the true derivative) and
     /// the tangent is the limit of the meridian's tangent. The seam at u = 0/1 is duplicated.
     pub fn sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
+        Self::sphere_displaced(radius, segments, rings, None)
+    }
+
+    /// [`Mesh::sphere`] with each vertex moved along its normal by `displace` (its derivatives
+    /// and normal the displaced surface's, exactly).
+    pub fn sphere_displaced(radius: f32, segments: u32, rings: u32, displace: Option<&Displacement>) -> Mesh {
+        let sample = |u: f32, v: f32| {
+            let s = sample(radius, u, v);
+            match displace {
+                Some(d) => d.apply(s, 1.0 / radius),
+                None => s,
+            }
+        };
         let s = segments.clamp(3, MAX_SEGMENTS);
         let r = rings.clamp(2, MAX_SEGMENTS);
         let mut m = Mesh::default();
         for i in 0..s {
-            m.push(sample(radius, (i as f32 + 0.5) / s as f32, 0.0));
+            m.push(sample((i as f32 + 0.5) / s as f32, 0.0));
         }
         for j in 1..r {
             for i in 0..=s {
-                m.push(sample(radius, i as f32 / s as f32, j as f32 / r as f32));
+                m.push(sample(i as f32 / s as f32, j as f32 / r as f32));
             }
         }
         for i in 0..s {
-            m.push(sample(radius, (i as f32 + 0.5) / s as f32, 1.0));
+            m.push(sample((i as f32 + 0.5) / s as f32, 1.0));
         }
         let at = |i: u32, j: u32| match j {
             0 => i,

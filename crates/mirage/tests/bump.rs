@@ -1,0 +1,177 @@
+//! Bump and normal mapping against the surface they stand in for. On a plane the bump formula is
+//! exact, so BumpMap must give the displaced plane's normal, computed here in f64 from the
+//! analytic surface, to rounding; on a ball the formula drops b·N_u, b·N_v, so its error against
+//! the displaced ball's exact normal must fall as the square of the height while the geometric
+//! normal's falls only linearly; a normal map baked from the exact displaced surface and the
+//! displaced geometry itself converge to it (bump_truth holds the measurement).
+
+use glam::DVec3;
+use mirage::Registry;
+use mirage::backend::Backend;
+use mirage::bump_truth::{Technique, fitted_rate, graph, normal_error};
+use mirage::trace::camera_ray;
+use mirage_core::RgbaImage;
+use mirage_graph::{Limits, Plan, compile_text};
+use std::f64::consts::PI;
+use std::path::Path;
+use std::sync::Arc;
+
+fn backends(registry: &Registry) -> [Backend; 2] {
+    [Backend::cpu(registry, None).expect("CPU backend"), Backend::gpu(registry).unwrap_or_else(|e| panic!("the GPU backend is required: {e}"))]
+}
+
+fn compile(registry: &Registry, text: &str) -> Arc<Plan> {
+    Arc::new(compile_text("t.ron", text, Path::new("."), &registry.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}\n{text}")))
+}
+
+fn run(backend: &Backend, plan: &Arc<Plan>) -> Vec<(String, RgbaImage)> {
+    backend.prepare(plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap_or_else(|e| panic!("{}: {e}", backend.name()))
+}
+
+fn output<'a>(out: &'a [(String, RgbaImage)], name: &str) -> &'a RgbaImage {
+    &out.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no output {name}")).1
+}
+
+const PLANE: (f64, f64) = (4.0, 3.0);
+const PLANE_PX: (u32, u32) = (96, 80);
+
+/// A 4 × 3 plane seen from above at a slant, with `nodes` after its G-buffer and `outputs`.
+fn plane_graph(nodes: &str, outputs: &str) -> String {
+    format!(
+        r#"Graph(
+    size: ({}, {}),
+    scene: Scene(
+        cameras: {{ "main": (position: (0.4, 2.6, 2.4), look_at: (0, 0, -0.1), fov_y: 50) }},
+        materials: {{ "stone": (base_color: (0.6, 0.6, 0.6)) }},
+        objects: {{ "wall": (mesh: Plane(size: ({}, {})), material: "stone") }},
+    ),
+    nodes: {{
+        "gbuf": Raster,
+        {nodes}
+    }},
+    outputs: {{ "depth": "gbuf.depth", {outputs} }},
+)"#,
+        PLANE_PX.0, PLANE_PX.1, PLANE.0, PLANE.1
+    )
+}
+
+/// Per pixel of the plane graph, the (u, v) where the pixel centre's ray meets the plane, if it
+/// does (the plane: ((u − ½)·4, 0, (v − ½)·3)).
+fn plane_uv(plan: &Plan) -> Vec<Option<(f64, f64)>> {
+    let camera = plan.scene.as_ref().unwrap().camera("main").unwrap();
+    let eye = camera.position.as_dvec3();
+    (0..PLANE_PX.0 * PLANE_PX.1)
+        .map(|i| {
+            let d = camera_ray(camera, PLANE_PX, i % PLANE_PX.0, i / PLANE_PX.0);
+            let p = eye + d * (-eye.y / d.y);
+            let (u, v) = (p.x / PLANE.0 + 0.5, p.z / PLANE.1 + 0.5);
+            (d.y < 0.0 && (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)).then_some((u, v))
+        })
+        .collect()
+}
+
+/// The displaced plane's exact normal for height derivatives (b_u, b_v): P'_u = (4, b_u, 0),
+/// P'_v = (0, b_v, 3), the upward side of their cross product.
+fn plane_normal(b_u: f64, b_v: f64) -> DVec3 {
+    DVec3::new(4.0, b_u, 0.0).cross(DVec3::new(0.0, b_v, 3.0)).normalize() * -1.0
+}
+
+/// The largest |normal − exact| over pixels whose 3 × 3 neighbourhood lies on the plane.
+fn worst_on_plane(out: &[(String, RgbaImage)], name: &str, uv: &[Option<(f64, f64)>], exact: impl Fn(f64, f64) -> DVec3) -> f64 {
+    let (normal, depth) = (output(out, name), output(out, "depth"));
+    let (w, h) = (PLANE_PX.0 as usize, PLANE_PX.1 as usize);
+    let on = |x: usize, y: usize| depth.pixels()[y * w + x][3] == 1.0 && uv[y * w + x].is_some();
+    let mut worst = 0.0f64;
+    let mut count = 0;
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            if !(y - 1..=y + 1).all(|yy| (x - 1..=x + 1).all(|xx| on(xx, yy))) {
+                continue;
+            }
+            let (u, v) = uv[y * w + x].unwrap();
+            let p = normal.pixels()[y * w + x];
+            worst = worst.max((DVec3::new(p[0].into(), p[1].into(), p[2].into()) - exact(u, v)).length());
+            count += 1;
+        }
+    }
+    assert!(count > 2000, "only {count} pixels on the plane");
+    worst
+}
+
+#[test]
+fn on_a_plane_bump_mapping_is_the_displaced_surface_s_normal() {
+    // Round bumps 0.05 high (b = 0.05·sin²(6πu)·sin²(5πv), written out here, independently of
+    // mirage-core's Height), steep enough to tilt the normal by up to 0.2 rad.
+    let registry = Registry::with_builtins();
+    let scale = 0.05;
+    let plan = compile(&registry, &plane_graph(&format!(r#""bump": BumpMap(gbuffer: "gbuf", height: Bumps(repeat_u: 6, repeat_v: 5), scale: {scale}),"#), r#""bump": "bump.normal", "flat": "gbuf.normal""#));
+    let uv = plane_uv(&plan);
+    let exact = |u: f64, v: f64| {
+        let (a, c) = ((6.0 * PI * u).sin(), (5.0 * PI * v).sin());
+        plane_normal(scale * 6.0 * PI * (12.0 * PI * u).sin() * c * c, scale * a * a * 5.0 * PI * (10.0 * PI * v).sin())
+    };
+    for (backend, bound) in backends(&registry).iter().zip([1e-5, 1e-4]) {
+        let out = run(backend, &plan);
+        let bump = worst_on_plane(&out, "bump", &uv, exact);
+        let flat = worst_on_plane(&out, "flat", &uv, exact);
+        println!("{}: bump-mapped plane against the displaced plane's normal: worst {bump:.1e} (geometric normal {flat:.1e})", backend.name());
+        // Rounding only: the pixel's uv (f32 barycentrics) times the height's second derivative.
+        assert!(bump < bound, "{}: {bump}", backend.name());
+        // The bumps are there to find: the geometric normal is far off.
+        assert!(flat > 0.1, "{}: the geometric normal is off by only {flat}", backend.name());
+    }
+}
+
+/// [`normal_error`] of `technique` at `scale` on both backends.
+fn ball_error(registry: &Registry, backends: &[Backend; 2], technique: Technique, scale: f64) -> [f64; 2] {
+    let plan = compile(registry, &graph(technique, scale));
+    backends.each_ref().map(|b| normal_error(&run(b, &plan), plan.scene.as_ref().unwrap(), technique, scale).unwrap())
+}
+
+#[test]
+fn on_a_ball_the_bump_formula_s_error_falls_as_the_square_of_the_height() {
+    let registry = Registry::with_builtins();
+    let backends = backends(&registry);
+    let scales = [0.08, 0.04, 0.02, 0.01];
+    let techniques = [Technique::Geometric, Technique::Bump, Technique::NormalMap { resolution: 1024 }];
+    let errors: Vec<Vec<[f64; 2]>> = techniques.iter().map(|&t| scales.iter().map(|&s| ball_error(&registry, &backends, t, s)).collect()).collect();
+    for (t, e) in techniques.iter().zip(&errors) {
+        for b in 0..2 {
+            let points: Vec<(f64, f64)> = scales.iter().zip(e).map(|(&s, e)| (s, e[b])).collect();
+            println!("{} ({}): RMS angle {:?}, fitted rate {:.2}", t.name(), backends[b].name(), points.iter().map(|p| format!("{:.2e}", p.1)).collect::<Vec<_>>(), fitted_rate(&points));
+        }
+    }
+    for b in 0..2 {
+        let rate = |e: &[[f64; 2]]| fitted_rate(&scales.iter().zip(e).map(|(&s, e)| (s, e[b])).collect::<Vec<_>>());
+        // Measured (both backends alike): geometric 1.97e-1 … 2.60e-2, rate 0.97; bump 6.93e-3,
+        // 1.89e-3, 4.91e-4, 1.29e-4, rate 1.92; the exact bake 7.1e-5 … 3.6e-5 (the mesh's floor).
+        // The geometric normal ignores the bumps: off by their slope, O(h).
+        let geometric = rate(&errors[0]);
+        assert!((0.9..1.1).contains(&geometric), "{}: the geometric normal's error falls at rate {geometric}", backends[b].name());
+        // The bump formula drops b·N_u, b·N_v: off by b·|∇b|, O(h²), until the mesh's own
+        // normal error (~4e-5 at 512 segments) shows at the smallest heights.
+        let bump = rate(&errors[1]);
+        assert!((1.8..2.2).contains(&bump), "{}: the bump formula's error falls at rate {bump}", backends[b].name());
+        // The exact bake: what is left is the map's bilinear filtering and the mesh.
+        for (i, &s) in scales.iter().enumerate() {
+            assert!(errors[1][i][b] < errors[0][i][b] * 0.5, "{} at {s}: bump {} against geometric {}", backends[b].name(), errors[1][i][b], errors[0][i][b]);
+        }
+        assert!(errors[2][0][b] < errors[1][0][b] * 0.5, "{}: the exact bake {} against the bump formula {} at the largest height", backends[b].name(), errors[2][0][b], errors[1][0][b]);
+    }
+}
+
+#[test]
+fn displaced_geometry_converges_to_its_surface_as_it_is_tessellated() {
+    let registry = Registry::with_builtins();
+    let backends = backends(&registry);
+    let mut previous = [f64::INFINITY; 2];
+    // Measured 4.95e-3, 1.26e-3, 3.20e-4, 8.09e-5 on both backends: the square of the step.
+    for segments in [64, 128, 256, 512] {
+        let e = ball_error(&registry, &backends, Technique::Displaced { segments }, 0.02);
+        println!("displaced ball, {segments} segments: RMS angle CPU {:.2e} GPU {:.2e}", e[0], e[1]);
+        for b in 0..2 {
+            assert!(e[b] * 2.5 < previous[b], "{} at {segments}: {} after {}", backends[b].name(), e[b], previous[b]);
+            previous[b] = e[b];
+        }
+    }
+}

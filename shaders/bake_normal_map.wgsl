@@ -1,5 +1,5 @@
-// bake_normal_map.wgsl, compiled after height.wgsl and bump.wgsl: BakeNormalMap (mirage_nodes'
-// bump::bake, BakeSettings::texel).
+// bake_normal_map.wgsl, compiled after height.wgsl and bump.wgsl, is BakeNormalMap
+// (mirage_nodes' bump::bake, BakeSettings::texel).
 
 struct BakeParams {
     // kind 3: the height file bound at 1.

@@ -1,7 +1,7 @@
-// bump.wgsl: mirage_core::bump (bump_normal) and mirage_core::normal_map (decode, to_world,
-// from_height, encode), in their operation order (glam's dot and cross written out), and the
-// height file sampling of mirage_core::height::sample_image. Compiled after height.wgsl, before
-// the shaders of BumpMap, NormalMap and BakeNormalMap.
+// bump.wgsl, compiled after height.wgsl, is mirage_core::bump (bump_normal) and
+// mirage_core::normal_map (decode, to_world, from_height, encode) in their operation order
+// (glam's dot and cross written out), and the height file sampling of
+// mirage_core::height::sample_image; the shaders of BumpMap, NormalMap and BakeNormalMap follow it.
 
 fn bump_dot(a: vec3<f32>, b: vec3<f32>) -> f32 {
     return a.x * b.x + a.y * b.y + a.z * b.z;

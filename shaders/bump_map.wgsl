@@ -1,5 +1,5 @@
-// bump_map.wgsl, compiled after height.wgsl and bump.wgsl: BumpMap (mirage_nodes' bump::bump_map,
-// BumpSettings::pixel).
+// bump_map.wgsl, compiled after height.wgsl and bump.wgsl, is BumpMap (mirage_nodes'
+// bump::bump_map, BumpSettings::pixel).
 
 struct BumpParams {
     // kind 3: the height file bound at 6.

@@ -1,4 +1,4 @@
-// normal_map.wgsl, compiled after height.wgsl and bump.wgsl: NormalMap (mirage_nodes'
+// normal_map.wgsl, compiled after height.wgsl and bump.wgsl, is NormalMap (mirage_nodes'
 // bump::normal_map, NormalMapSettings::pixel).
 
 struct NormalMapParams {

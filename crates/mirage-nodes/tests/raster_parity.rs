@@ -7,8 +7,8 @@
 //! with `--nocapture`):
 //! * coverage (depth.a) and the visible object (uv.w) agree on ≥ 99.99 % of pixels: where two
 //!   surfaces touch, depths equal to an ulp decide the depth test either way;
-//! * over pixels where both see the same object: NDC depth within 2e-6; normal, tangent and
-//!   bitangent within 1e-4; position within 1e-4 · (1 + |p|), eye depth and distance within
+//! * over pixels where both see the same object: NDC depth within 2e-6; normal within 1e-4,
+//!   tangent and bitangent (∂P/∂u, ∂P/∂v) within 1e-4 · (1 + |value|); position within 1e-4 · (1 + |p|), eye depth and distance within
 //!   3e-5 · (1 + value), uv and albedo within 5e-5 (the texture is filtered with the CPU's
 //!   arithmetic in the shader, so albedo differs only as uv does). On at most 0.01 % of those
 //!   pixels an attribute other than depth may exceed its bound by what it changes over 1/256
@@ -248,8 +248,10 @@ fn measure(cpu: &Outputs, gpu: &Outputs, far: f32, size: (u32, u32), depth_bound
         r.eye.add(max_rel(&cd[i], &gd[i], 1..3), FRAME, change(cd, i, &|p, q| max_rel(p, q, 1..3)));
         r.position.add(max_rel(&cp[i], &gp[i], 0..3), POSITION, change(cp, i, &|p, q| max_rel(p, q, 0..3)));
         r.normal.add(abs3(&cn[i], &gn[i]), NORMAL, change(cn, i, &abs3));
-        r.tangent.add(abs3(&ct[i], &gt[i]), NORMAL, change(ct, i, &abs3));
-        r.bitangent.add(abs3(&cb[i], &gb[i]), NORMAL, change(cb, i, &abs3));
+        // ∂P/∂u and ∂P/∂v keep the surface's scale (an 8 m floor's is 8): relative to 1 + |value|.
+        let rel3 = |p: &[f32; 4], q: &[f32; 4]| abs3(p, q) / (1.0 + (0..3).map(|c| f64::from(p[c]).powi(2)).sum::<f64>().sqrt());
+        r.tangent.add(rel3(&ct[i], &gt[i]), NORMAL, change(ct, i, &rel3));
+        r.bitangent.add(rel3(&cb[i], &gb[i]), NORMAL, change(cb, i, &rel3));
         r.uv.add(max_abs(&cu[i], &gu[i], 0..2), UV, change(cu, i, &|p, q| max_abs(p, q, 0..2)));
         r.albedo.add(max_abs(&ca[i], &ga[i], 0..4), ALBEDO, change(ca, i, &|p, q| max_abs(p, q, 0..4)));
         if ct[i][3] != gt[i][3] || cu[i][2] != gu[i][2] || cn[i][3] != gn[i][3] || cb[i][3] != gb[i][3] {

@@ -345,8 +345,11 @@ pub struct DirectionalDesc {
 #[derive(Clone, Debug, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointDesc {
-    /// Required.
+    /// Where the light is at time 0. Required.
     pub position: [f32; 3],
+    /// World units per second it moves by (as objects' `velocity`). Default `(0, 0, 0)`.
+    #[serde(default)]
+    pub velocity: [f32; 3],
     /// Linear colour. Default `(1, 1, 1)`.
     #[serde(default = "white")]
     pub color: Rgb,

@@ -8,8 +8,9 @@ pub enum Light {
     /// Light from infinitely far away; `direction` is the unit direction it travels
     /// (from the light into the scene), so the direction towards the light is −direction.
     Directional { direction: Vec3, color: Vec3, intensity: f32 },
-    /// Light from a point; irradiance at distance d is color · intensity / d².
-    Point { position: Vec3, color: Vec3, intensity: f32 },
+    /// Light from a point; irradiance at distance d is color · intensity / d². At time t it is
+    /// at `position + velocity · t` (see [`Light::at`]).
+    Point { position: Vec3, velocity: Vec3, color: Vec3, intensity: f32 },
     /// Constant light from all directions.
     Ambient { color: Vec3, intensity: f32 },
 }
@@ -22,6 +23,21 @@ impl Light {
                 *color * *intensity
             }
         }
+    }
+
+    /// The light at `time` (seconds): a moving point light moved by its velocity.
+    pub fn at(&self, time: f32) -> Light {
+        match self {
+            Light::Point { position, velocity, color, intensity } if *velocity != Vec3::ZERO => {
+                Light::Point { position: *position + *velocity * time, velocity: *velocity, color: *color, intensity: *intensity }
+            }
+            other => other.clone(),
+        }
+    }
+
+    /// Whether the light moves over time.
+    pub fn moves(&self) -> bool {
+        matches!(self, Light::Point { velocity, .. } if *velocity != Vec3::ZERO)
     }
 
     /// Unit direction from `point` towards the light and the irradiance scale there
@@ -48,7 +64,7 @@ mod tests {
         let sun = Light::Directional { direction: Vec3::NEG_Y, color: Vec3::ONE, intensity: 2.0 };
         assert_eq!(sun.incident(Vec3::ZERO), Some((Vec3::Y, 1.0)));
         assert_eq!(sun.radiance(), Vec3::splat(2.0));
-        let bulb = Light::Point { position: Vec3::new(0.0, 2.0, 0.0), color: Vec3::X, intensity: 8.0 };
+        let bulb = Light::Point { position: Vec3::new(0.0, 2.0, 0.0), velocity: Vec3::ZERO, color: Vec3::X, intensity: 8.0 };
         let (l, s) = bulb.incident(Vec3::ZERO).unwrap();
         // Exact: d = (0, 2, 0), |d|² = 4, its root 2 and 1/4 are exact in f32.
         assert_eq!((l, s), (Vec3::Y, 0.25));

@@ -490,8 +490,9 @@ impl<'s> Builder<'s> {
                 }
                 LightKindDesc::Point(p) => {
                     finite("position", &p.position)?;
+                    finite("velocity", &p.velocity)?;
                     non_negative("intensity", p.intensity)?;
-                    Light::Point { position: p.position.into(), color: colour(p.color.0)?, intensity: p.intensity }
+                    Light::Point { position: p.position.into(), velocity: p.velocity.into(), color: colour(p.color.0)?, intensity: p.intensity }
                 }
                 LightKindDesc::Ambient(a) => {
                     non_negative("intensity", a.intensity)?;

@@ -125,7 +125,7 @@ fn the_example_parses() {
         Light::Directional { direction, .. } => assert_eq!(*direction, Vec3::splat(-1.0).normalize()),
         other => panic!("{other:?}"),
     }
-    assert_eq!(scene.lights[1], Light::Point { position: Vec3::new(0.0, 3.0, 0.0), color: Vec3::new(1.0, 0.9, 0.8), intensity: 10.0 });
+    assert_eq!(scene.lights[1], Light::Point { position: Vec3::new(0.0, 3.0, 0.0), velocity: Vec3::ZERO, color: Vec3::new(1.0, 0.9, 0.8), intensity: 10.0 });
     assert_eq!(scene.lights[2], Light::Ambient { color: Vec3::splat(0.05), intensity: 1.0 });
     assert_eq!(scene.environment.as_deref(), Some(dir.path().join("studio.hdr").as_path()));
     assert_eq!(scene.camera_index("main"), Some(0));
@@ -167,7 +167,7 @@ fn defaults() {
     assert_eq!(s.objects[1].mesh.bounds(), Some((Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 0.0, 0.5))));
     assert_eq!(s.objects[2].mesh.bounds(), Some((Vec3::splat(-0.5), Vec3::splat(0.5))));
     assert_eq!(s.objects[3].mesh.vertex_count(), 49 * 17);
-    assert_eq!(s.lights[1], Light::Point { position: Vec3::new(1.0, 2.0, 3.0), color: Vec3::ONE, intensity: 1.0 });
+    assert_eq!(s.lights[1], Light::Point { position: Vec3::new(1.0, 2.0, 3.0), velocity: Vec3::ZERO, color: Vec3::ONE, intensity: 1.0 });
     assert!(s.environment.is_none());
     // An empty scene is a scene.
     assert_eq!(parse("Scene()", dir.path()).unwrap(), Scene::default());

@@ -38,17 +38,23 @@ impl Technique {
 
 /// The picture's side in pixels.
 pub const SIZE: u32 = 128;
-/// The undisplaced ball's segments (and half as many rings).
-const SEGMENTS: u32 = 512;
+/// The undisplaced ball's segments (and half as many rings) in [`graph`]: fine enough that its
+/// own normal error (~4e-5 rad) stays below what is measured.
+pub const SEGMENTS: u32 = 512;
 const HEIGHT: &str = "Bumps(repeat_u: 8, repeat_v: 4)";
 const EYE: DVec3 = DVec3::new(0.0, 0.5, 3.2);
 
 /// The graph of `technique` at height `scale`: a G-buffer, the technique's normal, Blinn-Phong
 /// shading with it (so that a timing includes what a frame does); outputs `normal`, `depth`, `lit`.
 pub fn graph(technique: Technique, scale: f64) -> String {
+    graph_on(technique, scale, SEGMENTS)
+}
+
+/// [`graph`] with an undisplaced ball of `base` segments for the techniques that shade it.
+pub fn graph_on(technique: Technique, scale: f64, base: u32) -> String {
     let (segments, displace) = match technique {
         Technique::Displaced { segments } => (segments, format!(", displace: (height: {HEIGHT}, scale: {scale})")),
-        _ => (SEGMENTS, String::new()),
+        _ => (base, String::new()),
     };
     let (nodes, normal) = match technique {
         Technique::Geometric | Technique::Displaced { .. } => (String::new(), "gbuf.normal"),
@@ -81,6 +87,13 @@ pub fn graph(technique: Technique, scale: f64) -> String {
         EYE.y,
         EYE.z,
         segments / 2
+    )
+}
+
+/// A graph of the ball's exact normal map alone (output `map`), as [`graph`]'s NormalMap bakes it.
+pub fn bake_graph(resolution: u32, scale: f64) -> String {
+    format!(
+        r#"Graph(size: ({resolution}, {resolution}), nodes: {{ "bake": BakeNormalMap(height: {HEIGHT}, scale: {scale}, surface: Sphere(radius: 1), resolution: {resolution}) }}, outputs: {{ "map": "bake" }})"#
     )
 }
 

@@ -11,6 +11,7 @@ use std::path::Path;
 /// Where a chart's legend goes: where its curves leave room.
 #[derive(Clone, Copy, Debug)]
 pub enum Legend {
+    UpperLeft,
     UpperRight,
     LowerRight,
     LowerLeft,
@@ -25,6 +26,7 @@ pub struct Series {
 /// Draws line series into an SVG file (written whole or not at all).
 pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_xy: bool, legend: Legend) -> Result<(), MirageError> {
     let position = match legend {
+        Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
         Legend::UpperRight => SeriesLabelPosition::UpperRight,
         Legend::LowerRight => SeriesLabelPosition::LowerRight,
         Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
@@ -45,7 +47,8 @@ pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series
         if x0 >= x1 || !x0.is_finite() {
             return Err(MirageError::Internal("chart: no data".into()));
         }
-        let colors = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+        // Ten distinct colours: a chart of two backends × five techniques names each once.
+        let colors = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK, RGBColor(255, 140, 0), RGBColor(128, 0, 160), RGBColor(0, 128, 128), RGBColor(140, 140, 0)];
         let mut builder = ChartBuilder::on(&root);
         builder.caption(title, ("sans-serif", 20)).margin(14).x_label_area_size(40).y_label_area_size(64);
         let label = |v: &f64| if log_xy { format!("{v:.0e}") } else { format!("{v:.2}") };
@@ -57,7 +60,8 @@ pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series
                     .x_desc(x_label)
                     .y_desc(y_label)
                     .y_label_formatter(&label)
-                    .x_label_formatter(&|v| if log_xy { format!("{v:.0}") } else { format!("{v:.0}") })
+                    // Whole numbers as they are; a log axis below 1 in exponent form (0.01 is 1e-2).
+                    .x_label_formatter(&|v| if log_xy && *v < 1.0 { format!("{v:.0e}") } else { format!("{v:.0}") })
                     .draw()
                     .map_err(|e| fail(&e))?;
                 for (i, s) in series.iter().enumerate() {
@@ -260,19 +264,9 @@ pub fn envmap_error_time(registry: &Registry, backends: &[Backend]) -> Result<(V
         for (layout, field) in [("LatLong", "height"), ("Cube", "size"), ("Sphere", "size")] {
             let mut curve = Vec::new();
             for n in [32u32, 64, 128, 256, 512, 1024] {
-                let mut sources = SourceMap::default();
-                let id = sources.add(format!("mirror-ball-{layout}-{n}"), crate::mirror_ball::graph(crate::mirror_ball::SKY, &format!("{layout}({field}: {n})"), 256, false), None);
-                let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
-                let mut exec = backend.prepare(loaded.plan)?;
-                let mut outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
-                let mut times = Vec::new();
-                for _ in 0..5 {
-                    let start = std::time::Instant::now();
-                    outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
-                    times.push(start.elapsed().as_secs_f64() * 1e3);
-                }
-                times.sort_by(f64::total_cmp);
-                let (ms, rmse) = (times[2], crate::mirror_ball::reflection_error(&outputs, &truth)?);
+                let text = crate::mirror_ball::graph(crate::mirror_ball::SKY, &format!("{layout}({field}: {n})"), 256, false);
+                let (outputs, ms, _) = timed_run(registry, backend, &format!("mirror-ball-{layout}-{n}"), text)?;
+                let rmse = crate::mirror_ball::reflection_error(&outputs, &truth)?;
                 curve.push((ms, rmse));
                 points.push(EnvPoint { layout, resolution: n, backend: backend.name(), ms, rmse });
             }
@@ -332,4 +326,115 @@ pub fn sphere_texgen_error(registry: &Registry) -> Result<Vec<Series>, MirageErr
         rim.push((triangles, e_rim));
     }
     Ok(vec![Series { name: "the whole ball".into(), points: all }, Series { name: "its rim (n·v < 0.26)".into(), points: rim }])
+}
+
+/// Runs `text` (a graph) on `backend` once: its outputs, 0 ms, and its scene (empty without).
+fn run_once(registry: &Registry, backend: &Backend, name: &str, text: String) -> Result<(Vec<(String, mirage_core::RgbaImage)>, f64, std::sync::Arc<mirage_scene::Scene>), MirageError> {
+    timed_runs(registry, backend, name, text, 0)
+}
+
+/// Runs `text` (a graph) on `backend`: its outputs after a warm-up run, the median of five more
+/// runs' wall times (ms), and its scene.
+fn timed_run(registry: &Registry, backend: &Backend, name: &str, text: String) -> Result<(Vec<(String, mirage_core::RgbaImage)>, f64, std::sync::Arc<mirage_scene::Scene>), MirageError> {
+    timed_runs(registry, backend, name, text, 5)
+}
+
+fn timed_runs(registry: &Registry, backend: &Backend, name: &str, text: String, runs: usize) -> Result<(Vec<(String, mirage_core::RgbaImage)>, f64, std::sync::Arc<mirage_scene::Scene>), MirageError> {
+    let mut sources = SourceMap::default();
+    let id = sources.add(name.to_owned(), text, None);
+    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+    let scene = loaded.plan.scene.clone().unwrap_or_default();
+    let mut exec = backend.prepare(loaded.plan)?;
+    let mut outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let start = std::time::Instant::now();
+        outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    Ok((outputs, times.get(times.len() / 2).copied().unwrap_or(0.0), scene))
+}
+
+/// Bump mapping's normal error against the height of the bumps (bump_truth's ball, CPU; the GPU
+/// agrees to three digits, tests/bump.rs): geometric normals, the bump formula and a normal map
+/// baked from the exact displaced surface, each with its rate fitted over 0.08 … 0.01 (below,
+/// the mesh's own error, ~4e-5, takes over).
+pub fn bump_error_height(registry: &Registry) -> Result<Vec<Series>, MirageError> {
+    use crate::bump_truth::{Technique, fitted_rate, graph, normal_error};
+    let backend = Backend::cpu(registry, None)?;
+    let scales = [0.16, 0.08, 0.04, 0.02, 0.01, 0.005];
+    let mut series = Vec::new();
+    for t in [Technique::Geometric, Technique::Bump, Technique::NormalMap { resolution: 1024 }] {
+        let mut points = Vec::new();
+        for s in scales {
+            let (outputs, _, scene) = timed_run(registry, &backend, "bump.ron", graph(t, s))?;
+            points.push((s, normal_error(&outputs, &scene, t, s)?));
+        }
+        let name = match t {
+            // The exact bake's error is its filtering's and the mesh's: no rate of the height.
+            Technique::NormalMap { .. } => format!("{}, exact bake", t.name()),
+            _ => format!("{} (rate {:.2})", t.name(), fitted_rate(&points[1..5])),
+        };
+        series.push(Series { name, points });
+    }
+    Ok(series)
+}
+
+/// The segments of the ball the error-against-time chart shades (its own normals are off by
+/// ~3e-4 rad, below the bump formula's error at its height).
+pub const BUMP_TIME_BASE: u32 = 128;
+
+/// One technique's point of the bump error-against-time chart.
+pub struct BumpPoint {
+    pub technique: String,
+    pub backend: String,
+    pub ms: f64,
+    pub error: f64,
+}
+
+/// The ball's normal error against its frame time (bump_truth's ball and graph, bumps 0.04 high)
+/// per technique and backend: geometric normals, the bump formula and normal maps read from 8-
+/// and 16-bit files baked from the exact displaced surface at 128² … 2048², on a ball of
+/// [`BUMP_TIME_BASE`] segments as a real-time scene would draw it, and the displaced geometry at
+/// 64 … 1024 segments. The maps are baked once, before the timed runs, into `dir`.
+pub fn bump_error_time(registry: &Registry, backends: &[Backend], dir: &Path) -> Result<(Vec<Series>, Vec<BumpPoint>), MirageError> {
+    use crate::bump_truth::{Technique, normal_error};
+    use mirage_core::io::{Content, FileFormat, stage_image};
+    let scale = 0.04;
+    let graph = |t: Technique, scale: f64| crate::bump_truth::graph_on(t, scale, BUMP_TIME_BASE);
+    let (mut series, mut points) = (Vec::new(), Vec::new());
+    for backend in backends {
+        let mut measure = |name: String, t: Technique, text: String| -> Result<(f64, f64), MirageError> {
+            let (outputs, ms, scene) = timed_run(registry, backend, "bump.ron", text)?;
+            let error = normal_error(&outputs, &scene, t, scale)?;
+            points.push(BumpPoint { technique: name, backend: backend.name().to_owned(), ms, error });
+            Ok((ms, error))
+        };
+        for t in [Technique::Geometric, Technique::Bump] {
+            let p = measure(t.name(), t, graph(t, scale))?;
+            series.push(Series { name: format!("{} ({})", t.name(), backend.name()), points: vec![p] });
+        }
+        for (format, bits) in [(FileFormat::Png8, 8), (FileFormat::Png16, 16)] {
+            let mut curve = Vec::new();
+            for resolution in [128u32, 256, 512, 1024, 2048] {
+                // The exact bake, read back from a file as a map made elsewhere would be.
+                let t = Technique::NormalMap { resolution };
+                let (baked, _, _) = run_once(registry, backend, "bake.ron", crate::bump_truth::bake_graph(resolution, scale))?;
+                let map = baked.iter().find(|(n, _)| n == "map").map(|(_, m)| m).ok_or_else(|| MirageError::Internal("bump chart: no map output".into()))?;
+                let file = dir.join(format!("bump-map-{resolution}-{bits}.png"));
+                stage_image(&file, map, format, Content::Data).and_then(|s| s.commit()).map_err(|e| MirageError::Environment(e.to_string()))?;
+                let text = graph(t, scale).replace(r#""map":  NormalMap(gbuffer: "gbuf", map: "bake")"#, &format!(r#""map":  NormalMap(gbuffer: "gbuf", source: File(path: "{}"))"#, file.display()));
+                curve.push(measure(format!("normal map {resolution}², {bits}-bit file"), t, text)?);
+            }
+            series.push(Series { name: format!("normal map, {bits}-bit files 128²…2048² ({})", backend.name()), points: curve });
+        }
+        let mut curve = Vec::new();
+        for segments in [64u32, 128, 256, 512, 1024] {
+            let t = Technique::Displaced { segments };
+            curve.push(measure(t.name(), t, graph(t, scale))?);
+        }
+        series.push(Series { name: format!("displaced mesh 64…1024 segments ({})", backend.name()), points: curve });
+    }
+    Ok((series, points))
 }

@@ -175,3 +175,117 @@ fn displaced_geometry_converges_to_its_surface_as_it_is_tessellated() {
         }
     }
 }
+
+/// The covered pixels' normals of output `name`, with the geometric normal beside each.
+fn covered_normals<'a>(out: &'a [(String, RgbaImage)], name: &str) -> impl Iterator<Item = (DVec3, DVec3)> + 'a {
+    let (n, g, d) = (output(out, name), output(out, "geometric"), output(out, "depth"));
+    let v = |p: [f32; 4]| DVec3::new(p[0].into(), p[1].into(), p[2].into());
+    (0..d.pixels().len()).filter(move |&i| d.pixels()[i][3] == 1.0).map(move |i| (v(n.pixels()[i]), v(g.pixels()[i])))
+}
+
+#[test]
+fn growing_heights_lay_the_normal_down_but_never_through_the_surface() {
+    // Bricks on a ball (seen from above, so a pole and the seam at u = 0 are in view) at heights
+    // from 2 cm to absurd: every normal stays finite and unit, on the viewer's side of the
+    // surface, and tilts further as the height grows (the bump's N component, |P_u × P_v|, is
+    // never outweighed into a flip; its tilt tends to 90°).
+    let registry = Registry::with_builtins();
+    let backends = backends(&registry);
+    let graph = |scale: f64| {
+        format!(
+            r#"Graph(size: (96, 96),
+    scene: Scene(
+        cameras: {{ "main": (position: (-1.6, 2.2, 0.4), look_at: (0, 0, 0), fov_y: 45) }},
+        materials: {{ "m": (base_color: (1, 1, 1)) }},
+        objects: {{ "ball": (mesh: Sphere(radius: 1, segments: 96, rings: 48), material: "m") }},
+    ),
+    nodes: {{
+        "gbuf": Raster,
+        "bump": BumpMap(gbuffer: "gbuf", height: Bricks(columns: 16, rows: 8, mortar: 0.004, bevel: 0.01), scale: {scale}),
+    }},
+    outputs: {{ "bump": "bump.normal", "geometric": "gbuf.normal", "depth": "gbuf.depth" }},
+)"#
+        )
+    };
+    for backend in &backends {
+        let mut previous = 0.0;
+        for scale in [0.02, 1.0, 100.0, 1000.0] {
+            let out = run(backend, &compile(&registry, &graph(scale)));
+            let (mut tilt, mut count) = (0.0, 0);
+            for (n, g) in covered_normals(&out, "bump") {
+                assert!(n.is_finite() && (n.length() - 1.0).abs() < 1e-5, "{} at {scale}: normal {n}", backend.name());
+                assert!(n.dot(g) > 0.0, "{} at {scale}: {n} turned through the surface ({g})", backend.name());
+                tilt += n.dot(g).clamp(-1.0, 1.0).acos();
+                count += 1;
+            }
+            let mean = tilt / count as f64;
+            println!("{}: bricks at {scale}: mean tilt {mean:.3} rad", backend.name());
+            assert!(mean > previous && mean < std::f64::consts::FRAC_PI_2, "{} at {scale}: mean tilt {mean} after {previous}", backend.name());
+            previous = mean;
+        }
+    }
+}
+
+#[test]
+fn degenerate_frames_and_empty_texels_keep_the_surface_s_normal() {
+    // An OBJ quad whose corners share one uv (zero-area uvs: ∂P/∂u = ∂P/∂v = 0) beside a Plane,
+    // bump-mapped and normal-mapped with EXR maps of zero vectors (0.5, 0.5, 0.5), of NaN, and
+    // of a real tilt towards +u: where the frame or the texel is empty the normal is the
+    // surface's own, and nothing is NaN.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("flat.obj"), "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0.5 0.5\nvn 0 1 0\nf 1/1/1 4/1/1 3/1/1 2/1/1\n").unwrap();
+    for (name, texel) in [("zero", [0.5, 0.5, 0.5, 1.0]), ("nan", [f32::NAN, 0.5, 1.0, 1.0]), ("tilt", [0.8, 0.5, 0.9, 1.0])] {
+        let map = RgbaImage::from_pixels(2, 2, vec![texel; 4]).unwrap();
+        let file = dir.path().join(format!("{name}.exr"));
+        mirage_core::io::stage_image(&file, &map, mirage_core::io::FileFormat::Exr, mirage_core::io::Content::Data).unwrap().commit().unwrap();
+    }
+    let text = r#"Graph(size: (96, 48),
+    scene: Scene(
+        cameras: { "main": (position: (0, 3, 2.5), look_at: (0, 0, 0), fov_y: 60) },
+        materials: { "m": (base_color: (1, 1, 1)) },
+        objects: {
+            "obj":   (mesh: Obj(path: "flat.obj"), material: "m", translate: (-1.1, 0, 0)),
+            "plane": (mesh: Plane(size: (2, 2)), material: "m", translate: (1.1, 0, 0)),
+        },
+    ),
+    nodes: {
+        "gbuf": Raster,
+        "bump": BumpMap(gbuffer: "gbuf", height: Bumps(repeat_u: 3, repeat_v: 3), scale: 0.3),
+        "zero": NormalMap(gbuffer: "gbuf", source: File(path: "zero.exr")),
+        "nan":  NormalMap(gbuffer: "gbuf", source: File(path: "nan.exr")),
+        "tilt": NormalMap(gbuffer: "gbuf", source: File(path: "tilt.exr")),
+    },
+    outputs: { "bump": "bump.normal", "zero": "zero.normal", "nan": "nan.normal", "tilt": "tilt.normal", "geometric": "gbuf.normal", "depth": "gbuf.depth", "uv": "gbuf.uv" },
+)"#;
+    let registry = Registry::with_builtins();
+    let plan = Arc::new(compile_text("t.ron", text, dir.path(), &registry.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")));
+    for backend in &backends(&registry) {
+        let out = run(backend, &plan);
+        let (uv, depth) = (output(&out, "uv"), output(&out, "depth"));
+        let at = |name: &str, i: usize| {
+            let p = output(&out, name).pixels()[i];
+            DVec3::new(p[0].into(), p[1].into(), p[2].into())
+        };
+        let mut counts = [0; 2];
+        for i in 0..depth.pixels().len() {
+            if depth.pixels()[i][3] != 1.0 {
+                continue;
+            }
+            let (g, object) = (at("geometric", i), uv.pixels()[i][3] as usize);
+            counts[object] += 1;
+            for name in ["bump", "zero", "nan", "tilt"] {
+                let n = at(name, i);
+                assert!(n.is_finite(), "{}: {name} at pixel {i}: {n}", backend.name());
+                // The OBJ's zero-area uvs: no frame, so nothing tilts; a zero or NaN texel: no tilt.
+                if object == 0 || name == "zero" || name == "nan" {
+                    assert!((n - g).length() < 1e-6, "{}: {name} at pixel {i} of object {object}: {n} against {g}", backend.name());
+                }
+            }
+            if object == 1 {
+                // The real texel on the plane's frame: towards +u, which is +x.
+                assert!(at("tilt", i).x > 0.5, "{}: the tilted map at pixel {i} gives {}", backend.name(), at("tilt", i));
+            }
+        }
+        assert!(counts[0] > 300 && counts[1] > 300, "{}: pixels per object {counts:?}", backend.name());
+    }
+}

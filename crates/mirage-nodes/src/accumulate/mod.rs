@@ -47,7 +47,7 @@ pub fn kind() -> NodeKind {
     .param(ParamSpec::float("filter_width", 1.0, 0.0, 16.0, "width in pixels of the box the jitter covers"))
     .param(ParamSpec::bool("lens", false, "sample the camera's lens (depth of field; needs an aperture)"))
     .param(ParamSpec::bool("time", false, "sample the shutter interval (motion blur)"))
-    .param(ParamSpec::vec2("shutter", [0.0, 1.0], "shutter open and close times, seconds"))
+    .param(ParamSpec::vec2("shutter", [0.0, 1.0], "shutter open and close times, seconds from the frame's time (`mirage run --time`)"))
     .param(ParamSpec::choice(
         "offset",
         "None",
@@ -318,9 +318,10 @@ impl AccumSettings {
                     c.lens = Vec2::new(d[0], d[1]);
                 }
                 if let Some([open, close]) = self.time {
-                    // Stratified in time: the i-th of n equal slices, at its centre, in a shuffled order.
+                    // Stratified in time: the i-th of n equal slices, at its centre, in a shuffled
+                    // order; the shutter opens and closes relative to the frame's time.
                     let slot = permuted(i as u64, stride, 1, n as u64);
-                    c.time = open + (close - open) * (slot as f32 + 0.5) / n as f32;
+                    c.time = outer.time + (open + (close - open) * (slot as f32 + 0.5) / n as f32);
                 }
                 c.weight = match &self.samples {
                     Samples::Offsets(list) => list[i % list.len()][2],

@@ -110,14 +110,17 @@ pub(crate) fn scene_params(spec: NodeSpec) -> NodeSpec {
 /// `scene_params` of a node that computes its output per vertex (VertexFog, SphereTexgen): its
 /// fragments carry no world position to clip at a mirror's plane, so a reflected camera is refused.
 pub(crate) fn per_vertex_scene_params(spec: NodeSpec) -> NodeSpec {
-    scene_params(spec).scene_check(|params, scene| {
-        check_scene(params, scene)?;
-        let camera = params.str("camera").ok().and_then(|c| scene?.camera(c));
-        match camera.and_then(|c| c.mirror) {
-            Some(_) => Err(("camera", "this camera is reflected in a mirror, and a per-vertex node does not clip at the mirror's plane: draw the mirror's view with `Raster`".into())),
-            None => Ok(()),
-        }
-    })
+    scene_params(spec).scene_check(check_per_vertex_scene)
+}
+
+/// The scene check of `per_vertex_scene_params`.
+pub(crate) fn check_per_vertex_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
+    check_scene(params, scene)?;
+    let camera = params.str("camera").ok().and_then(|c| scene?.camera(c));
+    match camera.and_then(|c| c.mirror) {
+        Some(_) => Err(("camera", "this camera is reflected in a mirror, and a per-vertex node does not clip at the mirror's plane: draw the mirror's view with `Raster`".into())),
+        None => Ok(()),
+    }
 }
 
 /// What a Raster step draws: resolved once per execution.

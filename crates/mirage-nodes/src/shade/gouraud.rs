@@ -22,7 +22,15 @@ pub fn gouraud_kind() -> NodeKind {
     .param(super::model_param())
     .param(ParamSpec::color("background", [0.0, 0.0, 0.0, 0.0], "colour where nothing is drawn"))
     .param(crate::color_format_param());
-    let spec = crate::raster::per_vertex_scene_params(spec);
+    let spec = crate::raster::per_vertex_scene_params(spec).scene_check(|params, scene| {
+        crate::raster::check_per_vertex_scene(params, scene)?;
+        super::check_scene(params, scene)?;
+        // Its lights are one uniform block for every vertex of every subframe.
+        match scene.and_then(|s| s.lights.iter().find(|l| l.moves())) {
+            Some(_) => Err(("model", "the scene has a moving light, which Gouraud does not follow: light it with Shade".into())),
+            None => Ok(()),
+        }
+    });
     NodeKind { spec, cpu: Arc::new(create), gpu: Arc::new(super::gouraud_gpu::create) }
 }
 

@@ -54,6 +54,8 @@ pub(crate) fn uniforms(s: &ShadeSettings) -> Uniforms {
 
 struct ShadeGpu {
     pass: FullscreenPass,
+    /// With a moving light, the lights are written for each subframe's time.
+    settings: ShadeSettings,
     uniforms: Uniforms,
     /// `shade_model`, the library's override.
     overrides: [(&'static str, f64); 1],
@@ -68,7 +70,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     let size = std::mem::size_of::<Uniforms>() as u64;
     let overrides = [("shade_model", settings.model as u8 as f64)];
     let pass = FullscreenPass::specialized(gpu, &step.node, &shader_source(SHADER), "fs_shade", 5, size, plan.output_format(step, 0), &Overrides::new(overrides))?;
-    Ok(Box::new(ShadeGpu { pass, uniforms: uniforms(&settings), overrides }))
+    Ok(Box::new(ShadeGpu { pass, uniforms: uniforms(&settings), settings, overrides }))
 }
 
 impl GpuNode for ShadeGpu {
@@ -78,10 +80,17 @@ impl GpuNode for ShadeGpu {
         let depth = pass.input(0)?;
         let inputs = [depth, pass.inputs[1].unwrap_or(depth), pass.inputs[2].unwrap_or(depth), pass.input(3)?, pass.inputs[4].unwrap_or(depth)];
         let target = pass.output(0)?;
+        if self.settings.lights_move() {
+            self.uniforms = uniforms(&self.settings.at(pass.subframe.time));
+        }
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
     }
 
     fn pixel_shader(&self) -> Option<PixelShader> {
+        // A fused pass's parameters are written once: moving lights run unfused.
+        if self.settings.lights_move() {
+            return None;
+        }
         Some(PixelShader { library: pixel_library(SHADER, "shade"), function: "shade_pixel", params: Some(PixelParams { name: "shade_params", ty: "ShadeParams", bytes: bytemuck::bytes_of(&self.uniforms).to_vec() }), overrides: self.overrides.to_vec() })
     }
 }

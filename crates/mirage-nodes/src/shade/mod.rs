@@ -24,7 +24,7 @@ pub const MAX_LIGHTS: usize = 16;
 pub fn kind() -> NodeKind {
     let spec = NodeSpec::new(
         "Shade",
-        "Shades a G-buffer with the scene's lights. Unlit: the albedo. Lambert: albedo ⊙ (Σ ambient radiance + Σ E·max(0, n·l)). Phong and Blinn-Phong add specular ⊙ Σ E·S, with S = max(0, r·v)^shininess, r = 2(n·l)n − l (Phong), or S = max(0, n·h)^shininess, h = normalize(l + v) (Blinn-Phong), S = 0 where n·l ≤ 0 (no highlight from a light behind the surface), x^0 = 1. n is the unit G-buffer normal, l the unit direction to the light (−direction for a directional light), v the unit direction from the surface point to the `camera`'s position, E a light's colour × intensity, divided by d² at distance d for a point light; `specular` and `shininess` are the material's (the G-buffer's `material`); the specular term is added as light, not scaled by the material's alpha or opacity. Pixels no object covers get `background` (straight alpha); a multisampled edge's coverage lets it show through.",
+        "Shades a G-buffer with the scene's lights. Unlit: the albedo. Lambert: albedo ⊙ (Σ ambient radiance + Σ E·max(0, n·l)). Phong and Blinn-Phong add specular ⊙ Σ E·S, with S = max(0, r·v)^shininess, r = 2(n·l)n − l (Phong), or S = max(0, n·h)^shininess, h = normalize(l + v) (Blinn-Phong), S = 0 where n·l ≤ 0 (no highlight from a light behind the surface), x^0 = 1. n is the unit G-buffer normal, l the unit direction to the light (−direction for a directional light), v the unit direction from the surface point to the `camera`'s position, E a light's colour × intensity, divided by d² at distance d for a point light (a moving one where it is at the subframe's time); `specular` and `shininess` are the material's (the G-buffer's `material`); the specular term is added as light, not scaled by the material's alpha or opacity. Pixels no object covers get `background` (straight alpha); a multisampled edge's coverage lets it show through.",
     )
     .numbers("reads only a Raster's G-buffer and the scene's lights (finite by validation)")
     .per_pixel()
@@ -44,6 +44,8 @@ pub fn kind() -> NodeKind {
     .param(ParamSpec::string("camera", Some("main"), "the scene camera whose position is the eye of the specular models (the one the G-buffer was drawn with)"))
     .param(ParamSpec::color("background", [0.0, 0.0, 0.0, 0.0], "colour where nothing is drawn"))
     .param(crate::color_format_param())
+    // A moving light's position is that of the subframe's time.
+    .reads(mirage_core::ContextDims::TIME)
     .unread_inputs_by(|p| match p.decode("model", MODELS).unwrap_or(Model::BlinnPhong) {
         Model::Unlit => &["position", "normal", "material"],
         Model::Lambert => &["material"],
@@ -97,7 +99,7 @@ impl Model {
 /// The `model` variants.
 const MODELS: &Variants<Model> = &[("Unlit", |_| Ok(Model::Unlit)), ("Lambert", |_| Ok(Model::Lambert)), ("Phong", |_| Ok(Model::Phong)), ("BlinnPhong", |_| Ok(Model::BlinnPhong))];
 
-fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
+pub(crate) fn check_scene(params: &Params, scene: Option<&Scene>) -> Result<(), (&'static str, String)> {
     let model = params.decode("model", MODELS).map_err(|e| ("model", e.to_string()))?;
     if model.specular() {
         crate::raster::check_camera(params, scene)?;
@@ -123,6 +125,16 @@ pub(crate) struct ShadeSettings {
 }
 
 impl ShadeSettings {
+    /// Whether a light moves, so that the lights are those of each subframe's time.
+    pub fn lights_move(&self) -> bool {
+        self.lit() && self.lights.iter().any(Light::moves)
+    }
+
+    /// The settings with the lights where they are at `time`.
+    pub fn at(&self, time: f32) -> Self {
+        Self { lights: self.lights.iter().map(|l| l.at(time)).collect(), ..self.clone() }
+    }
+
     pub fn new(params: &Params, scene: Option<&Scene>) -> Result<Self, ParamError> {
         let model = params.decode("model", MODELS)?;
         let background = mirage_core::color::premultiply(params.color("background")?);

@@ -35,6 +35,10 @@ enum Command {
         /// Run every step on its own: no fused passes (the results are the same, bit for bit).
         #[arg(long)]
         unfused: bool,
+        /// The frame's time in seconds: where the scene's moving objects and lights are (an
+        /// accumulation's shutter opens and closes relative to it). Default 0.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        time: f32,
         #[command(flatten)]
         input: InputArgs,
     },
@@ -204,6 +208,8 @@ enum ChartKind {
     Envmap,
     EnvmapParallax,
     SphereTexgen,
+    Bump,
+    BumpTime,
 }
 
 fn main() -> ExitCode {
@@ -234,7 +240,7 @@ fn main() -> ExitCode {
 fn run(command: Command) -> Result<(), MirageError> {
     let registry = Registry::with_builtins();
     match command {
-        Command::Run { graph, backend, out, set, unfused, input } => run_graph(&registry, &graph, backend, &out, &set, unfused, &input.limits(&graph)?),
+        Command::Run { graph, backend, out, set, unfused, time, input } => run_graph(&registry, &graph, backend, &out, &set, unfused, time, &input.limits(&graph)?),
         Command::Check { graphs, input } => {
             // Each graph's errors are printed once, as it is checked; the result is a summary.
             let mut failed = Vec::new();
@@ -281,7 +287,11 @@ fn run(command: Command) -> Result<(), MirageError> {
     }
 }
 
-fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool, limits: &Limits) -> Result<(), MirageError> {
+#[allow(clippy::too_many_arguments)]
+fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool, time: f32, limits: &Limits) -> Result<(), MirageError> {
+    if !time.is_finite() {
+        return Err(MirageError::User(format!("--time must be a finite number of seconds, not {time}")));
+    }
     // Validate first (cheap, and the user's mistakes come before the machine's).
     load_graph(graph, &registry.specs, set, limits)?;
     let (backend, note) = Backend::select(choice, registry)?;
@@ -298,7 +308,8 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     let mut execution = backend.prepare(loaded.plan.clone())?;
     let bar = indicatif::ProgressBar::new(loaded.plan.steps.len() as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
-    let images = execution.run(&Default::default(), |i, node| {
+    let frame = mirage_core::SubframeContext { time, ..Default::default() };
+    let images = execution.run(&frame, |i, node| {
         bar.set_position(i as u64);
         bar.set_message(node.to_string());
     });
@@ -364,6 +375,8 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::Envmap => "envmap",
         ChartKind::EnvmapParallax => "envmap-parallax",
         ChartKind::SphereTexgen => "sphere-texgen",
+        ChartKind::Bump => "bump",
+        ChartKind::BumpTime => "bump-time",
     };
     let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
     let table = |series: &[Series], unit: &str| {
@@ -408,6 +421,27 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
             let series = mirage::chart::sphere_texgen_error(registry)?;
             table(&series, "tris");
             line_chart(&path, "Per-vertex against per-pixel sphere mapping (RMSE)", "ball triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::Bump => {
+            let series = mirage::chart::bump_error_height(registry)?;
+            table(&series, "high");
+            line_chart(&path, "Bumped ball: normal error against the height of the bumps", "bump height (ball radius 1)", "RMS angle to the exact normal, rad", &series, true, Legend::UpperLeft)?
+        }
+        ChartKind::BumpTime => {
+            let mut backends = vec![mirage::Backend::cpu(registry, None)?];
+            match mirage::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            // The maps are baked beside the chart.
+            let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let (series, points) = mirage::chart::bump_error_time(registry, &backends, dir)?;
+            println!("| technique | backend | frame ms | RMS angle, rad |");
+            println!("|---|---|---|---|");
+            for p in &points {
+                println!("| {} | {} | {:.1} | {:.2e} |", p.technique, p.backend, p.ms, p.error);
+            }
+            line_chart(&path, "Bumped ball, bumps 0.04 high: normal error against frame time", "frame time, ms", "RMS angle to the exact normal, rad", &series, true, Legend::UpperRight)?
         }
         ChartKind::EnvmapParallax => {
             let (series, pictures) = mirage::chart::envmap_parallax(registry)?;

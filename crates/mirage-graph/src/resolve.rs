@@ -290,6 +290,11 @@ fn check_params(decl: &NodeDecl, scene: Option<&mirage_scene::Scene>, scene_name
     {
         errors.push(locate(e));
     }
+    if let Some(check) = decl.spec.connection_check
+        && let Err(e) = check(&params, &|name| decl.inputs.iter().any(|i| i.port == name))
+    {
+        errors.push(locate(e));
+    }
     // A scene that failed to load is reported once, not again by every node that needs it.
     if let Some(check) = decl.spec.scene_check
         && (scene.is_some() || !scene_named)

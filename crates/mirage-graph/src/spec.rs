@@ -90,6 +90,9 @@ pub struct NodeSpec {
     pub scene_check: Option<fn(&Params, Option<&mirage_scene::Scene>) -> Result<(), (&'static str, String)>>,
     /// Evaluations per output pixel, for the work budget (a bake's samples per texel); `None`: 1.
     pub work_per_pixel: Option<fn(&Params) -> u64>,
+    /// Validation of parameters against which optional inputs the graph connects (given whether
+    /// an input, by name, is connected); errors name a parameter.
+    pub connection_check: Option<fn(&Params, &dyn Fn(&str) -> bool) -> Result<(), (&'static str, String)>>,
 }
 
 impl NodeSpec {
@@ -109,6 +112,7 @@ impl NodeSpec {
             drives_from: None,
             check: None,
             scene_check: None,
+            connection_check: None,
             work_per_pixel: None,
         }
     }
@@ -195,6 +199,10 @@ impl NodeSpec {
     }
     pub fn scene_check(mut self, f: fn(&Params, Option<&mirage_scene::Scene>) -> Result<(), (&'static str, String)>) -> Self {
         self.scene_check = Some(f);
+        self
+    }
+    pub fn connection_check(mut self, f: fn(&Params, &dyn Fn(&str) -> bool) -> Result<(), (&'static str, String)>) -> Self {
+        self.connection_check = Some(f);
         self
     }
     /// What one output pixel costs the work budget (see [`NodeSpec::work_per_pixel`]).

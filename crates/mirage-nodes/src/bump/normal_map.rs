@@ -45,6 +45,12 @@ pub fn normal_map_kind() -> NodeKind {
     .param(materials_param())
     .param(crate::color_format_param())
     .scene_check(check_materials)
+    .connection_check(|params, connected| match is_file(params) {
+        Ok(true) if connected("map") => Err(("source", "`source: File(...)` reads the map from its file: disconnect the `map` input, or use `source: Input`".into())),
+        Ok(false) if !connected("map") => Err(("source", "`source: Input` needs the `map` input connected (a BakeNormalMap), or use `source: File(path: \"…\")`".into())),
+        Ok(_) => Ok(()),
+        Err(e) => Err(("source", e.to_string())),
+    })
     .reads_channels_by(|_, input| match input {
         "depth" => 0b1000,
         "uv" => 0b0111,
@@ -88,15 +94,13 @@ pub(crate) struct NormalMapSettings {
 impl NormalMapSettings {
     pub fn new(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
         let param = |e| NodeError::param(&step.node, e);
+        // Validation (the connection check) matched `source` to the `map` input.
         let file = match is_file(&step.params).map_err(param)? {
             true => {
                 let (_, fields) = step.params.variant("source").map_err(param)?;
-                if step.inputs[4].is_some() {
-                    return Err(NodeError::user(&step.node, "`source: File(...)` reads the map from its file: disconnect the `map` input, or use `source: Input`"));
-                }
                 Some(crate::image_file::load_data(&step.node, fields.path("path").map_err(param)?, plan)?)
             }
-            false if step.inputs[4].is_none() => return Err(NodeError::user(&step.node, "`source: Input` needs the `map` input connected (a BakeNormalMap), or use `source: File(path: \"…\")`")),
+            false if step.inputs[4].is_none() => return Err(NodeError::internal(&step.node, "`source: Input` without the `map` input (validation should have caught this)")),
             false => None,
         };
         Ok(Self { green: green_of(&step.params).map_err(param)?, strength: step.params.float("strength").map_err(param)?, file, materials: MaterialMask::new(step, plan)? })

@@ -76,8 +76,9 @@ fn plane_normal(b_u: f64, b_v: f64) -> DVec3 {
     DVec3::new(4.0, b_u, 0.0).cross(DVec3::new(0.0, b_v, 3.0)).normalize() * -1.0
 }
 
-/// The largest |normal − exact| over pixels whose 3 × 3 neighbourhood lies on the plane.
-fn worst_on_plane(out: &[(String, RgbaImage)], name: &str, uv: &[Option<(f64, f64)>], exact: impl Fn(f64, f64) -> DVec3) -> f64 {
+/// The largest |normal − exact| over pixels whose 3 × 3 neighbourhood lies on the plane, `exact`
+/// given each pixel's index and (u, v).
+fn worst_on_plane(out: &[(String, RgbaImage)], name: &str, uv: &[Option<(f64, f64)>], exact: impl Fn(usize, f64, f64) -> DVec3) -> f64 {
     let (normal, depth) = (output(out, name), output(out, "depth"));
     let (w, h) = (PLANE_PX.0 as usize, PLANE_PX.1 as usize);
     let on = |x: usize, y: usize| depth.pixels()[y * w + x][3] == 1.0 && uv[y * w + x].is_some();
@@ -90,7 +91,7 @@ fn worst_on_plane(out: &[(String, RgbaImage)], name: &str, uv: &[Option<(f64, f6
             }
             let (u, v) = uv[y * w + x].unwrap();
             let p = normal.pixels()[y * w + x];
-            worst = worst.max((DVec3::new(p[0].into(), p[1].into(), p[2].into()) - exact(u, v)).length());
+            worst = worst.max((DVec3::new(p[0].into(), p[1].into(), p[2].into()) - exact(y * w + x, u, v)).length());
             count += 1;
         }
     }
@@ -106,7 +107,7 @@ fn on_a_plane_bump_mapping_is_the_displaced_surface_s_normal() {
     let scale = 0.05;
     let plan = compile(&registry, &plane_graph(&format!(r#""bump": BumpMap(gbuffer: "gbuf", height: Bumps(repeat_u: 6, repeat_v: 5), scale: {scale}),"#), r#""bump": "bump.normal", "flat": "gbuf.normal""#));
     let uv = plane_uv(&plan);
-    let exact = |u: f64, v: f64| {
+    let exact = |_: usize, u: f64, v: f64| {
         let (a, c) = ((6.0 * PI * u).sin(), (5.0 * PI * v).sin());
         plane_normal(scale * 6.0 * PI * (12.0 * PI * u).sin() * c * c, scale * a * a * 5.0 * PI * (10.0 * PI * v).sin())
     };
@@ -287,5 +288,141 @@ fn degenerate_frames_and_empty_texels_keep_the_surface_s_normal() {
             }
         }
         assert!(counts[0] > 300 && counts[1] > 300, "{}: pixels per object {counts:?}", backend.name());
+    }
+}
+
+#[test]
+fn normal_maps_from_8_and_16_bit_files_lose_only_their_quantisation() {
+    // The ball's exact bake (1024²) as f32 in the graph, and read back from 8- and 16-bit PNG
+    // files: a channel to 1/255 costs ~2.6e-3 rad, one to 1/65535 next to nothing.
+    use mirage::bump_truth::bake_graph;
+    use mirage_core::io::{Content, FileFormat, stage_image};
+    let registry = Registry::with_builtins();
+    let backends = backends(&registry);
+    let dir = tempfile::tempdir().unwrap();
+    let (scale, resolution) = (0.04, 1024);
+    let t = Technique::NormalMap { resolution };
+    let bake = compile(&registry, &bake_graph(resolution, scale));
+    let map = output(&run(&backends[0], &bake), "map").clone();
+    let f32_error = ball_error(&registry, &backends, t, scale);
+    for (format, bits) in [(FileFormat::Png8, 8), (FileFormat::Png16, 16)] {
+        let file = dir.path().join(format!("map{bits}.png"));
+        stage_image(&file, &map, format, Content::Data).unwrap().commit().unwrap();
+        let text = graph(t, scale).replace(r#""map":  NormalMap(gbuffer: "gbuf", map: "bake")"#, &format!(r#""map":  NormalMap(gbuffer: "gbuf", source: File(path: "{}"))"#, file.display()));
+        let plan = compile(&registry, &text);
+        for (b, backend) in backends.iter().enumerate() {
+            let e = normal_error(&run(backend, &plan), plan.scene.as_ref().unwrap(), t, scale).unwrap();
+            println!("{}: normal map from a {bits}-bit file: {e:.2e} (f32 in the graph {:.2e})", backend.name(), f32_error[b]);
+            // Measured 2.63e-3 (8-bit) and 4.74e-5 (16-bit) against 4.65e-5 in f32, both backends.
+            match bits {
+                8 => assert!((1e-3..5e-3).contains(&e), "{}: 8-bit file {e}", backend.name()),
+                _ => assert!(e < f32_error[b] * 1.2, "{}: 16-bit file {e} against f32 {}", backend.name(), f32_error[b]),
+            }
+        }
+    }
+}
+
+#[test]
+fn a_height_file_is_differentiated_as_its_formula_is() {
+    // Bumps(repeat 2 × 2) written to a 512² EXR, BumpMap'd from the file on the plane: its
+    // central differences against the analytic derivatives, O(texel²).
+    let registry = Registry::with_builtins();
+    let dir = tempfile::tempdir().unwrap();
+    let n = 512;
+    let h = mirage_core::height::Height::Bumps { repeat: [2, 2] };
+    let pixels = (0..n * n).map(|i| [h.sample(((i % n) as f32 + 0.5) / n as f32, ((i / n) as f32 + 0.5) / n as f32).h, 0.0, 0.0, 1.0]).collect();
+    let image = RgbaImage::from_pixels(n as u32, n as u32, pixels).unwrap();
+    mirage_core::io::stage_image(&dir.path().join("h.exr"), &image, mirage_core::io::FileFormat::Exr, mirage_core::io::Content::Data).unwrap().commit().unwrap();
+    let text = plane_graph(
+        r#""file": BumpMap(gbuffer: "gbuf", height: File(path: "h.exr"), scale: 0.05),
+        "formula": BumpMap(gbuffer: "gbuf", height: Bumps(repeat_u: 2, repeat_v: 2), scale: 0.05),"#,
+        r#""file": "file.normal", "formula": "formula.normal""#,
+    );
+    let plan = Arc::new(compile_text("t.ron", &text, dir.path(), &registry.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")));
+    let uv = plane_uv(&plan);
+    for backend in &backends(&registry) {
+        let out = run(backend, &plan);
+        let formula = output(&out, "formula");
+        let worst = worst_on_plane(&out, "file", &uv, |i, _, _| {
+            let p = formula.pixels()[i];
+            DVec3::new(p[0].into(), p[1].into(), p[2].into())
+        });
+        println!("{}: a height file's bump against its formula's: worst {worst:.1e}", backend.name());
+        // Central differences of sin² at 512 texels a unit, plus bilinear filtering: measured
+        // 2.2e-5 on both backends.
+        assert!(worst < 1e-4, "{}: {worst}", backend.name());
+    }
+}
+
+#[test]
+fn a_normal_map_on_an_obj_mesh_reads_in_its_mikktspace_frame() {
+    // An OBJ quad on the floor whose u runs along +z (its uvs turned by 90°): a map tilted
+    // towards +u must tilt the normal towards +z, whatever the mesh's x axis.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("quad.obj"), "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nvn 0 1 0\nf 1/1/1 4/4/1 3/3/1 2/2/1\n").unwrap();
+    let map = RgbaImage::from_pixels(2, 2, vec![[0.8, 0.5, 0.9, 1.0]; 4]).unwrap();
+    mirage_core::io::stage_image(&dir.path().join("tilt.exr"), &map, mirage_core::io::FileFormat::Exr, mirage_core::io::Content::Data).unwrap().commit().unwrap();
+    let text = r#"Graph(size: (48, 48),
+    scene: Scene(
+        cameras: { "main": (position: (0, 3, 0.5), look_at: (0, 0, 0), fov_y: 50) },
+        materials: { "m": (base_color: (1, 1, 1)) },
+        objects: { "quad": (mesh: Obj(path: "quad.obj"), material: "m") },
+    ),
+    nodes: { "gbuf": Raster, "tilt": NormalMap(gbuffer: "gbuf", source: File(path: "tilt.exr")) },
+    outputs: { "tilt": "tilt.normal", "depth": "gbuf.depth" },
+)"#;
+    let registry = Registry::with_builtins();
+    let plan = Arc::new(compile_text("t.ron", text, dir.path(), &registry.specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")));
+    for backend in &backends(&registry) {
+        let out = run(backend, &plan);
+        let (n, d) = (output(&out, "tilt"), output(&out, "depth"));
+        let covered: Vec<[f32; 4]> = (0..d.pixels().len()).filter(|&i| d.pixels()[i][3] == 1.0).map(|i| n.pixels()[i]).collect();
+        assert!(covered.len() > 500, "{}: {} pixels", backend.name(), covered.len());
+        for p in covered {
+            // The texel decodes to (0.6, 0, 0.8): 0.6 along +u, which is +z here.
+            assert!((p[2] - 0.6).abs() < 1e-4 && p[0].abs() < 1e-4 && (p[1] - 0.8).abs() < 1e-4, "{}: {p:?}", backend.name());
+        }
+    }
+}
+
+#[test]
+fn the_sphere_s_uv_seam_shows_no_joint() {
+    // The ball seen from −x, where u wraps from 1 to 0 (the −x meridian), bump-mapped with
+    // periodic noise: across the seam neighbouring normals differ no more than anywhere else.
+    let registry = Registry::with_builtins();
+    let text = r#"Graph(size: (96, 96),
+    scene: Scene(
+        cameras: { "main": (position: (-3, 0.4, 0), look_at: (0, 0, 0), fov_y: 45) },
+        materials: { "m": (base_color: (1, 1, 1)) },
+        objects: { "ball": (mesh: Sphere(radius: 1, segments: 128, rings: 64), material: "m") },
+    ),
+    nodes: { "gbuf": Raster, "bump": BumpMap(gbuffer: "gbuf", height: Noise(repeat: 5, octaves: 3, seed: 3), scale: 0.05) },
+    outputs: { "bump": "bump.normal", "depth": "gbuf.depth", "uv": "gbuf.uv" },
+)"#;
+    let plan = compile(&registry, text);
+    for backend in &backends(&registry) {
+        let out = run(backend, &plan);
+        let (n, d, uv) = (output(&out, "bump"), output(&out, "depth"), output(&out, "uv"));
+        let (mut seam, mut elsewhere, mut pairs) = (0.0f64, 0.0f64, 0);
+        for y in 0..96 {
+            for x in 0..95 {
+                let (a, b) = (y * 96 + x, y * 96 + x + 1);
+                if d.pixels()[a][3] != 1.0 || d.pixels()[b][3] != 1.0 {
+                    continue;
+                }
+                let jump = (0..3).map(|c| f64::from(n.pixels()[a][c] - n.pixels()[b][c]).powi(2)).sum::<f64>().sqrt();
+                let (ua, ub) = (uv.pixels()[a][0], uv.pixels()[b][0]);
+                if (ua - ub).abs() > 0.5 {
+                    seam = seam.max(jump);
+                    pairs += 1;
+                } else if [ua, ub].iter().all(|u| !(0.04..0.96).contains(u)) {
+                    // Neighbours beside the seam, on either side of it.
+                    elsewhere = elsewhere.max(jump);
+                }
+            }
+        }
+        println!("{}: {pairs} pixel pairs across the seam: largest step {seam:.3}, beside it {elsewhere:.3}", backend.name());
+        assert!(pairs > 40, "{}: the seam is not in view ({pairs} pairs)", backend.name());
+        assert!(seam <= elsewhere * 1.5, "{}: the seam's step {seam} against {elsewhere} beside it", backend.name());
     }
 }

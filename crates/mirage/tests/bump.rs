@@ -426,3 +426,56 @@ fn the_sphere_s_uv_seam_shows_no_joint() {
         assert!(seam <= elsewhere * 1.5, "{}: the seam's step {seam} against {elsewhere} beside it", backend.name());
     }
 }
+
+#[test]
+fn grazing_light_and_view_fall_off_gracefully() {
+    // A bump-mapped plane (bumps tilting its normal by up to 0.26 rad) lit by one sun at
+    // decreasing elevations and seen almost edge-on: every pixel finite and non-negative, the
+    // mean light falling steadily as the sun sets; below the horizon by more than the bumps tilt
+    // only the ambient light is left. (Between, bump mapping's known limit: the bumps facing the
+    // sun still catch it, where the true surface would shadow itself.)
+    let registry = Registry::with_builtins();
+    let backends = backends(&registry);
+    let graph = |elevation: f64, eye_height: f64| {
+        let (c, s) = (elevation.to_radians().cos(), elevation.to_radians().sin());
+        format!(
+            r#"Graph(size: (96, 64),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, {eye_height}, 3), look_at: (0, 0, 0), fov_y: 50, near: 0.01) }},
+        materials: {{ "m": (base_color: (1, 1, 1), specular: (0.5, 0.5, 0.5), shininess: 16) }},
+        objects: {{ "wall": (mesh: Plane(size: (4, 3)), material: "m") }},
+        lights: [Directional(direction: ({}, {}, 0), intensity: 1), Ambient(color: (1, 1, 1), intensity: 0.1)],
+    ),
+    nodes: {{
+        "gbuf": Raster,
+        "bump": BumpMap(gbuffer: "gbuf", height: Bumps(repeat_u: 6, repeat_v: 5), scale: 0.05),
+        "lit":  Shade(gbuffer: "gbuf", normal: "bump.normal", model: BlinnPhong),
+    }},
+    outputs: {{ "lit": "lit", "depth": "gbuf.depth" }},
+)"#,
+            -c, -s
+        )
+    };
+    let mean_light = |out: &[(String, RgbaImage)]| {
+        let (lit, depth) = (output(out, "lit"), output(out, "depth"));
+        let covered: Vec<[f32; 4]> = (0..lit.pixels().len()).filter(|&i| depth.pixels()[i][3] == 1.0).map(|i| lit.pixels()[i]).collect();
+        assert!(covered.iter().flatten().all(|c| c.is_finite() && *c >= 0.0), "a pixel is not finite or negative");
+        covered.iter().map(|p| f64::from(p[0])).sum::<f64>() / covered.len() as f64
+    };
+    for backend in &backends {
+        // The view from 2° above the plane to 1 m up.
+        for eye in [0.1, 1.0] {
+            let mut previous = f64::INFINITY;
+            let mut last = 0.0;
+            for elevation in [45.0, 10.0, 2.0, 0.0, -2.0, -20.0] {
+                let light = mean_light(&run(backend, &compile(&registry, &graph(elevation, eye))));
+                println!("{}: eye {eye} m, sun at {elevation}°: mean light {light:.4}", backend.name());
+                assert!(light <= previous, "{} (eye {eye}): the light rose to {light} as the sun went down to {elevation}°", backend.name());
+                previous = light;
+                last = light;
+            }
+            // 20° below the horizon, beyond the bumps' tilt: the ambient light alone.
+            assert!((last - 0.1).abs() < 1e-6, "{} (eye {eye}): {last} with the sun set", backend.name());
+        }
+    }
+}

@@ -24,7 +24,7 @@ pub(crate) fn height_param() -> ParamSpec {
                 "columns × rows bricks over [0, 1]² (odd rows shifted by half a brick): h = s(dx)·s(dy), dx and dy the distances in u and v to the brick's nearest vertical and horizontal joints, s(d) = smoothstep(mortar/2, mortar/2 + bevel, d); 1 on a brick's face, 0 in the mortar",
                 vec![
                     count("columns", 4, "bricks along u"),
-                    count("rows", 8, "bricks along v"),
+                    count("rows", 8, "bricks along v (an even count also tiles across v = 0 / 1)"),
                     ParamSpec::float("mortar", 0.01, 0.0, 0.5, "the joints' width, in texture units"),
                     ParamSpec::float("bevel", 0.01, 1e-6, 0.5, "the width of a brick's rounded edge, in texture units (mortar/2 + bevel at most half a brick)"),
                 ],

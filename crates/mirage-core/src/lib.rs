@@ -4,6 +4,7 @@
 //! these functions; the WGSL in `shaders/` mirrors them and tests hold both to the same numbers.
 
 pub mod accum;
+pub mod blend;
 pub mod bump;
 pub mod color;
 pub mod composite;

@@ -184,6 +184,12 @@ fn every_colour_node_follows_its_rule_at_the_edges() {
         ("Over, edges behind", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Over(src: "g", dst: "p")"#), Box::new(|x| 0.25 + x * 0.5), Agree::Exactly),
         // Opaque edges in front: x + 0.25·(1 − 1).
         ("Over, edges in front", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Over(src: "p", dst: "g")"#), Box::new(|x| x + 0.25 * 0.0), Agree::Exactly),
+        // Blend's default is premultiplied src-over: Over's rule, term by term.
+        ("Blend, edges behind", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Blend(src: "g", dst: "p")"#), Box::new(|x| 0.25 * 1.0 + x * 0.5), Agree::Exactly),
+        // Max applies no factors; max(NaN, 0.25) is the other operand (Rust's max, IEEE maxNum).
+        ("Blend, Max", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Blend(src: "p", dst: "g", color_op: Max)"#), Box::new(|x| x.max(0.25)), Agree::Exactly),
+        // Into 8 bits the inputs are clamped first (NaN to 0): clamp(x) + 0.25·(1 − 1), stored.
+        ("Blend into 8 bits", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Blend(src: "p", dst: "g", format: Rgba8Unorm)"#), Box::new(|x| unorm8(if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) })), Agree::Exactly),
         ("Mix", format!(r#""p": ImageFile(path: "edges.exr"), {grey}, "o": Mix(a: "p", b: "g", t: 0.5)"#), Box::new(|x| x * 0.5 + 0.25 * 0.5), Agree::Exactly),
         // At offset 0 every weight but the texel's own is 0: the image as it is.
         ("Shift", r#""p": ImageFile(path: "edges.exr"), "o": Shift(input: "p")"#.into(), Box::new(|x| x), Agree::Exactly),

@@ -1,10 +1,20 @@
-//! Compositing: `Mix` (linear interpolation) and `Over` (Porter-Duff, premultiplied).
+//! Compositing: `Mix` (linear interpolation), `Over` (Porter-Duff, premultiplied) and `Blend`
+//! (the GPU's blend equation).
 
+mod blend;
+mod blend_cpu;
+mod blend_gpu;
 mod cpu;
 mod gpu;
 
+pub use blend::blend_kind;
 #[cfg(test)]
-pub(crate) use gpu::uniform_mirrors;
+pub(crate) use blend::BlendSettings;
+
+#[cfg(test)]
+pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
+    [gpu::uniform_mirrors(), blend_gpu::uniform_mirrors()].into_iter().flatten().collect()
+}
 
 use crate::NodeKind;
 use mirage_graph::{NodeSpec, OutputFormat, ParamSpec, PortPattern, PortType};

@@ -1,0 +1,164 @@
+//! The blend equation as a GPU's fixed-function blend evaluates it (Vulkan's and WebGPU's
+//! rules): `c' = op(s·S, d·D)` per component, the factors S and D chosen for the colour (RGB) and
+//! for alpha apart. `shaders/blend.wgsl` mirrors it.
+//!
+//! For a fixed-point (8-bit unorm) target the source, the destination and the constant are
+//! clamped to [0, 1] before blending, as Vulkan specifies; a float target blends them as they
+//! are. The result is then stored in the target's format (rounded), so a chain of blends rounds
+//! after each one, as blending into an 8-bit or f16 target does.
+
+use crate::Rgba;
+
+/// A blend factor: what a source or destination component is multiplied by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Factor {
+    Zero,
+    One,
+    SrcColor,
+    OneMinusSrcColor,
+    DstColor,
+    OneMinusDstColor,
+    SrcAlpha,
+    OneMinusSrcAlpha,
+    DstAlpha,
+    OneMinusDstAlpha,
+    ConstantColor,
+    OneMinusConstantColor,
+    /// min(src.a, 1 − dst.a) for RGB, 1 for alpha.
+    SrcAlphaSaturate,
+}
+
+impl Factor {
+    pub const ALL: [Factor; 13] = [
+        Factor::Zero,
+        Factor::One,
+        Factor::SrcColor,
+        Factor::OneMinusSrcColor,
+        Factor::DstColor,
+        Factor::OneMinusDstColor,
+        Factor::SrcAlpha,
+        Factor::OneMinusSrcAlpha,
+        Factor::DstAlpha,
+        Factor::OneMinusDstAlpha,
+        Factor::ConstantColor,
+        Factor::OneMinusConstantColor,
+        Factor::SrcAlphaSaturate,
+    ];
+
+    /// The factor for component `i` (0..3 colour, 3 alpha) of source `s`, destination `d` and
+    /// constant `k`. For alpha the colour factors read alpha (SrcColor is src.a) and
+    /// SrcAlphaSaturate is 1.
+    #[inline]
+    pub fn value(self, i: usize, s: Rgba, d: Rgba, k: Rgba) -> f32 {
+        match self {
+            Factor::Zero => 0.0,
+            Factor::One => 1.0,
+            Factor::SrcColor => s[i],
+            Factor::OneMinusSrcColor => 1.0 - s[i],
+            Factor::DstColor => d[i],
+            Factor::OneMinusDstColor => 1.0 - d[i],
+            Factor::SrcAlpha => s[3],
+            Factor::OneMinusSrcAlpha => 1.0 - s[3],
+            Factor::DstAlpha => d[3],
+            Factor::OneMinusDstAlpha => 1.0 - d[3],
+            Factor::ConstantColor => k[i],
+            Factor::OneMinusConstantColor => 1.0 - k[i],
+            Factor::SrcAlphaSaturate if i == 3 => 1.0,
+            Factor::SrcAlphaSaturate => s[3].min(1.0 - d[3]),
+        }
+    }
+}
+
+/// How the weighted source and destination combine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Op {
+    /// s·S + d·D
+    Add,
+    /// s·S − d·D
+    Subtract,
+    /// d·D − s·S
+    ReverseSubtract,
+    /// min(s, d): the factors are not applied
+    Min,
+    /// max(s, d): the factors are not applied
+    Max,
+}
+
+impl Op {
+    pub const ALL: [Op; 5] = [Op::Add, Op::Subtract, Op::ReverseSubtract, Op::Min, Op::Max];
+}
+
+/// One blend equation: source factor, destination factor, operation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Equation {
+    pub src: Factor,
+    pub dst: Factor,
+    pub op: Op,
+}
+
+impl Equation {
+    /// Premultiplied src-over: s + d·(1 − s.a).
+    pub const OVER: Equation = Equation { src: Factor::One, dst: Factor::OneMinusSrcAlpha, op: Op::Add };
+}
+
+/// The whole blend state: the colour's equation, alpha's, and the constant colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlendState {
+    pub color: Equation,
+    pub alpha: Equation,
+    pub constant: Rgba,
+}
+
+/// `src` blended onto `dst` by `state`; `unorm`: the target is fixed-point, so the inputs and
+/// the constant are clamped to [0, 1] first (NaN to 0). Not yet rounded to the target's format.
+#[inline]
+pub fn blend(src: Rgba, dst: Rgba, state: &BlendState, unorm: bool) -> Rgba {
+    // NaN clamps to 0 (Rust's clamp would keep it).
+    let clamp = |p: Rgba| if unorm { p.map(|c| if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) }) } else { p };
+    let (s, d, k) = (clamp(src), clamp(dst), clamp(state.constant));
+    std::array::from_fn(|i| {
+        let e = if i == 3 { state.alpha } else { state.color };
+        match e.op {
+            Op::Min => s[i].min(d[i]),
+            Op::Max => s[i].max(d[i]),
+            op => {
+                let (ws, wd) = (s[i] * e.src.value(i, s, d, k), d[i] * e.dst.value(i, s, d, k));
+                match op {
+                    Op::Subtract => ws - wd,
+                    Op::ReverseSubtract => wd - ws,
+                    _ => ws + wd,
+                }
+            }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_classic_equations_by_hand() {
+        let (s, d) = ([0.6, 0.2, 0.1, 0.5], [0.1, 0.4, 0.8, 1.0]);
+        let straight = BlendState {
+            color: Equation { src: Factor::SrcAlpha, dst: Factor::OneMinusSrcAlpha, op: Op::Add },
+            alpha: Equation { src: Factor::One, dst: Factor::OneMinusSrcAlpha, op: Op::Add },
+            constant: [0.0; 4],
+        };
+        let got = blend(s, d, &straight, false);
+        let want = [0.6 * 0.5 + 0.1 * 0.5, 0.2 * 0.5 + 0.4 * 0.5, 0.1 * 0.5 + 0.8 * 0.5, 0.5 + 1.0 * 0.5];
+        assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-7), "{got:?}");
+        // SrcAlphaSaturate: min(0.5, 1 − 1) = 0 for colour, 1 for alpha.
+        let sat = BlendState { color: Equation { src: Factor::SrcAlphaSaturate, dst: Factor::Zero, op: Op::Add }, alpha: Equation { src: Factor::SrcAlphaSaturate, dst: Factor::Zero, op: Op::Add }, ..straight };
+        assert_eq!(blend(s, d, &sat, false), [0.0, 0.0, 0.0, 0.5]);
+        // Min and max ignore the factors; reverse subtract is d·D − s·S.
+        let min = BlendState { color: Equation { src: Factor::Zero, dst: Factor::Zero, op: Op::Min }, ..straight };
+        assert_eq!(blend(s, d, &min, false)[..3], [0.1, 0.2, 0.1]);
+        let rev = BlendState { color: Equation { src: Factor::One, dst: Factor::One, op: Op::ReverseSubtract }, ..straight };
+        assert!((blend(s, d, &rev, false)[2] - 0.7).abs() < 1e-7);
+        // A unorm target clamps its inputs first: 2.0 blends as 1.0.
+        let add = BlendState { color: Equation { src: Factor::One, dst: Factor::Zero, op: Op::Add }, ..straight };
+        assert_eq!(blend([2.0, -1.0, 0.5, 1.0], d, &add, true)[..3], [1.0, 0.0, 0.5]);
+        assert_eq!(blend([2.0, -1.0, 0.5, 1.0], d, &add, false)[..3], [2.0, -1.0, 0.5]);
+    }
+}

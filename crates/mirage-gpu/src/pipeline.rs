@@ -97,10 +97,11 @@ pub struct RenderPipelineDesc {
     pub vertex_buffers: Vec<VertexBufferDesc>,
     /// The entries of each bind group, by group index.
     pub bind_groups: Vec<Vec<wgpu::BindGroupLayoutEntry>>,
-    /// One colour target per fragment output location, in order (no blending, all channels).
-    /// One per fragment output location; `None` where nothing is attached (a culled output:
-    /// the shader's value there is discarded).
+    /// One colour target per fragment output location, in order (all channels); `None` where
+    /// nothing is attached (a culled output: the shader's value there is discarded).
     pub targets: Vec<Option<PixelFormat>>,
+    /// The fixed-function blend of every target (`None`: the fragment replaces the texel).
+    pub blend: Option<wgpu::BlendState>,
     pub primitive: wgpu::PrimitiveState,
     pub depth_stencil: Option<wgpu::DepthStencilState>,
     /// The fragment stage's `override` values besides the targets' `TARGET_FORMAT_i`.
@@ -183,7 +184,7 @@ impl PipelineCache {
         let targets: Vec<Option<wgpu::ColorTargetState>> = desc
             .targets
             .iter()
-            .map(|f| f.map(|f| wgpu::ColorTargetState { format: crate::texture_format(f), blend: None, write_mask: wgpu::ColorWrites::ALL }))
+            .map(|f| f.map(|f| wgpu::ColorTargetState { format: crate::texture_format(f), blend: desc.blend, write_mask: wgpu::ColorWrites::ALL }))
             .collect();
         // The same constants for both stages: a per-vertex node computes in its vertex stage
         // what another computes per fragment (Gouraud's lighting).

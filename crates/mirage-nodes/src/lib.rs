@@ -16,6 +16,7 @@ mod registry;
 mod shade;
 mod shift;
 mod tonemap;
+mod transparent;
 #[cfg(test)]
 mod uniform_layout;
 
@@ -26,7 +27,7 @@ use mirage_graph::ParamSpec;
 
 /// Registers every built-in node kind.
 pub fn register_builtins(registry: &mut Registry) -> Result<(), mirage_graph::registry::DuplicateKind> {
-    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), composite::blend_kind(), tonemap::kind(), raster::kind(), shade::kind(), shade::gouraud_kind(), fog::fog_kind(), fog::vertex_fog_kind(), accumulate::kind(), shift::kind(), envmap::kind(), envmap::reflect_kind(), envmap::background_kind(), envmap::texgen_kind(), envmap::irradiance_kind(), envmap::diffuse_kind(), mirror::kind(), bump::bump_map_kind(), bump::normal_map_kind(), bump::bake_kind()] {
+    for kind in [pattern::kind(), image_file::kind(), composite::mix_kind(), composite::over_kind(), composite::blend_kind(), tonemap::kind(), raster::kind(), shade::kind(), shade::gouraud_kind(), fog::fog_kind(), fog::vertex_fog_kind(), accumulate::kind(), shift::kind(), envmap::kind(), envmap::reflect_kind(), envmap::background_kind(), envmap::texgen_kind(), envmap::irradiance_kind(), envmap::diffuse_kind(), mirror::kind(), bump::bump_map_kind(), bump::normal_map_kind(), bump::bake_kind(), transparent::kind()] {
         registry.register(kind)?;
     }
     Ok(())

@@ -16,15 +16,20 @@ pub fn blend_kind() -> NodeKind {
     .input("src", PortPattern::COLOR, "the source: the incoming fragment's colour")
     .input("dst", PortPattern::COLOR, "the destination: what the target holds")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the blended colour")
-    .param(factor_param("color_src", "One", "the source factor of R, G and B"))
-    .param(factor_param("color_dst", "OneMinusSrcAlpha", "the destination factor of R, G and B"))
-    .param(op_param("color_op", "the operation of R, G and B"))
-    .param(factor_param("alpha_src", "One", "the source factor of alpha"))
-    .param(factor_param("alpha_dst", "OneMinusSrcAlpha", "the destination factor of alpha"))
-    .param(op_param("alpha_op", "the operation of alpha"))
-    .param(ParamSpec::color("constant", [0.0, 0.0, 0.0, 0.0], "the blend constant (ConstantColor), as it is (not premultiplied)"))
     .param(crate::color_format_param());
+    let spec = blend_params(spec);
     NodeKind { spec, cpu: Arc::new(super::blend_cpu::create), gpu: Arc::new(super::blend_gpu::create) }
+}
+
+/// The blend state's parameters (Blend's and TransparentPass's), read by [`BlendSettings::new`].
+pub(crate) fn blend_params(spec: NodeSpec) -> NodeSpec {
+    spec.param(factor_param("color_src", "One", "the source factor of R, G and B"))
+        .param(factor_param("color_dst", "OneMinusSrcAlpha", "the destination factor of R, G and B"))
+        .param(op_param("color_op", "the operation of R, G and B"))
+        .param(factor_param("alpha_src", "One", "the source factor of alpha"))
+        .param(factor_param("alpha_dst", "OneMinusSrcAlpha", "the destination factor of alpha"))
+        .param(op_param("alpha_op", "the operation of alpha"))
+        .param(ParamSpec::color("constant", [0.0, 0.0, 0.0, 0.0], "the blend constant (ConstantColor), as it is (not premultiplied)"))
 }
 
 fn factor_param(name: &'static str, default: &str, doc: &'static str) -> ParamSpec {
@@ -53,8 +58,8 @@ const FACTORS: &Variants<Factor> = &[
 
 const OPS: &Variants<Op> = &[("Add", |_| Ok(Op::Add)), ("Subtract", |_| Ok(Op::Subtract)), ("ReverseSubtract", |_| Ok(Op::ReverseSubtract)), ("Min", |_| Ok(Op::Min)), ("Max", |_| Ok(Op::Max))];
 
-/// What a Blend step computes, for both backends: the state, and whether the output is unorm
-/// (the inputs clamped first).
+/// What a Blend step (or TransparentPass's blending) computes, for both backends: the state, and
+/// whether the output is unorm (the inputs clamped first).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct BlendSettings {
     pub state: BlendState,

@@ -7,9 +7,8 @@ mod blend_gpu;
 mod cpu;
 mod gpu;
 
+pub(crate) use blend::{BlendSettings, blend_params};
 pub use blend::blend_kind;
-#[cfg(test)]
-pub(crate) use blend::BlendSettings;
 
 #[cfg(test)]
 pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {

@@ -82,6 +82,25 @@ impl CpuNode for RasterCpu {
 /// `shade` `#[inline(always)]`, so that the texels go straight into the band buffers.
 pub(crate) trait FragmentShader<const N: usize>: Sync {
     fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, store: impl FnMut(usize, Rgba));
+
+    /// How a shaded texel enters output `o`'s band buffer: replaces what is there, unless the
+    /// shader blends (a transparent pass).
+    #[inline(always)]
+    fn combine(&self, _o: usize, value: Rgba, texel: &mut Rgba) {
+        *texel = value;
+    }
+
+    /// Whether a fragment that passes the depth test writes its depth.
+    fn writes_depth(&self) -> bool {
+        true
+    }
+
+    /// Fills the band buffers of rows `y0..y0 + rows` (single-sampled) before its triangles are
+    /// drawn: the outputs and the depth buffer (channel 0). `false`: the draw's `clear` and the
+    /// far plane.
+    fn begin_band(&self, _y0: u32, _rows: u32, _outs: &mut [&mut [Rgba]], _depth: &mut [Rgba]) -> bool {
+        false
+    }
 }
 
 /// The raster's G-buffer texels.
@@ -240,8 +259,11 @@ pub(crate) fn draw<const N: usize>(
                         }
                     }
                 } else {
-                    for (out, value) in outs.iter_mut().zip(clear) {
-                        out.fill(*value);
+                    let mut band: Vec<&mut [Rgba]> = outs.iter_mut().map(|o| &mut o[..]).collect();
+                    if !shader.begin_band(y0, rows, &mut band, depth) {
+                        for (out, value) in outs.iter_mut().zip(clear) {
+                            out.fill(*value);
+                        }
                     }
                     for t in bin {
                         let (vs, hand) = &varyings[t.object];
@@ -256,10 +278,12 @@ pub(crate) fn draw<const N: usize>(
                             if frame.clipped(v.position) {
                                 return;
                             }
-                            depth[i][0] = f.depth;
+                            if shader.writes_depth() {
+                                depth[i][0] = f.depth;
+                            }
                             shader.shade(&f, &v, &hit, |o, value| {
                                 if let Some(texel) = outs[o].get_mut(i) {
-                                    *texel = value;
+                                    shader.combine(o, value, texel);
                                 }
                             });
                         });

@@ -35,7 +35,7 @@ use std::collections::HashMap;
 use std::num::NonZeroU64;
 use std::sync::Arc;
 
-const SHADER: &str = include_str!("../../../../shaders/raster.wgsl");
+pub(crate) const SHADER: &str = include_str!("../../../../shaders/raster.wgsl");
 const OUTPUTS: usize = 8;
 pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -205,7 +205,7 @@ pub(crate) fn scene_depth_state() -> wgpu::DepthStencilState {
 }
 
 /// The `override` values of a pipeline that draws objects of `texture_mode`.
-fn texture_overrides(texture_mode: u32) -> Overrides {
+pub(crate) fn texture_overrides(texture_mode: u32) -> Overrides {
     Overrides::new([("raster_texture_mode", texture_mode as f64)])
 }
 
@@ -218,6 +218,7 @@ fn pipeline_desc((texture_mode, cull_back): (u32, bool), mirrored: bool, targets
         vertex_buffers: scene_vertex_buffers(),
         bind_groups: vec![scene_bind_group_entries()],
         targets: targets.to_vec(),
+        blend: None,
         primitive: scene_primitive(cull_back, mirrored),
         depth_stencil: Some(scene_depth_state()),
         overrides: texture_overrides(texture_mode),
@@ -440,7 +441,12 @@ impl SceneDraws {
     /// `variants[i]`, as [`scene_variants`] lists them), binding group 0.
     pub(crate) fn draw(&self, rpass: &mut wgpu::RenderPass<'_>, frame: &FrameSetup, variants: &[(u32, bool)], pipelines: &[wgpu::RenderPipeline]) {
         // In submission order, as the CPU's bins keep them: ties in depth go to the first.
-        for draw in &self.draws {
+        self.draw_in_order(rpass, frame, variants, pipelines, 0..frame.objects.len());
+    }
+
+    /// [`SceneDraws::draw`] of the frame's objects in `order` (indices into `frame.objects`).
+    pub(crate) fn draw_in_order(&self, rpass: &mut wgpu::RenderPass<'_>, frame: &FrameSetup, variants: &[(u32, bool)], pipelines: &[wgpu::RenderPipeline], order: impl IntoIterator<Item = usize>) {
+        for draw in order.into_iter().filter_map(|o| self.draws.iter().find(|d| d.frame_object == o)) {
             let variant = (draw.texture_mode, frame.objects[draw.frame_object].cull_back);
             // `scene_variants` lists every object's variant: none is skipped.
             let Some(pipeline) = variants.iter().position(|&v| v == variant).and_then(|i| pipelines.get(i)) else { continue };
@@ -593,6 +599,7 @@ impl PerVertexDraw {
                 vertex_buffers: scene_vertex_buffers(),
                 bind_groups: std::iter::once(scene_bind_group_entries()).chain(params_entry.map(|e| vec![e])).collect(),
                 targets: vec![Some(shader.format)],
+                blend: None,
                 // Per-vertex nodes refuse reflected cameras: never mirrored.
                 primitive: scene_primitive(cull_back, false),
                 depth_stencil: Some(scene_depth_state()),

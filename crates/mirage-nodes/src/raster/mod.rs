@@ -159,6 +159,18 @@ impl RasterJob {
         Ok(Self { scene, camera, objects, size: plan.size, samples })
     }
 
+    /// The job of a node that draws the translucent objects: as [`RasterJob::new`], single
+    /// sampled, but by default every object whose material's opacity is below 1, in scene order.
+    pub fn translucent(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+        let mut job = Self::new(step, plan, 1)?;
+        if step.params.names("objects").map_err(|e| NodeError::param(&step.node, e))?.is_empty() {
+            let scene = &job.scene;
+            let mirror = scene.cameras[job.camera].mirror.map(|m| m.object);
+            job.objects = (0..scene.objects.len()).filter(|&i| Some(i) != mirror && scene.material_of(&scene.objects[i]).is_some_and(|m| m.opacity < 1.0)).collect();
+        }
+        Ok(job)
+    }
+
     /// Whether the camera is reflected in a mirror (its front faces wind clockwise).
     pub fn mirrored(&self) -> bool {
         self.scene.cameras[self.camera].mirror.is_some()

@@ -7,6 +7,7 @@ mod gouraud_gpu;
 mod gpu;
 
 pub use gouraud::gouraud_kind;
+pub(crate) use gpu::{SHADER, Uniforms, uniforms};
 #[cfg(test)]
 pub(crate) use gpu::uniform_mirrors;
 
@@ -136,8 +137,13 @@ impl ShadeSettings {
     }
 
     pub fn new(params: &Params, scene: Option<&Scene>) -> Result<Self, ParamError> {
+        Self::with_background(params, scene, mirage_core::color::premultiply(params.color("background")?))
+    }
+
+    /// The settings of a node that shades fragments it draws itself (TransparentPass): its
+    /// `model` and `camera`, and a premultiplied `background` of its own choosing.
+    pub fn with_background(params: &Params, scene: Option<&Scene>, background: [f32; 4]) -> Result<Self, ParamError> {
         let model = params.decode("model", MODELS)?;
-        let background = mirage_core::color::premultiply(params.color("background")?);
         let lights = scene.map(|s| s.lights.clone()).unwrap_or_default();
         let camera = params.str("camera")?;
         let eye = scene.and_then(|s| s.camera(camera)).map_or(Vec3::ZERO, |c| c.position);

@@ -1,0 +1,89 @@
+//! `TransparentPass`: translucent objects blended over a background in the order a GPU's
+//! pipeline draws them, or sorted back to front: the lecture's order-dependent blending.
+
+mod cpu;
+mod gpu;
+
+use crate::NodeKind;
+use crate::composite::{BlendSettings, blend_params};
+use crate::raster::{FrameSetup, RasterJob};
+use crate::shade::{ShadeSettings, model_param};
+use mirage_core::{ContextDims, PixelFormat};
+use mirage_graph::param::{ParamError, Variants};
+use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortPattern, PortType, Step, VariantSpec};
+use std::sync::Arc;
+
+pub fn kind() -> NodeKind {
+    let spec = NodeSpec::new(
+        "TransparentPass",
+        "Draws translucent objects over a colour and depth background as a GPU's pipeline does with blending on and depth writes off. Each fragment gets Raster's G-buffer values (its albedo premultiplied by base alpha × opacity, so translucency is 1 − opacity) shaded by `model` (Shade's formulas; alpha the albedo's), is depth-tested LESS against `depth` (an opaque Raster's; without it nothing occludes) without writing depth, and is blended onto the target by the blend equation (Blend's factors and operations; the default One, OneMinusSrcAlpha is src-over for premultiplied colour), the target's format rounding after every fragment: on Rgba8Unorm each blend's result is the 8-bit value. `order: Submission` draws the objects in the order `objects` lists them (default: every object whose material's opacity is below 1, in scene order), each mesh's triangles in mesh order, as a GPU draws them; `BackToFront` sorts the objects by the distance from the camera's position to the centre of their world-space bounding box at the subframe's time, farthest first (ties keep the list's order), within each object mesh order. Back faces are culled unless the material is double-sided. Blending is order dependent: a wrong order shows.",
+    )
+    .numbers("reads the scene (finite by validation) and its inputs: the background's NaN or ±∞ go through the blend equation (Blend's rules); an Rgba8Unorm target clamps to [0, 1] before each blend")
+    .input("color", PortPattern::COLOR, "the background: the opaque scene, shaded")
+    .optional_input("depth", PortPattern::Exactly(PortType::Depth), "the opaque scene's depth (a Raster's): fragments behind it are not drawn")
+    .output("out", PortType::COLOR, OutputFormat::FromParam, "the background with the translucent objects blended in")
+    .param(ParamSpec::string("camera", Some("main"), "the scene camera to draw with"))
+    .param(ParamSpec::names("objects", "the objects to draw, in submission order; empty: every object whose material's opacity is below 1, in scene order"))
+    .param(ParamSpec::choice(
+        "order",
+        "Submission",
+        vec![
+            VariantSpec::unit("Submission", "the objects as `objects` lists them, each mesh's triangles in order"),
+            VariantSpec::unit("BackToFront", "the objects sorted by their bounding box centre's distance from the camera, farthest first"),
+        ],
+        "the order the objects are drawn and blended in",
+    ))
+    .param(model_param())
+    .param(ParamSpec::pixel_format(PixelFormat::Rgba32Float, &[PixelFormat::Rgba32Float, PixelFormat::Rgba8Unorm]))
+    .reads(ContextDims::JITTER.union(ContextDims::LENS).union(ContextDims::TIME))
+    .scene_check(crate::raster::check_scene);
+    NodeKind { spec: blend_params(spec), cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+/// The `order` parameter: whether the objects are sorted back to front.
+const ORDERS: &Variants<bool> = &[("Submission", |_| Ok(false)), ("BackToFront", |_| Ok(true))];
+
+pub(crate) fn sorted_of(params: &Params) -> Result<bool, ParamError> {
+    params.decode("order", ORDERS)
+}
+
+/// What a TransparentPass step draws and how, for both backends.
+pub(crate) struct TransparentSettings {
+    pub job: RasterJob,
+    pub shade: ShadeSettings,
+    pub blend: BlendSettings,
+    pub format: PixelFormat,
+    pub sorted: bool,
+}
+
+impl TransparentSettings {
+    pub fn new(step: &Step, plan: &Plan) -> Result<Self, NodeError> {
+        let param = |e| NodeError::param(&step.node, e);
+        Ok(Self {
+            job: RasterJob::translucent(step, plan)?,
+            shade: ShadeSettings::with_background(&step.params, plan.scene.as_deref(), [0.0; 4]).map_err(param)?,
+            blend: BlendSettings::new(&step.params).map_err(param)?,
+            format: step.params.pixel_format().map_err(param)?,
+            sorted: sorted_of(&step.params).map_err(param)?,
+        })
+    }
+
+    /// The order to draw this subframe's objects in (indices into `frame.objects`).
+    pub fn order(&self, frame: &FrameSetup) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..frame.objects.len()).collect();
+        if self.sorted {
+            let eye = self.job.scene.cameras[self.job.camera].position;
+            let distance: Vec<f32> = frame
+                .objects
+                .iter()
+                .map(|o| {
+                    let centre = self.job.scene.objects[o.object].mesh.bounds().map_or(glam::Vec3::ZERO, |(lo, hi)| (lo + hi) * 0.5);
+                    o.world.transform_point3(centre).distance(eye)
+                })
+                .collect();
+            // Stable: equal distances keep the list's order.
+            order.sort_by(|&a, &b| distance[b].total_cmp(&distance[a]));
+        }
+        order
+    }
+}

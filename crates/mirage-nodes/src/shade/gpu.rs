@@ -108,7 +108,8 @@ pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     vec![
         Mirror { source: shader_source(SHADER), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, eye, lights }) },
         Mirror { source: shader_source(SHADER), wgsl: "ShadeLight", rust: rust_layout!(LightUniform { a, b }) },
-        // Gouraud binds the same block in its own shader.
+        // Gouraud and TransparentPass bind the same block in their own shaders.
         Mirror { source: super::gouraud_gpu::shader(), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, eye, lights }) },
+        Mirror { source: crate::transparent::shader(), wgsl: "ShadeParams", rust: rust_layout!(Uniforms { light_count, _pad, background, eye, lights }) },
     ]
 }

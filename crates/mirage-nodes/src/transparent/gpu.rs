@@ -83,12 +83,18 @@ fn component(e: mirage_core::blend::Equation) -> wgpu::BlendComponent {
     }
 }
 
+/// raster.wgsl (bindings, vertex stage, G-buffer values), Shade's pixel library, then
+/// transparent.wgsl.
+pub(crate) fn shader() -> String {
+    shader_source(&[crate::raster::gpu::SHADER, pixel_library(SHADE, "shade"), TRANSPARENT].join("\n"))
+}
+
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
     let settings = TransparentSettings::new(step, plan)?;
     let format = settings.format;
     let state = settings.blend.state;
-    let source = shader_source(&[crate::raster::gpu::SHADER, pixel_library(SHADE, "shade"), TRANSPARENT].join("\n"));
+    let source = shader();
     let uniform_size = size_of::<Uniforms>() as u64;
     let group1 = vec![
         wgpu::BindGroupLayoutEntry {

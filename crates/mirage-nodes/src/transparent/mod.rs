@@ -4,6 +4,9 @@
 mod cpu;
 mod gpu;
 
+#[cfg(test)]
+pub(crate) use gpu::shader;
+
 use crate::NodeKind;
 use crate::composite::{BlendSettings, blend_params};
 use crate::raster::{FrameSetup, RasterJob};

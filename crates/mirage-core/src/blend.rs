@@ -133,6 +133,27 @@ pub fn blend(src: Rgba, dst: Rgba, state: &BlendState, unorm: bool) -> Rgba {
     })
 }
 
+/// Weighted blended order-independent transparency (McGuire and Bavoil 2013): a fragment's
+/// weight by their equation (7), `w = α · clamp(10 / (1e-5 + (z/5)² + (z/200)⁶), 1e-2, 3e3)`,
+/// `z` the fragment's eye-space depth (distance along the view axis, > 0 in front).
+#[inline]
+pub fn oit_weight(z: f32, alpha: f32) -> f32 {
+    let (a, b) = (z / 5.0, z / 200.0);
+    let b3 = b * b * b;
+    alpha * (10.0 / (1e-5 + a * a + b3 * b3)).clamp(1e-2, 3e3)
+}
+
+/// The weighted blended resolve over `background` (premultiplied): with `accum` = (Σ c·w, Σ α·w)
+/// over the fragments (c premultiplied) and `revealage` = Π (1 − α),
+/// `rgb = accum.rgb / max(accum.a, 1e-5) · (1 − r) + background.rgb · r`,
+/// `a = (1 − r) + background.a · r`: the weighted mean colour over the background with the
+/// exact coverage 1 − r.
+#[inline]
+pub fn oit_resolve(accum: Rgba, revealage: f32, background: Rgba) -> Rgba {
+    let k = (1.0 - revealage) / accum[3].max(1e-5);
+    [accum[0] * k + background[0] * revealage, accum[1] * k + background[1] * revealage, accum[2] * k + background[2] * revealage, (1.0 - revealage) + background[3] * revealage]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -100,8 +100,9 @@ pub struct RenderPipelineDesc {
     /// One colour target per fragment output location, in order (all channels); `None` where
     /// nothing is attached (a culled output: the shader's value there is discarded).
     pub targets: Vec<Option<PixelFormat>>,
-    /// The fixed-function blend of every target (`None`: the fragment replaces the texel).
-    pub blend: Option<wgpu::BlendState>,
+    /// The fixed-function blend of each target, by index (missing or `None`: the fragment
+    /// replaces the texel).
+    pub blends: Vec<Option<wgpu::BlendState>>,
     pub primitive: wgpu::PrimitiveState,
     pub depth_stencil: Option<wgpu::DepthStencilState>,
     /// The fragment stage's `override` values besides the targets' `TARGET_FORMAT_i`.
@@ -184,7 +185,8 @@ impl PipelineCache {
         let targets: Vec<Option<wgpu::ColorTargetState>> = desc
             .targets
             .iter()
-            .map(|f| f.map(|f| wgpu::ColorTargetState { format: crate::texture_format(f), blend: desc.blend, write_mask: wgpu::ColorWrites::ALL }))
+            .enumerate()
+            .map(|(i, f)| f.map(|f| wgpu::ColorTargetState { format: crate::texture_format(f), blend: desc.blends.get(i).copied().flatten(), write_mask: wgpu::ColorWrites::ALL }))
             .collect();
         // The same constants for both stages: a per-vertex node computes in its vertex stage
         // what another computes per fragment (Gouraud's lighting).

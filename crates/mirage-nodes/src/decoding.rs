@@ -22,7 +22,7 @@ fn decoder(kind: &str) -> Option<Decoder> {
         "PlanarMirror" => |p| Ok(format!("{:?}", crate::envmap::fixed_reflectivity(p)?)),
         "EnvIrradiance" => |p| Ok(format!("{:?}", crate::envmap::IrradianceSettings::new(p)?)),
         "EnvMap" => |p| Ok(format!("{:?} {:?}", crate::envmap::layout_of(p)?, crate::envmap::procedural_of(p).map_or_else(|file| file.0, |formula| format!("{formula:?}")))),
-        "TransparentPass" => |p| Ok(format!("{} {:?} {:?}", crate::transparent::sorted_of(p)?, crate::shade::ShadeSettings::with_background(p, None, [0.0; 4])?.model, crate::composite::BlendSettings::new(p)?)),
+        "TransparentPass" => |p| Ok(format!("{:?} {:?} {:?}", crate::transparent::method_of(p)?, crate::shade::ShadeSettings::with_background(p, None, [0.0; 4])?.model, crate::composite::BlendSettings::new(p)?)),
         "Blend" => |p| Ok(format!("{:?}", crate::composite::BlendSettings::new(p)?)),
         "BumpMap" => |p| Ok(format!("{:?}", crate::bump::height_of(p)?)),
         "BakeNormalMap" => |p| Ok(format!("{:?} {:?} {:?}", crate::bump::height_of(p)?, crate::bump::green_of(p)?, crate::bump::surface_of(p)?)),

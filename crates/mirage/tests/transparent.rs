@@ -227,3 +227,92 @@ fn an_object_over_itself_is_rounded_once_on_the_gpu() {
     println!("a ball over itself, 8 bits: {off} of {} channels differ between the backends, by at most {worst:.4}", 64 * 64 * 4);
     assert!(worst <= 1.0 / 255.0 + 1e-6, "they differ by {worst}");
 }
+
+/// McGuire and Bavoil's weight, equation (7), in f64 (z the eye depth).
+fn weight(z: f64, alpha: f64) -> f64 {
+    alpha * (10.0 / (1e-5 + (z / 5.0).powi(2) + (z / 200.0).powi(6))).clamp(1e-2, 3e3)
+}
+
+/// Weighted blended OIT of pixel i in f64: Σ c·w, Σ α·w, Π (1 − α), resolved over the background.
+fn weighted(plan: &Plan, i: u32) -> Option<[f64; 4]> {
+    let (occluder, panes) = traced(plan, i);
+    if panes.iter().any(|p| p.0 == usize::MAX) {
+        return None;
+    }
+    let background = occluder.map_or(WALL, |_| OCCLUDER);
+    let (mut sum, mut r) = ([0.0; 4], 1.0);
+    for &(k, t) in &panes {
+        if occluder.is_some_and(|to| to < t) {
+            continue;
+        }
+        let p = &PANES[k];
+        let a = p.opacity;
+        // The camera looks along −z: the eye depth is 1.5 − z.
+        let w = weight(1.5 - p.z, a);
+        for c in 0..3 {
+            sum[c] += p.color[c] * a * w;
+        }
+        sum[3] += a * w;
+        r *= 1.0 - a;
+    }
+    let k = (1.0 - r) / sum[3].max(1e-5);
+    Some([sum[0] * k + background[0] * r, sum[1] * k + background[1] * r, sum[2] * k + background[2] * r, (1.0 - r) + r])
+}
+
+/// RMSE over the pixels the traced reference decides (away from edges), and the worst channel.
+fn against(image: &RgbaImage, plan: &Plan, truth: impl Fn(u32) -> Option<[f64; 4]>) -> (f64, f64) {
+    let (mut sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
+    for i in 0..SIZE.0 * SIZE.1 {
+        let Some(want) = truth(i) else { continue };
+        let got = image.pixels()[i as usize];
+        for c in 0..4 {
+            let e = f64::from(got[c]) - want[c];
+            sum += e * e;
+            worst = worst.max(e.abs());
+            n += 1;
+        }
+    }
+    let _ = plan;
+    ((sum / n as f64).sqrt(), worst)
+}
+
+#[test]
+fn depth_peeling_with_enough_layers_is_the_sorted_blend_and_weighted_oit_its_formula() {
+    let registry = Registry::with_builtins();
+    let backends = backends(&registry);
+    // Listed front to back: the order must not matter to either method.
+    let names = ["red", "green", "blue"];
+    for (format, unorm) in [("Rgba32Float", false), ("Rgba8Unorm", true)] {
+        for layers in [1, 2, 3, 6] {
+            let plan = compile(&registry, &graph(&names, &format!("DepthPeeling(layers: {layers})"), format));
+            for backend in &backends {
+                let image = run(backend, &plan);
+                // The exact per-pixel sorted blend; with fewer layers than panes, only the nearest.
+                let sorted = |i: u32| expected(&plan, i, &[2, 1, 0], unorm);
+                let nearest = |i: u32| {
+                    let (occluder, panes) = traced(&plan, i);
+                    let visible: Vec<usize> = panes.iter().filter(|p| p.0 != usize::MAX && occluder.is_none_or(|to| p.1 < to)).map(|p| p.0).collect();
+                    // Pane indices grow with distance: the nearest `layers`, blended back to front.
+                    let kept: Vec<usize> = visible.iter().copied().take(layers).rev().collect();
+                    expected(&plan, i, &kept, unorm)
+                };
+                let (rmse, worst) = against(&image, &plan, nearest);
+                let (to_sorted, _) = against(&image, &plan, sorted);
+                println!("{} {format}: {layers} peeled layers: RMSE {rmse:.1e} (worst {worst:.1e}) against the nearest {layers} sorted; {to_sorted:.1e} against the full sorted blend", backend.name());
+                assert!(if unorm { worst < 1e-7 } else { rmse < 1e-6 }, "{} {format}, {layers} layers: {rmse} ({worst})", backend.name());
+                if layers >= 3 {
+                    assert!(to_sorted < 1e-3, "{} {format}: {layers} layers against the sorted blend: {to_sorted}", backend.name());
+                }
+            }
+        }
+        let plan = compile(&registry, &graph(&names, "WeightedBlended", format));
+        for backend in &backends {
+            let image = run(backend, &plan);
+            let (rmse, worst) = against(&image, &plan, |i| weighted(&plan, i).map(|p| if unorm { p.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() / 255.0) } else { p }));
+            let (to_sorted, _) = against(&image, &plan, |i| expected(&plan, i, &[2, 1, 0], unorm));
+            println!("{} {format}: weighted blended OIT: RMSE {rmse:.1e} (worst {worst:.1e}) against its formula; {to_sorted:.1e} against the sorted blend", backend.name());
+            // Measured: 9.7e-9 (float), exact (8-bit), both backends.
+            assert!(if unorm { worst < 1e-7 } else { rmse < 1e-6 }, "{} {format}: weighted OIT {rmse} ({worst})", backend.name());
+        }
+    }
+}

@@ -114,7 +114,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
             vertex_buffers: Vec::new(),
             bind_groups: vec![layout_entries(textures)],
             targets: targets.into_iter().map(Some).collect(),
-            blend: None,
+            blends: Vec::new(),
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: None,
             overrides,

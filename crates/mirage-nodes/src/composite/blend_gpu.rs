@@ -5,13 +5,27 @@ use super::blend::{BlendSettings, factor_code, op_code};
 use mirage_gpu::{FullscreenPass, GpuContext, GpuNode, GpuPass, Overrides, PixelParams, PixelShader, pixel_library, shader_source};
 use mirage_graph::{NodeError, Plan, Step};
 
-const SHADER: &str = include_str!("../../../../shaders/blend.wgsl");
+pub(crate) const SHADER: &str = include_str!("../../../../shaders/blend.wgsl");
 
 /// Mirrors `BlendParams` in blend.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Uniforms {
     constant: [f32; 4],
+}
+
+/// blend.wgsl's specialisation constants for `s` (Blend's, and TransparentPass's layer blends).
+pub(crate) fn overrides(s: &BlendSettings) -> Vec<(&'static str, f64)> {
+    let (c, a) = (s.state.color, s.state.alpha);
+    vec![
+        ("blend_color_src", factor_code(c.src)),
+        ("blend_color_dst", factor_code(c.dst)),
+        ("blend_color_op", op_code(c.op)),
+        ("blend_alpha_src", factor_code(a.src)),
+        ("blend_alpha_dst", factor_code(a.dst)),
+        ("blend_alpha_op", op_code(a.op)),
+        ("blend_unorm", f64::from(u8::from(s.unorm))),
+    ]
 }
 
 struct BlendGpu {
@@ -22,16 +36,7 @@ struct BlendGpu {
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let s = BlendSettings::new(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
-    let (c, a) = (s.state.color, s.state.alpha);
-    let overrides = vec![
-        ("blend_color_src", factor_code(c.src)),
-        ("blend_color_dst", factor_code(c.dst)),
-        ("blend_color_op", op_code(c.op)),
-        ("blend_alpha_src", factor_code(a.src)),
-        ("blend_alpha_dst", factor_code(a.dst)),
-        ("blend_alpha_op", op_code(a.op)),
-        ("blend_unorm", f64::from(u8::from(s.unorm))),
-    ];
+    let overrides = overrides(&s);
     let uniforms = Uniforms { constant: s.state.constant };
     let pass = FullscreenPass::specialized(gpu, &step.node, &shader_source(SHADER), "fs_blend", 2, size_of::<Uniforms>() as u64, plan.output_format(step, 0), &Overrides::new(overrides.clone()))?;
     Ok(Box::new(BlendGpu { pass, uniforms, overrides }))

@@ -8,6 +8,7 @@ mod cpu;
 mod gpu;
 
 pub(crate) use blend::{BlendSettings, blend_params};
+pub(crate) use blend_gpu::{SHADER as BLEND_SHADER, overrides as blend_overrides};
 pub use blend::blend_kind;
 
 #[cfg(test)]

@@ -90,6 +90,13 @@ pub(crate) trait FragmentShader<const N: usize>: Sync {
         *texel = value;
     }
 
+    /// Whether the fragment takes part at all, before the depth test (depth peeling keeps only
+    /// those behind the layer peeled before).
+    #[inline(always)]
+    fn accepts(&self, _f: &Fragment) -> bool {
+        true
+    }
+
     /// Whether a fragment that passes the depth test writes its depth.
     fn writes_depth(&self) -> bool {
         true
@@ -270,7 +277,7 @@ pub(crate) fn draw<const N: usize>(
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
                         t.setup.scan(rect, |f| {
                             let i = ((f.y - y0) * w + f.x) as usize;
-                            if !(f.depth < depth[i][0]) {
+                            if !(f.depth < depth[i][0]) || !shader.accepts(&f) {
                                 return;
                             }
                             let v = interpolate(vs, t.vertices, f.bary, needs);

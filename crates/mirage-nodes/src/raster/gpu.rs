@@ -218,7 +218,7 @@ fn pipeline_desc((texture_mode, cull_back): (u32, bool), mirrored: bool, targets
         vertex_buffers: scene_vertex_buffers(),
         bind_groups: vec![scene_bind_group_entries()],
         targets: targets.to_vec(),
-        blend: None,
+        blends: Vec::new(),
         primitive: scene_primitive(cull_back, mirrored),
         depth_stencil: Some(scene_depth_state()),
         overrides: texture_overrides(texture_mode),
@@ -599,7 +599,7 @@ impl PerVertexDraw {
                 vertex_buffers: scene_vertex_buffers(),
                 bind_groups: std::iter::once(scene_bind_group_entries()).chain(params_entry.map(|e| vec![e])).collect(),
                 targets: vec![Some(shader.format)],
-                blend: None,
+                blends: Vec::new(),
                 // Per-vertex nodes refuse reflected cameras: never mirrored.
                 primitive: scene_primitive(cull_back, false),
                 depth_stencil: Some(scene_depth_state()),

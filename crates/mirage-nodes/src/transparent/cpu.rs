@@ -1,14 +1,18 @@
-//! `TransparentPass` on the CPU: the rasteriser's draw in submission (or sorted) order, each
-//! band starting from the background's colour and depth, each fragment depth-tested without
+//! `TransparentPass` on the CPU: the rasteriser's draw, each band starting from the background's
+//! colour and depth. In submission (or sorted) order each fragment is depth-tested without
 //! writing depth, shaded, blended onto the band's texel and rounded to the target's format.
+//! Depth peeling draws each layer into buffers of its own (the nearest fragment behind the last
+//! layer) and blends the layers back to front; weighted blended OIT sums weighted colours and
+//! multiplies revealage, then resolves.
 
-use super::TransparentSettings;
+use super::{Method, TransparentSettings};
 use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, draw};
 use crate::raster::{FrameSetup, Varyings, texel};
-use mirage_core::blend::blend;
-use mirage_core::{Rgba, RgbaImage};
+use crate::shade::ShadeSettings;
+use mirage_core::blend::{blend, oit_resolve, oit_weight};
+use mirage_core::{PixelFormat, Rgba, RgbaImage, StoredImage};
 use mirage_cpu::raster::Fragment;
-use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, store_bands};
+use mirage_cpu::{BAND_ROWS, CpuNode, CpuPass, par_rows, store_bands};
 use mirage_graph::{NodeError, Plan, Step};
 
 struct TransparentCpu {
@@ -17,11 +21,63 @@ struct TransparentCpu {
     /// The background's colour and depth widened to f32 RGBA, kept across runs.
     color: RgbaImage,
     depth: Option<RgbaImage>,
+    /// Per layer (peeling) or the accumulation and revealage (weighted): f32 buffers of the
+    /// node's own, kept across runs.
+    buffers: Vec<[StoredImage; 2]>,
 }
 
 pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
+    let settings = TransparentSettings::new(step, plan)?;
     let depth = step.inputs[1].map(|_| RgbaImage::filled(0, 0, [0.0; 4]));
-    Ok(Box::new(TransparentCpu { settings: TransparentSettings::new(step, plan)?, scratch: DrawScratch::default(), color: RgbaImage::filled(0, 0, [0.0; 4]), depth }))
+    let (w, h) = plan.size;
+    let pair = || [StoredImage::new(PixelFormat::Rgba32Float, w, h), StoredImage::new(PixelFormat::Rgba32Float, w, h)];
+    let buffers = match settings.method {
+        Method::Peeling { layers } => (0..layers).map(|_| pair()).collect(),
+        Method::Weighted => vec![pair()],
+        Method::Submission | Method::BackToFront => Vec::new(),
+    };
+    Ok(Box::new(TransparentCpu { settings, scratch: DrawScratch::default(), color: RgbaImage::filled(0, 0, [0.0; 4]), depth, buffers }))
+}
+
+/// An f32 buffer's texels.
+fn texels(image: &StoredImage) -> &[Rgba] {
+    image.as_rgba().unwrap_or(&[])
+}
+
+/// The G-buffer outputs a fragment's shading reads: depth, position, normal, albedo, material.
+const SHADED: [bool; 8] = [true, true, true, false, false, false, true, true];
+
+/// What every method's fragments share: the shading, the view, the background.
+struct Fragments<'a> {
+    settings: &'a TransparentSettings,
+    shade: &'a ShadeSettings,
+    eye_from_world: glam::Mat4,
+    color: &'a RgbaImage,
+    depth: Option<&'a RgbaImage>,
+}
+
+impl Fragments<'_> {
+    /// The fragment shaded as Shade would shade its G-buffer texels, and its eye depth.
+    #[inline(always)]
+    fn shaded(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> (Rgba, f32) {
+        let mut g = [[0.0; 4]; 8];
+        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, &self.eye_from_world, &SHADED, 0b0010, |o, t| g[o] = t);
+        (self.shade.shade(g[0], g[1], g[2], g[6], g[7]), g[0][1])
+    }
+
+    /// The background's NDC depth at pixel index `i` (1, the far plane, without a depth input).
+    #[inline(always)]
+    fn background_depth(&self, i: usize) -> f32 {
+        self.depth.map_or(1.0, |d| d.pixels()[i][0])
+    }
+
+    /// Copies the background's depth of rows `y0..y0 + rows` into a band's depth buffer.
+    fn band_depth(&self, y0: u32, rows: u32, depth: &mut [Rgba]) {
+        let w = self.color.width() as usize;
+        for (k, o) in depth.iter_mut().enumerate().take(rows as usize * w) {
+            o[0] = self.background_depth(y0 as usize * w + k);
+        }
+    }
 }
 
 impl CpuNode for TransparentCpu {
@@ -30,11 +86,6 @@ impl CpuNode for TransparentCpu {
         if let Some(depth) = &mut self.depth {
             pass.input(1)?.read_into(depth);
         }
-        let outputs = std::mem::take(&mut pass.outputs);
-        store_bands(outputs, BAND_ROWS, |bands| self.run_bands(pass, bands))
-    }
-
-    fn run_bands(&mut self, pass: &mut CpuPass<'_>, bands: &Bands<'_>) -> Result<(), NodeError> {
         let s = &self.settings;
         let mut frame = FrameSetup::new(&s.job, pass.subframe);
         let order = s.order(&frame);
@@ -46,37 +97,68 @@ impl CpuNode for TransparentCpu {
         } else {
             &s.shade
         };
+        let fragments = Fragments { settings: s, shade, eye_from_world: frame.eye_from_world, color: &self.color, depth: self.depth.as_ref() };
         let needs = Needs { position: true, normal: true, tangent: false, bitangent: false, uv: true, extra: false };
-        let shader = BlendShader { settings: s, shade, eye_from_world: frame.eye_from_world, color: &self.color, depth: self.depth.as_ref() };
-        draw(&s.job, &frame, &[true], needs, &[[0.0; 4]], |_, _| glam::Vec4::ZERO, bands, &shader, &mut self.scratch);
+        let none = |_: usize, _: &Varyings| glam::Vec4::ZERO;
+        let (job, scratch) = (&s.job, &mut self.scratch);
+        match s.method {
+            Method::Submission | Method::BackToFront => {
+                let outputs = std::mem::take(&mut pass.outputs);
+                store_bands(outputs, BAND_ROWS, |bands| draw(job, &frame, &[true], needs, &[[0.0; 4]], none, bands, &BlendShader(&fragments), scratch));
+            }
+            Method::Peeling { .. } => {
+                // Layer k: the nearest fragment behind layer k − 1's (its depth in buffer 1).
+                for k in 0..self.buffers.len() {
+                    let (done, rest) = self.buffers.split_at_mut(k);
+                    let shader = PeelShader { fragments: &fragments, previous: done.last().map(|[_, d]| texels(d)) };
+                    store_bands(&mut rest[0], BAND_ROWS, |bands| draw(job, &frame, &[true, true], needs, &[[0.0; 4], [1.0, 0.0, 0.0, 0.0]], none, bands, &shader, scratch));
+                }
+                let (format, blend_settings) = (s.format, &s.blend);
+                let layers: Vec<[&[Rgba]; 2]> = self.buffers.iter().map(|[c, d]| [texels(c), texels(d)]).collect();
+                par_rows(&mut pass.outputs[0], |y, row| {
+                    let w = row.len();
+                    for (x, px) in row.iter_mut().enumerate() {
+                        let i = y as usize * w + x;
+                        let mut c = format.quantize_pixel(fragments.color.pixels()[i]);
+                        for [colour, depth] in layers.iter().rev() {
+                            if depth[i][0] < 1.0 {
+                                c = format.quantize_pixel(blend(colour[i], c, &blend_settings.state, blend_settings.unorm));
+                            }
+                        }
+                        *px = c;
+                    }
+                });
+            }
+            Method::Weighted => {
+                store_bands(&mut self.buffers[0], BAND_ROWS, |bands| draw(job, &frame, &[true, true], needs, &[[0.0; 4], [1.0; 4]], none, bands, &WeightedShader(&fragments), scratch));
+                let ([accum, reveal], format) = (&self.buffers[0], s.format);
+                let (accum, reveal) = (texels(accum), texels(reveal));
+                par_rows(&mut pass.outputs[0], |y, row| {
+                    let w = row.len();
+                    for (x, px) in row.iter_mut().enumerate() {
+                        let i = y as usize * w + x;
+                        *px = format.quantize_pixel(oit_resolve(accum[i], reveal[i][0], fragments.color.pixels()[i]));
+                    }
+                });
+            }
+        }
         Ok(())
     }
 }
 
-/// Shades a fragment as Shade would shade its G-buffer texels, and blends it onto the target.
-struct BlendShader<'a> {
-    settings: &'a TransparentSettings,
-    shade: &'a crate::shade::ShadeSettings,
-    eye_from_world: glam::Mat4,
-    color: &'a RgbaImage,
-    depth: Option<&'a RgbaImage>,
-}
-
-/// The G-buffer outputs a fragment's shading reads: depth, position, normal, albedo, material.
-const SHADED: [bool; 8] = [true, true, true, false, false, false, true, true];
+/// Submission order: each fragment blended onto the texel and rounded to the target's format.
+struct BlendShader<'a>(&'a Fragments<'a>);
 
 impl FragmentShader<1> for BlendShader<'_> {
     #[inline(always)]
     fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, mut store: impl FnMut(usize, Rgba)) {
-        let mut g = [[0.0; 4]; 8];
-        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, &self.eye_from_world, &SHADED, 0, |o, t| g[o] = t);
-        store(0, self.shade.shade(g[0], g[1], g[2], g[6], g[7]));
+        store(0, self.0.shaded(f, v, hit).0);
     }
 
     #[inline(always)]
     fn combine(&self, _o: usize, value: Rgba, texel: &mut Rgba) {
-        let b = &self.settings.blend;
-        *texel = self.settings.format.quantize_pixel(blend(value, *texel, &b.state, b.unorm));
+        let (s, b) = (self.0.settings, &self.0.settings.blend);
+        *texel = s.format.quantize_pixel(blend(value, *texel, &b.state, b.unorm));
     }
 
     fn writes_depth(&self) -> bool {
@@ -84,18 +166,66 @@ impl FragmentShader<1> for BlendShader<'_> {
     }
 
     fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [Rgba]) -> bool {
-        let w = self.color.width() as usize;
-        let range = y0 as usize * w..(y0 + rows) as usize * w;
+        let w = self.0.color.width() as usize;
         // The background as the target's format holds it.
-        for (o, c) in outs[0].iter_mut().zip(&self.color.pixels()[range.clone()]) {
-            *o = self.settings.format.quantize_pixel(*c);
+        let format = self.0.settings.format;
+        for (o, c) in outs[0].iter_mut().zip(&self.0.color.pixels()[y0 as usize * w..(y0 + rows) as usize * w]) {
+            *o = format.quantize_pixel(*c);
         }
-        // The opaque scene's NDC depth (1, the far plane, where it drew nothing).
-        if let Some(d) = self.depth {
-            for (o, t) in depth.iter_mut().zip(&d.pixels()[range]) {
-                o[0] = t[0];
-            }
+        self.0.band_depth(y0, rows, depth);
+        true
+    }
+}
+
+/// One layer of depth peeling: the nearest fragment behind the previous layer and in front of
+/// the background (outputs: its colour, and its NDC depth in x; 1 where none).
+struct PeelShader<'a> {
+    fragments: &'a Fragments<'a>,
+    previous: Option<&'a [Rgba]>,
+}
+
+impl FragmentShader<2> for PeelShader<'_> {
+    #[inline(always)]
+    fn accepts(&self, f: &Fragment) -> bool {
+        let i = (f.y * self.fragments.color.width() + f.x) as usize;
+        f.depth < self.fragments.background_depth(i) && self.previous.is_none_or(|p| f.depth > p[i][0])
+    }
+
+    #[inline(always)]
+    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, mut store: impl FnMut(usize, Rgba)) {
+        store(0, self.fragments.shaded(f, v, hit).0);
+        store(1, [f.depth, 0.0, 0.0, 1.0]);
+    }
+}
+
+/// Weighted blended OIT: Σ (c·w, α·w) into output 0 and Π (1 − α) into output 1.
+struct WeightedShader<'a>(&'a Fragments<'a>);
+
+impl FragmentShader<2> for WeightedShader<'_> {
+    #[inline(always)]
+    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, mut store: impl FnMut(usize, Rgba)) {
+        let (c, z) = self.0.shaded(f, v, hit);
+        let w = oit_weight(z, c[3]);
+        store(0, [c[0] * w, c[1] * w, c[2] * w, c[3] * w]);
+        store(1, [c[3]; 4]);
+    }
+
+    #[inline(always)]
+    fn combine(&self, o: usize, value: Rgba, texel: &mut Rgba) {
+        for (t, v) in texel.iter_mut().zip(value) {
+            // As the GPU's blends: One + One for the sums, Zero + OneMinusSrc for revealage.
+            *t = if o == 0 { *t + v } else { *t * (1.0 - v) };
         }
+    }
+
+    fn writes_depth(&self) -> bool {
+        false
+    }
+
+    fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [Rgba]) -> bool {
+        outs[0].fill([0.0; 4]);
+        outs[1].fill([1.0; 4]);
+        self.0.band_depth(y0, rows, depth);
         true
     }
 }

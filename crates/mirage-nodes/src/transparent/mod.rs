@@ -33,8 +33,17 @@ pub fn kind() -> NodeKind {
         vec![
             VariantSpec::unit("Submission", "the objects as `objects` lists them, each mesh's triangles in order"),
             VariantSpec::unit("BackToFront", "the objects sorted by their bounding box centre's distance from the camera, farthest first"),
+            VariantSpec::with(
+                "DepthPeeling",
+                "order independent: `layers` passes, each keeping per pixel the nearest fragment behind the one the pass before kept (NDC depth strictly greater, so of fragments at one depth only the first is kept) and in front of `depth`; then the layers blended back to front by the blend equation, rounded after each. With as many layers as the deepest pixel has fragments it is the per-pixel sorted blend; fewer lose the farthest",
+                vec![ParamSpec::int("layers", 4, 1, 16, "layers peeled")],
+            ),
+            VariantSpec::unit(
+                "WeightedBlended",
+                "order independent, approximate (McGuire and Bavoil 2013): every fragment in front of `depth` adds (c·w, α·w) to an accumulation (c its premultiplied colour, α its alpha, w = α · clamp(10 / (1e-5 + (z/5)² + (z/200)⁶), 1e-2, 3e3), their equation (7), z its eye depth) and multiplies a revealage r by 1 − α, in f32; the resolve is rgb = Σc·w / max(Σα·w, 1e-5) · (1 − r) + background.rgb · r, a = (1 − r) + background.a · r. The blend state is not used",
+            ),
         ],
-        "the order the objects are drawn and blended in",
+        "the order the objects are drawn and blended in, or an order-independent method",
     ))
     .param(model_param())
     .param(ParamSpec::pixel_format(PixelFormat::Rgba32Float, &[PixelFormat::Rgba32Float, PixelFormat::Rgba8Unorm]))
@@ -43,10 +52,24 @@ pub fn kind() -> NodeKind {
     NodeKind { spec: blend_params(spec), cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
-/// The `order` parameter: whether the objects are sorted back to front.
-const ORDERS: &Variants<bool> = &[("Submission", |_| Ok(false)), ("BackToFront", |_| Ok(true))];
+/// How the translucent fragments are combined.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Method {
+    Submission,
+    BackToFront,
+    Peeling { layers: u32 },
+    Weighted,
+}
 
-pub(crate) fn sorted_of(params: &Params) -> Result<bool, ParamError> {
+/// The `order` parameter.
+const ORDERS: &Variants<Method> = &[
+    ("Submission", |_| Ok(Method::Submission)),
+    ("BackToFront", |_| Ok(Method::BackToFront)),
+    ("DepthPeeling", |f| Ok(Method::Peeling { layers: f.int("layers")? as u32 })),
+    ("WeightedBlended", |_| Ok(Method::Weighted)),
+];
+
+pub(crate) fn method_of(params: &Params) -> Result<Method, ParamError> {
     params.decode("order", ORDERS)
 }
 
@@ -56,7 +79,7 @@ pub(crate) struct TransparentSettings {
     pub shade: ShadeSettings,
     pub blend: BlendSettings,
     pub format: PixelFormat,
-    pub sorted: bool,
+    pub method: Method,
 }
 
 impl TransparentSettings {
@@ -67,14 +90,14 @@ impl TransparentSettings {
             shade: ShadeSettings::with_background(&step.params, plan.scene.as_deref(), [0.0; 4]).map_err(param)?,
             blend: BlendSettings::new(&step.params).map_err(param)?,
             format: step.params.pixel_format().map_err(param)?,
-            sorted: sorted_of(&step.params).map_err(param)?,
+            method: method_of(&step.params).map_err(param)?,
         })
     }
 
     /// The order to draw this subframe's objects in (indices into `frame.objects`).
     pub fn order(&self, frame: &FrameSetup) -> Vec<usize> {
         let mut order: Vec<usize> = (0..frame.objects.len()).collect();
-        if self.sorted {
+        if self.method == Method::BackToFront {
             let eye = self.job.scene.cameras[self.job.camera].position;
             let distance: Vec<f32> = frame
                 .objects

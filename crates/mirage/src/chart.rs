@@ -438,3 +438,61 @@ pub fn bump_error_time(registry: &Registry, backends: &[Backend], dir: &Path) ->
     }
     Ok((series, points))
 }
+
+/// One method's point of the blending error-against-time chart.
+pub struct BlendPoint {
+    pub method: String,
+    pub backend: String,
+    pub ms: f64,
+    pub rmse: f64,
+}
+
+/// RMSE (linear light, RGBA) of a graph's `glass` output against `reference`'s.
+fn glass_rmse(outputs: &[(String, mirage_core::RgbaImage)], reference: &[(String, mirage_core::RgbaImage)]) -> Result<f64, MirageError> {
+    let get = |o: &[(String, mirage_core::RgbaImage)]| o.iter().find(|(n, _)| n == "glass").map(|(_, i)| i.clone()).ok_or_else(|| MirageError::Internal("glass: no output".into()));
+    let (a, b) = (get(outputs)?, get(reference)?);
+    mirage_core::metrics::compare(&a, &b).map(|m| m.rmse).ok_or_else(|| MirageError::Internal("glass: sizes differ".into()))
+}
+
+/// The tangle of panes and a ball (`glass::tangle`) drawn by each method of TransparentPass —
+/// submission order, sorted back to front, depth peeling with 1…8 layers, weighted blended OIT —
+/// on each backend: its RMSE against the CPU's exact per-pixel sorted reference, against its
+/// frame time (the median of 5 runs).
+pub fn blend_error_time(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>, Vec<BlendPoint>), MirageError> {
+    let cpu = Backend::cpu(registry, None)?;
+    let (reference, _, _) = run_once(registry, &cpu, "tangle.ron", crate::glass::tangle("Exact", "Rgba32Float"))?;
+    let (mut series, mut points) = (Vec::new(), Vec::new());
+    for backend in backends {
+        let mut measure = |name: String, order: String| -> Result<(f64, f64), MirageError> {
+            let (outputs, ms, _) = timed_run(registry, backend, "tangle.ron", crate::glass::tangle(&order, "Rgba32Float"))?;
+            let rmse = glass_rmse(&outputs, &reference)?;
+            points.push(BlendPoint { method: name, backend: backend.name().to_owned(), ms, rmse });
+            // An exact result (0) is plotted at 1e-9, the log axis's floor.
+            Ok((ms, rmse.max(1e-9)))
+        };
+        for (name, order) in [("submission order", "Submission"), ("sorted back to front", "BackToFront"), ("weighted blended OIT", "WeightedBlended")] {
+            let p = measure(name.into(), order.into())?;
+            series.push(Series { name: format!("{name} ({})", backend.name()), points: vec![p] });
+        }
+        let curve = (1..=8).map(|k| measure(format!("depth peeling, {k} layers"), format!("DepthPeeling(layers: {k})"))).collect::<Result<Vec<_>, _>>()?;
+        series.push(Series { name: format!("depth peeling 1…8 layers ({})", backend.name()), points: curve });
+    }
+    Ok((series, points))
+}
+
+/// Panes stacked 1…16 deep (`glass::stack`, opacity 0.4) on the CPU: each method's RMSE against
+/// the exact reference as the depth complexity grows (weighted blended OIT's error is its
+/// approximation's; depth peeling with 4 layers loses what lies behind the fourth).
+pub fn oit_depth(registry: &Registry) -> Result<Vec<Series>, MirageError> {
+    let cpu = Backend::cpu(registry, None)?;
+    let methods = [("weighted blended OIT", "WeightedBlended"), ("depth peeling, 4 layers", "DepthPeeling(layers: 4)"), ("submission order, front to back", "Submission")];
+    let mut series: Vec<Series> = methods.iter().map(|(name, _)| Series { name: name.to_string(), points: Vec::new() }).collect();
+    for n in 1..=16u32 {
+        let (reference, _, _) = run_once(registry, &cpu, "stack.ron", crate::glass::stack(n, 0.4, 0.25, "Exact", "Rgba32Float"))?;
+        for (s, (_, order)) in series.iter_mut().zip(methods) {
+            let (outputs, _, _) = run_once(registry, &cpu, "stack.ron", crate::glass::stack(n, 0.4, 0.25, order, "Rgba32Float"))?;
+            s.points.push((f64::from(n), glass_rmse(&outputs, &reference)?.max(1e-9)));
+        }
+    }
+    Ok(series)
+}

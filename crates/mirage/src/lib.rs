@@ -9,6 +9,7 @@ pub mod bump_truth;
 pub mod chart;
 pub mod error;
 pub mod flip;
+pub mod glass;
 pub mod load;
 pub mod mirror_ball;
 pub mod output;

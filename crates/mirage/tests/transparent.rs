@@ -316,3 +316,54 @@ fn depth_peeling_with_enough_layers_is_the_sorted_blend_and_weighted_oit_its_for
         }
     }
 }
+
+#[test]
+fn the_exact_reference_sorts_every_pixel_and_runs_on_the_cpu_only() {
+    // The tangle (panes through each other, a ball over itself): Exact on the CPU equals depth
+    // peeling with more layers than any pixel has fragments, on both backends; the GPU refuses
+    // Exact with a clear error.
+    let registry = Registry::with_builtins();
+    let [cpu, gpu] = backends(&registry);
+    let exact = compile(&registry, &mirage::glass::tangle("Exact", "Rgba32Float"));
+    let reference = run(&cpu, &exact);
+    let peeled = compile(&registry, &mirage::glass::tangle("DepthPeeling(layers: 12)", "Rgba32Float"));
+    for backend in [&cpu, &gpu] {
+        let image = run(backend, &peeled);
+        let m = mirage_core::metrics::compare(&image, &reference).unwrap();
+        println!("{}: 12 peeled layers against the exact sort: RMSE {:.1e}, max {:.1e}", backend.name(), m.rmse, m.max_abs);
+        // Measured 0 (CPU) and 2.8e-8 (GPU).
+        assert!(m.rmse < 1e-6, "{}: {}", backend.name(), m.rmse);
+    }
+    let refused = gpu.prepare(exact).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(refused.contains("runs on the CPU backend only"), "{refused}");
+}
+
+#[test]
+fn every_method_stays_finite_where_it_fails() {
+    // Opacity near 1, sixteen layers, panes 2 m and 2 km apart (the weights clamp at both ends),
+    // and the tangle: every method on both backends gives finite colours in [0, 1.25] (the lit
+    // colours' range: albedo below 1 under a sun of 1 and ambient light of 0.25), whatever its
+    // error.
+    let registry = Registry::with_builtins();
+    let backends = backends(&registry);
+    let methods = ["Submission", "BackToFront", "DepthPeeling(layers: 3)", "WeightedBlended"];
+    let scenes: [(&str, fn(&str) -> String); 5] = [
+        ("opacity 0.999", |o: &str| mirage::glass::stack(6, 0.999, 0.25, o, "Rgba32Float")),
+        ("16 layers", |o: &str| mirage::glass::stack(16, 0.3, 0.1, o, "Rgba32Float")),
+        ("2 m apart", |o: &str| mirage::glass::stack(4, 0.5, 2.0, o, "Rgba32Float")),
+        ("2 km apart", |o: &str| mirage::glass::stack(4, 0.5, 2000.0, o, "Rgba32Float")),
+        ("the tangle", |o: &str| mirage::glass::tangle(o, "Rgba32Float")),
+    ];
+    for (scene, text) in scenes {
+        let reference = run(&backends[0], &compile(&registry, &text("Exact")));
+        for order in methods {
+            let plan = compile(&registry, &text(order));
+            for backend in &backends {
+                let image = run(backend, &plan);
+                assert!(image.pixels().iter().flatten().all(|c| c.is_finite() && (-1e-6..=1.25).contains(c)), "{} {scene} {order}: a colour out of range", backend.name());
+                let rmse = mirage_core::metrics::compare(&image, &reference).unwrap().rmse;
+                println!("{} {scene}, {order}: RMSE {rmse:.1e} against the exact sort", backend.name());
+            }
+        }
+    }
+}

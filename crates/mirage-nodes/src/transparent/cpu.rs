@@ -14,6 +14,7 @@ use mirage_core::{PixelFormat, Rgba, RgbaImage, StoredImage};
 use mirage_cpu::raster::Fragment;
 use mirage_cpu::{BAND_ROWS, CpuNode, CpuPass, par_rows, store_bands};
 use mirage_graph::{NodeError, Plan, Step};
+use std::sync::Mutex;
 
 struct TransparentCpu {
     settings: TransparentSettings,
@@ -34,7 +35,7 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     let buffers = match settings.method {
         Method::Peeling { layers } => (0..layers).map(|_| pair()).collect(),
         Method::Weighted => vec![pair()],
-        Method::Submission | Method::BackToFront => Vec::new(),
+        Method::Submission | Method::BackToFront | Method::Exact => Vec::new(),
     };
     Ok(Box::new(TransparentCpu { settings, scratch: DrawScratch::default(), color: RgbaImage::filled(0, 0, [0.0; 4]), depth, buffers }))
 }
@@ -129,6 +130,27 @@ impl CpuNode for TransparentCpu {
                     }
                 });
             }
+            Method::Exact => {
+                let (w, h) = (self.color.width() as usize, self.color.height() as usize);
+                let shader = ListShader { fragments: &fragments, lists: (0..w * h).map(|_| Mutex::new(Vec::new())).collect() };
+                let mut unused = [StoredImage::new(PixelFormat::Rgba32Float, w as u32, h as u32)];
+                store_bands(&mut unused, BAND_ROWS, |bands| draw(job, &frame, &[true], needs, &[[0.0; 4]], none, bands, &shader, scratch));
+                let (format, b) = (s.format, &s.blend);
+                let lists = &shader.lists;
+                par_rows(&mut pass.outputs[0], |y, row| {
+                    for (x, px) in row.iter_mut().enumerate() {
+                        let i = y as usize * w + x;
+                        let mut list = lists[i].lock().unwrap_or_else(|e| e.into_inner());
+                        // Farthest first; a stable sort keeps submission order among equal depths.
+                        list.sort_by(|a, b| b.0.total_cmp(&a.0));
+                        let mut c = format.quantize_pixel(fragments.color.pixels()[i]);
+                        for &(_, fragment) in list.iter() {
+                            c = format.quantize_pixel(blend(fragment, c, &b.state, b.unorm));
+                        }
+                        *px = c;
+                    }
+                });
+            }
             Method::Weighted => {
                 store_bands(&mut self.buffers[0], BAND_ROWS, |bands| draw(job, &frame, &[true, true], needs, &[[0.0; 4], [1.0; 4]], none, bands, &WeightedShader(&fragments), scratch));
                 let ([accum, reveal], format) = (&self.buffers[0], s.format);
@@ -195,6 +217,32 @@ impl FragmentShader<2> for PeelShader<'_> {
     fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, mut store: impl FnMut(usize, Rgba)) {
         store(0, self.fragments.shaded(f, v, hit).0);
         store(1, [f.depth, 0.0, 0.0, 1.0]);
+    }
+}
+
+/// The exact reference: every fragment in front of the background, into its pixel's list (the
+/// draw's own output is not used).
+struct ListShader<'a> {
+    fragments: &'a Fragments<'a>,
+    lists: Vec<Mutex<Vec<(f32, Rgba)>>>,
+}
+
+impl FragmentShader<1> for ListShader<'_> {
+    #[inline(always)]
+    fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, _store: impl FnMut(usize, Rgba)) {
+        let i = (f.y * self.fragments.color.width() + f.x) as usize;
+        let colour = self.fragments.shaded(f, v, hit).0;
+        // Each band's pixels are its own: the lock is never contended.
+        self.lists[i].lock().unwrap_or_else(|e| e.into_inner()).push((f.depth, colour));
+    }
+
+    fn writes_depth(&self) -> bool {
+        false
+    }
+
+    fn begin_band(&self, y0: u32, rows: u32, _outs: &mut [&mut [Rgba]], depth: &mut [Rgba]) -> bool {
+        self.fragments.band_depth(y0, rows, depth);
+        true
     }
 }
 

@@ -121,6 +121,9 @@ fn scratch(gpu: &GpuContext, label: &str, size: (u32, u32), format: PixelFormat)
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
     let settings = TransparentSettings::new(step, plan)?;
+    if settings.method == Method::Exact {
+        return Err(NodeError::user(node, "`order: Exact` (per-pixel fragment lists) runs on the CPU backend only: on the GPU use `DepthPeeling(layers: …)` with as many layers as the scene is deep"));
+    }
     let (format, size) = (settings.format, plan.size);
     let state = settings.blend.state;
     let source = shader();
@@ -141,7 +144,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     let sum = wgpu::BlendComponent { src_factor: wgpu::BlendFactor::One, dst_factor: wgpu::BlendFactor::One, operation: wgpu::BlendOperation::Add };
     let reveal = wgpu::BlendComponent { src_factor: wgpu::BlendFactor::Zero, dst_factor: wgpu::BlendFactor::OneMinusSrc, operation: wgpu::BlendOperation::Add };
     let (entry, targets, blends, depth_stencil) = match settings.method {
-        Method::Submission | Method::BackToFront => {
+        Method::Submission | Method::BackToFront | Method::Exact => {
             ("fs_transparent", vec![Some(if rounded { f32 } else { format })], vec![Some(wgpu::BlendState { color: component(state.color), alpha: component(state.alpha) })], None)
         }
         Method::Peeling { .. } => ("fs_peel", vec![Some(f32), Some(f32)], Vec::new(), Some(scene_depth_state())),
@@ -188,7 +191,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
             let round = FullscreenPass::specialized(gpu, node, &shader_source(ROUND), "fs_round", 1, 0, f32, &overrides)?;
             Passes::Rounded { states: [scratch(gpu, node, size, f32), scratch(gpu, node, size, f32)], round }
         }
-        Method::Submission | Method::BackToFront => Passes::Direct,
+        Method::Submission | Method::BackToFront | Method::Exact => Passes::Direct,
         Method::Peeling { layers } => Passes::Peeled {
             layers: (0..layers).map(|_| [scratch(gpu, node, size, f32), scratch(gpu, node, size, f32)]).collect(),
             first: scratch(gpu, node, size, f32),

@@ -39,6 +39,10 @@ pub fn kind() -> NodeKind {
                 vec![ParamSpec::int("layers", 4, 1, 16, "layers peeled")],
             ),
             VariantSpec::unit(
+                "Exact",
+                "the reference: every fragment in front of `depth` kept in a per-pixel list, the lists sorted by NDC depth (ties in submission order) and blended back to front by the blend equation, rounded after each. CPU backend only (the GPU backend refuses it: use DepthPeeling with as many layers as the scene is deep)",
+            ),
+            VariantSpec::unit(
                 "WeightedBlended",
                 "order independent, approximate (McGuire and Bavoil 2013): every fragment in front of `depth` adds (c·w, α·w) to an accumulation (c its premultiplied colour, α its alpha, w = α · clamp(10 / (1e-5 + (z/5)² + (z/200)⁶), 1e-2, 3e3), their equation (7), z its eye depth) and multiplies a revealage r by 1 − α, in f32; the resolve is rgb = Σc·w / max(Σα·w, 1e-5) · (1 − r) + background.rgb · r, a = (1 − r) + background.a · r. The blend state is not used",
             ),
@@ -58,6 +62,7 @@ pub(crate) enum Method {
     Submission,
     BackToFront,
     Peeling { layers: u32 },
+    Exact,
     Weighted,
 }
 
@@ -66,6 +71,7 @@ const ORDERS: &Variants<Method> = &[
     ("Submission", |_| Ok(Method::Submission)),
     ("BackToFront", |_| Ok(Method::BackToFront)),
     ("DepthPeeling", |f| Ok(Method::Peeling { layers: f.int("layers")? as u32 })),
+    ("Exact", |_| Ok(Method::Exact)),
     ("WeightedBlended", |_| Ok(Method::Weighted)),
 ];
 

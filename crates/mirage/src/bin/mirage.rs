@@ -210,6 +210,8 @@ enum ChartKind {
     SphereTexgen,
     Bump,
     BumpTime,
+    BlendTime,
+    OitDepth,
 }
 
 fn main() -> ExitCode {
@@ -377,6 +379,8 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::SphereTexgen => "sphere-texgen",
         ChartKind::Bump => "bump",
         ChartKind::BumpTime => "bump-time",
+        ChartKind::BlendTime => "blend-time",
+        ChartKind::OitDepth => "oit-depth",
     };
     let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
     let table = |series: &[Series], unit: &str| {
@@ -442,6 +446,25 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
                 println!("| {} | {} | {:.1} | {:.2e} |", p.technique, p.backend, p.ms, p.error);
             }
             line_chart(&path, "Bumped ball, bumps 0.04 high: normal error against frame time", "frame time, ms", "RMS angle to the exact normal, rad", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::BlendTime => {
+            let mut backends = vec![mirage::Backend::cpu(registry, None)?];
+            match mirage::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            let (series, points) = mirage::chart::blend_error_time(registry, &backends)?;
+            println!("| method | backend | frame ms | RMSE |");
+            println!("|---|---|---|---|");
+            for p in &points {
+                println!("| {} | {} | {:.1} | {:.2e} |", p.method, p.backend, p.ms, p.rmse);
+            }
+            line_chart(&path, "Translucent tangle: error against the exact sort, against frame time", "frame time, ms", "RMSE against the per-pixel sorted reference", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::OitDepth => {
+            let series = mirage::chart::oit_depth(registry)?;
+            table(&series, "deep");
+            line_chart(&path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
         }
         ChartKind::EnvmapParallax => {
             let (series, pictures) = mirage::chart::envmap_parallax(registry)?;

@@ -57,5 +57,9 @@ impl GpuNode for BlendGpu {
 #[cfg(test)]
 pub(crate) fn uniform_mirrors() -> Vec<crate::uniform_layout::Mirror> {
     use crate::uniform_layout::{Mirror, rust_layout};
-    vec![Mirror { source: shader_source(SHADER), wgsl: "BlendParams", rust: rust_layout!(Uniforms { constant }) }]
+    vec![
+        Mirror { source: shader_source(SHADER), wgsl: "BlendParams", rust: rust_layout!(Uniforms { constant }) },
+        // TransparentPass's layer composite binds the same block.
+        Mirror { source: crate::transparent::resolve_shader(), wgsl: "BlendParams", rust: rust_layout!(Uniforms { constant }) },
+    ]
 }

@@ -103,6 +103,11 @@ pub(crate) fn shader() -> String {
     shader_source(&[crate::raster::gpu::SHADER, pixel_library(SHADE, "shade"), TRANSPARENT].join("\n"))
 }
 
+/// Blend's pixel library, then transparent_resolve.wgsl (the layers' composite and OIT's resolve).
+pub(crate) fn resolve_shader() -> String {
+    shader_source(&[pixel_library(BLEND_SHADER, "blend"), RESOLVE].join("\n"))
+}
+
 /// An f32 texture of the node's own that is drawn into and read.
 fn scratch(gpu: &GpuContext, label: &str, size: (u32, u32), format: PixelFormat) -> wgpu::TextureView {
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
@@ -181,10 +186,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     let params = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some(&format!("{node} lights")), size: uniform_size, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
     let copy = FullscreenPass::new(gpu, node, &shader_source(COPY), "fs_copy", 1, 0, format)?;
     let placeholder = gpu.upload_image(&format!("{node} no depth"), &RgbaImage::filled(1, 1, [1.0; 4]));
-    let resolve = |entry: &str| {
-        let source = shader_source(&[pixel_library(BLEND_SHADER, "blend"), RESOLVE].join("\n"));
-        FullscreenPass::specialized(gpu, node, &source, entry, 3, 16, format, &Overrides::new(blend_overrides(&settings.blend)))
-    };
+    let resolve = |entry: &str| FullscreenPass::specialized(gpu, node, &resolve_shader(), entry, 3, 16, format, &Overrides::new(blend_overrides(&settings.blend)));
     let passes = match settings.method {
         Method::Submission | Method::BackToFront if rounded => {
             let overrides = Overrides::new([("transparent_round_format", f64::from(mirage_gpu::format_code(format)))]);

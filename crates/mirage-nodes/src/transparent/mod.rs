@@ -5,7 +5,7 @@ mod cpu;
 mod gpu;
 
 #[cfg(test)]
-pub(crate) use gpu::shader;
+pub(crate) use gpu::{resolve_shader, shader};
 
 use crate::NodeKind;
 use crate::composite::{BlendSettings, blend_params};

@@ -222,6 +222,54 @@ static void sphere_map_frame(int w, int h) {
 
 /* ---- the driver --------------------------------------------------------------------------- */
 
+/* ---- scene (d): eight translucent panes, blended back to front ----------------------------- */
+
+/* Centre (x, y, z), half extents, colour (straight) at opacity 0.5, far to near: the order the
+ * mirage graph lists them in (graphs/peer/glass_panes.ron). Premultiplied colour, blended by
+ * GL_ONE, GL_ONE_MINUS_SRC_ALPHA into the RGBA8 framebuffer, depth writes off. */
+static const float panes[8][8] = {
+    {-1.2f, 0.8f, -9.0f, 3.0f, 2.0f, 0.9f, 0.2f, 0.1f},
+    {1.0f, -0.6f, -8.0f, 2.8f, 2.2f, 0.1f, 0.8f, 0.3f},
+    {0.0f, 0.3f, -7.0f, 2.4f, 1.6f, 0.2f, 0.3f, 0.95f},
+    {-0.8f, -0.4f, -6.0f, 2.0f, 1.5f, 0.95f, 0.85f, 0.1f},
+    {0.9f, 0.5f, -5.0f, 1.6f, 1.2f, 0.8f, 0.2f, 0.85f},
+    {-0.3f, -0.2f, -4.0f, 1.3f, 1.0f, 0.1f, 0.85f, 0.9f},
+    {0.4f, 0.1f, -3.0f, 1.0f, 0.7f, 0.9f, 0.5f, 0.2f},
+    {-0.2f, 0.0f, -2.0f, 0.6f, 0.45f, 0.6f, 0.6f, 0.6f},
+};
+
+static void glass_setup(int w, int h) {
+    glViewport(0, 0, w, h);
+    perspective(60.0, w, h, 0.5, 20.0, 0.0, 0.0);
+    glLoadIdentity(); /* the camera is at the origin looking down -z */
+    glClearColor(0, 0, 0, 1);
+    glEnable(GL_DEPTH_TEST);
+    glDisable(GL_LIGHTING);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+}
+
+static void glass_frame(int w, int h) {
+    (void)w;
+    (void)h;
+    /* The depth mask also masks glClear: on for the clear, off for the panes. */
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glDepthMask(GL_FALSE);
+    const float a = 0.5f;
+    glBegin(GL_QUADS);
+    for (int i = 0; i < 8; i++) {
+        const float *p = panes[i];
+        glColor4f(p[5] * a, p[6] * a, p[7] * a, a);
+        glVertex3f(p[0] - p[3], p[1] - p[4], p[2]);
+        glVertex3f(p[0] + p[3], p[1] - p[4], p[2]);
+        glVertex3f(p[0] + p[3], p[1] + p[4], p[2]);
+        glVertex3f(p[0] - p[3], p[1] + p[4], p[2]);
+    }
+    glEnd();
+}
+
 struct scene {
     const char *name;
     int accum_bits;
@@ -233,6 +281,7 @@ static const struct scene scenes[] = {
     {"fog_floor", 0, fog_setup, fog_frame},
     {"sphere_map", 0, sphere_map_setup, sphere_map_frame},
     {"accum_sphere", 16, accum_setup, accum_frame},
+    {"glass_panes", 0, glass_setup, glass_frame},
 };
 
 int main(int argc, char **argv) {
@@ -240,7 +289,7 @@ int main(int argc, char **argv) {
     const struct scene *scene = NULL;
     for (size_t i = 0; i < sizeof scenes / sizeof scenes[0]; i++)
         if (strcmp(argv[1], scenes[i].name) == 0) scene = &scenes[i];
-    if (!scene) die("unknown scene (fog_floor, sphere_map, accum_sphere)");
+    if (!scene) die("unknown scene (fog_floor, sphere_map, accum_sphere, glass_panes)");
     if (argc == 7) {
         size_t texture_bytes = (size_t)MAP_SIZE * MAP_SIZE * 3;
         sphere_map_texels = malloc(texture_bytes);

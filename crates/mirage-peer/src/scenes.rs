@@ -33,6 +33,7 @@ pub const SCENES: &[Scene] = &[
         texture: Some("graphs/assets/venice_sphere_256.png"),
     },
     Scene { name: "accum_sphere", title: "(c) accumulation: 16 subframes", graph: "graphs/peer/accum_sphere.ron", baseline: Some(baseline::accum_sphere), texture: None },
+    Scene { name: "glass_panes", title: "(d) blending: 8 panes back to front", graph: "graphs/peer/glass_panes.ron", baseline: None, texture: None },
 ];
 
 /// Scene (a): the floor quad at y = −1, x ∈ [−60, 60], z ∈ [−50.5, −0.5] (two triangles).

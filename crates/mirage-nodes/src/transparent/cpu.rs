@@ -40,17 +40,24 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
     Ok(Box::new(TransparentCpu { settings, scratch: DrawScratch::default(), color: RgbaImage::filled(0, 0, [0.0; 4]), depth, buffers }))
 }
 
+/// The G-buffer outputs a model's shading reads (depth, position, normal, albedo, material):
+/// unlit only depth and albedo, Lambert no material.
+fn shaded_outputs(model: crate::shade::Model) -> [bool; 8] {
+    let (lit, specular) = (model.lit(), model.specular());
+    [true, lit, lit, false, false, false, true, specular]
+}
+
 /// An f32 buffer's texels.
 fn texels(image: &StoredImage) -> &[Rgba] {
     image.as_rgba().unwrap_or(&[])
 }
 
-/// The G-buffer outputs a fragment's shading reads: depth, position, normal, albedo, material.
-const SHADED: [bool; 8] = [true, true, true, false, false, false, true, true];
-
 /// What every method's fragments share: the shading, the view, the background.
 struct Fragments<'a> {
     settings: &'a TransparentSettings,
+    /// The G-buffer outputs the shading reads, and the depth channels (eye depth for weighted OIT).
+    live: [bool; 8],
+    depth_channels: u8,
     shade: &'a ShadeSettings,
     eye_from_world: glam::Mat4,
     color: &'a RgbaImage,
@@ -62,7 +69,7 @@ impl Fragments<'_> {
     #[inline(always)]
     fn shaded(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>) -> (Rgba, f32) {
         let mut g = [[0.0; 4]; 8];
-        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, &self.eye_from_world, &SHADED, 0b0010, |o, t| g[o] = t);
+        texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, &self.eye_from_world, &self.live, self.depth_channels, |o, t| g[o] = t);
         (self.shade.shade(g[0], g[1], g[2], g[6], g[7]), g[0][1])
     }
 
@@ -98,8 +105,12 @@ impl CpuNode for TransparentCpu {
         } else {
             &s.shade
         };
-        let fragments = Fragments { settings: s, shade, eye_from_world: frame.eye_from_world, color: &self.color, depth: self.depth.as_ref() };
-        let needs = Needs { position: true, normal: true, tangent: false, bitangent: false, uv: true, extra: false };
+        let live = shaded_outputs(s.shade.model);
+        let depth_channels = if s.method == Method::Weighted { 0b0010 } else { 0 };
+        let fragments = Fragments { settings: s, live, depth_channels, shade, eye_from_world: frame.eye_from_world, color: &self.color, depth: self.depth.as_ref() };
+        // Positions for lighting (and the eye depth); uv for the albedo's texture.
+        let lit = s.shade.model.lit() || depth_channels != 0;
+        let needs = Needs { position: lit, normal: s.shade.model.lit(), tangent: false, bitangent: false, uv: true, extra: false };
         let none = |_: usize, _: &Varyings| glam::Vec4::ZERO;
         let (job, scratch) = (&s.job, &mut self.scratch);
         match s.method {

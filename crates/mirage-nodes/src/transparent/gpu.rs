@@ -108,21 +108,6 @@ pub(crate) fn resolve_shader() -> String {
     shader_source(&[pixel_library(BLEND_SHADER, "blend"), RESOLVE].join("\n"))
 }
 
-/// An f32 texture of the node's own that is drawn into and read.
-fn scratch(gpu: &GpuContext, label: &str, size: (u32, u32), format: PixelFormat) -> wgpu::TextureView {
-    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d { width: size.0.max(1), height: size.1.max(1), depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: mirage_gpu::texture_format(format),
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    texture.create_view(&wgpu::TextureViewDescriptor::default())
-}
-
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let node = step.node.as_str();
     let settings = TransparentSettings::new(step, plan)?;
@@ -191,17 +176,17 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         Method::Submission | Method::BackToFront if rounded => {
             let overrides = Overrides::new([("transparent_round_format", f64::from(mirage_gpu::format_code(format)))]);
             let round = FullscreenPass::specialized(gpu, node, &shader_source(ROUND), "fs_round", 1, 0, f32, &overrides)?;
-            Passes::Rounded { states: [scratch(gpu, node, size, f32), scratch(gpu, node, size, f32)], round }
+            Passes::Rounded { states: [gpu.render_texture(node, size, f32), gpu.render_texture(node, size, f32)], round }
         }
         Method::Submission | Method::BackToFront | Method::Exact => Passes::Direct,
         Method::Peeling { layers } => Passes::Peeled {
-            layers: (0..layers).map(|_| [scratch(gpu, node, size, f32), scratch(gpu, node, size, f32)]).collect(),
-            first: scratch(gpu, node, size, f32),
+            layers: (0..layers).map(|_| [gpu.render_texture(node, size, f32), gpu.render_texture(node, size, f32)]).collect(),
+            first: gpu.render_texture(node, size, f32),
             depth: attachment(gpu, &format!("{node} depth"), size, DEPTH_FORMAT, 1),
-            states: [scratch(gpu, node, size, format), scratch(gpu, node, size, format)],
+            states: [gpu.render_texture(node, size, format), gpu.render_texture(node, size, format)],
             composite: resolve("fs_peel_composite")?,
         },
-        Method::Weighted => Passes::Weighted { targets: [scratch(gpu, node, size, f32), scratch(gpu, node, size, f32)], resolve: resolve("fs_oit_resolve")? },
+        Method::Weighted => Passes::Weighted { targets: [gpu.render_texture(node, size, f32), gpu.render_texture(node, size, f32)], resolve: resolve("fs_oit_resolve")? },
     };
     let uniforms = uniforms(&settings.shade);
     Ok(Box::new(TransparentGpu { settings, copy, variants, pipelines, scene, params, groups: Vec::new(), layout: layouts[1].clone(), placeholder, uniforms, passes: Some(passes) }))

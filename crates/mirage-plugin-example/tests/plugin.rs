@@ -42,3 +42,17 @@ fn the_plugin_node_fuses_on_the_gpu_from_its_wgsl_function() {
     let passes: Vec<Vec<&str>> = exec.plan().fused.iter().map(|p| p.steps.iter().map(|&s| exec.plan().steps[s].node.as_str()).collect()).collect();
     assert_eq!(passes, [["tiles", "inv", "half"]]);
 }
+
+#[test]
+fn the_command_line_with_the_plugin_runs_its_graph_test() {
+    // The one-line main of src/bin/mirage-invert.rs: `mirage test` on the plugin's graph test
+    // passes there (both backends), and `mirage nodes` lists the kind; the stock binary does not
+    // know it (its own tests show that above).
+    let exe = env!("CARGO_BIN_EXE_mirage-invert");
+    let graph = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/graphs/invert.ron");
+    let test = std::process::Command::new(exe).arg("test").arg(&graph).output().unwrap();
+    assert!(test.status.success(), "{}\n{}", String::from_utf8_lossy(&test.stdout), String::from_utf8_lossy(&test.stderr));
+    assert!(String::from_utf8_lossy(&test.stdout).contains("1 passed, 0 failed"), "{}", String::from_utf8_lossy(&test.stdout));
+    let nodes = std::process::Command::new(exe).arg("nodes").output().unwrap();
+    assert!(String::from_utf8_lossy(&nodes.stdout).contains("Invert"));
+}

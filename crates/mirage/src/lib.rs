@@ -7,6 +7,7 @@
 pub mod backend;
 pub mod bump_truth;
 pub mod chart;
+pub mod cli;
 pub mod error;
 pub mod flip;
 pub mod glass;

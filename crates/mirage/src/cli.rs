@@ -1,0 +1,542 @@
+//! The `mirage` command line, for the stock binary and for a program that extends the registry
+//! with its own node kinds (`main_with`). Exit codes: 0 ok, 1 the user's input is at fault, 2 the
+//! environment or an internal error.
+
+use clap::{Parser, Subcommand};
+use std::sync::Arc;
+use crate::backend::{Backend, BackendChoice, Backends};
+use crate::testing::{collect_test_files, run_test_file};
+use crate::{MirageError, Override, Registry, load_graph};
+use mirage_graph::Limits;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "mirage", version, about = "Render-graph compositing on wgpu and on the CPU")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a graph and write its outputs.
+    Run {
+        graph: PathBuf,
+        /// cpu, gpu, or auto (a hardware GPU if there is one, else the CPU backend).
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendChoice,
+        /// Directory for the output files.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
+        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+        set: Vec<Override>,
+        /// Run every step on its own: no fused passes (the results are the same, bit for bit).
+        #[arg(long)]
+        unfused: bool,
+        /// The frame's time in seconds: where the scene's moving objects and lights are (an
+        /// accumulation's shutter opens and closes relative to it). Default 0.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        time: f32,
+        #[command(flatten)]
+        input: InputArgs,
+    },
+    /// Validate graph files without running them.
+    Check {
+        #[arg(required = true)]
+        graphs: Vec<PathBuf>,
+        #[command(flatten)]
+        input: InputArgs,
+    },
+    /// Print the compiled plan: order, culled nodes, resources, memory, subframe regions.
+    Plan {
+        graph: PathBuf,
+        #[arg(long, conflicts_with = "dot")]
+        json: bool,
+        /// Graphviz DOT of the graph, culled nodes dashed.
+        #[arg(long)]
+        dot: bool,
+        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+        set: Vec<Override>,
+        /// Show the plan with every step on its own: no fused passes (the results are the same, bit for bit).
+        #[arg(long)]
+        unfused: bool,
+        #[command(flatten)]
+        input: InputArgs,
+    },
+    /// The reference of every node kind: ports, parameters, defaults, ranges.
+    Nodes {
+        #[arg(long)]
+        markdown: bool,
+    },
+    /// Error metrics between two images, in linear light.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time a graph: median of repeated runs of the prepared plan on each backend, side by side.
+    Bench {
+        graph: PathBuf,
+        /// Timed runs per backend (after one warm-up run; each run overwrites the outputs of the
+        /// last, the steady state).
+        #[arg(long, default_value_t = 10)]
+        runs: usize,
+        /// Backends to time (default: both).
+        #[arg(long, value_enum)]
+        backend: Vec<BackendChoice>,
+        /// Also print the time of each step (or fused pass) and the bytes it moves against a
+        /// memcpy measured in the same run (CPU: wall time; GPU: timestamp queries where the
+        /// adapter has them, else per submission).
+        #[arg(long)]
+        steps: bool,
+        /// Run every step on its own: no fused passes (the results are the same, bit for bit).
+        #[arg(long)]
+        unfused: bool,
+        #[command(flatten)]
+        input: InputArgs,
+    },
+    /// Draw a chart as SVG: `fog` (f against distance for the three modes), `vertex-fog`
+    /// (per-vertex against per-pixel fog error as the mesh gets finer), `accum-patterns`
+    /// (anti-aliasing error against N per jitter pattern), `accum-precision` (accumulation
+    /// buffer precision against N), `envmap` (a mirror ball's reflection error against frame
+    /// time per layout, resolution and backend), `envmap-parallax` (the environment-mapped
+    /// mirror against a ray-traced one as a second ball approaches), `sphere-texgen` (per-vertex
+    /// against per-pixel sphere mapping as the mesh gets finer).
+    Chart {
+        #[arg(value_enum)]
+        chart: ChartKind,
+        /// The SVG file to write (default: CHART.svg).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run headless graph tests (default: tests/graphs and graphs).
+    Test {
+        paths: Vec<PathBuf>,
+        /// Write missing or changed goldens from the CPU backend.
+        #[arg(long)]
+        bless: bool,
+    },
+}
+
+/// What a graph file may ask of this machine.
+#[derive(clap::Args)]
+struct InputArgs {
+    /// For graphs from elsewhere (a render farm's): read files only under the graph file's own
+    /// directory and the directories `--allow-read` names (links and `..` resolved first).
+    #[arg(long)]
+    sandbox: bool,
+    /// With `--sandbox`, a further directory the graph may read from. Repeatable.
+    #[arg(long = "allow-read", value_name = "DIR", requires = "sandbox")]
+    allow_read: Vec<PathBuf>,
+    /// Set a limit on what the graph may ask for, checked before anything is allocated:
+    /// `memory` (bytes of images a plan may hold, default 8Gi), `work` (pixel evaluations a
+    /// frame may take: each step's pixels times the subframes it runs for, default 128Gi),
+    /// `image-pixels` (pixels an image file may decode to, default 64Mi), `triangles` (a scene's
+    /// triangles together, default 16Mi). Values may end in Ki, Mi, Gi or Ti. Repeatable.
+    #[arg(long = "limit", value_name = "NAME=VALUE")]
+    limit: Vec<LimitArg>,
+}
+
+/// One `--limit NAME=VALUE`.
+#[derive(Clone, Debug)]
+struct LimitArg {
+    name: LimitName,
+    value: u64,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum LimitName {
+    Memory,
+    Work,
+    ImagePixels,
+    Triangles,
+}
+
+impl std::str::FromStr for LimitArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (name, value) = s.split_once('=').ok_or_else(|| format!("expected NAME=VALUE, not `{s}`"))?;
+        let name = match name {
+            "memory" => LimitName::Memory,
+            "work" => LimitName::Work,
+            "image-pixels" => LimitName::ImagePixels,
+            "triangles" => LimitName::Triangles,
+            other => return Err(format!("no limit `{other}`: expected memory, work, image-pixels or triangles")),
+        };
+        let (digits, scale) = [("Ti", 1u64 << 40), ("Gi", 1 << 30), ("Mi", 1 << 20), ("Ki", 1 << 10)]
+            .iter()
+            .find_map(|&(suffix, scale)| value.strip_suffix(suffix).map(|d| (d, scale)))
+            .unwrap_or((value, 1));
+        let value = digits
+            .parse::<u64>()
+            .ok()
+            .and_then(|v| v.checked_mul(scale))
+            .ok_or_else(|| format!("`{value}` is not a whole number (optionally ending in Ki, Mi, Gi or Ti) that fits 64 bits"))?;
+        Ok(LimitArg { name, value })
+    }
+}
+
+impl InputArgs {
+    /// The limits for the graph file at `graph`.
+    fn limits(&self, graph: &Path) -> Result<Limits, MirageError> {
+        let mut limits = Limits::default();
+        if self.sandbox {
+            let own = graph.parent().unwrap_or(Path::new(""));
+            limits.inputs.read = mirage_core::ReadPolicy::sandbox(std::iter::once(own).chain(self.allow_read.iter().map(PathBuf::as_path))).map_err(MirageError::User)?;
+        }
+        for l in &self.limit {
+            match l.name {
+                LimitName::Memory => limits.max_bytes = l.value,
+                LimitName::Work => limits.max_work = l.value,
+                LimitName::ImagePixels => limits.inputs.image_pixels = l.value,
+                LimitName::Triangles => limits.inputs.scene_triangles = l.value,
+            }
+        }
+        Ok(limits)
+    }
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ChartKind {
+    Fog,
+    VertexFog,
+    AccumPatterns,
+    AccumPrecision,
+    Envmap,
+    EnvmapParallax,
+    SphereTexgen,
+    Bump,
+    BumpTime,
+    BlendTime,
+    OitDepth,
+}
+
+/// Runs the command line (`std::env::args`) with the node kinds of `registry`: the stock binary
+/// passes the built-ins; a plugin's one-line `main` passes them with its own registered.
+pub fn main_with(registry: Registry) -> ExitCode {
+    // Like other Unix tools, end quietly when the reader of our output goes away (`| head`)
+    // instead of failing to print.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    // A mistake on the command line is the user's (exit 1, as for a bad graph); help and
+    // version requests are not mistakes.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::from(1) } else { ExitCode::SUCCESS };
+        }
+    };
+    match run(&registry, cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{}", e.report());
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
+    match command {
+        Command::Run { graph, backend, out, set, unfused, time, input } => run_graph(&registry, &graph, backend, &out, &set, unfused, time, &input.limits(&graph)?),
+        Command::Check { graphs, input } => {
+            // Each graph's errors are printed once, as it is checked; the result is a summary.
+            let mut failed = Vec::new();
+            for g in &graphs {
+                match input.limits(g).and_then(|limits| load_graph(g, &registry.specs, &[], &limits)) {
+                    Ok(l) => println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len()),
+                    Err(e) if graphs.len() == 1 => return Err(e),
+                    Err(e) => {
+                        eprintln!("{}", e.report());
+                        failed.push(e);
+                    }
+                }
+            }
+            match failed.iter().map(MirageError::exit_code).max() {
+                Some(code) => {
+                    let summary = format!("{} of {} graphs are invalid", failed.len(), graphs.len());
+                    Err(if code == 1 { MirageError::User(summary) } else { MirageError::Environment(summary) })
+                }
+                None => Ok(()),
+            }
+        }
+        Command::Plan { graph, json, dot, set, unfused, input } => {
+            let mut loaded = load_graph(&graph, &registry.specs, &set, &input.limits(&graph)?)?;
+            if unfused {
+                loaded.plan = Arc::new(loaded.plan.unfused());
+            }
+            if json {
+                println!("{}", loaded.plan.to_json());
+            } else if dot {
+                print!("{}", mirage_graph::dot::to_dot(&loaded.graph, &loaded.plan));
+            } else {
+                print!("{}", loaded.plan);
+            }
+            Ok(())
+        }
+        Command::Nodes { markdown } => {
+            print!("{}", crate::reference::node_reference(&registry.specs, markdown));
+            Ok(())
+        }
+        Command::Compare { a, b, json } => compare(&a, &b, json),
+        Command::Test { paths, bless } => test(registry.clone(), paths, bless),
+        Command::Bench { graph, runs, backend, steps, unfused, input } => bench(&registry, &graph, runs, &backend, steps, unfused, &input.limits(&graph)?),
+        Command::Chart { chart, out } => chart_command(&registry, chart, out),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool, time: f32, limits: &Limits) -> Result<(), MirageError> {
+    if !time.is_finite() {
+        return Err(MirageError::User(format!("--time must be a finite number of seconds, not {time}")));
+    }
+    // Validate first (cheap, and the user's mistakes come before the machine's).
+    load_graph(graph, &registry.specs, set, limits)?;
+    let (backend, note) = Backend::select(choice, registry)?;
+    if let Some(note) = note {
+        eprintln!("note: {note}");
+    }
+    eprintln!("running {} on the {}", graph.display(), backend.description());
+    let limits = Limits { max_dimension: backend.limits().max_dimension.min(limits.max_dimension), ..limits.clone() };
+    let mut loaded = load_graph(graph, &registry.specs, set, &limits)?;
+    if unfused {
+        loaded.plan = Arc::new(loaded.plan.unfused());
+    }
+    let started = Instant::now();
+    let mut execution = backend.prepare(loaded.plan.clone())?;
+    let bar = indicatif::ProgressBar::new(loaded.plan.steps.len() as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let frame = mirage_core::SubframeContext { time, ..Default::default() };
+    let images = execution.run(&frame, |i, node| {
+        bar.set_position(i as u64);
+        bar.set_message(node.to_string());
+    });
+    bar.finish_and_clear();
+    let images = images?;
+    let elapsed = started.elapsed();
+    for path in crate::output::write_outputs(&loaded.plan, &images, out)? {
+        println!("{}", path.display());
+    }
+    eprintln!("{} steps ({} culled) in {:.1} ms", loaded.plan.steps.len(), loaded.plan.culled.len(), elapsed.as_secs_f64() * 1e3);
+    Ok(())
+}
+
+fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], steps: bool, unfused: bool, limits: &Limits) -> Result<(), MirageError> {
+    let mut loaded = load_graph(graph, &registry.specs, &[], limits)?;
+    if unfused {
+        loaded.plan = Arc::new(loaded.plan.unfused());
+    }
+    let choices = if choices.is_empty() { vec![BackendChoice::Cpu, BackendChoice::Gpu] } else { choices.to_vec() };
+    let (w, h) = loaded.plan.size;
+    println!("{}: {}×{}, {} steps, {} runs each", graph.display(), w, h, loaded.plan.steps.len(), runs.max(1));
+    let mut medians = Vec::new();
+    for choice in choices {
+        let (backend, note) = Backend::select(choice, registry)?;
+        if let Some(note) = note {
+            eprintln!("note: {note}");
+        }
+        let mut execution = backend.prepare(loaded.plan.clone())?;
+        // The steady state: every run overwrites the outputs of the warm-up run.
+        let mut outputs = Vec::new();
+        execution.run_into(&Default::default(), |_, _| {}, &mut outputs)?;
+        let mut times: Vec<f64> = (0..runs.max(1))
+            .map(|_| {
+                let t = Instant::now();
+                execution.run_into(&Default::default(), |_, _| {}, &mut outputs).map(|()| t.elapsed().as_secs_f64() * 1e3)
+            })
+            .collect::<Result<_, _>>()?;
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        println!("{:<40} median {median:>9.3} ms  min {:>9.3} ms  {:>8.1} Mpix/s", backend.description(), times[0], (w as f64 * h as f64) / (median * 1e3));
+        medians.push((backend.name(), median));
+        if steps {
+            let timed: Vec<Vec<mirage_graph::StepTime>> = (0..runs.max(1)).map(|_| execution.run_timed(&Default::default()).map(|(_, t)| t)).collect::<Result<_, _>>()?;
+            let image_bytes = w as u64 * h as u64 * 16;
+            let memcpy = crate::steps::memcpy_seconds((w, h), 5);
+            println!("  per step ({}), median of {} runs:", execution.timing_method(), runs.max(1));
+            println!("{}", crate::steps::report(execution.plan(), &timed, memcpy, image_bytes));
+        }
+    }
+    if let [(a, ta), (b, tb)] = medians[..] {
+        println!("{a}/{b} time ratio {:.2}", ta / tb);
+    }
+    Ok(())
+}
+
+fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) -> Result<(), MirageError> {
+    use crate::chart::{Legend, Series, accumulation_patterns, accumulation_precision, fog_functions, line_chart, vertex_fog_error};
+    let name = match chart {
+        ChartKind::Fog => "fog",
+        ChartKind::VertexFog => "vertex-fog",
+        ChartKind::AccumPatterns => "accum-patterns",
+        ChartKind::AccumPrecision => "accum-precision",
+        ChartKind::Envmap => "envmap",
+        ChartKind::EnvmapParallax => "envmap-parallax",
+        ChartKind::SphereTexgen => "sphere-texgen",
+        ChartKind::Bump => "bump",
+        ChartKind::BumpTime => "bump-time",
+        ChartKind::BlendTime => "blend-time",
+        ChartKind::OitDepth => "oit-depth",
+    };
+    let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
+    let table = |series: &[Series], unit: &str| {
+        for s in series {
+            let row: Vec<String> = s.points.iter().map(|(x, e)| format!("{x} {unit}: {e:.2e}")).collect();
+            println!("{:<12} {}", s.name, row.join(", "));
+        }
+    };
+    match chart {
+        ChartKind::Fog => line_chart(&path, "Fog factor f against distance", "distance d", "f (1: no fog)", &fog_functions(60.0), false, Legend::UpperRight)?,
+        ChartKind::VertexFog => {
+            let series = vertex_fog_error(registry)?;
+            table(&series, "tris");
+            line_chart(&path, "Per-vertex against per-pixel fog (RMSE)", "floor triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::AccumPatterns => {
+            let series = accumulation_patterns(registry)?;
+            table(&series, "subframes");
+            line_chart(&path, "Anti-aliasing error against a 1,024-sample reference", "subframes N", "RMSE, linear light", &series, true, Legend::LowerLeft)?
+        }
+        ChartKind::AccumPrecision => {
+            let series = accumulation_precision(registry)?;
+            table(&series, "subframes");
+            line_chart(&path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
+        }
+        ChartKind::Envmap => {
+            // Both backends: a machine without a GPU adapter charts the CPU alone, and says so.
+            let mut backends = vec![crate::Backend::cpu(registry, None)?];
+            match crate::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            let (series, points) = crate::chart::envmap_error_time(registry, &backends)?;
+            println!("| layout | resolution | backend | frame ms | RMSE |");
+            println!("|---|---|---|---|---|");
+            for p in &points {
+                println!("| {} | {} | {} | {:.1} | {:.4} |", p.layout, p.resolution, p.backend, p.ms, p.rmse);
+            }
+            line_chart(&path, "Mirror ball: reflection error against frame time (256², sky)", "frame time, ms", "RMSE, linear light", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::SphereTexgen => {
+            let series = crate::chart::sphere_texgen_error(registry)?;
+            table(&series, "tris");
+            line_chart(&path, "Per-vertex against per-pixel sphere mapping (RMSE)", "ball triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::Bump => {
+            let series = crate::chart::bump_error_height(registry)?;
+            table(&series, "high");
+            line_chart(&path, "Bumped ball: normal error against the height of the bumps", "bump height (ball radius 1)", "RMS angle to the exact normal, rad", &series, true, Legend::UpperLeft)?
+        }
+        ChartKind::BumpTime => {
+            let mut backends = vec![crate::Backend::cpu(registry, None)?];
+            match crate::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            // The maps are baked beside the chart.
+            let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let (series, points) = crate::chart::bump_error_time(registry, &backends, dir)?;
+            println!("| technique | backend | frame ms | RMS angle, rad |");
+            println!("|---|---|---|---|");
+            for p in &points {
+                println!("| {} | {} | {:.1} | {:.2e} |", p.technique, p.backend, p.ms, p.error);
+            }
+            line_chart(&path, "Bumped ball, bumps 0.04 high: normal error against frame time", "frame time, ms", "RMS angle to the exact normal, rad", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::BlendTime => {
+            let mut backends = vec![crate::Backend::cpu(registry, None)?];
+            match crate::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            let (series, points) = crate::chart::blend_error_time(registry, &backends)?;
+            println!("| method | backend | frame ms | RMSE |");
+            println!("|---|---|---|---|");
+            for p in &points {
+                println!("| {} | {} | {:.1} | {:.2e} |", p.method, p.backend, p.ms, p.rmse);
+            }
+            line_chart(&path, "Translucent tangle: error against the exact sort, against frame time", "frame time, ms", "RMSE against the per-pixel sorted reference", &series, true, Legend::UpperRight)?
+        }
+        ChartKind::OitDepth => {
+            let series = crate::chart::oit_depth(registry)?;
+            table(&series, "deep");
+            line_chart(&path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
+        }
+        ChartKind::EnvmapParallax => {
+            let (series, pictures) = crate::chart::envmap_parallax(registry)?;
+            table(&series, "apart");
+            line_chart(&path, "Mirror ball beside another ball: environment map against ray tracing", "distance between the centres", "RMSE, linear light", &series, true, Legend::UpperRight)?;
+            // The closest distance as pictures, beside the chart.
+            for (picture, what) in pictures.iter().zip(["mapped", "traced"]) {
+                let file = path.with_file_name(format!("{}-{what}.png", path.file_stem().and_then(|s| s.to_str()).unwrap_or(name)));
+                let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
+                mirage_core::io::write_image(&file, picture, mirage_core::io::FileFormat::Png8, linear, premultiplied).map_err(|e| MirageError::Environment(e.to_string()))?;
+                println!("wrote {}", file.display());
+            }
+        }
+    }
+    println!("wrote {name} chart to {}", path.display());
+    Ok(())
+}
+
+fn compare(a: &Path, b: &Path, json: bool) -> Result<(), MirageError> {
+    let load = |p: &Path| mirage_core::io::load_image(p).map_err(|e| MirageError::User(e.to_string()));
+    let (ia, ib) = (load(a)?, load(b)?);
+    let m = mirage_core::metrics::compare(&ia, &ib).ok_or_else(|| {
+        MirageError::User(format!("images differ in size: {}×{} and {}×{}", ia.width(), ia.height(), ib.width(), ib.height()))
+    })?;
+    let flip = crate::flip::flip_mean(&ia, &ib).unwrap_or(f64::NAN);
+    if json {
+        let value = serde_json::json!({
+            "rmse": m.rmse, "max_abs": m.max_abs,
+            "psnr": if m.psnr.is_finite() { serde_json::json!(m.psnr) } else { serde_json::json!("inf") },
+            "non_finite": m.non_finite,
+            "flip_mean": flip,
+        });
+        println!("{value}");
+    } else {
+        println!("RMSE {:.6e}\nmax abs {:.6e}\nPSNR {:.2} dB\nnon-finite pixels {}\nFLIP mean {flip:.6}", m.rmse, m.max_abs, m.psnr, m.non_finite);
+    }
+    Ok(())
+}
+
+fn test(registry: Registry, paths: Vec<PathBuf>, bless: bool) -> Result<(), MirageError> {
+    let paths = if paths.is_empty() { vec![PathBuf::from("tests/graphs"), PathBuf::from("graphs")] } else { paths };
+    let files: Vec<PathBuf> = paths.iter().filter(|p| p.exists()).flat_map(|p| collect_test_files(p)).collect();
+    if let Some(missing) = paths.iter().find(|p| !p.exists()) {
+        return Err(MirageError::User(format!("no such test path `{}`", missing.display())));
+    }
+    let mut backends = Backends::new(registry);
+    let (mut passed, mut failed) = (0, 0);
+    for file in &files {
+        let outcome = run_test_file(file, &mut backends, bless);
+        for note in &outcome.notes {
+            println!("  note: {note}");
+        }
+        if outcome.passed() {
+            passed += 1;
+            println!("ok     {}", outcome.name);
+        } else {
+            failed += 1;
+            println!("FAILED {}", outcome.name);
+            for f in &outcome.failures {
+                for line in f.lines() {
+                    println!("    {line}");
+                }
+            }
+        }
+    }
+    println!("{passed} passed, {failed} failed");
+    match backends.gpu_failure() {
+        // The machine's fault, not the graphs': exit 2.
+        Some(why) if failed > 0 => Err(MirageError::Environment(format!("{failed} graph test(s) failed; the GPU backend could not be opened: {why}"))),
+        _ if failed > 0 => Err(MirageError::User(format!("{failed} graph test(s) failed"))),
+        _ => Ok(()),
+    }
+}

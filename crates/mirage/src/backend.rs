@@ -8,7 +8,8 @@ use mirage_graph::{Limits, Plan};
 use mirage_nodes::Registry;
 use std::sync::Arc;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum BackendChoice {
     Cpu,
     Gpu,

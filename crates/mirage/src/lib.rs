@@ -6,9 +6,12 @@
 
 pub mod backend;
 pub mod bump_truth;
+#[cfg(feature = "charts")]
 pub mod chart;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod error;
+#[cfg(feature = "flip")]
 pub mod flip;
 pub mod glass;
 pub mod load;

@@ -93,6 +93,9 @@ pub struct NodeSpec {
     /// Validation of parameters against which optional inputs the graph connects (given whether
     /// an input, by name, is connected); errors name a parameter.
     pub connection_check: Option<fn(&Params, &dyn Fn(&str) -> bool) -> Result<(), (&'static str, String)>>,
+    /// How many Rgba32Float images of the plan's size the node holds of its own (depth peeling's
+    /// layers), for the memory budget; `None`: none.
+    pub scratch_images: Option<fn(&Params) -> u64>,
 }
 
 impl NodeSpec {
@@ -113,6 +116,7 @@ impl NodeSpec {
             check: None,
             scene_check: None,
             connection_check: None,
+            scratch_images: None,
             work_per_pixel: None,
         }
     }
@@ -199,6 +203,11 @@ impl NodeSpec {
     }
     pub fn scene_check(mut self, f: fn(&Params, Option<&mirage_scene::Scene>) -> Result<(), (&'static str, String)>) -> Self {
         self.scene_check = Some(f);
+        self
+    }
+    /// The node's own full-size f32 images (see [`NodeSpec::scratch_images`]).
+    pub fn scratch_images(mut self, f: fn(&Params) -> u64) -> Self {
+        self.scratch_images = Some(f);
         self
     }
     pub fn connection_check(mut self, f: fn(&Params, &dyn Fn(&str) -> bool) -> Result<(), (&'static str, String)>) -> Self {

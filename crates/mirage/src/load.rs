@@ -56,7 +56,7 @@ pub fn finish(mut doc: Document, sources: &mut SourceMap, dir: &Path, registry: 
     }
     let graph = resolve(&doc, registry, limits, sources).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
     let plan = compile(&graph).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
-    check_memory(&plan, &doc, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
+    check_memory(&plan, &doc, registry, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     check_work(&plan, &doc, registry, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     Ok((graph, Arc::new(plan)))
 }
@@ -107,8 +107,9 @@ fn check_work(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits)
 /// Refuses plans whose images would not fit in memory, before anything is allocated. A run holds
 /// the plan's slots and, for each output, a copy handed back and one more buffer on its way out
 /// (the GPU's staging buffer, or the encoded file's bytes).
-/// Fused intermediates count too: a backend that runs fused passes step by step allocates them.
-fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diagnostic> {
+/// Fused intermediates count too: a backend that runs fused passes step by step allocates them;
+/// so do the full-size f32 images a node holds of its own (`NodeSpec::scratch_images`).
+fn check_memory(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits) -> Result<(), Diagnostic> {
     let bytes = |b: u64| match b {
         b if b >= 1 << 30 => format!("{:.1} GiB", b as f64 / (1u64 << 30) as f64),
         b if b >= 1 << 20 => format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64),
@@ -116,16 +117,19 @@ fn check_memory(plan: &Plan, doc: &Document, limits: &Limits) -> Result<(), Diag
         b => format!("{b} bytes"),
     };
     let outputs: u64 = plan.outputs.iter().map(|o| plan.resources[o.resource].bytes).sum();
-    let images = plan.memory.aliased_bytes.saturating_add(plan.memory.fused_bytes);
+    let scratch: u64 = plan.steps.iter().filter_map(|s| registry.get(s.kind).and_then(|spec| spec.scratch_images).map(|f| f(&s.params))).sum();
+    let scratch = scratch.saturating_mul(u64::from(plan.size.0) * u64::from(plan.size.1) * 16);
+    let images = plan.memory.aliased_bytes.saturating_add(plan.memory.fused_bytes).saturating_add(scratch);
     let needed = images.saturating_add(outputs.saturating_mul(2));
     if needed > limits.max_bytes {
         let span = doc.size.and_then(|(_, s)| s);
         return Err(Diagnostic::new(format!(
-            "image size {}×{} needs {} ({} of images, {} of output copies), more than the limit of {}",
+            "image size {}×{} needs {} ({} of images, {} of them the nodes' own, {} of output copies), more than the limit of {}",
             plan.size.0,
             plan.size.1,
             bytes(needed),
             bytes(images),
+            bytes(scratch),
             bytes(2 * outputs),
             bytes(limits.max_bytes)
         ))

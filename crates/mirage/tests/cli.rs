@@ -339,7 +339,7 @@ fn the_memory_limit_counts_output_copies() {
     std::fs::write(&graph, "Graph(size: (16384, 16384), nodes: { \"p\": Pattern }, outputs: { \"o\": \"p\" })").unwrap();
     let o = mirage(&["check", graph.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    assert!(text(&o).contains("g.ron:1:7: image size 16384×16384 needs 12.0 GiB (4.0 GiB of images, 8.0 GiB of output copies), more than the limit of 8.0 GiB"), "{}", text(&o));
+    assert!(text(&o).contains("g.ron:1:7: image size 16384×16384 needs 12.0 GiB (4.0 GiB of images, 0 bytes of them the nodes' own, 8.0 GiB of output copies), more than the limit of 8.0 GiB"), "{}", text(&o));
     std::fs::write(&graph, "Graph(size: (8192, 8192), nodes: { \"p\": Pattern }, outputs: { \"o\": \"p\" })").unwrap();
     let o = mirage(&["check", graph.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));

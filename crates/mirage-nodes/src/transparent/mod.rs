@@ -52,7 +52,17 @@ pub fn kind() -> NodeKind {
     .param(model_param())
     .param(ParamSpec::pixel_format(PixelFormat::Rgba32Float, &[PixelFormat::Rgba32Float, PixelFormat::Rgba8Unorm]))
     .reads(ContextDims::JITTER.union(ContextDims::LENS).union(ContextDims::TIME))
-    .scene_check(crate::raster::check_scene);
+    .scene_check(crate::raster::check_scene)
+    // Its own f32 images (a layer's colour and depth, the composite's states, the background's
+    // copies on the CPU), and a pass over the picture per peeled layer.
+    .scratch_images(|p| match method_of(p) {
+        Ok(Method::Peeling { layers }) => 2 * u64::from(layers) + 5,
+        _ => 4,
+    })
+    .work_per_pixel(|p| match method_of(p) {
+        Ok(Method::Peeling { layers }) => 2 * u64::from(layers) + 2,
+        _ => 2,
+    });
     NodeKind { spec: blend_params(spec), cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 

@@ -109,12 +109,31 @@ pub struct BlendState {
     pub constant: Rgba,
 }
 
+impl BlendState {
+    /// Whether colour and alpha are premultiplied src-over (the default): [`blend_over`].
+    pub fn is_over(&self) -> bool {
+        self.color == Equation::OVER && self.alpha == Equation::OVER
+    }
+}
+
+/// [`blend`] by premultiplied src-over, (One, OneMinusSrcAlpha, Add) for colour and alpha,
+/// without the per-component dispatch: s·1 + d·(1 − s.a) in the same operations (s·1 is s
+/// exactly), so the same bits; for a caller that decides once that its state is this one.
+#[inline(always)]
+pub fn blend_over(src: Rgba, dst: Rgba, unorm: bool) -> Rgba {
+    let clamp = |c: f32| if !unorm { c } else if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    crate::composite::over(src.map(clamp), dst.map(clamp))
+}
+
 /// `src` blended onto `dst` by `state`; `unorm`: the target is fixed-point, so the inputs and
 /// the constant are clamped to [0, 1] first (NaN to 0). Not yet rounded to the target's format.
 #[inline]
 pub fn blend(src: Rgba, dst: Rgba, state: &BlendState, unorm: bool) -> Rgba {
     // NaN clamps to 0 (Rust's clamp would keep it).
     let clamp = |p: Rgba| if unorm { p.map(|c| if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) }) } else { p };
+    if state.is_over() {
+        return blend_over(src, dst, unorm);
+    }
     let (s, d, k) = (clamp(src), clamp(dst), clamp(state.constant));
     std::array::from_fn(|i| {
         let e = if i == 3 { state.alpha } else { state.color };
@@ -181,5 +200,27 @@ mod tests {
         let add = BlendState { color: Equation { src: Factor::One, dst: Factor::Zero, op: Op::Add }, ..straight };
         assert_eq!(blend([2.0, -1.0, 0.5, 1.0], d, &add, true)[..3], [1.0, 0.0, 0.5]);
         assert_eq!(blend([2.0, -1.0, 0.5, 1.0], d, &add, false)[..3], [2.0, -1.0, 0.5]);
+    }
+
+    #[test]
+    fn the_over_fast_path_is_the_equation_bit_for_bit() {
+        // blend() dispatching per component with (One, OneMinusSrcAlpha, Add), written out here,
+        // against blend_over, on values in and out of [0, 1], NaN and ±∞.
+        let over = Equation { src: Factor::One, dst: Factor::OneMinusSrcAlpha, op: Op::Add };
+        let state = BlendState { color: over, alpha: over, constant: [0.3; 4] };
+        let values = [0.0, 0.37, 1.0, -0.5, 2.5, f32::NAN, f32::INFINITY, 1e-30];
+        for (i, &a) in values.iter().enumerate() {
+            for &b in &values {
+                let (src, dst) = ([a, b, 0.6, values[(i + 3) % values.len()]], [b, 0.2, a, 0.9]);
+                for unorm in [false, true] {
+                    let fast = blend_over(src, dst, unorm);
+                    let c = |p: Rgba| if unorm { p.map(|c| if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) }) } else { p };
+                    let (s, d) = (c(src), c(dst));
+                    let slow: Rgba = std::array::from_fn(|k| s[k] * 1.0 + d[k] * (1.0 - s[3]));
+                    assert!(fast.iter().zip(slow).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())), "{src:?} over {dst:?} ({unorm}): {fast:?} against {slow:?}");
+                    assert!(blend(src, dst, &state, unorm).iter().zip(fast).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan())));
+                }
+            }
+        }
     }
 }

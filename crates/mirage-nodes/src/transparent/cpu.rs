@@ -9,7 +9,7 @@ use super::{Method, TransparentSettings};
 use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, draw};
 use crate::raster::{FrameSetup, Varyings, texel};
 use crate::shade::ShadeSettings;
-use mirage_core::blend::{blend, oit_resolve, oit_weight};
+use mirage_core::blend::{blend, blend_over, oit_resolve, oit_weight};
 use mirage_core::{PixelFormat, Rgba, RgbaImage, StoredImage};
 use mirage_cpu::raster::Fragment;
 use mirage_cpu::{BAND_ROWS, CpuNode, CpuPass, par_rows, store_bands};
@@ -55,6 +55,8 @@ fn texels(image: &StoredImage) -> &[Rgba] {
 /// What every method's fragments share: the shading, the view, the background.
 struct Fragments<'a> {
     settings: &'a TransparentSettings,
+    /// Whether the blend state is premultiplied src-over (decided once: `blend_over`).
+    over: bool,
     /// The G-buffer outputs the shading reads, and the depth channels (eye depth for weighted OIT).
     live: [bool; 8],
     depth_channels: u8,
@@ -107,7 +109,7 @@ impl CpuNode for TransparentCpu {
         };
         let live = shaded_outputs(s.shade.model);
         let depth_channels = if s.method == Method::Weighted { 0b0010 } else { 0 };
-        let fragments = Fragments { settings: s, live, depth_channels, shade, eye_from_world: frame.eye_from_world, color: &self.color, depth: self.depth.as_ref() };
+        let fragments = Fragments { settings: s, over: s.blend.state.is_over(), live, depth_channels, shade, eye_from_world: frame.eye_from_world, color: &self.color, depth: self.depth.as_ref() };
         // Positions for lighting (and the eye depth); uv for the albedo's texture.
         let lit = s.shade.model.lit() || depth_channels != 0;
         let needs = Needs { position: lit, normal: s.shade.model.lit(), tangent: false, bitangent: false, uv: true, extra: false };
@@ -191,7 +193,7 @@ impl FragmentShader<1> for BlendShader<'_> {
     #[inline(always)]
     fn combine(&self, _o: usize, value: Rgba, texel: &mut Rgba) {
         let (s, b) = (self.0.settings, &self.0.settings.blend);
-        *texel = s.format.quantize_pixel(blend(value, *texel, &b.state, b.unorm));
+        *texel = s.format.quantize_pixel(if self.0.over { blend_over(value, *texel, b.unorm) } else { blend(value, *texel, &b.state, b.unorm) });
     }
 
     fn writes_depth(&self) -> bool {

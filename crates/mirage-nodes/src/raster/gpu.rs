@@ -441,21 +441,27 @@ impl SceneDraws {
     /// `variants[i]`, as [`scene_variants`] lists them), binding group 0.
     pub(crate) fn draw(&self, rpass: &mut wgpu::RenderPass<'_>, frame: &FrameSetup, variants: &[(u32, bool)], pipelines: &[wgpu::RenderPipeline]) {
         // In submission order, as the CPU's bins keep them: ties in depth go to the first.
-        self.draw_in_order(rpass, frame, variants, pipelines, 0..frame.objects.len());
+        for draw in &self.draws {
+            Self::draw_one(rpass, draw, frame, variants, pipelines);
+        }
     }
 
     /// [`SceneDraws::draw`] of the frame's objects in `order` (indices into `frame.objects`).
     pub(crate) fn draw_in_order(&self, rpass: &mut wgpu::RenderPass<'_>, frame: &FrameSetup, variants: &[(u32, bool)], pipelines: &[wgpu::RenderPipeline], order: impl IntoIterator<Item = usize>) {
         for draw in order.into_iter().filter_map(|o| self.draws.iter().find(|d| d.frame_object == o)) {
-            let variant = (draw.texture_mode, frame.objects[draw.frame_object].cull_back);
-            // `scene_variants` lists every object's variant: none is skipped.
-            let Some(pipeline) = variants.iter().position(|&v| v == variant).and_then(|i| pipelines.get(i)) else { continue };
-            rpass.set_pipeline(pipeline);
-            rpass.set_bind_group(0, &draw.bind_group, &[]);
-            rpass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
-            rpass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            rpass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
+            Self::draw_one(rpass, draw, frame, variants, pipelines);
         }
+    }
+
+    fn draw_one(rpass: &mut wgpu::RenderPass<'_>, draw: &Draw, frame: &FrameSetup, variants: &[(u32, bool)], pipelines: &[wgpu::RenderPipeline]) {
+        let variant = (draw.texture_mode, frame.objects[draw.frame_object].cull_back);
+        // `scene_variants` lists every object's variant: none is skipped.
+        let Some(pipeline) = variants.iter().position(|&v| v == variant).and_then(|i| pipelines.get(i)) else { return };
+        rpass.set_pipeline(pipeline);
+        rpass.set_bind_group(0, &draw.bind_group, &[]);
+        rpass.set_vertex_buffer(0, draw.mesh.vertices.slice(..));
+        rpass.set_index_buffer(draw.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        rpass.draw_indexed(0..draw.mesh.index_count, 0, 0..1);
     }
 }
 

@@ -22,6 +22,8 @@ struct EnvReflectParams {
 override env_layout: u32 = 0u;
 // 1: a sphere map looked up at the per-vertex coordinates at binding 7 (SphereTexgen).
 override env_texgen: u32 = 0u;
+// 1: `reflectivity: Fixed(…)`, every surface's reflectivity[0] (no material index is read).
+override env_fixed_reflectivity: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> refl: EnvReflectParams;
 @group(0) @binding(1) var refl_depth: texture_2d<f32>;
@@ -127,20 +129,25 @@ fn fs_env_reflect(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f
         let c = refl_lookup(env_camera_ray(refl.camera, px));
         return round_to(TARGET_FORMAT_0, vec4<f32>(c.xyz, 1.0));
     }
-    let r = refl_reflection(px).xyz;
     var c: vec4<f32>;
     if env_texgen == 1u {
         let st = textureLoad(refl_texgen, px, 0);
         c = env_bilinear_in(refl_env, st.x, 1.0 - st.y, refl_base());
-    } else if refl.trilinear == 1u {
-        c = refl_lookup_lod(r, refl_lod(r, px));
     } else {
-        c = refl_lookup(r);
+        let r = refl_reflection(px).xyz;
+        if refl.trilinear == 1u {
+            c = refl_lookup_lod(r, refl_lod(r, px));
+        } else {
+            c = refl_lookup(r);
+        }
     }
-    let material = u32(max(round(textureLoad(refl_uv, px, 0).z / k), 0.0));
-    var rho = 0.0;
-    if material < min(refl.material_count, 64u) {
-        rho = refl.reflectivity[material / 4u][material % 4u];
+    var rho = refl.reflectivity[0].x;
+    if env_fixed_reflectivity == 0u {
+        let material = u32(max(round(textureLoad(refl_uv, px, 0).z / k), 0.0));
+        rho = 0.0;
+        if material < min(refl.material_count, 64u) {
+            rho = refl.reflectivity[material / 4u][material % 4u];
+        }
     }
     let w = k * rho;
     let keep = 1.0 - w;

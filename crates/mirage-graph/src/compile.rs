@@ -143,7 +143,8 @@ fn live_channels(steps: &[Step], outputs: &[usize], resources: &mut [Resource]) 
 
 /// A node's inputs as its parameters read them: one they leave unread is unconnected.
 fn read_inputs(node: &GraphNode) -> Vec<Option<PortRef>> {
-    let unread = node.spec.unread_inputs.map_or(&[][..], |f| f(&node.params));
+    let connected = |name: &str| node.spec.inputs.iter().zip(&node.inputs).any(|(spec, p)| spec.name == name && p.is_some());
+    let unread = node.spec.unread_inputs.map_or(&[][..], |f| f(&node.params, &connected));
     node.inputs.iter().zip(&node.spec.inputs).map(|(p, spec)| if unread.contains(&spec.name) { None } else { *p }).collect()
 }
 

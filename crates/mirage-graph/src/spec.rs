@@ -57,6 +57,9 @@ pub enum Fusion {
     Accumulates,
 }
 
+/// See [`NodeSpec::unread_inputs`].
+pub type UnreadInputs = fn(&Params, &dyn Fn(&str) -> bool) -> &'static [&'static str];
+
 /// Everything the graph layer knows about a node kind. Backends add the implementations.
 #[derive(Clone, Debug)]
 pub struct NodeSpec {
@@ -75,9 +78,11 @@ pub struct NodeSpec {
     pub drives_context: ContextDims,
     /// Whether and how it fuses with its neighbours.
     pub fusion: Fusion,
-    /// The inputs that these parameters leave unread (an unlit shade reads no normals): the
-    /// compiler treats them as unconnected, so what only they would read is never computed.
-    pub unread_inputs: Option<fn(&Params) -> &'static [&'static str]>,
+    /// The inputs that these parameters and connections leave unread (an unlit shade reads no
+    /// normals; a reflection at per-vertex coordinates reads no positions), given whether an
+    /// input, by name, is connected: the compiler treats them as unconnected, so what only they
+    /// would read is never computed.
+    pub unread_inputs: Option<UnreadInputs>,
     /// The channels of an input that these parameters read (bit i: channel i), for inputs not
     /// read whole: fog reads eye z and coverage of a four-channel depth texel. The compiler
     /// gives each resource the union over its readers ([`Resource::channels`](crate::Resource)).
@@ -172,7 +177,7 @@ impl NodeSpec {
         self
     }
     /// The inputs a node with given parameters does not read (see [`NodeSpec::unread_inputs`]).
-    pub fn unread_inputs_by(mut self, f: fn(&Params) -> &'static [&'static str]) -> Self {
+    pub fn unread_inputs_by(mut self, f: UnreadInputs) -> Self {
         self.unread_inputs = Some(f);
         self
     }

@@ -143,3 +143,43 @@ fn the_raster_computes_only_the_depth_channels_its_readers_read() {
         assert_eq!(a[0], b[0], "{distance}: fog sees the same depth either way");
     }
 }
+
+/// Connections count too: a reflection at per-vertex sphere-map coordinates reads neither
+/// positions nor normals, and one fixed reflectivity no material index, so the raster computes
+/// none of them; the image is what the materials' own (equal) reflectivity gives, on both
+/// backends.
+#[test]
+fn texgen_and_a_fixed_reflectivity_leave_the_gbuffer_mostly_unread() {
+    let text = |texgen: bool, reflectivity: &str| {
+        let texgen = if texgen { ", texgen: \"st\"" } else { "" };
+        format!(
+            r#"Graph(size: (24, 16),
+                scene: Scene(cameras: {{ "main": (position: (0, 0.3, 4), look_at: (0, 0, 0)) }}, materials: {{ "m": (reflectivity: 0.6) }}, objects: {{ "b": (mesh: Sphere(segments: 16, rings: 8), material: "m") }}),
+                nodes: {{
+                    "map": EnvMap(source: Checker(cells: 4), layout: Sphere(size: 32)),
+                    "gbuf": Raster,
+                    "st": SphereTexgen,
+                    "lit": Shade(gbuffer: "gbuf", model: Unlit),
+                    "out": EnvReflect(gbuffer: "gbuf", color: "lit", env: "map"{texgen}, reflectivity: {reflectivity}),
+                }},
+                outputs: {{ "beauty": "out" }})"#
+        )
+    };
+    let compile = |texgen: bool, reflectivity: &str| Arc::new(compile_text("unread.ron", &text(texgen, reflectivity), Path::new("."), &registry().specs, &Limits::default()).unwrap_or_else(|e| panic!("{e}")));
+    let connected = |plan: &Plan| plan.step("out").expect("out").inputs.iter().map(Option::is_some).collect::<Vec<_>>();
+    // depth, position, normal, uv, color, env, texgen
+    let fixed = compile(true, "Fixed(value: 0.6)");
+    assert_eq!(connected(&fixed), [true, false, false, false, true, true, true]);
+    for culled in ["gbuf.position", "gbuf.normal", "gbuf.uv"] {
+        assert!(fixed.culled_outputs.iter().any(|c| c == culled), "{culled} computed: {fixed}");
+    }
+    let material = compile(true, "Material");
+    assert_eq!(connected(&material), [true, false, false, true, true, true, true]);
+    assert_eq!(connected(&compile(false, "Fixed(value: 0.6)")), [true, true, true, false, true, true, false]);
+    assert_eq!(connected(&compile(false, "Material")), [true, true, true, true, true, true, false]);
+    for gpu in [false, true] {
+        let (a, b) = (run(&fixed, gpu), run(&material, gpu));
+        assert!(a[0].1.pixels().iter().any(|p| p[3] > 0.0 && p[0] > 0.0), "the sphere reflects the map");
+        assert!(a[0].1.pixels() == b[0].1.pixels(), "{}: a fixed reflectivity differs from the materials' equal one", if gpu { "GPU" } else { "CPU" });
+    }
+}

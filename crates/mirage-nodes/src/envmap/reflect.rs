@@ -32,7 +32,7 @@ pub fn reflect_kind() -> NodeKind {
     )
     .input("color", PortPattern::COLOR, "the surfaces' own shading (premultiplied)")
     .input("env", PortPattern::Exactly(PortType::EnvMap), "an EnvMap (its shape says its layout)")
-    .optional_input("texgen", PortPattern::Exactly(PortType::GBuffer("st")), "per-vertex sphere-map coordinates (a SphereTexgen): a sphere map is looked up at them, bilinear at (s, 1 − t), instead of along the per-pixel r")
+    .optional_input("texgen", PortPattern::Exactly(PortType::GBuffer("st")), "per-vertex sphere-map coordinates (a SphereTexgen): a sphere map is looked up at them, bilinear at (s, 1 − t), instead of along the per-pixel r (positions and normals are then not read)")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "reflected and shaded colour, premultiplied")
     .param(ParamSpec::string("camera", Some("main"), "the scene camera the G-buffer was drawn with"))
     .param(reflectivity_param("how much of the environment a surface reflects"))
@@ -50,6 +50,14 @@ pub fn reflect_kind() -> NodeKind {
         "how the map is filtered",
     ))
     .param(crate::color_format_param())
+    // Per-vertex coordinates replace the reflection (no positions or normals); one fixed
+    // reflectivity needs no material index.
+    .unread_inputs_by(|p, connected| match (connected("texgen"), matches!(fixed_reflectivity(p), Ok(Some(_)))) {
+        (true, true) => &["position", "normal", "uv"],
+        (true, false) => &["position", "normal"],
+        (false, true) => &["uv"],
+        (false, false) => &[],
+    })
     // Of depth only the coverage; of positions and normals xyz; of uv the material index.
     .reads_channels_by(|_, input| match input {
         "depth" => 0b1000,
@@ -161,6 +169,8 @@ pub(crate) struct ReflectSettings {
     pub camera: EnvCamera,
     /// Per material index.
     pub reflectivity: Vec<f32>,
+    /// `reflectivity: Fixed(value)`: every surface's, and no material index is read.
+    pub fixed: Option<f32>,
     pub background: bool,
     /// Whether a sphere map is looked up at per-vertex coordinates (`texgen` is connected).
     pub texgen: bool,
@@ -173,7 +183,8 @@ impl ReflectSettings {
         let p = |e: ParamError| NodeError::param(&step.node, e);
         let camera = EnvCamera::new(step, plan, 5)?;
         let materials = plan.scene.as_deref().map_or(&[][..], |s| &s.materials[..]);
-        let reflectivity = match fixed_reflectivity(&step.params).map_err(p)? {
+        let fixed = fixed_reflectivity(&step.params).map_err(p)?;
+        let reflectivity = match fixed {
             Some(value) => vec![value; materials.len().max(1)],
             None => materials.iter().map(|m| m.reflectivity).collect(),
         };
@@ -182,7 +193,7 @@ impl ReflectSettings {
             return Err(NodeError::user(&step.node, format!("`texgen` gives sphere-map coordinates, but `env` is a {} map: make it `layout: Sphere(…)`", camera.layout.name())));
         }
         let trilinear = trilinear_of(&step.params).map_err(p)?;
-        Ok(Self { camera, reflectivity, background: step.params.bool("background").map_err(p)?, texgen, trilinear })
+        Ok(Self { camera, reflectivity, fixed, background: step.params.bool("background").map_err(p)?, texgen, trilinear })
     }
 
     /// The unit reflection at a covered pixel's G-buffer texels (world space), `None` where no
@@ -212,13 +223,16 @@ impl ReflectSettings {
     #[allow(clippy::too_many_arguments)]
     pub fn pixel(&self, x: u32, y: u32, depth: Rgba, position: Rgba, normal: Rgba, uv: Rgba, color: Rgba, texgen: Rgba, env: &EnvMips, lod: f32) -> Rgba {
         let base = &env.levels[0];
-        let Some(r) = self.reflection(depth, position, normal) else {
-            return if self.background { self.camera.background(x, y, base) } else { color };
-        };
         let k = depth[3].clamp(0.0, 1.0);
-        let c = if self.texgen { base.image.bilinear(texgen[0], 1.0 - texgen[1]) } else { env.lookup(self.camera.lookup_dir(r), lod) };
-        let material = (uv[2] / k).round().max(0.0) as usize;
-        let w = k * self.reflectivity.get(material).copied().unwrap_or(0.0);
+        if !(k > 0.0) {
+            return if self.background { self.camera.background(x, y, base) } else { color };
+        }
+        let c = match self.texgen {
+            true => base.image.bilinear(texgen[0], 1.0 - texgen[1]),
+            false => env.lookup(self.camera.lookup_dir(self.reflection(depth, position, normal).unwrap_or_default()), lod),
+        };
+        let rho = self.fixed.unwrap_or_else(|| self.reflectivity.get((uv[2] / k).round().max(0.0) as usize).copied().unwrap_or(0.0));
+        let w = k * rho;
         let keep = 1.0 - w;
         [color[0] * keep + c[0] * w, color[1] * keep + c[1] * w, color[2] * keep + c[2] * w, color[3] * keep + w]
     }

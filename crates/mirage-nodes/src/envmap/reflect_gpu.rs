@@ -153,7 +153,11 @@ struct EnvReflectGpu {
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
     let settings = ReflectSettings::new(step, plan)?;
     let format = plan.output_format(step, 0);
-    let overrides = Overrides::new([("env_layout", f64::from(settings.camera.layout.code())), ("env_texgen", f64::from(u8::from(settings.texgen)))]);
+    let overrides = Overrides::new([
+        ("env_layout", f64::from(settings.camera.layout.code())),
+        ("env_texgen", f64::from(u8::from(settings.texgen))),
+        ("env_fixed_reflectivity", f64::from(u8::from(settings.fixed.is_some()))),
+    ]);
     let source = shader_source(&SHADER.join("\n"));
     let pass = FullscreenPass::specialized(gpu, &step.node, &source, "fs_env_reflect", 7, std::mem::size_of::<Uniforms>() as u64, format, &overrides)?;
     // As many levels as EnvMips makes: while the resolution halves.
@@ -176,8 +180,10 @@ impl GpuNode for EnvReflectGpu {
             }
             None => env,
         };
-        // Without `texgen` the colour stands in for its texture (the shader reads none).
-        let inputs = [pass.input(0)?, pass.input(1)?, pass.input(2)?, pass.input(3)?, color, env, pass.inputs[6].unwrap_or(color)];
+        // The colour stands in for the inputs the shader does not read: texgen's without it, the
+        // positions and normals with it, the material index with a fixed reflectivity.
+        let or_color = |i: usize| pass.inputs[i].unwrap_or(color);
+        let inputs = [pass.input(0)?, or_color(1), or_color(2), or_color(3), color, env, or_color(6)];
         let target = pass.output(0)?;
         self.pass.draw(pass, bytemuck::bytes_of(&self.uniforms), &inputs, target)
     }

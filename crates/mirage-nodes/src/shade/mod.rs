@@ -47,7 +47,7 @@ pub fn kind() -> NodeKind {
     .param(crate::color_format_param())
     // A moving light's position is that of the subframe's time.
     .reads(mirage_core::ContextDims::TIME)
-    .unread_inputs_by(|p| match p.decode("model", MODELS).unwrap_or(Model::BlinnPhong) {
+    .unread_inputs_by(|p, _| match p.decode("model", MODELS).unwrap_or(Model::BlinnPhong) {
         Model::Unlit => &["position", "normal", "material"],
         Model::Lambert => &["material"],
         Model::Phong | Model::BlinnPhong => &[],

@@ -25,6 +25,6 @@ pub use execution::GpuExecution;
 pub use fullscreen::{FullscreenPass, cleared_attachments, draw_fullscreen};
 pub use node::{ForwardDraw, ForwardHead, GpuFactory, HeadVariant, GpuNode, GpuNodes, GpuPass, PassAccumulation, PixelParams, PixelShader, pixel_library};
 pub use pipeline::{CacheStats, CachedPipeline, Overrides, PipelineCache, RenderPipelineDesc, VertexBufferDesc, texture_load_entry};
-pub use shader::{COMMON_WGSL, format_code, shader_source};
+pub use shader::{COMMON_WGSL, format_code, pixel_pass_bindings, pixel_pass_entry, shader_source};
 /// The wgpu this backend is built on, for node crates (one version across the graph).
 pub use wgpu;

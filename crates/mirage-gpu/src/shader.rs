@@ -22,3 +22,21 @@ pub fn shader_source(technique: &str) -> String {
     s.push_str(technique);
     s
 }
+
+/// The bindings of a standalone pixel pass ([`FullscreenPass`](crate::FullscreenPass)'s
+/// convention): the uniform `params` of type `params_ty` at binding 0, then one
+/// `texture_2d<f32>` per name at 1, 2, …
+pub fn pixel_pass_bindings(params_ty: &str, textures: &[String]) -> String {
+    let mut s = format!("@group(0) @binding(0) var<uniform> params: {params_ty};\n");
+    for (i, name) in textures.iter().enumerate() {
+        s.push_str(&format!("@group(0) @binding({}) var {name}: texture_2d<f32>;\n", i + 1));
+    }
+    s
+}
+
+/// The fragment entry point `fragment` of a standalone pixel pass: `function(px, args…)` at the
+/// fragment's pixel, rounded to the target's format; each argument a texture loaded there.
+pub fn pixel_pass_entry(fragment: &str, function: &str, loaded: &[String]) -> String {
+    let args: String = loaded.iter().map(|t| format!(", textureLoad({t}, px, 0)")).collect();
+    format!("@fragment\nfn {fragment}(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {{\n    let px = pixel_of(position);\n    return round_to(TARGET_FORMAT_0, {function}(px{args}));\n}}\n")
+}

@@ -29,6 +29,11 @@ fn every_shader_validates_with_naga() {
         .iter()
         .filter_map(|name| {
             let text = std::fs::read_to_string(dir.join(name)).expect("readable shader");
+            // The pixel functions of pixel nodes (mirage_nodes::pixel_node) read a `params` that
+            // only the node's parameter struct declares: their nodes' tests build the modules.
+            if text.lines().take(3).any(|l| l.contains("pixel nodes")) {
+                return None;
+            }
             // A technique compiled after others says so on its first line ("compiled after X.wgsl"
             // or "compiled after X.wgsl and Y.wgsl", in order).
             let after = text.lines().next().and_then(|l| l.split("compiled after ").nth(1)).and_then(|r| r.split(',').next());

@@ -26,6 +26,10 @@ pub struct Document {
     pub scene: Option<(SceneSource, Option<Span>)>,
     pub nodes: Vec<NodeDecl>,
     pub outputs: Vec<OutputDecl>,
+    /// `plugins: ["nodes/", "sepia.ron"]`: WGSL node manifests, or folders of them, resolved
+    /// against `dir` (the registry the graph is parsed with already holds their kinds: see
+    /// [`plugin_paths`]).
+    pub plugins: Vec<(PathBuf, Option<Span>)>,
 }
 
 /// Where a graph's scene comes from.
@@ -161,7 +165,7 @@ impl<'a> DocumentSeed<'a> {
     }
 }
 
-const GRAPH_FIELDS: &[&str] = &["size", "scene", "nodes", "outputs"];
+const GRAPH_FIELDS: &[&str] = &["size", "scene", "plugins", "nodes", "outputs"];
 
 impl<'de> DeserializeSeed<'de> for DocumentSeed<'_> {
     type Value = Document;
@@ -185,6 +189,7 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
             scene: None,
             nodes: Vec::new(),
             outputs: Vec::new(),
+            plugins: Vec::new(),
         };
         let mut seen: Vec<&str> = Vec::new();
         while let Some((key, key_span)) = map.next_key_seed(KeySeed)? {
@@ -203,6 +208,7 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
                     let (source, slice) = map.next_value_seed(SceneSeed { ctx })?;
                     doc.scene = Some((source, slice.and_then(|s| ctx.span(s)).or(key_span)));
                 }
+                "plugins" => doc.plugins = map.next_value_seed(PluginsSeed { ctx })?,
                 "nodes" => doc.nodes = map.next_value_seed(NodesSeed { ctx })?,
                 "outputs" => doc.outputs = map.next_value_seed(OutputsSeed { ctx })?,
                 other => {
@@ -211,6 +217,76 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
             }
         }
         Ok(doc)
+    }
+}
+
+/// A graph's `plugins` field, read before the graph is parsed (its node kinds must be known
+/// first): the paths resolved against `dir`, each with its span. A graph that does not parse
+/// has none here; parsing it then reports the error.
+pub fn plugin_paths(id: SourceId, dir: &Path, sources: &SourceMap) -> Vec<(PathBuf, Option<Span>)> {
+    let registry = Registry::default();
+    let inputs = InputLimits::default();
+    let ctx = ParseCtx { registry: &registry, source: id, text: sources.text(id), dir, inputs: &inputs };
+    parse_with(PluginsOnly { ctx }, id, sources).unwrap_or_default()
+}
+
+/// A `Graph(...)` of which only `plugins` is read (or a `GraphTest(...)`'s graph's).
+struct PluginsOnly<'a> {
+    ctx: ParseCtx<'a>,
+}
+impl<'de> DeserializeSeed<'de> for PluginsOnly<'_> {
+    type Value = Vec<(PathBuf, Option<Span>)>;
+    // Any struct name: `Graph(...)` or `GraphTest(...)`.
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+impl<'de> Visitor<'de> for PluginsOnly<'_> {
+    type Value = Vec<(PathBuf, Option<Span>)>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a graph")
+    }
+    /// A graph test's graph given by path: its plugins are that file's business.
+    fn visit_str<E: de::Error>(self, _: &str) -> Result<Self::Value, E> {
+        Ok(Vec::new())
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut plugins = Vec::new();
+        while let Some((key, _)) = map.next_key_seed(KeySeed)? {
+            if key == "plugins" {
+                plugins = map.next_value_seed(PluginsSeed { ctx: self.ctx })?;
+            } else if key == "graph" {
+                // A graph test's graph.
+                plugins = map.next_value_seed(PluginsOnly { ctx: self.ctx })?;
+            } else {
+                map.next_value::<de::IgnoredAny>()?;
+            }
+        }
+        Ok(plugins)
+    }
+}
+
+/// `plugins: ["path", ...]`, each resolved against the graph's directory.
+struct PluginsSeed<'a> {
+    ctx: ParseCtx<'a>,
+}
+impl<'de> DeserializeSeed<'de> for PluginsSeed<'_> {
+    type Value = Vec<(PathBuf, Option<Span>)>;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+impl<'de> Visitor<'de> for PluginsSeed<'_> {
+    type Value = Vec<(PathBuf, Option<Span>)>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a list of WGSL node manifests or folders of them [\"nodes/\", \"sepia.ron\"]")
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut v = Vec::new();
+        while let Some((path, slice)) = seq.next_element_seed(StrSeed)? {
+            v.push((self.ctx.dir.join(path), slice.and_then(|s| self.ctx.span(s))));
+        }
+        Ok(v)
     }
 }
 

@@ -15,6 +15,7 @@ pub mod document;
 pub mod dot;
 pub mod graph;
 pub mod node_error;
+pub mod node_params;
 pub mod param;
 pub mod plan;
 pub mod profile;

@@ -9,8 +9,10 @@ mod decoding;
 mod envmap;
 mod fog;
 mod image_file;
+mod intern;
 mod mirror;
 mod pattern;
+mod pixel_node;
 mod raster;
 mod registry;
 mod shade;
@@ -19,7 +21,9 @@ mod tonemap;
 mod transparent;
 #[cfg(test)]
 mod uniform_layout;
+pub mod wgsl;
 
+pub use pixel_node::{PixelWgsl, pixel_node};
 pub use registry::{NodeKind, Registry};
 
 use mirage_core::PixelFormat;

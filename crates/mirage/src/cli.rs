@@ -70,6 +70,9 @@ enum Command {
     Nodes {
         #[arg(long)]
         markdown: bool,
+        /// Also the WGSL node kinds of this manifest or folder of them. Repeatable.
+        #[arg(long = "plugins", value_name = "PATH")]
+        plugins: Vec<PathBuf>,
     },
     /// Error metrics between two images, in linear light.
     Compare {
@@ -119,6 +122,10 @@ enum Command {
         /// Write missing or changed goldens from the CPU backend.
         #[arg(long)]
         bless: bool,
+        /// WGSL node manifests, or folders of them, whose kinds the tests' graphs may use.
+        /// Repeatable.
+        #[arg(long = "plugins", value_name = "PATH")]
+        plugins: Vec<PathBuf>,
     },
 }
 
@@ -139,6 +146,10 @@ struct InputArgs {
     /// triangles together, default 16Mi). Values may end in Ki, Mi, Gi or Ti. Repeatable.
     #[arg(long = "limit", value_name = "NAME=VALUE")]
     limit: Vec<LimitArg>,
+    /// A WGSL node manifest, or a folder of them, whose kinds the graph may use (besides those
+    /// its own `plugins: [...]` names). Repeatable.
+    #[arg(long = "plugins", value_name = "PATH")]
+    plugins: Vec<PathBuf>,
 }
 
 /// One `--limit NAME=VALUE`.
@@ -198,6 +209,14 @@ impl InputArgs {
         }
         Ok(limits)
     }
+
+    /// The limits for `graph`, and `base` with the WGSL kinds of `--plugins` and of the graph's
+    /// own `plugins`.
+    fn prepare(&self, base: &Registry, graph: &Path) -> Result<(Limits, Registry), MirageError> {
+        let limits = self.limits(graph)?;
+        let registry = crate::registry_for(graph, base, &self.plugins, &limits)?;
+        Ok((limits, registry))
+    }
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -244,12 +263,15 @@ pub fn main_with(registry: Registry) -> ExitCode {
 
 fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
     match command {
-        Command::Run { graph, backend, out, set, unfused, time, input } => run_graph(&registry, &graph, backend, &out, &set, unfused, time, &input.limits(&graph)?),
+        Command::Run { graph, backend, out, set, unfused, time, input } => {
+            let (limits, registry) = input.prepare(registry, &graph)?;
+            run_graph(&registry, &graph, backend, &out, &set, unfused, time, &limits)
+        }
         Command::Check { graphs, input } => {
             // Each graph's errors are printed once, as it is checked; the result is a summary.
             let mut failed = Vec::new();
             for g in &graphs {
-                match input.limits(g).and_then(|limits| load_graph(g, &registry.specs, &[], &limits)) {
+                match input.prepare(registry, g).and_then(|(limits, registry)| load_graph(g, &registry.specs, &[], &limits)) {
                     Ok(l) => println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len()),
                     Err(e) if graphs.len() == 1 => return Err(e),
                     Err(e) => {
@@ -267,7 +289,8 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             }
         }
         Command::Plan { graph, json, dot, set, unfused, input } => {
-            let mut loaded = load_graph(&graph, &registry.specs, &set, &input.limits(&graph)?)?;
+            let (limits, registry) = input.prepare(registry, &graph)?;
+            let mut loaded = load_graph(&graph, &registry.specs, &set, &limits)?;
             if unfused {
                 loaded.plan = Arc::new(loaded.plan.unfused());
             }
@@ -280,13 +303,20 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             }
             Ok(())
         }
-        Command::Nodes { markdown } => {
+        Command::Nodes { markdown, plugins } => {
+            let registry = crate::plugins::with_plugins(registry, &plugins)?;
             print!("{}", crate::reference::node_reference(&registry.specs, markdown));
             Ok(())
         }
         Command::Compare { a, b, json } => compare(&a, &b, json),
-        Command::Test { paths, bless } => test(registry.clone(), paths, bless),
-        Command::Bench { graph, runs, backend, steps, unfused, input } => bench(&registry, &graph, runs, &backend, steps, unfused, &input.limits(&graph)?),
+        Command::Test { paths, bless, plugins } => {
+            let registry = crate::plugins::with_plugins(registry, &plugins)?;
+            test(registry, paths, bless)
+        }
+        Command::Bench { graph, runs, backend, steps, unfused, input } => {
+            let (limits, registry) = input.prepare(registry, &graph)?;
+            bench(&registry, &graph, runs, &backend, steps, unfused, &limits)
+        }
         Command::Chart { chart, out } => chart_command(&registry, chart, out),
     }
 }

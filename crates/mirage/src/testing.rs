@@ -165,7 +165,17 @@ pub fn example_plans(root: &Path, registry: &mirage_graph::Registry, peer: bool)
 }
 
 /// Runs one test file (a `GraphTest(...)` or a plain graph) on both backends.
+/// A graph that names WGSL nodes (`plugins: [...]`) runs on backends of its own that know them.
 pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestOutcome {
+    match crate::registry_for(path, backends.registry(), &[], &Limits::default()) {
+        Err(e) => TestOutcome { name: path.display().to_string(), failures: vec![e.to_string()], ..Default::default() },
+        Ok(extended) if extended.specs.kinds().count() != backends.registry().specs.kinds().count() => run_with(path, &mut Backends::new(extended), bless),
+        Ok(_) => run_with(path, backends, bless),
+    }
+}
+
+/// [`run_test_file`] with backends that know every kind the file uses.
+fn run_with(path: &Path, backends: &mut Backends, bless: bool) -> TestOutcome {
     let mut outcome = TestOutcome { name: path.display().to_string(), ..Default::default() };
     let registry = backends.registry().specs.clone();
     let (loaded, expect) = match load_test(path, &registry) {

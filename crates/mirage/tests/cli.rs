@@ -504,3 +504,35 @@ fn graph_files_are_utf8_regular_files_and_errors_say_where() {
         assert!(text(&o).contains(says), "{path}: {}", text(&o));
     }
 }
+
+/// WGSL-only nodes with the stock binary: a graph that names its manifests runs; without them
+/// the kinds are unknown, `--plugins` brings them, and `mirage nodes --plugins` documents them.
+#[test]
+fn the_stock_binary_runs_wgsl_nodes_a_graph_or_the_command_line_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    for backend in ["cpu", "gpu"] {
+        let o = mirage(&["run", "crates/mirage-plugin-example/graphs/zoom_blur.ron", "--backend", backend, "--out", out]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert_eq!(mirage_core::io::load_image(&dir.path().join("beauty.png")).unwrap().size(), (256, 160));
+    }
+    // The same graph without its `plugins` line.
+    let graph = std::fs::read_to_string(root().join("crates/mirage-plugin-example/graphs/zoom_blur.ron")).unwrap().replace("plugins: [\"../wgsl/\"],", "");
+    let plain = dir.path().join("plain.ron");
+    std::fs::write(&plain, graph).unwrap();
+    let o = mirage(&["check", plain.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("unknown node kind `ZoomBlur`"), "{}", text(&o));
+    let o = mirage(&["check", plain.to_str().unwrap(), "--plugins", "crates/mirage-plugin-example/wgsl"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = mirage(&["nodes", "--plugins", "crates/mirage-plugin-example/wgsl/sepia.ron"]);
+    assert!(o.status.success() && text(&o).contains("Sepia") && text(&o).contains("param  amount"), "{}", text(&o));
+}
+
+/// A graph's plugins are files it reads: `--sandbox` keeps them inside its directory.
+#[test]
+fn a_sandboxed_graph_reads_no_plugin_outside_its_directory() {
+    let o = mirage(&["check", "--sandbox", "crates/mirage-plugin-example/graphs/zoom_blur.ron"]);
+    assert!(!o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("outside the directories"), "{}", text(&o));
+    assert!(text(&o).contains("zoom_blur.ron:6:"), "the error points at the graph's `plugins`: {}", text(&o));
+}

@@ -441,6 +441,13 @@ fn bench_table() -> Result<(), String> {
             gpu_fused / gpu_unfused
         );
     }
+    // WGSL-only nodes: the example Sepia from naga's IR on the CPU against the same formula in Rust.
+    let [checker, native, wgsl, gpu] = ["cpu_checker_only", "cpu_native_sepia", "cpu_wgsl_sepia", "gpu_wgsl_sepia"].map(|b| median_ms(&format!("wgsl_512/{b}")));
+    let (checker, native, wgsl, gpu) = (checker?, native?, wgsl?, gpu?);
+    println!(
+        "| WGSL Sepia 512×512 after a checker: CPU from naga's IR / native Rust kernel / GPU (checker alone {checker:.2} ms) | {wgsl:.2} / {native:.2} / {gpu:.2} ms | the IR's kernel takes {:.1}× the native kernel's time |",
+        (wgsl - checker) / (native - checker).max(1e-6)
+    );
     // Accumulation: N subframes against N × varying + invariant.
     let (t0, t1, t16) = (median_ms("accumulate_512/cpu/t0")?, median_ms("accumulate_512/cpu/t1")?, median_ms("accumulate_512/cpu/t16")?);
     let bound = t0 + 16.0 * (t1 - t0);

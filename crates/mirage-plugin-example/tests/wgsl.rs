@@ -189,3 +189,29 @@ fn an_unknown_parameter_of_a_wgsl_node_is_located_in_the_graph() {
     assert!(e.contains("unknown.ron:2:"), "{e}");
     assert!(e.contains("amont") && e.contains("amount"), "{e}");
 }
+
+/// Every WGSL-only example in `wgsl/`, with its parameters' defaults on a checker per input,
+/// gives the same image on both backends (RMSE ≤ 1e-5), and not a blank one.
+#[test]
+fn every_wgsl_example_agrees_on_both_backends() {
+    let mut sources = SourceMap::default();
+    let kinds = mirage::nodes::wgsl::load_path(&crate_path("wgsl"), &Default::default(), None, &mut sources).unwrap_or_else(|e| panic!("{e}"));
+    assert!(kinds.len() >= 2, "the examples load");
+    let registry = registry();
+    let cpu = Backend::cpu(&registry, None).unwrap();
+    let gpu = Backend::gpu(&registry).expect("a GPU adapter");
+    for kind in &kinds {
+        let inputs: String = kind.spec.inputs.iter().map(|i| format!("{}: \"tiles\", ", i.name)).collect();
+        let text = format!(
+            r#"Graph(size: (40, 32),
+                nodes: {{ "tiles": Pattern(pattern: Checker(cell: 3, a: (0.9, 0.3, 0.1, 1), b: (0.1, 0.4, 0.8, 0.6))), "node": {}({inputs}) }},
+                outputs: {{ "out": "node" }})"#,
+            kind.spec.kind
+        );
+        let plan = plan(&registry, &text);
+        let (a, b) = (run(&cpu, &plan), run(&gpu, &plan));
+        let e = rmse(image(&a, "out"), image(&b, "out"));
+        assert!(e <= 1e-5, "{}: CPU and GPU differ by RMSE {e}", kind.spec.kind);
+        assert!(image(&a, "out").pixels().iter().any(|p| p[0] > 0.05), "{}: the image is blank", kind.spec.kind);
+    }
+}

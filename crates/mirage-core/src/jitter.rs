@@ -15,12 +15,21 @@ pub enum Pattern {
     Random { seed: u64 },
     /// One uniform point in each cell of a k × k grid (N must be a square).
     Stratified { seed: u64 },
+    /// A k × k grid rotated by atan(1/k) and wrapped into the square (N must be a square):
+    /// point (i, j) at ((i + (j + ½)/k)/k, (j + (k − i − ½)/k)/k), the lattice of basis
+    /// (1/k, −1/k²), (1/k², 1/k), so that no two points share a column or a row of the N × N
+    /// grid (N-rooks; RGSS at N = 4).
+    RotatedGrid,
+    /// The Sobol (0, 2)-sequence (van der Corput and Sobol's second dimension), each dimension
+    /// Owen-scrambled by Burley's hash-based nested uniform scramble from `seed`: every first
+    /// 2^m points have one point in each elementary interval of area 2^−m.
+    Sobol { seed: u64 },
 }
 
 impl Pattern {
     /// Whether the pattern needs a square number of points.
     pub fn needs_square(&self) -> bool {
-        matches!(self, Pattern::Grid | Pattern::Stratified { .. })
+        matches!(self, Pattern::Grid | Pattern::Stratified { .. } | Pattern::RotatedGrid)
     }
 
     /// The first `n` points. Square patterns given a non-square `n` use the next square's
@@ -43,8 +52,44 @@ impl Pattern {
                 let mut rng = SplitMix64(*seed);
                 (0..n).map(|_| [rng.next_f32(), rng.next_f32()]).collect()
             }
+            Pattern::RotatedGrid => {
+                let k = (n as f64).sqrt().ceil().max(1.0) as f32;
+                grid(n, |x, y| [(y as f32 + 0.5) / k, (k - x as f32 - 0.5) / k])
+            }
+            Pattern::Sobol { seed } => {
+                let mut rng = SplitMix64(*seed);
+                let (sx, sy) = (rng.next_u64() as u32, rng.next_u64() as u32);
+                let unit = |v: u32| (v >> 8) as f32 / (1u32 << 24) as f32;
+                (0..n as u32).map(|i| [unit(owen_scramble(i.reverse_bits(), sx)), unit(owen_scramble(sobol_second(i), sy))]).collect()
+            }
         }
     }
+}
+
+/// Sobol's second dimension of index `i`: direction numbers v₀ = 2³¹, vₖ = vₖ₋₁ ⊕ (vₖ₋₁ >> 1)
+/// (the Pascal matrix mod 2), XORed for each set bit of `i`.
+fn sobol_second(mut i: u32) -> u32 {
+    let (mut v, mut x) = (1u32 << 31, 0u32);
+    while i != 0 {
+        if i & 1 != 0 {
+            x ^= v;
+        }
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    x
+}
+
+/// Burley's (2020) hash-based Owen scramble of a 32-bit fixed-point coordinate: a nested uniform
+/// scramble, each bit flipped by a hash of the bits above it (the Laine–Karras permutation on
+/// the reversed bits).
+fn owen_scramble(x: u32, seed: u32) -> u32 {
+    let mut v = x.reverse_bits().wrapping_add(seed);
+    v ^= v.wrapping_mul(0x6c50_b47c);
+    v ^= v.wrapping_mul(0xb82f_1e52);
+    v ^= v.wrapping_mul(0xc7af_e638);
+    v ^= v.wrapping_mul(0x8d22_f6e6);
+    v.reverse_bits()
 }
 
 /// Points of a k × k grid, k = ⌈√n⌉, each at `offset(cell)` inside its cell.
@@ -138,6 +183,60 @@ pub fn to_disk(p: [f32; 2]) -> [f32; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each of the N rows and N columns of the N × N grid holds one point.
+    fn n_rooks(points: &[[f32; 2]]) -> bool {
+        let n = points.len();
+        (0..2).all(|d| {
+            let mut cells: Vec<usize> = points.iter().map(|p| (p[d] * n as f32) as usize).collect();
+            cells.sort();
+            cells == (0..n).collect::<Vec<_>>()
+        })
+    }
+
+    #[test]
+    fn the_rotated_grid_is_n_rooks_and_rgss_at_four() {
+        for n in [4, 9, 16, 64] {
+            assert!(n_rooks(&Pattern::RotatedGrid.points(n)), "{n} points");
+        }
+        // RGSS: (⅛, ⅜), (⅝, ⅛), (⅜, ⅞), (⅞, ⅝): centred, (∓⅜, ∓⅛) and (±⅛, ∓⅜), a square
+        // of side √10/8 rotated by atan(½).
+        assert_eq!(Pattern::RotatedGrid.points(4), vec![[0.125, 0.375], [0.625, 0.125], [0.375, 0.875], [0.875, 0.625]]);
+        // The lattice is square: the steps along i and j are orthogonal and of equal length.
+        let p = Pattern::RotatedGrid.points(9);
+        let (di, dj) = ([p[1][0] - p[0][0], p[1][1] - p[0][1]], [p[3][0] - p[0][0], p[3][1] - p[0][1]]);
+        assert!((di[0] * dj[0] + di[1] * dj[1]).abs() < 1e-6 && (di[0].hypot(di[1]) - dj[0].hypot(dj[1])).abs() < 1e-6);
+        assert!(!n_rooks(&Pattern::Grid.points(16)));
+    }
+
+    /// The first 2^m points of the scrambled Sobol sequence have one point in every elementary
+    /// interval of area 2^−m (2^a × 2^(m−a) cells, every a): the (0, 2)-sequence property.
+    #[test]
+    fn sobol_is_a_scrambled_0_2_sequence() {
+        for seed in [0, 1, 7] {
+            for m in 0..=8u32 {
+                let n = 1usize << m;
+                let points = Pattern::Sobol { seed }.points(n);
+                for a in 0..=m {
+                    let (cx, cy) = (1usize << a, 1usize << (m - a));
+                    let mut cells: Vec<usize> = points.iter().map(|p| (p[0] * cx as f32) as usize * cy + (p[1] * cy as f32) as usize).collect();
+                    cells.sort();
+                    assert_eq!(cells, (0..n).collect::<Vec<_>>(), "seed {seed}, {n} points, {cx} × {cy} cells");
+                }
+            }
+        }
+        // The scramble moves the points: seeds differ, and seed 0 is not the plain sequence.
+        assert_ne!(Pattern::Sobol { seed: 1 }.points(8), Pattern::Sobol { seed: 2 }.points(8));
+        assert_ne!(Pattern::Sobol { seed: 0 }.points(4)[1], [0.5, 0.5]);
+    }
+
+    #[test]
+    fn sobols_second_dimension_starts_as_published() {
+        // Joe and Kuo's dimension 2, direction numbers m = 1, 3, 5, 15 (v = ½, ¾, ⅝, 15/16),
+        // in natural (not Gray-code) order: x(i) is the XOR of v_k over the set bits k of i.
+        let x: Vec<f64> = (0..9).map(|i| f64::from(sobol_second(i)) / 2f64.powi(32)).collect();
+        assert_eq!(x, [0.0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875, 0.9375]);
+    }
 
     #[test]
     fn grid_is_cell_centres() {

@@ -8,6 +8,7 @@ pub mod blend;
 pub mod bump;
 pub mod color;
 pub mod composite;
+pub mod coverage;
 pub mod envmap;
 pub mod fog;
 pub mod format;

@@ -194,30 +194,26 @@ pub fn aa_graph(accumulate: &str) -> String {
 }
 
 fn render_cpu(backend: &Backend, registry: &Registry, text: String) -> Result<mirage_core::RgbaImage, MirageError> {
-    let mut sources = SourceMap::default();
-    let id = sources.add("chart.ron", text, None);
-    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
-    let mut images = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
-    images.pop().map(|(_, i)| i).ok_or_else(|| MirageError::Internal("chart graph has no output".into()))
+    crate::aa_truth::render(registry, backend, &text)
 }
 
 fn rmse(a: &mirage_core::RgbaImage, b: &mirage_core::RgbaImage) -> Result<f64, MirageError> {
     mirage_core::metrics::compare(a, b).map(|m| m.rmse).ok_or_else(|| MirageError::Internal("size mismatch".into()))
 }
 
-/// Anti-aliasing error against a 1,024-subframe stratified f64 reference, per pattern and N.
+/// Anti-aliasing edge error against the exact covered area of each pixel, per pattern and N, in
+/// 8-bit levels ([`aa_truth`](crate::aa_truth)), with the floor no N equal-weight subframes can
+/// beat on these edges and its value for evenly spread coverage, 255/(N·√12).
 pub fn accumulation_patterns(registry: &Registry) -> Result<Vec<Series>, MirageError> {
+    use crate::aa_truth::{COUNTS, floor, pattern_errors, truth, uniform_floor};
+    let exact = truth()?;
     let backend = Backend::cpu(registry, None)?;
-    let truth = render_cpu(&backend, registry, aa_graph("subframes: 1024, pattern: Stratified(seed: 99), buffer: Float64"))?;
-    let mut out = Vec::new();
-    for (name, pattern) in [("Grid", "Grid"), ("Halton", "Halton"), ("R2", "R2"), ("Stratified", "Stratified(seed: 1)"), ("Random", "Random(seed: 1)")] {
-        let mut points = Vec::new();
-        for n in [1usize, 4, 16, 64, 256] {
-            let img = render_cpu(&backend, registry, aa_graph(&format!("subframes: {n}, pattern: {pattern}")))?;
-            points.push((n as f64, rmse(&img, &truth)?));
-        }
-        out.push(Series { name: name.into(), points });
-    }
+    let mut out: Vec<Series> = pattern_errors(registry, &backend, &exact)?
+        .into_iter()
+        .map(|(name, points)| Series { name: name.into(), points: points.into_iter().map(|(n, e)| (n as f64, e)).collect() })
+        .collect();
+    out.push(Series { name: "floor: k/N levels".into(), points: COUNTS.iter().map(|&n| (n as f64, floor(&exact, n))).collect() });
+    out.push(Series { name: "255/(N·√12)".into(), points: COUNTS.iter().map(|&n| (n as f64, uniform_floor(n))).collect() });
     Ok(out)
 }
 

@@ -431,7 +431,7 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::AccumPatterns => {
             let series = accumulation_patterns(registry)?;
             table(&series, "subframes");
-            line_chart(&path, "Anti-aliasing error against a 1,024-sample reference", "subframes N", "RMSE, linear light", &series, true, Legend::LowerLeft)?
+            line_chart(&path, "Edge anti-aliasing against the exact pixel coverage", "subframes N", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::LowerLeft)?
         }
         ChartKind::AccumPrecision => {
             let series = accumulation_precision(registry)?;

@@ -4,6 +4,7 @@
 //! outputs, and run headless graph tests. Plugin crates depend on this crate alone and add
 //! node kinds with [`Registry::register`], as the built-ins do.
 
+pub mod aa_truth;
 pub mod backend;
 pub mod bump_truth;
 #[cfg(feature = "charts")]

@@ -35,6 +35,8 @@ pub fn kind() -> NodeKind {
             VariantSpec::unit("R2", "Roberts' R2 low-discrepancy sequence"),
             VariantSpec::with("Random", "independent uniform samples", seed()),
             VariantSpec::with("Stratified", "one uniform sample per cell of a k × k grid (a square number of subframes)", seed()),
+            VariantSpec::unit("RotatedGrid", "a k × k grid rotated by atan(1/k) and wrapped: N-rooks, no two samples in a row or column of the N × N grid (RGSS at 4; a square number of subframes)"),
+            VariantSpec::with("Sobol", "the Sobol (0, 2)-sequence, Owen-scrambled (Burley's hash) from the seed: each first 2^m samples stratified in every elementary interval", seed()),
             VariantSpec::with(
                 "Offsets",
                 "an explicit list: one subframe per point, (x, y) in [−0.5, 0.5] (pixels of jitter at filter_width 1), weights normalised; `subframes` is ignored",
@@ -114,10 +116,15 @@ fn check(params: &Params) -> Result<(), (&'static str, String)> {
     let s = AccumSettings::new(params).map_err(|e| ("pattern", e.to_string()))?;
     let n = s.subframes;
     let square = |n: usize| ((n as f64).sqrt().round() as usize).pow(2) == n;
-    if let Samples::Sequence(p @ (Pattern::Grid | Pattern::Stratified { .. })) = &s.samples
+    if let Samples::Sequence(p) = &s.samples
+        && p.needs_square()
         && !square(n)
     {
-        let name = if *p == Pattern::Grid { "Grid" } else { "Stratified" };
+        let name = match p {
+            Pattern::Grid => "Grid",
+            Pattern::RotatedGrid => "RotatedGrid",
+            _ => "Stratified",
+        };
         let k = (n as f64).sqrt().floor() as usize;
         return Err(("subframes", format!("pattern {name} needs a square number of subframes, not {n} (try {} or {})", k * k, (k + 1) * (k + 1))));
     }
@@ -175,6 +182,8 @@ const PATTERNS: &Variants<Samples> = &[
     ("R2", |_| Ok(Samples::Sequence(Pattern::R2))),
     ("Random", |f| Ok(Samples::Sequence(Pattern::Random { seed: f.int("seed")? as u64 }))),
     ("Stratified", |f| Ok(Samples::Sequence(Pattern::Stratified { seed: f.int("seed")? as u64 }))),
+    ("RotatedGrid", |_| Ok(Samples::Sequence(Pattern::RotatedGrid))),
+    ("Sobol", |f| Ok(Samples::Sequence(Pattern::Sobol { seed: f.int("seed")? as u64 }))),
     ("Offsets", |f| Ok(Samples::Offsets(f.points("points")?.to_vec()))),
 ];
 
@@ -363,6 +372,12 @@ mod tests {
         p
     }
 
+    fn seed_of(seed: i64) -> Params {
+        let mut p = Params::default();
+        p.set("seed", ParamValue::Int(seed), None);
+        p
+    }
+
     #[test]
     fn progressive_repeating_patterns_stop_after_whole_repetitions() {
         let err = |p: &Params| check(p).err().map(|(param, m)| (param, m.split(" (try").next().unwrap().to_string()));
@@ -375,8 +390,12 @@ mod tests {
         seed.set("seed", ParamValue::Int(1), None);
         assert_eq!(err(&params("Stratified", seed, 9, Some(("Stop", 10)))).map(|e| e.0), Some("progressive"));
         assert_eq!(check(&grid(8)).unwrap_err().1.split("(try ").nth(1), Some("16)"));
+        // The rotated grid is a square set too: it needs a square count and repeats per frame.
+        assert_eq!(err(&params("RotatedGrid", Params::default(), 8, None)), Some(("subframes", "pattern RotatedGrid needs a square number of subframes, not 8".into())));
+        assert_eq!(err(&params("RotatedGrid", Params::default(), 16, Some(("Stop", 40)))).map(|e| e.0), Some("progressive"));
         // Sequences continue across frames, so any maximum is unbiased.
         assert_eq!(err(&params("Halton", Params::default(), 16, Some(("Stop", 40)))), None);
+        assert_eq!(err(&params("Sobol", seed_of(1), 16, Some(("Stop", 40)))), None);
         assert_eq!(err(&params("Grid", Params::default(), 16, None)), None);
     }
 

@@ -18,6 +18,11 @@ pub const SIZE: (u32, u32) = (128, 96);
 /// White unlit convex objects on black, apart on screen (a sphere and a turned cube): a pixel's
 /// value is its covered fraction. `accumulate` is `Accumulate`'s parameters.
 pub fn graph(accumulate: &str) -> String {
+    graph_with("Raster", accumulate)
+}
+
+/// [`graph`] with `raster` as the raster node (`Raster(samples: 4)`: MSAA).
+pub fn graph_with(raster: &str, accumulate: &str) -> String {
     format!(
         r#"Graph(
     size: ({}, {}),
@@ -30,7 +35,7 @@ pub fn graph(accumulate: &str) -> String {
         }},
     ),
     nodes: {{
-        "gbuf": Raster,
+        "gbuf": {raster},
         "lit":  Shade(gbuffer: "gbuf", model: Unlit, background: (0, 0, 0, 1)),
         "acc":  Accumulate(input: "lit", {accumulate}),
     }},
@@ -120,6 +125,14 @@ pub const PATTERNS: [(&str, &str); 7] = [
 
 /// Subframe counts: squares (for the grids) and powers of 2 (for Sobol).
 pub const COUNTS: [usize; 5] = [1, 4, 16, 64, 256];
+
+/// 4× MSAA (Vulkan's standard positions, one frame): the edge error of its 4 samples. Jittered
+/// subframes over MSAA would not add up to the pixel's box (each subframe's 4 samples spread by
+/// the whole jitter square reach into the neighbours), so it is one point.
+pub fn msaa_error(registry: &Registry, backend: &Backend, exact: &[f64]) -> Result<f64, MirageError> {
+    let image = render(registry, backend, &graph_with("Raster(samples: 4)", "subframes: 1, jitter: false, buffer: Rgba32Float"))?;
+    Ok(edge_error(&image, exact))
+}
 
 /// The edge error of every pattern at every count, rendered with `backend` in an f32 buffer.
 pub fn pattern_errors(registry: &Registry, backend: &Backend, exact: &[f64]) -> Result<Vec<(&'static str, Vec<(usize, f64)>)>, MirageError> {

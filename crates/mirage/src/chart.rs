@@ -212,6 +212,7 @@ pub fn accumulation_patterns(registry: &Registry) -> Result<Vec<Series>, MirageE
         .into_iter()
         .map(|(name, points)| Series { name: name.into(), points: points.into_iter().map(|(n, e)| (n as f64, e)).collect() })
         .collect();
+    out.push(Series { name: "4× MSAA".into(), points: vec![(4.0, crate::aa_truth::msaa_error(registry, &backend, &exact)?)] });
     out.push(Series { name: "floor: k/N levels".into(), points: COUNTS.iter().map(|&n| (n as f64, floor(&exact, n))).collect() });
     out.push(Series { name: "255/(N·√12)".into(), points: COUNTS.iter().map(|&n| (n as f64, uniform_floor(n))).collect() });
     Ok(out)

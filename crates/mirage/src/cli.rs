@@ -431,7 +431,7 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::AccumPatterns => {
             let series = accumulation_patterns(registry)?;
             table(&series, "subframes");
-            line_chart(&path, "Edge anti-aliasing against the exact pixel coverage", "subframes N", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::LowerLeft)?
+            line_chart(&path, "Edge anti-aliasing against the exact pixel coverage", "samples per pixel N (subframes; MSAA: 4)", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::LowerLeft)?
         }
         ChartKind::AccumPrecision => {
             let series = accumulation_precision(registry)?;

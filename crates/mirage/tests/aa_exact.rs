@@ -4,7 +4,7 @@
 //! subframes converge on the truth, and both backends measure the same.
 
 use mirage::Registry;
-use mirage::aa_truth::{COUNTS, edge_error, floor, graph, pattern_errors, truth, uniform_floor};
+use mirage::aa_truth::{COUNTS, edge_error, floor, graph, msaa_error, pattern_errors, truth, uniform_floor};
 use mirage::backend::Backend;
 use mirage::bump_truth::fitted_rate;
 use std::path::Path;
@@ -73,4 +73,8 @@ fn many_subframes_converge_on_the_exact_coverage_on_both_backends() {
         assert!((a - b).abs() < 0.05 * a, "{pattern}: CPU {a} and GPU {b} levels");
     }
     assert!(COUNTS.contains(&256));
+    // 4× MSAA's four samples: above the floor of 4, alike on both backends (measured 21.9
+    // levels, RotatedGrid's 4 subframes 23.5: the standard positions are a rotated grid too).
+    let (a, b) = (msaa_error(&registry, &cpu, &exact).unwrap(), msaa_error(&registry, &gpu, &exact).unwrap());
+    assert!(a >= floor(&exact, 4) && (a - b).abs() < 0.05 * a, "MSAA: CPU {a}, GPU {b} levels");
 }

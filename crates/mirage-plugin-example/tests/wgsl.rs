@@ -215,3 +215,41 @@ fn every_wgsl_example_agrees_on_both_backends() {
         assert!(image(&a, "out").pixels().iter().any(|p| p[0] > 0.05), "{}: the image is blank", kind.spec.kind);
     }
 }
+
+/// Every parameter type reaches the WGSL as the graph set it, through one uniform layout on both
+/// backends: a float after a colour, an int and a bool (as u32) packed between.
+#[test]
+fn every_parameter_type_reaches_the_wgsl_on_both_backends() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("probe.ron"),
+        r#"WgslNode(kind: "ParamProbe", shader: "probe.wgsl", entry: "probe", per_pixel: true,
+            inputs: [(name: "input")],
+            params: [
+                (name: "gain", value: Float(default: 1, min: 0, max: 8)),
+                (name: "taps", value: Int(default: 3, min: -10, max: 10)),
+                (name: "flip", value: Bool(default: false)),
+                (name: "tint", value: Color(default: (1, 1, 1))),
+                (name: "bias", value: Float(default: 0, min: -1, max: 1)),
+            ])"#,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("probe.wgsl"),
+        "fn probe(px: vec2<i32>, input: vec4<f32>) -> vec4<f32> {\n    return vec4<f32>(params.gain * input.r, f32(params.taps), f32(params.flip), params.bias) + params.tint * 0.001;\n}\n",
+    )
+    .unwrap();
+    let registry = mirage::plugins::with_plugins(&Registry::with_builtins(), &[dir.path().to_path_buf()]).unwrap_or_else(|e| panic!("{e}"));
+    let plan = plan(
+        &registry,
+        r#"Graph(size: (4, 4),
+            nodes: { "c": Pattern(pattern: Constant(color: (0.5, 0, 0, 1))), "p": ParamProbe(input: "c", gain: 3, taps: -7, flip: true, tint: (10, 20, 30, 0.5), bias: 0.25) },
+            outputs: { "p": "p" })"#,
+    );
+    let want = [1.5 + 0.01, -7.0 + 0.02, 1.0 + 0.03, 0.25 + 0.0005];
+    for backend in [Backend::cpu(&registry, None).unwrap(), Backend::gpu(&registry).expect("a GPU adapter")] {
+        let images = run(&backend, &plan);
+        let p = image(&images, "p").pixels()[5];
+        assert!((0..4).all(|c| (p[c] - want[c]).abs() < 1e-5), "{}: {p:?}, want {want:?}", backend.description());
+    }
+}

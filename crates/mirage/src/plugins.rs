@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 /// relative to the graph's directory).
 pub fn registry_for(graph: &Path, base: &Registry, plugins: &[PathBuf], limits: &Limits) -> Result<Registry, MirageError> {
     let mut sources = SourceMap::default();
-    let mut named: Vec<(PathBuf, Option<Span>, &ReadPolicy)> = plugins.iter().map(|p| (p.clone(), None, &ReadPolicy::Anywhere)).collect();
+    let mut named = user_named(plugins);
     // A graph that cannot be read or parsed has no plugins here; loading it reports why.
     if let Ok(text) = mirage_graph::read_source(graph) {
         let id = sources.add(graph.display().to_string(), text, Some(graph));
@@ -24,8 +24,13 @@ pub fn registry_for(graph: &Path, base: &Registry, plugins: &[PathBuf], limits: 
 /// `base` with the WGSL node kinds of `plugins` (manifests or folders of them).
 pub fn with_plugins(base: &Registry, plugins: &[PathBuf]) -> Result<Registry, MirageError> {
     let mut sources = SourceMap::default();
-    let named: Vec<(PathBuf, Option<Span>, &ReadPolicy)> = plugins.iter().map(|p| (p.clone(), None, &ReadPolicy::Anywhere)).collect();
-    extended(base, &named, &mut sources).map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))
+    extended(base, &user_named(plugins), &mut sources).map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))
+}
+
+/// Paths the user named: read from anywhere, no span to point at.
+fn user_named(plugins: &[PathBuf]) -> Vec<(PathBuf, Option<Span>, &'static ReadPolicy)> {
+    static ANYWHERE: ReadPolicy = ReadPolicy::Anywhere;
+    plugins.iter().map(|p| (p.clone(), None, &ANYWHERE)).collect()
 }
 
 /// `base` with the kinds of each path, each path read as its policy allows.

@@ -42,7 +42,7 @@ pub fn node_kind(loaded: &LoadedManifest, module: NodeModule, program: mirage_wg
             ParamValue::Float { default, min, max } => ParamSpec::float(name, f64::from(*default), f64::from(*min), f64::from(*max), doc),
             ParamValue::Int { default, min, max } => ParamSpec::int(name, i64::from(*default), i64::from(*min), i64::from(*max), doc),
             ParamValue::Bool { default } => ParamSpec::bool(name, *default, doc),
-            ParamValue::Color { default } => ParamSpec::color(name, [default[0], default[1], default[2], default.get(3).copied().unwrap_or(1.0)], doc),
+            ParamValue::Color { default } => ParamSpec::color(name, default.rgba(), doc),
         });
     }
     spec = spec.param(crate::color_format_param());

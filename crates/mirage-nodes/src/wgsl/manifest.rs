@@ -55,7 +55,25 @@ pub enum ParamValue {
     /// `u32`, 0 or 1 (WGSL has no host-shareable bool).
     Bool { default: bool },
     /// `vec4<f32>`, (r, g, b[, a]).
-    Color { default: Vec<f32> },
+    Color { default: ColorDefault },
+}
+
+/// A colour written (r, g, b) or (r, g, b, a).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ColorDefault {
+    Rgb(f32, f32, f32),
+    Rgba(f32, f32, f32, f32),
+}
+
+impl ColorDefault {
+    /// RGBA, alpha 1 where not given.
+    pub fn rgba(&self) -> [f32; 4] {
+        match *self {
+            ColorDefault::Rgb(r, g, b) => [r, g, b, 1.0],
+            ColorDefault::Rgba(r, g, b, a) => [r, g, b, a],
+        }
+    }
 }
 
 impl ParamValue {
@@ -111,10 +129,10 @@ pub fn parse(path: &Path, text: String, sources: &mut SourceMap) -> Result<Loade
             ParamValue::Float { default, min, max } => !(min.is_finite() && max.is_finite() && min <= default && default <= max),
             ParamValue::Int { default, min, max } => !(min <= default && default <= max),
             ParamValue::Bool { .. } => false,
-            ParamValue::Color { default } => !(3..=4).contains(&default.len()) || default.iter().any(|c| !c.is_finite()),
+            ParamValue::Color { default } => default.rgba().iter().any(|c| !c.is_finite()),
         };
         if bad {
-            return Err(Diagnostic::new(format!("WGSL node manifest: parameter `{}` needs finite min ≤ default ≤ max (a colour: 3 or 4 finite numbers)", p.name)).at(find(sources, source, &p.name).or(whole)));
+            return Err(Diagnostic::new(format!("WGSL node manifest: parameter `{}` needs finite min ≤ default ≤ max (a colour: finite numbers)", p.name)).at(find(sources, source, &p.name).or(whole)));
         }
     }
     Ok(LoadedManifest { manifest, path: path.to_path_buf(), source })

@@ -18,6 +18,7 @@ pub enum Legend {
 }
 
 /// One curve: a name and its points.
+#[derive(Clone, Debug)]
 pub struct Series {
     pub name: String,
     pub points: Vec<(f64, f64)>,

@@ -82,8 +82,22 @@ enum Command {
         json: bool,
     },
     /// Time a graph: median of repeated runs of the prepared plan on each backend, side by side.
+    /// With `--report DIR` instead of a graph: every chart, its data and the examples, in an
+    /// HTML report.
     Bench {
-        graph: PathBuf,
+        #[arg(required_unless_present = "report")]
+        graph: Option<PathBuf>,
+        /// Write the speed-against-accuracy report into DIR: every `mirage chart` (SVG), their
+        /// series (results.json, results.csv), the example graphs in graphs/ rendered on the CPU,
+        /// and index.html showing them.
+        #[arg(long, value_name = "DIR", conflicts_with = "graph")]
+        report: Option<PathBuf>,
+        /// With `--report`: leave out the slowest chart (envmap's error against time).
+        #[arg(long, requires = "report")]
+        quick: bool,
+        /// With `--report`: only this chart (repeatable; default every chart).
+        #[arg(long, value_enum, requires = "report")]
+        only: Vec<ChartKind>,
         /// Timed runs per backend (after one warm-up run; each run overwrites the outputs of the
         /// last, the steady state).
         #[arg(long, default_value_t = 10)]
@@ -219,7 +233,7 @@ impl InputArgs {
     }
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
 enum ChartKind {
     Fog,
     VertexFog,
@@ -313,7 +327,9 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             let registry = crate::plugins::with_plugins(registry, &plugins)?;
             test(registry, paths, bless)
         }
-        Command::Bench { graph, runs, backend, steps, unfused, input } => {
+        Command::Bench { graph, report: Some(dir), quick, only, .. } if graph.is_none() => report(registry, &dir, quick, &only),
+        Command::Bench { graph, runs, backend, steps, unfused, input, .. } => {
+            let graph = graph.ok_or_else(|| MirageError::User("`mirage bench` needs a graph or --report DIR".into()))?;
             let (limits, registry) = input.prepare(registry, &graph)?;
             bench(&registry, &graph, runs, &backend, steps, unfused, &limits)
         }
@@ -400,8 +416,56 @@ fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoic
 }
 
 fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) -> Result<(), MirageError> {
-    use crate::chart::{Legend, Series, accumulation_patterns, accumulation_precision, fog_functions, line_chart, vertex_fog_error};
-    let name = match chart {
+    let path = out.unwrap_or_else(|| PathBuf::from(format!("{}.svg", chart_name(chart))));
+    draw_chart(registry, chart, &path)?;
+    println!("wrote {} chart to {}", chart_name(chart), path.display());
+    Ok(())
+}
+
+/// `mirage bench --report DIR`: every chart, then the examples of `graphs/` (where the command
+/// runs from the repository) rendered on the CPU, then the page (see [`crate::report`]).
+fn report(registry: &Registry, dir: &Path, quick: bool, only: &[ChartKind]) -> Result<(), MirageError> {
+    use clap::ValueEnum;
+    std::fs::create_dir_all(dir).map_err(|e| MirageError::Environment(format!("cannot create {}: {e}", dir.display())))?;
+    let mut charts = Vec::new();
+    for &kind in ChartKind::value_variants() {
+        if (quick && matches!(kind, ChartKind::Envmap)) || !(only.is_empty() || only.contains(&kind)) {
+            continue;
+        }
+        eprintln!("chart {}", chart_name(kind));
+        charts.push(draw_chart(registry, kind, &dir.join(format!("{}.svg", chart_name(kind))))?);
+    }
+    let cpu = Backend::cpu(registry, None)?;
+    let mut machine = format!("CPU backend: {}", cpu.description());
+    if let Ok(gpu) = Backend::gpu(registry) {
+        machine.push_str(&format!("; GPU backend: {}", gpu.description()));
+    }
+    let mut rendered = Vec::new();
+    let mut graphs: Vec<PathBuf> = std::fs::read_dir("graphs").map(|d| d.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect()).unwrap_or_default();
+    graphs.sort();
+    for graph in graphs {
+        let stem = graph.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let out = dir.join("examples").join(&stem);
+        let written = load_graph(&graph, &registry.specs, &[], &Limits::default())
+            .and_then(|loaded| {
+                let images = cpu.prepare(loaded.plan.clone())?.run(&mirage_core::SubframeContext::default(), |_, _| {})?;
+                crate::output::write_outputs(&loaded.plan, &images, &out)
+            });
+        match written {
+            Ok(paths) => {
+                let images = paths.iter().filter(|p| p.extension().is_some_and(|x| x == "png")).filter_map(|p| p.strip_prefix(dir).ok()).map(|p| p.display().to_string()).collect();
+                rendered.push(crate::report::Rendered { graph: graph.display().to_string(), images });
+            }
+            Err(e) => eprintln!("{}: not rendered: {}", graph.display(), e.report()),
+        }
+    }
+    crate::report::write(dir, &charts, &rendered, &machine)?;
+    println!("wrote the report to {}", dir.join("index.html").display());
+    Ok(())
+}
+
+fn chart_name(chart: ChartKind) -> &'static str {
+    match chart {
         ChartKind::Fog => "fog",
         ChartKind::VertexFog => "vertex-fog",
         ChartKind::AccumPatterns => "accum-patterns",
@@ -413,8 +477,21 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         ChartKind::BumpTime => "bump-time",
         ChartKind::BlendTime => "blend-time",
         ChartKind::OitDepth => "oit-depth",
+    }
+}
+
+/// Draws `chart` into the SVG file `path` (and any pictures beside it), printing its table;
+/// what it drew, for the report.
+fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crate::report::Drawn, MirageError> {
+    use crate::chart::{Legend, Series, accumulation_patterns, accumulation_precision, fog_functions, line_chart, vertex_fog_error};
+    let name = chart_name(chart);
+    let mut drawn = crate::report::Drawn { name, title: String::new(), x_label: String::new(), y_label: String::new(), series: Vec::new(), pictures: Vec::new() };
+    let mut line_chart = |path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log: bool, legend: Legend| -> Result<(), MirageError> {
+        line_chart(path, title, x_label, y_label, series, log, legend)?;
+        (drawn.title, drawn.x_label, drawn.y_label, drawn.series) = (title.into(), x_label.into(), y_label.into(), series.to_vec());
+        Ok(())
     };
-    let path = out.unwrap_or_else(|| PathBuf::from(format!("{name}.svg")));
+    let mut written = Vec::new();
     let table = |series: &[Series], unit: &str| {
         for s in series {
             let row: Vec<String> = s.points.iter().map(|(x, e)| format!("{x} {unit}: {e:.2e}")).collect();
@@ -422,21 +499,21 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
         }
     };
     match chart {
-        ChartKind::Fog => line_chart(&path, "Fog factor f against distance", "distance d", "f (1: no fog)", &fog_functions(60.0), false, Legend::UpperRight)?,
+        ChartKind::Fog => line_chart(path, "Fog factor f against distance", "distance d", "f (1: no fog)", &fog_functions(60.0), false, Legend::UpperRight)?,
         ChartKind::VertexFog => {
             let series = vertex_fog_error(registry)?;
             table(&series, "tris");
-            line_chart(&path, "Per-vertex against per-pixel fog (RMSE)", "floor triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
+            line_chart(path, "Per-vertex against per-pixel fog (RMSE)", "floor triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
         ChartKind::AccumPatterns => {
             let series = accumulation_patterns(registry)?;
             table(&series, "subframes");
-            line_chart(&path, "Edge anti-aliasing against the exact pixel coverage", "samples per pixel N (subframes; MSAA: 4)", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::LowerLeft)?
+            line_chart(path, "Edge anti-aliasing against the exact pixel coverage", "samples per pixel N (subframes; MSAA: 4)", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::LowerLeft)?
         }
         ChartKind::AccumPrecision => {
             let series = accumulation_precision(registry)?;
             table(&series, "subframes");
-            line_chart(&path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
+            line_chart(path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
         }
         ChartKind::Envmap => {
             // Both backends: a machine without a GPU adapter charts the CPU alone, and says so.
@@ -451,17 +528,17 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
             for p in &points {
                 println!("| {} | {} | {} | {:.1} | {:.4} |", p.layout, p.resolution, p.backend, p.ms, p.rmse);
             }
-            line_chart(&path, "Mirror ball: reflection error against frame time (256², sky)", "frame time, ms", "RMSE, linear light", &series, true, Legend::UpperRight)?
+            line_chart(path, "Mirror ball: reflection error against frame time (256², sky)", "frame time, ms", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
         ChartKind::SphereTexgen => {
             let series = crate::chart::sphere_texgen_error(registry)?;
             table(&series, "tris");
-            line_chart(&path, "Per-vertex against per-pixel sphere mapping (RMSE)", "ball triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
+            line_chart(path, "Per-vertex against per-pixel sphere mapping (RMSE)", "ball triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
         ChartKind::Bump => {
             let series = crate::chart::bump_error_height(registry)?;
             table(&series, "high");
-            line_chart(&path, "Bumped ball: normal error against the height of the bumps", "bump height (ball radius 1)", "RMS angle to the exact normal, rad", &series, true, Legend::UpperLeft)?
+            line_chart(path, "Bumped ball: normal error against the height of the bumps", "bump height (ball radius 1)", "RMS angle to the exact normal, rad", &series, true, Legend::UpperLeft)?
         }
         ChartKind::BumpTime => {
             let mut backends = vec![crate::Backend::cpu(registry, None)?];
@@ -477,7 +554,7 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
             for p in &points {
                 println!("| {} | {} | {:.1} | {:.2e} |", p.technique, p.backend, p.ms, p.error);
             }
-            line_chart(&path, "Bumped ball, bumps 0.04 high: normal error against frame time", "frame time, ms", "RMS angle to the exact normal, rad", &series, true, Legend::UpperRight)?
+            line_chart(path, "Bumped ball, bumps 0.04 high: normal error against frame time", "frame time, ms", "RMS angle to the exact normal, rad", &series, true, Legend::UpperRight)?
         }
         ChartKind::BlendTime => {
             let mut backends = vec![crate::Backend::cpu(registry, None)?];
@@ -491,28 +568,29 @@ fn chart_command(registry: &Registry, chart: ChartKind, out: Option<PathBuf>) ->
             for p in &points {
                 println!("| {} | {} | {:.1} | {:.2e} |", p.method, p.backend, p.ms, p.rmse);
             }
-            line_chart(&path, "Translucent tangle: error against the exact sort, against frame time", "frame time, ms", "RMSE against the per-pixel sorted reference", &series, true, Legend::UpperRight)?
+            line_chart(path, "Translucent tangle: error against the exact sort, against frame time", "frame time, ms", "RMSE against the per-pixel sorted reference", &series, true, Legend::UpperRight)?
         }
         ChartKind::OitDepth => {
             let series = crate::chart::oit_depth(registry)?;
             table(&series, "deep");
-            line_chart(&path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
+            line_chart(path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
         }
         ChartKind::EnvmapParallax => {
             let (series, pictures) = crate::chart::envmap_parallax(registry)?;
             table(&series, "apart");
-            line_chart(&path, "Mirror ball beside another ball: environment map against ray tracing", "distance between the centres", "RMSE, linear light", &series, true, Legend::UpperRight)?;
+            line_chart(path, "Mirror ball beside another ball: environment map against ray tracing", "distance between the centres", "RMSE, linear light", &series, true, Legend::UpperRight)?;
             // The closest distance as pictures, beside the chart.
             for (picture, what) in pictures.iter().zip(["mapped", "traced"]) {
                 let file = path.with_file_name(format!("{}-{what}.png", path.file_stem().and_then(|s| s.to_str()).unwrap_or(name)));
                 let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
                 mirage_core::io::write_image(&file, picture, mirage_core::io::FileFormat::Png8, linear, premultiplied).map_err(|e| MirageError::Environment(e.to_string()))?;
                 println!("wrote {}", file.display());
+                written.push(file);
             }
         }
     }
-    println!("wrote {name} chart to {}", path.display());
-    Ok(())
+    drawn.pictures = written;
+    Ok(drawn)
 }
 
 fn compare(a: &Path, b: &Path, json: bool) -> Result<(), MirageError> {

@@ -20,6 +20,8 @@ pub mod plugins;
 pub mod mirror_ball;
 pub mod output;
 pub mod reference;
+#[cfg(feature = "cli")]
+pub mod report;
 pub mod steps;
 pub mod testing;
 pub mod trace;

@@ -1,6 +1,7 @@
 //! `cargo xtask test`: make sure a Vulkan driver exists (Mesa's lavapipe where there is no
 //! GPU), then run the whole test suite. The GPU backend is tested on every run: a machine with
-//! no Vulkan driver gets one installed, and a missing adapter fails the tests.
+//! no Vulkan driver gets one installed, and a missing adapter fails the tests. Headless
+//! Chromium, for the report's browser test, is installed where it is missing too.
 //!
 //! `cargo xtask mutants`: mutation testing with cargo-mutants (not part of `test`; see the
 //! README's "Mutation testing").
@@ -14,7 +15,7 @@ use std::process::{Command, ExitCode};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("test") => report(ensure_vulkan_driver().and_then(|()| cargo_test(&args[1..]))),
+        Some("test") => report(ensure_vulkan_driver().and_then(|()| ensure_chromium()).and_then(|()| cargo_test(&args[1..]))),
         Some("bench") => report(ensure_vulkan_driver().and_then(|()| cargo_bench()).and_then(|()| bench_table())),
         Some("bench-table") => report(bench_table()),
         Some("mutants") if args.get(1).is_some_and(|a| a == "--constants") => report(constant_mutants(&args[2..])),
@@ -66,6 +67,20 @@ fn ensure_vulkan_driver() -> Result<(), String> {
         return Err("installing mesa-vulkan-drivers failed: the GPU backend cannot be tested without a Vulkan driver".into());
     }
     Ok(())
+}
+
+/// Headless Chromium (Debian: chromium), which the report's browser test loads it in, installed
+/// where it is missing.
+fn ensure_chromium() -> Result<(), String> {
+    let found = || Command::new("chromium").arg("--version").output().is_ok_and(|o| o.status.success());
+    if found() {
+        return Ok(());
+    }
+    eprintln!("xtask: no chromium found; installing it for the report's browser test");
+    for args in [&["update", "-qq"][..], &["install", "-y", "-qq", "chromium"]] {
+        Command::new("apt-get").args(args).env("DEBIAN_FRONTEND", "noninteractive").status().map_err(|e| format!("cannot run apt-get ({e}); install chromium by hand"))?;
+    }
+    if found() { Ok(()) } else { Err("installing chromium failed: the report's browser test needs it".into()) }
 }
 
 /// OSMesa's headers and library (Debian: libosmesa6-dev), installed where they are missing.

@@ -24,6 +24,21 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
+/// The Pareto front of error-against-time series: the points no other point beats in both time
+/// and error (fastest first), as one more series to draw over them.
+pub fn with_pareto_front(mut series: Vec<Series>) -> Vec<Series> {
+    let mut all: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().copied()).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut front: Vec<(f64, f64)> = Vec::new();
+    for p in all {
+        if front.last().is_none_or(|q| p.1 < q.1) {
+            front.push(p);
+        }
+    }
+    series.push(Series { name: "Pareto front".into(), points: front });
+    series
+}
+
 /// Draws line series into an SVG file (written whole or not at all).
 pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_xy: bool, legend: Legend) -> Result<(), MirageError> {
     let position = match legend {
@@ -493,4 +508,17 @@ pub fn oit_depth(registry: &Registry) -> Result<Vec<Series>, MirageError> {
         }
     }
     Ok(series)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Series, with_pareto_front};
+
+    #[test]
+    fn the_pareto_front_keeps_the_points_nothing_beats_in_both_time_and_error() {
+        let s = |name: &str, points: &[(f64, f64)]| Series { name: name.into(), points: points.to_vec() };
+        let series = with_pareto_front(vec![s("a", &[(1.0, 5.0), (2.0, 3.0), (8.0, 1.0)]), s("b", &[(1.5, 4.0), (3.0, 3.5), (4.0, 2.0), (9.0, 1.0)])]);
+        assert_eq!(series.last().unwrap().points, [(1.0, 5.0), (1.5, 4.0), (2.0, 3.0), (4.0, 2.0), (8.0, 1.0)]);
+        assert_eq!(series.len(), 3);
+    }
 }

@@ -446,15 +446,16 @@ fn report(registry: &Registry, dir: &Path, quick: bool, only: &[ChartKind]) -> R
     for graph in graphs {
         let stem = graph.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let out = dir.join("examples").join(&stem);
-        let written = load_graph(&graph, &registry.specs, &[], &Limits::default())
-            .and_then(|loaded| {
-                let images = cpu.prepare(loaded.plan.clone())?.run(&mirage_core::SubframeContext::default(), |_, _| {})?;
-                crate::output::write_outputs(&loaded.plan, &images, &out)
-            });
+        let written = load_graph(&graph, &registry.specs, &[], &Limits::default()).and_then(|loaded| {
+            let images = cpu.prepare(loaded.plan.clone())?.run(&mirage_core::SubframeContext::default(), |_, _| {})?;
+            Ok((crate::output::write_outputs(&loaded.plan, &images, &out)?, loaded.plan))
+        });
         match written {
-            Ok(paths) => {
+            Ok((paths, plan)) => {
                 let images = paths.iter().filter(|p| p.extension().is_some_and(|x| x == "png")).filter_map(|p| p.strip_prefix(dir).ok()).map(|p| p.display().to_string()).collect();
-                rendered.push(crate::report::Rendered { graph: graph.display().to_string(), images });
+                let m = &plan.memory;
+                let fused = plan.fused.iter().map(|p| p.steps.len()).sum();
+                rendered.push(crate::report::Rendered { graph: graph.display().to_string(), images, memory: [m.naive_bytes, m.aliased_bytes, m.lower_bound_bytes], steps: (plan.steps.len(), fused) });
             }
             Err(e) => eprintln!("{}: not rendered: {}", graph.display(), e.report()),
         }
@@ -523,6 +524,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
                 Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
             }
             let (series, points) = crate::chart::envmap_error_time(registry, &backends)?;
+            let series = crate::chart::with_pareto_front(series);
             println!("| layout | resolution | backend | frame ms | RMSE |");
             println!("|---|---|---|---|---|");
             for p in &points {
@@ -549,6 +551,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             // The maps are baked beside the chart.
             let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let (series, points) = crate::chart::bump_error_time(registry, &backends, dir)?;
+            let series = crate::chart::with_pareto_front(series);
             println!("| technique | backend | frame ms | RMS angle, rad |");
             println!("|---|---|---|---|");
             for p in &points {
@@ -563,6 +566,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
                 Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
             }
             let (series, points) = crate::chart::blend_error_time(registry, &backends)?;
+            let series = crate::chart::with_pareto_front(series);
             println!("| method | backend | frame ms | RMSE |");
             println!("|---|---|---|---|");
             for p in &points {

@@ -24,6 +24,10 @@ pub struct Drawn {
 pub struct Rendered {
     pub graph: String,
     pub images: Vec<String>,
+    /// The plan's memory report: every resource apart, the aliased slots, the lower bound (bytes).
+    pub memory: [u64; 3],
+    /// Steps, and those of them in fused passes.
+    pub steps: (usize, usize),
 }
 
 /// Writes `results.json`, `results.csv` and `index.html` into `dir`, beside the charts.
@@ -38,7 +42,13 @@ pub fn write(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str)
             "svg": format!("{}.svg", c.name),
             "series": c.series.iter().map(|s| serde_json::json!({ "name": s.name, "points": s.points })).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
-        "examples": rendered.iter().map(|r| serde_json::json!({ "graph": r.graph, "images": r.images })).collect::<Vec<_>>(),
+        "examples": rendered.iter().map(|r| serde_json::json!({
+            "graph": r.graph,
+            "images": r.images,
+            "memory": { "naive": r.memory[0], "aliased": r.memory[1], "lower_bound": r.memory[2] },
+            "steps": r.steps.0,
+            "fused_steps": r.steps.1,
+        })).collect::<Vec<_>>(),
     });
     let text = serde_json::to_string_pretty(&json).map_err(|e| MirageError::Internal(e.to_string()))?;
     write_file(&dir.join("results.json"), &text)?;
@@ -103,7 +113,12 @@ fn html(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str) -> S
         }
         h.push_str("</section>\n");
     }
-    h.push_str("<h2>Examples</h2>\n<div class=\"gallery\">\n");
+    h.push_str("<h2>The framework's own figures</h2>\n<p>Memory of every example's plan (every resource apart, the aliased slots, the lower bound no plan can beat: the most bytes alive at one step) and its steps, fused ones among them.</p>\n<table><tr><th>graph</th><th>naive</th><th>aliased</th><th>lower bound</th><th>steps</th><th>fused</th></tr>\n");
+    let mib = |b: u64| format!("{:.2} MiB", b as f64 / f64::from(1u32 << 20));
+    for r in rendered {
+        let _ = writeln!(h, "<tr><th>{}</th><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", escape(&r.graph), mib(r.memory[0]), mib(r.memory[1]), mib(r.memory[2]), r.steps.0, r.steps.1);
+    }
+    h.push_str("</table>\n<h2>Examples</h2>\n<div class=\"gallery\">\n");
     for r in rendered {
         for image in &r.images {
             let _ = writeln!(h, "<figure><img src=\"{0}\" alt=\"{1}\"><figcaption><code>{1}</code></figcaption></figure>", escape(image), escape(&r.graph));

@@ -31,6 +31,13 @@ fn the_report_opens_in_a_browser_with_every_image_and_no_error() {
     let examples = json["examples"].as_array().unwrap();
     assert!(examples.len() >= 20, "{} examples rendered", examples.len());
     let images: usize = examples.iter().map(|e| e["images"].as_array().unwrap().len()).sum();
+    // Each plan's memory: aliasing never needs more than every resource apart, nor less than
+    // the lower bound.
+    for e in examples {
+        let m = &e["memory"];
+        let (naive, aliased, lower) = (m["naive"].as_u64().unwrap(), m["aliased"].as_u64().unwrap(), m["lower_bound"].as_u64().unwrap());
+        assert!(lower <= aliased && aliased <= naive && naive > 0, "{}: {m}", e["graph"]);
+    }
     // The browser: every <img> loaded (charts, pictures, examples), no error on the page.
     let page = format!("file://{}", out.join("index.html").display());
     let browser = Command::new("chromium")

@@ -522,3 +522,51 @@ mod tests {
         assert_eq!(series.len(), 3);
     }
 }
+
+/// A lit ball on a fogged floor at `size`², its shading accumulated over `subframes` (Halton
+/// jitter): the graph the scaling chart times.
+fn scaling_graph(size: u32, subframes: u32) -> String {
+    format!(
+        r#"Graph(
+    size: ({size}, {size}),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 1.2, 4), look_at: (0, 0.3, 0), fov_y: 45) }},
+        materials: {{ "ball": (base_color: (0.8, 0.3, 0.1), specular: (0.5, 0.5, 0.5), shininess: 40), "floor": (base_color: (0.5, 0.5, 0.5), double_sided: true) }},
+        objects: {{
+            "ball": (mesh: Sphere(radius: 0.7, segments: 48, rings: 24), material: "ball", translate: (0, 0.7, 0)),
+            "floor": (mesh: Plane(size: (20, 20)), material: "floor"),
+        }},
+        lights: [ Directional(direction: (-0.4, -1, -0.5), intensity: 1.2), Ambient(color: (0.3, 0.35, 0.4), intensity: 0.4) ],
+    ),
+    nodes: {{
+        "gbuf": Raster,
+        "lit":  Shade(gbuffer: "gbuf", model: BlinnPhong, background: (0.5, 0.6, 0.7, 1)),
+        "fog":  Fog(color: "lit", depth: "gbuf.depth", mode: Exp2(density: 0.08), fog_color: (0.5, 0.6, 0.7, 1)),
+        "acc":  Accumulate(input: "fog", subframes: {subframes}, pattern: Halton),
+    }},
+    outputs: {{ "acc": "acc" }},
+)"#
+    )
+}
+
+/// The framework's scaling: the median frame time of [`scaling_graph`] against its pixels
+/// (128² … 2048², one subframe) and against its subframes (1 … 256 at 256²), per backend.
+pub fn scaling(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>, Vec<Series>), MirageError> {
+    let (mut by_size, mut by_subframes) = (Vec::new(), Vec::new());
+    for backend in backends {
+        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        let mut points = Vec::new();
+        for size in [128u32, 256, 512, 1024, 2048] {
+            let (_, ms, _) = timed_runs(registry, backend, "scaling.ron", scaling_graph(size, 1), 3)?;
+            points.push((f64::from(size * size), ms));
+        }
+        by_size.push(Series { name: name.into(), points });
+        let mut points = Vec::new();
+        for subframes in [1u32, 4, 16, 64, 256] {
+            let (_, ms, _) = timed_runs(registry, backend, "scaling.ron", scaling_graph(256, subframes), 3)?;
+            points.push((f64::from(subframes), ms));
+        }
+        by_subframes.push(Series { name: name.into(), points });
+    }
+    Ok((by_size, by_subframes))
+}

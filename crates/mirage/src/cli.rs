@@ -118,11 +118,13 @@ enum Command {
     },
     /// Draw a chart as SVG: `fog` (f against distance for the three modes), `vertex-fog`
     /// (per-vertex against per-pixel fog error as the mesh gets finer), `accum-patterns`
-    /// (anti-aliasing error against N per jitter pattern), `accum-precision` (accumulation
-    /// buffer precision against N), `envmap` (a mirror ball's reflection error against frame
-    /// time per layout, resolution and backend), `envmap-parallax` (the environment-mapped
-    /// mirror against a ray-traced one as a second ball approaches), `sphere-texgen` (per-vertex
-    /// against per-pixel sphere mapping as the mesh gets finer).
+    /// (edge anti-aliasing error against the exact coverage per jitter pattern and N, with the
+    /// floor N samples cannot beat), `accum-precision` (accumulation buffer precision against
+    /// N), `envmap` (a mirror ball's reflection error against frame time per layout, resolution
+    /// and backend), `envmap-parallax` (the environment-mapped mirror against a ray-traced one
+    /// as a second ball approaches), `sphere-texgen` (per-vertex against per-pixel sphere
+    /// mapping as the mesh gets finer), `bump`, `bump-time`, `blend-time`, `oit-depth` (see the
+    /// README), `scaling` (frame time against resolution and subframes, per backend).
     Chart {
         #[arg(value_enum)]
         chart: ChartKind,
@@ -246,6 +248,7 @@ enum ChartKind {
     BumpTime,
     BlendTime,
     OitDepth,
+    Scaling,
 }
 
 /// Runs the command line (`std::env::args`) with the node kinds of `registry`: the stock binary
@@ -478,6 +481,7 @@ fn chart_name(chart: ChartKind) -> &'static str {
         ChartKind::BumpTime => "bump-time",
         ChartKind::BlendTime => "blend-time",
         ChartKind::OitDepth => "oit-depth",
+        ChartKind::Scaling => "scaling",
     }
 }
 
@@ -578,6 +582,18 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             let series = crate::chart::oit_depth(registry)?;
             table(&series, "deep");
             line_chart(path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
+        }
+        ChartKind::Scaling => {
+            let mut backends = vec![crate::Backend::cpu(registry, None)?];
+            match crate::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            let (by_size, by_subframes) = crate::chart::scaling(registry, &backends)?;
+            let mut series: Vec<Series> = by_size.into_iter().map(|s| Series { name: format!("{}: 128² … 2048², 1 subframe", s.name), points: s.points }).collect();
+            series.extend(by_subframes.into_iter().map(|s| Series { name: format!("{}: 256², 1 … 256 subframes", s.name), points: s.points.iter().map(|&(n, ms)| (n * 65536.0, ms)).collect() }));
+            table(&series, "px·subframes");
+            line_chart(path, "Frame time against work: resolution and subframes (lit ball, fog, accumulation)", "pixels × subframes", "median frame time, ms", &series, true, Legend::UpperLeft)?
         }
         ChartKind::EnvmapParallax => {
             let (series, pictures) = crate::chart::envmap_parallax(registry)?;

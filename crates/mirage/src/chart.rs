@@ -570,3 +570,27 @@ pub fn scaling(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>
     }
     Ok((by_size, by_subframes))
 }
+
+/// Edge anti-aliasing against the clock: the exact-coverage scene ([`aa_truth`](crate::aa_truth))
+/// with N = 1 … 256 subframes of three patterns, and 4× MSAA, on each of `backends`: the edge
+/// error in 8-bit levels against the median frame time.
+pub fn accum_error_time(registry: &Registry, backends: &[Backend]) -> Result<Vec<Series>, MirageError> {
+    use crate::aa_truth::{COUNTS, edge_error, graph, graph_with, truth};
+    let exact = truth()?;
+    let error_of = |outputs: &[(String, mirage_core::RgbaImage)]| outputs.last().map(|(_, i)| edge_error(i, &exact)).ok_or_else(|| MirageError::Internal("no output".into()));
+    let mut series = Vec::new();
+    for backend in backends {
+        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        for (pattern, value) in [("Grid", "Grid"), ("Sobol", "Sobol(seed: 1)"), ("Random", "Random(seed: 1)")] {
+            let mut points = Vec::new();
+            for n in COUNTS {
+                let (outputs, ms, _) = timed_runs(registry, backend, "aa.ron", graph(&format!("subframes: {n}, pattern: {value}, buffer: Rgba32Float")), 3)?;
+                points.push((ms, error_of(&outputs)?));
+            }
+            series.push(Series { name: format!("{pattern} 1…256 ({name})"), points });
+        }
+        let (outputs, ms, _) = timed_runs(registry, backend, "aa.ron", graph_with("Raster(samples: 4)", "subframes: 1, jitter: false, buffer: Rgba32Float"), 3)?;
+        series.push(Series { name: format!("4× MSAA ({name})"), points: vec![(ms, error_of(&outputs)?)] });
+    }
+    Ok(with_pareto_front(series))
+}

@@ -124,7 +124,8 @@ enum Command {
     /// and backend), `envmap-parallax` (the environment-mapped mirror against a ray-traced one
     /// as a second ball approaches), `sphere-texgen` (per-vertex against per-pixel sphere
     /// mapping as the mesh gets finer), `bump`, `bump-time`, `blend-time`, `oit-depth` (see the
-    /// README), `scaling` (frame time against resolution and subframes, per backend).
+    /// README), `scaling` (frame time against resolution and subframes, per backend),
+    /// `accum-time` (edge anti-aliasing error against frame time per pattern and backend).
     Chart {
         #[arg(value_enum)]
         chart: ChartKind,
@@ -249,6 +250,7 @@ enum ChartKind {
     BlendTime,
     OitDepth,
     Scaling,
+    AccumTime,
 }
 
 /// Runs the command line (`std::env::args`) with the node kinds of `registry`: the stock binary
@@ -482,6 +484,7 @@ fn chart_name(chart: ChartKind) -> &'static str {
         ChartKind::BlendTime => "blend-time",
         ChartKind::OitDepth => "oit-depth",
         ChartKind::Scaling => "scaling",
+        ChartKind::AccumTime => "accum-time",
     }
 }
 
@@ -582,6 +585,16 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             let series = crate::chart::oit_depth(registry)?;
             table(&series, "deep");
             line_chart(path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
+        }
+        ChartKind::AccumTime => {
+            let mut backends = vec![crate::Backend::cpu(registry, None)?];
+            match crate::Backend::gpu(registry) {
+                Ok(gpu) => backends.push(gpu),
+                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+            }
+            let series = crate::chart::accum_error_time(registry, &backends)?;
+            table(&series, "ms");
+            line_chart(path, "Edge anti-aliasing: error against the exact coverage, against frame time (128 × 96)", "frame time, ms", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::UpperRight)?
         }
         ChartKind::Scaling => {
             let mut backends = vec![crate::Backend::cpu(registry, None)?];

@@ -470,6 +470,16 @@ fn report(registry: &Registry, dir: &Path, quick: bool, only: &[ChartKind]) -> R
     Ok(())
 }
 
+/// Both backends for a chart: a machine without a GPU adapter charts the CPU alone, and says so.
+fn chart_backends(registry: &Registry) -> Result<Vec<Backend>, MirageError> {
+    let mut backends = vec![Backend::cpu(registry, None)?];
+    match Backend::gpu(registry) {
+        Ok(gpu) => backends.push(gpu),
+        Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
+    }
+    Ok(backends)
+}
+
 fn chart_name(chart: ChartKind) -> &'static str {
     match chart {
         ChartKind::Fog => "fog",
@@ -524,12 +534,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
         }
         ChartKind::Envmap => {
-            // Both backends: a machine without a GPU adapter charts the CPU alone, and says so.
-            let mut backends = vec![crate::Backend::cpu(registry, None)?];
-            match crate::Backend::gpu(registry) {
-                Ok(gpu) => backends.push(gpu),
-                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
-            }
+            let backends = chart_backends(registry)?;
             let (series, points) = crate::chart::envmap_error_time(registry, &backends)?;
             let series = crate::chart::with_pareto_front(series);
             println!("| layout | resolution | backend | frame ms | RMSE |");
@@ -550,11 +555,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Bumped ball: normal error against the height of the bumps", "bump height (ball radius 1)", "RMS angle to the exact normal, rad", &series, true, Legend::UpperLeft)?
         }
         ChartKind::BumpTime => {
-            let mut backends = vec![crate::Backend::cpu(registry, None)?];
-            match crate::Backend::gpu(registry) {
-                Ok(gpu) => backends.push(gpu),
-                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
-            }
+            let backends = chart_backends(registry)?;
             // The maps are baked beside the chart.
             let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let (series, points) = crate::chart::bump_error_time(registry, &backends, dir)?;
@@ -567,11 +568,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Bumped ball, bumps 0.04 high: normal error against frame time", "frame time, ms", "RMS angle to the exact normal, rad", &series, true, Legend::UpperRight)?
         }
         ChartKind::BlendTime => {
-            let mut backends = vec![crate::Backend::cpu(registry, None)?];
-            match crate::Backend::gpu(registry) {
-                Ok(gpu) => backends.push(gpu),
-                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
-            }
+            let backends = chart_backends(registry)?;
             let (series, points) = crate::chart::blend_error_time(registry, &backends)?;
             let series = crate::chart::with_pareto_front(series);
             println!("| method | backend | frame ms | RMSE |");
@@ -587,21 +584,13 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
         }
         ChartKind::AccumTime => {
-            let mut backends = vec![crate::Backend::cpu(registry, None)?];
-            match crate::Backend::gpu(registry) {
-                Ok(gpu) => backends.push(gpu),
-                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
-            }
+            let backends = chart_backends(registry)?;
             let series = crate::chart::accum_error_time(registry, &backends)?;
             table(&series, "ms");
             line_chart(path, "Edge anti-aliasing: error against the exact coverage, against frame time (128 × 96)", "frame time, ms", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::UpperRight)?
         }
         ChartKind::Scaling => {
-            let mut backends = vec![crate::Backend::cpu(registry, None)?];
-            match crate::Backend::gpu(registry) {
-                Ok(gpu) => backends.push(gpu),
-                Err(e) => eprintln!("no GPU adapter ({e}): charting the CPU backend only"),
-            }
+            let backends = chart_backends(registry)?;
             let (by_size, by_subframes) = crate::chart::scaling(registry, &backends)?;
             let mut series: Vec<Series> = by_size.into_iter().map(|s| Series { name: format!("{}: 128² … 2048², 1 subframe", s.name), points: s.points }).collect();
             series.extend(by_subframes.into_iter().map(|s| Series { name: format!("{}: 256², 1 … 256 subframes", s.name), points: s.points.iter().map(|&(n, ms)| (n * 65536.0, ms)).collect() }));

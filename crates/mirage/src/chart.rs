@@ -39,6 +39,18 @@ pub fn with_pareto_front(mut series: Vec<Series>) -> Vec<Series> {
     series
 }
 
+/// The name prefix of a series of failure marks: [`line_chart`] draws them as crosses.
+pub const FAILS: &str = "fails: ";
+
+/// Where each method of a stability sweep fails: for each series, in the order it was swept, the
+/// first point whose error reaches `threshold` (none for a series that never does), as one more
+/// series, named by `what`, to mark them on the chart.
+pub fn with_failure_marks(mut series: Vec<Series>, threshold: f64, what: &str) -> Vec<Series> {
+    let marks = series.iter().filter_map(|s| s.points.iter().find(|p| p.1 >= threshold).copied()).collect();
+    series.push(Series { name: format!("{FAILS}{what}"), points: marks });
+    series
+}
+
 /// Draws line series into an SVG file (written whole or not at all).
 pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_xy: bool, legend: Legend) -> Result<(), MirageError> {
     let position = match legend {
@@ -82,6 +94,15 @@ pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series
                     .map_err(|e| fail(&e))?;
                 for (i, s) in series.iter().enumerate() {
                     let c = colors[i % colors.len()];
+                    // Failure marks (with_failure_marks): crosses, no line between them.
+                    if s.name.starts_with(FAILS) {
+                        chart
+                            .draw_series(s.points.iter().map(|&p| Cross::new(p, 7, c.stroke_width(3))))
+                            .map_err(|e| fail(&e))?
+                            .label(s.name.as_str())
+                            .legend(move |(x, y)| Cross::new((x + 9, y), 5, c.stroke_width(3)));
+                        continue;
+                    }
                     chart
                         .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
                         .map_err(|e| fail(&e))?
@@ -513,6 +534,14 @@ pub fn oit_depth(registry: &Registry) -> Result<Vec<Series>, MirageError> {
 #[cfg(test)]
 mod tests {
     use super::{Series, with_pareto_front};
+
+    #[test]
+    fn a_failure_is_the_first_point_of_a_sweep_past_the_threshold() {
+        let s = |name: &str, points: &[(f64, f64)]| Series { name: name.into(), points: points.to_vec() };
+        let series = super::with_failure_marks(vec![s("a", &[(1.0, 0.1), (2.0, 0.5), (3.0, 0.2), (4.0, 0.9)]), s("b", &[(8.0, 0.1), (4.0, 0.2)])], 0.4, "over 0.4");
+        assert_eq!(series.last().unwrap().points, [(2.0, 0.5)]);
+        assert_eq!(series.last().unwrap().name, "fails: over 0.4");
+    }
 
     #[test]
     fn the_pareto_front_keeps_the_points_nothing_beats_in_both_time_and_error() {

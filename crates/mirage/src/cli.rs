@@ -480,6 +480,9 @@ fn chart_backends(registry: &Registry) -> Result<Vec<Backend>, MirageError> {
     Ok(backends)
 }
 
+/// Where a stability sweep counts a method as failed: an RMSE of one 8-bit level, in linear light.
+const LEVEL: f64 = 1.0 / 255.0;
+
 fn chart_name(chart: ChartKind) -> &'static str {
     match chart {
         ChartKind::Fog => "fog",
@@ -529,7 +532,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Edge anti-aliasing against the exact pixel coverage", "samples per pixel N (subframes; MSAA: 4)", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::LowerLeft)?
         }
         ChartKind::AccumPrecision => {
-            let series = accumulation_precision(registry)?;
+            let series = crate::chart::with_failure_marks(accumulation_precision(registry)?, LEVEL, "RMSE past one 8-bit level");
             table(&series, "subframes");
             line_chart(path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
         }
@@ -579,7 +582,7 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Translucent tangle: error against the exact sort, against frame time", "frame time, ms", "RMSE against the per-pixel sorted reference", &series, true, Legend::UpperRight)?
         }
         ChartKind::OitDepth => {
-            let series = crate::chart::oit_depth(registry)?;
+            let series = crate::chart::with_failure_marks(crate::chart::oit_depth(registry)?, LEVEL, "RMSE past one 8-bit level");
             table(&series, "deep");
             line_chart(path, "Stacked panes (opacity 0.4): error against the exact sort by depth complexity", "panes one behind another", "RMSE against the per-pixel sorted reference", &series, true, Legend::LowerRight)?
         }

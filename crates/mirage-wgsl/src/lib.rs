@@ -99,9 +99,10 @@
 //!
 //! # Speed
 //!
-//! `tests/timing.rs` (`cargo test -p mirage-wgsl --release --test timing -- --ignored
-//! --nocapture`) compares calls with the same functions written in Rust, on a 2-core AMD EPYC
-//! VM shared with other builds (best of 5 runs each; busy moments doubled some timings):
+//! `benches/call.rs` (`cargo bench -p mirage-wgsl`; `tests/native.rs` holds the results equal)
+//! times calls against the same functions written in Rust. Measured when the crate was written,
+//! best of 5 loops each, on a 2-core AMD EPYC VM shared with other builds (busy moments doubled
+//! some timings):
 //!
 //! | function | interpreted | native Rust | ratio |
 //! |---|---|---|---|

@@ -10,12 +10,20 @@ pub fn to_dot(graph: &Graph, plan: &Plan) -> String {
     let quote = |s: &str| s.replace('\\', "\\\\").replace('"', "\\\"");
     for n in graph.dag.node_indices() {
         let node = &graph.dag[n];
-        let style = match plan.step(&node.id) {
+        let step = plan.steps.iter().position(|s| s.node == node.id);
+        let mut style = match step.map(|s| &plan.steps[s]) {
             None => ", style=dashed, color=gray".to_string(),
             Some(s) if !s.varying.is_empty() => format!(", style=filled, fillcolor=lightyellow, tooltip=\"varies with {}\"", s.varying.names().join("+")),
             Some(_) => String::new(),
         };
-        let _ = writeln!(out, "  \"{}\" [label=\"{}\\n{}\"{style}];", quote(&node.id), quote(&node.id), node.spec.kind);
+        // Fused steps are also marked on the node itself, for renderers without clusters.
+        let fused = step.and_then(|s| plan.fused.iter().position(|p| p.steps.contains(&s)));
+        let mut label = format!("{}\\n{}", quote(&node.id), node.spec.kind);
+        if let Some(pass) = fused {
+            style.push_str(", color=steelblue");
+            let _ = write!(label, "\\nfused pass {pass}");
+        }
+        let _ = writeln!(out, "  \"{}\" [label=\"{label}\"{style}];", quote(&node.id));
     }
     for e in graph.dag.edge_indices() {
         let (a, b) = graph.dag.edge_endpoints(e).expect("edge exists");

@@ -51,17 +51,54 @@ pub fn with_failure_marks(mut series: Vec<Series>, threshold: f64, what: &str) -
     series
 }
 
-/// Draws line series into an SVG file (written whole or not at all).
+/// The font every chart is drawn in (DejaVu Sans cut to the characters charts use; its licence
+/// beside it): the PNG charts rasterise their text with it, the SVG ones measure it.
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
+
+/// Chart size in pixels, SVG and PNG alike.
+const CHART_SIZE: (u32, u32) = (720, 440);
+
+/// Draws line series into an SVG file and the same chart as a PNG beside it (`NAME.png`), each
+/// written whole or not at all.
 pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_xy: bool, legend: Legend) -> Result<(), MirageError> {
-    let position = match legend {
-        Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-        Legend::UpperRight => SeriesLabelPosition::UpperRight,
-        Legend::LowerRight => SeriesLabelPosition::LowerRight,
-        Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
-    };
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    if !*REGISTERED.get_or_init(|| plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()) {
+        return Err(MirageError::Internal("chart: the embedded font does not load".into()));
+    }
+    let chart = Chart { title, x_label, y_label, series, log_xy, legend };
     let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 440)).into_drawing_area();
+    chart.draw(SVGBackend::with_string(&mut svg, CHART_SIZE).into_drawing_area())?;
+    let (w, h) = CHART_SIZE;
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    chart.draw(BitMapBackend::with_buffer(&mut rgb, CHART_SIZE).into_drawing_area())?;
+    // 8-bit values through the linear transfer come back as the same bytes.
+    let pixels = rgb.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255].map(|v| f32::from(v) / 255.0)).collect();
+    let png = mirage_core::RgbaImage::from_pixels(w, h, pixels).ok_or_else(|| MirageError::Internal("chart: bitmap size".into()))?;
+    let png_path = path.with_extension("png");
+    mirage_core::io::write_image(&png_path, &png, mirage_core::io::FileFormat::Png8, mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Straight)
+        .map_err(|e| MirageError::Environment(format!("cannot write `{}`: {e}", png_path.display())))?;
+    write_atomically(path, svg.as_bytes())
+}
+
+/// What [`line_chart`] draws, on any plotters backend.
+struct Chart<'a> {
+    title: &'a str,
+    x_label: &'a str,
+    y_label: &'a str,
+    series: &'a [Series],
+    log_xy: bool,
+    legend: Legend,
+}
+
+impl Chart<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<(), MirageError> {
+        let Chart { title, x_label, y_label, series, log_xy, legend } = *self;
+        let position = match legend {
+            Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Legend::UpperRight => SeriesLabelPosition::UpperRight,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+        };
         let fail = |e: &dyn std::fmt::Display| MirageError::Internal(format!("chart: {e}"));
         root.fill(&WHITE).map_err(|e| fail(&e))?;
         let all = series.iter().flat_map(|s| s.points.iter());
@@ -122,9 +159,8 @@ pub fn line_chart(path: &Path, title: &str, x_label: &str, y_label: &str, series
         } else {
             draw!(builder.build_cartesian_2d(x0..x1, y0.min(0.0)..y1 * 1.05).map_err(|e| fail(&e))?);
         }
-        root.present().map_err(|e| fail(&e))?;
+        root.present().map_err(|e| fail(&e))
     }
-    write_atomically(path, svg.as_bytes())
 }
 
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), MirageError> {

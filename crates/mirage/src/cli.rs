@@ -53,11 +53,15 @@ enum Command {
     /// Print the compiled plan: order, culled nodes, resources, memory, subframe regions.
     Plan {
         graph: PathBuf,
-        #[arg(long, conflicts_with = "dot")]
+        /// The plan as JSON.
+        #[arg(long, conflicts_with_all = ["dot", "svg"])]
         json: bool,
-        /// Graphviz DOT of the graph, culled nodes dashed.
-        #[arg(long)]
+        /// Graphviz DOT of the graph, culled nodes dashed, fused passes boxed.
+        #[arg(long, conflicts_with = "svg")]
         dot: bool,
+        /// The same picture laid out as SVG, with no Graphviz needed.
+        #[arg(long)]
+        svg: bool,
         #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
         set: Vec<Override>,
         /// Show the plan with every step on its own: no fused passes (the results are the same, bit for bit).
@@ -307,7 +311,7 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
                 None => Ok(()),
             }
         }
-        Command::Plan { graph, json, dot, set, unfused, input } => {
+        Command::Plan { graph, json, dot, svg, set, unfused, input } => {
             let (limits, registry) = input.prepare(registry, &graph)?;
             let mut loaded = load_graph(&graph, &registry.specs, &set, &limits)?;
             if unfused {
@@ -317,6 +321,8 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
                 println!("{}", loaded.plan.to_json());
             } else if dot {
                 print!("{}", mirage_graph::dot::to_dot(&loaded.graph, &loaded.plan));
+            } else if svg {
+                print!("{}", crate::plan_picture::plan_svg(&loaded.graph, &loaded.plan)?);
             } else {
                 print!("{}", loaded.plan);
             }
@@ -453,14 +459,18 @@ fn report(registry: &Registry, dir: &Path, quick: bool, only: &[ChartKind]) -> R
         let out = dir.join("examples").join(&stem);
         let written = load_graph(&graph, &registry.specs, &[], &Limits::default()).and_then(|loaded| {
             let images = cpu.prepare(loaded.plan.clone())?.run(&mirage_core::SubframeContext::default(), |_, _| {})?;
-            Ok((crate::output::write_outputs(&loaded.plan, &images, &out)?, loaded.plan))
+            let paths = crate::output::write_outputs(&loaded.plan, &images, &out)?;
+            let picture = out.join("plan.svg");
+            crate::report::write_file(&picture, &crate::plan_picture::plan_svg(&loaded.graph, &loaded.plan)?)?;
+            Ok((paths, picture, loaded.plan))
         });
         match written {
-            Ok((paths, plan)) => {
+            Ok((paths, picture, plan)) => {
                 let images = paths.iter().filter(|p| p.extension().is_some_and(|x| x == "png")).filter_map(|p| p.strip_prefix(dir).ok()).map(|p| p.display().to_string()).collect();
                 let m = &plan.memory;
                 let fused = plan.fused.iter().map(|p| p.steps.len()).sum();
-                rendered.push(crate::report::Rendered { graph: graph.display().to_string(), images, memory: [m.naive_bytes, m.aliased_bytes, m.lower_bound_bytes], steps: (plan.steps.len(), fused) });
+                let plan_picture = picture.strip_prefix(dir).map(|p| p.display().to_string()).unwrap_or_default();
+                rendered.push(crate::report::Rendered { graph: graph.display().to_string(), images, plan_picture, memory: [m.naive_bytes, m.aliased_bytes, m.lower_bound_bytes], steps: (plan.steps.len(), fused) });
             }
             Err(e) => eprintln!("{}: not rendered: {}", graph.display(), e.report()),
         }

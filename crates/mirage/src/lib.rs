@@ -17,6 +17,8 @@ pub mod flip;
 pub mod glass;
 pub mod load;
 pub mod plugins;
+#[cfg(feature = "charts")]
+pub mod plan_picture;
 pub mod mirror_ball;
 pub mod output;
 pub mod reference;

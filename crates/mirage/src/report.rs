@@ -24,6 +24,8 @@ pub struct Drawn {
 pub struct Rendered {
     pub graph: String,
     pub images: Vec<String>,
+    /// The plan's picture (SVG, relative to the report's folder).
+    pub plan_picture: String,
     /// The plan's memory report: every resource apart, the aliased slots, the lower bound (bytes).
     pub memory: [u64; 3],
     /// Steps, and those of them in fused passes.
@@ -45,6 +47,7 @@ pub fn write(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str)
         "examples": rendered.iter().map(|r| serde_json::json!({
             "graph": r.graph,
             "images": r.images,
+            "plan_picture": r.plan_picture,
             "memory": { "naive": r.memory[0], "aliased": r.memory[1], "lower_bound": r.memory[2] },
             "steps": r.steps.0,
             "fused_steps": r.steps.1,
@@ -75,7 +78,7 @@ fn escape(s: &str) -> String {
 
 fn html(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str) -> String {
     let mut h = String::from(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>mirage: speed against accuracy</title>\n<style>\nbody { font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }\nimg.chart { width: 100%; max-width: 900px; border: 1px solid #ddd; }\n.gallery { display: flex; flex-wrap: wrap; gap: 12px; }\n.gallery figure { margin: 0; }\n.gallery img { max-width: 256px; image-rendering: pixelated; border: 1px solid #ddd; }\ntable { border-collapse: collapse; font-size: 0.85em; }\ntd, th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }\ncode { background: #f4f4f4; }\n</style>\n</head>\n<body>\n<h1>mirage: speed against accuracy</h1>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>mirage: speed against accuracy</title>\n<style>\nbody { font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }\nimg.chart { width: 100%; max-width: 900px; border: 1px solid #ddd; }\n.gallery { display: flex; flex-wrap: wrap; gap: 12px; }\n.gallery figure { margin: 0; }\n.gallery img { max-width: 256px; image-rendering: pixelated; border: 1px solid #ddd; }\nimg.plan { max-width: 100%; max-height: 320px; }\ntable { border-collapse: collapse; font-size: 0.85em; }\ntd, th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }\ncode { background: #f4f4f4; }\n</style>\n</head>\n<body>\n<h1>mirage: speed against accuracy</h1>\n",
     );
     let _ = writeln!(h, "<p>{}. Every chart: <code>mirage chart NAME</code>; this page: <code>mirage bench --report {}</code>. Data: <a href=\"results.json\">results.json</a>, <a href=\"results.csv\">results.csv</a>.</p>", escape(machine), escape(&dir.display().to_string()));
     h.push_str("<h2>Charts</h2>\n");
@@ -118,13 +121,14 @@ fn html(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str) -> S
     for r in rendered {
         let _ = writeln!(h, "<tr><th>{}</th><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", escape(&r.graph), mib(r.memory[0]), mib(r.memory[1]), mib(r.memory[2]), r.steps.0, r.steps.1);
     }
-    h.push_str("</table>\n<h2>Examples</h2>\n<div class=\"gallery\">\n");
+    h.push_str("</table>\n<h2>Examples</h2>\n<p>Each example's outputs and its plan (<code>mirage plan GRAPH --svg</code>: culled nodes dashed, steps that vary per subframe shaded, fused steps outlined in blue).</p>\n");
     for r in rendered {
+        let _ = writeln!(h, "<section class=\"example\">\n<h3><code>{}</code></h3>\n<div class=\"gallery\">", escape(&r.graph));
         for image in &r.images {
-            let _ = writeln!(h, "<figure><img src=\"{0}\" alt=\"{1}\"><figcaption><code>{1}</code></figcaption></figure>", escape(image), escape(&r.graph));
+            let _ = writeln!(h, "<figure><img src=\"{0}\" alt=\"{0}\"><figcaption><code>{0}</code></figcaption></figure>", escape(image));
         }
+        let _ = writeln!(h, "</div>\n<img class=\"plan\" src=\"{0}\" alt=\"plan of {1}\">\n</section>", escape(&r.plan_picture), escape(&r.graph));
     }
-    h.push_str("</div>\n");
     h.push_str(STATUS_SCRIPT);
     h.push_str("</body>\n</html>\n");
     h
@@ -149,7 +153,7 @@ window.addEventListener("load", () => {
 "#;
 
 /// Writes a whole file or nothing (a temporary file renamed).
-fn write_file(path: &Path, text: &str) -> Result<(), MirageError> {
+pub fn write_file(path: &Path, text: &str) -> Result<(), MirageError> {
     let tmp = path.with_extension("tmp");
     std::fs::write(&tmp, text).and_then(|()| std::fs::rename(&tmp, path)).map_err(|e| MirageError::Environment(format!("cannot write {}: {e}", path.display())))
 }

@@ -24,41 +24,85 @@ use std::fmt::Write;
 use std::num::NonZeroU64;
 
 /// The compiler's fused passes as the GPU runs them (see the module docs); the others are left
-/// out, so their steps run one by one.
+/// out, so their steps run one by one. A pass whose bindings exceed the device's limits per
+/// shader stage is split into runs that fit ([`split_to_fit`]), each boundary value stored.
 pub(crate) fn gpu_passes(gpu: &GpuContext, plan: &Plan, nodes: &[Box<dyn GpuNode>]) -> Vec<FusedPass> {
+    let limits = gpu.device.limits();
     plan.fused
         .iter()
-        .filter_map(|pass| {
+        .filter(|pass| {
             let head = pass.rows_head.then(|| pass.steps[0]);
-            if head.is_some_and(|h| nodes[h].forward_head().is_none()) {
-                return None;
-            }
             let chain = &pass.steps[usize::from(pass.rows_head)..];
-            if chain.is_empty() || chain.iter().any(|&s| nodes[s].pixel_shader().is_none() || plan.steps[s].outputs.len() != 1) {
-                return None;
-            }
+            !head.is_some_and(|h| nodes[h].forward_head().is_none())
+                && !chain.is_empty()
+                && chain.iter().all(|&s| nodes[s].pixel_shader().is_some() && plan.steps[s].outputs.len() == 1)
+        })
+        .flat_map(|pass| {
             // The driver takes the subframe in inside the pass (its buffer one more target), or
             // its accumulation reads the pass's result as a texture.
-            let mut internal = pass.internal.clone();
-            let mut accumulates = None;
-            let mut formats = Vec::new();
-            if let Some(d) = pass.accumulates {
-                match nodes[d].pass_accumulation() {
-                    Some(a) => {
-                        accumulates = Some(d);
-                        formats.push(a.format);
-                    }
-                    None => internal.retain(|&r| Some(r) != plan.steps[d].inputs[0]),
-                }
+            let mut pass = pass.clone();
+            if let Some(d) = pass.accumulates
+                && nodes[d].pass_accumulation().is_none()
+            {
+                pass.internal.retain(|&r| Some(r) != plan.steps[d].inputs[0]);
+                pass.accumulates = None;
             }
-            let pass = FusedPass { steps: pass.steps.clone(), rows_head: pass.rows_head, internal, accumulates };
-            formats.splice(0..0, exported(plan, &pass).into_iter().map(|r| plan.resources[r].format));
-            let limits = gpu.device.limits();
+            split_to_fit(plan, nodes, &pass, &limits)
+        })
+        .filter(|pass| {
+            let mut formats: Vec<PixelFormat> = exported(plan, pass).into_iter().map(|r| plan.resources[r].format).collect();
+            formats.extend(pass.accumulates.and_then(|d| nodes[d].pass_accumulation()).map(|a| a.format));
             let bytes = formats.iter().fold(0u32, |sum, &format| {
                 let f = crate::texture_format(format);
                 sum.next_multiple_of(f.target_component_alignment().unwrap_or(1)) + f.target_pixel_byte_cost().unwrap_or(16)
             });
-            (formats.len() as u32 <= limits.max_color_attachments && bytes <= limits.max_color_attachment_bytes_per_sample).then_some(pass)
+            formats.len() as u32 <= limits.max_color_attachments && bytes <= limits.max_color_attachment_bytes_per_sample
+        })
+        .collect()
+}
+
+/// `pass` as runs whose fragment stage stays within the device's uniform-buffer and
+/// sampled-texture limits: each step joins the run before it while the run's bindings (the
+/// head's, one uniform per step with parameters, one texture per image read from outside the
+/// run, the accumulation's uniform and state) fit, else starts a run of its own. A run of one
+/// step that takes no subframe in is no fusion and is left out (the step runs alone).
+fn split_to_fit(plan: &Plan, nodes: &[Box<dyn GpuNode>], pass: &FusedPass, limits: &wgpu::Limits) -> Vec<FusedPass> {
+    let fragment = |e: &&wgpu::BindGroupLayoutEntry| e.visibility.contains(wgpu::ShaderStages::FRAGMENT);
+    let head_group0 = pass.rows_head.then(|| nodes[pass.steps[0]].forward_head()).flatten().map(|h| h.group0).unwrap_or_default();
+    let head_uniforms = head_group0.iter().filter(fragment).filter(|e| matches!(e.ty, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, .. })).count();
+    let head_textures = head_group0.iter().filter(fragment).filter(|e| matches!(e.ty, wgpu::BindingType::Texture { .. })).count();
+    // The accumulation joins the run that computes its driver's input.
+    let taken_in = pass.accumulates.and_then(|d| plan.steps[d].inputs[0]);
+    let fits = |run: &[usize], has_head: bool| {
+        let chain = &run[usize::from(has_head)..];
+        let produced: HashSet<ResourceId> = run.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).collect();
+        let images: HashSet<ResourceId> = chain.iter().flat_map(|&s| plan.steps[s].inputs.iter().flatten().copied()).filter(|r| !produced.contains(r)).collect();
+        let accumulation = usize::from(taken_in.is_some_and(|r| produced.contains(&r)));
+        let uniforms = chain.iter().filter(|&&s| nodes[s].pixel_shader().is_some_and(|p| p.params.is_some())).count() + accumulation;
+        let textures = images.len() + accumulation;
+        let (head_u, head_t) = if has_head { (head_uniforms, head_textures) } else { (0, 0) };
+        (uniforms + head_u) as u32 <= limits.max_uniform_buffers_per_shader_stage && (textures + head_t) as u32 <= limits.max_sampled_textures_per_shader_stage
+    };
+    let mut runs: Vec<(Vec<usize>, bool)> = vec![(vec![pass.steps[0]], pass.rows_head)];
+    for &s in &pass.steps[1..] {
+        let (run, has_head) = runs.last_mut().expect("one run at least");
+        run.push(s);
+        if !fits(run, *has_head) {
+            run.pop();
+            runs.push((vec![s], false));
+        }
+    }
+    if runs.len() == 1 && fits(&runs[0].0, runs[0].1) {
+        return vec![pass.clone()];
+    }
+    // What each run keeps inside: the pass's internal values all of whose readers are in it.
+    let readers = |r: ResourceId| plan.steps.iter().enumerate().filter(move |(_, step)| step.inputs.contains(&Some(r))).map(|(c, _)| c);
+    runs.into_iter()
+        .filter_map(|(steps, rows_head)| {
+            let produced: HashSet<ResourceId> = steps.iter().flat_map(|&s| plan.steps[s].outputs.iter().flatten().copied()).collect();
+            let accumulates = pass.accumulates.filter(|_| taken_in.is_some_and(|r| produced.contains(&r)));
+            let internal = pass.internal.iter().copied().filter(|&r| produced.contains(&r) && readers(r).all(|c| steps.contains(&c) || accumulates == Some(c))).collect();
+            (steps.len() >= 2 || accumulates.is_some()).then_some(FusedPass { steps, rows_head, internal, accumulates })
         })
         .collect()
 }

@@ -414,7 +414,14 @@ fn timed_runs(registry: &Registry, backend: &Backend, name: &str, text: String, 
     let id = sources.add(name.to_owned(), text, None);
     let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
     let scene = loaded.plan.scene.clone().unwrap_or_default();
-    let mut exec = backend.prepare(loaded.plan)?;
+    let (outputs, ms) = timed_plan_runs(backend, loaded.plan, runs)?;
+    Ok((outputs, ms, scene))
+}
+
+/// Runs `plan` once to warm up, then `runs` times: the last outputs and the median time in ms
+/// (0 with no timed run).
+fn timed_plan_runs(backend: &Backend, plan: std::sync::Arc<mirage_graph::Plan>, runs: usize) -> Result<(Vec<(String, mirage_core::RgbaImage)>, f64), MirageError> {
+    let mut exec = backend.prepare(plan)?;
     let mut outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
     let mut times = Vec::new();
     for _ in 0..runs {
@@ -422,8 +429,12 @@ fn timed_runs(registry: &Registry, backend: &Backend, name: &str, text: String, 
         outputs = exec.run(&SubframeContext::default(), |_, _| {})?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
     }
+    Ok((outputs, median(times)))
+}
+
+fn median(mut times: Vec<f64>) -> f64 {
     times.sort_by(f64::total_cmp);
-    Ok((outputs, times.get(times.len() / 2).copied().unwrap_or(0.0), scene))
+    times.get(times.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// Bump mapping's normal error against the height of the bumps (bump_truth's ball, CPU; the GPU
@@ -618,14 +629,19 @@ fn scaling_graph(size: u32, subframes: u32) -> String {
 /// (128² … 2048², one subframe) and against its subframes (1 … 256 at 256²), per backend.
 pub fn scaling(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>, Vec<Series>), MirageError> {
     let (mut by_size, mut by_subframes) = (Vec::new(), Vec::new());
-    for backend in backends {
-        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+    let by_pixels = |backend: &Backend| -> Result<Vec<(f64, f64)>, MirageError> {
         let mut points = Vec::new();
         for size in [128u32, 256, 512, 1024, 2048] {
             let (_, ms, _) = timed_runs(registry, backend, "scaling.ron", scaling_graph(size, 1), 3)?;
             points.push((f64::from(size * size), ms));
         }
-        by_size.push(Series { name: name.into(), points });
+        Ok(points)
+    };
+    // The CPU backend on one thread beside all of them: what the second core buys.
+    by_size.push(Series { name: "cpu, 1 thread".into(), points: by_pixels(&Backend::cpu(registry, Some(1))?)? });
+    for backend in backends {
+        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        by_size.push(Series { name: name.into(), points: by_pixels(backend)? });
         let mut points = Vec::new();
         for subframes in [1u32, 4, 16, 64, 256] {
             let (_, ms, _) = timed_runs(registry, backend, "scaling.ron", scaling_graph(256, subframes), 3)?;
@@ -658,4 +674,58 @@ pub fn accum_error_time(registry: &Registry, backends: &[Backend]) -> Result<Vec
         series.push(Series { name: format!("4× MSAA ({name})"), points: vec![(ms, error_of(&outputs)?)] });
     }
     Ok(with_pareto_front(series))
+}
+
+/// A chain of `n` per-pixel steps after a pattern, at 16² so that the pixels cost next to nothing
+/// and what is left is the framework's own cost per node.
+fn chain_graph(n: usize) -> String {
+    let mut nodes = String::from("\"n0\": Pattern(pattern: Checker(cell: 4)),\n");
+    for i in 1..=n {
+        nodes.push_str(&format!("\"n{i}\": Mix(a: \"n{}\", b: \"n0\", t: 0.5),\n", i - 1));
+    }
+    format!("Graph(size: (16, 16), nodes: {{ {nodes} }}, outputs: {{ \"out\": \"n{n}\" }})")
+}
+
+/// The node counts [`framework_costs`] sweeps.
+pub const CHAIN_LENGTHS: [usize; 5] = [1, 4, 16, 64, 256];
+
+/// The framework's own costs against the node count of a chain of per-pixel steps
+/// ([`chain_graph`]): parsing, checking and compiling (median of 5), and a frame on each of
+/// `backends`, fused and unfused (every step its own pass: the slope is the host cost per pass).
+pub fn framework_costs(registry: &Registry, backends: &[Backend]) -> Result<Vec<Series>, MirageError> {
+    let mut compile = Vec::new();
+    for n in CHAIN_LENGTHS {
+        let mut times = Vec::new();
+        for _ in 0..5 {
+            let mut sources = SourceMap::default();
+            let id = sources.add("chain.ron".to_owned(), chain_graph(n), None);
+            let start = std::time::Instant::now();
+            load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+        compile.push((n as f64, median(times)));
+    }
+    let mut series = vec![Series { name: "parse + check + compile".into(), points: compile }];
+    for backend in backends {
+        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        let (mut fused, mut unfused) = (Vec::new(), Vec::new());
+        for n in CHAIN_LENGTHS {
+            let mut sources = SourceMap::default();
+            let id = sources.add("chain.ron".to_owned(), chain_graph(n), None);
+            let plan = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?.plan;
+            fused.push((n as f64, timed_plan_runs(backend, plan.clone(), 5)?.1));
+            unfused.push((n as f64, timed_plan_runs(backend, std::sync::Arc::new(plan.unfused()), 5)?.1));
+        }
+        series.push(Series { name: format!("{name} frame, fused"), points: fused });
+        series.push(Series { name: format!("{name} frame, one pass per node"), points: unfused });
+    }
+    Ok(series)
+}
+
+/// The cost of one more point of `points` (least squares slope of y against x).
+pub fn slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let (mx, my) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), &(x, y)| (a + (x - mx) * (y - my), b + (x - mx) * (x - mx)));
+    sxy / sxx
 }

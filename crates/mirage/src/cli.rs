@@ -255,6 +255,7 @@ enum ChartKind {
     OitDepth,
     Scaling,
     AccumTime,
+    Framework,
 }
 
 /// Runs the command line (`std::env::args`) with the node kinds of `registry`: the stock binary
@@ -508,6 +509,7 @@ fn chart_name(chart: ChartKind) -> &'static str {
         ChartKind::OitDepth => "oit-depth",
         ChartKind::Scaling => "scaling",
         ChartKind::AccumTime => "accum-time",
+        ChartKind::Framework => "framework",
     }
 }
 
@@ -609,6 +611,15 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             series.extend(by_subframes.into_iter().map(|s| Series { name: format!("{}: 256², 1 … 256 subframes", s.name), points: s.points.iter().map(|&(n, ms)| (n * 65536.0, ms)).collect() }));
             table(&series, "px·subframes");
             line_chart(path, "Frame time against work: resolution and subframes (lit ball, fog, accumulation)", "pixels × subframes", "median frame time, ms", &series, true, Legend::UpperLeft)?
+        }
+        ChartKind::Framework => {
+            let backends = chart_backends(registry)?;
+            let series = crate::chart::framework_costs(registry, &backends)?;
+            table(&series, "nodes");
+            for s in &series {
+                println!("{:<32} {:.4} ms per node", s.name, crate::chart::slope(&s.points));
+            }
+            line_chart(path, "The framework's own cost against the node count (a chain of Mix nodes at 16²)", "nodes", "median time, ms", &series, true, Legend::UpperLeft)?
         }
         ChartKind::EnvmapParallax => {
             let (series, pictures) = crate::chart::envmap_parallax(registry)?;

@@ -82,3 +82,50 @@ fn steps_of_one_kind_fuse_under_names_of_their_own() {
     let (_, _, names) = gpu_plan("graphs/exposure_bracket.ron");
     assert_eq!(names, ["ramp", "linear", "reinhard", "aces"]);
 }
+
+/// A lit ball, then `n` Mix steps (each its own uniform, each reading the checker), accumulated
+/// over four jittered subframes: one compiler pass far past the 12 uniform buffers a WebGPU
+/// fragment stage is guaranteed.
+fn long_chain(n: usize) -> String {
+    let mut nodes = String::from("\"gbuf\": Raster, \"lit\": Shade(gbuffer: \"gbuf\", model: Lambert, background: (0.2, 0.3, 0.4, 1)), \"check\": Pattern(pattern: Checker(cell: 3)), \"m0\": Mix(a: \"lit\", b: \"check\", t: 0.01),\n");
+    for i in 1..n {
+        nodes.push_str(&format!("\"m{i}\": Mix(a: \"m{}\", b: \"check\", t: {}),\n", i - 1, 0.01 * (i % 7) as f32));
+    }
+    format!(
+        r#"Graph(size: (48, 32),
+    scene: Scene(
+        cameras: {{ "main": (position: (0, 0, 3), look_at: (0, 0, 0), fov_y: 45) }},
+        materials: {{ "ball": (base_color: (0.8, 0.3, 0.1)) }},
+        objects: {{ "ball": (mesh: Sphere(radius: 0.8, segments: 24, rings: 12), material: "ball") }},
+        lights: [ Directional(direction: (-0.4, -1, -0.5), intensity: 1.2) ],
+    ),
+    nodes: {{ {nodes} "acc": Accumulate(input: "m{}", subframes: 4, pattern: Grid) }},
+    outputs: {{ "acc": "acc" }})"#,
+        n - 1
+    )
+}
+
+#[test]
+fn a_pass_past_the_devices_binding_limits_is_split_into_passes_that_fit_and_agrees_with_unfused() {
+    let registry = Registry::with_builtins();
+    let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
+    let cpu = Backend::cpu(&registry, None).expect("cpu");
+    let mut sources = mirage_graph::SourceMap::default();
+    let id = sources.add("chain.ron".to_owned(), long_chain(40), None);
+    let plan = mirage::load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("loads").plan;
+    let [compiled] = &plan.fused[..] else { panic!("the compiler fuses the whole chain: {plan}") };
+    assert_eq!(compiled.steps.len(), 42, "raster, shade and the 40 Mix steps: {plan}");
+    let mut exec = gpu.prepare(plan.clone()).expect("prepares: split to the limits");
+    let ran = exec.plan().clone();
+    assert!(ran.fused.len() >= 4, "40 uniforms need four passes of at most 12: {ran}");
+    let fused_steps: usize = ran.fused.iter().map(|p| p.steps.len()).sum();
+    assert_eq!(fused_steps, 42, "every step still in a fused pass");
+    assert_eq!(ran.fused.iter().filter(|p| p.accumulates.is_some()).count(), 1, "the last pass takes the subframes in");
+    let fused = exec.run(&Default::default(), |_, _| {}).expect("runs");
+    let (unfused, none) = run(&gpu, plan.unfused());
+    assert_eq!(none, 0);
+    let on_cpu = cpu.prepare(plan.clone()).expect("prepares").run(&Default::default(), |_, _| {}).expect("runs");
+    let worst = |a: &mirage_core::RgbaImage, b: &mirage_core::RgbaImage| a.pixels().iter().zip(b.pixels()).flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).abs())).fold(0.0f32, f32::max);
+    assert!(worst(&fused[0].1, &unfused[0].1) <= 2e-6, "fused and unfused differ by {}", worst(&fused[0].1, &unfused[0].1));
+    assert!(worst(&fused[0].1, &on_cpu[0].1) <= 1e-5, "GPU and CPU differ by {}", worst(&fused[0].1, &on_cpu[0].1));
+}

@@ -25,13 +25,14 @@ pub struct Series {
 }
 
 /// The Pareto front of error-against-time series: the points no other point beats in both time
-/// and error (fastest first), as one more series to draw over them.
+/// and error (fastest first), as one more series to draw over them. A slower point must be at
+/// least 1 % more accurate to count: equal errors measured a rounding apart are no gain.
 pub fn with_pareto_front(mut series: Vec<Series>) -> Vec<Series> {
     let mut all: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().copied()).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     let mut front: Vec<(f64, f64)> = Vec::new();
     for p in all {
-        if front.last().is_none_or(|q| p.1 < q.1) {
+        if front.last().is_none_or(|q| p.1 < 0.99 * q.1) {
             front.push(p);
         }
     }
@@ -41,6 +42,13 @@ pub fn with_pareto_front(mut series: Vec<Series>) -> Vec<Series> {
 
 /// The name prefix of a series of failure marks: [`line_chart`] draws them as crosses.
 pub const FAILS: &str = "fails: ";
+
+/// The series with their points in the opposite order: a sweep listed from coarse to fine, in
+/// the order that drives it into failure (for [`with_failure_marks`]).
+pub fn toward_coarse(mut series: Vec<Series>) -> Vec<Series> {
+    series.iter_mut().for_each(|s| s.points.reverse());
+    series
+}
 
 /// Where each method of a stability sweep fails: for each series, in the order it was swept, the
 /// first point whose error reaches `threshold` (none for a series that never does), as one more
@@ -122,6 +130,9 @@ impl Chart<'_> {
                 let mut chart = $chart;
                 chart
                     .configure_mesh()
+                    // Few labels, so that a log axis's many ticks never print over each other.
+                    .x_labels(8)
+                    .y_labels(8)
                     .x_desc(x_label)
                     .y_desc(y_label)
                     .y_label_formatter(&label)
@@ -192,7 +203,12 @@ pub fn fog_functions(far: f32) -> Vec<Series> {
 
 /// A floor of `n × 4n` quads receding from the camera, fogged per pixel and per vertex, at
 /// `size` (the chart's scene; the convergence tests fit its slopes).
-pub fn vertex_fog_graph(n: u32, mode: &str, (w, h): (u32, u32)) -> String {
+pub fn vertex_fog_graph(n: u32, mode: &str, size: (u32, u32)) -> String {
+    vertex_fog_graph_with(n, mode, size, r#""per_vertex": "per_vertex", "per_pixel": "per_pixel""#)
+}
+
+/// [`vertex_fog_graph`] with only the `outputs` named (the other branch culled).
+fn vertex_fog_graph_with(n: u32, mode: &str, (w, h): (u32, u32), outputs: &str) -> String {
     format!(
         r#"Graph(
     size: ({w}, {h}),
@@ -209,7 +225,7 @@ pub fn vertex_fog_graph(n: u32, mode: &str, (w, h): (u32, u32)) -> String {
         "per_vertex": Fog(color: "lit", depth: "gbuf.depth", factor: "vf", fog_color: (1, 1, 1)),
         "per_pixel":  Fog(color: "lit", depth: "gbuf.depth", mode: {mode}, fog_color: (1, 1, 1)),
     }},
-    outputs: {{ "per_vertex": "per_vertex", "per_pixel": "per_pixel" }},
+    outputs: {{ {outputs} }},
 )"#,
         4 * n
     )
@@ -237,6 +253,29 @@ pub fn vertex_fog_error(registry: &Registry) -> Result<Vec<Series>, MirageError>
         out.push(Series { name: name.to_string(), points });
     }
     Ok(out)
+}
+
+/// Per-vertex fog against the clock: on each of `backends`, the median frame time of the
+/// per-vertex branch of [`vertex_fog_graph`] (Exp2) and its RMSE against the per-pixel branch as
+/// the floor gets finer (2 … 32,768 triangles, 256 × 160); and the per-pixel branch's time alone,
+/// which the caller states beside the chart (its error is the reference's own: none).
+pub fn fog_error_time(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>, Vec<(String, f64)>), MirageError> {
+    let mode = "Exp2(density: 0.045)";
+    let (mut series, mut per_pixel) = (Vec::new(), Vec::new());
+    for backend in backends {
+        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        let mut points = Vec::new();
+        for n in [1u32, 2, 4, 8, 16, 32, 64] {
+            let (reference, ms_pixel, _) = timed_runs(registry, backend, "fog.ron", vertex_fog_graph_with(n, mode, (256, 160), r#""per_pixel": "per_pixel""#), 3)?;
+            let (vertex, ms, _) = timed_runs(registry, backend, "fog.ron", vertex_fog_graph_with(n, mode, (256, 160), r#""per_vertex": "per_vertex""#), 3)?;
+            points.push((ms, rmse(&vertex[0].1, &reference[0].1)?));
+            if n == 1 {
+                per_pixel.push((name.to_string(), ms_pixel));
+            }
+        }
+        series.push(Series { name: format!("per-vertex Exp2, 2…32768 triangles ({name})"), points });
+    }
+    Ok((with_pareto_front(series), per_pixel))
 }
 
 /// The anti-aliasing test scene: the gallery's objects, small, so a 1,024-subframe reference
@@ -596,6 +635,9 @@ mod tests {
         let series = with_pareto_front(vec![s("a", &[(1.0, 5.0), (2.0, 3.0), (8.0, 1.0)]), s("b", &[(1.5, 4.0), (3.0, 3.5), (4.0, 2.0), (9.0, 1.0)])]);
         assert_eq!(series.last().unwrap().points, [(1.0, 5.0), (1.5, 4.0), (2.0, 3.0), (4.0, 2.0), (8.0, 1.0)]);
         assert_eq!(series.len(), 3);
+        // Slower and better by less than 1 %: no gain.
+        let series = with_pareto_front(vec![s("a", &[(1.0, 2.0), (2.0, 1.995), (3.0, 1.9)])]);
+        assert_eq!(series.last().unwrap().points, [(1.0, 2.0), (3.0, 1.9)]);
     }
 }
 

@@ -256,6 +256,7 @@ enum ChartKind {
     Scaling,
     AccumTime,
     Framework,
+    FogTime,
 }
 
 /// Runs the command line (`std::env::args`) with the node kinds of `registry`: the stock binary
@@ -510,6 +511,7 @@ fn chart_name(chart: ChartKind) -> &'static str {
         ChartKind::Scaling => "scaling",
         ChartKind::AccumTime => "accum-time",
         ChartKind::Framework => "framework",
+        ChartKind::FogTime => "fog-time",
     }
 }
 
@@ -527,14 +529,14 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
     let mut written = Vec::new();
     let table = |series: &[Series], unit: &str| {
         for s in series {
-            let row: Vec<String> = s.points.iter().map(|(x, e)| format!("{x} {unit}: {e:.2e}")).collect();
+            let row: Vec<String> = s.points.iter().map(|(x, e)| if x.to_string().len() <= 8 { format!("{x} {unit}: {e:.2e}") } else { format!("{x:.2} {unit}: {e:.2e}") }).collect();
             println!("{:<12} {}", s.name, row.join(", "));
         }
     };
     match chart {
         ChartKind::Fog => line_chart(path, "Fog factor f against distance", "distance d", "f (1: no fog)", &fog_functions(60.0), false, Legend::UpperRight)?,
         ChartKind::VertexFog => {
-            let series = vertex_fog_error(registry)?;
+            let series = crate::chart::with_failure_marks(crate::chart::toward_coarse(vertex_fog_error(registry)?), LEVEL, "RMSE past one 8-bit level");
             table(&series, "tris");
             line_chart(path, "Per-vertex against per-pixel fog (RMSE)", "floor triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
@@ -560,12 +562,13 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Mirror ball: reflection error against frame time (256², sky)", "frame time, ms", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
         ChartKind::SphereTexgen => {
-            let series = crate::chart::sphere_texgen_error(registry)?;
+            let series = crate::chart::with_failure_marks(crate::chart::toward_coarse(crate::chart::sphere_texgen_error(registry)?), LEVEL, "RMSE past one 8-bit level");
             table(&series, "tris");
             line_chart(path, "Per-vertex against per-pixel sphere mapping (RMSE)", "ball triangles", "RMSE, linear light", &series, true, Legend::UpperRight)?
         }
         ChartKind::Bump => {
-            let series = crate::chart::bump_error_height(registry)?;
+            // Listed from high bumps to low: failure lies toward the higher ones.
+            let series = crate::chart::with_failure_marks(crate::chart::toward_coarse(crate::chart::bump_error_height(registry)?), 0.01, "RMS angle past 0.01 rad");
             table(&series, "high");
             line_chart(path, "Bumped ball: normal error against the height of the bumps", "bump height (ball radius 1)", "RMS angle to the exact normal, rad", &series, true, Legend::UpperLeft)?
         }
@@ -612,6 +615,15 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             table(&series, "px·subframes");
             line_chart(path, "Frame time against work: resolution and subframes (lit ball, fog, accumulation)", "pixels × subframes", "median frame time, ms", &series, true, Legend::UpperLeft)?
         }
+        ChartKind::FogTime => {
+            let backends = chart_backends(registry)?;
+            let (series, per_pixel) = crate::chart::fog_error_time(registry, &backends)?;
+            table(&series, "ms");
+            let per_pixel: Vec<String> = per_pixel.iter().map(|(b, ms)| format!("{b} {ms:.1} ms")).collect();
+            println!("per-pixel fog, the reference: {}", per_pixel.join(", "));
+            let title = format!("Per-vertex fog: error against frame time (per-pixel fog: {})", per_pixel.join(", "));
+            line_chart(path, &title, "frame time, ms", "RMSE against per-pixel fog, linear light", &series, true, Legend::UpperRight)?
+        }
         ChartKind::Framework => {
             let backends = chart_backends(registry)?;
             let series = crate::chart::framework_costs(registry, &backends)?;
@@ -623,6 +635,9 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
         }
         ChartKind::EnvmapParallax => {
             let (series, pictures) = crate::chart::envmap_parallax(registry)?;
+            // The map fails where parallax doubles its own error (the flat series).
+            let own = series.get(1).and_then(|s| s.points.first()).map_or(f64::INFINITY, |p| p.1);
+            let series = crate::chart::with_failure_marks(series, 2.0 * own, "error twice the map's own");
             table(&series, "apart");
             line_chart(path, "Mirror ball beside another ball: environment map against ray tracing", "distance between the centres", "RMSE, linear light", &series, true, Legend::UpperRight)?;
             // The closest distance as pictures, beside the chart.

@@ -16,6 +16,7 @@ mod compare;
 mod mirage_run;
 mod scenes;
 
+use std::fmt::Write as _;
 use compare::{Difference, difference, difference_image, linear_rgba8, write_png};
 use mirage::Registry;
 use mirage::backend::BackendChoice;
@@ -267,8 +268,10 @@ fn run(args: Args) -> Result<(), String> {
         rows.push(row);
     }
 
+    // The tables, printed and kept as peer.md beside the images (the report shows it).
+    let mut text = String::new();
     let lavapipe_threads = std::env::var("LP_NUM_THREADS").map_or("unset (all cores)".to_string(), |t| t);
-    println!(
+    let _ = writeln!(text, 
         "Peer benchmark, {}, {}×{}, median of {runs} runs after one warm-up. OpenGL: {gl_name}, OSMesa, LP_NUM_THREADS={}; mirage {}; mirage GPU backend and wgpu baseline on {} (LP_NUM_THREADS {lavapipe_threads}).",
         today(),
         size.0,
@@ -277,13 +280,13 @@ fn run(args: Args) -> Result<(), String> {
         descriptions.0,
         device.adapter,
     );
-    println!();
-    println!("| scene | OpenGL | mirage CPU | mirage GPU | wgpu baseline | mirage CPU / OpenGL | mirage GPU / OpenGL | mirage GPU / baseline |");
-    println!("|---|---|---|---|---|---|---|---|");
+    text.push('\n');
+    let _ = writeln!(text, "| scene | OpenGL | mirage CPU | mirage GPU | wgpu baseline | mirage CPU / OpenGL | mirage GPU / OpenGL | mirage GPU / baseline |");
+    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|");
     // A scene without a hand-written wgpu program has no baseline column.
     let or_dash = |v: Option<String>| v.unwrap_or_else(|| "—".into());
     for r in &rows {
-        println!(
+        let _ = writeln!(text, 
             "| {} | {:.1} ms | {:.1} ms | {:.1} ms | {} | {:.2}× | {:.2}× | {} |",
             r.title,
             r.gl,
@@ -295,17 +298,19 @@ fn run(args: Args) -> Result<(), String> {
             or_dash(r.baseline.map(|b| format!("{:.2}×", r.gpu / b)))
         );
     }
-    println!();
-    println!("Image differences in linear 8-bit levels (R, G, B; mirage's f32 output as round(v·255)):");
-    println!();
-    println!("| scene | OpenGL vs mirage CPU | OpenGL vs mirage GPU | wgpu baseline vs mirage GPU | OpenGL vs wgpu baseline |");
-    println!("|---|---|---|---|---|");
+    text.push('\n');
+    let _ = writeln!(text, "Image differences in linear 8-bit levels (R, G, B; mirage's f32 output as round(v·255)):");
+    text.push('\n');
+    let _ = writeln!(text, "| scene | OpenGL vs mirage CPU | OpenGL vs mirage GPU | wgpu baseline vs mirage GPU | OpenGL vs wgpu baseline |");
+    let _ = writeln!(text, "|---|---|---|---|---|");
     for r in &rows {
         let or_dash = |d: Option<Difference>| d.map_or_else(|| "—".into(), |d| d.to_string());
-        println!("| {} | {} | {} | {} | {} |", r.title, r.gl_cpu, r.gl_gpu, or_dash(r.baseline_gpu), or_dash(r.gl_baseline));
+        let _ = writeln!(text, "| {} | {} | {} | {} | {} |", r.title, r.gl_cpu, r.gl_gpu, or_dash(r.baseline_gpu), or_dash(r.gl_baseline));
     }
-    println!();
-    println!("Images (linear 8-bit values, not sRGB-encoded) and differences (×32) in {}.", out.display());
+    text.push('\n');
+    let _ = writeln!(text, "Images (linear 8-bit values, not sRGB-encoded) and differences (×32) in {}.", out.display());
+    print!("{text}");
+    std::fs::write(out.join("peer.md"), &text).map_err(|e| format!("cannot write {}: {e}", out.join("peer.md").display()))?;
     Ok(())
 }
 

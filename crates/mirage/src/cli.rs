@@ -477,7 +477,11 @@ fn report(registry: &Registry, dir: &Path, quick: bool, only: &[ChartKind]) -> R
             Err(e) => eprintln!("{}: not rendered: {}", graph.display(), e.report()),
         }
     }
-    crate::report::write(dir, &charts, &rendered, &machine)?;
+    // The peer benchmark's last tables, where the command runs from the repository.
+    let peer_file = Path::new("target/peer/peer.md");
+    // (Its first line says when and on what it ran.)
+    let peer = std::fs::read_to_string(peer_file).ok().map(|text| crate::report::Peer { source: peer_file.display().to_string(), text });
+    crate::report::write(dir, &charts, &rendered, peer.as_ref(), &machine)?;
     println!("wrote the report to {}", dir.join("index.html").display());
     Ok(())
 }
@@ -520,7 +524,7 @@ fn chart_name(chart: ChartKind) -> &'static str {
 fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crate::report::Drawn, MirageError> {
     use crate::chart::{Legend, Series, accumulation_patterns, accumulation_precision, fog_functions, line_chart, vertex_fog_error};
     let name = chart_name(chart);
-    let mut drawn = crate::report::Drawn { name, title: String::new(), x_label: String::new(), y_label: String::new(), series: Vec::new(), pictures: Vec::new() };
+    let mut drawn = crate::report::Drawn { name, title: String::new(), x_label: String::new(), y_label: String::new(), series: Vec::new(), pictures: Vec::new(), note: crate::chart_notes::note(name) };
     let mut line_chart = |path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log: bool, legend: Legend| -> Result<(), MirageError> {
         line_chart(path, title, x_label, y_label, series, log, legend)?;
         (drawn.title, drawn.x_label, drawn.y_label, drawn.series) = (title.into(), x_label.into(), y_label.into(), series.to_vec());

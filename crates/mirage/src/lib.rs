@@ -9,6 +9,8 @@ pub mod backend;
 pub mod bump_truth;
 #[cfg(feature = "charts")]
 pub mod chart;
+#[cfg(feature = "charts")]
+pub mod chart_notes;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod error;

@@ -17,6 +17,14 @@ pub struct Drawn {
     pub series: Vec<Series>,
     /// Pictures written beside the chart.
     pub pictures: Vec<PathBuf>,
+    /// What theory predicts and what the chart shows ([`chart_notes`](crate::chart_notes)).
+    pub note: &'static str,
+}
+
+/// The peer benchmark's tables as `cargo xtask peer` last wrote them, and where from.
+pub struct Peer {
+    pub source: String,
+    pub text: String,
 }
 
 /// A rendered example: the graph file and the PNG files its outputs were written to (relative
@@ -33,7 +41,7 @@ pub struct Rendered {
 }
 
 /// Writes `results.json`, `results.csv` and `index.html` into `dir`, beside the charts.
-pub fn write(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str) -> Result<(), MirageError> {
+pub fn write(dir: &Path, charts: &[Drawn], rendered: &[Rendered], peer: Option<&Peer>, machine: &str) -> Result<(), MirageError> {
     let json = serde_json::json!({
         "machine": machine,
         "charts": charts.iter().map(|c| serde_json::json!({
@@ -42,6 +50,8 @@ pub fn write(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str)
             "x": c.x_label,
             "y": c.y_label,
             "svg": format!("{}.svg", c.name),
+            "png": format!("{}.png", c.name),
+            "note": c.note,
             "series": c.series.iter().map(|s| serde_json::json!({ "name": s.name, "points": s.points })).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "examples": rendered.iter().map(|r| serde_json::json!({
@@ -64,7 +74,7 @@ pub fn write(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str)
         }
     }
     write_file(&dir.join("results.csv"), &csv)?;
-    write_file(&dir.join("index.html"), &html(dir, charts, rendered, machine))
+    write_file(&dir.join("index.html"), &html(dir, charts, rendered, peer, machine))
 }
 
 /// A CSV field, quoted where it needs to be.
@@ -76,14 +86,17 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-fn html(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str) -> String {
+fn html(dir: &Path, charts: &[Drawn], rendered: &[Rendered], peer: Option<&Peer>, machine: &str) -> String {
     let mut h = String::from(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>mirage: speed against accuracy</title>\n<style>\nbody { font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }\nimg.chart { width: 100%; max-width: 900px; border: 1px solid #ddd; }\n.gallery { display: flex; flex-wrap: wrap; gap: 12px; }\n.gallery figure { margin: 0; }\n.gallery img { max-width: 256px; image-rendering: pixelated; border: 1px solid #ddd; }\nimg.plan { max-width: 100%; max-height: 320px; }\ntable { border-collapse: collapse; font-size: 0.85em; }\ntd, th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }\ncode { background: #f4f4f4; }\n</style>\n</head>\n<body>\n<h1>mirage: speed against accuracy</h1>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>mirage: speed against accuracy</title>\n<style>\nbody { font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }\nimg.chart { width: 100%; max-width: 900px; border: 1px solid #ddd; }\n.gallery { display: flex; flex-wrap: wrap; gap: 12px; }\n.gallery figure { margin: 0; }\n.gallery img { max-width: 256px; image-rendering: pixelated; border: 1px solid #ddd; }\nimg.plan { max-width: 100%; max-height: 320px; }\np.note { max-width: 900px; font-size: 0.9em; color: #333; }\npre { font-size: 0.75em; overflow-x: auto; }\ntable { border-collapse: collapse; font-size: 0.85em; }\ntd, th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }\ncode { background: #f4f4f4; }\n</style>\n</head>\n<body>\n<h1>mirage: speed against accuracy</h1>\n",
     );
     let _ = writeln!(h, "<p>{}. Every chart: <code>mirage chart NAME</code>; this page: <code>mirage bench --report {}</code>. Data: <a href=\"results.json\">results.json</a>, <a href=\"results.csv\">results.csv</a>.</p>", escape(machine), escape(&dir.display().to_string()));
     h.push_str("<h2>Charts</h2>\n");
     for c in charts {
-        let _ = writeln!(h, "<section id=\"{0}\">\n<h3>{1}</h3>\n<p><code>mirage chart {0}</code></p>\n<img class=\"chart\" src=\"{0}.svg\" alt=\"{1}\">", c.name, escape(&c.title));
+        let _ = writeln!(h, "<section id=\"{0}\">\n<h3>{1}</h3>\n<p><code>mirage chart {0}</code> (<a href=\"{0}.svg\">SVG</a>, <a href=\"{0}.png\">PNG</a>)</p>\n<img class=\"chart\" src=\"{0}.svg\" alt=\"{1}\">", c.name, escape(&c.title));
+        if !c.note.is_empty() {
+            let _ = writeln!(h, "<p class=\"note\">{}</p>", escape(c.note));
+        }
         for p in &c.pictures {
             let file = p.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
             let _ = writeln!(h, "<img src=\"{0}\" alt=\"{0}\">", escape(&file));
@@ -121,7 +134,14 @@ fn html(dir: &Path, charts: &[Drawn], rendered: &[Rendered], machine: &str) -> S
     for r in rendered {
         let _ = writeln!(h, "<tr><th>{}</th><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", escape(&r.graph), mib(r.memory[0]), mib(r.memory[1]), mib(r.memory[2]), r.steps.0, r.steps.1);
     }
-    h.push_str("</table>\n<h2>Examples</h2>\n<p>Each example's outputs and its plan (<code>mirage plan GRAPH --svg</code>: culled nodes dashed, steps that vary per subframe shaded, fused steps outlined in blue).</p>\n");
+    h.push_str("</table>\n");
+    match peer {
+        Some(p) => {
+            let _ = writeln!(h, "<h3>The peer benchmark</h3>\n<p>Fixed-function OpenGL (Mesa through OSMesa) beside mirage on both backends, from the last <code>cargo xtask peer</code> ({}; not re-run here: it needs OSMesa and a C compiler).</p>\n<pre>{}</pre>", escape(&p.source), escape(&p.text));
+        }
+        None => h.push_str("<h3>The peer benchmark</h3>\n<p>Not run: <code>cargo xtask peer</code> writes <code>target/peer/peer.md</code>, which this page then shows.</p>\n"),
+    }
+    h.push_str("<h2>Examples</h2>\n<p>Each example's outputs and its plan (<code>mirage plan GRAPH --svg</code>: culled nodes dashed, steps that vary per subframe shaded, fused steps outlined in blue).</p>\n");
     for r in rendered {
         let _ = writeln!(h, "<section class=\"example\">\n<h3><code>{}</code></h3>\n<div class=\"gallery\">", escape(&r.graph));
         for image in &r.images {

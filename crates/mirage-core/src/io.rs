@@ -221,11 +221,16 @@ fn write_exr(path: &Path, image: &RgbaImage, content: Content) -> Result<(), Str
             if alpha == Alpha::Straight { premultiply(p) } else { p }
         }
     };
-    exr::prelude::write_rgba_file(path, w, image.height() as usize, |x, y| {
+    use exr::prelude::WritableImage as _;
+    let channels = exr::image::SpecificChannels::rgba(|exr::math::Vec2(x, y): exr::math::Vec2<usize>| {
         let p = stored(image.pixels()[y * w + x]);
         (p[0], p[1], p[2], p[3])
-    })
-    .map_err(|e| e.to_string())
+    });
+    // Blocks in increasing order: the compression runs in parallel and, with an unspecified
+    // order, writes blocks as they finish, so two runs of one image gave different bytes (a
+    // render farm's rerun must reproduce a file exactly).
+    let encoding = exr::image::Encoding { line_order: exr::meta::attribute::LineOrder::Increasing, ..exr::image::Encoding::FAST_LOSSLESS };
+    exr::image::Image::from_encoded_channels((w, image.height() as usize), encoding, channels).write().to_file(path).map_err(|e| e.to_string())
 }
 
 fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, content: Content) -> Result<(), String> {
@@ -276,6 +281,25 @@ mod tests {
         let path = dir.path().join("a.exr");
         write_image(&path, &sample(), FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
         assert_eq!(load_image(&path).unwrap(), sample());
+    }
+
+    #[test]
+    fn an_exr_written_twice_is_the_same_bytes() {
+        // Many tiles with different contents, compressed in parallel: the blocks must still be
+        // stored in one order.
+        let (w, h) = (512u32, 384u32);
+        let px = (0..w * h).map(|i| [((i * 7919) % 256) as f32 / 255.0, (i % w) as f32 / w as f32, (i / w) as f32 / h as f32, 1.0]).collect();
+        let image = RgbaImage::from_pixels(w, h, px).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let bytes: Vec<Vec<u8>> = (0..6)
+            .map(|i| {
+                let path = dir.path().join(format!("{i}.exr"));
+                write_image(&path, &image, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
+                std::fs::read(&path).unwrap()
+            })
+            .collect();
+        assert!(bytes.iter().all(|b| *b == bytes[0]));
+        assert_eq!(load_image(&dir.path().join("0.exr")).unwrap(), image);
     }
 
     #[test]

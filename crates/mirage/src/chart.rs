@@ -263,7 +263,7 @@ pub fn fog_error_time(registry: &Registry, backends: &[Backend]) -> Result<(Vec<
     let mode = "Exp2(density: 0.045)";
     let (mut series, mut per_pixel) = (Vec::new(), Vec::new());
     for backend in backends {
-        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        let name = backend.name();
         let mut points = Vec::new();
         for n in [1u32, 2, 4, 8, 16, 32, 64] {
             let (reference, ms_pixel, _) = timed_runs(registry, backend, "fog.ron", vertex_fog_graph_with(n, mode, (256, 160), r#""per_pixel": "per_pixel""#), 3)?;
@@ -305,10 +305,6 @@ pub fn aa_graph(accumulate: &str) -> String {
     )
 }
 
-fn render_cpu(backend: &Backend, registry: &Registry, text: String) -> Result<mirage_core::RgbaImage, MirageError> {
-    crate::aa_truth::render(registry, backend, &text)
-}
-
 fn rmse(a: &mirage_core::RgbaImage, b: &mirage_core::RgbaImage) -> Result<f64, MirageError> {
     mirage_core::metrics::compare(a, b).map(|m| m.rmse).ok_or_else(|| MirageError::Internal("size mismatch".into()))
 }
@@ -330,23 +326,28 @@ pub fn accumulation_patterns(registry: &Registry) -> Result<Vec<Series>, MirageE
     Ok(out)
 }
 
-/// Accumulation-buffer precision: each buffer against f64 with the same N subframes.
-pub fn accumulation_precision(registry: &Registry) -> Result<Vec<Series>, MirageError> {
-    let backend = Backend::cpu(registry, None)?;
+/// Accumulation-buffer precision: each buffer against the most exact sum of the same N subframes
+/// on the same backend — the CPU's f64 buffer, or on a backend without one (the GPU) its Kahan
+/// sum. (The GPU's subframes are not the CPU's to the bit: samples exactly on an edge may fall to
+/// the other side, so a comparison across backends would measure the rasterisers.)
+pub fn accumulation_precision(registry: &Registry, backends: &[Backend]) -> Result<Vec<Series>, MirageError> {
     let ns = [4usize, 16, 64, 256, 1024];
-    let truths: Vec<_> = ns
-        .iter()
-        .map(|n| render_cpu(&backend, registry, aa_graph(&format!("subframes: {n}, pattern: R2, buffer: Float64"))))
-        .collect::<Result<_, _>>()?;
     let mut out = Vec::new();
-    for buffer in ["Rgba8Unorm", "Rgba16Float", "Rgba32Float", "Kahan"] {
-        let mut points = Vec::new();
-        for (n, truth) in ns.iter().zip(&truths) {
-            let img = render_cpu(&backend, registry, aa_graph(&format!("subframes: {n}, pattern: R2, buffer: {buffer}")))?;
-            // A floor keeps exact agreement visible on the log scale.
-            points.push((*n as f64, rmse(&img, truth)?.max(1e-9)));
+    for backend in backends {
+        let render = |buffer: &str, n: usize| -> Result<mirage_core::RgbaImage, MirageError> {
+            let (outputs, _, _) = run_once(registry, backend, "aa.ron", aa_graph(&format!("subframes: {n}, pattern: R2, buffer: {buffer}")))?;
+            outputs.into_iter().last().map(|(_, i)| i).ok_or_else(|| MirageError::Internal("no output".into()))
+        };
+        let reference = if backend.name() == "cpu" { "Float64" } else { "Kahan" };
+        let truths: Vec<_> = ns.iter().map(|&n| render(reference, n)).collect::<Result<_, _>>()?;
+        for buffer in ["Rgba8Unorm", "Rgba16Float", "Rgba32Float", "Kahan"].into_iter().filter(|&b| b != reference) {
+            let mut points = Vec::new();
+            for (&n, truth) in ns.iter().zip(&truths) {
+                // A floor keeps exact agreement visible on the log scale.
+                points.push((n as f64, rmse(&render(buffer, n)?, truth)?.max(1e-9)));
+            }
+            out.push(Series { name: format!("{buffer} ({}, against {reference})", backend.name()), points });
         }
-        out.push(Series { name: buffer.into(), points });
     }
     Ok(out)
 }
@@ -682,7 +683,7 @@ pub fn scaling(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>
     // The CPU backend on one thread beside all of them: what the second core buys.
     by_size.push(Series { name: "cpu, 1 thread".into(), points: by_pixels(&Backend::cpu(registry, Some(1))?)? });
     for backend in backends {
-        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        let name = backend.name();
         by_size.push(Series { name: name.into(), points: by_pixels(backend)? });
         let mut points = Vec::new();
         for subframes in [1u32, 4, 16, 64, 256] {
@@ -703,7 +704,7 @@ pub fn accum_error_time(registry: &Registry, backends: &[Backend]) -> Result<Vec
     let error_of = |outputs: &[(String, mirage_core::RgbaImage)]| outputs.last().map(|(_, i)| edge_error(i, &exact)).ok_or_else(|| MirageError::Internal("no output".into()));
     let mut series = Vec::new();
     for backend in backends {
-        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        let name = backend.name();
         for (pattern, value) in [("Grid", "Grid"), ("Sobol", "Sobol(seed: 1)"), ("Random", "Random(seed: 1)")] {
             let mut points = Vec::new();
             for n in COUNTS {
@@ -749,7 +750,7 @@ pub fn framework_costs(registry: &Registry, backends: &[Backend]) -> Result<Vec<
     }
     let mut series = vec![Series { name: "parse + check + compile".into(), points: compile }];
     for backend in backends {
-        let name = if backend.description().contains("CPU") { "cpu" } else { "gpu" };
+        let name = backend.name();
         let (mut fused, mut unfused) = (Vec::new(), Vec::new());
         for n in CHAIN_LENGTHS {
             let mut sources = SourceMap::default();

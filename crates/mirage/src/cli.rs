@@ -38,8 +38,19 @@ enum Command {
         unfused: bool,
         /// The frame's time in seconds: where the scene's moving objects and lights are (an
         /// accumulation's shutter opens and closes relative to it). Default 0.
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, conflicts_with = "frames")]
         time: f32,
+        /// Render frames A to B, both included (or one frame N): each at time frame / fps, its
+        /// files named by the output's `#` run (`beauty.####.png`) or with `.####` before the
+        /// extension. A frame whose files all exist is complete and skipped.
+        #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
+        frames: Option<crate::frames::FrameRange>,
+        /// Frames per second of `--frames`.
+        #[arg(long, default_value_t = 24.0, requires = "frames")]
+        fps: f64,
+        /// Render the frames of `--frames` even where they are complete.
+        #[arg(long, requires = "frames")]
+        force: bool,
         #[command(flatten)]
         input: InputArgs,
     },
@@ -288,9 +299,10 @@ pub fn main_with(registry: Registry) -> ExitCode {
 
 fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
     match command {
-        Command::Run { graph, backend, out, set, unfused, time, input } => {
+        Command::Run { graph, backend, out, set, unfused, time, frames, fps, force, input } => {
             let (limits, registry) = input.prepare(registry, &graph)?;
-            run_graph(&registry, &graph, backend, &out, &set, unfused, time, &limits)
+            let frames = frames.map(|range| Frames { range, fps, force });
+            run_graph(&registry, &graph, backend, &out, &set, unfused, time, frames, &limits)
         }
         Command::Check { graphs, input } => {
             // Each graph's errors are printed once, as it is checked; the result is a summary.
@@ -351,9 +363,20 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool, time: f32, limits: &Limits) -> Result<(), MirageError> {
+/// `--frames` and what goes with it.
+struct Frames {
+    range: crate::frames::FrameRange,
+    fps: f64,
+    force: bool,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Path, set: &[Override], unfused: bool, time: f32, frames: Option<Frames>, limits: &Limits) -> Result<(), MirageError> {
     if !time.is_finite() {
         return Err(MirageError::User(format!("--time must be a finite number of seconds, not {time}")));
+    }
+    if let Some(f) = &frames {
+        crate::frames::frame_time(f.range.first, f.fps)?;
     }
     // Validate first (cheap, and the user's mistakes come before the machine's).
     load_graph(graph, &registry.specs, set, limits)?;
@@ -367,23 +390,58 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     if unfused {
         loaded.plan = Arc::new(loaded.plan.unfused());
     }
-    let started = Instant::now();
     let mut execution = backend.prepare(loaded.plan.clone())?;
-    let bar = indicatif::ProgressBar::new(loaded.plan.steps.len() as u64);
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
-    let frame = mirage_core::SubframeContext { time, ..Default::default() };
-    let images = execution.run(&frame, |i, node| {
-        bar.set_position(i as u64);
-        bar.set_message(node.to_string());
-    });
-    bar.finish_and_clear();
-    let images = images?;
-    let elapsed = started.elapsed();
-    for path in crate::output::write_outputs(&loaded.plan, &images, out)? {
-        println!("{}", path.display());
+    let mut render = |time: f32, name: &dyn Fn(&str) -> String| -> Result<f64, MirageError> {
+        let started = Instant::now();
+        let bar = indicatif::ProgressBar::new(loaded.plan.steps.len() as u64);
+        bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        let frame = mirage_core::SubframeContext { time, ..Default::default() };
+        let images = execution.run(&frame, |i, node| {
+            bar.set_position(i as u64);
+            bar.set_message(node.to_string());
+        });
+        bar.finish_and_clear();
+        let images = images?;
+        let elapsed = started.elapsed().as_secs_f64() * 1e3;
+        for path in crate::output::write_outputs_named(&loaded.plan, &images, out, name)? {
+            println!("{}", path.display());
+        }
+        Ok(elapsed)
+    };
+    let Some(frames) = frames else {
+        let ms = render(time, &|file| file.to_string())?;
+        eprintln!("{} steps ({} culled) in {ms:.1} ms", loaded.plan.steps.len(), loaded.plan.culled.len());
+        return Ok(());
+    };
+    let names: Vec<String> = loaded.plan.outputs.iter().map(|o| o.file.clone()).collect();
+    let mut summary = crate::frames::Summary::default();
+    for frame in frames.range.frames() {
+        let files = crate::frames::frame_files(out, names.iter().map(String::as_str), frame);
+        if !frames.force && crate::frames::complete(&files) {
+            eprintln!("frame {frame}: complete, skipped");
+            summary.skipped.push(frame);
+            continue;
+        }
+        let rendered = crate::frames::frame_time(frame, frames.fps).and_then(|t| render(t, &|file| crate::frames::frame_file(file, frame)));
+        match rendered {
+            Ok(ms) => {
+                eprintln!("frame {frame}: rendered in {ms:.1} ms");
+                summary.rendered.push(frame);
+            }
+            Err(e) => {
+                eprintln!("frame {frame}: failed: {}", e.report());
+                summary.failed.push((frame, e));
+            }
+        }
     }
-    eprintln!("{} steps ({} culled) in {:.1} ms", loaded.plan.steps.len(), loaded.plan.culled.len(), elapsed.as_secs_f64() * 1e3);
-    Ok(())
+    let line = format!("frames {}..{}: {}", frames.range.first, frames.range.last, summary.line());
+    eprintln!("{line}");
+    // The worst failure sets the exit code: 1 where the user's input is at fault, else 2.
+    match summary.failed.iter().map(|(_, e)| e.exit_code()).max() {
+        None => Ok(()),
+        Some(1) => Err(MirageError::User(line)),
+        Some(_) => Err(MirageError::Environment(line)),
+    }
 }
 
 fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], steps: bool, unfused: bool, limits: &Limits) -> Result<(), MirageError> {
@@ -550,7 +608,8 @@ fn draw_chart(registry: &Registry, chart: ChartKind, path: &Path) -> Result<crat
             line_chart(path, "Edge anti-aliasing against the exact pixel coverage", "samples per pixel N (subframes; MSAA: 4)", "RMS error on edge pixels, 8-bit levels", &series, true, Legend::LowerLeft)?
         }
         ChartKind::AccumPrecision => {
-            let series = crate::chart::with_failure_marks(accumulation_precision(registry)?, LEVEL, "RMSE past one 8-bit level");
+            let backends = chart_backends(registry)?;
+            let series = crate::chart::with_failure_marks(accumulation_precision(registry, &backends)?, LEVEL, "RMSE past one 8-bit level");
             table(&series, "subframes");
             line_chart(path, "Accumulation buffer against f64, same subframes", "subframes N", "RMSE, linear light", &series, true, Legend::LowerRight)?
         }

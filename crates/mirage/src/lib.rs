@@ -16,6 +16,7 @@ pub mod cli;
 pub mod error;
 #[cfg(feature = "flip")]
 pub mod flip;
+pub mod frames;
 pub mod glass;
 pub mod load;
 pub mod plugins;

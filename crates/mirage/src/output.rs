@@ -15,6 +15,11 @@ use std::path::{Path, PathBuf};
 
 /// Writes every output of `plan` into `dir` (created if missing); returns the paths.
 pub fn write_outputs(plan: &Plan, images: &[(String, RgbaImage)], dir: &Path) -> Result<Vec<PathBuf>, MirageError> {
+    write_outputs_named(plan, images, dir, &|file| file.to_string())
+}
+
+/// [`write_outputs`] with each output's file name passed through `name` (a frame's number).
+pub fn write_outputs_named(plan: &Plan, images: &[(String, RgbaImage)], dir: &Path, name: &dyn Fn(&str) -> String) -> Result<Vec<PathBuf>, MirageError> {
     let env = |what: String| MirageError::Environment(what);
     std::fs::create_dir_all(dir).map_err(|e| env(format!("cannot create output directory `{}`: {e}", dir.display())))?;
     remove_stale_temporaries(dir);
@@ -23,7 +28,7 @@ pub fn write_outputs(plan: &Plan, images: &[(String, RgbaImage)], dir: &Path) ->
         let Some((_, image)) = images.iter().find(|(n, _)| *n == out.name) else {
             return Err(MirageError::Internal(format!("output `{}` was not produced", out.name)));
         };
-        let path = dir.join(&out.file);
+        let path = dir.join(name(&out.file));
         if let Ok(meta) = std::fs::symlink_metadata(&path)
             && !meta.is_file()
         {

@@ -8,6 +8,9 @@
 //!
 //! `cargo xtask peer [--runs N] [--size WxH] [--scene NAME]...`: the peer benchmark, fixed-function
 //! OpenGL through OSMesa beside mirage (not part of `test`; see the README's "Peer benchmark").
+//!
+//! `cargo xtask report DIR [--quick]`: every chart and the report in one command: the peer
+//! benchmark (3 runs with `--quick`, else 7), then `mirage bench --report DIR`, which shows it.
 
 use std::path::Path;
 use std::process::{Command, ExitCode};
@@ -22,8 +25,9 @@ fn main() -> ExitCode {
         Some("mutants") => report(mutants(&args[1..])),
         Some("fuzz") => report(fuzz(&args[1..])),
         Some("peer") => report(ensure_vulkan_driver().and_then(|()| ensure_osmesa()).and_then(|()| peer(&args[1..]))),
+        Some("report") => report(ensure_vulkan_driver().and_then(|()| ensure_osmesa()).and_then(|()| full_report(&args[1..]))),
         _ => {
-            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments] | mutants --constants -p PACKAGE FILE... [-- cargo test arguments] | fuzz [--runs N] [--seed S] [--findings DIR] | peer [--runs N] [--size WxH] [--scene NAME]...");
+            eprintln!("usage: cargo xtask test [-- extra cargo test arguments] | bench | bench-table | mutants [-p PACKAGE]... [-f FILE]... [cargo-mutants arguments] | mutants --constants -p PACKAGE FILE... [-- cargo test arguments] | fuzz [--runs N] [--seed S] [--findings DIR] | peer [--runs N] [--size WxH] [--scene NAME]... | report DIR [--quick]");
             ExitCode::from(2)
         }
     }
@@ -134,6 +138,26 @@ fn peer(args: &[String]) -> Result<(), String> {
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("the peer benchmark failed ({status})")) }
+}
+
+/// The peer benchmark, then the report that shows its tables (`target/peer/peer.md`) beside
+/// every chart.
+fn full_report(args: &[String]) -> Result<(), String> {
+    let quick = args.iter().any(|a| a == "--quick");
+    let [dir] = &args.iter().filter(|a| *a != "--quick").collect::<Vec<_>>()[..] else {
+        return Err("usage: cargo xtask report DIR [--quick]".into());
+    };
+    peer(&["--runs".to_string(), if quick { "3" } else { "7" }.to_string()])?;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = std::path::absolute(dir).map_err(|e| format!("{dir}: {e}"))?;
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut command = Command::new(cargo);
+    command.current_dir(&root).args(["run", "--release", "--quiet", "-p", "mirage", "--", "bench", "--report"]).arg(&dir);
+    if quick {
+        command.arg("--quick");
+    }
+    let status = command.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("the report failed ({status})")) }
 }
 
 fn cargo_test(extra: &[String]) -> Result<(), String> {

@@ -1,7 +1,8 @@
 //! `cargo xtask test`: make sure a Vulkan driver exists (Mesa's lavapipe where there is no
 //! GPU), then run the whole test suite. The GPU backend is tested on every run: a machine with
 //! no Vulkan driver gets one installed, and a missing adapter fails the tests. Headless
-//! Chromium, for the report's browser test, is installed where it is missing too.
+//! Chromium, for the report's browser test, is installed where it is missing too, and so are
+//! the render-farm tools (openjd-cli, kubernetes-validate) in `target/farm-tools`.
 //!
 //! `cargo xtask mutants`: mutation testing with cargo-mutants (not part of `test`; see the
 //! README's "Mutation testing").
@@ -18,7 +19,7 @@ use std::process::{Command, ExitCode};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("test") => report(ensure_vulkan_driver().and_then(|()| ensure_chromium()).and_then(|()| cargo_test(&args[1..]))),
+        Some("test") => report(ensure_vulkan_driver().and_then(|()| ensure_chromium()).and_then(|()| ensure_farm_tools()).and_then(|()| cargo_test(&args[1..]))),
         Some("bench") => report(ensure_vulkan_driver().and_then(|()| cargo_bench()).and_then(|()| bench_table())),
         Some("bench-table") => report(bench_table()),
         Some("mutants") if args.get(1).is_some_and(|a| a == "--constants") => report(constant_mutants(&args[2..])),
@@ -85,6 +86,30 @@ fn ensure_chromium() -> Result<(), String> {
         Command::new("apt-get").args(args).env("DEBIAN_FRONTEND", "noninteractive").status().map_err(|e| format!("cannot run apt-get ({e}); install chromium by hand"))?;
     }
     if found() { Ok(()) } else { Err("installing chromium failed: the report's browser test needs it".into()) }
+}
+
+/// Where the render-farm tools live: a Python virtual environment with the Open Job Description
+/// CLI (`openjd`) and `kubernetes-validate` (offline Kubernetes schemas), which the farm tests run.
+const FARM_TOOLS: &str = "target/farm-tools";
+
+/// The farm tools' virtual environment, made and filled where it is missing (PyPI).
+fn ensure_farm_tools() -> Result<(), String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let venv = root.join(FARM_TOOLS);
+    let tools = ["openjd", "kubernetes-validate"].map(|t| venv.join("bin").join(t));
+    if tools.iter().all(|t| t.exists()) {
+        return Ok(());
+    }
+    eprintln!("xtask: installing the render-farm tools (openjd-cli, kubernetes-validate) into {}", venv.display());
+    let status = Command::new("python3").arg("-m").arg("venv").arg(&venv).status().map_err(|e| format!("cannot run python3 ({e}): the farm tests need it"))?;
+    if !status.success() {
+        return Err(format!("python3 -m venv {} failed ({status})", venv.display()));
+    }
+    let status = Command::new(venv.join("bin/pip"))
+        .args(["install", "-q", "--disable-pip-version-check", "openjd-cli", "kubernetes-validate", "pyyaml"])
+        .status()
+        .map_err(|e| format!("cannot run pip: {e}"))?;
+    if status.success() && tools.iter().all(|t| t.exists()) { Ok(()) } else { Err("installing openjd-cli and kubernetes-validate failed: the farm tests need them".into()) }
 }
 
 /// OSMesa's headers and library (Debian: libosmesa6-dev), installed where they are missing.

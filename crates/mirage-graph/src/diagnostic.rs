@@ -38,6 +38,10 @@ impl SourceMap {
     pub fn name(&self, id: SourceId) -> &str {
         &self.files[id.0].0
     }
+    /// Every text, in the order they were added.
+    pub fn texts(&self) -> impl Iterator<Item = &str> {
+        self.files.iter().map(|f| f.1.as_str())
+    }
     pub fn text(&self, id: SourceId) -> &str {
         &self.files[id.0].1
     }

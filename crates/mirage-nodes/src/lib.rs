@@ -23,6 +23,7 @@ mod transparent;
 mod uniform_layout;
 pub mod wgsl;
 
+pub use accumulate::splittable_subframes;
 pub use pixel_node::{PixelWgsl, pixel_node};
 pub use registry::{NodeKind, Registry};
 

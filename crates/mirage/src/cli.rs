@@ -43,16 +43,36 @@ enum Command {
         /// Render frames A to B, both included (or one frame N): each at time frame / fps, its
         /// files named by the output's `#` run (`beauty.####.png`) or with `.####` before the
         /// extension. A frame whose files all exist is complete and skipped.
-        #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
+        #[arg(long, value_name = "A..B", allow_hyphen_values = true, group = "sequence")]
         frames: Option<crate::frames::FrameRange>,
         /// Frames per second of `--frames`.
         #[arg(long, default_value_t = 24.0, requires = "frames")]
         fps: f64,
-        /// Render the frames of `--frames` even where they are complete.
-        #[arg(long, requires = "frames")]
+        /// Render the frames of `--frames` (or the partial of `--partial`) even where complete.
+        #[arg(long, requires = "sequence")]
         force: bool,
+        /// With `--partial`: only subframes A to B (both included, from 0) of every Accumulate.
+        #[arg(long, value_name = "A..B", requires = "partial", conflicts_with_all = ["frames", "time"])]
+        subframes: Option<crate::frames::FrameRange>,
+        /// Write the partial sums of `--subframes` into DIR (for `mirage merge`) instead of the
+        /// graph's outputs.
+        #[arg(long, value_name = "DIR", requires = "subframes", group = "sequence")]
+        partial: Option<PathBuf>,
         #[command(flatten)]
         input: InputArgs,
+    },
+    /// Add up the partials of one split accumulation (`mirage run --subframes A..B --partial DIR`)
+    /// and finish the graph from them: the same outputs as the unsplit run.
+    Merge {
+        /// The partials' folders: together every subframe exactly once.
+        #[arg(required = true)]
+        partials: Vec<PathBuf>,
+        /// cpu, gpu, or auto: where the graph is finished from the merged accumulations.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendChoice,
+        /// Directory for the output files.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
     },
     /// Validate graph files without running them.
     Check {
@@ -299,7 +319,21 @@ pub fn main_with(registry: Registry) -> ExitCode {
 
 fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
     match command {
-        Command::Run { graph, backend, out, set, unfused, time, frames, fps, force, input } => {
+        Command::Run { graph, backend, set, subframes: Some(range), partial: Some(dir), force, input, .. } => {
+            let (limits, registry) = input.prepare(registry, &graph)?;
+            let (backend, _) = Backend::select(backend, &registry)?;
+            let m = crate::partial::run_partial(&registry, &graph, &set, &backend, range, &dir, force, &limits)?;
+            eprintln!("partial sums of subframes {}..{} of {} written to {}", m.first, m.last, m.accumulations.iter().map(|(n, k)| format!("`{n}` ({k})")).collect::<Vec<_>>().join(", "), dir.display());
+            Ok(())
+        }
+        Command::Merge { partials, backend, out } => {
+            let (backend, _) = Backend::select(backend, registry)?;
+            for path in crate::partial::merge(registry, &partials, &out, &backend, &Limits::default())? {
+                println!("{}", path.display());
+            }
+            Ok(())
+        }
+        Command::Run { graph, backend, out, set, unfused, time, frames, fps, force, input, .. } => {
             let (limits, registry) = input.prepare(registry, &graph)?;
             let frames = frames.map(|range| Frames { range, fps, force });
             run_graph(&registry, &graph, backend, &out, &set, unfused, time, frames, &limits)

@@ -24,6 +24,7 @@ pub mod plugins;
 pub mod plan_picture;
 pub mod mirror_ball;
 pub mod output;
+pub mod partial;
 pub mod reference;
 #[cfg(feature = "cli")]
 pub mod report;

@@ -42,6 +42,19 @@ pub fn load_graph(path: &Path, registry: &Registry, overrides: &[Override], limi
     load_source(sources, id, path.parent().unwrap_or(Path::new("")), registry, overrides, limits)
 }
 
+/// [`load_graph`] with the parsed document changed by `edit` before the overrides apply (how
+/// `mirage run --partial` and `mirage merge` derive graphs from the user's).
+pub fn load_graph_edited(path: &Path, registry: &Registry, overrides: &[Override], limits: &Limits, edit: impl FnOnce(&mut Document) -> Result<(), MirageError>) -> Result<Loaded, MirageError> {
+    let text = mirage_graph::read_source(path).map_err(|e| MirageError::User(format!("graph file: {e}")))?;
+    let mut sources = SourceMap::default();
+    let id = sources.add(path.display().to_string(), text, Some(path));
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir, &limits.inputs), id, &sources)
+        .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))?;
+    edit(&mut doc)?;
+    finish(doc, &mut sources, dir, registry, overrides, limits).map(|(graph, plan)| Loaded { sources, graph, plan })
+}
+
 /// Like [`load_graph`] for a text already in `sources`.
 pub fn load_source(mut sources: SourceMap, id: SourceId, dir: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
     let doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir, &limits.inputs), id, &sources)

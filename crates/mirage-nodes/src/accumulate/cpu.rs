@@ -131,14 +131,18 @@ impl CpuNode for AccumulateCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
         if self.done == 0 {
             let input = pass.input(0)?;
-            if input.size() != pass.outputs[0].size() {
-                return Err(NodeError::internal(&pass.step.node, "no subframe ran and the input was kept in a fused pass"));
+            // (A culled output is 0×0.)
+            if pass.outputs[0].width() > 0 {
+                if input.size() != pass.outputs[0].size() {
+                    return Err(NodeError::internal(&pass.step.node, "no subframe ran and the input was kept in a fused pass"));
+                }
+                pass.outputs[0].copy_from(input);
             }
-            pass.outputs[0].copy_from(input);
+            par_rows(&mut pass.outputs[1], |_, row| row.fill([0.0; 4]));
             return Ok(());
         }
         // The input is not read here: a fused pass may have kept it in band buffers only.
-        let w = pass.outputs[0].width() as usize;
+        let w = pass.outputs[0].width().max(pass.outputs[1].width()) as usize;
         let storage = &self.storage;
         par_rows(&mut pass.outputs[0], |y, row| {
             let start = y as usize * w;
@@ -146,6 +150,17 @@ impl CpuNode for AccumulateCpu {
                 *o = match storage {
                     Storage::Rounded { acc, .. } | Storage::Kahan { acc, .. } => acc[start + x],
                     Storage::Float64(acc) => acc[start + x].map(|v| v as f32),
+                };
+            }
+        });
+        // out − sum: what the f32 output leaves out of the buffer's sum.
+        par_rows(&mut pass.outputs[1], |y, row| {
+            let start = y as usize * w;
+            for (x, o) in row.iter_mut().enumerate() {
+                *o = match storage {
+                    Storage::Rounded { .. } => [0.0; 4],
+                    Storage::Kahan { comp, .. } => comp[start + x],
+                    Storage::Float64(acc) => acc[start + x].map(|v| (f64::from(v as f32) - v) as f32),
                 };
             }
         });

@@ -86,6 +86,10 @@ struct AccumulateGpu {
     return_groups: [wgpu::BindGroup; 2],
     /// The pass-through (no subframes) from the input view.
     through_group: Option<(wgpu::TextureView, wgpu::BindGroup)>,
+    /// Where the `residual` output is live: its pipeline and, per state, the group reading
+    /// what it holds (a Kahan state's compensation; otherwise a texture of zeros), and the group
+    /// of zeros for a run without subframes.
+    residual: Option<(CachedPipeline, [wgpu::BindGroup; 2], wgpu::BindGroup)>,
 }
 
 pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuNode>, NodeError> {
@@ -146,6 +150,18 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
     });
     let constant_uniforms = gpu.upload_buffer(&format!("{label} return"), uniform_usage, bytemuck::bytes_of(&Uniforms::new(1.0, 1.0)));
     let return_groups = [0, 1].map(|i| bind_group(&gpu.device, &label, &ret, &constant_uniforms, &[&states[i].sum]));
+    let residual = match step.outputs.get(1).copied().flatten() {
+        None => None,
+        Some(_) => {
+            let f32x4 = PixelFormat::Rgba32Float;
+            let copy = pipeline("fs_accum_return", 1, vec![f32x4], formats(f32x4, f32x4))?;
+            // Textures start as zeros.
+            let zeros = texture("residual zeros", f32x4);
+            let zero_group = bind_group(&gpu.device, &label, &copy, &constant_uniforms, &[&zeros]);
+            let groups = [0, 1].map(|i| bind_group(&gpu.device, &label, &copy, &constant_uniforms, &[states[i].comp.as_ref().unwrap_or(&zeros)]));
+            Some((copy, groups, zero_group))
+        }
+    };
     Ok(Box::new(AccumulateGpu {
         label,
         settings,
@@ -161,6 +177,7 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         accum_groups: None,
         return_groups,
         through_group: None,
+        residual,
     }))
 }
 
@@ -249,6 +266,13 @@ impl GpuNode for AccumulateGpu {
     /// subframes: the input passes through (rounded to the output's format). A progressive run
     /// that has stopped returns its buffer as it stands.
     fn encode(&mut self, pass: &mut GpuPass<'_>) -> Result<(), NodeError> {
+        if let Some((copy, groups, zeros)) = &self.residual {
+            let group = if self.done == 0 { zeros } else { &groups[(self.done - 1) % 2] };
+            mirage_gpu::draw_fullscreen(pass.encoder, &self.label, &copy.pipeline, &[group], &[pass.output(1)?]);
+        }
+        if !pass.step.is_live(0) {
+            return Ok(());
+        }
         let target = pass.output(0)?;
         let (pipeline, group) = if self.done == 0 {
             let input = pass.input(0)?;

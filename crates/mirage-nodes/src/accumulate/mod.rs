@@ -25,6 +25,12 @@ pub fn kind() -> NodeKind {
     .accumulates_per_pixel()
     .input("input", PortPattern::COLOR, "the image to accumulate")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the weighted mean of the subframes")
+    .output(
+        "residual",
+        PortType::COLOR,
+        OutputFormat::Fixed(mirage_core::PixelFormat::Rgba32Float),
+        "how far `out` is from the buffer's exact sum (out − sum): the f64 sum's rounding to f32 (Float64), the Kahan compensation (Kahan), 0 for the other buffers; `mirage merge` adds partial sums with it to ~2^-48",
+    )
     .param(ParamSpec::int("subframes", 16, 1, 1 << 20, "how many subframes"))
     .param(ParamSpec::choice(
         "pattern",
@@ -94,10 +100,36 @@ pub fn kind() -> NodeKind {
         ],
         "progressive rendering: what repeated frames of one execution do. Sequences continue across frames; Grid, Stratified and Offsets take their points again every frame, so `max` must be a multiple of their subframes (an unbiased mean)",
     ))
+    .param(ParamSpec::choice(
+        "partial",
+        "All",
+        vec![
+            VariantSpec::unit("All", "every subframe"),
+            VariantSpec::with(
+                "Range",
+                "only subframes first to last (both included, from 0) of the `subframes`, each with its weight in the whole run: the output is their weighted partial sum, which `mirage merge` adds up (`mirage run --subframes A..B --partial DIR` sets it)",
+                vec![ParamSpec::int("first", 0, 0, 1 << 20, "first subframe"), ParamSpec::int("last", 0, 0, 1 << 20, "last subframe")],
+            ),
+        ],
+        "which of the subframes this run takes: all, or a range of them for splitting one accumulation across machines",
+    ))
     .param(crate::color_format_param())
     .drives_by(driven)
     .check(check);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
+}
+
+/// The subframes of an `Accumulate` with these parameters, where its run can be split into
+/// ranges whose partial sums add up to the whole run's (`partial: Range`): not where the buffer
+/// rounds every subframe's sum to 8 or 16 bits (the parts' roundings are not the whole's), nor in
+/// a progressive accumulation. The error says why.
+pub fn splittable_subframes(params: &Params) -> Result<usize, String> {
+    let s = AccumSettings::new(params).map_err(|e| e.to_string())?;
+    match s.buffer {
+        Buffer::Rgba8 | Buffer::Rgba16 => Err("its buffer (Rgba8Unorm or Rgba16Float) rounds the running sum after every subframe, so partial sums cannot add up to the whole run's: use Rgba32Float, Kahan or Float64".into()),
+        _ if s.progressive.is_some() => Err("a progressive accumulation cannot be split".into()),
+        _ => Ok(s.subframes),
+    }
 }
 
 fn driven(params: &Params) -> ContextDims {
@@ -158,7 +190,15 @@ fn check(params: &Params) -> Result<(), (&'static str, String)> {
             ));
         }
     }
-    if let Ok([open, close]) = params.vec2("shutter")
+    if let Some((first, last)) = s.partial {
+        if first > last || last >= n {
+            return Err(("partial", format!("the range {first}..{last} is not within the {n} subframes 0..{}", n - 1)));
+        }
+        if s.progressive.is_some() {
+            return Err(("partial", "a progressive accumulation cannot be split into ranges of subframes".into()));
+        }
+    }
+        if let Ok([open, close]) = params.vec2("shutter")
         && open > close
     {
         return Err(("shutter", format!("the shutter closes ({close}) before it opens ({open})")));
@@ -202,6 +242,9 @@ const BUFFERS: &Variants<Buffer> = &[
     ("Float64", |_| Ok(Buffer::Float64)),
 ];
 
+/// The `partial` variants: (first, last) subframe, or all of them.
+const PARTIAL: &Variants<Option<(usize, usize)>> = &[("All", |_| Ok(None)), ("Range", |f| Ok(Some((f.int("first")? as usize, f.int("last")? as usize))))];
+
 /// The `progressive` variants: (max subframes, exponential moving average past it), or off.
 const PROGRESSIVE: &Variants<Option<(usize, bool)>> = &[
     ("Off", |_| Ok(None)),
@@ -232,6 +275,8 @@ pub(crate) struct AccumSettings {
     pub buffer: Buffer,
     /// Progressive accumulation over frames: (max subframes, exponential moving average past it).
     pub progressive: Option<(usize, bool)>,
+    /// Only subframes first..=last of the whole run, each with its weight in the whole run.
+    pub partial: Option<(usize, usize)>,
 }
 
 /// One subframe to run and how its image enters the buffer: `acc = mult · acc + weight · C`
@@ -258,6 +303,7 @@ impl AccumSettings {
             offset: p.decode("offset", OFFSETS)?,
             buffer: p.decode("buffer", BUFFERS)?,
             progressive: p.decode("progressive", PROGRESSIVE)?,
+            partial: p.decode("partial", PARTIAL)?,
         })
     }
 
@@ -273,11 +319,14 @@ impl AccumSettings {
     /// This frame's subframes, `done` subframes into a progressive run (0 otherwise).
     pub fn ops(&self, outer: &SubframeContext, done: usize) -> Vec<SubframeOp> {
         let Some((max, ema)) = self.progressive else {
+            // A partial run takes its range of the whole run's subframes, the first a LOAD.
+            let (first, last) = self.partial.unwrap_or((0, usize::MAX));
             return self
                 .subframes(outer)
                 .into_iter()
                 .enumerate()
-                .map(|(i, c)| SubframeOp { context: c, mult: if i == 0 { 0.0 } else { 1.0 }, weight: c.weight })
+                .filter(|(i, _)| (first..=last).contains(i))
+                .map(|(i, c)| SubframeOp { context: c, mult: if i == first { 0.0 } else { 1.0 }, weight: c.weight })
                 .collect();
         };
         let n = if ema { self.subframes } else { self.subframes.min(max.saturating_sub(done)) };

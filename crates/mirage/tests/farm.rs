@@ -1,9 +1,11 @@
-//! The render-farm templates of `crates/mirage/farm/`, checked by the real tools and run: the
-//! Open Job Description template passes `openjd check` and, run with `openjd run`, writes the
-//! same files as one direct `mirage run --frames`; the Kubernetes manifest validates against the
-//! Kubernetes schemas (`kubernetes-validate --strict`, offline), and its pod script, run here for
-//! every completion index, writes those same files. `cargo xtask test` installs the tools into
-//! `target/farm-tools` where they are missing: a missing tool fails these tests, never skips them.
+//! The render-farm templates of `crates/mirage/farm/`, checked by the real tools and run. The Open
+//! Job Description templates pass `openjd check` and, run with `openjd run`, write what direct
+//! runs write: the frame template the files of one `mirage run --frames`, the split-accumulation
+//! template (partials, then a dependent merge step) the unsplit run's outputs. The Kubernetes
+//! manifests validate against the Kubernetes schemas (`kubernetes-validate --strict`, offline),
+//! and their pod scripts, run here for every completion index, do the same. `cargo xtask test`
+//! installs the tools into `target/farm-tools` where they are missing: a missing tool fails
+//! these tests, never skips them.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -90,11 +92,7 @@ fn the_kubernetes_indexed_job_validates_and_its_pods_render_the_frames() {
     let manifest = root().join("crates/mirage/farm/kubernetes/frames-job.yaml");
     let o = Command::new(tool("kubernetes-validate")).arg("--strict").arg(&manifest).output().unwrap();
     assert!(o.status.success() && text(&o).contains("passed for resource job/mirage-frames"), "{}", text(&o));
-    // The pod's script and environment, read from the manifest itself.
-    let read = "import json, sys, yaml\njob = [d for d in yaml.safe_load_all(open(sys.argv[1])) if d['kind'] == 'Job'][0]\nc = job['spec']['template']['spec']['containers'][0]\nprint(json.dumps({'completions': job['spec']['completions'], 'mode': job['spec']['completionMode'], 'command': c['command'], 'args': c['args'], 'env': {e['name']: e['value'] for e in c['env']}}))";
-    let o = Command::new(tool("python")).args(["-c", read]).arg(&manifest).output().unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    let job: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let job = read_job(&manifest, "mirage-frames");
     assert_eq!(job["mode"], "Indexed");
     let env = job["env"].as_object().unwrap();
     let number = |k: &str| env[k].as_str().unwrap().parse::<i64>().unwrap();
@@ -103,27 +101,122 @@ fn the_kubernetes_indexed_job_validates_and_its_pods_render_the_frames() {
     // Each pod of a shortened run (frames 0..9, chunks of 4: three pods), the manifest's own
     // script, mirage on the PATH, the shared volume a folder here.
     let out = tempfile::tempdir().unwrap();
-    let bin = Path::new(env!("CARGO_BIN_EXE_mirage")).parent().unwrap();
-    let shell = job["command"][0].as_str().unwrap();
-    assert_eq!(job["command"][1], "-c");
     for index in 0..3 {
-        let mut pod = Command::new(shell);
-        pod.arg("-c").arg(job["args"][0].as_str().unwrap());
-        for (k, v) in env {
-            pod.env(k, v.as_str().unwrap());
-        }
-        let o = pod
-            .env("GRAPH", root().join(GRAPH))
-            .env("OUT", out.path())
-            .env("FIRST_FRAME", "0")
-            .env("LAST_FRAME", "9")
-            .env("CHUNK_SIZE", "4")
-            .env("BACKEND", "cpu")
-            .env("JOB_COMPLETION_INDEX", index.to_string())
-            .env("PATH", format!("{}:{}", bin.display(), std::env::var("PATH").unwrap()))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "pod {index}: {}", text(&o));
+        let vars = [("GRAPH", root().join(GRAPH).display().to_string()), ("OUT", out.path().display().to_string()), ("FIRST_FRAME", "0".into()), ("LAST_FRAME", "9".into()), ("CHUNK_SIZE", "4".into()), ("BACKEND", "cpu".into())];
+        run_pod(&job, Some(index), &vars);
     }
     assert_eq!(files(out.path()), files(direct(0, 9).path()), "the pods write the direct run's bytes");
+}
+
+/// A Job of a Kubernetes manifest, read with PyYAML: its completion mode and count, and its
+/// container's command, script and environment.
+fn read_job(manifest: &Path, name: &str) -> serde_json::Value {
+    let read = "import json, sys, yaml\njob = [d for d in yaml.safe_load_all(open(sys.argv[1])) if d['kind'] == 'Job' and d['metadata']['name'] == sys.argv[2]][0]\nc = job['spec']['template']['spec']['containers'][0]\nprint(json.dumps({'completions': job['spec'].get('completions'), 'mode': job['spec'].get('completionMode'), 'command': c['command'], 'args': c['args'], 'env': {e['name']: e['value'] for e in c['env']}}))";
+    let o = Command::new(tool("python")).args(["-c", read]).arg(manifest).arg(name).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// Runs a Job's pod script here, as the pod with completion `index` would (mirage on the PATH),
+/// with the manifest's environment and then `vars` (paths of this machine, a shorter run).
+fn run_pod(job: &serde_json::Value, index: Option<usize>, vars: &[(&str, String)]) {
+    let bin = Path::new(env!("CARGO_BIN_EXE_mirage")).parent().unwrap();
+    assert_eq!(job["command"][1], "-c");
+    let mut pod = Command::new(job["command"][0].as_str().unwrap());
+    pod.arg("-c").arg(job["args"][0].as_str().unwrap());
+    for (k, v) in job["env"].as_object().unwrap() {
+        pod.env(k, v.as_str().unwrap());
+    }
+    for (k, v) in vars {
+        pod.env(k, v);
+    }
+    if let Some(i) = index {
+        pod.env("JOB_COMPLETION_INDEX", i.to_string());
+    }
+    let o = pod.env("PATH", format!("{}:{}", bin.display(), std::env::var("PATH").unwrap())).output().unwrap();
+    assert!(o.status.success(), "pod {index:?}: {}", text(&o));
+}
+
+/// A 64-subframe motion blur with a Kahan buffer, small: what the split templates render.
+fn split_graph(dir: &Path) -> PathBuf {
+    let path = dir.join("split.ron");
+    let source = std::fs::read_to_string(root().join(GRAPH)).unwrap();
+    let scene = root().join("graphs/scenes/gallery.ron");
+    let text = source
+        .replace("size: (256, 160)", "size: (64, 40)")
+        .replace(r#"scene: "scenes/gallery.ron""#, &format!("scene: {scene:?}"))
+        .replace("subframes: 32", "subframes: 64, buffer: Kahan");
+    assert!(text.contains("buffer: Kahan") && text.contains("(64, 40)"), "the example changed: {text}");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The unsplit run of [`split_graph`].
+fn unsplit(graph: &Path) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_mirage")).args(["run", "--backend", "cpu", "--out"]).arg(dir.path()).arg(graph).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    dir
+}
+
+/// Whether the merged outputs are the unsplit run's: the tone-mapped PNG byte for byte, the
+/// linear EXR within 1 ulp.
+fn same_as_unsplit(merged: &Path, whole: &Path) {
+    assert_eq!(std::fs::read(merged.join("beauty.png")).unwrap(), std::fs::read(whole.join("beauty.png")).unwrap());
+    let (a, b) = (mirage_core::io::load_data_within(&merged.join("linear.exr"), 1 << 24).unwrap(), mirage_core::io::load_data_within(&whole.join("linear.exr"), 1 << 24).unwrap());
+    let ulps = a.pixels().iter().zip(b.pixels()).flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x.to_bits() as i64 - y.to_bits() as i64).abs())).max().unwrap();
+    assert!(ulps <= 1, "{ulps} ulps from the unsplit run");
+}
+
+#[test]
+fn the_openjd_split_accumulation_template_renders_partials_then_merges_them() {
+    let template = root().join("crates/mirage/farm/openjd/split-accumulation.yaml");
+    let o = Command::new(tool("openjd")).arg("check").arg(&template).output().unwrap();
+    assert!(o.status.success() && text(&o).contains("passes validation"), "{}", text(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let graph = split_graph(dir.path());
+    let (parts, out) = (dir.path().join("parts"), dir.path().join("out"));
+    // 64 subframes in chunks of 24: three partial tasks (24, 24, 16), then the merge.
+    let o = Command::new(tool("openjd"))
+        .arg("run")
+        .arg(&template)
+        .args(["--step", "Merge", "--run-dependencies"])
+        .arg("-p")
+        .arg(format!("Graph={}", graph.display()))
+        .arg("-p")
+        .arg(format!("WorkDir={}", parts.display()))
+        .arg("-p")
+        .arg(format!("OutDir={}", out.display()))
+        .args(["-p", "LastSubframe=63", "-p", "ChunkSize=24", "-p", "Backend=cpu"])
+        .arg("-p")
+        .arg(format!("Mirage={}", env!("CARGO_BIN_EXE_mirage")))
+        .output()
+        .unwrap();
+    assert!(o.status.success() && text(&o).contains("Chunks run: 4"), "{}", text(&o));
+    let mut folders: Vec<String> = std::fs::read_dir(&parts).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    folders.sort();
+    assert_eq!(folders, ["part-0", "part-24", "part-48"]);
+    same_as_unsplit(&out, unsplit(&graph).path());
+}
+
+#[test]
+fn the_kubernetes_split_accumulation_jobs_validate_and_their_pods_merge_to_the_unsplit_run() {
+    let manifest = root().join("crates/mirage/farm/kubernetes/split-accumulation-jobs.yaml");
+    let o = Command::new(tool("kubernetes-validate")).arg("--strict").arg(&manifest).output().unwrap();
+    assert!(o.status.success() && text(&o).contains("passed for resource job/mirage-partials") && text(&o).contains("passed for resource job/mirage-merge"), "{}", text(&o));
+    let partials = read_job(&manifest, "mirage-partials");
+    assert_eq!(partials["mode"], "Indexed");
+    let env = partials["env"].as_object().unwrap();
+    let number = |k: &str| env[k].as_str().unwrap().parse::<i64>().unwrap();
+    assert_eq!(partials["completions"].as_i64().unwrap(), (number("SUBFRAMES") + number("CHUNK_SIZE") - 1) / number("CHUNK_SIZE"), "one completion per chunk");
+    let dir = tempfile::tempdir().unwrap();
+    let graph = split_graph(dir.path());
+    let (parts, out) = (dir.path().join("parts"), dir.path().join("out"));
+    for index in 0..3 {
+        let vars = [("GRAPH", graph.display().to_string()), ("PARTS", parts.display().to_string()), ("SUBFRAMES", "64".into()), ("CHUNK_SIZE", "24".into()), ("BACKEND", "cpu".into())];
+        run_pod(&partials, Some(index), &vars);
+    }
+    let merge = read_job(&manifest, "mirage-merge");
+    run_pod(&merge, None, &[("PARTS", parts.display().to_string()), ("OUT", out.display().to_string()), ("BACKEND", "cpu".into())]);
+    same_as_unsplit(&out, unsplit(&graph).path());
 }

@@ -48,6 +48,11 @@ enum Command {
         /// Frames per second of `--frames`.
         #[arg(long, default_value_t = 24.0, requires = "frames")]
         fps: f64,
+        /// With `--frames`: every output's file name for a frame, `{name}` its file name without
+        /// the extension, `{ext}` the extension, the last run of `#` the frame number (default:
+        /// the output's own `#` run, or `{name}.####.{ext}`).
+        #[arg(long, value_name = "PATTERN", requires = "frames")]
+        frame_pattern: Option<String>,
         /// Render the frames of `--frames` (or the partial of `--partial`) even where complete.
         #[arg(long, requires = "sequence")]
         force: bool,
@@ -333,9 +338,10 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             }
             Ok(())
         }
-        Command::Run { graph, backend, out, set, unfused, time, frames, fps, force, input, .. } => {
+        Command::Run { graph, backend, out, set, unfused, time, frames, fps, frame_pattern, force, input, .. } => {
             let (limits, registry) = input.prepare(registry, &graph)?;
-            let frames = frames.map(|range| Frames { range, fps, force });
+            let names = frame_pattern.as_deref().map(crate::frames::FrameNames::pattern).transpose()?.unwrap_or_default();
+            let frames = frames.map(|range| Frames { range, fps, force, names });
             run_graph(&registry, &graph, backend, &out, &set, unfused, time, frames, &limits)
         }
         Command::Check { graphs, input } => {
@@ -396,12 +402,12 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 /// `--frames` and what goes with it.
 struct Frames {
     range: crate::frames::FrameRange,
     fps: f64,
     force: bool,
+    names: crate::frames::FrameNames,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -450,13 +456,13 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     let names: Vec<String> = loaded.plan.outputs.iter().map(|o| o.file.clone()).collect();
     let mut summary = crate::frames::Summary::default();
     for frame in frames.range.frames() {
-        let files = crate::frames::frame_files(out, names.iter().map(String::as_str), frame);
+        let files = frames.names.files(out, names.iter().map(String::as_str), frame);
         if !frames.force && crate::frames::complete(&files) {
             eprintln!("frame {frame}: complete, skipped");
             summary.skipped.push(frame);
             continue;
         }
-        let rendered = crate::frames::frame_time(frame, frames.fps).and_then(|t| render(t, &|file| crate::frames::frame_file(file, frame)));
+        let rendered = crate::frames::frame_time(frame, frames.fps).and_then(|t| render(t, &|file| frames.names.file(file, frame)));
         match rendered {
             Ok(ms) => {
                 eprintln!("frame {frame}: rendered in {ms:.1} ms");

@@ -54,9 +54,42 @@ pub fn frame_file(name: &str, frame: i64) -> String {
     format!("{}{frame:0width$}{}", &name[..start], &name[end + 1..])
 }
 
-/// The files of `frame` in `dir`, one per output file name.
-pub fn frame_files<'a>(dir: &Path, names: impl IntoIterator<Item = &'a str>, frame: i64) -> Vec<PathBuf> {
-    names.into_iter().map(|n| dir.join(frame_file(n, frame))).collect()
+/// How a frame's files are named: by each output's own file name ([`frame_file`]), or by a
+/// pattern given on the command line, in which `{name}` is the output's file name without its
+/// extension and `{ext}` its extension, and the last run of `#` the frame number
+/// (`shot_{name}_###.{ext}`).
+#[derive(Clone, Debug, Default)]
+pub struct FrameNames {
+    pattern: Option<String>,
+}
+
+impl FrameNames {
+    /// A pattern names files inside `--out` only: no path separators, no `..`, and a run of `#`.
+    pub fn pattern(pattern: &str) -> Result<Self, MirageError> {
+        let refuse = |why: &str| Err(MirageError::User(format!("--frame-pattern `{pattern}`: {why}")));
+        if pattern.contains(['/', '\\']) || pattern.contains("..") {
+            return refuse("a file name inside --out, without `/`, `\\` or `..`");
+        }
+        if !pattern.contains('#') {
+            return refuse("needs a run of `#` for the frame number");
+        }
+        Ok(FrameNames { pattern: Some(pattern.to_string()) })
+    }
+
+    /// The file of `frame` for the output file `file`.
+    pub fn file(&self, file: &str, frame: i64) -> String {
+        let Some(pattern) = &self.pattern else { return frame_file(file, frame) };
+        let (name, ext) = match file.rfind('.') {
+            Some(dot) if dot > 0 => (&file[..dot], &file[dot + 1..]),
+            _ => (file, ""),
+        };
+        frame_file(&pattern.replace("{name}", name).replace("{ext}", ext), frame)
+    }
+
+    /// The files of `frame` in `dir`, one per output file name.
+    pub fn files<'a>(&self, dir: &Path, names: impl IntoIterator<Item = &'a str>, frame: i64) -> Vec<PathBuf> {
+        names.into_iter().map(|n| dir.join(self.file(n, frame))).collect()
+    }
 }
 
 /// Whether every file of a frame is present (and a regular file): the frame is complete.
@@ -117,6 +150,17 @@ mod tests {
         assert_eq!(frame_file("beauty.png", 7), "beauty.0007.png");
         assert_eq!(frame_file("depth", 3), "depth.0003");
         assert_eq!(frame_file(".hidden", 3), ".hidden.0003");
+    }
+
+    #[test]
+    fn a_pattern_names_every_output_inside_the_output_folder() {
+        let names = FrameNames::pattern("shot_{name}_###.{ext}").unwrap();
+        assert_eq!(names.file("beauty.png", 7), "shot_beauty_007.png");
+        assert_eq!(names.file("linear.exr", 12), "shot_linear_012.exr");
+        assert_eq!(FrameNames::default().file("beauty.png", 7), "beauty.0007.png");
+        for bad in ["../{name}.#.{ext}", "a/{name}.#", "{name}.{ext}", "..#"] {
+            assert!(FrameNames::pattern(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

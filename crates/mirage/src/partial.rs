@@ -7,7 +7,7 @@
 //! the buffer's exact one, so that sum − residual is the partial sum to ~2^-48 with a Kahan or
 //! Float64 buffer), and `partial.ron`, written last: the graph, its `--set` overrides, a
 //! fingerprint of every text the graph was read from and of its compiled plan, the
-//! accumulations with their subframe counts, and the range. A folder with `partial.ron` is a
+//! accumulations with their subframe counts, the range, and each accumulation's weight in it. A folder with `partial.ron` is a
 //! complete partial (every file is written whole and renamed into place, the manifest after the
 //! images). The merge adds the parts in f64, so that any split gives the single run's values to
 //! 1 ulp of f32, then runs the graph with each accumulation replaced by its merged image.
@@ -36,6 +36,9 @@ pub struct Manifest {
     /// The subframes this partial holds, both included.
     pub first: usize,
     pub last: usize,
+    /// Per accumulation, the sum of its weights over this partial's subframes (each as in the
+    /// whole run, whose weights sum to 1): what the partial sum is a share of.
+    pub weights: Vec<f64>,
 }
 
 const MANIFEST: &str = "partial.ron";
@@ -61,8 +64,8 @@ fn override_text(o: &Override) -> String {
     format!("{}.{}={}", o.node, o.param, o.value)
 }
 
-/// The accumulations of `plan` that can be split, with their subframe counts.
-fn accumulations(plan: &Plan) -> Result<Vec<(String, usize)>, MirageError> {
+/// The accumulations of `plan` that can be split, with their subframes' weights.
+fn accumulations(plan: &Plan) -> Result<Vec<(String, Vec<f32>)>, MirageError> {
     let steps: Vec<_> = plan.steps.iter().filter(|s| s.kind == "Accumulate").collect();
     if steps.is_empty() {
         return Err(MirageError::User("--partial: the graph has no Accumulate node: there is nothing to split into subframes".into()));
@@ -92,13 +95,15 @@ pub fn run_partial(registry: &Registry, graph: &Path, overrides: &[Override], ba
         return Err(MirageError::User(format!("--subframes {}..{}: subframes count from 0", range.first, range.last)));
     };
     let whole = load_graph(graph, &registry.specs, overrides, limits)?;
-    let accumulations = accumulations(&whole.plan)?;
-    for (node, n) in &accumulations {
-        if last >= *n {
-            return Err(MirageError::User(format!("--subframes {first}..{last}: `{node}` has {n} subframes, 0..{}", n - 1)));
+    let weighted = accumulations(&whole.plan)?;
+    for (node, w) in &weighted {
+        if last >= w.len() {
+            return Err(MirageError::User(format!("--subframes {first}..{last}: `{node}` has {} subframes, 0..{}", w.len(), w.len() - 1)));
         }
     }
-    let manifest = Manifest { graph: graph.to_path_buf(), overrides: overrides.iter().map(override_text).collect(), fingerprint: fingerprint(&whole), accumulations, first, last };
+    let weights = weighted.iter().map(|(_, w)| w[first..=last].iter().map(|&x| f64::from(x)).sum()).collect();
+    let accumulations = weighted.into_iter().map(|(node, w)| (node, w.len())).collect();
+    let manifest = Manifest { graph: graph.to_path_buf(), overrides: overrides.iter().map(override_text).collect(), fingerprint: fingerprint(&whole), accumulations, first, last, weights };
     if !force && read_manifest(dir).is_ok_and(|m| m == manifest) {
         eprintln!("{}: partial {first}..{last} complete, skipped", dir.display());
         return Ok(manifest);

@@ -53,37 +53,18 @@ fn the_openjd_frame_template_checks_and_runs_in_chunks_to_the_direct_runs_files(
     assert!(o.status.success() && text(&o).contains("passes validation"), "{}", text(&o));
     // Ten frames in chunks of four: three tasks, the last of two frames.
     let out = tempfile::tempdir().unwrap();
-    let o = Command::new(tool("openjd"))
-        .arg("run")
-        .arg(&template)
-        .arg("-p")
-        .arg(format!("Graph={}", root().join(GRAPH).display()))
-        .arg("-p")
-        .arg(format!("OutDir={}", out.path().display()))
-        .args(["-p", "FirstFrame=0", "-p", "LastFrame=9", "-p", "ChunkSize=4", "-p", "Backend=cpu"])
-        .arg("-p")
-        .arg(format!("Mirage={}", env!("CARGO_BIN_EXE_mirage")))
-        .current_dir(root())
-        .output()
-        .unwrap();
+    let run = || {
+        let params = [format!("Graph={}", root().join(GRAPH).display()), format!("OutDir={}", out.path().display()), "FirstFrame=0".into(), "LastFrame=9".into(), "ChunkSize=4".into(), "Backend=cpu".into()];
+        openjd_run(&template, None, &params)
+    };
+    let o = run();
     assert!(o.status.success() && text(&o).contains("Chunks run: 3"), "{}", text(&o));
     for chunk in ["frames 0..3", "frames 4..7", "frames 8..9"] {
         assert!(text(&o).contains(chunk), "{chunk}: {}", text(&o));
     }
     assert_eq!(files(out.path()), files(direct(0, 9).path()), "the template's chunks write the direct run's bytes");
     // Run again: every task finds its frames complete.
-    let o = Command::new(tool("openjd"))
-        .arg("run")
-        .arg(&template)
-        .arg("-p")
-        .arg(format!("Graph={}", root().join(GRAPH).display()))
-        .arg("-p")
-        .arg(format!("OutDir={}", out.path().display()))
-        .args(["-p", "FirstFrame=0", "-p", "LastFrame=9", "-p", "ChunkSize=4", "-p", "Backend=cpu"])
-        .arg("-p")
-        .arg(format!("Mirage={}", env!("CARGO_BIN_EXE_mirage")))
-        .output()
-        .unwrap();
+    let o = run();
     assert!(o.status.success() && text(&o).matches("0 rendered").count() == 3, "{}", text(&o));
 }
 
@@ -106,6 +87,20 @@ fn the_kubernetes_indexed_job_validates_and_its_pods_render_the_frames() {
         run_pod(&job, Some(index), &vars);
     }
     assert_eq!(files(out.path()), files(direct(0, 9).path()), "the pods write the direct run's bytes");
+}
+
+/// `openjd run TEMPLATE` with job parameters `params` and this build's mirage, the whole job
+/// (`step`: that step and what it depends on).
+fn openjd_run(template: &Path, step: Option<&str>, params: &[String]) -> Output {
+    let mut c = Command::new(tool("openjd"));
+    c.arg("run").arg(template);
+    if let Some(step) = step {
+        c.args(["--step", step, "--run-dependencies"]);
+    }
+    for p in params.iter().cloned().chain([format!("Mirage={}", env!("CARGO_BIN_EXE_mirage"))]) {
+        c.arg("-p").arg(p);
+    }
+    c.output().unwrap()
 }
 
 /// A Job of a Kubernetes manifest, read with PyYAML: its completion mode and count, and its
@@ -177,21 +172,8 @@ fn the_openjd_split_accumulation_template_renders_partials_then_merges_them() {
     let graph = split_graph(dir.path());
     let (parts, out) = (dir.path().join("parts"), dir.path().join("out"));
     // 64 subframes in chunks of 24: three partial tasks (24, 24, 16), then the merge.
-    let o = Command::new(tool("openjd"))
-        .arg("run")
-        .arg(&template)
-        .args(["--step", "Merge", "--run-dependencies"])
-        .arg("-p")
-        .arg(format!("Graph={}", graph.display()))
-        .arg("-p")
-        .arg(format!("WorkDir={}", parts.display()))
-        .arg("-p")
-        .arg(format!("OutDir={}", out.display()))
-        .args(["-p", "LastSubframe=63", "-p", "ChunkSize=24", "-p", "Backend=cpu"])
-        .arg("-p")
-        .arg(format!("Mirage={}", env!("CARGO_BIN_EXE_mirage")))
-        .output()
-        .unwrap();
+    let params = [format!("Graph={}", graph.display()), format!("WorkDir={}", parts.display()), format!("OutDir={}", out.display()), "LastSubframe=63".into(), "ChunkSize=24".into(), "Backend=cpu".into()];
+    let o = openjd_run(&template, Some("Merge"), &params);
     assert!(o.status.success() && text(&o).contains("Chunks run: 4"), "{}", text(&o));
     let mut folders: Vec<String> = std::fs::read_dir(&parts).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
     folders.sort();

@@ -108,6 +108,18 @@ fn a_killed_sequence_rerun_skips_complete_frames_and_ends_with_the_uninterrupted
 }
 
 #[test]
+fn a_frame_pattern_on_the_command_line_names_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_frames("cpu", "1..2", dir.path()).args(["--frame-pattern", "shot_{name}_##.{ext}"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let names: Vec<String> = files(dir.path()).into_iter().map(|(n, _)| n).collect();
+    assert_eq!(names, ["shot_beauty_01.png", "shot_beauty_02.png", "shot_linear_01.exr", "shot_linear_02.exr"]);
+    let o = run_frames("cpu", "1..2", dir.path()).args(["--frame-pattern", "../{name}.#.{ext}"]).output().unwrap();
+    assert!(o.status.code() == Some(1) && text(&o).contains("inside --out"), "{}", text(&o));
+    assert_eq!(files(dir.path()).len(), 4, "nothing more written");
+}
+
+#[test]
 fn bad_ranges_and_rates_are_the_users_mistakes() {
     let dir = tempfile::tempdir().unwrap();
     for (args, says) in [

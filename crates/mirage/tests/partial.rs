@@ -81,6 +81,18 @@ fn split_and_merge(backend: &str, buffer: &str, splits: &[&[(u32, u32)]]) {
                 part
             })
             .collect();
+        // Each manifest states its share of the weights: n/64 of equal weights, together 1.
+        let shares: Vec<f64> = parts
+            .iter()
+            .zip(split.iter())
+            .map(|(p, &(a, b))| {
+                let m: mirage::partial::Manifest = ron::from_str(&std::fs::read_to_string(p.join("partial.ron")).unwrap()).unwrap();
+                assert_eq!((m.first, m.last, m.accumulations.clone()), (a as usize, b as usize, vec![("blur".to_string(), 64)]));
+                assert!((m.weights[0] - f64::from(b - a + 1) / 64.0).abs() < 1e-6, "{:?}", m.weights);
+                m.weights[0]
+            })
+            .collect();
+        assert!((shares.iter().sum::<f64>() - 1.0).abs() < 1e-6, "{shares:?}");
         let merged = dir.path().join(format!("merged{k}"));
         // The partials in any order.
         let mut order: Vec<&Path> = parts.iter().map(PathBuf::as_path).collect();

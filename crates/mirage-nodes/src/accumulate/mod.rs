@@ -119,16 +119,17 @@ pub fn kind() -> NodeKind {
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
-/// The subframes of an `Accumulate` with these parameters, where its run can be split into
+/// The weights of the subframes of an `Accumulate` with these parameters (one per subframe), where its run can be split into
 /// ranges whose partial sums add up to the whole run's (`partial: Range`): not where the buffer
 /// rounds every subframe's sum to 8 or 16 bits (the parts' roundings are not the whole's), nor in
 /// a progressive accumulation. The error says why.
-pub fn splittable_subframes(params: &Params) -> Result<usize, String> {
+pub fn splittable_subframes(params: &Params) -> Result<Vec<f32>, String> {
     let s = AccumSettings::new(params).map_err(|e| e.to_string())?;
     match s.buffer {
         Buffer::Rgba8 | Buffer::Rgba16 => Err("its buffer (Rgba8Unorm or Rgba16Float) rounds the running sum after every subframe, so partial sums cannot add up to the whole run's: use Rgba32Float, Kahan or Float64".into()),
         _ if s.progressive.is_some() => Err("a progressive accumulation cannot be split".into()),
-        _ => Ok(s.subframes),
+        // The whole run's subframes (not a range of them) with their weights.
+        _ => Ok(AccumSettings { partial: None, ..s }.subframes(&SubframeContext::default()).iter().map(|c| c.weight).collect()),
     }
 }
 

@@ -116,15 +116,35 @@ pub struct Summary {
 }
 
 impl Summary {
-    /// One line: how many frames were rendered, skipped and failed, and which failed.
+    /// One line: how many frames were rendered, skipped and failed, then which.
     pub fn line(&self) -> String {
-        let mut s = format!("{} rendered, {} skipped (complete), {} failed", self.rendered.len(), self.skipped.len(), self.failed.len());
-        if !self.failed.is_empty() {
-            let frames: Vec<String> = self.failed.iter().map(|(f, _)| f.to_string()).collect();
-            s.push_str(&format!(": frames {}", frames.join(", ")));
+        let failed: Vec<i64> = self.failed.iter().map(|(f, _)| *f).collect();
+        let mut s = format!("{} rendered, {} skipped (complete), {} failed", self.rendered.len(), self.skipped.len(), failed.len());
+        let which: Vec<String> = [("rendered", &self.rendered), ("skipped", &self.skipped), ("failed", &failed)]
+            .into_iter()
+            .filter(|(_, f)| !f.is_empty())
+            .map(|(what, f)| format!("{what} {}", ranges(f)))
+            .collect();
+        if !which.is_empty() {
+            s.push_str(&format!(" ({})", which.join("; ")));
         }
         s
     }
+}
+
+/// Frame numbers in increasing order as ranges: `0..3, 5, 7..9`.
+fn ranges(frames: &[i64]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < frames.len() {
+        let mut j = i;
+        while j + 1 < frames.len() && frames[j + 1] == frames[j] + 1 {
+            j += 1;
+        }
+        out.push(if i == j { frames[i].to_string() } else { format!("{}..{}", frames[i], frames[j]) });
+        i = j + 1;
+    }
+    out.join(", ")
 }
 
 #[cfg(test)]
@@ -161,6 +181,13 @@ mod tests {
         for bad in ["../{name}.#.{ext}", "a/{name}.#", "{name}.{ext}", "..#"] {
             assert!(FrameNames::pattern(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn the_summary_says_which_frames_in_ranges() {
+        let s = Summary { rendered: vec![3, 4, 5, 8], skipped: vec![0, 1, 2, 6], failed: vec![(7, MirageError::User("x".into()))] };
+        assert_eq!(s.line(), "4 rendered, 4 skipped (complete), 1 failed (rendered 3..5, 8; skipped 0..2, 6; failed 7)");
+        assert_eq!(Summary::default().line(), "0 rendered, 0 skipped (complete), 0 failed");
     }
 
     #[test]

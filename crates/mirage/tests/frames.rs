@@ -98,7 +98,7 @@ fn a_killed_sequence_rerun_skips_complete_frames_and_ends_with_the_uninterrupted
         // A frame missing one of its files is incomplete: rendered again, whole.
         std::fs::remove_file(killed.path().join("linear.0004.exr")).unwrap();
         let o = run_frames(backend, range, killed.path()).output().unwrap();
-        assert!(text(&o).contains("1 rendered, 9 skipped (complete), 0 failed"), "{backend}: {}", text(&o));
+        assert!(text(&o).contains("1 rendered, 9 skipped (complete), 0 failed (rendered 4; skipped 0..3, 5..9)"), "{backend}: {}", text(&o));
         same_files(killed.path(), whole.path(), backend);
 
         // --force renders what is complete.

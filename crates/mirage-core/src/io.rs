@@ -25,6 +25,14 @@ pub enum FileFormat {
 }
 
 impl FileFormat {
+    /// As a graph file writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            FileFormat::Exr => "Exr",
+            FileFormat::Png8 => "Png8",
+            FileFormat::Png16 => "Png16",
+        }
+    }
     pub fn extension(self) -> &'static str {
         match self {
             FileFormat::Exr => "exr",

@@ -805,6 +805,7 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<OutputDecl, A::Error> {
         let mut out = self.decl(String::new(), None);
         let mut has_from = false;
+        let (mut format_given, mut file_span) = (false, None);
         while let Some((key, slice_span)) = map.next_key_seed(KeySeed)? {
             match key {
                 "from" => {
@@ -815,6 +816,7 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
                 }
                 "format" => {
                     let (f, slice) = map.next_value_seed(KeySeed)?;
+                    format_given = true;
                     out.format = match f {
                         "Exr" => FileFormat::Exr,
                         "Png8" => FileFormat::Png8,
@@ -831,6 +833,7 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
                         let span = slice.and_then(|s| self.ctx.span(s));
                         return Err(located(span, format!("output file `{}` must be a plain file name inside the output directory; {PLAIN_FILE_NAME}", f.escape_debug())));
                     }
+                    file_span = slice.and_then(|s| self.ctx.span(s));
                     out.file = f;
                 }
                 other => {
@@ -841,6 +844,24 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
         }
         if !has_from {
             return Err(A::Error::custom("an output needs `from: \"node\"`"));
+        }
+        // The file's extension and the format agree: the format follows the extension, and a
+        // format the extension contradicts is an error (PNG bytes under an .exr name, say).
+        if !out.file.is_empty() {
+            let ext = out.file.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
+            let of_ext = match ext.as_deref() {
+                Some("exr") => Some(FileFormat::Exr),
+                Some("png") => Some(if out.format == FileFormat::Png16 { FileFormat::Png16 } else { FileFormat::Png8 }),
+                _ => None,
+            };
+            match of_ext {
+                None => return Err(located(file_span, format!("output file `{}` needs the extension of its format: `.exr` or `.png`", out.file))),
+                Some(f) if format_given && f != out.format => {
+                    let stem = out.file.rsplit_once('.').map_or(out.file.as_str(), |(s, _)| s);
+                    return Err(located(file_span, format!("output file `{}` is named as {} but its format is {}: name it `{stem}.{}`, or leave `format` out to follow the name", out.file, f.name(), out.format.name(), out.format.extension())));
+                }
+                Some(f) => out.format = f,
+            }
         }
         Ok(out)
     }

@@ -140,8 +140,8 @@ enum Command {
         only: Vec<ChartKind>,
         /// Timed runs per backend (after one warm-up run; each run overwrites the outputs of the
         /// last, the steady state).
-        #[arg(long, default_value_t = 10)]
-        runs: usize,
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+        runs: u32,
         /// Backends to time (default: both).
         #[arg(long, value_enum)]
         backend: Vec<BackendChoice>,
@@ -295,6 +295,27 @@ enum ChartKind {
     FogTime,
 }
 
+/// Opening a Vulkan instance makes Mesa probe for a Wayland display, and without
+/// `XDG_RUNTIME_DIR` libwayland prints "error: XDG_RUNTIME_DIR is invalid or not set" on every
+/// GPU probe, which reads like mirage's own error. mirage never opens a display, so where the
+/// variable is unset it points it at a private folder of its own (the probe then finds no
+/// display, quietly). Called first in `main`, before any thread exists.
+fn quiet_display_probe() {
+    #[cfg(unix)]
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+        // SAFETY: getuid cannot fail.
+        let uid = unsafe { libc::getuid() };
+        let dir = std::env::temp_dir().join(format!("mirage-runtime-{uid}"));
+        let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+        // Only a folder of this user's, private to it (not one someone else made there first).
+        if std::fs::symlink_metadata(&dir).is_ok_and(|m| m.is_dir() && m.uid() == uid && m.mode() & 0o077 == 0) {
+            // SAFETY: main has started no thread yet, so nothing reads the environment meanwhile.
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+        }
+    }
+}
+
 /// Runs the command line (`std::env::args`) with the node kinds of `registry`: the stock binary
 /// passes the built-ins; a plugin's one-line `main` passes them with its own registered.
 pub fn main_with(registry: Registry) -> ExitCode {
@@ -304,6 +325,7 @@ pub fn main_with(registry: Registry) -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    quiet_display_probe();
     // A mistake on the command line is the user's (exit 1, as for a bad graph); help and
     // version requests are not mistakes.
     let cli = match Cli::try_parse() {
@@ -396,7 +418,7 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
         Command::Bench { graph, runs, backend, steps, unfused, input, .. } => {
             let graph = graph.ok_or_else(|| MirageError::User("`mirage bench` needs a graph or --report DIR".into()))?;
             let (limits, registry) = input.prepare(registry, &graph)?;
-            bench(&registry, &graph, runs, &backend, steps, unfused, &limits)
+            bench(&registry, &graph, runs as usize, &backend, steps, unfused, &limits)
         }
         Command::Chart { chart, out } => chart_command(&registry, chart, out),
     }
@@ -418,8 +440,10 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     if let Some(f) = &frames {
         crate::frames::frame_time(f.range.first, f.fps)?;
     }
-    // Validate first (cheap, and the user's mistakes come before the machine's).
+    // Validate first (cheap, and the user's mistakes come before the machine's), then the output
+    // directory, before anything renders.
     load_graph(graph, &registry.specs, set, limits)?;
+    crate::output::ensure_writable_dir(out)?;
     let (backend, note) = Backend::select(choice, registry)?;
     if let Some(note) = note {
         eprintln!("note: {note}");
@@ -767,7 +791,10 @@ fn compare(a: &Path, b: &Path, json: bool) -> Result<(), MirageError> {
     if json {
         let value = serde_json::json!({
             "rmse": m.rmse, "max_abs": m.max_abs,
-            "psnr": if m.psnr.is_finite() { serde_json::json!(m.psnr) } else { serde_json::json!("inf") },
+            // Identical images have an infinite PSNR, which JSON has no number for: null, and
+            // `identical` says so.
+            "psnr": m.psnr.is_finite().then_some(m.psnr),
+            "identical": m.max_abs == 0.0 && m.non_finite == 0,
             "non_finite": m.non_finite,
             "flip_mean": flip,
         });

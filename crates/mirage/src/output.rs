@@ -48,6 +48,17 @@ pub fn write_outputs_named(plan: &Plan, images: &[(String, RgbaImage)], dir: &Pa
     Ok(written)
 }
 
+/// Makes `dir` (and its parents) where it is missing and checks that a file can be written in
+/// it: before a run renders anything, so that a bad `--out` fails at once.
+pub fn ensure_writable_dir(dir: &Path) -> Result<(), MirageError> {
+    let env = |what: String| MirageError::Environment(what);
+    std::fs::create_dir_all(dir).map_err(|e| env(format!("cannot create output directory `{}`: {e}", dir.display())))?;
+    let probe = dir.join(format!("{TEMP_PREFIX}{}-probe.tmp", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| env(format!("cannot write into output directory `{}`: {e}", dir.display())))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// Removes `.mirage-<pid>-*.tmp` files in `dir` whose process no longer runs. Best effort: a
 /// file that cannot be removed is left, and another live run's files are never touched.
 fn remove_stale_temporaries(dir: &Path) {

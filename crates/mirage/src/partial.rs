@@ -95,6 +95,7 @@ pub fn run_partial(registry: &Registry, graph: &Path, overrides: &[Override], ba
         return Err(MirageError::User(format!("--subframes {}..{}: subframes count from 0", range.first, range.last)));
     };
     let whole = load_graph(graph, &registry.specs, overrides, limits)?;
+    crate::output::ensure_writable_dir(dir)?;
     let weighted = accumulations(&whole.plan)?;
     for (node, w) in &weighted {
         if last >= w.len() {

@@ -97,6 +97,11 @@ fn write_param_text(out: &mut String, p: &ParamSpec, indent: usize) {
     }
 }
 
+/// A table cell's text: a `|` would end the cell, a newline the row.
+fn cell(text: impl std::fmt::Display) -> String {
+    text.to_string().replace('|', "\\|").replace('\n', " ")
+}
+
 fn write_markdown(out: &mut String, spec: &NodeSpec) {
     let _ = writeln!(out, "## `{}`\n\n{}\n", spec.kind, spec.doc);
     if !spec.inputs.is_empty() || !spec.outputs.is_empty() {
@@ -104,16 +109,16 @@ fn write_markdown(out: &mut String, spec: &NodeSpec) {
         for (i, bundle) in inputs(spec) {
             match bundle {
                 Some(members) => {
-                    let _ = writeln!(out, "| `{}` | input | bundle of {members} | {} |", i.bundle.unwrap_or(""), i.doc);
+                    let _ = writeln!(out, "| `{}` | input | bundle of {} | {} |", i.bundle.unwrap_or(""), cell(members), cell(i.doc));
                 }
                 None => {
                     let req = if i.required { "" } else { " (optional)" };
-                    let _ = writeln!(out, "| `{}` | input{req} | {} | {} |", i.name, i.accepts, i.doc);
+                    let _ = writeln!(out, "| `{}` | input{req} | {} | {} |", i.name, cell(&i.accepts), cell(i.doc));
                 }
             }
         }
         for o in &spec.outputs {
-            let _ = writeln!(out, "| `{}` | output | {} | {} |", o.name, o.ty, o.doc);
+            let _ = writeln!(out, "| `{}` | output | {} | {} |", o.name, cell(&o.ty), cell(o.doc));
         }
         out.push('\n');
     }
@@ -133,11 +138,11 @@ fn write_markdown(out: &mut String, spec: &NodeSpec) {
 }
 
 fn write_param_markdown(out: &mut String, p: &ParamSpec, prefix: &str) {
-    let _ = writeln!(out, "| `{prefix}{}` | {} | `{}` | {} |", p.name, p.ty, default_of(p), p.doc);
+    let _ = writeln!(out, "| `{prefix}{}` | {} | `{}` | {} |", p.name, cell(&p.ty), cell(default_of(p)), cell(p.doc));
     if let ParamType::Enum(variants) = &p.ty {
         for v in variants {
             if !v.doc.is_empty() {
-                let _ = writeln!(out, "| `{prefix}{}: {}` | variant | | {} |", p.name, v.name, v.doc);
+                let _ = writeln!(out, "| `{prefix}{}: {}` | variant | | {} |", p.name, v.name, cell(v.doc));
             }
             for f in &v.fields {
                 write_param_markdown(out, f, &format!("{prefix}{}.{}.", p.name, v.name));

@@ -353,12 +353,22 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
                 let stem = golden_path.with_extension("");
                 let actual = PathBuf::from(format!("{}.{backend}.actual.exr", stem.display()));
                 let diff = PathBuf::from(format!("{}.{backend}.diff.png", stem.display()));
-                let _ = write_image(&actual, img, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied);
-                if let Some(d) = difference_image(img, &golden) {
-                    let _ = write_image(&diff, &d, FileFormat::Png8, Transfer::Srgb, Alpha::Straight);
+                // Name only the files really written (no difference image of two sizes).
+                let mut wrote = Vec::new();
+                if write_image(&actual, img, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).is_ok() {
+                    wrote.push(actual.display().to_string());
                 }
-                let what = m.map_or("sizes differ".to_string(), |m| format!("RMSE {:.3e} (bound {max_rmse:.1e}), max abs {:.3e}", m.rmse, m.max_abs));
-                outcome.failures.push(format!("{backend}: `{output}` against {}: {what}; wrote {} and {}", golden_path.display(), actual.display(), diff.display()));
+                if let Some(d) = difference_image(img, &golden)
+                    && write_image(&diff, &d, FileFormat::Png8, Transfer::Srgb, Alpha::Straight).is_ok()
+                {
+                    wrote.push(diff.display().to_string());
+                }
+                let what = match m {
+                    Some(m) => format!("RMSE {:.3e} (bound {max_rmse:.1e}), max abs {:.3e}", m.rmse, m.max_abs),
+                    None => format!("sizes differ: {}×{} against the golden's {}×{}", img.width(), img.height(), golden.width(), golden.height()),
+                };
+                let wrote = if wrote.is_empty() { "wrote nothing".to_string() } else { format!("wrote {}", wrote.join(" and ")) };
+                outcome.failures.push(format!("{backend}: `{output}` against {}: {what}; {wrote}", golden_path.display()));
             }
         }
         Expectation::Pixel { output, at, value, tolerance } => {

@@ -112,6 +112,18 @@ fn nodes_lists_every_kind_with_defaults() {
         assert!(md.contains(&format!("## `{kind}`")), "{kind} missing");
     }
     assert!(md.contains("| `t` | float [0, 1] | `0.5` |"), "{md}");
+    // Every row of every table has as many cells as its header: a `|` in a cell is escaped.
+    let mut columns = None;
+    for line in md.lines() {
+        if !line.starts_with('|') {
+            columns = None;
+            continue;
+        }
+        let cells = line.replace("\\|", "").matches('|').count();
+        let expected = *columns.get_or_insert(cells);
+        assert_eq!(cells, expected, "a row of another width: {line}");
+    }
+    assert!(md.contains("Grid \\| Halton"), "the enum's choices, escaped");
 }
 
 #[test]
@@ -130,6 +142,12 @@ fn check_and_compare() {
     let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(m["rmse"].as_f64(), Some(0.0));
     assert_eq!(m["flip_mean"].as_f64(), Some(0.0));
+    assert!(m["psnr"].is_null() && m["identical"] == true, "an infinite PSNR is null, never a string: {m}");
+    // Two different images: every field a number.
+    let beauty = dir.path().join("beauty.png");
+    let o = mirage(&["compare", linear.to_str().unwrap(), beauty.to_str().unwrap(), "--json"]);
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(m["psnr"].as_f64().is_some_and(f64::is_finite) && m["identical"] == false, "{m}");
     let o = mirage(&["compare", linear.to_str().unwrap(), "graphs/no-such.exr"]);
     assert_eq!(o.status.code(), Some(1));
 }
@@ -535,4 +553,54 @@ fn a_sandboxed_graph_reads_no_plugin_outside_its_directory() {
     assert!(!o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("outside the directories"), "{}", text(&o));
     assert!(text(&o).contains("zoom_blur.ron:6:"), "the error points at the graph's `plugins`: {}", text(&o));
+}
+
+#[test]
+fn an_outputs_format_follows_its_file_name_and_a_contradiction_is_located_at_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = |name: &str, outputs: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, format!("Graph(size: (8, 8), nodes: {{ \"a\": Pattern(pattern: Checker(cell: 2)) }},\n  outputs: {{ {outputs} }})")).unwrap();
+        path
+    };
+    let bad = graph("bad.ron", r#""o": (from: "a", format: Png8, file: "o.exr")"#);
+    let o = mirage(&["check", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("bad.ron:2:52: output file `o.exr` is named as Exr but its format is Png8"), "{}", text(&o));
+    let unknown = graph("unknown.ron", r#""o": (from: "a", file: "o.tiff")"#);
+    let o = mirage(&["check", unknown.to_str().unwrap()]);
+    assert!(o.status.code() == Some(1) && text(&o).contains("`.exr` or `.png`"), "{}", text(&o));
+    // No format: the name says it.
+    let good = graph("good.ron", r#""p": (from: "a", file: "p.png"), "e": (from: "a", file: "E.EXR")"#);
+    let out = dir.path().join("out");
+    let o = mirage(&["run", good.to_str().unwrap(), "--backend", "cpu", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(std::fs::read(out.join("p.png")).unwrap().starts_with(b"\x89PNG"), "PNG bytes under the .png name");
+    assert!(std::fs::read(out.join("E.EXR")).unwrap().starts_with(&[0x76, 0x2f, 0x31, 0x01]), "EXR bytes under the .EXR name");
+}
+
+#[test]
+fn a_bad_output_directory_fails_before_anything_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, b"not a folder").unwrap();
+    let out = file.join("out");
+    let o = mirage(&["run", "graphs/checker_over_gradient.ron", "--backend", "cpu", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("cannot create output directory") && !text(&o).contains("steps ("), "refused before the run: {}", text(&o));
+}
+
+#[test]
+fn bench_refuses_zero_runs_and_gpu_probes_print_no_display_noise() {
+    let o = mirage(&["bench", "graphs/checker_over_gradient.ron", "--runs", "0"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["run", "graphs/checker_over_gradient.ron", "--backend", "gpu", "--out", dir.path().to_str().unwrap()])
+        .env_remove("XDG_RUNTIME_DIR")
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!text(&o).contains("XDG_RUNTIME_DIR"), "libwayland's probe message: {}", text(&o));
 }

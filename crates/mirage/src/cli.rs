@@ -457,12 +457,11 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     let mut execution = backend.prepare(loaded.plan.clone())?;
     let mut render = |time: f32, name: &dyn Fn(&str) -> String| -> Result<f64, MirageError> {
         let started = Instant::now();
-        let bar = indicatif::ProgressBar::new(loaded.plan.steps.len() as u64);
-        bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        let bar = crate::progress::run_bar(&loaded.plan);
         let frame = mirage_core::SubframeContext { time, ..Default::default() };
-        let images = execution.run(&frame, |i, node| {
-            bar.set_position(i as u64);
-            bar.set_message(node.to_string());
+        let images = execution.run(&frame, |_, what| {
+            bar.inc(1);
+            bar.set_message(what.to_string());
         });
         bar.finish_and_clear();
         let images = images?;

@@ -20,6 +20,8 @@ pub mod frames;
 pub mod glass;
 pub mod load;
 pub mod plugins;
+#[cfg(feature = "cli")]
+pub mod progress;
 #[cfg(feature = "charts")]
 pub mod plan_picture;
 pub mod mirror_ball;

@@ -23,6 +23,7 @@ struct Cli {
 enum Command {
     /// Run a graph and write its outputs.
     Run {
+        /// The graph file (RON).
         graph: PathBuf,
         /// cpu, gpu, or auto (a hardware GPU if there is one, else the CPU backend).
         #[arg(long, value_enum, default_value = "auto")]
@@ -81,6 +82,7 @@ enum Command {
     },
     /// Validate graph files without running them.
     Check {
+        /// The graph files to check.
         #[arg(required = true)]
         graphs: Vec<PathBuf>,
         #[command(flatten)]
@@ -88,6 +90,7 @@ enum Command {
     },
     /// Print the compiled plan: order, culled nodes, resources, memory, subframe regions.
     Plan {
+        /// The graph file (RON).
         graph: PathBuf,
         /// The plan as JSON.
         #[arg(long, conflicts_with_all = ["dot", "svg"])]
@@ -98,6 +101,7 @@ enum Command {
         /// The same picture laid out as SVG, with no Graphviz needed.
         #[arg(long)]
         svg: bool,
+        /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
         #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
         set: Vec<Override>,
         /// Show the plan with every step on its own: no fused passes (the results are the same, bit for bit).
@@ -108,6 +112,7 @@ enum Command {
     },
     /// The reference of every node kind: ports, parameters, defaults, ranges.
     Nodes {
+        /// As Markdown tables (the reference as a document).
         #[arg(long)]
         markdown: bool,
         /// Also the WGSL node kinds of this manifest or folder of them. Repeatable.
@@ -116,8 +121,12 @@ enum Command {
     },
     /// Error metrics between two images, in linear light.
     Compare {
+        /// The first image (PNG, JPEG, EXR or HDR).
         a: PathBuf,
+        /// The second image, of the same size.
         b: PathBuf,
+        /// As one JSON object: rmse, max_abs, psnr (null for identical images), identical,
+        /// non_finite, flip_mean.
         #[arg(long)]
         json: bool,
     },
@@ -125,6 +134,7 @@ enum Command {
     /// With `--report DIR` instead of a graph: every chart, its data and the examples, in an
     /// HTML report.
     Bench {
+        /// The graph file to time.
         #[arg(required_unless_present = "report")]
         graph: Option<PathBuf>,
         /// Write the speed-against-accuracy report into DIR: every `mirage chart` (SVG), their
@@ -165,8 +175,11 @@ enum Command {
     /// as a second ball approaches), `sphere-texgen` (per-vertex against per-pixel sphere
     /// mapping as the mesh gets finer), `bump`, `bump-time`, `blend-time`, `oit-depth` (see the
     /// README), `scaling` (frame time against resolution and subframes, per backend),
-    /// `accum-time` (edge anti-aliasing error against frame time per pattern and backend).
+    /// `accum-time` (edge anti-aliasing error against frame time per pattern and backend),
+    /// `framework` (compile and frame time against node count), `fog-time` (per-vertex fog's
+    /// error against frame time). A PNG of the chart is written beside the SVG.
     Chart {
+        /// Which chart.
         #[arg(value_enum)]
         chart: ChartKind,
         /// The SVG file to write (default: CHART.svg).
@@ -175,6 +188,7 @@ enum Command {
     },
     /// Run headless graph tests (default: tests/graphs and graphs).
     Test {
+        /// Test files or folders of them (default: tests/graphs and graphs).
         paths: Vec<PathBuf>,
         /// Write missing or changed goldens from the CPU backend.
         #[arg(long)]

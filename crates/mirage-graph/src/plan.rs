@@ -50,7 +50,7 @@ pub struct Resource {
     pub id: ResourceId,
     /// `node.port` of the producer.
     pub name: String,
-    #[serde(serialize_with = "serialize_display")]
+    #[serde(serialize_with = "serialize_port_type")]
     pub ty: PortType,
     #[serde(serialize_with = "serialize_format")]
     pub format: PixelFormat,
@@ -175,7 +175,7 @@ pub struct SubframeRegion {
 pub struct PlanOutput {
     pub name: String,
     pub resource: ResourceId,
-    #[serde(serialize_with = "serialize_display")]
+    #[serde(serialize_with = "serialize_port_type")]
     pub ty: PortType,
     #[serde(serialize_with = "serialize_debug")]
     pub format: FileFormat,
@@ -259,18 +259,61 @@ impl Plan {
     pub fn internal_resources(&self) -> Vec<ResourceId> {
         self.fused.iter().flat_map(|p| p.internal.iter().copied()).collect()
     }
+    /// The plan as JSON, its layout versioned by `schema_version` ([`PLAN_JSON_SCHEMA`]):
+    /// parameters typed (numbers, booleans, strings, arrays, enums as `{"variant", "fields"}`),
+    /// port types as objects (`{"kind": "Color", "alpha", "transfer"}`), formats by name.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("plans serialise")
+        let mut value = serde_json::to_value(self).expect("plans serialise");
+        if let serde_json::Value::Object(map) = &mut value {
+            map.insert("schema_version".into(), PLAN_JSON_SCHEMA.into());
+        }
+        serde_json::to_string_pretty(&value).expect("plans serialise")
     }
 }
 
 fn serialize_params<S: serde::Serializer>(p: &Params, s: S) -> Result<S::Ok, S::Error> {
-    use serde::ser::SerializeMap;
-    let mut m = s.serialize_map(None)?;
-    for (k, v) in p.iter() {
-        m.serialize_entry(k, &v.to_string())?;
+    params_json(p).serialize(s)
+}
+
+/// Parameters as typed JSON: numbers, booleans and strings as themselves, colours and vectors
+/// as arrays, an enum as `{"variant": NAME, "fields": {…}}`.
+fn params_json(p: &Params) -> serde_json::Value {
+    serde_json::Value::Object(p.iter().map(|(k, v)| (k.to_string(), param_json(v))).collect())
+}
+
+fn param_json(v: &crate::ParamValue) -> serde_json::Value {
+    use crate::ParamValue as V;
+    use serde_json::json;
+    match v {
+        V::Float(x) => json!(x),
+        V::Int(x) => json!(x),
+        V::Bool(x) => json!(x),
+        V::Str(x) => json!(x),
+        V::Path(x) => json!(x.display().to_string()),
+        V::Color(c) => json!(c),
+        V::Vec2(c) => json!(c),
+        V::Enum { variant, fields } => json!({ "variant": variant, "fields": params_json(fields) }),
+        V::Names(n) => json!(n),
+        V::Points(p) => json!(p),
     }
-    m.end()
+}
+
+/// A port type as JSON: `{"kind": "Color", "alpha": "premultiplied", "transfer": "linear"}`,
+/// `{"kind": "GBuffer", "attribute": "normal"}`, or `{"kind": "Depth"}` and the like.
+fn serialize_port_type<S: serde::Serializer>(t: &PortType, s: S) -> Result<S::Ok, S::Error> {
+    use serde_json::json;
+    let v = match t {
+        PortType::Color { alpha, transfer } => json!({
+            "kind": "Color",
+            "alpha": if *alpha == mirage_core::color::Alpha::Premultiplied { "premultiplied" } else { "straight" },
+            "transfer": if *transfer == mirage_core::color::Transfer::Linear { "linear" } else { "srgb" },
+        }),
+        PortType::GBuffer(attribute) => json!({ "kind": "GBuffer", "attribute": attribute }),
+        PortType::Depth => json!({ "kind": "Depth" }),
+        PortType::Scalar => json!({ "kind": "Scalar" }),
+        PortType::EnvMap => json!({ "kind": "EnvMap" }),
+    };
+    v.serialize(s)
 }
 fn serialize_dims<S: serde::Serializer>(d: &ContextDims, s: S) -> Result<S::Ok, S::Error> {
     s.collect_seq(d.names())
@@ -281,12 +324,12 @@ fn serialize_formats<S: serde::Serializer>(f: &[PixelFormat], s: S) -> Result<S:
 fn serialize_format<S: serde::Serializer>(f: &PixelFormat, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(f.name())
 }
-fn serialize_display<S: serde::Serializer, T: fmt::Display>(t: &T, s: S) -> Result<S::Ok, S::Error> {
-    s.collect_str(t)
-}
 fn serialize_debug<S: serde::Serializer, T: fmt::Debug>(t: &T, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(&format!("{t:?}"))
 }
+
+/// The version of [`Plan::to_json`]'s layout: raised whenever a field changes meaning or goes.
+pub const PLAN_JSON_SCHEMA: u32 = 2;
 
 fn mib(bytes: u64) -> String {
     format!("{:.2} MiB", bytes as f64 / (1024.0 * 1024.0))

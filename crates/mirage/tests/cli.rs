@@ -79,6 +79,13 @@ fn plan_json_lists_the_culled_branch_and_a_sound_memory_report() {
     let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let culled: Vec<&str> = plan["culled"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
     assert_eq!(culled, ["preview", "preview_tm"]);
+    // Versioned, with typed values: numbers as numbers, enums as variants, types as objects.
+    assert_eq!(plan["schema_version"], 2);
+    let step = |node: &str| plan["steps"].as_array().unwrap().iter().find(|s| s["node"] == node).unwrap().clone();
+    assert_eq!(step("ab")["params"]["t"], 0.25);
+    assert_eq!(step("display")["params"]["curve"]["variant"], "Aces");
+    assert_eq!(step("b")["params"]["pattern"]["fields"]["from"], serde_json::json!([1.0, 0.0, 0.0, 1.0]));
+    assert_eq!(plan["resources"][0]["ty"], serde_json::json!({ "kind": "Color", "alpha": "premultiplied", "transfer": "linear" }));
     let m = &plan["memory"];
     let (naive, aliased, bound) = (m["naive_bytes"].as_u64().unwrap(), m["aliased_bytes"].as_u64().unwrap(), m["lower_bound_bytes"].as_u64().unwrap());
     assert!(aliased < naive, "{m}");

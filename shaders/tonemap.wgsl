@@ -11,7 +11,7 @@ struct TonemapParams {
 }
 
 // Set per node when its pipeline is made (the curve's switch compiles away):
-// mirage_core::tonemap::ToneCurve::index, 0 linear, 1 Reinhard, 2 ACES.
+// mirage_core::tonemap::ToneCurve::index, 0 linear, 1 Reinhard, 2 ACES, 3 Khronos PBR Neutral.
 override tonemap_curve: u32 = 0u;
 
 // mirage_core::tonemap::hdr_input: NaN and negatives to 0, huge values capped.
@@ -37,14 +37,35 @@ fn tone_curve(curve: u32, c_in: f32) -> f32 {
     }
 }
 
-fn tonemap_channel(c: f32) -> f32 {
-    let t = tone_curve(tonemap_curve, c * tonemap_params.scale);
-    return srgb_encode(max(t, 0.0));
+// mirage_core::tonemap::pbr_neutral (Khronos PBR Neutral), on the colour as a whole.
+fn pbr_neutral(c_in: vec3<f32>) -> vec3<f32> {
+    let start_compression = 0.8 - 0.04;
+    let desaturation = 0.15;
+    let cc = vec3<f32>(hdr_input(c_in.r, 1e6), hdr_input(c_in.g, 1e6), hdr_input(c_in.b, 1e6));
+    let x = min(cc.r, min(cc.g, cc.b));
+    let offset = select(0.04, x - 6.25 * x * x, x < 0.08);
+    let c = cc - vec3<f32>(offset);
+    let peak = max(c.r, max(c.g, c.b));
+    if peak < start_compression {
+        return c;
+    }
+    let d = 1.0 - start_compression;
+    let new_peak = 1.0 - d * d / (peak + d - start_compression);
+    let g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0);
+    let scaled = c * (new_peak / peak);
+    return scaled + (vec3<f32>(new_peak) - scaled) * g;
 }
 
 fn tonemap_pixel(px: vec2<i32>, input: vec4<f32>) -> vec4<f32> {
     let p = unpremultiply(input);
-    return vec4<f32>(tonemap_channel(p.r), tonemap_channel(p.g), tonemap_channel(p.b), p.a);
+    let exposed = p.rgb * tonemap_params.scale;
+    var t: vec3<f32>;
+    if tonemap_curve == 3u {
+        t = pbr_neutral(exposed);
+    } else {
+        t = vec3<f32>(tone_curve(tonemap_curve, exposed.r), tone_curve(tonemap_curve, exposed.g), tone_curve(tonemap_curve, exposed.b));
+    }
+    return vec4<f32>(srgb_encode(max(t.r, 0.0)), srgb_encode(max(t.g, 0.0)), srgb_encode(max(t.b, 0.0)), p.a);
 }
 
 // @end-pixel-library

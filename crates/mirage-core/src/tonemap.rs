@@ -10,6 +10,9 @@ pub enum ToneCurve {
     Reinhard,
     /// Narkowicz's fit of the ACES filmic curve, clamped to [0, 1].
     Aces,
+    /// The Khronos PBR Neutral tone mapper ([`pbr_neutral`]): on the colour as a whole, not per
+    /// channel.
+    PbrNeutral,
 }
 
 /// The domain of the curves that map HDR to [0, 1] (Reinhard, ACES): NaN and negative values
@@ -33,10 +36,12 @@ pub fn exposure_scale(stops: f32) -> f32 {
     stops.exp2()
 }
 
+/// The per-channel curves; [`ToneCurve::PbrNeutral`] maps the colour as a whole ([`tonemap`]
+/// applies it), so here it passes the channel through.
 #[inline]
 pub fn tone_curve(curve: ToneCurve, c: f32) -> f32 {
     match curve {
-        ToneCurve::Linear => c,
+        ToneCurve::Linear | ToneCurve::PbrNeutral => c,
         ToneCurve::Reinhard => {
             let c = hdr_input(c, f32::MAX);
             c / (1.0 + c)
@@ -48,14 +53,46 @@ pub fn tone_curve(curve: ToneCurve, c: f32) -> f32 {
     }
 }
 
+/// The Khronos PBR Neutral tone mapper (KhronosGroup/ToneMapping, PBR_Neutral: its
+/// specification's equations, in the order its sample GLSL evaluates them): with F90 = 0.04,
+/// Ks = 0.8 − F90 and Kd = 0.15, x = min(R, G, B), f = x − x²/(4·F90) below 2·F90 else F90,
+/// p = max(c − f); at or below Ks the colour is c − f, above it
+/// (c − f)·(pn/p)·g + pn·(1 − g) with pn = 1 − (1 − Ks)²/(p + 1 − 2·Ks) and
+/// g = 1/(Kd·(p − pn) + 1). Linear Rec. 709 in, linear [0, 1] out, no hue shift. Input as
+/// [`hdr_input`] takes it: NaN and negatives 0, huge values capped at 1e6 (where the result is
+/// already 1 to f32's precision), so +∞ gives white.
+#[inline]
+pub fn pbr_neutral(c: [f32; 3]) -> [f32; 3] {
+    const START_COMPRESSION: f32 = 0.8 - 0.04;
+    const DESATURATION: f32 = 0.15;
+    let c = c.map(|v| hdr_input(v, 1e6));
+    let x = c[0].min(c[1]).min(c[2]);
+    let offset = if x < 0.08 { x - 6.25 * x * x } else { 0.04 };
+    let c = c.map(|v| v - offset);
+    let peak = c[0].max(c[1]).max(c[2]);
+    if peak < START_COMPRESSION {
+        return c;
+    }
+    let d = 1.0 - START_COMPRESSION;
+    let new_peak = 1.0 - d * d / (peak + d - START_COMPRESSION);
+    let g = 1.0 - 1.0 / (DESATURATION * (peak - new_peak) + 1.0);
+    // mix(c · new_peak / peak, new_peak, g)
+    c.map(|v| {
+        let scaled = v * (new_peak / peak);
+        scaled + (new_peak - scaled) * g
+    })
+}
+
 /// Exposure, curve and optional sRGB encode of the colour channels; alpha passes through.
 #[inline]
 pub fn tonemap(p: Rgba, scale: f32, curve: ToneCurve, encode_srgb: bool) -> Rgba {
-    let f = |c: f32| {
-        let t = tone_curve(curve, c * scale);
-        if encode_srgb { crate::color::srgb_encode(t.max(0.0)) } else { t }
+    let exposed = [p[0] * scale, p[1] * scale, p[2] * scale];
+    let t = match curve {
+        ToneCurve::PbrNeutral => pbr_neutral(exposed),
+        _ => exposed.map(|c| tone_curve(curve, c)),
     };
-    [f(p[0]), f(p[1]), f(p[2]), p[3]]
+    let f = |t: f32| if encode_srgb { crate::color::srgb_encode(t.max(0.0)) } else { t };
+    [f(t[0]), f(t[1]), f(t[2]), p[3]]
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ use mirage_core::jitter::{Pattern, SplitMix64, coprime_stride, permuted, radical
 use mirage_core::metrics::{compare, difference_image};
 use mirage_core::pattern::Pattern as ImagePattern;
 use mirage_core::shading::lambert;
-use mirage_core::tonemap::{ToneCurve, exposure_scale, tone_curve, tonemap};
+use mirage_core::tonemap::{ToneCurve, exposure_scale, pbr_neutral, tone_curve, tonemap};
 use mirage_core::color::{Alpha, Transfer};
 use mirage_core::{ContextDims, PixelFormat, RgbaImage, SubframeContext};
 
@@ -96,6 +96,60 @@ fn exposure_is_two_to_the_stops() {
     assert_rel(exposure_scale(-1.5), 0.5 / std::f64::consts::SQRT_2, 1.2e-7, "2^-1.5");
 }
 
+/// The Khronos PBR Neutral specification's equations (KhronosGroup/ToneMapping,
+/// PBR_Neutral/README.md), in f64 and as the specification writes them.
+fn pbr_neutral_spec(c: [f64; 3]) -> [f64; 3] {
+    let (f90, ks, kd) = (0.04, 0.8 - 0.04, 0.15);
+    let x = c[0].min(c[1]).min(c[2]);
+    let f = if x <= 2.0 * f90 { x - x * x / (4.0 * f90) } else { f90 };
+    let p = (c[0] - f).max(c[1] - f).max(c[2] - f);
+    if p <= ks {
+        return c.map(|v| v - f);
+    }
+    let pn = 1.0 - (1.0 - ks) * (1.0 - ks) / (p + 1.0 - 2.0 * ks);
+    let g = 1.0 / (kd * (p - pn) + 1.0);
+    c.map(|v| (v - f) * (pn / p) * g + pn * (1.0 - g))
+}
+
+#[test]
+fn pbr_neutral_follows_the_khronos_specification() {
+    // Over a grid of colours from black to 64, below and above the compression start.
+    let levels = [0.0, 0.01, 0.05, 0.079, 0.08, 0.2, 0.5, 0.76, 0.8, 0.9, 1.0, 1.5, 3.0, 10.0, 64.0];
+    let mut worst = 0.0f64;
+    for &r in &levels {
+        for &g in &levels {
+            for &b in &levels {
+                let got = pbr_neutral([r as f32, g as f32, b as f32]);
+                let want = pbr_neutral_spec([r, g, b]);
+                for i in 0..3 {
+                    worst = worst.max((f64::from(got[i]) - want[i]).abs());
+                    assert!((0.0..=1.0).contains(&got[i]), "PbrNeutral({r}, {g}, {b}) = {got:?} leaves [0, 1]");
+                }
+            }
+        }
+    }
+    assert!(worst <= 1e-6, "f32 against the specification's f64: {worst:e}");
+    // The specification's guarantee: base colours in [0.08, 0.8]³ come out less F90 = 0.04.
+    for c in [[0.08, 0.5, 0.8], [0.3, 0.3, 0.3], [0.8, 0.8, 0.8], [0.1, 0.7, 0.25]] {
+        let got = pbr_neutral(c);
+        for i in 0..3 {
+            assert!((got[i] - (c[i] - 0.04)).abs() <= 1e-7, "{c:?} → {got:?}");
+        }
+    }
+    // No hue shift: only the plane of the colour and the white axis, so the ratio of channel
+    // differences stays.
+    for c in [[2.0f32, 1.0, 0.5], [0.9, 0.3, 0.1], [20.0, 5.0, 1.0]] {
+        let o = pbr_neutral(c);
+        let (a, b) = ((c[0] - c[1]) / (c[1] - c[2]), (o[0] - o[1]) / (o[1] - o[2]));
+        assert!((a - b).abs() <= 1e-4 * a.abs(), "{c:?} → {o:?}: {a} against {b}");
+    }
+    // Brighter grey is brighter, up to white; +∞ is white, NaN and negatives black.
+    let greys: Vec<f32> = [0.5f32, 1.0, 2.0, 4.0, 16.0, 1e3].iter().map(|&v| pbr_neutral([v; 3])[0]).collect();
+    assert!(greys.windows(2).all(|w| w[0] < w[1]) && greys[5] > 0.999, "{greys:?}");
+    assert_eq!(pbr_neutral([f32::NAN, -1.0, 0.0]), [0.0; 3]);
+    assert!(pbr_neutral([f32::INFINITY; 3]).iter().all(|&v| v > 0.9999 && v <= 1.0));
+}
+
 #[test]
 fn tonemap_applies_scale_then_curve_then_srgb_and_keeps_alpha() {
     let p = [0.3, 0.05, 1.5, 0.625];
@@ -105,6 +159,7 @@ fn tonemap_applies_scale_then_curve_then_srgb_and_keeps_alpha() {
             ToneCurve::Linear => x,
             ToneCurve::Reinhard => x / (1.0 + x),
             ToneCurve::Aces => aces_f64(x),
+            ToneCurve::PbrNeutral => unreachable!("not a per-channel curve: checked below"),
         };
         let plain = tonemap(p, scale, curve, false);
         let encoded = tonemap(p, scale, curve, true);
@@ -116,6 +171,13 @@ fn tonemap_applies_scale_then_curve_then_srgb_and_keeps_alpha() {
         assert_eq!(plain[3], 0.625);
         assert_eq!(encoded[3], 0.625);
     }
+    // PbrNeutral maps the exposed colour as a whole, then encodes.
+    let want = pbr_neutral_spec([0.3 * 1.5, 0.05 * 1.5, 1.5 * 1.5]);
+    let got = tonemap(p, scale, ToneCurve::PbrNeutral, true);
+    for i in 0..3 {
+        assert_rel(got[i], srgb_encode_f64(want[i]), 2e-6, &format!("PbrNeutral encoded channel {i}"));
+    }
+    assert_eq!(got[3], 0.625);
     // Negative light encodes as 0 (the encode takes max(0, t)); unencoded it passes through.
     assert_eq!(tonemap([-0.5, 0.0, 0.0, 1.0], 1.0, ToneCurve::Linear, true)[0], 0.0);
     assert_eq!(tonemap([-0.5, 0.0, 0.0, 1.0], 1.0, ToneCurve::Linear, false)[0], -0.5);
@@ -134,6 +196,8 @@ fn curve_and_fog_indices_are_the_shaders_labels() {
     let tonemap_wgsl = include_str!("../../../shaders/tonemap.wgsl");
     assert_eq!(wgsl_case_containing(tonemap_wgsl, "c / (1.0 + c)"), Some(ToneCurve::Reinhard.index()));
     assert_eq!(wgsl_case_containing(tonemap_wgsl, "2.51 * c"), Some(ToneCurve::Aces.index()));
+    // PbrNeutral is the branch on the colour as a whole.
+    assert!(tonemap_wgsl.contains(&format!("if tonemap_curve == {}u {{\n        t = pbr_neutral(exposed);", ToneCurve::PbrNeutral.index())));
     // Linear is the shader's `default`: no case label may claim its index.
     assert!(!tonemap_wgsl.contains(&format!("case {}u", ToneCurve::Linear.index())));
     // fog.wgsl: `if fog_mode == 0u { linear } else if fog_mode == 1u { exp } else { exp2 }`.

@@ -122,7 +122,7 @@ fn composites(format: &str) -> Vec<(String, String)> {
     // An HDR ramp with alpha (0 at the left edge, so unpremultiply's α = 0 branch is hit)
     // through every curve and a non-zero exposure.
     let hdr = r#""g": Pattern(pattern: Gradient(direction: Vertical, from: (0, 0, 0, 0), to: (4, 2, 0.5, 1))),"#;
-    for curve in ["Linear", "Reinhard", "Aces"] {
+    for curve in ["Linear", "Reinhard", "Aces", "PbrNeutral"] {
         for exposure in [0.0, 1.5] {
             cases.push((
                 format!("tonemap {curve} exposure {exposure}"),

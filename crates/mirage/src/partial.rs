@@ -109,9 +109,14 @@ pub fn run_partial(registry: &Registry, graph: &Path, overrides: &[Override], ba
         eprintln!("{}: partial {first}..{last} complete, skipped", dir.display());
         return Ok(manifest);
     }
-    // Each accumulation takes its range; the graph's outputs are the accumulations' sums.
+    // Each accumulation takes its range, its sum stored in f32 whatever its declared format (the
+    // merge rounds the whole sum to that format once, as the single run does); the graph's
+    // outputs are the accumulations' sums.
     let mut partial = overrides.to_vec();
-    partial.extend(manifest.accumulations.iter().map(|(node, _)| Override { node: node.clone(), param: "partial".into(), value: format!("Range(first: {first}, last: {last})") }));
+    for (node, _) in &manifest.accumulations {
+        partial.push(Override { node: node.clone(), param: "partial".into(), value: format!("Range(first: {first}, last: {last})") });
+        partial.push(Override { node: node.clone(), param: "format".into(), value: "Rgba32Float".into() });
+    }
     let loaded = load_graph_edited(graph, &registry.specs, &partial, limits, |doc| {
         doc.outputs = manifest
             .accumulations

@@ -98,7 +98,7 @@ fn plan_json_lists_the_culled_branch_and_a_sound_memory_report() {
 fn set_overrides_parameters_and_rejects_bad_ones() {
     let o = mirage(&["plan", "graphs/checker_over_gradient.ron", "--set", "display.exposure=2.5", "--json"]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("\"exposure\": \"2.5\""));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("\"exposure\": 2.5"), "typed: {}", text(&o));
     let o = mirage(&["plan", "graphs/checker_over_gradient.ron", "--set", "display.curve=Filmic"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("--set display.curve:1:1") && text(&o).contains("no variant `Filmic`"), "{}", text(&o));

@@ -25,6 +25,14 @@ pub fn unpremultiply(p: Rgba) -> Rgba {
     if p[3] > 0.0 { [p[0] / p[3], p[1] / p[3], p[2] / p[3], p[3]] } else { [0.0; 4] }
 }
 
+/// A pixel whose colour is `transfer`-encoded with the `alpha` convention, as linear
+/// premultiplied colour (how EXR stores colour, and what compositing nodes take).
+#[inline]
+pub fn linear_premultiplied(p: Rgba, transfer: Transfer, alpha: Alpha) -> Rgba {
+    let p = if transfer == Transfer::Srgb { [srgb_decode(p[0]), srgb_decode(p[1]), srgb_decode(p[2]), p[3]] } else { p };
+    if alpha == Alpha::Straight { premultiply(p) } else { p }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

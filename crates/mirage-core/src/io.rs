@@ -1,6 +1,6 @@
 //! Image files: decode into linear, premultiplied RGBA f32; encode atomically (temp + rename).
 
-use crate::color::{Alpha, Transfer, premultiply, srgb_decode, srgb_encode, unpremultiply};
+use crate::color::{Alpha, Transfer, linear_premultiplied, premultiply, srgb_decode, srgb_encode, unpremultiply};
 use crate::{Rgba, RgbaImage};
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -16,26 +16,119 @@ pub enum IoError {
 /// The file encodings an output can be written in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FileFormat {
-    /// OpenEXR, 32-bit float, linear, premultiplied alpha.
-    Exr,
+    /// OpenEXR, linear, premultiplied alpha, in half or float channels.
+    Exr(ExrEncoding),
     /// PNG, 8 bits per channel, sRGB, straight alpha.
     Png8,
     /// PNG, 16 bits per channel, sRGB, straight alpha.
     Png16,
 }
 
+/// How an EXR output stores its channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ExrEncoding {
+    pub pixels: ExrPixels,
+    pub compression: ExrCompression,
+}
+
+impl ExrEncoding {
+    /// 32-bit float channels, ZIP-compressed scan lines in blocks of 16 (lossless; what
+    /// compositors write by default).
+    pub const DEFAULT: ExrEncoding = ExrEncoding { pixels: ExrPixels::Float, compression: ExrCompression::Zip };
+}
+
+impl Default for ExrEncoding {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// An EXR channel's sample type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ExrPixels {
+    /// 16-bit float (IEEE 754 binary16, rounded to nearest even).
+    Half,
+    /// 32-bit float.
+    Float,
+}
+
+/// An EXR file's compression; all are lossless.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ExrCompression {
+    None,
+    Rle,
+    /// ZIP, one scan line per block.
+    Zip1,
+    /// ZIP, 16 scan lines per block.
+    Zip,
+    /// Wavelet and Huffman (best on noisy, photographic images).
+    Piz,
+}
+
+impl ExrPixels {
+    pub const NAMES: [&'static str; 2] = ["Half", "Float"];
+    pub fn from_name(name: &str) -> Option<Self> {
+        [ExrPixels::Half, ExrPixels::Float].into_iter().find(|p| p.name() == name)
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ExrPixels::Half => "Half",
+            ExrPixels::Float => "Float",
+        }
+    }
+}
+
+impl ExrCompression {
+    pub const NAMES: [&'static str; 5] = ["None", "Rle", "Zip1", "Zip", "Piz"];
+    pub fn from_name(name: &str) -> Option<Self> {
+        [ExrCompression::None, ExrCompression::Rle, ExrCompression::Zip1, ExrCompression::Zip, ExrCompression::Piz].into_iter().find(|c| c.name() == name)
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ExrCompression::None => "None",
+            ExrCompression::Rle => "Rle",
+            ExrCompression::Zip1 => "Zip1",
+            ExrCompression::Zip => "Zip",
+            ExrCompression::Piz => "Piz",
+        }
+    }
+    fn exr(self) -> exr::compression::Compression {
+        use exr::compression::Compression as C;
+        match self {
+            ExrCompression::None => C::Uncompressed,
+            ExrCompression::Rle => C::RLE,
+            ExrCompression::Zip1 => C::ZIP1,
+            ExrCompression::Zip => C::ZIP16,
+            ExrCompression::Piz => C::PIZ,
+        }
+    }
+}
+
+/// As a graph file writes it: `Png8`, `Png16`, `Exr(pixels: Float, compression: Zip)`.
+impl std::fmt::Display for FileFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FileFormat::Exr(e) => write!(f, "Exr(pixels: {}, compression: {})", e.pixels.name(), e.compression.name()),
+            other => f.write_str(other.name()),
+        }
+    }
+}
+
 impl FileFormat {
+    /// EXR in the default encoding.
+    pub const EXR: FileFormat = FileFormat::Exr(ExrEncoding::DEFAULT);
+
     /// As a graph file writes it.
     pub fn name(self) -> &'static str {
         match self {
-            FileFormat::Exr => "Exr",
+            FileFormat::Exr(_) => "Exr",
             FileFormat::Png8 => "Png8",
             FileFormat::Png16 => "Png16",
         }
     }
     pub fn extension(self) -> &'static str {
         match self {
-            FileFormat::Exr => "exr",
+            FileFormat::Exr(_) => "exr",
             FileFormat::Png8 | FileFormat::Png16 => "png",
         }
     }
@@ -198,7 +291,7 @@ pub fn stage_image(path: &Path, image: &RgbaImage, format: FileFormat, content: 
     let prefix = format!("{TEMP_PREFIX}{}-", std::process::id());
     let tmp = tempfile::Builder::new().prefix(&prefix).suffix(".tmp").tempfile_in(dir).map_err(|e| err(e.to_string()))?;
     match format {
-        FileFormat::Exr => write_exr(tmp.path(), image, content).map_err(err)?,
+        FileFormat::Exr(encoding) => write_exr(tmp.path(), image, content, encoding).map_err(err)?,
         FileFormat::Png8 | FileFormat::Png16 => {
             let mut w = BufWriter::new(tmp.as_file());
             write_png(&mut w, image, format == FileFormat::Png16, content).map_err(err)?;
@@ -220,25 +313,52 @@ pub fn write_image(path: &Path, image: &RgbaImage, format: FileFormat, transfer:
     stage_image(path, image, format, Content::Color { transfer, alpha })?.commit()
 }
 
-fn write_exr(path: &Path, image: &RgbaImage, content: Content) -> Result<(), String> {
-    let w = image.width() as usize;
-    let stored = |p: Rgba| match content {
-        Content::Data => p,
-        Content::Color { transfer, alpha } => {
-            let p = if transfer == Transfer::Srgb { [srgb_decode(p[0]), srgb_decode(p[1]), srgb_decode(p[2]), p[3]] } else { p };
-            if alpha == Alpha::Straight { premultiply(p) } else { p }
+fn write_exr(path: &Path, image: &RgbaImage, content: Content, encoding: ExrEncoding) -> Result<(), String> {
+    use exr::image::{Encoding, Image, Layer, SpecificChannels};
+    use exr::math::Vec2;
+    use exr::meta::attribute::{Chromaticities, LineOrder, Text};
+    use exr::meta::header::{ImageAttributes, LayerAttributes};
+    use exr::prelude::WritableImage as _;
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let stored = |x: usize, y: usize| -> Rgba {
+        let p = image.pixels()[y * w + x];
+        match content {
+            Content::Data => p,
+            Content::Color { transfer, alpha } => linear_premultiplied(p, transfer, alpha),
         }
     };
-    use exr::prelude::WritableImage as _;
-    let channels = exr::image::SpecificChannels::rgba(|exr::math::Vec2(x, y): exr::math::Vec2<usize>| {
-        let p = stored(image.pixels()[y * w + x]);
-        (p[0], p[1], p[2], p[3])
-    });
     // Blocks in increasing order: the compression runs in parallel and, with an unspecified
     // order, writes blocks as they finish, so two runs of one image gave different bytes (a
-    // render farm's rerun must reproduce a file exactly).
-    let encoding = exr::image::Encoding { line_order: exr::meta::attribute::LineOrder::Increasing, ..exr::image::Encoding::FAST_LOSSLESS };
-    exr::image::Image::from_encoded_channels((w, image.height() as usize), encoding, channels).write().to_file(path).map_err(|e| e.to_string())
+    // render farm's rerun must reproduce a file exactly). Scan lines, as compositors write.
+    let blocks = Encoding { compression: encoding.compression.exr(), blocks: exr::image::Blocks::ScanLines, line_order: LineOrder::Increasing };
+    let mut attributes = ImageAttributes::new(exr::meta::attribute::IntegerBounds::from_dimensions((w, h)));
+    if matches!(content, Content::Color { .. }) {
+        // Colour is linear Rec. 709 / sRGB primaries with a D65 white point.
+        attributes.chromaticities = Some(Chromaticities {
+            red: Vec2(0.64, 0.33),
+            green: Vec2(0.30, 0.60),
+            blue: Vec2(0.15, 0.06),
+            white: Vec2(0.3127, 0.3290),
+        });
+    }
+    let layer = LayerAttributes { software_name: Some(Text::from(concat!("mirage ", env!("CARGO_PKG_VERSION")))), ..LayerAttributes::default() };
+    let write = |result: exr::error::UnitResult| result.map_err(|e| e.to_string());
+    match encoding.pixels {
+        ExrPixels::Float => {
+            let channels = SpecificChannels::rgba(|Vec2(x, y): Vec2<usize>| {
+                let p = stored(x, y);
+                (p[0], p[1], p[2], p[3])
+            });
+            write(Image::new(attributes.clone(), Layer::new((w, h), layer.clone(), blocks, channels)).write().to_file(path))
+        }
+        ExrPixels::Half => {
+            let channels = SpecificChannels::rgba(|Vec2(x, y): Vec2<usize>| {
+                let p = stored(x, y).map(half::f16::from_f32);
+                (p[0], p[1], p[2], p[3])
+            });
+            write(Image::new(attributes.clone(), Layer::new((w, h), layer.clone(), blocks, channels)).write().to_file(path))
+        }
+    }
 }
 
 fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, content: Content) -> Result<(), String> {
@@ -287,7 +407,7 @@ mod tests {
     fn exr_round_trips_exactly() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("a.exr");
-        write_image(&path, &sample(), FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
+        write_image(&path, &sample(), FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).unwrap();
         assert_eq!(load_image(&path).unwrap(), sample());
     }
 
@@ -302,7 +422,7 @@ mod tests {
         let bytes: Vec<Vec<u8>> = (0..6)
             .map(|i| {
                 let path = dir.path().join(format!("{i}.exr"));
-                write_image(&path, &image, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
+                write_image(&path, &image, FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).unwrap();
                 std::fs::read(&path).unwrap()
             })
             .collect();
@@ -331,7 +451,7 @@ mod tests {
         std::fs::write(&path, b"old").unwrap();
         // A directory that does not exist: the write fails before anything is renamed.
         let bad = dir.path().join("missing").join("x.exr");
-        assert!(write_image(&bad, &sample(), FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).is_err());
+        assert!(write_image(&bad, &sample(), FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).is_err());
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left behind");
     }

@@ -846,20 +846,20 @@ fn png_bytes_are_the_encoded_values() {
 
     // EXR holds linear premultiplied f32: straight sRGB input is decoded and premultiplied.
     let path_exr = dir.path().join("s.exr");
-    write_image(&path_exr, &enc, FileFormat::Exr, Transfer::Srgb, Alpha::Straight).unwrap();
+    write_image(&path_exr, &enc, FileFormat::EXR, Transfer::Srgb, Alpha::Straight).unwrap();
     let back = load_image(&path_exr).unwrap().pixels()[0];
     for c in 0..3 {
         assert!((back[c] as f64 - srgb_decode_f64([0.5f32, 0.2, 1.0][c] as f64)).abs() < 2e-7, "exr channel {c}");
     }
     let half = RgbaImage::from_pixels(1, 1, vec![[0.5, 0.25, 1.0, 0.5]]).unwrap();
-    write_image(&path_exr, &half, FileFormat::Exr, Transfer::Linear, Alpha::Straight).unwrap();
+    write_image(&path_exr, &half, FileFormat::EXR, Transfer::Linear, Alpha::Straight).unwrap();
     assert_eq!(load_image(&path_exr).unwrap().pixels()[0], [0.25, 0.125, 0.5, 0.5]);
     // A 3 × 2 image of distinct pixels comes back in place (rows and columns not swapped).
     let px: Vec<[f32; 4]> = (0..6).map(|i| [i as f32 / 8.0, 1.0 - i as f32 / 8.0, 0.5, 1.0]).collect();
     let grid = RgbaImage::from_pixels(3, 2, px).unwrap();
-    write_image(&path_exr, &grid, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
+    write_image(&path_exr, &grid, FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).unwrap();
     assert_eq!(load_image(&path_exr).unwrap(), grid);
-    assert_eq!(FileFormat::Exr.extension(), "exr");
+    assert_eq!(FileFormat::EXR.extension(), "exr");
     assert_eq!(FileFormat::Png8.extension(), "png");
     assert_eq!(FileFormat::Png16.extension(), "png");
 }

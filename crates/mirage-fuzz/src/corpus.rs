@@ -87,7 +87,7 @@ pub fn image_seeds(dir: &Path, plate: Option<&Path>) -> Vec<(&'static str, Vec<u
     let pixels = (0..12).map(|i| [i as f32 / 12.0, 0.5, 1.0 - i as f32 / 12.0, 0.25 + i as f32 / 16.0]).collect();
     let image = RgbaImage::from_pixels(4, 3, pixels).expect("4 × 3");
     let mut seeds = Vec::new();
-    for (ext, format) in [("png", FileFormat::Png8), ("png", FileFormat::Png16), ("exr", FileFormat::Exr)] {
+    for (ext, format) in [("png", FileFormat::Png8), ("png", FileFormat::Png16), ("exr", FileFormat::EXR)] {
         let path = dir.join(format!("seed.{ext}"));
         if write_image(&path, &image, format, Transfer::Linear, Alpha::Premultiplied).is_ok()
             && let Ok(bytes) = std::fs::read(&path)

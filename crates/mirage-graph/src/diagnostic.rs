@@ -150,6 +150,13 @@ impl Diagnostic {
     }
 }
 
+/// How [`Diagnostics::render_styled`] draws: plain text, or ANSI colours for a terminal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Style {
+    Plain,
+    Ansi,
+}
+
 /// A non-empty list of diagnostics: what a failed phase returns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostics(pub Vec<Diagnostic>);
@@ -169,9 +176,14 @@ impl Diagnostics {
     /// [`Self::SHOWN`] errors, then how many more there are (a file with thousands of mistakes
     /// on one line must not print that line thousands of times).
     pub fn render(&self, sources: &SourceMap) -> String {
+        self.render_styled(sources, Style::Plain)
+    }
+
+    /// [`Self::render`] in `style`: plain text, or with ANSI colours for a terminal.
+    pub fn render_styled(&self, sources: &SourceMap, style: Style) -> String {
         use codespan_reporting::diagnostic::{Diagnostic as CsDiagnostic, Label};
         use codespan_reporting::files::SimpleFiles;
-        use codespan_reporting::term::{self, Config};
+        use codespan_reporting::term::{self, Config, termcolor::Ansi};
         let mut files = SimpleFiles::new();
         for i in 0..sources.files.len() {
             files.add(sources.name(SourceId(i)).to_string(), sources.text(SourceId(i)).to_string());
@@ -190,7 +202,14 @@ impl Diagnostics {
             if let Some(h) = &d.help {
                 cs = cs.with_notes(vec![format!("help: {h}")]);
             }
-            match term::emit_into_string(&Config::default(), &files, &cs) {
+            let rendered = match style {
+                Style::Plain => term::emit_into_string(&Config::default(), &files, &cs),
+                Style::Ansi => {
+                    let mut ansi = Ansi::new(Vec::new());
+                    term::emit_to_write_style(&mut ansi, &Config::default(), &files, &cs).map(|()| String::from_utf8_lossy(&ansi.into_inner()).into_owned())
+                }
+            };
+            match rendered {
                 Ok(text) => out.push_str(&text),
                 Err(_) => {
                     out.push_str(&d.headline(sources));

@@ -7,7 +7,7 @@ use crate::param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};
 use crate::registry::Registry;
 use crate::spec::NodeSpec;
 use mirage_core::InputLimits;
-use mirage_core::io::FileFormat;
+use mirage_core::io::{ExrCompression, ExrPixels, FileFormat};
 use serde::Deserialize;
 use serde::de::{self, DeserializeSeed, EnumAccess, Error as _, MapAccess, SeqAccess, VariantAccess, Visitor};
 use std::fmt;
@@ -785,12 +785,12 @@ impl OutputSeed<'_> {
             name_span: None,
             reference,
             reference_span: slice.and_then(|s| self.ctx.span(s)),
-            format: FileFormat::Exr,
+            format: FileFormat::EXR,
             file: String::new(),
         }
     }
 }
-const OUTPUT_FIELDS: &[&str] = &["from", "format", "file"];
+const OUTPUT_FIELDS: &[&str] = &["from", "format", "file", "pixels", "compression"];
 impl<'de> Visitor<'de> for OutputSeed<'_> {
     type Value = OutputDecl;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
@@ -806,8 +806,22 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
         let mut out = self.decl(String::new(), None);
         let mut has_from = false;
         let (mut format_given, mut file_span) = (false, None);
+        // EXR's own fields, applied once the format is known: the value and where it is written.
+        let (mut pixels, mut compression) = (None, None);
         while let Some((key, slice_span)) = map.next_key_seed(KeySeed)? {
             match key {
+                "pixels" => {
+                    let (p, slice) = map.next_value_seed(KeySeed)?;
+                    let span = slice.and_then(|s| self.ctx.span(s));
+                    let p = ExrPixels::from_name(p).ok_or_else(|| located(span, format!("unknown EXR pixel type `{p}`; {}", suggest(p, ExrPixels::NAMES))))?;
+                    pixels = Some((p, span));
+                }
+                "compression" => {
+                    let (c, slice) = map.next_value_seed(KeySeed)?;
+                    let span = slice.and_then(|s| self.ctx.span(s));
+                    let c = ExrCompression::from_name(c).ok_or_else(|| located(span, format!("unknown EXR compression `{c}`; {}", suggest(c, ExrCompression::NAMES))))?;
+                    compression = Some((c, span));
+                }
                 "from" => {
                     let (r, slice) = map.next_value_seed(StrSeed)?;
                     out.reference = r;
@@ -818,7 +832,7 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
                     let (f, slice) = map.next_value_seed(KeySeed)?;
                     format_given = true;
                     out.format = match f {
-                        "Exr" => FileFormat::Exr,
+                        "Exr" => FileFormat::EXR,
                         "Png8" => FileFormat::Png8,
                         "Png16" => FileFormat::Png16,
                         other => {
@@ -850,7 +864,7 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
         if !out.file.is_empty() {
             let ext = out.file.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
             let of_ext = match ext.as_deref() {
-                Some("exr") => Some(FileFormat::Exr),
+                Some("exr") => Some(FileFormat::EXR),
                 Some("png") => Some(if out.format == FileFormat::Png16 { FileFormat::Png16 } else { FileFormat::Png8 }),
                 _ => None,
             };
@@ -861,6 +875,17 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
                     return Err(located(file_span, format!("output file `{}` is named as {} but its format is {}: name it `{stem}.{}`, or leave `format` out to follow the name", out.file, f.name(), out.format.name(), out.format.extension())));
                 }
                 Some(f) => out.format = f,
+            }
+        }
+        match &mut out.format {
+            FileFormat::Exr(encoding) => {
+                encoding.pixels = pixels.map_or(encoding.pixels, |(p, _)| p);
+                encoding.compression = compression.map_or(encoding.compression, |(c, _)| c);
+            }
+            png => {
+                if let Some((field, span)) = pixels.map(|(_, s)| ("pixels", s)).or(compression.map(|(_, s)| ("compression", s))) {
+                    return Err(located(span, format!("`{field}` is an EXR setting, and this output is {}", png.name())));
+                }
             }
         }
         Ok(out)

@@ -27,7 +27,7 @@ pub mod verify;
 pub mod work;
 
 pub use compile::compile;
-pub use diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, read_source};
+pub use diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, Style, read_source};
 pub use document::{Document, parse_document};
 pub use graph::{Graph, GraphNode};
 pub use node_error::{NodeError, NodeErrorKind};

@@ -177,7 +177,7 @@ pub struct PlanOutput {
     pub resource: ResourceId,
     #[serde(serialize_with = "serialize_port_type")]
     pub ty: PortType,
-    #[serde(serialize_with = "serialize_debug")]
+    #[serde(serialize_with = "serialize_display")]
     pub format: FileFormat,
     pub file: String,
 }
@@ -209,6 +209,18 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// How many times a run reports progress: each top-level step once, and each subframe of a
+    /// top-level driver once more.
+    pub fn progress_ticks(&self) -> u64 {
+        let subframes: u64 = self
+            .regions
+            .iter()
+            .filter(|r| self.top_steps.contains(&r.driver))
+            .map(|r| self.steps[r.driver].params.int("subframes").map_or(1, |n| n.max(1) as u64))
+            .sum();
+        self.top_steps.len() as u64 + subframes
+    }
+
     /// The subframe region a step drives, if it drives one.
     pub fn region_of(&self, driver: usize) -> Option<&SubframeRegion> {
         self.regions.iter().find(|r| r.driver == driver)
@@ -324,12 +336,13 @@ fn serialize_formats<S: serde::Serializer>(f: &[PixelFormat], s: S) -> Result<S:
 fn serialize_format<S: serde::Serializer>(f: &PixelFormat, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(f.name())
 }
-fn serialize_debug<S: serde::Serializer, T: fmt::Debug>(t: &T, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(&format!("{t:?}"))
+fn serialize_display<S: serde::Serializer, T: fmt::Display>(t: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&t.to_string())
 }
 
+
 /// The version of [`Plan::to_json`]'s layout: raised whenever a field changes meaning or goes.
-pub const PLAN_JSON_SCHEMA: u32 = 2;
+pub const PLAN_JSON_SCHEMA: u32 = 3;
 
 fn mib(bytes: u64) -> String {
     format!("{:.2} MiB", bytes as f64 / (1024.0 * 1024.0))
@@ -407,7 +420,7 @@ impl fmt::Display for Plan {
             )?;
         }
         for o in &self.outputs {
-            writeln!(f, "output {} <- r{} as {} ({:?})", o.name, o.resource, o.file, o.format)?;
+            writeln!(f, "output {} <- r{} as {} ({})", o.name, o.resource, o.file, o.format)?;
         }
         Ok(())
     }

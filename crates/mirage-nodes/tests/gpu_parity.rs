@@ -180,7 +180,7 @@ fn image_files_match_the_cpu() {
         })
         .collect();
     let image = RgbaImage::from_pixels(16, 12, pixels).expect("image size");
-    write_image(&dir.path().join("plate.exr"), &image, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).expect("write exr");
+    write_image(&dir.path().join("plate.exr"), &image, FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).expect("write exr");
     let ldr = RgbaImage::from_pixels(16, 12, image.pixels().iter().map(|p| p.map(|c| c.min(1.0))).collect()).expect("image size");
     write_image(&dir.path().join("plate.png"), &ldr, FileFormat::Png8, Transfer::Linear, Alpha::Premultiplied).expect("write png");
     for file in ["plate.exr", "plate.png"] {

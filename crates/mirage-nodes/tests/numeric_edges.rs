@@ -34,7 +34,7 @@ fn output<'a>(outputs: &'a [(String, RgbaImage)], name: &str) -> &'a RgbaImage {
 fn exr_of(dir: &Path, values: [f32; 9]) {
     let pixels: Vec<Rgba> = values.chunks(3).map(|c| [c[0], c[1], c[2], 1.0]).collect();
     let image = RgbaImage::from_pixels(3, 1, pixels).unwrap();
-    write_image(&dir.join("edges.exr"), &image, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).unwrap();
+    write_image(&dir.join("edges.exr"), &image, FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).unwrap();
 }
 
 #[test]

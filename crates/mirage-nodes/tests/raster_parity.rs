@@ -424,7 +424,7 @@ fn write_texture(dir: &Path) -> &'static str {
         })
         .collect();
     let image = RgbaImage::from_pixels(5, 4, pixels).expect("image size");
-    write_image(&dir.join("tex.exr"), &image, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).expect("write exr");
+    write_image(&dir.join("tex.exr"), &image, FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).expect("write exr");
     "tex.exr"
 }
 

@@ -5,11 +5,9 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use mirage::backend::Backend;
-use mirage::{Registry, load_source};
+use mirage::{Registry, load_text};
 use mirage_core::SubframeContext;
-use mirage_graph::{Limits, SourceMap};
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Duration;
 
 fn graph(tail: &str) -> String {
@@ -34,9 +32,7 @@ fn bench(c: &mut Criterion) {
     ];
     let backend = Backend::cpu(&registry, None).expect("cpu");
     for (name, tail) in &cases {
-        let mut sources = SourceMap::default();
-        let id = sources.add("accum-bench.ron", graph(tail), None);
-        let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("valid");
+        let loaded = load_text("accum-bench.ron", graph(tail), &registry).expect("valid");
         let mut exec = backend.prepare(loaded.plan).expect("prepares");
         group.bench_function(BenchmarkId::new("cpu", name), |b| b.iter(|| black_box(exec.run(&SubframeContext::default(), |_, _| {}).expect("runs"))));
     }

@@ -6,11 +6,9 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use mirage::backend::{Backend, Execution};
-use mirage::{Registry, load_source};
+use mirage::{Registry, load_text};
 use mirage_core::SubframeContext;
-use mirage_graph::{Limits, SourceMap};
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Duration;
 
 fn chain(size: (u32, u32), passes: usize) -> String {
@@ -23,9 +21,7 @@ fn chain(size: (u32, u32), passes: usize) -> String {
 }
 
 fn prepared(backend: &Backend, registry: &Registry, size: (u32, u32), passes: usize) -> Execution {
-    let mut sources = SourceMap::default();
-    let id = sources.add("bench.ron", chain(size, passes), None);
-    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("valid");
+    let loaded = load_text("bench.ron", chain(size, passes), &registry).expect("valid");
     // Unfused: these groups measure what one pass on its own costs (fusion_1080p times fusion).
     backend.prepare(std::sync::Arc::new(loaded.plan.unfused())).expect("prepares")
 }

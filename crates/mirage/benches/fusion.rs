@@ -19,7 +19,7 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10).measurement_time(Duration::from_secs(4));
     for scene in ["fog_floor", "accum_sphere"] {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../graphs/peer/{scene}.ron"));
-        let plan = load_graph(&path, &registry.specs, &[], &Limits::default()).expect("valid").plan;
+        let plan = load_graph(&path, &registry, &[], &Limits::default()).expect("valid").plan;
         let unfused = Arc::new(plan.unfused());
         for (name, backend, plan) in [("cpu_fused", &cpu, &plan), ("cpu_unfused", &cpu, &unfused), ("gpu_fused", &gpu, &plan), ("gpu_unfused", &gpu, &unfused)] {
             // The steady state: each run overwrites the last one's outputs.

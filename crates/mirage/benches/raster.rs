@@ -4,11 +4,9 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use mirage::backend::Backend;
-use mirage::{Registry, load_source};
+use mirage::{Registry, load_text};
 use mirage_core::SubframeContext;
-use mirage_graph::{Limits, SourceMap};
 use std::hint::black_box;
-use std::path::Path;
 use std::time::Duration;
 
 /// Spheres of 128×64 segments (16,384 triangles each) over a floor, 512×512 pixels.
@@ -39,9 +37,7 @@ const LIVE_SETS: [(&str, &str); 3] = [
 ];
 
 fn plan(outputs: &str, registry: &Registry) -> mirage::Loaded {
-    let mut sources = SourceMap::default();
-    let id = sources.add("raster-bench.ron", GRAPH.replace("OUTPUTS", outputs), None);
-    load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("valid")
+    load_text("raster-bench.ron", GRAPH.replace("OUTPUTS", outputs), &registry).expect("valid")
 }
 
 fn bench(c: &mut Criterion) {

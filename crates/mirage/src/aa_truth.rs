@@ -5,12 +5,10 @@
 //! pattern beats the per-pixel floor |c − round(cN)/N| (about 1/(N√12) RMS over many edges).
 
 use crate::backend::Backend;
-use crate::{MirageError, Registry, load_source};
+use crate::{MirageError, Registry, load_text};
 use glam::{DMat4, DVec3, DVec4};
 use mirage_core::{RgbaImage, SubframeContext};
-use mirage_graph::{Limits, SourceMap};
 use mirage_scene::Scene;
-use std::path::Path;
 
 /// The image size of the scene.
 pub const SIZE: (u32, u32) = (128, 96);
@@ -79,10 +77,8 @@ pub fn exact_coverage(scene: &Scene, size: (u32, u32)) -> Result<Vec<f64>, Mirag
 
 /// The exact coverage of [`graph`]'s scene.
 pub fn truth() -> Result<Vec<f64>, MirageError> {
-    let mut sources = SourceMap::default();
-    let id = sources.add("aa.ron", graph("subframes: 1"), None);
     let registry = Registry::with_builtins();
-    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+    let loaded = load_text("aa.ron", graph("subframes: 1"), &registry)?;
     let scene = loaded.plan.scene.clone().ok_or_else(|| MirageError::Internal("the graph has no scene".into()))?;
     exact_coverage(&scene, loaded.plan.size)
 }
@@ -153,9 +149,7 @@ pub fn pattern_errors(registry: &Registry, backend: &Backend, exact: &[f64]) -> 
 
 /// The last output of graph `text` run once on `backend`.
 pub(crate) fn render(registry: &Registry, backend: &Backend, text: &str) -> Result<RgbaImage, MirageError> {
-    let mut sources = SourceMap::default();
-    let id = sources.add("aa.ron", text, None);
-    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+    let loaded = load_text("aa.ron", text, &registry)?;
     let mut images = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
     images.pop().map(|(_, i)| i).ok_or_else(|| MirageError::Internal("the graph has no output".into()))
 }

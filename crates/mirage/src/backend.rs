@@ -1,6 +1,7 @@
 //! Choosing and driving a backend. Both execute the same plan; only this file knows both.
 
 use crate::MirageError;
+use crate::rendered::Output;
 use mirage_core::{RgbaImage, StoredImage, SubframeContext};
 use mirage_cpu::{CpuBackend, CpuExecution};
 use mirage_gpu::{GpuBackend, GpuExecution};
@@ -88,7 +89,21 @@ pub enum Execution {
 }
 
 impl Execution {
-    /// Runs the plan once; `progress(step, node)` is called before each step.
+    /// Runs the plan once (every subframe of its accumulations): the graph's outputs, typed.
+    pub fn render(&mut self, subframe: &SubframeContext) -> Result<Vec<Output>, MirageError> {
+        self.render_with_progress(subframe, |_, _| {})
+    }
+
+    /// [`render`](Self::render), calling `progress(tick, what)` as it goes: once before each
+    /// top-level step and once per subframe of a top-level accumulation
+    /// ([`Plan::progress_ticks`] in all).
+    pub fn render_with_progress(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str)) -> Result<Vec<Output>, MirageError> {
+        let images = self.run(subframe, progress)?;
+        crate::rendered::typed(self.plan(), images)
+    }
+
+    /// Runs the plan once, the images in each output's own encoding (see [`Output`] for them
+    /// typed); `progress(step, node)` is called before each step.
     pub fn run(&mut self, subframe: &SubframeContext, progress: impl FnMut(usize, &str)) -> Result<Vec<(String, RgbaImage)>, MirageError> {
         Ok(match self {
             Execution::Cpu(e) => e.run(subframe, progress)?,

@@ -1,10 +1,9 @@
 //! `mirage chart`: the charts that show a technique's behaviour, as SVG (plotters).
 
 use crate::backend::Backend;
-use crate::{MirageError, Registry, load_source};
+use crate::{MirageError, Registry, load_text};
 use mirage_core::SubframeContext;
 use mirage_core::fog::{FogMode, fog_factor};
-use mirage_graph::{Limits, SourceMap};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -238,9 +237,7 @@ pub fn vertex_fog_error(registry: &Registry) -> Result<Vec<Series>, MirageError>
     for (name, mode) in [("Linear", "Linear(start: 4, end: 45)"), ("Exp", "Exp(density: 0.05)"), ("Exp2", "Exp2(density: 0.045)")] {
         let mut points = Vec::new();
         for n in [1u32, 2, 4, 8, 16, 32, 64] {
-            let mut sources = SourceMap::default();
-            let id = sources.add(format!("vertex-fog-{n}"), vertex_fog_graph(n, mode, (256, 160)), None);
-            let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+            let loaded = load_text(format!("vertex-fog-{n}"), vertex_fog_graph(n, mode, (256, 160)), &registry)?;
             let images = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
             let get = |k: &str| images.iter().find(|(n, _)| n == k).map(|(_, i)| i);
             let (Some(v), Some(p)) = (get("per_vertex"), get("per_pixel")) else {
@@ -396,9 +393,7 @@ pub fn envmap_parallax(registry: &Registry) -> Result<(Vec<Series>, [mirage_core
     let backend = Backend::cpu(registry, None)?;
     let layout = "Cube(size: 256)";
     let run = |text: String| -> Result<Vec<(String, mirage_core::RgbaImage)>, MirageError> {
-        let mut sources = SourceMap::default();
-        let id = sources.add("parallax.ron", text, None);
-        let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+        let loaded = load_text("parallax.ron", text, &registry)?;
         Ok(backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?)
     };
     let alone = reflection_error(&run(graph(SKY, layout, 128, false))?, &sky())?;
@@ -426,9 +421,7 @@ pub fn sphere_texgen_error(registry: &Registry) -> Result<Vec<Series>, MirageErr
     let backend = Backend::cpu(registry, None)?;
     let (mut all, mut rim) = (Vec::new(), Vec::new());
     for segments in [8u32, 16, 32, 64, 128, 256] {
-        let mut sources = SourceMap::default();
-        let id = sources.add(format!("texgen-{segments}"), crate::mirror_ball::texgen_graph(segments, 192), None);
-        let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+        let loaded = load_text(format!("texgen-{segments}"), crate::mirror_ball::texgen_graph(segments, 192), &registry)?;
         let outputs = backend.prepare(loaded.plan)?.run(&SubframeContext::default(), |_, _| {})?;
         let (e_all, e_rim) = crate::mirror_ball::texgen_error(&outputs)?;
         let triangles = f64::from(segments * (segments / 2) * 2);
@@ -450,9 +443,7 @@ fn timed_run(registry: &Registry, backend: &Backend, name: &str, text: String) -
 }
 
 fn timed_runs(registry: &Registry, backend: &Backend, name: &str, text: String, runs: usize) -> Result<(Vec<(String, mirage_core::RgbaImage)>, f64, std::sync::Arc<mirage_scene::Scene>), MirageError> {
-    let mut sources = SourceMap::default();
-    let id = sources.add(name.to_owned(), text, None);
-    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+    let loaded = load_text(name.to_owned(), text, &registry)?;
     let scene = loaded.plan.scene.clone().unwrap_or_default();
     let (outputs, ms) = timed_plan_runs(backend, loaded.plan, runs)?;
     Ok((outputs, ms, scene))
@@ -740,10 +731,8 @@ pub fn framework_costs(registry: &Registry, backends: &[Backend]) -> Result<Vec<
     for n in CHAIN_LENGTHS {
         let mut times = Vec::new();
         for _ in 0..5 {
-            let mut sources = SourceMap::default();
-            let id = sources.add("chain.ron".to_owned(), chain_graph(n), None);
             let start = std::time::Instant::now();
-            load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?;
+            load_text("chain.ron".to_owned(), chain_graph(n), &registry)?;
             times.push(start.elapsed().as_secs_f64() * 1e3);
         }
         compile.push((n as f64, median(times)));
@@ -753,9 +742,7 @@ pub fn framework_costs(registry: &Registry, backends: &[Backend]) -> Result<Vec<
         let name = backend.name();
         let (mut fused, mut unfused) = (Vec::new(), Vec::new());
         for n in CHAIN_LENGTHS {
-            let mut sources = SourceMap::default();
-            let id = sources.add("chain.ron".to_owned(), chain_graph(n), None);
-            let plan = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default())?.plan;
+            let plan = load_text("chain.ron".to_owned(), chain_graph(n), &registry)?.plan;
             fused.push((n as f64, timed_plan_runs(backend, plan.clone(), 5)?.1));
             unfused.push((n as f64, timed_plan_runs(backend, std::sync::Arc::new(plan.unfused()), 5)?.1));
         }

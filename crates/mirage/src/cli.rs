@@ -330,6 +330,17 @@ fn quiet_display_probe() {
     }
 }
 
+/// Whether `args` (without the program name) is a command line `mirage` accepts, as far as its
+/// syntax goes: the subcommand, its flags and their values. With `partial`, required arguments
+/// may be left out (a mention of a subcommand, such as `mirage plan --dot`, in prose).
+pub fn parse_command_line(args: &[&str], partial: bool) -> Result<(), String> {
+    match Cli::try_parse_from(std::iter::once("mirage").chain(args.iter().copied())) {
+        Ok(_) => Ok(()),
+        Err(e) if partial && e.kind() == clap::error::ErrorKind::MissingRequiredArgument => Ok(()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// Runs the command line (`std::env::args`) with the node kinds of `registry`: the stock binary
 /// passes the built-ins; a plugin's one-line `main` passes them with its own registered.
 pub fn main_with(registry: Registry) -> ExitCode {
@@ -352,10 +363,18 @@ pub fn main_with(registry: Registry) -> ExitCode {
     match run(&registry, cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{}", e.report());
+            eprintln!("{}", for_stderr(&e));
             ExitCode::from(e.exit_code() as u8)
         }
     }
+}
+
+/// An error as stderr shows it: located problems in colour on a terminal, unless `NO_COLOR` is
+/// set (no-color.org) or the terminal is dumb.
+fn for_stderr(e: &MirageError) -> String {
+    use std::io::IsTerminal;
+    let colour = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()) && std::env::var("TERM").map_or(true, |t| t != "dumb");
+    if colour { e.report_ansi() } else { e.report() }
 }
 
 fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
@@ -384,11 +403,11 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             // Each graph's errors are printed once, as it is checked; the result is a summary.
             let mut failed = Vec::new();
             for g in &graphs {
-                match input.prepare(registry, g).and_then(|(limits, registry)| load_graph(g, &registry.specs, &[], &limits)) {
+                match input.prepare(registry, g).and_then(|(limits, registry)| load_graph(g, &registry, &[], &limits)) {
                     Ok(l) => println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len()),
                     Err(e) if graphs.len() == 1 => return Err(e),
                     Err(e) => {
-                        eprintln!("{}", e.report());
+                        eprintln!("{}", for_stderr(&e));
                         failed.push(e);
                     }
                 }
@@ -403,7 +422,7 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
         }
         Command::Plan { graph, json, dot, svg, set, unfused, input } => {
             let (limits, registry) = input.prepare(registry, &graph)?;
-            let mut loaded = load_graph(&graph, &registry.specs, &set, &limits)?;
+            let mut loaded = load_graph(&graph, &registry, &set, &limits)?;
             if unfused {
                 loaded.plan = Arc::new(loaded.plan.unfused());
             }
@@ -456,7 +475,7 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     }
     // Validate first (cheap, and the user's mistakes come before the machine's), then the output
     // directory, before anything renders.
-    load_graph(graph, &registry.specs, set, limits)?;
+    load_graph(graph, &registry, set, limits)?;
     crate::output::ensure_writable_dir(out)?;
     let (backend, note) = Backend::select(choice, registry)?;
     if let Some(note) = note {
@@ -464,7 +483,7 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     }
     eprintln!("running {} on the {}", graph.display(), backend.description());
     let limits = Limits { max_dimension: backend.limits().max_dimension.min(limits.max_dimension), ..limits.clone() };
-    let mut loaded = load_graph(graph, &registry.specs, set, &limits)?;
+    let mut loaded = load_graph(graph, &registry, set, &limits)?;
     if unfused {
         loaded.plan = Arc::new(loaded.plan.unfused());
     }
@@ -473,7 +492,7 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
         let started = Instant::now();
         let bar = crate::progress::run_bar(&loaded.plan);
         let frame = mirage_core::SubframeContext { time, ..Default::default() };
-        let images = execution.run(&frame, |_, what| {
+        let images = execution.render_with_progress(&frame, |_, what| {
             bar.inc(1);
             bar.set_message(what.to_string());
         });
@@ -506,7 +525,7 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
                 summary.rendered.push(frame);
             }
             Err(e) => {
-                eprintln!("frame {frame}: failed: {}", e.report());
+                eprintln!("frame {frame}: failed: {}", for_stderr(&e));
                 summary.failed.push((frame, e));
             }
         }
@@ -522,7 +541,7 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
 }
 
 fn bench(registry: &Registry, graph: &Path, runs: usize, choices: &[BackendChoice], steps: bool, unfused: bool, limits: &Limits) -> Result<(), MirageError> {
-    let mut loaded = load_graph(graph, &registry.specs, &[], limits)?;
+    let mut loaded = load_graph(graph, &registry, &[], limits)?;
     if unfused {
         loaded.plan = Arc::new(loaded.plan.unfused());
     }
@@ -594,8 +613,8 @@ fn report(registry: &Registry, dir: &Path, quick: bool, only: &[ChartKind]) -> R
     for graph in graphs {
         let stem = graph.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let out = dir.join("examples").join(&stem);
-        let written = load_graph(&graph, &registry.specs, &[], &Limits::default()).and_then(|loaded| {
-            let images = cpu.prepare(loaded.plan.clone())?.run(&mirage_core::SubframeContext::default(), |_, _| {})?;
+        let written = load_graph(&graph, &registry, &[], &Limits::default()).and_then(|loaded| {
+            let images = cpu.prepare(loaded.plan.clone())?.render(&mirage_core::SubframeContext::default())?;
             let paths = crate::output::write_outputs(&loaded.plan, &images, &out)?;
             let picture = out.join("plan.svg");
             crate::report::write_file(&picture, &crate::plan_picture::plan_svg(&loaded.graph, &loaded.plan)?)?;

@@ -3,6 +3,10 @@
 //! The library facade: load a graph file into a [`Plan`], run it on a backend, write its
 //! outputs, and run headless graph tests. Plugin crates depend on this crate alone and add
 //! node kinds with [`Registry::register`], as the built-ins do.
+//!
+//! `examples/render.rs`, run as this doc test:
+//!
+#![doc = concat!("```\n", include_str!("../examples/render.rs"), "\n```")]
 
 pub mod aa_truth;
 pub mod backend;
@@ -28,6 +32,7 @@ pub mod mirror_ball;
 pub mod output;
 pub mod partial;
 pub mod reference;
+pub mod rendered;
 #[cfg(feature = "cli")]
 pub mod report;
 pub mod steps;
@@ -35,8 +40,12 @@ pub mod testing;
 pub mod trace;
 
 pub use backend::{Backend, BackendChoice, Backends, Execution};
-pub use error::MirageError;
-pub use load::{Loaded, Override, load_graph, load_source};
+pub use error::{GraphError, MirageError, Problem};
+pub use load::{Loaded, Override, load_graph, load_source, load_text};
+pub use output::write_outputs;
+pub use rendered::{Output, OutputImage};
+pub use mirage_core::SubframeContext;
+pub use mirage_graph::Limits;
 pub use plugins::registry_for;
 pub use mirage_core as core;
 pub use mirage_cpu as cpu;

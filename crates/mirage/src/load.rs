@@ -3,7 +3,8 @@
 use crate::MirageError;
 use mirage_graph::diagnostic::suggest;
 use mirage_graph::document::{DocumentSeed, parse_param_value, parse_with};
-use mirage_graph::{Diagnostic, Document, Graph, Limits, Plan, Registry, SourceId, SourceMap, compile, resolve};
+use crate::Registry;
+use mirage_graph::{Diagnostic, Document, Graph, Limits, Plan, SourceId, SourceMap, compile, resolve};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -35,7 +36,8 @@ pub struct Loaded {
 }
 
 /// Loads a graph file, applies overrides, validates against `limits` and compiles.
-pub fn load_graph(path: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
+pub fn load_graph(path: impl AsRef<Path>, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
+    let path = path.as_ref();
     let text = mirage_graph::read_source(path).map_err(|e| MirageError::User(format!("graph file: {e}")))?;
     let mut sources = SourceMap::default();
     let id = sources.add(path.display().to_string(), text, Some(path));
@@ -49,15 +51,23 @@ pub fn load_graph_edited(path: &Path, registry: &Registry, overrides: &[Override
     let mut sources = SourceMap::default();
     let id = sources.add(path.display().to_string(), text, Some(path));
     let dir = path.parent().unwrap_or(Path::new(""));
-    let mut doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir, &limits.inputs), id, &sources)
+    let mut doc = parse_with(DocumentSeed::new(&registry.specs, id, sources.text(id), dir, &limits.inputs), id, &sources)
         .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))?;
     edit(&mut doc)?;
     finish(doc, &mut sources, dir, registry, overrides, limits).map(|(graph, plan)| Loaded { sources, graph, plan })
 }
 
+/// Loads a graph from its text: `name` is what errors call it, paths in it are relative to the
+/// working directory, and the limits are the defaults.
+pub fn load_text(name: impl Into<String>, text: impl Into<String>, registry: &Registry) -> Result<Loaded, MirageError> {
+    let mut sources = SourceMap::default();
+    let id = sources.add(name, text, None);
+    load_source(sources, id, Path::new("."), registry, &[], &Limits::default())
+}
+
 /// Like [`load_graph`] for a text already in `sources`.
 pub fn load_source(mut sources: SourceMap, id: SourceId, dir: &Path, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
-    let doc = parse_with(DocumentSeed::new(registry, id, sources.text(id), dir, &limits.inputs), id, &sources)
+    let doc = parse_with(DocumentSeed::new(&registry.specs, id, sources.text(id), dir, &limits.inputs), id, &sources)
         .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources))?;
     finish(doc, &mut sources, dir, registry, overrides, limits).map(|(graph, plan)| Loaded { sources, graph, plan })
 }
@@ -67,10 +77,10 @@ pub fn finish(mut doc: Document, sources: &mut SourceMap, dir: &Path, registry: 
     for o in overrides {
         apply_override(&mut doc, o, sources, dir, registry).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     }
-    let graph = resolve(&doc, registry, limits, sources).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
+    let graph = resolve(&doc, &registry.specs, limits, sources).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
     let plan = compile(&graph).map_err(|d| MirageError::from_diagnostics(&d, sources))?;
-    check_memory(&plan, &doc, registry, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
-    check_work(&plan, &doc, registry, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
+    check_memory(&plan, &doc, &registry.specs, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
+    check_work(&plan, &doc, &registry.specs, limits).map_err(|d| MirageError::from_diagnostics(&d.into(), sources))?;
     Ok((graph, Arc::new(plan)))
 }
 
@@ -85,14 +95,14 @@ fn apply_override(doc: &mut Document, o: &Override, sources: &mut SourceMap, dir
             .help(suggest(&o.param, names)));
     };
     let id = sources.add(format!("--set {}.{}", o.node, o.param), o.value.clone(), None);
-    let (value, span) = parse_param_value(spec, &node.id, id, dir, registry, sources)?;
+    let (value, span) = parse_param_value(spec, &node.id, id, dir, &registry.specs, sources)?;
     node.params.set(spec.name, value, span.or(Some(mirage_graph::Span { source: id, start: 0, end: o.value.len() })));
     Ok(())
 }
 
 /// Refuses plans whose frame would take absurdly long, before anything runs: the pixels each
 /// step computes, times the subframes it runs for, against `limits.max_work`.
-fn check_work(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits) -> Result<(), Diagnostic> {
+fn check_work(plan: &Plan, doc: &Document, registry: &mirage_graph::Registry, limits: &Limits) -> Result<(), Diagnostic> {
     let costs = mirage_graph::work::step_costs(plan, registry);
     let work = mirage_graph::work::frame_work(&costs);
     if work <= limits.max_work {
@@ -122,7 +132,7 @@ fn check_work(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits)
 /// (the GPU's staging buffer, or the encoded file's bytes).
 /// Fused intermediates count too: a backend that runs fused passes step by step allocates them;
 /// so do the full-size f32 images a node holds of its own (`NodeSpec::scratch_images`).
-fn check_memory(plan: &Plan, doc: &Document, registry: &Registry, limits: &Limits) -> Result<(), Diagnostic> {
+fn check_memory(plan: &Plan, doc: &Document, registry: &mirage_graph::Registry, limits: &Limits) -> Result<(), Diagnostic> {
     let bytes = |b: u64| match b {
         b if b >= 1 << 30 => format!("{:.1} GiB", b as f64 / (1u64 << 30) as f64),
         b if b >= 1 << 20 => format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64),

@@ -8,24 +8,25 @@
 //! into the same directory.
 
 use crate::MirageError;
-use mirage_core::RgbaImage;
+use crate::rendered::{Output, OutputImage};
 use mirage_core::io::{Content, TEMP_PREFIX, stage_image};
-use mirage_graph::{Plan, PortType};
+use mirage_graph::Plan;
 use std::path::{Path, PathBuf};
 
-/// Writes every output of `plan` into `dir` (created if missing); returns the paths.
-pub fn write_outputs(plan: &Plan, images: &[(String, RgbaImage)], dir: &Path) -> Result<Vec<PathBuf>, MirageError> {
-    write_outputs_named(plan, images, dir, &|file| file.to_string())
+/// Writes every output of a run into `dir` (created if missing), each as its plan output's file
+/// format; returns the paths.
+pub fn write_outputs(plan: &Plan, outputs: &[Output], dir: &Path) -> Result<Vec<PathBuf>, MirageError> {
+    write_outputs_named(plan, outputs, dir, &|file| file.to_string())
 }
 
 /// [`write_outputs`] with each output's file name passed through `name` (a frame's number).
-pub fn write_outputs_named(plan: &Plan, images: &[(String, RgbaImage)], dir: &Path, name: &dyn Fn(&str) -> String) -> Result<Vec<PathBuf>, MirageError> {
+pub fn write_outputs_named(plan: &Plan, outputs: &[Output], dir: &Path, name: &dyn Fn(&str) -> String) -> Result<Vec<PathBuf>, MirageError> {
     let env = |what: String| MirageError::Environment(what);
     std::fs::create_dir_all(dir).map_err(|e| env(format!("cannot create output directory `{}`: {e}", dir.display())))?;
     remove_stale_temporaries(dir);
     let mut staged = Vec::with_capacity(plan.outputs.len());
     for out in &plan.outputs {
-        let Some((_, image)) = images.iter().find(|(n, _)| *n == out.name) else {
+        let Some(output) = outputs.iter().find(|o| o.name == out.name) else {
             return Err(MirageError::Internal(format!("output `{}` was not produced", out.name)));
         };
         let path = dir.join(name(&out.file));
@@ -34,12 +35,12 @@ pub fn write_outputs_named(plan: &Plan, images: &[(String, RgbaImage)], dir: &Pa
         {
             return Err(env(format!("cannot write output `{}`: `{}` exists and is not a regular file", out.name, path.display())));
         }
-        let content = match out.ty {
-            PortType::Color { alpha, transfer } => Content::Color { transfer, alpha },
+        let content = match output.image {
+            OutputImage::Color { transfer, alpha, .. } => Content::Color { transfer, alpha },
             // Depth, scalars and G-buffer attributes are data: no alpha arithmetic on the way out.
-            PortType::Depth | PortType::Scalar | PortType::GBuffer(_) | PortType::EnvMap => Content::Data,
+            _ => Content::Data,
         };
-        staged.push(stage_image(&path, image, out.format, content).map_err(|e| env(e.to_string()))?);
+        staged.push(stage_image(&path, output.image.pixels(), out.format, content).map_err(|e| env(e.to_string()))?);
     }
     let written = staged.iter().map(|s| s.path().to_path_buf()).collect();
     for s in staged {

@@ -94,7 +94,7 @@ pub fn run_partial(registry: &Registry, graph: &Path, overrides: &[Override], ba
     let (Ok(first), Ok(last)) = (first, last) else {
         return Err(MirageError::User(format!("--subframes {}..{}: subframes count from 0", range.first, range.last)));
     };
-    let whole = load_graph(graph, &registry.specs, overrides, limits)?;
+    let whole = load_graph(graph, &registry, overrides, limits)?;
     crate::output::ensure_writable_dir(dir)?;
     let weighted = accumulations(&whole.plan)?;
     for (node, w) in &weighted {
@@ -117,7 +117,7 @@ pub fn run_partial(registry: &Registry, graph: &Path, overrides: &[Override], ba
         partial.push(Override { node: node.clone(), param: "partial".into(), value: format!("Range(first: {first}, last: {last})") });
         partial.push(Override { node: node.clone(), param: "format".into(), value: "Rgba32Float".into() });
     }
-    let loaded = load_graph_edited(graph, &registry.specs, &partial, limits, |doc| {
+    let loaded = load_graph_edited(graph, &registry, &partial, limits, |doc| {
         doc.outputs = manifest
             .accumulations
             .iter()
@@ -127,14 +127,14 @@ pub fn run_partial(registry: &Registry, graph: &Path, overrides: &[Override], ba
                     name_span: None,
                     reference,
                     reference_span: None,
-                    format: FileFormat::Exr,
+                    format: FileFormat::EXR,
                     file: format!("{node}.{what}.exr"),
                 })
             })
             .collect();
         Ok(())
     })?;
-    let images = backend.prepare(loaded.plan.clone())?.run(&mirage_core::SubframeContext::default(), |_, _| {})?;
+    let images = backend.prepare(loaded.plan.clone())?.render(&mirage_core::SubframeContext::default())?;
     let _ = std::fs::remove_file(dir.join(MANIFEST));
     crate::output::write_outputs(&loaded.plan, &images, dir)?;
     let text = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::default()).map_err(|e| MirageError::Internal(e.to_string()))?;
@@ -199,7 +199,7 @@ pub fn merge(registry: &Registry, dirs: &[PathBuf], out: &Path, backend: &Backen
     }
     // The graph as it is now must be the graph the partials were rendered from.
     let overrides: Vec<Override> = m0.overrides.iter().map(|o| o.parse().map_err(MirageError::User)).collect::<Result<_, _>>()?;
-    let whole = load_graph(&m0.graph, &registry.specs, &overrides, limits)?;
+    let whole = load_graph(&m0.graph, &registry, &overrides, limits)?;
     if fingerprint(&whole) != m0.fingerprint {
         return Err(MirageError::User(format!("mirage merge: {} or a file it reads changed since the partials were rendered (fingerprint {} against {})", m0.graph.display(), fingerprint(&whole), m0.fingerprint)));
     }
@@ -225,7 +225,7 @@ pub fn merge(registry: &Registry, dirs: &[PathBuf], out: &Path, backend: &Backen
         let (w, h, total) = total.expect("one partial at least");
         let merged = RgbaImage::from_pixels(w, h, total.iter().map(|p| p.map(|v| v as f32)).collect()).expect("sized");
         let file = staging.join(format!("{node}.merged.exr"));
-        mirage_core::io::stage_image(&file, &merged, FileFormat::Exr, mirage_core::io::Content::Data).and_then(|s| s.commit()).map_err(|e| env(e.to_string()))?;
+        mirage_core::io::stage_image(&file, &merged, FileFormat::EXR, mirage_core::io::Content::Data).and_then(|s| s.commit()).map_err(|e| env(e.to_string()))?;
         // Read back as it is written, in the accumulation's output format.
         let format = whole.plan.step(node).map(|s| whole.plan.output_format(s, 0).name()).unwrap_or("Rgba32Float");
         replaced.push(Override { node: node.clone(), param: "path".into(), value: format!("{:?}", file.display().to_string()) });
@@ -233,7 +233,7 @@ pub fn merge(registry: &Registry, dirs: &[PathBuf], out: &Path, backend: &Backen
     }
     let image_file = registry.specs.get("ImageFile").cloned().ok_or_else(|| MirageError::Internal("no ImageFile node kind".into()))?;
     let names: Vec<String> = m0.accumulations.iter().map(|(n, _)| n.clone()).collect();
-    let loaded = load_graph_edited(&m0.graph, &registry.specs, &replaced, limits, |doc| {
+    let loaded = load_graph_edited(&m0.graph, &registry, &replaced, limits, |doc| {
         for decl in doc.nodes.iter_mut().filter(|d| names.contains(&d.id)) {
             decl.spec = image_file.clone();
             decl.inputs.clear();
@@ -241,7 +241,7 @@ pub fn merge(registry: &Registry, dirs: &[PathBuf], out: &Path, backend: &Backen
         }
         Ok(())
     })?;
-    let images = backend.prepare(loaded.plan.clone())?.run(&mirage_core::SubframeContext::default(), |_, _| {})?;
+    let images = backend.prepare(loaded.plan.clone())?.render(&mirage_core::SubframeContext::default())?;
     let written = crate::output::write_outputs(&loaded.plan, &images, out);
     let _ = std::fs::remove_dir_all(&staging);
     written

@@ -37,9 +37,7 @@ mod tests {
             "c": Tonemap(input: "b"),
             "unused": Tonemap(input: "a"),
         }, outputs: { "final": (from: "c") })"#;
-        let mut sources = mirage_graph::SourceMap::default();
-        let id = sources.add("t.ron", text.to_string(), None);
-        let loaded = crate::load_source(sources, id, std::path::Path::new("."), &registry.specs, &[], &mirage_graph::Limits::default()).expect("loads");
+        let loaded = crate::load_text("t.ron", text.to_string(), &registry).expect("loads");
         let svg = plan_svg(&loaded.graph, &loaded.plan).expect("drawn");
         assert!(svg.starts_with("<svg") || svg.contains("<svg"), "an SVG document");
         for label in ["Pattern", "Mix", "Tonemap", "unused", "final"] {

@@ -4,22 +4,10 @@
 
 use mirage_graph::Plan;
 
-/// How many times a run of `plan` reports progress: each top-level step once, and each
-/// subframe of a top-level driver once more.
-pub fn ticks(plan: &Plan) -> u64 {
-    let subframes: u64 = plan
-        .regions
-        .iter()
-        .filter(|r| plan.top_steps.contains(&r.driver))
-        .map(|r| plan.steps[r.driver].params.int("subframes").map_or(1, |n| n.max(1) as u64))
-        .sum();
-    plan.top_steps.len() as u64 + subframes
-}
-
 /// The bar for one run of `plan` (hidden where stderr is not a terminal).
 pub fn run_bar(plan: &Plan) -> indicatif::ProgressBar {
     clear_on_interrupt();
-    let bar = indicatif::ProgressBar::new(ticks(plan));
+    let bar = indicatif::ProgressBar::new(plan.progress_ticks());
     let style = indicatif::ProgressStyle::with_template("{bar:24} {pos}/{len} {elapsed} elapsed, {eta} left, {per_sec} {wide_msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
     bar.set_style(style);
     bar
@@ -54,15 +42,13 @@ mod tests {
         let text = r#"Graph(size: (8, 8), scene: Scene(cameras: { "main": (position: (0, 0, 3), look_at: (0, 0, 0)) }, materials: { "m": (base_color: (1, 1, 1)) }, objects: { "b": (mesh: Sphere(radius: 1), material: "m") }),
             nodes: { "g": Raster, "s": Shade(gbuffer: "g"), "acc": Accumulate(input: "s", subframes: 12), "t": Tonemap(input: "acc") },
             outputs: { "o": "t" })"#;
-        let mut sources = mirage_graph::SourceMap::default();
-        let id = sources.add("t.ron", text.to_string(), None);
-        let plan = crate::load_source(sources, id, std::path::Path::new("."), &registry.specs, &[], &mirage_graph::Limits::default()).expect("loads").plan;
+        let plan = crate::load_text("t.ron", text.to_string(), &registry).expect("loads").plan;
         // The accumulation and the tone map at the top, the raster and shading inside the loop.
         assert_eq!(plan.top_steps.len(), 2, "{plan}");
-        assert_eq!(super::ticks(&plan), 2 + 12);
+        assert_eq!(plan.progress_ticks(), 2 + 12);
         // As many as the executor reports.
         let mut reported = 0;
         crate::Backend::cpu(&registry, None).unwrap().prepare(plan.clone()).unwrap().run(&Default::default(), |_, _| reported += 1).unwrap();
-        assert_eq!(reported, super::ticks(&plan));
+        assert_eq!(reported, plan.progress_ticks());
     }
 }

@@ -109,7 +109,7 @@ struct LoadedTest {
 
 /// Reads and loads a test file (a `GraphTest(...)` or a plain graph); `Err` when the file itself
 /// is unreadable or no valid test.
-fn load_test(path: &Path, registry: &mirage_graph::Registry) -> Result<LoadedTest, String> {
+fn load_test(path: &Path, registry: &crate::Registry) -> Result<LoadedTest, String> {
     let text = mirage_graph::read_source(path).map_err(|e| format!("test file: {e}"))?;
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     let mut sources = SourceMap::default();
@@ -127,12 +127,12 @@ fn load_test(path: &Path, registry: &mirage_graph::Registry) -> Result<LoadedTes
         GraphRef::File(p) => load_graph(&dir.join(p), registry, &[], &Limits::default()).map(|l| l.plan).map_err(LoadFailure::Other),
         GraphRef::Inline => {
             let parsed = if is_test {
-                parse_with(TestSeed { graph: Some(DocumentSeed::new(registry, id, sources.text(id), &dir, &DEFAULT_INPUTS)) }, id, &sources).map(|(g, _)| match g {
+                parse_with(TestSeed { graph: Some(DocumentSeed::new(&registry.specs, id, sources.text(id), &dir, &DEFAULT_INPUTS)) }, id, &sources).map(|(g, _)| match g {
                     GraphRef::Parsed(doc) => Ok(*doc),
                     _ => Err(()),
                 })
             } else {
-                parse_with(DocumentSeed::new(registry, id, sources.text(id), &dir, &DEFAULT_INPUTS), id, &sources).map(Ok)
+                parse_with(DocumentSeed::new(&registry.specs, id, sources.text(id), &dir, &DEFAULT_INPUTS), id, &sources).map(Ok)
             };
             match parsed {
                 Err(d) => Err(LoadFailure::Located(d.into(), std::mem::take(&mut sources))),
@@ -147,7 +147,7 @@ fn load_test(path: &Path, registry: &mirage_graph::Registry) -> Result<LoadedTes
 
 /// The plan of a test file that loads and expects no error (a plain graph or a `GraphTest`), for
 /// tests that run every graph some other way.
-pub fn test_plan(path: &Path, registry: &mirage_graph::Registry) -> Option<Arc<Plan>> {
+pub fn test_plan(path: &Path, registry: &crate::Registry) -> Option<Arc<Plan>> {
     let test = load_test(path, registry).ok()?;
     let expects_error = test.expect.iter().any(|e| matches!(e, Expectation::Error { .. }));
     test.plan.ok().filter(|_| !expects_error)
@@ -155,7 +155,7 @@ pub fn test_plan(path: &Path, registry: &mirage_graph::Registry) -> Option<Arc<P
 
 /// Every example graph (`graphs/` under `root`) and graph test (`tests/graphs/`) that loads and
 /// expects no error, with its plan; without the 1080p peer scenes unless `peer`.
-pub fn example_plans(root: &Path, registry: &mirage_graph::Registry, peer: bool) -> Vec<(PathBuf, Arc<Plan>)> {
+pub fn example_plans(root: &Path, registry: &crate::Registry, peer: bool) -> Vec<(PathBuf, Arc<Plan>)> {
     collect_test_files(&root.join("graphs"))
         .into_iter()
         .chain(collect_test_files(&root.join("tests/graphs")))
@@ -177,7 +177,7 @@ pub fn run_test_file(path: &Path, backends: &mut Backends, bless: bool) -> TestO
 /// [`run_test_file`] with backends that know every kind the file uses.
 fn run_with(path: &Path, backends: &mut Backends, bless: bool) -> TestOutcome {
     let mut outcome = TestOutcome { name: path.display().to_string(), ..Default::default() };
-    let registry = backends.registry().specs.clone();
+    let registry = backends.registry().clone();
     let (loaded, expect) = match load_test(path, &registry) {
         Ok(test) => (test.plan, test.expect),
         Err(e) => {
@@ -330,7 +330,7 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
                     .map(std::fs::create_dir_all)
                     .transpose()
                     .map_err(|e| e.to_string())
-                    .and_then(|_| write_image(&golden_path, reference, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).map_err(|e| e.to_string()));
+                    .and_then(|_| write_image(&golden_path, reference, FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).map_err(|e| e.to_string()));
                 match written {
                     Ok(()) => outcome.notes.push(format!("blessed {}", golden_path.display())),
                     Err(e) => outcome.failures.push(format!("cannot bless {}: {e}", golden_path.display())),
@@ -355,7 +355,7 @@ fn check(e: &Expectation, results: &[(&str, Vec<(String, RgbaImage)>)], dir: &Pa
                 let diff = PathBuf::from(format!("{}.{backend}.diff.png", stem.display()));
                 // Name only the files really written (no difference image of two sizes).
                 let mut wrote = Vec::new();
-                if write_image(&actual, img, FileFormat::Exr, Transfer::Linear, Alpha::Premultiplied).is_ok() {
+                if write_image(&actual, img, FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).is_ok() {
                     wrote.push(actual.display().to_string());
                 }
                 if let Some(d) = difference_image(img, &golden)

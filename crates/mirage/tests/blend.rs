@@ -97,7 +97,7 @@ fn every_factor_and_operation_follows_the_specification() {
     let dir = tempfile::tempdir().unwrap();
     let [src, dst] = images();
     for (name, image) in [("src", &src), ("dst", &dst)] {
-        mirage_core::io::stage_image(&dir.path().join(format!("{name}.exr")), image, mirage_core::io::FileFormat::Exr, mirage_core::io::Content::Data).unwrap().commit().unwrap();
+        mirage_core::io::stage_image(&dir.path().join(format!("{name}.exr")), image, mirage_core::io::FileFormat::EXR, mirage_core::io::Content::Data).unwrap().commit().unwrap();
     }
     let cases = cases();
     let (mut nodes, mut outputs) = (String::new(), String::new());

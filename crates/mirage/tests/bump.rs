@@ -238,7 +238,7 @@ fn degenerate_frames_and_empty_texels_keep_the_surface_s_normal() {
     for (name, texel) in [("zero", [0.5, 0.5, 0.5, 1.0]), ("nan", [f32::NAN, 0.5, 1.0, 1.0]), ("tilt", [0.8, 0.5, 0.9, 1.0])] {
         let map = RgbaImage::from_pixels(2, 2, vec![texel; 4]).unwrap();
         let file = dir.path().join(format!("{name}.exr"));
-        mirage_core::io::stage_image(&file, &map, mirage_core::io::FileFormat::Exr, mirage_core::io::Content::Data).unwrap().commit().unwrap();
+        mirage_core::io::stage_image(&file, &map, mirage_core::io::FileFormat::EXR, mirage_core::io::Content::Data).unwrap().commit().unwrap();
     }
     let text = r#"Graph(size: (96, 48),
     scene: Scene(
@@ -332,7 +332,7 @@ fn a_height_file_is_differentiated_as_its_formula_is() {
     let h = mirage_core::height::Height::Bumps { repeat: [2, 2] };
     let pixels = (0..n * n).map(|i| [h.sample(((i % n) as f32 + 0.5) / n as f32, ((i / n) as f32 + 0.5) / n as f32).h, 0.0, 0.0, 1.0]).collect();
     let image = RgbaImage::from_pixels(n as u32, n as u32, pixels).unwrap();
-    mirage_core::io::stage_image(&dir.path().join("h.exr"), &image, mirage_core::io::FileFormat::Exr, mirage_core::io::Content::Data).unwrap().commit().unwrap();
+    mirage_core::io::stage_image(&dir.path().join("h.exr"), &image, mirage_core::io::FileFormat::EXR, mirage_core::io::Content::Data).unwrap().commit().unwrap();
     let text = plane_graph(
         r#""file": BumpMap(gbuffer: "gbuf", height: File(path: "h.exr"), scale: 0.05),
         "formula": BumpMap(gbuffer: "gbuf", height: Bumps(repeat_u: 2, repeat_v: 2), scale: 0.05),"#,
@@ -361,7 +361,7 @@ fn a_normal_map_on_an_obj_mesh_reads_in_its_mikktspace_frame() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("quad.obj"), "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nvn 0 1 0\nf 1/1/1 4/4/1 3/3/1 2/2/1\n").unwrap();
     let map = RgbaImage::from_pixels(2, 2, vec![[0.8, 0.5, 0.9, 1.0]; 4]).unwrap();
-    mirage_core::io::stage_image(&dir.path().join("tilt.exr"), &map, mirage_core::io::FileFormat::Exr, mirage_core::io::Content::Data).unwrap().commit().unwrap();
+    mirage_core::io::stage_image(&dir.path().join("tilt.exr"), &map, mirage_core::io::FileFormat::EXR, mirage_core::io::Content::Data).unwrap().commit().unwrap();
     let text = r#"Graph(size: (48, 48),
     scene: Scene(
         cameras: { "main": (position: (0, 3, 0.5), look_at: (0, 0, 0), fov_y: 50) },

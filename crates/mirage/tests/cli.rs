@@ -80,7 +80,8 @@ fn plan_json_lists_the_culled_branch_and_a_sound_memory_report() {
     let culled: Vec<&str> = plan["culled"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
     assert_eq!(culled, ["preview", "preview_tm"]);
     // Versioned, with typed values: numbers as numbers, enums as variants, types as objects.
-    assert_eq!(plan["schema_version"], 2);
+    assert_eq!(plan["schema_version"], 3);
+    assert_eq!(plan["outputs"][0]["format"], "Png8");
     let step = |node: &str| plan["steps"].as_array().unwrap().iter().find(|s| s["node"] == node).unwrap().clone();
     assert_eq!(step("ab")["params"]["t"], 0.25);
     assert_eq!(step("display")["params"]["curve"]["variant"], "Aces");
@@ -223,7 +224,7 @@ fn gbuffer_outputs_are_written_as_data() {
         let o = mirage(&["run", graph.to_str().unwrap(), "--backend", backend, "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));
         let registry = mirage::Registry::with_builtins();
-        let loaded = mirage::load_graph(&graph, &registry.specs, &[], &Default::default()).unwrap();
+        let loaded = mirage::load_graph(&graph, &registry, &[], &Default::default()).unwrap();
         let b = if backend == "cpu" { mirage::Backend::cpu(&registry, None) } else { mirage::Backend::gpu(&registry) }.unwrap();
         let images = b.prepare(loaded.plan.clone()).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap();
         for (name, memory) in images {
@@ -313,7 +314,7 @@ fn png_header_claiming(w: u32, h: u32) -> Vec<u8> {
 fn exr_header_claiming(dir: &Path, w: i32, h: i32) -> Vec<u8> {
     let small = dir.join("small.exr");
     let image = mirage_core::RgbaImage::filled(4, 4, [0.5, 0.5, 0.5, 1.0]);
-    mirage_core::io::write_image(&small, &image, mirage_core::io::FileFormat::Exr, mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied).unwrap();
+    mirage_core::io::write_image(&small, &image, mirage_core::io::FileFormat::EXR, mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied).unwrap();
     let mut bytes = std::fs::read(&small).unwrap();
     for name in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
         let at = bytes.windows(name.len()).position(|x| x == name).expect("attribute") + name.len() + 4;

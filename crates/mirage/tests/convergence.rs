@@ -8,15 +8,11 @@ use mirage::backend::Backend;
 use mirage::chart::{aa_graph, vertex_fog_graph};
 use mirage::core::RgbaImage;
 use mirage::core::metrics::compare;
-use mirage::graph::{Limits, SourceMap};
-use mirage::{Registry, load_source};
-use std::path::Path;
+use mirage::{Registry, load_text};
 
 /// Runs a graph on the CPU backend and returns its outputs.
 fn run(backend: &Backend, registry: &Registry, text: String) -> Vec<(String, RgbaImage)> {
-    let mut sources = SourceMap::default();
-    let id = sources.add("convergence.ron", text, None);
-    let loaded = load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).unwrap_or_else(|e| panic!("{e}"));
+    let loaded = load_text("convergence.ron", text, &registry).unwrap_or_else(|e| panic!("{e}"));
     backend.prepare(loaded.plan).and_then(|mut e| e.run(&Default::default(), |_, _| {})).unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -226,7 +226,7 @@ fn the_real_probe_survives_a_round_trip_through_a_cube_map() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("cube.exr");
     let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
-    mirage_core::io::write_image(&path, &cube_map, mirage_core::io::FileFormat::Exr, linear, premultiplied).expect("writes the cube map");
+    mirage_core::io::write_image(&path, &cube_map, mirage_core::io::FileFormat::EXR, linear, premultiplied).expect("writes the cube map");
     let back = run(&plan(&text(&format!("File(path: {:?})", path.to_str().unwrap()))), false);
     // The sun is a few texels of radiance in the hundreds, which any resampling moves a lot:
     // compared as a display shows them (each channel clamped to [0, 1]), and by the mean.
@@ -315,7 +315,7 @@ fn a_cross_image_is_the_cube_its_faces_make() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("cross.exr");
     let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
-    mirage_core::io::write_image(&path, &cross, mirage_core::io::FileFormat::Exr, linear, premultiplied).expect("writes the cross");
+    mirage_core::io::write_image(&path, &cross, mirage_core::io::FileFormat::EXR, linear, premultiplied).expect("writes the cross");
     let bake = |source: String| {
         let text = format!(r#"Graph(size: (8, 8), nodes: {{ "m": EnvMap(source: {source}, layout: LatLong(height: 64), samples: 2) }}, outputs: {{ "m": "m" }})"#);
         output(&run(&plan(&text), false), "m").clone()
@@ -337,7 +337,7 @@ fn directions_exr(dir: &Path) -> PathBuf {
     }
     let path = dir.join("directions.exr");
     let (linear, premultiplied) = (mirage_core::color::Transfer::Linear, mirage_core::color::Alpha::Premultiplied);
-    mirage_core::io::write_image(&path, &image, mirage_core::io::FileFormat::Exr, linear, premultiplied).expect("writes the map");
+    mirage_core::io::write_image(&path, &image, mirage_core::io::FileFormat::EXR, linear, premultiplied).expect("writes the map");
     path
 }
 

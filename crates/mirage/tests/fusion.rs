@@ -25,7 +25,7 @@ fn fused_and_unfused_plans_of_every_graph_give_identical_bits() {
     let cpu = CpuBackend::new(registry.cpu.clone(), None).expect("CPU backend");
     let (mut ran, mut fused) = (0, 0);
     // Not the 1080p peer scenes (slow in a debug build).
-    for (file, plan) in example_plans(&root(), &registry.specs, false) {
+    for (file, plan) in example_plans(&root(), &registry, false) {
         ran += 1;
         if plan.fused.is_empty() {
             continue;
@@ -44,7 +44,7 @@ fn fused_and_unfused_plans_of_every_graph_give_identical_bits() {
 #[test]
 fn the_fog_scene_keeps_its_g_buffer_in_band_buffers() {
     let registry = Registry::with_builtins();
-    let loaded = load_graph(&root().join("graphs/peer/fog_floor.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let loaded = load_graph(&root().join("graphs/peer/fog_floor.ron"), &registry, &[], &Limits::default()).expect("loads");
     let plan = &loaded.plan;
     let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
     let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
@@ -66,7 +66,7 @@ fn the_fog_scene_keeps_its_g_buffer_in_band_buffers() {
 #[test]
 fn the_accumulation_scene_adds_each_band_into_the_buffer() {
     let registry = Registry::with_builtins();
-    let loaded = load_graph(&root().join("graphs/peer/accum_sphere.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let loaded = load_graph(&root().join("graphs/peer/accum_sphere.ron"), &registry, &[], &Limits::default()).expect("loads");
     let plan = &loaded.plan;
     let [pass] = &plan.fused[..] else { panic!("one fused pass expected: {plan}") };
     let names: Vec<&str> = pass.steps.iter().map(|&s| plan.steps[s].node.as_str()).collect();
@@ -82,7 +82,7 @@ fn the_accumulation_scene_adds_each_band_into_the_buffer() {
 #[test]
 fn the_dot_export_draws_each_fused_pass_around_its_steps() {
     let registry = Registry::with_builtins();
-    let loaded = load_graph(&root().join("graphs/fog_exp2.ron"), &registry.specs, &[], &Limits::default()).expect("loads");
+    let loaded = load_graph(&root().join("graphs/fog_exp2.ron"), &registry, &[], &Limits::default()).expect("loads");
     let dot = mirage_graph::dot::to_dot(&loaded.graph, &loaded.plan);
     let cluster = dot.split("subgraph cluster_fused_0 {").nth(1).and_then(|c| c.split('}').next()).unwrap_or_else(|| panic!("no fused cluster:\n{dot}"));
     for step in ["\"gbuf\";", "\"lit\";", "\"fogged\";", "\"display\";"] {

@@ -28,7 +28,7 @@ fn fused_and_unfused_plans_agree_on_the_gpu() {
     let registry = Registry::with_builtins();
     let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
     let (mut ran, mut fused_graphs) = (0, 0);
-    for (file, plan) in example_plans(&root(), &registry.specs, false) {
+    for (file, plan) in example_plans(&root(), &registry, false) {
         ran += 1;
         if plan.fused.is_empty() {
             continue;
@@ -51,7 +51,7 @@ fn fused_and_unfused_plans_agree_on_the_gpu() {
 fn gpu_plan(graph: &str) -> (Plan, mirage_graph::FusedPass, Vec<String>) {
     let registry = Registry::with_builtins();
     let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
-    let loaded = load_graph(&root().join(graph), &registry.specs, &[], &Limits::default()).expect("loads");
+    let loaded = load_graph(&root().join(graph), &registry, &[], &Limits::default()).expect("loads");
     let plan = gpu.prepare(loaded.plan.clone()).expect("prepares").plan().clone();
     let [pass] = &plan.fused[..] else { panic!("{graph}: one fused pass expected: {plan}") };
     let pass = pass.clone();
@@ -110,9 +110,7 @@ fn a_pass_past_the_devices_binding_limits_is_split_into_passes_that_fit_and_agre
     let registry = Registry::with_builtins();
     let gpu = Backend::gpu(&registry).expect("a GPU adapter (lavapipe where there is no GPU)");
     let cpu = Backend::cpu(&registry, None).expect("cpu");
-    let mut sources = mirage_graph::SourceMap::default();
-    let id = sources.add("chain.ron".to_owned(), long_chain(40), None);
-    let plan = mirage::load_source(sources, id, Path::new("."), &registry.specs, &[], &Limits::default()).expect("loads").plan;
+    let plan = mirage::load_text("chain.ron".to_owned(), long_chain(40), &registry).expect("loads").plan;
     let [compiled] = &plan.fused[..] else { panic!("the compiler fuses the whole chain: {plan}") };
     assert_eq!(compiled.steps.len(), 42, "raster, shade and the 40 Mix steps: {plan}");
     let mut exec = gpu.prepare(plan.clone()).expect("prepares: split to the limits");

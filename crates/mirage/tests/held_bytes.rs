@@ -13,7 +13,7 @@ fn the_cpu_backend_holds_the_bytes_the_memory_report_counts() {
     let cpu = CpuBackend::new(registry.cpu.clone(), None).expect("CPU backend");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let (mut checked, mut narrow) = (0, 0);
-    for (file, plan) in example_plans(&root, &registry.specs, true) {
+    for (file, plan) in example_plans(&root, &registry, true) {
         for plan in [(*plan).clone(), plan.unfused()] {
             let memory = plan.memory;
             narrow += plan.slots.iter().any(|s| s.format.bytes_per_pixel() < 16) as usize;

@@ -77,7 +77,7 @@ fn third_run(backend: &Backend, graph: &str) -> (u64, u64, u64) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let registry = Registry::with_builtins();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(graph);
-    let plan = load_graph(&path, &registry.specs, &[], &Limits::default()).expect("loads").plan;
+    let plan = load_graph(&path, &registry, &[], &Limits::default()).expect("loads").plan;
     let image = plan.size.0 as u64 * plan.size.1 as u64 * 16;
     let mut exec = backend.prepare(plan).expect("prepares");
     let mut outputs = Vec::new();

@@ -9,7 +9,7 @@ use std::path::Path;
 fn timed(graph: &str) -> (mirage_graph::Plan, Vec<mirage_graph::StepTime>) {
     let registry = Registry::with_builtins();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(graph);
-    let plan = load_graph(&path, &registry.specs, &[], &Limits::default()).expect("loads").plan;
+    let plan = load_graph(&path, &registry, &[], &Limits::default()).expect("loads").plan;
     let mut exec = Backend::cpu(&registry, None).expect("cpu").prepare(plan.clone()).expect("prepares");
     let plain = exec.run(&Default::default(), |_, _| {}).expect("runs");
     let (outputs, times) = exec.run_timed(&Default::default()).expect("timed run");

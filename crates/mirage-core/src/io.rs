@@ -160,11 +160,13 @@ pub fn probe_image(path: &Path, max_pixels: u64) -> Result<(u64, u64), IoError> 
         return Err(err(problem));
     }
     let (w, h) = match ext.as_str() {
+        // What decoding allocates: each layer's data window and the display window they sit in.
         "exr" => exr::meta::MetaData::read_from_file(path, false)
             .map_err(|e| err(e.to_string()))?
             .headers
             .iter()
-            .map(|h| (h.layer_size.width() as u64, h.layer_size.height() as u64))
+            .flat_map(|h| [h.layer_size, h.shared_attributes.display_window.size])
+            .map(|s| (s.width() as u64, s.height() as u64))
             .max_by_key(|&(w, h)| w * h)
             .ok_or_else(|| err("no image layer".into()))?,
         _ => image::ImageReader::open(path)
@@ -180,7 +182,8 @@ pub fn probe_image(path: &Path, max_pixels: u64) -> Result<(u64, u64), IoError> 
     Ok((w, h))
 }
 
-fn extension(path: &Path) -> String {
+/// A file's extension in lower case (`""` if it has none).
+pub fn extension(path: &Path) -> String {
     path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }
 
@@ -192,23 +195,29 @@ pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
 /// Loads PNG (8/16-bit, sRGB), JPEG (sRGB), OpenEXR or Radiance HDR (linear) by extension, after
 /// [`probe_image`] has accepted it against `max_pixels`.
 pub fn load_image_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
-    load_within(path, max_pixels, Content::Color { transfer: Transfer::Srgb, alpha: Alpha::Straight })
+    load_within(path, "", max_pixels, Content::Color { transfer: Transfer::Srgb, alpha: Alpha::Straight })
+}
+
+/// [`load_image_within`] reading `layer` of an EXR file (see [`crate::exr_input`]; `""` is the
+/// unnamed layer, or the file's only one).
+pub fn load_image_layer_within(path: &Path, layer: &str, max_pixels: u64) -> Result<RgbaImage, IoError> {
+    load_within(path, layer, max_pixels, Content::Color { transfer: Transfer::Srgb, alpha: Alpha::Straight })
 }
 
 /// Loads an image file of data (a normal or height map) as [`load_image_within`] does, with its
 /// channels as the file stores them: no transfer function, no alpha arithmetic (8- and 16-bit
 /// PNG channels are code / 255 and code / 65535).
 pub fn load_data_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
-    load_within(path, max_pixels, Content::Data)
+    load_within(path, "", max_pixels, Content::Data)
 }
 
 /// `content`: what an sRGB file (PNG, JPEG) holds (colour with straight alpha, or data).
-fn load_within(path: &Path, max_pixels: u64, content: Content) -> Result<RgbaImage, IoError> {
+fn load_within(path: &Path, layer: &str, max_pixels: u64, content: Content) -> Result<RgbaImage, IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
     probe_image(path, max_pixels)?;
     let ext = extension(path);
     match ext.as_str() {
-        "exr" => load_exr(path).map_err(err),
+        "exr" => crate::exr_input::load_exr_layer(path, layer).map_err(err),
         _ => {
             // Decoded as what the bytes are, as `probe_image` read the header.
             let decoded = image::ImageReader::open(path)
@@ -233,20 +242,6 @@ fn load_within(path: &Path, max_pixels: u64, content: Content) -> Result<RgbaIma
             RgbaImage::from_pixels(w, h, pixels).ok_or_else(|| err("decoded size mismatch".into()))
         }
     }
-}
-
-fn load_exr(path: &Path) -> Result<RgbaImage, String> {
-    use exr::prelude::read_first_rgba_layer_from_file;
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |resolution, _| crate::RgbaImage::filled(resolution.width() as u32, resolution.height() as u32, [0.0, 0.0, 0.0, 1.0]),
-        |img: &mut crate::RgbaImage, pos, (r, g, b, a): (f32, f32, f32, f32)| {
-            let w = img.width() as usize;
-            img.pixels_mut()[pos.y() * w + pos.x()] = [r, g, b, a];
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    Ok(image.layer_data.channel_data.pixels)
 }
 
 /// What an image's channels hold, which decides how a file stores them.

@@ -10,6 +10,7 @@ pub mod color;
 pub mod composite;
 pub mod coverage;
 pub mod envmap;
+pub mod exr_input;
 pub mod fog;
 pub mod format;
 pub mod height;

@@ -3,7 +3,7 @@
 
 use mirage_core::RgbaImage;
 use mirage_core::color::{Alpha, Transfer};
-use mirage_core::io::{FileFormat, write_image};
+use mirage_core::io::{ExrCompression, ExrEncoding, ExrPixels, FileFormat, write_image};
 use std::path::{Path, PathBuf};
 
 /// A graph text and the directory its relative paths start from.
@@ -87,8 +87,18 @@ pub fn image_seeds(dir: &Path, plate: Option<&Path>) -> Vec<(&'static str, Vec<u
     let pixels = (0..12).map(|i| [i as f32 / 12.0, 0.5, 1.0 - i as f32 / 12.0, 0.25 + i as f32 / 16.0]).collect();
     let image = RgbaImage::from_pixels(4, 3, pixels).expect("4 × 3");
     let mut seeds = Vec::new();
-    for (ext, format) in [("png", FileFormat::Png8), ("png", FileFormat::Png16), ("exr", FileFormat::EXR)] {
-        let path = dir.join(format!("seed.{ext}"));
+    // EXR in the encodings mirage writes: the decoder's paths for half and float, and for each
+    // kind of compression.
+    let exr = |pixels, compression| ("exr", FileFormat::Exr(ExrEncoding { pixels, compression }));
+    let formats = [
+        ("png", FileFormat::Png8),
+        ("png", FileFormat::Png16),
+        ("exr", FileFormat::EXR),
+        exr(ExrPixels::Half, ExrCompression::Piz),
+        exr(ExrPixels::Float, ExrCompression::Rle),
+    ];
+    for (i, (ext, format)) in formats.into_iter().enumerate() {
+        let path = dir.join(format!("seed-{i}.{ext}"));
         if write_image(&path, &image, format, Transfer::Linear, Alpha::Premultiplied).is_ok()
             && let Ok(bytes) = std::fs::read(&path)
         {

@@ -1,6 +1,7 @@
 //! Image files: decode into linear, premultiplied RGBA f32; encode atomically (temp + rename).
 
 use crate::color::{Alpha, Transfer, linear_premultiplied, premultiply, srgb_decode, srgb_encode, unpremultiply};
+use crate::color_space::ColorSpace;
 use crate::{Rgba, RgbaImage};
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -29,12 +30,15 @@ pub enum FileFormat {
 pub struct ExrEncoding {
     pub pixels: ExrPixels,
     pub compression: ExrCompression,
+    /// The linear space colour is written in (converted from mirage's linear Rec. 709) and
+    /// tagged with as the `chromaticities` attribute; data is neither converted nor tagged.
+    pub color_space: ColorSpace,
 }
 
 impl ExrEncoding {
     /// 32-bit float channels, ZIP-compressed scan lines in blocks of 16 (lossless; what
     /// compositors write by default).
-    pub const DEFAULT: ExrEncoding = ExrEncoding { pixels: ExrPixels::Float, compression: ExrCompression::Zip };
+    pub const DEFAULT: ExrEncoding = ExrEncoding { pixels: ExrPixels::Float, compression: ExrCompression::Zip, color_space: ColorSpace::LinearRec709 };
 }
 
 impl Default for ExrEncoding {
@@ -104,11 +108,11 @@ impl ExrCompression {
     }
 }
 
-/// As a graph file writes it: `Png8`, `Png16`, `Exr(pixels: Float, compression: Zip)`.
+/// As a graph file writes it: `Png8`, `Png16`, `Exr(pixels: Float, compression: Zip, color_space: LinearRec709)`.
 impl std::fmt::Display for FileFormat {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            FileFormat::Exr(e) => write!(f, "Exr(pixels: {}, compression: {})", e.pixels.name(), e.compression.name()),
+            FileFormat::Exr(e) => write!(f, "Exr(pixels: {}, compression: {}, color_space: {})", e.pixels.name(), e.compression.name(), e.color_space.name()),
             other => f.write_str(other.name()),
         }
     }
@@ -192,32 +196,40 @@ pub fn load_image(path: &Path) -> Result<RgbaImage, IoError> {
     load_image_within(path, crate::inputs::DEFAULT_INPUTS.image_pixels)
 }
 
-/// Loads PNG (8/16-bit, sRGB), JPEG (sRGB), OpenEXR or Radiance HDR (linear) by extension, after
+/// Loads PNG (8/16-bit), JPEG, OpenEXR or Radiance HDR by extension as linear Rec. 709,
+/// premultiplied, in the colour space the file states ([`file_color_space`]), after
 /// [`probe_image`] has accepted it against `max_pixels`.
 pub fn load_image_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
-    load_within(path, "", max_pixels, Content::Color { transfer: Transfer::Srgb, alpha: Alpha::Straight })
-}
-
-/// [`load_image_within`] reading `layer` of an EXR file (see [`crate::exr_input`]; `""` is the
-/// unnamed layer, or the file's only one).
-pub fn load_image_layer_within(path: &Path, layer: &str, max_pixels: u64) -> Result<RgbaImage, IoError> {
-    load_within(path, layer, max_pixels, Content::Color { transfer: Transfer::Srgb, alpha: Alpha::Straight })
+    load_image_as(path, "", max_pixels, Reading::FromFile)
 }
 
 /// Loads an image file of data (a normal or height map) as [`load_image_within`] does, with its
 /// channels as the file stores them: no transfer function, no alpha arithmetic (8- and 16-bit
 /// PNG channels are code / 255 and code / 65535).
 pub fn load_data_within(path: &Path, max_pixels: u64) -> Result<RgbaImage, IoError> {
-    load_within(path, "", max_pixels, Content::Data)
+    load_image_as(path, "", max_pixels, Reading::Data)
 }
 
-/// `content`: what an sRGB file (PNG, JPEG) holds (colour with straight alpha, or data).
-fn load_within(path: &Path, layer: &str, max_pixels: u64, content: Content) -> Result<RgbaImage, IoError> {
+/// How to read an image file's channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reading {
+    /// Colour in the space the file states (see [`file_color_space`]).
+    FromFile,
+    /// Colour in this space, whatever the file says.
+    As(ColorSpace),
+    /// Data: the channels as stored.
+    Data,
+}
+
+/// Loads `layer` of an image file (`""` for anything but a multi-layer EXR; see
+/// [`crate::exr_input`]) as `reading` says: colour becomes linear Rec. 709, premultiplied (PNG
+/// and JPEG store straight alpha, EXR premultiplied, HDR none).
+pub fn load_image_as(path: &Path, layer: &str, max_pixels: u64, reading: Reading) -> Result<RgbaImage, IoError> {
     let err = |message: String| IoError::Read { path: path.display().to_string(), message };
     probe_image(path, max_pixels)?;
     let ext = extension(path);
-    match ext.as_str() {
-        "exr" => crate::exr_input::load_exr_layer(path, layer).map_err(err),
+    let mut image = match ext.as_str() {
+        "exr" => crate::exr_input::load_exr_layer(path, layer).map_err(err)?,
         _ => {
             // Decoded as what the bytes are, as `probe_image` read the header.
             let decoded = image::ImageReader::open(path)
@@ -226,21 +238,62 @@ fn load_within(path: &Path, layer: &str, max_pixels: u64, content: Content) -> R
                 .decode()
                 .map_err(|e| err(e.to_string()))?;
             let (w, h) = (decoded.width(), decoded.height());
-            let linear_source = ext == "hdr";
-            let pixels: Vec<Rgba> = decoded
-                .into_rgba32f()
-                .pixels()
-                .map(|p| {
-                    let [r, g, b, a] = p.0;
-                    match content {
-                        Content::Data => [r, g, b, a],
-                        Content::Color { .. } if linear_source => premultiply([r, g, b, a]),
-                        Content::Color { .. } => premultiply([srgb_decode(r), srgb_decode(g), srgb_decode(b), a]),
-                    }
-                })
-                .collect();
-            RgbaImage::from_pixels(w, h, pixels).ok_or_else(|| err("decoded size mismatch".into()))
+            let pixels = decoded.into_rgba32f().pixels().map(|p| p.0).collect();
+            RgbaImage::from_pixels(w, h, pixels).ok_or_else(|| err("decoded size mismatch".into()))?
         }
+    };
+    let space = match reading {
+        Reading::Data => return Ok(image),
+        Reading::As(space) => space,
+        Reading::FromFile => file_color_space(path).map_err(err)?,
+    };
+    let to_rec709 = space.to_rec709();
+    let straight = !matches!(ext.as_str(), "exr" | "hdr");
+    for p in image.pixels_mut() {
+        let linear = if space.is_linear() { *p } else { [srgb_decode(p[0]), srgb_decode(p[1]), srgb_decode(p[2]), p[3]] };
+        let linear = crate::color_space::transform(to_rec709, linear);
+        *p = if straight { premultiply(linear) } else { linear };
+    }
+    Ok(image)
+}
+
+/// The colour space an image file states: an EXR's `chromaticities` (none: linear Rec. 709); a
+/// PNG's `sRGB` or `iCCP` chunk (sRGB; an ICC profile is taken to be sRGB), else its `gAMA`
+/// (1: linear; 1/2.2: sRGB) and `cHRM` (Rec. 709 only); JPEG is sRGB, Radiance HDR linear
+/// Rec. 709. What mirage cannot convert is an error that says how to state the space instead.
+pub fn file_color_space(path: &Path) -> Result<ColorSpace, String> {
+    let override_hint = "set `color_space:` to read it as one of Srgb, LinearRec709, AcesCg, Aces2065, or Raw for data";
+    match extension(path).as_str() {
+        "exr" => {
+            let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| e.to_string())?;
+            let Some(c) = meta.headers.first().and_then(|h| h.shared_attributes.chromaticities) else { return Ok(ColorSpace::LinearRec709) };
+            let c = [[c.red.0, c.red.1], [c.green.0, c.green.1], [c.blue.0, c.blue.1], [c.white.0, c.white.1]];
+            ColorSpace::from_chromaticities(c).ok_or_else(|| format!("its chromaticities {c:?} are none of Rec. 709, ACEScg (AP1) or ACES2065-1 (AP0): {override_hint}"))
+        }
+        "png" => {
+            let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+            // Bytes of another kind under a .png name decode as what they are: sRGB.
+            let Ok(reader) = png::Decoder::new(std::io::BufReader::new(file)).read_info() else { return Ok(ColorSpace::Srgb) };
+            let info = reader.info();
+            if info.srgb.is_some() || info.icc_profile.is_some() {
+                return Ok(ColorSpace::Srgb);
+            }
+            if let Some(c) = info.chrm_chunk {
+                let xy = |p: (png::ScaledFloat, png::ScaledFloat)| [p.0.into_value(), p.1.into_value()];
+                let c = [xy(c.red), xy(c.green), xy(c.blue), xy(c.white)];
+                if ColorSpace::from_chromaticities(c) != Some(ColorSpace::LinearRec709) {
+                    return Err(format!("its cHRM chunk {c:?} is not Rec. 709: {override_hint}"));
+                }
+            }
+            match info.gama_chunk.map(|g| g.into_value()) {
+                None => Ok(ColorSpace::Srgb),
+                Some(g) if (g - 1.0).abs() < 0.01 => Ok(ColorSpace::LinearRec709),
+                Some(g) if (g - 1.0 / 2.2).abs() < 0.01 => Ok(ColorSpace::Srgb),
+                Some(g) => Err(format!("its gAMA chunk says gamma {g}, neither sRGB's (1/2.2) nor linear (1): {override_hint}")),
+            }
+        }
+        "hdr" => Ok(ColorSpace::LinearRec709),
+        _ => Ok(ColorSpace::Srgb),
     }
 }
 
@@ -315,11 +368,12 @@ fn write_exr(path: &Path, image: &RgbaImage, content: Content, encoding: ExrEnco
     use exr::meta::header::{ImageAttributes, LayerAttributes};
     use exr::prelude::WritableImage as _;
     let (w, h) = (image.width() as usize, image.height() as usize);
+    let from_rec709 = encoding.color_space.from_rec709();
     let stored = |x: usize, y: usize| -> Rgba {
         let p = image.pixels()[y * w + x];
         match content {
             Content::Data => p,
-            Content::Color { transfer, alpha } => linear_premultiplied(p, transfer, alpha),
+            Content::Color { transfer, alpha } => crate::color_space::transform(from_rec709, linear_premultiplied(p, transfer, alpha)),
         }
     };
     // Blocks in increasing order: the compression runs in parallel and, with an unspecified
@@ -328,13 +382,8 @@ fn write_exr(path: &Path, image: &RgbaImage, content: Content, encoding: ExrEnco
     let blocks = Encoding { compression: encoding.compression.exr(), blocks: exr::image::Blocks::ScanLines, line_order: LineOrder::Increasing };
     let mut attributes = ImageAttributes::new(exr::meta::attribute::IntegerBounds::from_dimensions((w, h)));
     if matches!(content, Content::Color { .. }) {
-        // Colour is linear Rec. 709 / sRGB primaries with a D65 white point.
-        attributes.chromaticities = Some(Chromaticities {
-            red: Vec2(0.64, 0.33),
-            green: Vec2(0.30, 0.60),
-            blue: Vec2(0.15, 0.06),
-            white: Vec2(0.3127, 0.3290),
-        });
+        let [r, g, b, white] = encoding.color_space.chromaticities();
+        attributes.chromaticities = Some(Chromaticities { red: Vec2(r[0], r[1]), green: Vec2(g[0], g[1]), blue: Vec2(b[0], b[1]), white: Vec2(white[0], white[1]) });
     }
     let layer = LayerAttributes { software_name: Some(Text::from(concat!("mirage ", env!("CARGO_PKG_VERSION")))), ..LayerAttributes::default() };
     let write = |result: exr::error::UnitResult| result.map_err(|e| e.to_string());
@@ -357,7 +406,6 @@ fn write_exr(path: &Path, image: &RgbaImage, content: Content, encoding: ExrEnco
 }
 
 fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, content: Content) -> Result<(), String> {
-    use image::ImageEncoder;
     let display = |p: Rgba| -> Rgba {
         match content {
             Content::Data => p,
@@ -369,19 +417,22 @@ fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, content: Co
         }
     };
     let (w, h) = image.size();
-    let encoder = image::codecs::png::PngEncoder::new(out);
-    if sixteen {
-        let bytes: Vec<u8> = image
-            .pixels()
-            .iter()
-            .flat_map(|p| display(*p).map(|c| quantize_channel(c, 65535.0) as u16))
-            .flat_map(u16::to_ne_bytes)
-            .collect();
-        encoder.write_image(&bytes, w, h, image::ExtendedColorType::Rgba16).map_err(|e| e.to_string())
-    } else {
-        let bytes: Vec<u8> = image.pixels().iter().flat_map(|p| display(*p).map(|c| quantize_channel(c, 255.0) as u8)).collect();
-        encoder.write_image(&bytes, w, h, image::ExtendedColorType::Rgba8).map_err(|e| e.to_string())
+    let mut encoder = png::Encoder::new(out, w, h);
+    encoder.set_color(png::ColorType::Rgba);
+    encoder.set_depth(if sixteen { png::BitDepth::Sixteen } else { png::BitDepth::Eight });
+    // Colour is tagged sRGB (the chunk, with the gAMA and cHRM fallbacks it implies); data is not
+    // colour and claims no colour space.
+    if matches!(content, Content::Color { .. }) {
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
     }
+    let bytes: Vec<u8> = if sixteen {
+        image.pixels().iter().flat_map(|p| display(*p).map(|c| quantize_channel(c, 65535.0) as u16)).flat_map(u16::to_be_bytes).collect()
+    } else {
+        image.pixels().iter().flat_map(|p| display(*p).map(|c| quantize_channel(c, 255.0) as u8)).collect()
+    };
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(&bytes).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())
 }
 
 fn quantize_channel(c: f32, max: f32) -> f32 {

@@ -7,6 +7,7 @@ pub mod accum;
 pub mod blend;
 pub mod bump;
 pub mod color;
+pub mod color_space;
 pub mod composite;
 pub mod coverage;
 pub mod envmap;

@@ -7,6 +7,7 @@ use crate::param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};
 use crate::registry::Registry;
 use crate::spec::NodeSpec;
 use mirage_core::InputLimits;
+use mirage_core::color_space::ColorSpace;
 use mirage_core::io::{ExrCompression, ExrPixels, FileFormat};
 use serde::Deserialize;
 use serde::de::{self, DeserializeSeed, EnumAccess, Error as _, MapAccess, SeqAccess, VariantAccess, Visitor};
@@ -790,7 +791,7 @@ impl OutputSeed<'_> {
         }
     }
 }
-const OUTPUT_FIELDS: &[&str] = &["from", "format", "file", "pixels", "compression"];
+const OUTPUT_FIELDS: &[&str] = &["from", "format", "file", "pixels", "compression", "color_space"];
 impl<'de> Visitor<'de> for OutputSeed<'_> {
     type Value = OutputDecl;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
@@ -807,9 +808,16 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
         let mut has_from = false;
         let (mut format_given, mut file_span) = (false, None);
         // EXR's own fields, applied once the format is known: the value and where it is written.
-        let (mut pixels, mut compression) = (None, None);
+        let (mut pixels, mut compression, mut color_space) = (None, None, None);
         while let Some((key, slice_span)) = map.next_key_seed(KeySeed)? {
             match key {
+                "color_space" => {
+                    let (c, slice) = map.next_value_seed(KeySeed)?;
+                    let span = slice.and_then(|s| self.ctx.span(s));
+                    let names = ColorSpace::ALL.map(ColorSpace::name);
+                    let c = ColorSpace::from_name(c).ok_or_else(|| located(span, format!("unknown colour space `{c}`; {}", suggest(c, names))))?;
+                    color_space = Some((c, span));
+                }
                 "pixels" => {
                     let (p, slice) = map.next_value_seed(KeySeed)?;
                     let span = slice.and_then(|s| self.ctx.span(s));
@@ -881,10 +889,19 @@ impl<'de> Visitor<'de> for OutputSeed<'_> {
             FileFormat::Exr(encoding) => {
                 encoding.pixels = pixels.map_or(encoding.pixels, |(p, _)| p);
                 encoding.compression = compression.map_or(encoding.compression, |(c, _)| c);
+                if let Some((c, span)) = color_space {
+                    if !c.is_linear() {
+                        return Err(located(span, "an EXR output holds linear light: LinearRec709, AcesCg or Aces2065 (Srgb is for PNG)".to_string()));
+                    }
+                    encoding.color_space = c;
+                }
             }
             png => {
                 if let Some((field, span)) = pixels.map(|(_, s)| ("pixels", s)).or(compression.map(|(_, s)| ("compression", s))) {
                     return Err(located(span, format!("`{field}` is an EXR setting, and this output is {}", png.name())));
+                }
+                if let Some((c, span)) = color_space.filter(|(c, _)| *c != ColorSpace::Srgb) {
+                    return Err(located(span, format!("a PNG output is sRGB, not {}: write an EXR for a linear space", c.name())));
                 }
             }
         }

@@ -5,34 +5,61 @@ mod gpu;
 
 use crate::NodeKind;
 use mirage_core::RgbaImage;
-use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortType, Step};
+use mirage_core::color_space::ColorSpace;
+use mirage_core::io::Reading;
+use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortType, Step, VariantSpec};
 use std::sync::Arc;
 
 pub fn kind() -> NodeKind {
     let spec = NodeSpec::new(
         "ImageFile",
-        "Loads an image file, decoded to linear premultiplied RGBA and resampled (bilinear) to the graph size. PNG and JPEG are taken as sRGB with straight alpha; EXR and HDR as linear. An EXR layer is read as RGBA (a missing R, G or B is 0, a missing A is 1), as grey from Y or from its one channel (Z, a mask); its data window is placed in its display window, transparent black around it.",
+        "Loads an image file, decoded to linear Rec. 709 premultiplied RGBA and resampled (bilinear) to the graph size. Its colour space is the file's own (`color_space: Auto`: an EXR's chromaticities, a PNG's sRGB, gAMA and cHRM chunks; PNG and JPEG are otherwise sRGB, EXR and HDR linear Rec. 709) or the one `color_space` names; PNG and JPEG hold straight alpha, EXR premultiplied. An EXR layer is read as RGBA (a missing R, G or B is 0, a missing A is 1), as grey from Y or from its one channel (Z, a mask); its data window is placed in its display window, transparent black around it.",
     )
     .numbers("the values the file holds (an EXR may hold NaN and ±∞), stored in its format: Rgba32Float as they are, f16 rounded with ±∞ from 65520, 8 bits clamped to [0, 1] with NaN 0")
     .output("out", PortType::COLOR, OutputFormat::FromParam, "the decoded image")
     .param(ParamSpec::path("path", "the file, relative to the graph file (.png, .jpg, .exr, .hdr)"))
     .param(ParamSpec::string("layer", Some(""), "an EXR file's layer (`diffuse` for channels `diffuse.R`, …, or a part of that name); \"\" is the channels without a layer name, or the file's only layer"))
+    .param(ParamSpec::choice(
+        "color_space",
+        "Auto",
+        vec![
+            VariantSpec::unit("Auto", "the space the file states (none stated: sRGB for PNG and JPEG, linear Rec. 709 for EXR and HDR)"),
+            VariantSpec::unit("Srgb", "sRGB: Rec. 709 primaries, D65, the sRGB transfer function"),
+            VariantSpec::unit("LinearRec709", "linear light, Rec. 709 primaries, D65 (mirage's working space)"),
+            VariantSpec::unit("AcesCg", "ACEScg: linear, AP1 primaries, the ACES white; converted to linear Rec. 709 (Bradford)"),
+            VariantSpec::unit("Aces2065", "ACES2065-1: linear, AP0 primaries, the ACES white; converted to linear Rec. 709 (Bradford)"),
+            VariantSpec::unit("Raw", "data, not colour: the channels as stored, no transfer function, no conversion, no alpha arithmetic"),
+        ],
+        "what the file's RGB means",
+    ))
     .param(crate::color_format_param())
-    .check(check_layer);
+    .check(check_file);
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
-/// The layer names one that the file has, with channels that make RGBA: validated from the
-/// header, before anything runs.
-fn check_layer(params: &Params) -> Result<(), (&'static str, String)> {
-    let (Ok(path), Ok(layer)) = (params.path("path"), params.str("layer")) else { return Ok(()) };
-    if mirage_core::io::extension(path) == "exr" {
-        mirage_core::exr_input::check_exr_layer(path, layer).map_err(|e| (if layer.is_empty() { "path" } else { "layer" }, format!("`{}`: {e}", path.display())))
-    } else if !layer.is_empty() {
-        Err(("layer", format!("`{}` is not an EXR file: only EXR files have layers", path.display())))
-    } else {
-        Ok(())
+/// How `color_space` says to read the file.
+fn reading(params: &Params) -> Reading {
+    match params.variant("color_space").map(|(v, _)| v) {
+        Ok("Raw") => Reading::Data,
+        Ok(name) => ColorSpace::from_name(name).map_or(Reading::FromFile, Reading::As),
+        Err(_) => Reading::FromFile,
     }
+}
+
+/// The layer names one that the file has, with channels that make RGBA, and the colour space
+/// the file states is one mirage converts: validated from the header, before anything runs.
+fn check_file(params: &Params) -> Result<(), (&'static str, String)> {
+    let (Ok(path), Ok(layer)) = (params.path("path"), params.str("layer")) else { return Ok(()) };
+    let located = |param: &'static str| move |e: String| (param, format!("`{}`: {e}", path.display()));
+    if mirage_core::io::extension(path) == "exr" {
+        mirage_core::exr_input::check_exr_layer(path, layer).map_err(located(if layer.is_empty() { "path" } else { "layer" }))?;
+    } else if !layer.is_empty() {
+        return Err(("layer", format!("`{}` is not an EXR file: only EXR files have layers", path.display())));
+    }
+    if reading(params) == Reading::FromFile {
+        mirage_core::io::file_color_space(path).map_err(located("path"))?;
+    }
+    Ok(())
 }
 
 /// Decodes the file once per execution, on the host, for either backend, resampled to the
@@ -40,7 +67,7 @@ fn check_layer(params: &Params) -> Result<(), (&'static str, String)> {
 pub(crate) fn decode(step: &Step, plan: &Plan) -> Result<RgbaImage, NodeError> {
     let path = step.params.path("path").map_err(|e| NodeError::param(&step.node, e))?;
     let layer = step.params.str("layer").map_err(|e| NodeError::param(&step.node, e))?;
-    let image = read(&step.node, path, plan, |p, max| mirage_core::io::load_image_layer_within(p, layer, max))?;
+    let image = read(&step.node, path, plan, |p, max| mirage_core::io::load_image_as(p, layer, max, reading(&step.params)))?;
     Ok(image.resized(plan.size.0, plan.size.1))
 }
 

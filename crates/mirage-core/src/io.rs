@@ -331,6 +331,27 @@ impl StagedImage {
 
 /// Encodes `image` as `format` into a temporary file beside `path`, which is not touched yet.
 pub fn stage_image(path: &Path, image: &RgbaImage, format: FileFormat, content: Content) -> Result<StagedImage, IoError> {
+    stage_with(path, |tmp| match format {
+        FileFormat::Exr(encoding) => write_exr(tmp.path(), image, content, encoding),
+        FileFormat::Png8 | FileFormat::Png16 => {
+            let mut w = BufWriter::new(tmp.as_file());
+            write_png(&mut w, image, format == FileFormat::Png16, content)?;
+            w.flush().map_err(|e| e.to_string())
+        }
+    })
+}
+
+/// Encodes `layers` (name, image, what it holds; all one size) as one EXR file beside `path`:
+/// one part whose channels are `NAME.R`, `NAME.G`, `NAME.B`, `NAME.A` for each layer (the
+/// `layer.channel` naming of OpenEXR's multi-layer convention, as Nuke reads and writes it; a
+/// layer named `""` has plain `R`, `G`, `B`, `A`).
+/// Colour layers are converted and tagged as `encoding` says; data layers are written as they are.
+pub fn stage_exr_layers(path: &Path, layers: &[(&str, &RgbaImage, Content)], encoding: ExrEncoding) -> Result<StagedImage, IoError> {
+    stage_with(path, |tmp| write_exr_layers(tmp.path(), layers, encoding))
+}
+
+/// Runs `write` on a temporary file beside `path`; the file is staged once it succeeds.
+fn stage_with(path: &Path, write: impl FnOnce(&tempfile::NamedTempFile) -> Result<(), String>) -> Result<StagedImage, IoError> {
     let err = |message: String| IoError::Write { path: path.display().to_string(), message };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -338,14 +359,7 @@ pub fn stage_image(path: &Path, image: &RgbaImage, format: FileFormat, content: 
     };
     let prefix = format!("{TEMP_PREFIX}{}-", std::process::id());
     let tmp = tempfile::Builder::new().prefix(&prefix).suffix(".tmp").tempfile_in(dir).map_err(|e| err(e.to_string()))?;
-    match format {
-        FileFormat::Exr(encoding) => write_exr(tmp.path(), image, content, encoding).map_err(err)?,
-        FileFormat::Png8 | FileFormat::Png16 => {
-            let mut w = BufWriter::new(tmp.as_file());
-            write_png(&mut w, image, format == FileFormat::Png16, content).map_err(err)?;
-            w.flush().map_err(|e| err(e.to_string()))?;
-        }
-    }
+    write(&tmp).map_err(err)?;
     // Temporary files are private (0600); an output is an ordinary file.
     #[cfg(unix)]
     {
@@ -361,48 +375,65 @@ pub fn write_image(path: &Path, image: &RgbaImage, format: FileFormat, transfer:
     stage_image(path, image, format, Content::Color { transfer, alpha })?.commit()
 }
 
+/// One image as an EXR file: channels R, G, B, A with no layer name.
 fn write_exr(path: &Path, image: &RgbaImage, content: Content, encoding: ExrEncoding) -> Result<(), String> {
-    use exr::image::{Encoding, Image, Layer, SpecificChannels};
-    use exr::math::Vec2;
-    use exr::meta::attribute::{Chromaticities, LineOrder, Text};
-    use exr::meta::header::{ImageAttributes, LayerAttributes};
-    use exr::prelude::WritableImage as _;
-    let (w, h) = (image.width() as usize, image.height() as usize);
-    let from_rec709 = encoding.color_space.from_rec709();
-    let stored = |x: usize, y: usize| -> Rgba {
-        let p = image.pixels()[y * w + x];
-        match content {
-            Content::Data => p,
-            Content::Color { transfer, alpha } => crate::color_space::transform(from_rec709, linear_premultiplied(p, transfer, alpha)),
-        }
-    };
+    write_exr_layers(path, &[("", image, content)], encoding)
+}
+
+/// The block layout and image attributes of every EXR mirage writes.
+fn exr_header(w: usize, h: usize, encoding: ExrEncoding, colour: bool) -> (exr::image::Encoding, exr::meta::header::ImageAttributes) {
+    use exr::meta::attribute::{Chromaticities, LineOrder};
     // Blocks in increasing order: the compression runs in parallel and, with an unspecified
     // order, writes blocks as they finish, so two runs of one image gave different bytes (a
     // render farm's rerun must reproduce a file exactly). Scan lines, as compositors write.
-    let blocks = Encoding { compression: encoding.compression.exr(), blocks: exr::image::Blocks::ScanLines, line_order: LineOrder::Increasing };
-    let mut attributes = ImageAttributes::new(exr::meta::attribute::IntegerBounds::from_dimensions((w, h)));
-    if matches!(content, Content::Color { .. }) {
+    let blocks = exr::image::Encoding { compression: encoding.compression.exr(), blocks: exr::image::Blocks::ScanLines, line_order: LineOrder::Increasing };
+    let mut attributes = exr::meta::header::ImageAttributes::new(exr::meta::attribute::IntegerBounds::from_dimensions((w, h)));
+    if colour {
+        let v = |c: [f32; 2]| exr::math::Vec2(c[0], c[1]);
         let [r, g, b, white] = encoding.color_space.chromaticities();
-        attributes.chromaticities = Some(Chromaticities { red: Vec2(r[0], r[1]), green: Vec2(g[0], g[1]), blue: Vec2(b[0], b[1]), white: Vec2(white[0], white[1]) });
+        attributes.chromaticities = Some(Chromaticities { red: v(r), green: v(g), blue: v(b), white: v(white) });
     }
-    let layer = LayerAttributes { software_name: Some(Text::from(concat!("mirage ", env!("CARGO_PKG_VERSION")))), ..LayerAttributes::default() };
-    let write = |result: exr::error::UnitResult| result.map_err(|e| e.to_string());
-    match encoding.pixels {
-        ExrPixels::Float => {
-            let channels = SpecificChannels::rgba(|Vec2(x, y): Vec2<usize>| {
-                let p = stored(x, y);
-                (p[0], p[1], p[2], p[3])
-            });
-            write(Image::new(attributes.clone(), Layer::new((w, h), layer.clone(), blocks, channels)).write().to_file(path))
-        }
-        ExrPixels::Half => {
-            let channels = SpecificChannels::rgba(|Vec2(x, y): Vec2<usize>| {
-                let p = stored(x, y).map(half::f16::from_f32);
-                (p[0], p[1], p[2], p[3])
-            });
-            write(Image::new(attributes.clone(), Layer::new((w, h), layer.clone(), blocks, channels)).write().to_file(path))
+    (blocks, attributes)
+}
+
+/// The layer attributes of every EXR mirage writes: who wrote it.
+fn exr_software() -> exr::meta::header::LayerAttributes {
+    exr::meta::header::LayerAttributes { software_name: Some(exr::meta::attribute::Text::from(concat!("mirage ", env!("CARGO_PKG_VERSION")))), ..Default::default() }
+}
+
+fn write_exr_layers(path: &Path, layers: &[(&str, &RgbaImage, Content)], encoding: ExrEncoding) -> Result<(), String> {
+    use exr::image::{AnyChannel, AnyChannels, FlatSamples, Image, Layer};
+    use exr::prelude::WritableImage as _;
+    let Some((_, first, _)) = layers.first() else { return Err("no layers to write".into()) };
+    let (w, h) = (first.width() as usize, first.height() as usize);
+    if layers.iter().any(|(_, image, _)| image.size() != first.size()) {
+        return Err("the layers of one EXR file differ in size".into());
+    }
+    let from_rec709 = encoding.color_space.from_rec709();
+    let mut channels = Vec::new();
+    for (name, image, content) in layers {
+        let stored: Vec<Rgba> = image
+            .pixels()
+            .iter()
+            .map(|&p| match *content {
+                Content::Data => p,
+                Content::Color { transfer, alpha } => crate::color_space::transform(from_rec709, linear_premultiplied(p, transfer, alpha)),
+            })
+            .collect();
+        for (c, letter) in ["R", "G", "B", "A"].into_iter().enumerate() {
+            let values = stored.iter().map(|p| p[c]);
+            let samples = match encoding.pixels {
+                ExrPixels::Float => FlatSamples::F32(values.collect()),
+                ExrPixels::Half => FlatSamples::F16(values.map(half::f16::from_f32).collect()),
+            };
+            let channel = if name.is_empty() { letter.to_string() } else { format!("{name}.{letter}") };
+            channels.push(AnyChannel::new(channel.as_str(), samples));
         }
     }
+    let any_colour = layers.iter().any(|(_, _, c)| matches!(c, Content::Color { .. }));
+    let (blocks, attributes) = exr_header(w, h, encoding, any_colour);
+    let layer = Layer::new((w, h), exr_software(), blocks, AnyChannels::sort(channels.into()));
+    Image::new(attributes, layer).write().to_file(path).map_err(|e| e.to_string())
 }
 
 fn write_png(out: &mut impl Write, image: &RgbaImage, sixteen: bool, content: Content) -> Result<(), String> {

@@ -89,7 +89,7 @@ pub fn image_seeds(dir: &Path, plate: Option<&Path>) -> Vec<(&'static str, Vec<u
     let mut seeds = Vec::new();
     // EXR in the encodings mirage writes: the decoder's paths for half and float, and for each
     // kind of compression.
-    let exr = |pixels, compression| ("exr", FileFormat::Exr(ExrEncoding { pixels, compression }));
+    let exr = |pixels, compression| ("exr", FileFormat::Exr(ExrEncoding { pixels, compression, ..ExrEncoding::DEFAULT }));
     let formats = [
         ("png", FileFormat::Png8),
         ("png", FileFormat::Png16),

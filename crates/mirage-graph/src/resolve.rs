@@ -8,6 +8,7 @@ use crate::spec::OutputFormat;
 use crate::types::PortType;
 use petgraph::graph::{DiGraph, NodeIndex};
 use mirage_core::InputLimits;
+use mirage_core::io::FileFormat;
 use std::collections::HashMap;
 
 /// What a graph may ask for, checked before anything is allocated: what the backend that will
@@ -167,6 +168,18 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
         if outputs.iter().any(|o: &GraphOutput| o.name == out.name) {
             errors.push(Diagnostic::new(format!("duplicate output name `{}`", out.name)).at(out.name_span));
             continue;
+        }
+        // Outputs that name one file are the layers of one multi-layer EXR, written alike.
+        if let Some(other) = doc.outputs.iter().take_while(|o| !std::ptr::eq(*o, out)).find(|o| o.file == out.file) {
+            let problem = match (other.format, out.format) {
+                (FileFormat::Exr(a), FileFormat::Exr(b)) if a != b => Some(format!("output `{}` shares `{}` with `{}`, as a layer of one EXR file, but not its encoding ({} against {}): give both the same `pixels`, `compression` and `color_space`", out.name, out.file, other.name, out.format, other.format)),
+                (FileFormat::Exr(_), FileFormat::Exr(_)) => None,
+                _ => Some(format!("outputs `{}` and `{}` both write `{}`: only an EXR file holds several outputs (as layers)", other.name, out.name, out.file)),
+            };
+            if let Some(problem) = problem {
+                errors.push(Diagnostic::new(problem).at(out.name_span));
+                continue;
+            }
         }
         let span = out.reference_span.or(out.name_span);
         let Some(from) = lookup(&out.reference, span, &format!("output {}", out.name), &dag, &by_id, &mut errors) else { continue };

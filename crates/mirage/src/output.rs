@@ -9,7 +9,7 @@
 
 use crate::MirageError;
 use crate::rendered::{Output, OutputImage};
-use mirage_core::io::{Content, TEMP_PREFIX, stage_image};
+use mirage_core::io::{Content, FileFormat, TEMP_PREFIX, stage_exr_layers, stage_image};
 use mirage_graph::Plan;
 use std::path::{Path, PathBuf};
 
@@ -25,22 +25,34 @@ pub fn write_outputs_named(plan: &Plan, outputs: &[Output], dir: &Path, name: &d
     std::fs::create_dir_all(dir).map_err(|e| env(format!("cannot create output directory `{}`: {e}", dir.display())))?;
     remove_stale_temporaries(dir);
     let mut staged = Vec::with_capacity(plan.outputs.len());
-    for out in &plan.outputs {
-        let Some(output) = outputs.iter().find(|o| o.name == out.name) else {
-            return Err(MirageError::Internal(format!("output `{}` was not produced", out.name)));
-        };
-        let path = dir.join(name(&out.file));
+    // Outputs that name one file are the layers of one EXR (validation made sure they may be).
+    let mut seen = std::collections::HashSet::new();
+    for file in plan.outputs.iter().map(|o| o.file.as_str()).filter(|f| seen.insert(*f)) {
+        let members: Vec<_> = plan.outputs.iter().filter(|o| o.file == file).collect();
+        let mut layers = Vec::with_capacity(members.len());
+        for out in &members {
+            let Some(output) = outputs.iter().find(|o| o.name == out.name) else {
+                return Err(MirageError::Internal(format!("output `{}` was not produced", out.name)));
+            };
+            let content = match output.image {
+                OutputImage::Color { transfer, alpha, .. } => Content::Color { transfer, alpha },
+                // Depth, scalars and G-buffer attributes are data: no alpha arithmetic on the way out.
+                _ => Content::Data,
+            };
+            layers.push((out.name.as_str(), output.image.pixels(), content));
+        }
+        let path = dir.join(name(file));
         if let Ok(meta) = std::fs::symlink_metadata(&path)
             && !meta.is_file()
         {
-            return Err(env(format!("cannot write output `{}`: `{}` exists and is not a regular file", out.name, path.display())));
+            return Err(env(format!("cannot write output `{}`: `{}` exists and is not a regular file", members[0].name, path.display())));
         }
-        let content = match output.image {
-            OutputImage::Color { transfer, alpha, .. } => Content::Color { transfer, alpha },
-            // Depth, scalars and G-buffer attributes are data: no alpha arithmetic on the way out.
-            _ => Content::Data,
+        let stage = match (members[0].format, &layers[..]) {
+            (format, [(_, image, content)]) => stage_image(&path, image, format, *content),
+            (FileFormat::Exr(encoding), layers) => stage_exr_layers(&path, layers, encoding),
+            (format, _) => return Err(MirageError::Internal(format!("{} outputs write `{file}` as {format}", layers.len()))),
         };
-        staged.push(stage_image(&path, output.image.pixels(), out.format, content).map_err(|e| env(e.to_string()))?);
+        staged.push(stage.map_err(|e| env(e.to_string()))?);
     }
     let written = staged.iter().map(|s| s.path().to_path_buf()).collect();
     for s in staged {

@@ -88,3 +88,61 @@ fn exr_settings_on_a_png_output_or_unknown_ones_are_located_errors() {
     assert_eq!(column, Some(61));
     assert!(message.contains("unknown EXR compression `Zap`") && message.contains("Zip"), "{message}");
 }
+
+/// Outputs that name one EXR file are its layers: `NAME.R`, `NAME.G`, `NAME.B`, `NAME.A`, as
+/// the OpenEXR tools list them; each layer holds what the output's own file holds.
+#[test]
+fn outputs_sharing_an_exr_file_are_its_layers() {
+    let text = r#"Graph(
+        size: (24, 16),
+        scene: Scene(
+            cameras: { "main": (position: (0, 0, 3), look_at: (0, 0, 0)) },
+            materials: { "m": (base_color: (0.8, 0.3, 0.1)) },
+            objects: { "b": (mesh: Sphere(radius: 1), material: "m") },
+            lights: [Directional(direction: (-1, -1, -1))],
+        ),
+        nodes: { "gbuf": Raster, "lit": Shade(gbuffer: "gbuf") },
+        outputs: {
+            "beauty": (from: "lit", file: "render.exr", pixels: Half),
+            "depth":  (from: "gbuf.depth", file: "render.exr", pixels: Half),
+            "normal": (from: "gbuf.normal", file: "render.exr", pixels: Half),
+            "normal_alone": (from: "gbuf.normal", file: "normal.exr", pixels: Half),
+        },
+    )"#;
+    let registry = Registry::with_builtins();
+    let dir = tempfile::tempdir().unwrap();
+    for backend in [Backend::cpu(&registry, None).unwrap(), Backend::gpu(&registry).expect("a GPU adapter (lavapipe in CI)")] {
+        let out = dir.path().join(backend.name());
+        let loaded = mirage::load_text("layers.ron", text, &registry).unwrap_or_else(|e| panic!("{e}"));
+        let outputs = backend.prepare(loaded.plan.clone()).unwrap().render(&SubframeContext::default()).unwrap();
+        let written = mirage::write_outputs(&loaded.plan, &outputs, &out).unwrap();
+        assert_eq!(written.len(), 2, "one file for the three layers, one for the normal alone");
+
+        // The OpenEXR tools' own reading of the header.
+        let header = std::process::Command::new("exrheader").arg(out.join("render.exr")).output().expect("exrheader (Debian openexr; the test command installs it)");
+        let header = String::from_utf8_lossy(&header.stdout);
+        let channels: Vec<&str> = header.lines().filter_map(|l| l.trim().split_once(", 16-bit floating-point")).map(|(name, _)| name.trim()).collect();
+        let mut want: Vec<String> = ["beauty", "depth", "normal"].iter().flat_map(|l| ["A", "B", "G", "R"].map(|c| format!("{l}.{c}"))).collect();
+        want.sort();
+        assert_eq!(channels, want, "{header}");
+
+        // Each layer read back (by mirage's layer reader) is its output, as the single file is.
+        let read = |file: &str, layer: &str| mirage::core::io::load_image_as(&out.join(file), layer, 1 << 20, mirage::core::io::Reading::Data).unwrap();
+        assert_eq!(read("render.exr", "normal").pixels(), read("normal.exr", "").pixels());
+        let depth = outputs.iter().find(|o| o.name == "depth").unwrap().image.pixels();
+        let rounded: Vec<[f32; 4]> = depth.pixels().iter().map(|p| p.map(|c| half::f16::from_f32(c).to_f32())).collect();
+        assert_eq!(read("render.exr", "depth").pixels(), rounded.as_slice());
+    }
+}
+
+#[test]
+fn outputs_sharing_a_file_must_be_able_to() {
+    let registry = Registry::with_builtins();
+    let message = |outputs: &str| {
+        let text = format!(r#"Graph(size: (4, 4), nodes: {{ "p": Pattern, "q": Pattern }}, outputs: {{ {outputs} }})"#);
+        mirage::load_text("bad.ron", text, &registry).err().map(|e| e.problems()[0].message.clone()).unwrap_or_default()
+    };
+    assert!(message(r#""a": (from: "p", file: "x.png"), "b": (from: "q", file: "x.png")"#).contains("outputs `a` and `b` both write `x.png`: only an EXR file holds several outputs"));
+    assert!(message(r#""a": (from: "p", file: "x.exr"), "b": (from: "q", file: "x.exr", pixels: Half)"#).contains("shares `x.exr` with `a`, as a layer of one EXR file, but not its encoding"));
+    assert_eq!(message(r#""a": (from: "p", file: "x.exr"), "b": (from: "q", file: "x.exr")"#), "");
+}

@@ -19,7 +19,7 @@ use std::process::{Command, ExitCode};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("test") => report(ensure_vulkan_driver().and_then(|()| ensure_chromium()).and_then(|()| ensure_farm_tools()).and_then(|()| cargo_test(&args[1..]))),
+        Some("test") => report(ensure_vulkan_driver().and_then(|()| ensure_chromium()).and_then(|()| ensure_openexr_tools()).and_then(|()| ensure_farm_tools()).and_then(|()| cargo_test(&args[1..]))),
         Some("bench") => report(ensure_vulkan_driver().and_then(|()| cargo_bench()).and_then(|()| bench_table())),
         Some("bench-table") => report(bench_table()),
         Some("mutants") if args.get(1).is_some_and(|a| a == "--constants") => report(constant_mutants(&args[2..])),
@@ -77,15 +77,26 @@ fn ensure_vulkan_driver() -> Result<(), String> {
 /// Headless Chromium (Debian: chromium), which the report's browser test loads it in, installed
 /// where it is missing.
 fn ensure_chromium() -> Result<(), String> {
-    let found = || Command::new("chromium").arg("--version").output().is_ok_and(|o| o.status.success());
+    ensure_debian_tool("chromium", "chromium", "the report's browser test")
+}
+
+/// The OpenEXR tools (Debian: openexr), with whose `exrheader` a test reads mirage's EXR files.
+fn ensure_openexr_tools() -> Result<(), String> {
+    ensure_debian_tool("exrheader", "openexr", "the EXR tests")
+}
+
+/// `tool` on the PATH, installed from the Debian `package` where it is missing.
+fn ensure_debian_tool(tool: &str, package: &str, needed_by: &str) -> Result<(), String> {
+    // Any answer from the tool will do (exrheader with no file exits non-zero): it ran.
+    let found = || Command::new(tool).arg("--version").output().is_ok();
     if found() {
         return Ok(());
     }
-    eprintln!("xtask: no chromium found; installing it for the report's browser test");
-    for args in [&["update", "-qq"][..], &["install", "-y", "-qq", "chromium"]] {
-        Command::new("apt-get").args(args).env("DEBIAN_FRONTEND", "noninteractive").status().map_err(|e| format!("cannot run apt-get ({e}); install chromium by hand"))?;
+    eprintln!("xtask: no {tool} found; installing {package} for {needed_by}");
+    for args in [&["update", "-qq"][..], &["install", "-y", "-qq", package]] {
+        Command::new("apt-get").args(args).env("DEBIAN_FRONTEND", "noninteractive").status().map_err(|e| format!("cannot run apt-get ({e}); install {package} by hand"))?;
     }
-    if found() { Ok(()) } else { Err("installing chromium failed: the report's browser test needs it".into()) }
+    if found() { Ok(()) } else { Err(format!("installing {package} failed: {needed_by} need {tool}")) }
 }
 
 /// Where the render-farm tools live: a Python virtual environment with the Open Job Description

@@ -7,6 +7,7 @@ use crate::NodeKind;
 use mirage_core::RgbaImage;
 use mirage_core::color_space::ColorSpace;
 use mirage_core::io::Reading;
+use mirage_graph::param::{ParamError, Variants};
 use mirage_graph::{NodeError, NodeSpec, OutputFormat, ParamSpec, Params, Plan, PortType, Step, VariantSpec};
 use std::sync::Arc;
 
@@ -37,13 +38,19 @@ pub fn kind() -> NodeKind {
     NodeKind { spec, cpu: Arc::new(cpu::create), gpu: Arc::new(gpu::create) }
 }
 
-/// How `color_space` says to read the file.
-fn reading(params: &Params) -> Reading {
-    match params.variant("color_space").map(|(v, _)| v) {
-        Ok("Raw") => Reading::Data,
-        Ok(name) => ColorSpace::from_name(name).map_or(Reading::FromFile, Reading::As),
-        Err(_) => Reading::FromFile,
-    }
+/// The `color_space` variants the spec declares: how to read the file.
+const READINGS: &Variants<Reading> = &[
+    ("Auto", |_| Ok(Reading::FromFile)),
+    ("Srgb", |_| Ok(Reading::As(ColorSpace::Srgb))),
+    ("LinearRec709", |_| Ok(Reading::As(ColorSpace::LinearRec709))),
+    ("AcesCg", |_| Ok(Reading::As(ColorSpace::AcesCg))),
+    ("Aces2065", |_| Ok(Reading::As(ColorSpace::Aces2065))),
+    ("Raw", |_| Ok(Reading::Data)),
+];
+
+/// How a step's `color_space` says to read its file.
+pub(crate) fn reading_of(params: &Params) -> Result<Reading, ParamError> {
+    params.decode("color_space", READINGS)
 }
 
 /// The layer names one that the file has, with channels that make RGBA, and the colour space
@@ -56,7 +63,7 @@ fn check_file(params: &Params) -> Result<(), (&'static str, String)> {
     } else if !layer.is_empty() {
         return Err(("layer", format!("`{}` is not an EXR file: only EXR files have layers", path.display())));
     }
-    if reading(params) == Reading::FromFile {
+    if reading_of(params).map_err(|e| ("color_space", e.to_string()))? == Reading::FromFile {
         mirage_core::io::file_color_space(path).map_err(located("path"))?;
     }
     Ok(())
@@ -67,7 +74,8 @@ fn check_file(params: &Params) -> Result<(), (&'static str, String)> {
 pub(crate) fn decode(step: &Step, plan: &Plan) -> Result<RgbaImage, NodeError> {
     let path = step.params.path("path").map_err(|e| NodeError::param(&step.node, e))?;
     let layer = step.params.str("layer").map_err(|e| NodeError::param(&step.node, e))?;
-    let image = read(&step.node, path, plan, |p, max| mirage_core::io::load_image_as(p, layer, max, reading(&step.params)))?;
+    let reading = reading_of(&step.params).map_err(|e| NodeError::param(&step.node, e))?;
+    let image = read(&step.node, path, plan, |p, max| mirage_core::io::load_image_as(p, layer, max, reading))?;
     Ok(image.resized(plan.size.0, plan.size.1))
 }
 

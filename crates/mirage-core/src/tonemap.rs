@@ -13,6 +13,8 @@ pub enum ToneCurve {
     /// The Khronos PBR Neutral tone mapper ([`pbr_neutral`]): on the colour as a whole, not per
     /// channel.
     PbrNeutral,
+    /// AgX as three.js implements it ([`agx`]): on the colour as a whole.
+    Agx,
 }
 
 /// The domain of the curves that map HDR to [0, 1] (Reinhard, ACES): NaN and negative values
@@ -36,12 +38,12 @@ pub fn exposure_scale(stops: f32) -> f32 {
     stops.exp2()
 }
 
-/// The per-channel curves; [`ToneCurve::PbrNeutral`] maps the colour as a whole ([`tonemap`]
-/// applies it), so here it passes the channel through.
+/// The per-channel curves; [`ToneCurve::PbrNeutral`] and [`ToneCurve::Agx`] map the colour as a
+/// whole ([`tonemap`] applies them), so here they pass the channel through.
 #[inline]
 pub fn tone_curve(curve: ToneCurve, c: f32) -> f32 {
     match curve {
-        ToneCurve::Linear | ToneCurve::PbrNeutral => c,
+        ToneCurve::Linear | ToneCurve::PbrNeutral | ToneCurve::Agx => c,
         ToneCurve::Reinhard => {
             let c = hdr_input(c, f32::MAX);
             c / (1.0 + c)
@@ -83,12 +85,56 @@ pub fn pbr_neutral(c: [f32; 3]) -> [f32; 3] {
     })
 }
 
+/// A 3 × 3 matrix, rows first, applied to a colour.
+#[inline]
+fn mat3(m: &[[f32; 3]; 3], c: [f32; 3]) -> [f32; 3] {
+    m.map(|r| r[0] * c[0] + r[1] * c[1] + r[2] * c[2])
+}
+
+/// AgX (Troy Sobotka's, through Blender and Filament) as three.js ships it (`AgXToneMapping`,
+/// r160 on): linear Rec. 709 → Rec. 2020 → AgX's inset matrix → log2, mapped from
+/// [−12.47393, 4.026069] EV (middle grey 0.18 from 2^−10 to 2^6.5) onto [0, 1] → Wrensch's
+/// sixth-order fit of the AgX contrast curve → the outset matrix → power 2.2 → Rec. 709,
+/// clamped to [0, 1]. The matrices are three.js's, written here by rows (GLSL's `mat3` takes
+/// columns). Input: NaN is 0, ±∞ and huge values ±1e30 (where the curve is flat in f32).
+#[inline]
+pub fn agx(c: [f32; 3]) -> [f32; 3] {
+    const REC709_TO_REC2020: [[f32; 3]; 3] = [[0.6274, 0.3293, 0.0433], [0.0691, 0.9195, 0.0113], [0.0164, 0.0880, 0.8956]];
+    const REC2020_TO_REC709: [[f32; 3]; 3] = [[1.6605, -0.5876, -0.0728], [-0.1246, 1.1329, -0.0083], [-0.0182, -0.1006, 1.1187]];
+    const INSET: [[f32; 3]; 3] = [
+        [0.856627153315983, 0.0951212405381588, 0.0482516061458583],
+        [0.137318972929847, 0.761241990602591, 0.101439036467562],
+        [0.11189821299995, 0.0767994186031903, 0.811302368396859],
+    ];
+    const OUTSET: [[f32; 3]; 3] = [
+        [1.1271005818144368, -0.11060664309660323, -0.016493938717834573],
+        [-0.1413297634984383, 1.157823702216272, -0.016493938717834257],
+        [-0.14132976349843826, -0.11060664309660294, 1.2519364065950405],
+    ];
+    const MIN_EV: f32 = -12.47393;
+    const MAX_EV: f32 = 4.026069;
+    let c = c.map(|v| if v.is_nan() { 0.0 } else { v.clamp(-1e30, 1e30) });
+    let c = mat3(&INSET, mat3(&REC709_TO_REC2020, c));
+    let c = c.map(|v| ((v.max(1e-10).log2() - MIN_EV) / (MAX_EV - MIN_EV)).clamp(0.0, 1.0));
+    let c = c.map(agx_contrast);
+    let c = mat3(&OUTSET, c).map(|v| v.max(0.0).powf(2.2));
+    mat3(&REC2020_TO_REC709, c).map(|v| v.clamp(0.0, 1.0))
+}
+
+/// Wrensch's polynomial fit of AgX's default contrast curve, on [0, 1].
+#[inline]
+fn agx_contrast(x: f32) -> f32 {
+    let (x2, x4) = (x * x, x * x * x * x);
+    15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x - 0.00232
+}
+
 /// Exposure, curve and optional sRGB encode of the colour channels; alpha passes through.
 #[inline]
 pub fn tonemap(p: Rgba, scale: f32, curve: ToneCurve, encode_srgb: bool) -> Rgba {
     let exposed = [p[0] * scale, p[1] * scale, p[2] * scale];
     let t = match curve {
         ToneCurve::PbrNeutral => pbr_neutral(exposed),
+        ToneCurve::Agx => agx(exposed),
         _ => exposed.map(|c| tone_curve(curve, c)),
     };
     let f = |t: f32| if encode_srgb { crate::color::srgb_encode(t.max(0.0)) } else { t };

@@ -18,7 +18,7 @@ use mirage_core::jitter::{Pattern, SplitMix64, coprime_stride, permuted, radical
 use mirage_core::metrics::{compare, difference_image};
 use mirage_core::pattern::Pattern as ImagePattern;
 use mirage_core::shading::lambert;
-use mirage_core::tonemap::{ToneCurve, exposure_scale, pbr_neutral, tone_curve, tonemap};
+use mirage_core::tonemap::{ToneCurve, agx, exposure_scale, pbr_neutral, tone_curve, tonemap};
 use mirage_core::color::{Alpha, Transfer};
 use mirage_core::{ContextDims, PixelFormat, RgbaImage, SubframeContext};
 
@@ -150,6 +150,70 @@ fn pbr_neutral_follows_the_khronos_specification() {
     assert!(pbr_neutral([f32::INFINITY; 3]).iter().all(|&v| v > 0.9999 && v <= 1.0));
 }
 
+/// three.js's `AgXToneMapping` (src/renderers/shaders/ShaderChunk/tonemapping_pars_fragment),
+/// in f64, its matrices as it writes them: GLSL's `mat3(a, b, c)` has columns a, b, c.
+fn agx_three_js(c: [f64; 3]) -> [f64; 3] {
+    type Columns = [[f64; 3]; 3];
+    let times = |m: Columns, v: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2]) };
+    let srgb_to_2020: Columns = [[0.6274, 0.0691, 0.0164], [0.3293, 0.9195, 0.0880], [0.0433, 0.0113, 0.8956]];
+    let rec2020_to_srgb: Columns = [[1.6605, -0.1246, -0.0182], [-0.5876, 1.1329, -0.1006], [-0.0728, -0.0083, 1.1187]];
+    let inset: Columns = [
+        [0.856627153315983, 0.137318972929847, 0.11189821299995],
+        [0.0951212405381588, 0.761241990602591, 0.0767994186031903],
+        [0.0482516061458583, 0.101439036467562, 0.811302368396859],
+    ];
+    let outset: Columns = [
+        [1.1271005818144368, -0.1413297634984383, -0.14132976349843826],
+        [-0.11060664309660323, 1.157823702216272, -0.11060664309660294],
+        [-0.016493938717834573, -0.016493938717834257, 1.2519364065950405],
+    ];
+    let (min_ev, max_ev) = (-12.47393, 4.026069);
+    let contrast = |x: f64| {
+        let (x2, x4) = (x * x, x * x * x * x);
+        15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x - 0.00232
+    };
+    let c = times(inset, times(srgb_to_2020, c));
+    let c = c.map(|v| ((v.max(1e-10).log2() - min_ev) / (max_ev - min_ev)).clamp(0.0, 1.0)).map(contrast);
+    let c = times(outset, c).map(|v| v.max(0.0).powf(2.2));
+    times(rec2020_to_srgb, c).map(|v| v.clamp(0.0, 1.0))
+}
+
+#[test]
+fn agx_is_three_js_agx() {
+    let levels = [0.0, 1e-4, 0.01, 0.05, 0.18, 0.5, 1.0, 2.0, 4.0, 16.0, 100.0];
+    let mut worst = 0.0f64;
+    for &r in &levels {
+        for &g in &levels {
+            for &b in &levels {
+                let got = agx([r as f32, g as f32, b as f32]);
+                let want = agx_three_js([r, g, b]);
+                for i in 0..3 {
+                    worst = worst.max((f64::from(got[i]) - want[i]).abs());
+                    assert!((0.0..=1.0).contains(&got[i]), "AgX({r}, {g}, {b}) = {got:?} leaves [0, 1]");
+                }
+            }
+        }
+    }
+    // The bound, derived: the contrast polynomial's terms reach 40 and cancel to about 1, so f32
+    // loses about 3 · 40 · 2^-24 ≈ 7e-6 there; the 2.2 power multiplies that by up to 2.2 and
+    // the Rec. 2020 → 709 matrix (rows of |m| summing to at most 2.3) by 2.3: 3.6e-5. Measured
+    // 2.4e-5 (over this grid).
+    assert!(worst <= 3.6e-5, "f32 against three.js's formula in f64: {worst:e}");
+    // Grey stays grey (each matrix's rows sum to 1) and brightens monotonically toward white;
+    // middle grey lands mid-range, as AgX's log encoding centres it.
+    let greys: Vec<f32> = [0.0f32, 0.01, 0.05, 0.18, 0.5, 1.0, 4.0, 16.0, 1e3].iter().map(|&v| agx([v; 3])[0]).collect();
+    assert!(greys.windows(2).all(|w| w[0] < w[1]), "{greys:?}");
+    let mid = agx([0.18; 3]);
+    assert!((mid[0] - mid[1]).abs() < 1e-4 && (mid[1] - mid[2]).abs() < 1e-4 && (0.1..0.3).contains(&mid[0]), "{mid:?}");
+    // A bright saturated red desaturates toward white rather than clipping to pure red.
+    let red = agx([50.0, 0.0, 0.0]);
+    assert!(red[0] > 0.9 && red[1] > 0.2 && red[2] > 0.1, "{red:?}");
+    // Edges: NaN black, +∞ white, −∞ black.
+    assert!(agx([f32::NAN; 3]).iter().all(|&v| v < 1e-3), "{:?}", agx([f32::NAN; 3]));
+    assert!(agx([f32::INFINITY; 3]).iter().all(|&v| v > 0.99), "{:?}", agx([f32::INFINITY; 3]));
+    assert!(agx([f32::NEG_INFINITY; 3]).iter().all(|&v| v < 1e-3));
+}
+
 #[test]
 fn tonemap_applies_scale_then_curve_then_srgb_and_keeps_alpha() {
     let p = [0.3, 0.05, 1.5, 0.625];
@@ -159,7 +223,7 @@ fn tonemap_applies_scale_then_curve_then_srgb_and_keeps_alpha() {
             ToneCurve::Linear => x,
             ToneCurve::Reinhard => x / (1.0 + x),
             ToneCurve::Aces => aces_f64(x),
-            ToneCurve::PbrNeutral => unreachable!("not a per-channel curve: checked below"),
+            ToneCurve::PbrNeutral | ToneCurve::Agx => unreachable!("not a per-channel curve: checked below"),
         };
         let plain = tonemap(p, scale, curve, false);
         let encoded = tonemap(p, scale, curve, true);
@@ -178,6 +242,11 @@ fn tonemap_applies_scale_then_curve_then_srgb_and_keeps_alpha() {
         assert_rel(got[i], srgb_encode_f64(want[i]), 2e-6, &format!("PbrNeutral encoded channel {i}"));
     }
     assert_eq!(got[3], 0.625);
+    let want = agx_three_js([0.3 * 1.5, 0.05 * 1.5, 1.5 * 1.5]);
+    let got = tonemap(p, scale, ToneCurve::Agx, true);
+    for i in 0..3 {
+        assert_rel(got[i], srgb_encode_f64(want[i]), 1e-5, &format!("Agx encoded channel {i}"));
+    }
     // Negative light encodes as 0 (the encode takes max(0, t)); unencoded it passes through.
     assert_eq!(tonemap([-0.5, 0.0, 0.0, 1.0], 1.0, ToneCurve::Linear, true)[0], 0.0);
     assert_eq!(tonemap([-0.5, 0.0, 0.0, 1.0], 1.0, ToneCurve::Linear, false)[0], -0.5);
@@ -198,6 +267,7 @@ fn curve_and_fog_indices_are_the_shaders_labels() {
     assert_eq!(wgsl_case_containing(tonemap_wgsl, "2.51 * c"), Some(ToneCurve::Aces.index()));
     // PbrNeutral is the branch on the colour as a whole.
     assert!(tonemap_wgsl.contains(&format!("if tonemap_curve == {}u {{\n        t = pbr_neutral(exposed);", ToneCurve::PbrNeutral.index())));
+    assert!(tonemap_wgsl.contains(&format!("}} else if tonemap_curve == {}u {{\n        t = agx(exposed);", ToneCurve::Agx.index())));
     // Linear is the shader's `default`: no case label may claim its index.
     assert!(!tonemap_wgsl.contains(&format!("case {}u", ToneCurve::Linear.index())));
     // fog.wgsl: `if fog_mode == 0u { linear } else if fog_mode == 1u { exp } else { exp2 }`.

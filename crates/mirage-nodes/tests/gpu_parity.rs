@@ -24,6 +24,12 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 const F32_RMSE: f64 = 4e-7;
+/// AgX on its own: its log2 (Vulkan allows 3 ulp, or 2^-21 absolute in [0.5, 2]) and pow
+/// (exp2 of y · log2 x) differ from the CPU's libm, and the curve scales log2 by 1/16.5, then
+/// its contrast polynomial (slope up to 3) and the 2.2 power (slope up to 2.2) multiply that:
+/// up to about 2^-21 · 3 / 16.5 · 2.2 · 2.3 (the output matrix) ≈ 4e-7 per ulp of log2, so a
+/// few ulps give ~1e-6. Measured RMSE 7.4e-7 on lavapipe (exposure 0).
+const AGX_F32_RMSE: f64 = 2e-6;
 /// In f16 steps at the CPU's value (see [`f16_steps`]).
 const F16_STEPS: f64 = 1.0;
 const U8_MAX_ABS: f64 = 1.0 / 255.0 + 1e-6;
@@ -122,7 +128,7 @@ fn composites(format: &str) -> Vec<(String, String)> {
     // An HDR ramp with alpha (0 at the left edge, so unpremultiply's α = 0 branch is hit)
     // through every curve and a non-zero exposure.
     let hdr = r#""g": Pattern(pattern: Gradient(direction: Vertical, from: (0, 0, 0, 0), to: (4, 2, 0.5, 1))),"#;
-    for curve in ["Linear", "Reinhard", "Aces", "PbrNeutral"] {
+    for curve in ["Linear", "Reinhard", "Aces", "PbrNeutral", "Agx"] {
         for exposure in [0.0, 1.5] {
             cases.push((
                 format!("tonemap {curve} exposure {exposure}"),
@@ -141,7 +147,8 @@ fn rgba32float_matches_the_cpu() {
     }
     for (label, nodes) in composites("Rgba32Float") {
         let m = parity(&format!("f32 {label}"), &graph(&nodes)).metrics;
-        assert!(m.rmse <= F32_RMSE, "f32 {label}: rmse {}", m.rmse);
+        let bound = if label.contains("Agx") { AGX_F32_RMSE } else { F32_RMSE };
+        assert!(m.rmse <= bound, "f32 {label}: rmse {} (bound {bound})", m.rmse);
     }
 }
 

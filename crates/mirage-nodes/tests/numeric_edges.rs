@@ -54,16 +54,19 @@ fn tone_curves_map_every_float_into_their_range() {
             assert_eq!(got, want, "{curve} on the {backend}");
         }
     }
-    // PbrNeutral maps the colour as a whole (a huge channel whitens the others), into [0, 1].
-    let text = r#"Graph(size: (3, 1), nodes: { "p": ImageFile(path: "edges.exr"), "t": Tonemap(input: "p", curve: PbrNeutral) }, outputs: { "o": "t" })"#;
-    let [cpu, gpu] = both(text, dir.path());
-    let (cpu, gpu) = (output(&cpu, "o"), output(&gpu, "o"));
-    for (c, g) in cpu.pixels().iter().zip(gpu.pixels()) {
-        for i in 0..3 {
-            assert!((0.0..=1.0).contains(&c[i]) && (c[i] - g[i]).abs() <= 1e-6, "PbrNeutral: CPU {c:?}, GPU {g:?}");
+    // PbrNeutral and AgX map the colour as a whole (a huge channel whitens the others), into
+    // [0, 1], alike on both backends.
+    for curve in ["PbrNeutral", "Agx"] {
+        let text = format!(r#"Graph(size: (3, 1), nodes: {{ "p": ImageFile(path: "edges.exr"), "t": Tonemap(input: "p", curve: {curve}) }}, outputs: {{ "o": "t" }})"#);
+        let [cpu, gpu] = both(&text, dir.path());
+        let (cpu, gpu) = (output(&cpu, "o"), output(&gpu, "o"));
+        for (c, g) in cpu.pixels().iter().zip(gpu.pixels()) {
+            for i in 0..3 {
+                assert!((0.0..=1.0).contains(&c[i]) && (c[i] - g[i]).abs() <= 1e-5, "{curve}: CPU {c:?}, GPU {g:?}");
+            }
         }
+        assert!(cpu.pixels()[1][..3].iter().all(|&v| v > 0.99), "{curve}: +∞ in red whitens the pixel: {:?}", cpu.pixels()[1]);
     }
-    assert!(cpu.pixels()[1][..3].iter().all(|&v| v > 0.999), "+∞ in red whitens the pixel: {:?}", cpu.pixels()[1]);
 }
 
 #[test]

@@ -18,7 +18,7 @@ pub fn kind() -> NodeKind {
         "Tonemap",
         "Exposure (2^stops), a tone curve on the colour channels, then sRGB encode. Takes premultiplied linear colour, gives sRGB-encoded colour with straight alpha, ready for an 8-bit file.",
     )
-    .numbers("Linear: the sRGB encoding of max(c·2^exposure, 0): NaN and negatives 0, +∞ stays +∞, huge values finite (above 1 the encoder's pow differs between backends by a few ulps); Reinhard, Aces and PbrNeutral: NaN and negatives 0, huge values and +∞ 1")
+    .numbers("Linear: the sRGB encoding of max(c·2^exposure, 0): NaN and negatives 0, +∞ stays +∞, huge values finite (above 1 the encoder's pow differs between backends by a few ulps); Reinhard, Aces and PbrNeutral: NaN and negatives 0, huge values and +∞ 1; Agx: NaN 0, ±∞ as ±1e30, into [0, 1]")
     .per_pixel()
     .input("input", PortPattern::COLOR, "linear premultiplied colour")
     .output("out", PortType::Color { alpha: Alpha::Straight, transfer: Transfer::Srgb }, OutputFormat::FromParam, "display-encoded colour")
@@ -31,6 +31,7 @@ pub fn kind() -> NodeKind {
             VariantSpec::unit("Reinhard", "c / (1 + c); NaN and negative c give 0, +∞ gives 1"),
             VariantSpec::unit("Aces", "Narkowicz's ACES filmic fit x(2.51x + 0.03) / (x(2.43x + 0.59) + 0.14), clamped to [0, 1]; NaN and negative x give 0, huge and +∞ give 1"),
             VariantSpec::unit("PbrNeutral", "the Khronos PBR Neutral tone mapper, on the colour as a whole: base colours in [0.08, 0.8] come out as they went in, less F90 = 0.04, brighter ones compress toward white without hue shifts; NaN and negatives 0, +∞ white"),
+            VariantSpec::unit("Agx", "AgX as three.js ships it, on the colour as a whole: in Rec. 2020, a log2 encoding over 16.5 stops around middle grey, a sigmoid contrast curve, bright saturated colours desaturating toward white; into [0, 1]; NaN 0, ±∞ as ±1e30"),
         ],
         "tone curve",
     ))
@@ -44,6 +45,7 @@ const CURVES: &Variants<ToneCurve> = &[
     ("Reinhard", |_| Ok(ToneCurve::Reinhard)),
     ("Aces", |_| Ok(ToneCurve::Aces)),
     ("PbrNeutral", |_| Ok(ToneCurve::PbrNeutral)),
+    ("Agx", |_| Ok(ToneCurve::Agx)),
 ];
 
 /// (exposure scale, curve) from a step's parameters, for both backends.

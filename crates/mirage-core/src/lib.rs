@@ -23,6 +23,7 @@ pub mod metrics;
 pub mod normal_map;
 pub mod pattern;
 pub mod read_policy;
+pub mod resample;
 pub mod shading;
 pub mod stored;
 pub mod subframe;

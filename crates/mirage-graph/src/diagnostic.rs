@@ -103,9 +103,18 @@ pub fn read_source(path: &std::path::Path) -> Result<String, String> {
     })
 }
 
-/// One user-facing error.
+/// Whether a diagnostic stops the graph (an error) or only says something may not be meant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Severity {
+    #[default]
+    Error,
+    Warning,
+}
+
+/// One user-facing error or warning.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
+    pub severity: Severity,
     pub message: String,
     pub span: Option<Span>,
     /// The node the error is about, if any.
@@ -116,7 +125,11 @@ pub struct Diagnostic {
 
 impl Diagnostic {
     pub fn new(message: impl Into<String>) -> Self {
-        Self { message: message.into(), span: None, node: None, help: None }
+        Self { severity: Severity::Error, message: message.into(), span: None, node: None, help: None }
+    }
+    /// A valid graph that may not do what was meant.
+    pub fn warning(message: impl Into<String>) -> Self {
+        Self { severity: Severity::Warning, ..Self::new(message) }
     }
     pub fn at(mut self, span: Option<Span>) -> Self {
         self.span = span;
@@ -190,7 +203,11 @@ impl Diagnostics {
         }
         let mut out = String::new();
         for d in self.0.iter().take(Self::SHOWN) {
-            let mut cs = CsDiagnostic::error().with_message(match &d.node {
+            let cs = match d.severity {
+                Severity::Error => CsDiagnostic::error(),
+                Severity::Warning => CsDiagnostic::warning(),
+            };
+            let mut cs = cs.with_message(match &d.node {
                 Some(n) => format!("node `{n}`: {}", d.message),
                 None => d.message.clone(),
             });

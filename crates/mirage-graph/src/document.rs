@@ -23,7 +23,7 @@ pub struct Document {
     pub dir: PathBuf,
     /// Span of the graph's first field: where errors about the graph as a whole point.
     pub span: Option<Span>,
-    pub size: Option<((u32, u32), Option<Span>)>,
+    pub size: Option<(SizeDecl, Option<Span>)>,
     pub scene: Option<(SceneSource, Option<Span>)>,
     pub nodes: Vec<NodeDecl>,
     pub outputs: Vec<OutputDecl>,
@@ -202,8 +202,8 @@ impl<'de> Visitor<'de> for DocumentSeed<'_> {
             doc.span = doc.span.or(key_span);
             match key {
                 "size" => {
-                    let (w, h) = map.next_value_seed(SizeSeed)?;
-                    doc.size = Some(((w, h), key_span));
+                    let size = map.next_value_seed(SizeSeed)?;
+                    doc.size = Some((size, key_span));
                 }
                 "scene" => {
                     let (source, slice) = map.next_value_seed(SceneSeed { ctx })?;
@@ -365,17 +365,29 @@ impl<'de> Visitor<'de> for OwnedStr {
     }
 }
 
+/// The graph's size as a file writes it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SizeDecl {
+    /// `size: (width, height)` in pixels.
+    Fixed(u32, u32),
+    /// `size: "node"`: the size of what the node reads (an `ImageFile`'s image).
+    Of(String),
+}
+
 struct SizeSeed;
 impl<'de> DeserializeSeed<'de> for SizeSeed {
-    type Value = (u32, u32);
+    type Value = SizeDecl;
     fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
-        d.deserialize_tuple(2, self)
+        d.deserialize_any(self)
     }
 }
 impl<'de> Visitor<'de> for SizeSeed {
-    type Value = (u32, u32);
+    type Value = SizeDecl;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("an image size (width, height) in pixels")
+        f.write_str("an image size (width, height) in pixels, or the name of a node whose image sets it")
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+        Ok(SizeDecl::Of(v.to_string()))
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
         let mut dims = Vec::new();
@@ -385,7 +397,7 @@ impl<'de> Visitor<'de> for SizeSeed {
         match dims[..] {
             [Number::Int(w), Number::Int(h)] => {
                 let fit = |v: i128| u32::try_from(v).map_err(|_| A::Error::custom(format!("image size {v} is not a valid pixel count")));
-                Ok((fit(w)?, fit(h)?))
+                Ok(SizeDecl::Fixed(fit(w)?, fit(h)?))
             }
             _ => Err(A::Error::custom("expected an image size (width, height) of two whole numbers")),
         }

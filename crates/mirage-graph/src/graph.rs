@@ -64,6 +64,8 @@ pub struct Graph {
     pub inputs: mirage_core::InputLimits,
     pub dag: DiGraph<GraphNode, Edge>,
     pub outputs: Vec<GraphOutput>,
+    /// What validation found valid but perhaps not meant (see [`crate::NodeSpec::size_warning`]).
+    pub warnings: Vec<crate::Diagnostic>,
 }
 
 impl Graph {

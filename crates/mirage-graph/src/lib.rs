@@ -27,8 +27,8 @@ pub mod verify;
 pub mod work;
 
 pub use compile::compile;
-pub use diagnostic::{Diagnostic, Diagnostics, SourceId, SourceMap, Span, Style, read_source};
-pub use document::{Document, parse_document};
+pub use diagnostic::{Diagnostic, Diagnostics, Severity, SourceId, SourceMap, Span, Style, read_source};
+pub use document::{Document, SizeDecl, parse_document};
 pub use graph::{Graph, GraphNode};
 pub use node_error::{NodeError, NodeErrorKind};
 pub use param::{ParamSpec, ParamType, ParamValue, Params, VariantSpec};

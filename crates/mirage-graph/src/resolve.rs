@@ -1,7 +1,7 @@
 //! Validation: a [`Document`] becomes a [`Graph`] or a list of located diagnostics.
 
 use crate::diagnostic::{Diagnostic, Diagnostics, SourceMap, Span, suggest};
-use crate::document::{Document, NodeDecl, SceneSource};
+use crate::document::{Document, NodeDecl, SceneSource, SizeDecl};
 use crate::graph::{Edge, Graph, GraphNode, GraphOutput, PortRef};
 use crate::param::{ParamSpec, ParamType, ParamValue, Params};
 use crate::spec::OutputFormat;
@@ -51,6 +51,7 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
     // Node ids: unique, then instances with defaults and checked parameters.
     let mut dag: DiGraph<GraphNode, Edge> = DiGraph::with_capacity(doc.nodes.len(), doc.nodes.len());
     let mut by_id: HashMap<&str, NodeIndex> = HashMap::with_capacity(doc.nodes.len());
+    let mut params_failed = Vec::new();
     for decl in &doc.nodes {
         if by_id.contains_key(decl.id.as_str()) {
             errors.push(Diagnostic::new(format!("duplicate node id `{}`", decl.id)).at(decl.id_span).node(&decl.id).help("node ids must be unique"));
@@ -87,7 +88,31 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
             output_formats,
             span: decl.kind_span.or(decl.id_span),
         };
-        by_id.insert(&decl.id, dag.add_node(node));
+        let index = dag.add_node(node);
+        by_id.insert(&decl.id, index);
+        if !params_ok {
+            params_failed.push(index);
+        }
+    }
+    // `size: "node"`: the size of what that node reads, once its parameters are checked (a node
+    // whose parameters failed has its errors reported already, and no size).
+    let size = match (&doc.size, size) {
+        (Some((SizeDecl::Of(id), _)), _) if by_id.get(id.as_str()).is_some_and(|n| params_failed.contains(n)) => None,
+        (Some((SizeDecl::Of(id), span)), _) => size_of_node(id, *span, &dag, &by_id, limits, &mut errors),
+        (_, size) => size,
+    };
+    // Warnings at the graph's size (an image that will be resampled without being told how).
+    let mut warnings = Vec::new();
+    if let Some(size) = size {
+        for (decl, &node) in doc.nodes.iter().filter_map(|d| by_id.get(d.id.as_str()).map(|n| (d, n))) {
+            let n = &dag[node];
+            if let Some(warn) = n.spec.size_warning
+                && n.id == decl.id
+                && let Some((param, message)) = warn(&n.params, size)
+            {
+                warnings.push(Diagnostic::warning(message).at(decl.params.span(param).or(decl.kind_span)).node(&decl.id));
+            }
+        }
     }
 
     // Edges: every reference names an existing node and port of an accepted type.
@@ -202,7 +227,27 @@ pub fn resolve(doc: &Document, _registry: &crate::Registry, limits: &Limits, sou
     if !errors.is_empty() {
         return Err(Diagnostics(errors));
     }
-    Ok(Graph { source: doc.source, size: size.unwrap_or((1, 1)), scene, inputs: limits.inputs.clone(), dag, outputs })
+    Ok(Graph { source: doc.source, size: size.unwrap_or((1, 1)), scene, inputs: limits.inputs.clone(), dag, outputs, warnings })
+}
+
+/// The size of what node `id` reads, for `size: "id"`, within the backend's limit.
+fn size_of_node(id: &str, span: Option<Span>, dag: &DiGraph<GraphNode, Edge>, by_id: &HashMap<&str, NodeIndex>, limits: &Limits, errors: &mut Vec<Diagnostic>) -> Option<(u32, u32)> {
+    let Some(&node) = by_id.get(id) else {
+        errors.push(Diagnostic::new(format!("`size: \"{id}\"` names no node")).at(span).help(suggest(id, by_id.keys().copied())));
+        return None;
+    };
+    let n = &dag[node];
+    let Some(natural) = n.spec.natural_size else {
+        errors.push(Diagnostic::new(format!("`size: \"{id}\"`: a `{}` has no size of its own", n.spec.kind)).at(span).help("name an `ImageFile`, or write `size: (width, height)`"));
+        return None;
+    };
+    match natural(&n.params) {
+        Err(e) => {
+            errors.push(Diagnostic::new(format!("`size: \"{id}\"`: {e}")).at(span));
+            None
+        }
+        Ok((w, h)) => check_dimensions(w, h, span, limits, errors),
+    }
 }
 
 fn bundle_ports(spec: &crate::NodeSpec, bundle: &str) -> String {
@@ -223,11 +268,20 @@ fn load_scene(path: &std::path::Path, span: Option<Span>, inputs: &InputLimits, 
     })
 }
 
+/// A fixed `size`, checked; `None` for none, a bad one, or one taken from a node (see
+/// [`size_of_node`]).
 fn check_size(doc: &Document, limits: &Limits, errors: &mut Vec<Diagnostic>) -> Option<(u32, u32)> {
-    let Some(((w, h), span)) = doc.size else {
-        errors.push(Diagnostic::new("the graph has no `size`").at(doc.span).help("add `size: (width, height)`"));
-        return None;
-    };
+    match &doc.size {
+        None => {
+            errors.push(Diagnostic::new("the graph has no `size`").at(doc.span).help("add `size: (width, height)`, or `size: \"node\"` to take an ImageFile's"));
+            None
+        }
+        Some((SizeDecl::Fixed(w, h), span)) => check_dimensions(*w, *h, *span, limits, errors),
+        Some((SizeDecl::Of(_), _)) => None,
+    }
+}
+
+fn check_dimensions(w: u32, h: u32, span: Option<Span>, limits: &Limits, errors: &mut Vec<Diagnostic>) -> Option<(u32, u32)> {
     if w == 0 || h == 0 {
         errors.push(Diagnostic::new(format!("image size {w}×{h} has a zero dimension")).at(span).help("width and height must be at least 1"));
         return None;

@@ -101,6 +101,12 @@ pub struct NodeSpec {
     /// How many Rgba32Float images of the plan's size the node holds of its own (depth peeling's
     /// layers), for the memory budget; `None`: none.
     pub scratch_images: Option<fn(&Params) -> u64>,
+    /// The size of what it reads (an image file's), which a graph may take as its own
+    /// (`size: "node"`); an error says why there is none.
+    pub natural_size: Option<fn(&Params) -> Result<(u32, u32), String>>,
+    /// A warning about valid parameters at the graph's size that may not do what was meant (an
+    /// image resampled without a `fit`); it names a parameter.
+    pub size_warning: Option<fn(&Params, (u32, u32)) -> Option<(&'static str, String)>>,
 }
 
 impl NodeSpec {
@@ -123,7 +129,19 @@ impl NodeSpec {
             connection_check: None,
             scratch_images: None,
             work_per_pixel: None,
+            natural_size: None,
+            size_warning: None,
         }
+    }
+    /// See [`NodeSpec::natural_size`].
+    pub fn natural_size(mut self, f: fn(&Params) -> Result<(u32, u32), String>) -> Self {
+        self.natural_size = Some(f);
+        self
+    }
+    /// See [`NodeSpec::size_warning`].
+    pub fn size_warning(mut self, f: fn(&Params, (u32, u32)) -> Option<(&'static str, String)>) -> Self {
+        self.size_warning = Some(f);
+        self
     }
     pub fn input(mut self, name: &'static str, accepts: PortPattern, doc: &'static str) -> Self {
         self.inputs.push(InputSpec { name, accepts, required: true, doc, bundle: None });

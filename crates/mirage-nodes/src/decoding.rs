@@ -27,7 +27,7 @@ fn decoder(kind: &str) -> Option<Decoder> {
         "BumpMap" => |p| Ok(format!("{:?}", crate::bump::height_of(p)?)),
         "BakeNormalMap" => |p| Ok(format!("{:?} {:?} {:?}", crate::bump::height_of(p)?, crate::bump::green_of(p)?, crate::bump::surface_of(p)?)),
         "NormalMap" => |p| Ok(format!("{} {:?}", crate::bump::is_file(p)?, crate::bump::green_of(p)?)),
-        "ImageFile" => |p| Ok(format!("{:?}", crate::image_file::reading_of(p)?)),
+        "ImageFile" => |p| Ok(format!("{:?} {:?}", crate::image_file::reading_of(p)?, crate::image_file::fitting_of(p)?)),
         _ => return None,
     })
 }

@@ -19,7 +19,7 @@ pub fn load(registry: &Registry, path: &Path, size: (u32, u32)) -> Result<Arc<Pl
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut doc = parse_with(DocumentSeed::new(&registry.specs, id, sources.text(id), dir, &Default::default()), id, &sources)
         .map_err(|d| MirageError::from_diagnostics(&d.into(), &sources).to_string())?;
-    doc.size = Some((size, None));
+    doc.size = Some((mirage::graph::SizeDecl::Fixed(size.0, size.1), None));
     let (_, plan) = mirage::load::finish(doc, &mut sources, dir, &registry, &[], &Limits::default()).map_err(|e| e.to_string())?;
     Ok(plan)
 }

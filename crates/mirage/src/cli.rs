@@ -372,9 +372,19 @@ pub fn main_with(registry: Registry) -> ExitCode {
 /// An error as stderr shows it: located problems in colour on a terminal, unless `NO_COLOR` is
 /// set (no-color.org) or the terminal is dumb.
 fn for_stderr(e: &MirageError) -> String {
+    if stderr_in_colour() { e.report_ansi() } else { e.report() }
+}
+
+fn stderr_in_colour() -> bool {
     use std::io::IsTerminal;
-    let colour = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()) && std::env::var("TERM").map_or(true, |t| t != "dumb");
-    if colour { e.report_ansi() } else { e.report() }
+    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()) && std::env::var("TERM").map_or(true, |t| t != "dumb")
+}
+
+/// Prints a loaded graph's warnings to stderr, as errors are printed.
+fn print_warnings(loaded: &crate::Loaded) {
+    if let Some(w) = loaded.warnings() {
+        eprintln!("{}", if stderr_in_colour() { w.ansi() } else { w.plain() });
+    }
 }
 
 fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
@@ -404,7 +414,10 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             let mut failed = Vec::new();
             for g in &graphs {
                 match input.prepare(registry, g).and_then(|(limits, registry)| load_graph(g, &registry, &[], &limits)) {
-                    Ok(l) => println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len()),
+                    Ok(l) => {
+                        print_warnings(&l);
+                        println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len());
+                    }
                     Err(e) if graphs.len() == 1 => return Err(e),
                     Err(e) => {
                         eprintln!("{}", for_stderr(&e));
@@ -484,6 +497,7 @@ fn run_graph(registry: &Registry, graph: &Path, choice: BackendChoice, out: &Pat
     eprintln!("running {} on the {}", graph.display(), backend.description());
     let limits = Limits { max_dimension: backend.limits().max_dimension.min(limits.max_dimension), ..limits.clone() };
     let mut loaded = load_graph(graph, &registry, set, &limits)?;
+    print_warnings(&loaded);
     if unfused {
         loaded.plan = Arc::new(loaded.plan.unfused());
     }

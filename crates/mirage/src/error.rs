@@ -37,7 +37,8 @@ pub struct Problem {
     pub help: Option<String>,
 }
 
-/// Located problems, with their renderings: source excerpts and carets, plain and in colour.
+/// Located problems (errors, or the warnings of [`crate::Loaded::warnings`]), with their
+/// renderings: source excerpts and carets, plain and in colour.
 #[derive(Clone, Debug, thiserror::Error)]
 #[error("{plain}")]
 pub struct GraphError {
@@ -71,6 +72,11 @@ impl GraphError {
     /// The rendering with ANSI colours, for a terminal.
     pub fn ansi(&self) -> &str {
         &self.ansi
+    }
+
+    /// The rendering without colours.
+    pub fn plain(&self) -> &str {
+        &self.plain
     }
 }
 

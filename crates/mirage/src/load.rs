@@ -35,6 +35,15 @@ pub struct Loaded {
     pub plan: Arc<Plan>,
 }
 
+impl Loaded {
+    /// What validation found valid but perhaps not meant (an image resampled to the graph's
+    /// size without a `fit`), located and rendered as errors are; `None` where there is nothing.
+    pub fn warnings(&self) -> Option<crate::GraphError> {
+        let w = &self.graph.warnings;
+        (!w.is_empty()).then(|| crate::GraphError::new(&mirage_graph::Diagnostics(w.clone()), &self.sources))
+    }
+}
+
 /// Loads a graph file, applies overrides, validates against `limits` and compiles.
 pub fn load_graph(path: impl AsRef<Path>, registry: &Registry, overrides: &[Override], limits: &Limits) -> Result<Loaded, MirageError> {
     let path = path.as_ref();
@@ -111,7 +120,7 @@ fn check_work(plan: &Plan, doc: &Document, registry: &mirage_graph::Registry, li
     // The step that costs most (the first of equals), to say where the work is.
     let (i, cost) = costs.iter().enumerate().rev().max_by_key(|(_, c)| c.total()).map_or((0, Default::default()), |(i, c)| (i, *c));
     let step = &plan.steps[i];
-    let span = doc.size.and_then(|(_, s)| s);
+    let span = doc.size.as_ref().and_then(|(_, s)| *s);
     Err(Diagnostic::new(format!(
         "{} steps at {}×{} are {:.3e} pixel evaluations a frame, more than the limit of {:.3e} (most in `{}`: {} runs of {:.3e})",
         plan.steps.len(),
@@ -145,7 +154,7 @@ fn check_memory(plan: &Plan, doc: &Document, registry: &mirage_graph::Registry, 
     let images = plan.memory.aliased_bytes.saturating_add(plan.memory.fused_bytes).saturating_add(scratch);
     let needed = images.saturating_add(outputs.saturating_mul(2));
     if needed > limits.max_bytes {
-        let span = doc.size.and_then(|(_, s)| s);
+        let span = doc.size.as_ref().and_then(|(_, s)| *s);
         return Err(Diagnostic::new(format!(
             "image size {}×{} needs {} ({} of images, {} of them the nodes' own, {} of output copies), more than the limit of {}",
             plan.size.0,

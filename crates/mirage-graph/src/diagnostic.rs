@@ -45,6 +45,10 @@ impl SourceMap {
     pub fn text(&self, id: SourceId) -> &str {
         &self.files[id.0].1
     }
+    /// The files the sources came from (graph, scene and plugin files; `--set` values have none).
+    pub fn paths(&self) -> impl Iterator<Item = &Path> {
+        self.files.iter().filter_map(|f| f.2.as_deref())
+    }
     /// The file a source came from, if any (`--set` values have none).
     pub fn path(&self, id: SourceId) -> Option<&Path> {
         self.files[id.0].2.as_deref()

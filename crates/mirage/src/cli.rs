@@ -67,6 +67,27 @@ enum Command {
         #[command(flatten)]
         input: InputArgs,
     },
+    /// Run a graph, then again whenever it or a file it reads changes (its scene, images, WGSL
+    /// plugins), until interrupted: for writing pipeline files. A failed run says why and the
+    /// watch goes on.
+    Watch {
+        /// The graph file (RON).
+        graph: PathBuf,
+        /// cpu, gpu, or auto (a hardware GPU if there is one, else the CPU backend).
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendChoice,
+        /// Directory for the output files.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
+        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+        set: Vec<Override>,
+        /// The frame's time in seconds.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        time: f32,
+        #[command(flatten)]
+        input: InputArgs,
+    },
     /// Add up the partials of one split accumulation (`mirage run --subframes A..B --partial DIR`)
     /// and finish the graph from them: the same outputs as the unsplit run.
     Merge {
@@ -395,6 +416,22 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             let m = crate::partial::run_partial(&registry, &graph, &set, &backend, range, &dir, force, &limits)?;
             eprintln!("partial sums of subframes {}..{} of {} written to {}", m.first, m.last, m.accumulations.iter().map(|(n, k)| format!("`{n}` ({k})")).collect::<Vec<_>>().join(", "), dir.display());
             Ok(())
+        }
+        Command::Watch { graph, backend, out, set, time, input } => {
+            let run = || {
+                // The files to watch: those the graph reads, or at least the graph file itself.
+                let mut files: std::collections::BTreeSet<PathBuf> = [std::path::absolute(&graph).unwrap_or_else(|_| graph.clone())].into();
+                let result = input.prepare(registry, &graph).and_then(|(limits, registry)| {
+                    let loaded = load_graph(&graph, &registry, &set, &limits)?;
+                    files.extend(crate::watch::files_read(&loaded));
+                    run_graph(&registry, &graph, backend, &out, &set, false, time, None, &limits)
+                });
+                match result {
+                    Ok(()) => Ok(files),
+                    Err(e) => Err((e, files)),
+                }
+            };
+            crate::watch::watch(run, |e| eprintln!("{}", for_stderr(e)))
         }
         Command::Merge { partials, backend, out } => {
             let (backend, _) = Backend::select(backend, registry)?;

@@ -38,6 +38,8 @@ pub mod report;
 pub mod steps;
 pub mod testing;
 pub mod trace;
+#[cfg(feature = "cli")]
+pub mod watch;
 
 pub use backend::{Backend, BackendChoice, Backends, Execution};
 pub use error::{GraphError, MirageError, Problem};

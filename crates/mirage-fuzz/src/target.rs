@@ -194,8 +194,9 @@ fn compile_graph(registry: &Registry, text: &str, dir: &Path, name: &str) -> Opt
         }
     };
     let mut smaller = doc;
-    if let Some(((w, h), _)) = &mut smaller.size {
-        (*w, *h) = ((*w).min(RUN_SIDE), (*h).min(RUN_SIDE));
+    // The plan's size, whether the graph states it or takes it from an image, at most RUN_SIDE.
+    if let Some((size, _)) = &mut smaller.size {
+        *size = mirage_graph::SizeDecl::Fixed(plan.size.0.min(RUN_SIDE), plan.size.1.min(RUN_SIDE));
     }
     Some(resolve(&smaller, registry, &Limits::default(), &mut sources).and_then(|g| compile(&g)).unwrap_or(plan))
 }

@@ -21,6 +21,15 @@ enum Pick {
     Grey(usize, Option<usize>),
 }
 
+/// A channel's name with its part's name before it (`diffuse` + `R`: `diffuse.R`), as one
+/// part with prefixed channels names it.
+fn full_name(part: Option<&exr::meta::attribute::Text>, channel: &exr::meta::attribute::Text) -> String {
+    match part {
+        Some(p) => format!("{p}.{channel}"),
+        None => channel.to_string(),
+    }
+}
+
 /// Splits a full channel name `layer.sub.R` into `("layer.sub", "R")`.
 fn split(full: &str) -> (&str, &str) {
     full.rsplit_once('.').unwrap_or(("", full))
@@ -31,12 +40,8 @@ pub fn exr_layers(path: &Path) -> Result<Vec<ExrLayer>, String> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| e.to_string())?;
     let mut layers: Vec<ExrLayer> = Vec::new();
     for header in &meta.headers {
-        let part = header.own_attributes.layer_name.as_ref().map(|t| t.to_string());
         for channel in &header.channels.list {
-            let full = match &part {
-                Some(p) => format!("{p}.{}", channel.name),
-                None => channel.name.to_string(),
-            };
+            let full = full_name(header.own_attributes.layer_name.as_ref(), &channel.name);
             let (layer, name) = split(&full);
             match layers.iter_mut().find(|l| l.name == layer) {
                 Some(l) => l.channels.push(name.to_string()),
@@ -89,12 +94,8 @@ pub fn load_exr_layer(path: &Path, layer: &str) -> Result<RgbaImage, String> {
     // The chosen channels' samples, wherever (in which part) they are.
     let mut samples: Vec<Option<(Vec<f32>, &exr::image::Layer<exr::image::AnyChannels<exr::image::FlatSamples>>)>> = vec![None; chosen.channels.len()];
     for part in image.layer_data.iter() {
-        let prefix = part.attributes.layer_name.as_ref().map(|t| t.to_string());
         for channel in &part.channel_data.list {
-            let full = match &prefix {
-                Some(p) => format!("{p}.{}", channel.name),
-                None => channel.name.to_string(),
-            };
+            let full = full_name(part.attributes.layer_name.as_ref(), &channel.name);
             let (layer_name, name) = split(&full);
             if layer_name != chosen.name {
                 continue;

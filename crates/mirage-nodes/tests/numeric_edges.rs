@@ -65,7 +65,13 @@ fn tone_curves_map_every_float_into_their_range() {
                 assert!((0.0..=1.0).contains(&c[i]) && (c[i] - g[i]).abs() <= 1e-5, "{curve}: CPU {c:?}, GPU {g:?}");
             }
         }
-        assert!(cpu.pixels()[1][..3].iter().all(|&v| v > 0.99), "{curve}: +∞ in red whitens the pixel: {:?}", cpu.pixels()[1]);
+        // The second pixel is (+∞, −∞, NaN). PbrNeutral takes negatives as 0, so +∞ in red
+        // whitens it; AgX takes −∞ green through its matrices as −1e30, so red alone is full.
+        let p = cpu.pixels()[1];
+        match curve {
+            "PbrNeutral" => assert!(p[..3].iter().all(|&v| v > 0.99), "{curve}: +∞ in red whitens the pixel: {p:?}"),
+            _ => assert!(p[0] > 0.99 && p[1] < 1e-3 && p[2] < 1e-3, "{curve}: (+∞, −∞, NaN) is full red: {p:?}"),
+        }
     }
 }
 

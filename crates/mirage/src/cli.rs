@@ -19,21 +19,28 @@ struct Cli {
     command: Command,
 }
 
+/// What `run` and `watch` run, where and with what changed.
+#[derive(clap::Args)]
+struct RunTarget {
+    /// The graph file (RON).
+    graph: PathBuf,
+    /// cpu, gpu, or auto (a hardware GPU if there is one, else the CPU backend).
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendChoice,
+    /// Directory for the output files.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
+    #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+    set: Vec<Override>,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a graph and write its outputs.
     Run {
-        /// The graph file (RON).
-        graph: PathBuf,
-        /// cpu, gpu, or auto (a hardware GPU if there is one, else the CPU backend).
-        #[arg(long, value_enum, default_value = "auto")]
-        backend: BackendChoice,
-        /// Directory for the output files.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
-        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
-        set: Vec<Override>,
+        #[command(flatten)]
+        target: RunTarget,
         /// Run every step on its own: no fused passes (the results are the same, bit for bit).
         #[arg(long)]
         unfused: bool,
@@ -71,17 +78,8 @@ enum Command {
     /// plugins), until interrupted: for writing pipeline files. A failed run says why and the
     /// watch goes on.
     Watch {
-        /// The graph file (RON).
-        graph: PathBuf,
-        /// cpu, gpu, or auto (a hardware GPU if there is one, else the CPU backend).
-        #[arg(long, value_enum, default_value = "auto")]
-        backend: BackendChoice,
-        /// Directory for the output files.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Override a parameter: NODE.PARAM=VALUE (RON syntax). Repeatable.
-        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
-        set: Vec<Override>,
+        #[command(flatten)]
+        target: RunTarget,
         /// The frame's time in seconds.
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         time: f32,
@@ -410,14 +408,14 @@ fn print_warnings(loaded: &crate::Loaded) {
 
 fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
     match command {
-        Command::Run { graph, backend, set, subframes: Some(range), partial: Some(dir), force, input, .. } => {
+        Command::Run { target: RunTarget { graph, backend, set, .. }, subframes: Some(range), partial: Some(dir), force, input, .. } => {
             let (limits, registry) = input.prepare(registry, &graph)?;
             let (backend, _) = Backend::select(backend, &registry)?;
             let m = crate::partial::run_partial(&registry, &graph, &set, &backend, range, &dir, force, &limits)?;
             eprintln!("partial sums of subframes {}..{} of {} written to {}", m.first, m.last, m.accumulations.iter().map(|(n, k)| format!("`{n}` ({k})")).collect::<Vec<_>>().join(", "), dir.display());
             Ok(())
         }
-        Command::Watch { graph, backend, out, set, time, input } => {
+        Command::Watch { target: RunTarget { graph, backend, out, set }, time, input } => {
             let run = || {
                 // The files to watch: those the graph reads, or at least the graph file itself.
                 let mut files: std::collections::BTreeSet<PathBuf> = [std::path::absolute(&graph).unwrap_or_else(|_| graph.clone())].into();
@@ -440,7 +438,7 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             }
             Ok(())
         }
-        Command::Run { graph, backend, out, set, unfused, time, frames, fps, frame_pattern, force, input, .. } => {
+        Command::Run { target: RunTarget { graph, backend, out, set }, unfused, time, frames, fps, frame_pattern, force, input, .. } => {
             let (limits, registry) = input.prepare(registry, &graph)?;
             let names = frame_pattern.as_deref().map(crate::frames::FrameNames::pattern).transpose()?.unwrap_or_default();
             let frames = frames.map(|range| Frames { range, fps, force, names });

@@ -19,8 +19,8 @@ pub enum Height {
     /// `h = sin²(π·r_u·u)·sin²(π·r_v·v)` with `[r_u, r_v] = repeat`: r_u × r_v round bumps, 1 at
     /// their tops, 0 between.
     Bumps { repeat: [u32; 2] },
-    /// `count[0] × count[1]` bricks over [0, 1]² (count[0] along u); odd rows
-    /// (row = floor(v·count[1])) are shifted by half a brick along u.
+    /// `count[0] × count[1]` bricks over [0, 1]² (`count[0]` along u); odd rows
+    /// (row = `floor(v·count[1])`) are shifted by half a brick along u.
     /// `h = s(dx)·s(dy)`: dx = distance in u (texture units) to the brick's nearest vertical joint,
     /// dy = distance in v to its nearest horizontal joint,
     /// `s(d) = smoothstep(mortar/2, mortar/2 + bevel, d)` (t = clamp((d − e0)/(e1 − e0), 0, 1),

@@ -53,7 +53,7 @@ pub fn to_world(n: Vec3, tangent: Vec3, w: f32, t: Vec3, green: Green) -> Vec3 {
 /// `size[1]` and whose normal turns as N_u = κ P_u, N_v = κ P_v (`curvature` κ: 0 on a plane, 1/r
 /// on a sphere): with s = 1 + κb, P'_u = s P_u + b_u N and P'_v = s P_v + b_v N, so
 /// `normalize(−b_u / (s·size[0]), ±b_v / (s·size[1]), 1)` (+ for green up). The flat texel
-/// (0, 0, 1) where that is not finite (a pole, where size[0] = 0). Read back by [`to_world`] on a
+/// (0, 0, 1) where that is not finite (a pole, where `size[0]` = 0). Read back by [`to_world`] on a
 /// plane it is the normal [`crate::bump::bump_normal`] gives there (see the test).
 #[inline]
 pub fn from_height(b: f32, b_u: f32, b_v: f32, size: [f32; 2], curvature: f32, green: Green) -> Vec3 {

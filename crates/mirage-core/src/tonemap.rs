@@ -61,7 +61,7 @@ pub fn tone_curve(curve: ToneCurve, c: f32) -> f32 {
 /// p = max(c − f); at or below Ks the colour is c − f, above it
 /// (c − f)·(pn/p)·g + pn·(1 − g) with pn = 1 − (1 − Ks)²/(p + 1 − 2·Ks) and
 /// g = 1/(Kd·(p − pn) + 1). Linear Rec. 709 in, linear [0, 1] out, no hue shift. Input as
-/// [`hdr_input`] takes it: NaN and negatives 0, huge values capped at 1e6 (where the result is
+/// `hdr_input` takes it: NaN and negatives 0, huge values capped at 1e6 (where the result is
 /// already 1 to f32's precision), so +∞ gives white.
 #[inline]
 pub fn pbr_neutral(c: [f32; 3]) -> [f32; 3] {

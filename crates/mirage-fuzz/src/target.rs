@@ -13,7 +13,7 @@ pub enum Outcome {
     /// Parsed, validated and compiled (or decoded).
     Accepted,
     /// Accepted, and its plan small enough to run: run on the CPU backend to its outputs (and
-    /// on the GPU backend too, one in [`GPU_EVERY`]).
+    /// on the GPU backend too, one in `GPU_EVERY`).
     Ran { on_gpu: bool },
     /// Refused with an error, as it should be (a run that fails with an error counts here too).
     Rejected,

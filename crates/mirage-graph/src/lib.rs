@@ -1,10 +1,10 @@
 //! The render graph from file to plan: document → graph → plan, with no backend in sight.
 //!
 //! * [`document`] parses a RON graph file against the node [`Registry`], keeping source spans.
-//! * [`resolve`] validates the document into a [`Graph`] (a petgraph DAG of typed nodes).
-//! * [`compile`] turns the graph into a [`Plan`]: order, culling, resource lifetimes and
+//! * [`resolve()`] validates the document into a [`Graph`] (a petgraph DAG of typed nodes).
+//! * [`compile()`] turns the graph into a [`Plan`]: order, culling, resource lifetimes and
 //!   aliasing, subframe regions.
-//! * [`verify`] replays the executors' run order over a plan and proves every read sees the
+//! * [`verify()`] replays the executors' run order over a plan and proves every read sees the
 //!   value it should; every plan of a debug build is verified.
 //!
 //! Every user error is a [`Diagnostic`] that names the file, line and column.

@@ -1,10 +1,10 @@
-//! A node's parameters as a Rust struct: [`node_params!`](crate::node_params) declares it with
+//! A node's parameters as a Rust struct: [`node_params!`](macro@crate::node_params) declares it with
 //! its defaults, ranges and docs, and derives the parameter specs, the reading from a graph's
 //! [`Params`] and the uniform block both backends share (its WGSL struct and its bytes).
 
 use crate::param::{ParamError, ParamSpec, Params};
 
-/// What [`node_params!`](crate::node_params) implements.
+/// What [`node_params!`](macro@crate::node_params) implements.
 pub trait NodeParams: Sized + Send + Sync + 'static {
     /// The parameters' specs, in declaration order.
     fn specs() -> Vec<ParamSpec>;
@@ -58,7 +58,7 @@ impl UniformField for [f32; 4] {
     }
 }
 
-/// Appends a field at its WGSL alignment (what [`node_params!`](crate::node_params) expands to).
+/// Appends a field at its WGSL alignment (what [`node_params!`](macro@crate::node_params) expands to).
 pub fn push_field<F: UniformField>(out: &mut Vec<u8>, value: &F) {
     out.resize(out.len().next_multiple_of(F::ALIGN), 0);
     out.extend(value.bytes());
@@ -70,7 +70,7 @@ pub fn finish_block(mut out: Vec<u8>) -> Vec<u8> {
     out
 }
 
-/// The spec of a field of type `F` (what [`node_params!`](crate::node_params) expands to).
+/// The spec of a field of type `F` (what [`node_params!`](macro@crate::node_params) expands to).
 pub trait FieldSpec: Sized {
     fn spec(name: &'static str, default: Self, range: Option<(Self, Self)>, doc: &'static str) -> ParamSpec;
     fn get(params: &Params, name: &str) -> Result<Self, ParamError>;

@@ -659,7 +659,7 @@ fn scaling_graph(size: u32, subframes: u32) -> String {
     )
 }
 
-/// The framework's scaling: the median frame time of [`scaling_graph`] against its pixels
+/// The framework's scaling: the median frame time of `scaling_graph` against its pixels
 /// (128² … 2048², one subframe) and against its subframes (1 … 256 at 256²), per backend.
 pub fn scaling(registry: &Registry, backends: &[Backend]) -> Result<(Vec<Series>, Vec<Series>), MirageError> {
     let (mut by_size, mut by_subframes) = (Vec::new(), Vec::new());
@@ -724,7 +724,7 @@ fn chain_graph(n: usize) -> String {
 pub const CHAIN_LENGTHS: [usize; 5] = [1, 4, 16, 64, 256];
 
 /// The framework's own costs against the node count of a chain of per-pixel steps
-/// ([`chain_graph`]): parsing, checking and compiling (median of 5), and a frame on each of
+/// (`chain_graph`): parsing, checking and compiling (median of 5), and a frame on each of
 /// `backends`, fused and unfused (every step its own pass: the slope is the host cost per pass).
 pub fn framework_costs(registry: &Registry, backends: &[Backend]) -> Result<Vec<Series>, MirageError> {
     let mut compile = Vec::new();

@@ -78,7 +78,7 @@ impl TestOutcome {
 const NOT_GRAPHS: [&str; 4] = ["golden", "inputs", "scenes", "assets"];
 
 /// Files a path stands for: a `.ron` file, or every `.ron` graph or graph test below a
-/// directory (sorted), leaving out scene files and the directories in [`NOT_GRAPHS`].
+/// directory (sorted), leaving out scene files and the directories in `NOT_GRAPHS`.
 pub fn collect_test_files(path: &Path) -> Vec<PathBuf> {
     if path.is_dir() {
         let mut out = Vec::new();

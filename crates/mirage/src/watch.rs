@@ -40,7 +40,7 @@ pub fn files_read(loaded: &Loaded) -> BTreeSet<PathBuf> {
 /// Runs `run` (which returns the files the run read, or why it failed and the files it knows
 /// of), then waits for one of those files to change and runs it again, until the process ends.
 /// `report` shows a failed run's error. An editor's save comes as several events (a write, or a
-/// new file renamed over the old one): they are taken together, [`QUIET`] after the last.
+/// new file renamed over the old one): they are taken together, 150 ms after the last.
 pub fn watch(mut run: impl FnMut() -> Result<BTreeSet<PathBuf>, (MirageError, BTreeSet<PathBuf>)>, report: impl Fn(&MirageError)) -> Result<(), MirageError> {
     let env = |e: notify::Error| MirageError::Environment(format!("cannot watch files: {e}"));
     let (tx, rx) = std::sync::mpsc::channel();

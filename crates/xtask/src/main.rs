@@ -19,7 +19,7 @@ use std::process::{Command, ExitCode};
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("test") => report(ensure_vulkan_driver().and_then(|()| ensure_chromium()).and_then(|()| ensure_openexr_tools()).and_then(|()| ensure_farm_tools()).and_then(|()| cargo_test(&args[1..]))),
+        Some("test") => report(ensure_vulkan_driver().and_then(|()| ensure_chromium()).and_then(|()| ensure_openexr_tools()).and_then(|()| ensure_farm_tools()).and_then(|()| cargo_test(&args[1..])).and_then(|()| cargo_doc())),
         Some("bench") => report(ensure_vulkan_driver().and_then(|()| cargo_bench()).and_then(|()| bench_table())),
         Some("bench-table") => report(bench_table()),
         Some("mutants") if args.get(1).is_some_and(|a| a == "--constants") => report(constant_mutants(&args[2..])),
@@ -194,6 +194,17 @@ fn full_report(args: &[String]) -> Result<(), String> {
     }
     let status = command.status().map_err(|e| format!("cannot run cargo: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("the report failed ({status})")) }
+}
+
+/// The API documentation, with every warning an error (a broken or private link, say).
+fn cargo_doc() -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .args(["doc", "--workspace", "--no-deps", "--quiet"])
+        .env("RUSTDOCFLAGS", "-D warnings")
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("the documentation has warnings ({status})")) }
 }
 
 fn cargo_test(extra: &[String]) -> Result<(), String> {

@@ -99,7 +99,7 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
-    /// Validate graph files without running them.
+    /// Validate graph files (or the graphs of graph tests) without running them.
     Check {
         /// The graph files to check.
         #[arg(required = true)]
@@ -448,11 +448,19 @@ fn run(registry: &Registry, command: Command) -> Result<(), MirageError> {
             // Each graph's errors are printed once, as it is checked; the result is a summary.
             let mut failed = Vec::new();
             for g in &graphs {
-                match input.prepare(registry, g).and_then(|(limits, registry)| load_graph(g, &registry, &[], &limits)) {
-                    Ok(l) => {
-                        print_warnings(&l);
-                        println!("ok: {} ({} steps, {} culled)", g.display(), l.plan.steps.len(), l.plan.culled.len());
+                // A graph test's graph is checked as a graph is.
+                let checked = input.prepare(registry, g).and_then(|(limits, registry)| {
+                    if crate::testing::is_graph_test(g) {
+                        crate::testing::check_test(g, &registry)
+                    } else {
+                        load_graph(g, &registry, &[], &limits).map(|l| {
+                            print_warnings(&l);
+                            l.plan
+                        })
                     }
+                });
+                match checked {
+                    Ok(plan) => println!("ok: {} ({} steps, {} culled)", g.display(), plan.steps.len(), plan.culled.len()),
                     Err(e) if graphs.len() == 1 => return Err(e),
                     Err(e) => {
                         eprintln!("{}", for_stderr(&e));

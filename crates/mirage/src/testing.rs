@@ -145,6 +145,21 @@ fn load_test(path: &Path, registry: &crate::Registry) -> Result<LoadedTest, Stri
     Ok(LoadedTest { plan, expect })
 }
 
+/// Whether the file at `path` is a graph test (`GraphTest(...)`) rather than a graph.
+pub fn is_graph_test(path: &Path) -> bool {
+    mirage_graph::read_source(path).is_ok_and(|text| first_identifier(&text) == Some("GraphTest"))
+}
+
+/// A graph test's graph checked as `mirage check` checks a graph: its plan, or the graph's own
+/// errors, located in the file that holds it (a test of a bad graph gives the error it expects).
+pub fn check_test(path: &Path, registry: &crate::Registry) -> Result<Arc<Plan>, MirageError> {
+    let test = load_test(path, registry).map_err(MirageError::User)?;
+    test.plan.map_err(|failure| match failure {
+        LoadFailure::Located(d, sources) => MirageError::from_diagnostics(&d, &sources),
+        LoadFailure::Other(e) => e,
+    })
+}
+
 /// The plan of a test file that loads and expects no error (a plain graph or a `GraphTest`), for
 /// tests that run every graph some other way.
 pub fn test_plan(path: &Path, registry: &crate::Registry) -> Option<Arc<Plan>> {

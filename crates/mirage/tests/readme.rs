@@ -6,9 +6,10 @@
 //! - A `sh` block's `cargo run -p mirage -- ARGS` and `mirage ARGS` lines run with this build's
 //!   binary and must succeed (`--out DIR` goes to a temporary folder); `cargo xtask …` lines are
 //!   the test runner itself or long jobs and are only checked to name an xtask command.
-//! - A plain block that begins with `$ mirage ARGS` is a transcript: the command runs, and each
-//!   further line appears in what it printed (stdout, then stderr), in order; `...` stands for
-//!   lines left out.
+//! - A plain block is a transcript beginning `$ mirage ARGS`: the command runs, and each further
+//!   line appears in what it printed (stdout, then stderr), in order; `...` stands for lines left
+//!   out.
+//! - A block of any other language fails the test: each kind of block has its check.
 //! - A `rust` block whose first line is `// PATH.rs` is an excerpt of that file, as for `ron`;
 //!   any other appears, line for line, in a Rust file of the repository, doc tests included: all
 //!   of them compiled (the library example is `examples/render.rs`, also run as a doc test).
@@ -138,14 +139,21 @@ fn shell_commands_run() {
 fn transcripts_are_what_the_commands_print() {
     let out = tempfile::tempdir().expect("temporary folder");
     let mut checked = 0;
-    for b in blocks(&readme()).iter().filter(|b| b.info.is_empty() || b.info == "text") {
-        let Some(command) = b.text.first().and_then(|l| l.strip_prefix("$ mirage ")) else { continue };
+    for b in blocks(&readme()).iter().filter(|b| b.info.is_empty()) {
+        let command = b.text.first().and_then(|l| l.strip_prefix("$ mirage ")).unwrap_or_else(|| panic!("README:{}: a plain block is a transcript beginning `$ mirage …` (a block of another kind names its language)", b.line));
         let output = mirage(&words(command), out.path());
         let printed = format!("{}{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
         in_order(&b.text[1..], &printed).unwrap_or_else(|e| panic!("README:{}: `mirage {command}` printed otherwise: {e}\n{printed}", b.line));
         checked += 1;
     }
-    assert!(checked >= 2, "the README's transcripts were not found ({checked})");
+    assert!(checked >= 3, "the README's transcripts were not found ({checked})");
+}
+
+#[test]
+fn every_block_is_of_a_kind_this_test_checks() {
+    for b in blocks(&readme()) {
+        assert!(["", "ron", "sh", "rust"].contains(&b.info.as_str()), "README:{}: a `{}` block, which no check here covers", b.line, b.info);
+    }
 }
 
 /// Every `.rs` file under `dir`, recursively.

@@ -349,6 +349,12 @@ fn quiet_display_probe() {
     }
 }
 
+/// The names `mirage chart` takes, as the command line spells them.
+pub fn chart_names() -> Vec<String> {
+    use clap::ValueEnum;
+    ChartKind::value_variants().iter().filter_map(|c| c.to_possible_value()).map(|v| v.get_name().to_string()).collect()
+}
+
 /// Whether `args` (without the program name) is a command line `mirage` accepts, as far as its
 /// syntax goes: the subcommand, its flags and their values. With `partial`, required arguments
 /// may be left out (a mention of a subcommand, such as `mirage plan --dot`, in prose).

@@ -82,3 +82,16 @@ fn a_size_from_a_node_names_one_that_has_a_size() {
     assert!(message(r#"Graph(size: "plat", nodes: { "plate": Pattern }, outputs: { "o": "plate" })"#).contains("`size: \"plat\"` names no node"));
     assert!(message(r#"Graph(size: "plate", nodes: { "plate": Pattern }, outputs: { "o": "plate" })"#).contains("a `Pattern` has no size of its own"));
 }
+
+#[test]
+fn check_and_run_print_the_warning_and_succeed() {
+    let dir = tempfile::tempdir().unwrap();
+    let image = stripes(dir.path());
+    std::fs::write(dir.path().join("g.ron"), graph("(100, 4)", &image, "")).unwrap();
+    for args in [&["check", "g.ron"][..], &["run", "g.ron", "--backend", "cpu", "--out", "out"]] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_mirage")).args(args).current_dir(dir.path()).env("NO_COLOR", "1").output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{args:?}: {stderr}");
+        assert!(stderr.contains("warning: g.ron:2:") && stderr.contains("it is scaled to the graph's size"), "{args:?}: {stderr}");
+    }
+}

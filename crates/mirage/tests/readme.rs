@@ -230,6 +230,20 @@ fn every_node_kind_is_in_the_technique_table() {
 }
 
 #[test]
+fn every_crate_and_chart_is_in_the_readme() {
+    let readme = readme();
+    for entry in std::fs::read_dir(root().join("crates")).unwrap().flatten().filter(|e| e.path().join("Cargo.toml").exists()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        assert!(readme.contains(&format!("| `{name}` |")), "README: the crate `{name}` is not in the crate table");
+    }
+    let charts = mirage::cli::chart_names();
+    assert!(charts.len() > 10, "{charts:?}");
+    for chart in charts {
+        assert!(readme.contains(&format!("`mirage chart {chart}`")) || readme.contains(&format!("|{chart}|")) || readme.contains(&format!(" {chart}|")), "README: the chart `{chart}` is not listed");
+    }
+}
+
+#[test]
 fn the_readme_cites_nothing_a_user_cannot_open() {
     let readme = readme();
     for (i, line) in readme.lines().enumerate() {

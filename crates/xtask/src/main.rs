@@ -13,7 +13,7 @@
 //! `cargo xtask report DIR [--quick]`: every chart and the report in one command: the peer
 //! benchmark (3 runs with `--quick`, else 7), then `mirage bench --report DIR`, which shows it.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 fn main() -> ExitCode {
@@ -196,6 +196,18 @@ fn full_report(args: &[String]) -> Result<(), String> {
     if status.success() { Ok(()) } else { Err(format!("the report failed ({status})")) }
 }
 
+/// A folder only this user can enter, under target/, for XDG_RUNTIME_DIR.
+fn private_runtime_dir() -> Result<PathBuf, String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/xdg-runtime");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    Ok(dir)
+}
+
 /// The API documentation, with every warning an error (a broken or private link, say).
 fn cargo_doc() -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -210,11 +222,14 @@ fn cargo_doc() -> Result<(), String> {
 fn cargo_test(extra: &[String]) -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let extra: Vec<&str> = extra.iter().map(String::as_str).filter(|a| *a != "--").collect();
-    let status = Command::new(cargo)
-        .args(["test", "--workspace"])
-        .args(&extra)
-        .status()
-        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    let mut command = Command::new(cargo);
+    command.args(["test", "--workspace"]).args(&extra);
+    // Tests open lavapipe through the library, which (unlike the command line) cannot set the
+    // environment; without XDG_RUNTIME_DIR Mesa's Wayland probe prints an "error" line for each.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        command.env("XDG_RUNTIME_DIR", private_runtime_dir()?);
+    }
+    let status = command.status().map_err(|e| format!("cannot run cargo: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("tests failed ({status})")) }
 }
 

@@ -12,6 +12,7 @@ pub mod composite;
 pub mod coverage;
 pub mod envmap;
 pub mod exr_input;
+pub mod exr_output;
 pub mod fog;
 pub mod format;
 pub mod height;

@@ -41,7 +41,7 @@ fn a_downsample_is_filtered_on_both_backends() {
 
 #[test]
 fn a_real_hdr_probe_keeps_its_light_when_shrunk() {
-    let probe = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/venice_sunset_1k.hdr");
+    let probe = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../graphs/assets/venice_sunset_1k.hdr");
     let registry = Registry::with_builtins();
     let cpu = Backend::cpu(&registry, None).unwrap();
     let render = |size: &str, fit: &str| {

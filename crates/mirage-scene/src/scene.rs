@@ -11,7 +11,7 @@ use mirage_core::InputLimits;
 use crate::object::{Object, Spin, Transform};
 use glam::{Quat, UVec2, Vec2, Vec3, Vec4};
 use mirage_core::RgbaImage;
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -26,6 +26,9 @@ pub struct Scene {
     /// Environment image file, resolved against the scene's directory (checked to exist;
     /// loading it is the environment node's job, in the layout it wants).
     pub environment: Option<PathBuf>,
+    /// Every file the scene names (textures, OBJ meshes, the environment), resolved: what a
+    /// tool that re-runs on change must watch besides the scene file.
+    pub files: BTreeSet<PathBuf>,
 }
 
 /// Reads and checks the scene file at `path`; relative paths in it resolve against its directory,
@@ -63,7 +66,7 @@ impl Scene {
     /// are located in it and named `name`. Relative paths resolve against `base_dir`; what it
     /// reads and builds stays within `limits`.
     pub fn from_desc(desc: SceneDesc<'_>, source_text: &str, name: &str, base_dir: &Path, limits: &InputLimits) -> Result<Scene, SceneError> {
-        Builder { at: Locator { text: source_text, name }, base_dir, limits, images: HashMap::new(), meshes: HashMap::new(), triangles: 0 }.build(desc)
+        Builder { at: Locator { text: source_text, name }, base_dir, limits, images: HashMap::new(), meshes: HashMap::new(), triangles: 0, files: BTreeSet::new() }.build(desc)
     }
 
     pub fn camera(&self, name: &str) -> Option<&Camera> {
@@ -100,6 +103,8 @@ struct Builder<'s> {
     meshes: HashMap<String, Arc<Mesh>>,
     /// Triangles of the meshes built so far, against `limits.scene_triangles`.
     triangles: u64,
+    /// The files named so far, for [`Scene::files`].
+    files: BTreeSet<PathBuf>,
 }
 
 /// The most bytes of OBJ text a triangle may take (a face and its share of vertices, normals
@@ -230,6 +235,7 @@ impl<'s> Builder<'s> {
         if let Some(env) = &desc.environment {
             scene.environment = Some(self.existing_file(env, "environment")?);
         }
+        scene.files = std::mem::take(&mut self.files);
         Ok(scene)
     }
 
@@ -504,10 +510,13 @@ impl<'s> Builder<'s> {
     }
 
     /// The resolved path of a file the scene names, which must exist.
-    fn existing_file(&self, path: &Str, context: &str) -> Result<PathBuf, SceneError> {
+    fn existing_file(&mut self, path: &Str, context: &str) -> Result<PathBuf, SceneError> {
         let resolved = self.base_dir.join(path.as_str());
         match self.limits.read.problem(&resolved) {
-            None => Ok(resolved),
+            None => {
+                self.files.insert(resolved.clone());
+                Ok(resolved)
+            }
             Some(why) => Err(self.at.error(self.offset(path.as_str()), format!("{context}: file `{}` {why}", resolved.display()))),
         }
     }

@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 const QUIET: Duration = Duration::from_millis(150);
 
 /// The files a loaded graph reads: the graph file, its scene file and WGSL plugins (the texts
-/// its diagnostics point into), every path parameter, and the scene's environment map.
-/// Textures and meshes a scene file names are read with the scene and not listed.
+/// its diagnostics point into), every path parameter, and every file the scene names
+/// (textures, OBJ meshes, the environment map).
 pub fn files_read(loaded: &Loaded) -> BTreeSet<PathBuf> {
     let mut files: BTreeSet<PathBuf> = loaded.sources.paths().map(Path::to_path_buf).collect();
     fn paths(value: &ParamValue, out: &mut BTreeSet<PathBuf>) {
@@ -31,8 +31,8 @@ pub fn files_read(loaded: &Loaded) -> BTreeSet<PathBuf> {
     for node in loaded.graph.dag.node_weights() {
         node.params.iter().for_each(|(_, v)| paths(v, &mut files));
     }
-    if let Some(env) = loaded.graph.scene.as_ref().and_then(|s| s.environment.clone()) {
-        files.insert(env);
+    if let Some(scene) = &loaded.graph.scene {
+        files.extend(scene.files.iter().cloned());
     }
     files.into_iter().map(|f| std::path::absolute(&f).unwrap_or(f)).collect()
 }

@@ -65,3 +65,30 @@ fn a_watched_graph_runs_again_on_every_change_and_survives_a_broken_edit() {
     graph(dir.path(), "(1, 0, 0, 1)");
     wait_for("a run after the graph was fixed", || red() == Some(1.0));
 }
+
+/// What the watch watches: besides the graph file, every file its scene names (a texture, an
+/// OBJ mesh, the environment) and every path parameter; a file the graph does not name is not.
+#[test]
+fn the_watched_files_are_every_file_the_graph_and_its_scene_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = std::path::absolute(dir.path()).unwrap();
+    plate(&d, 0.5);
+    write_image(&d.join("bricks.png"), &RgbaImage::filled(2, 2, [0.5, 0.5, 0.5, 1.0]), FileFormat::Png8, Transfer::Srgb, Alpha::Straight).unwrap();
+    write_image(&d.join("sky.exr"), &RgbaImage::filled(4, 2, [1.0; 4]), FileFormat::EXR, Transfer::Linear, Alpha::Premultiplied).unwrap();
+    std::fs::write(d.join("tri.obj"), "v 0 0 -2\nv 1 0 -2\nv 0 1 -2\nf 1 2 3\n").unwrap();
+    std::fs::write(d.join("unrelated.png"), b"not read").unwrap();
+    let graph = r#"Graph(size: (4, 4),
+        scene: Scene(
+            cameras: { "main": (position: (0, 0, 0), look_at: (0, 0, -1), fov_y: 45, near: 0.1, far: 10) },
+            materials: { "m": (texture: "bricks.png") },
+            objects: { "tri": (mesh: Obj(path: "tri.obj"), material: "m") },
+            environment: "sky.exr",
+        ),
+        nodes: { "plate": ImageFile(path: "plate.exr"), "g": Raster, "lit": Shade(gbuffer: "g", model: Unlit), "o": Over(src: "lit", dst: "plate") },
+        outputs: { "o": "o" })"#;
+    std::fs::write(d.join("g.ron"), graph).unwrap();
+    let loaded = mirage::load_graph(d.join("g.ron"), &mirage::Registry::with_builtins(), &[], &mirage::Limits::default()).unwrap_or_else(|e| panic!("{e}"));
+    let watched = mirage::watch::files_read(&loaded);
+    let expected: std::collections::BTreeSet<_> = ["g.ron", "plate.exr", "bricks.png", "tri.obj", "sky.exr"].iter().map(|f| d.join(f)).collect();
+    assert_eq!(watched, expected);
+}

@@ -9,7 +9,7 @@ use palette::convert::Convert;
 use palette::encoding::{Linear, Srgb as SrgbSpace};
 use palette::lms::matrix::Bradford;
 use palette::rgb::{Primaries, Rgb};
-use palette::white_point::{Any, D65, WhitePoint};
+use palette::white_point::{Any, D50, D65, WhitePoint};
 use palette::xyz::meta::HasXyzMeta;
 use palette::{Xyz, Yxy};
 use std::sync::OnceLock;
@@ -95,6 +95,28 @@ impl ColorSpace {
             ColorSpace::Aces2065 => ap0,
         }
     }
+
+    /// XYZ of pure red, green and blue adapted to D50 (Bradford), as an ICC profile's `rXYZ`,
+    /// `gXYZ` and `bXYZ` colorant tags hold them.
+    pub fn d50_colorants(self) -> [[f64; 3]; 3] {
+        match self {
+            ColorSpace::Srgb | ColorSpace::LinearRec709 => colorants::<palette::encoding::srgb::Srgb, D65>(),
+            ColorSpace::AcesCg => colorants::<Ap1, AcesWhite>(),
+            ColorSpace::Aces2065 => colorants::<Ap0, AcesWhite>(),
+        }
+    }
+}
+
+/// Linear RGB with primaries `P` and white `W` → XYZ under `W` → Bradford to D50: the XYZ of
+/// each primary.
+fn colorants<P: Primaries<f64> + 'static, W: WhitePoint<f64> + HasXyzMeta<XyzMeta = W> + 'static>() -> [[f64; 3]; 3] {
+    let to_xyz = Xyz::<W, f64>::matrix_from_rgb::<Linear<(P, W)>>();
+    let adapt = adaptation_matrix::<f64, W, D50, Bradford>(None, None);
+    let m = to_xyz.then(adapt);
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].map(|[r, g, b]| {
+        let c = m.convert(Rgb::<Linear<(P, W)>, f64>::new(r, g, b));
+        [c.x, c.y, c.z]
+    })
 }
 
 const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];

@@ -177,7 +177,8 @@ pub fn load_image_as(path: &Path, layer: &str, max_pixels: u64, reading: Reading
 }
 
 /// The colour space an image file states: an EXR's `chromaticities` (none: linear Rec. 709); a
-/// PNG's `sRGB` or `iCCP` chunk (sRGB; an ICC profile is taken to be sRGB), else its `gAMA`
+/// PNG's `sRGB` chunk, its `iCCP` chunk (the space whose primaries and tone curves the ICC
+/// profile states: [`crate::icc`]), else its `gAMA`
 /// (1: linear; 1/2.2: sRGB) and `cHRM` (Rec. 709 only); JPEG is sRGB, Radiance HDR linear
 /// Rec. 709. What mirage cannot convert is an error that says how to state the space instead.
 pub fn file_color_space(path: &Path) -> Result<ColorSpace, String> {
@@ -194,8 +195,11 @@ pub fn file_color_space(path: &Path) -> Result<ColorSpace, String> {
             // Bytes of another kind under a .png name decode as what they are: sRGB.
             let Ok(reader) = png::Decoder::new(std::io::BufReader::new(file)).read_info() else { return Ok(ColorSpace::Srgb) };
             let info = reader.info();
-            if info.srgb.is_some() || info.icc_profile.is_some() {
+            if info.srgb.is_some() {
                 return Ok(ColorSpace::Srgb);
+            }
+            if let Some(profile) = &info.icc_profile {
+                return crate::icc::icc_color_space(profile).map_err(|e| format!("{e}: {override_hint}"));
             }
             if let Some(c) = info.chrm_chunk {
                 let xy = |p: (png::ScaledFloat, png::ScaledFloat)| [p.0.into_value(), p.1.into_value()];

@@ -16,6 +16,7 @@ pub mod exr_output;
 pub mod fog;
 pub mod format;
 pub mod height;
+pub mod icc;
 pub mod image;
 pub mod inputs;
 pub mod io;

@@ -153,3 +153,95 @@ fn what_cannot_be_converted_is_a_located_error() {
     let (message, _) = problem("Pattern", r#""o": (from: "i", file: "o.exr", color_space: Srgb)"#);
     assert!(message.contains("an EXR output holds linear light"), "{message}");
 }
+
+/// A matrix/TRC RGB ICC profile (v2): `desc`, the colorants as s15Fixed16 and one tone curve
+/// (a `curv` or `para` tag's bytes) for all three channels.
+fn icc_profile(desc: &str, colorants: [[f64; 3]; 3], curve: &[u8]) -> Vec<u8> {
+    let be = |v: u32| v.to_be_bytes();
+    let s15 = |v: f64| ((v * 65536.0).round() as i32).to_be_bytes();
+    let xyz = |c: [f64; 3]| [&b"XYZ \0\0\0\0"[..], &s15(c[0]), &s15(c[1]), &s15(c[2])].concat();
+    let text = [&b"desc\0\0\0\0"[..], &be(desc.len() as u32 + 1), desc.as_bytes(), &[0]].concat();
+    let tags: Vec<(&[u8; 4], Vec<u8>)> = vec![(b"desc", text), (b"rXYZ", xyz(colorants[0])), (b"gXYZ", xyz(colorants[1])), (b"bXYZ", xyz(colorants[2])), (b"rTRC", curve.to_vec()), (b"gTRC", curve.to_vec()), (b"bTRC", curve.to_vec())];
+    let mut header = vec![0u8; 128];
+    header[12..16].copy_from_slice(b"mntr");
+    header[16..20].copy_from_slice(b"RGB ");
+    header[20..24].copy_from_slice(b"XYZ ");
+    header[36..40].copy_from_slice(b"acsp");
+    let mut table = be(tags.len() as u32).to_vec();
+    let mut data = Vec::new();
+    let start = 128 + 4 + 12 * tags.len();
+    for (sig, bytes) in &tags {
+        table.extend([&sig[..], &be((start + data.len()) as u32), &be(bytes.len() as u32)].concat());
+        data.extend(bytes);
+        data.resize(data.len().next_multiple_of(4), 0);
+    }
+    let mut profile = [header, table, data].concat();
+    let size = profile.len() as u32;
+    profile[0..4].copy_from_slice(&be(size));
+    profile
+}
+
+/// Colorants as published: the IEC 61966-2.1 sRGB profile's, and Apple's Display P3's.
+const SRGB_COLORANTS: [[f64; 3]; 3] = [[0.4361, 0.2225, 0.0139], [0.3851, 0.7169, 0.0971], [0.1431, 0.0606, 0.7141]];
+const P3_COLORANTS: [[f64; 3]; 3] = [[0.5151, 0.2412, -0.0011], [0.2920, 0.6922, 0.0419], [0.1571, 0.0666, 0.7841]];
+
+/// ICC tone curves: sRGB's as ICC v4's parametric function (type 3: g 2.4, a 1/1.055,
+/// b 0.055/1.055, c 1/12.92, d 0.04045) and as the 1024-entry table of the IEC profile,
+/// identity (`curv` of no entries) and gamma 2.2 (one entry, u8Fixed8 563/256: Adobe RGB's).
+fn srgb_parametric() -> Vec<u8> {
+    let s15 = |v: f64| ((v * 65536.0).round() as i32).to_be_bytes();
+    [&b"para\0\0\0\0\0\x03\0\0"[..], &s15(2.4), &s15(1.0 / 1.055), &s15(0.055 / 1.055), &s15(1.0 / 12.92), &s15(0.04045)].concat()
+}
+fn srgb_table() -> Vec<u8> {
+    let decode = |x: f64| if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) };
+    let entries = (0..1024).flat_map(|i| ((decode(i as f64 / 1023.0) * 65535.0).round() as u16).to_be_bytes());
+    [&b"curv\0\0\0\0"[..], &1024u32.to_be_bytes()].concat().into_iter().chain(entries).collect()
+}
+const IDENTITY_CURVE: &[u8] = b"curv\0\0\0\0\0\0\0\0";
+const GAMMA_22_CURVE: &[u8] = b"curv\0\0\0\0\0\0\0\x01\x02\x33";
+
+#[test]
+fn an_icc_profile_is_read_for_its_primaries_and_tone_curves() {
+    use mirage::core::color_space::ColorSpace;
+    use mirage::core::icc::icc_color_space;
+    assert_eq!(icc_color_space(&icc_profile("sRGB IEC61966-2.1", SRGB_COLORANTS, &srgb_table())), Ok(ColorSpace::Srgb));
+    assert_eq!(icc_color_space(&icc_profile("sRGB v4", SRGB_COLORANTS, &srgb_parametric())), Ok(ColorSpace::Srgb));
+    assert_eq!(icc_color_space(&icc_profile("Linear sRGB", SRGB_COLORANTS, IDENTITY_CURVE)), Ok(ColorSpace::LinearRec709));
+    let p3 = icc_color_space(&icc_profile("Display P3", P3_COLORANTS, &srgb_parametric())).unwrap_err();
+    assert!(p3.contains("`Display P3`") && p3.contains("primaries other than Rec. 709's"), "{p3}");
+    let gamma = icc_color_space(&icc_profile("Rec. 709 primaries, gamma 2.2", SRGB_COLORANTS, GAMMA_22_CURVE)).unwrap_err();
+    assert!(gamma.contains("neither sRGB's nor linear"), "{gamma}");
+    // Truncated anywhere, a profile is an error, never a panic or a guess.
+    let whole = icc_profile("sRGB", SRGB_COLORANTS, &srgb_parametric());
+    for n in 0..whole.len() {
+        assert!(icc_color_space(&whole[..n]).is_err(), "truncated to {n} bytes");
+    }
+}
+
+#[test]
+fn a_png_with_an_icc_profile_is_read_in_the_space_it_states() {
+    let dir = tempfile::tempdir().unwrap();
+    let codes = [51u8, 128, 204, 255];
+    let write = |name: &str, profile: Vec<u8>| {
+        let path = dir.path().join(name);
+        let mut info = png::Info::with_size(1, 1);
+        info.color_type = png::ColorType::Rgba;
+        info.bit_depth = png::BitDepth::Eight;
+        info.icc_profile = Some(profile.into());
+        let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+        let mut writer = png::Encoder::with_info(file, info).unwrap().write_header().unwrap();
+        writer.write_image_data(&codes).unwrap();
+        writer.finish().unwrap();
+        path
+    };
+    let linear = write("linear.png", icc_profile("Linear sRGB", SRGB_COLORANTS, IDENTITY_CURVE));
+    let p3 = write("p3.png", icc_profile("Display P3", P3_COLORANTS, &srgb_parametric()));
+    let registry = Registry::with_builtins();
+    let cpu = Backend::cpu(&registry, None).unwrap();
+    let graph = |path: &Path, space: &str| format!(r#"Graph(size: (1, 1), nodes: {{ "i": ImageFile(path: "{}", color_space: {space}) }}, outputs: {{ "o": "i" }})"#, path.display());
+    let pixel = render(&graph(&linear, "Auto"), &cpu, &registry, &dir.path().join("out"))[0].image.pixels().pixels()[0];
+    assert_eq!(pixel, [51.0 / 255.0, 128.0 / 255.0, 204.0 / 255.0, 1.0], "a linear profile: the codes as linear light");
+    let e = mirage::load_text("p3.ron", graph(&p3, "Auto"), &registry).err().expect("a P3 profile is refused");
+    assert!(e.problems()[0].message.contains("`Display P3`") && e.problems()[0].message.contains("set `color_space:`"), "{e}");
+    mirage::load_text("p3.ron", graph(&p3, "Srgb"), &registry).unwrap_or_else(|e| panic!("stated by the graph, it loads: {e}"));
+}

@@ -2,7 +2,7 @@
 //! layer), RGBA, luminance-only and single-channel layers, and a data window inside the display
 //! window. The same rules pick the channels at validation (from the header) and at decoding.
 
-use crate::{Rgba, RgbaImage};
+use crate::RgbaImage;
 use std::path::Path;
 
 /// A layer of an EXR file: its name (`""` for channels with no layer prefix) and channel names.
@@ -92,7 +92,7 @@ pub fn load_exr_layer(path: &Path, layer: &str) -> Result<RgbaImage, String> {
     let (dw, dh) = (display.size.width(), display.size.height());
     let mut out = RgbaImage::filled(dw as u32, dh as u32, [0.0; 4]);
     // The chosen channels' samples, wherever (in which part) they are.
-    let mut samples: Vec<Option<(Vec<f32>, &exr::image::Layer<exr::image::AnyChannels<exr::image::FlatSamples>>)>> = vec![None; chosen.channels.len()];
+    let mut samples: Vec<Option<(Vec<f32>, &Part)>> = vec![None; chosen.channels.len()];
     for part in image.layer_data.iter() {
         for channel in &part.channel_data.list {
             let full = full_name(part.attributes.layer_name.as_ref(), &channel.name);
@@ -108,27 +108,42 @@ pub fn load_exr_layer(path: &Path, layer: &str) -> Result<RgbaImage, String> {
             }
         }
     }
-    let get = |i: Option<usize>| i.and_then(|i| samples[i].as_ref());
-    let first = samples.iter().flatten().next().ok_or("the layer has no samples")?.1;
-    let (origin, size) = (first.attributes.layer_position, first.size);
-    let value = |c: Option<usize>, i: usize, missing: f32| get(c).map_or(missing, |(s, _)| s[i]);
+    // The layer's part's data window (each part of a multi-part file has its own; part names
+    // are unique, so a layer lies in one), placed in the display window: opaque black where a
+    // channel is absent, transparent black outside.
+    if samples.iter().all(Option::is_none) {
+        return Err("the layer has no samples".into());
+    }
+    let pixels = out.pixels_mut();
+    for (_, part) in samples.iter().flatten() {
+        place(part, &display, |o, _| pixels[o] = [0.0, 0.0, 0.0, 1.0]);
+    }
+    let sources = match pick {
+        Pick::Rgba(channels) => channels,
+        Pick::Grey(l, a) => [Some(l), Some(l), Some(l), a],
+    };
+    for (k, source) in sources.into_iter().enumerate() {
+        if let Some((values, part)) = source.and_then(|i| samples[i].as_ref()) {
+            place(part, &display, |o, i| pixels[o][k] = values[i]);
+        }
+    }
+    Ok(out)
+}
+
+type Part = exr::image::Layer<exr::image::AnyChannels<exr::image::FlatSamples>>;
+
+/// Calls `f(display index, sample index)` for each pixel of `part`'s data window that lies in
+/// the display window.
+fn place(part: &Part, display: &exr::meta::attribute::IntegerBounds, mut f: impl FnMut(usize, usize)) {
+    let (origin, size) = (part.attributes.layer_position, part.size);
+    let (dw, dh) = (display.size.width() as i64, display.size.height() as i64);
     for y in 0..size.height() {
         let dy = origin.y() as i64 + y as i64 - display.position.y() as i64;
         for x in 0..size.width() {
             let dx = origin.x() as i64 + x as i64 - display.position.x() as i64;
-            if dx < 0 || dy < 0 || dx >= dw as i64 || dy >= dh as i64 {
-                continue;
+            if dx >= 0 && dy >= 0 && dx < dw && dy < dh {
+                f((dy * dw + dx) as usize, y * size.width() + x);
             }
-            let i = y * size.width() + x;
-            let p: Rgba = match pick {
-                Pick::Rgba([r, g, b, a]) => [value(r, i, 0.0), value(g, i, 0.0), value(b, i, 0.0), value(a, i, 1.0)],
-                Pick::Grey(l, a) => {
-                    let l = value(Some(l), i, 0.0);
-                    [l, l, l, value(a, i, 1.0)]
-                }
-            };
-            out.pixels_mut()[dy as usize * dw + dx as usize] = p;
         }
     }
-    Ok(out)
 }

@@ -95,6 +95,34 @@ fn a_data_window_sits_in_its_display_window() {
     }
 }
 
+/// A multi-part file whose parts have data windows of their own: `diffuse` (R, G, B) at (1, 1)
+/// as 4 × 3 and `mask` (one channel) at (3, 2) as 5 × 4. Each layer is read in its part's window.
+#[test]
+fn each_part_of_a_multi_part_file_has_its_own_data_window() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("parts.exr");
+    let part = |name: &str, channels: &[(&str, f32)], position: (i32, i32), data: (usize, usize)| {
+        let list = channels.iter().map(|(name, base)| AnyChannel::new(*name, FlatSamples::F32(samples(*base, data.0, data.1)))).collect();
+        let attributes = LayerAttributes { layer_position: Vec2(position.0, position.1), ..LayerAttributes::named(name) };
+        Layer::new(data, attributes, Encoding::FAST_LOSSLESS, AnyChannels::sort(list))
+    };
+    let layers = vec![part("diffuse", &[("R", 0.1), ("G", 0.2), ("B", 0.3)], (1, 1), (4, 3)), part("mask", &[("A", 0.5)], (3, 2), (5, 4))];
+    Image::from_layers(ImageAttributes::new(IntegerBounds::new((0, 0), (W, H))), layers).write().to_file(&path).expect("writes the EXR");
+    let (r, b, m) = (samples(0.1, 4, 3), samples(0.3, 4, 3), samples(0.5, 5, 4));
+    let inside = |x: usize, y: usize, at: (usize, usize), size: (usize, usize)| (x >= at.0 && x < at.0 + size.0 && y >= at.1 && y < at.1 + size.1).then(|| (y - at.1) * size.0 + (x - at.0));
+    for (diffuse, mask) in read(&path, "diffuse").into_iter().zip(read(&path, "mask")) {
+        for y in 0..H {
+            for x in 0..W {
+                let want = inside(x, y, (1, 1), (4, 3)).map_or([0.0; 4], |i| [r[i], 0.0, b[i], 1.0]);
+                let p = diffuse[y * W + x];
+                assert_eq!([p[0], p[2], p[3]], [want[0], want[2], want[3]], "diffuse ({x}, {y})");
+                let want = inside(x, y, (3, 2), (5, 4)).map_or([0.0; 4], |i| [m[i], m[i], m[i], 1.0]);
+                assert_eq!(mask[y * W + x], want, "mask ({x}, {y}): one channel is grey");
+            }
+        }
+    }
+}
+
 #[test]
 fn what_a_file_cannot_give_is_a_located_error_at_validation() {
     let dir = tempfile::tempdir().unwrap();

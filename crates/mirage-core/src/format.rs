@@ -111,10 +111,11 @@ impl PixelFormat {
                     halves.convert_to_f32_slice(chunk);
                 }
             }
-            // Channel by channel over the slice: the codes vectorise, the values are a lookup.
+            // Channel by channel over the slice, code / 255 divided rather than looked up (the
+            // table holds those quotients): the whole loop vectorises.
             PixelFormat::Rgba8Unorm => {
                 for c in pixels.as_flattened_mut() {
-                    *c = UNORM8[unorm8_code(*c) as usize];
+                    *c = f32::from(unorm8_code(*c)) / 255.0;
                 }
             }
             _ => {

@@ -162,6 +162,28 @@ pub fn setup(clip: [Vec4; 3], size: (u32, u32), front: FrontFace, cull: Cull, ou
 impl SetupTriangle {
     /// Calls `f` for each covered pixel centre inside the rectangle `[x0, x1) × [y0, y1)`.
     pub fn scan(&self, rect: [u32; 4], mut f: impl FnMut(Fragment)) {
+        self.scan_batches::<true>(rect, |y, x, batch, n| {
+            for j in 0..n {
+                let bary = [batch.bary[0][j], batch.bary[1][j], batch.bary[2][j]];
+                f(Fragment { x: x + j as u32, y, depth: batch.depth[j], bary, front_facing: self.front_facing });
+            }
+        });
+    }
+
+    /// [`scan`](Self::scan) for a shader that reads no attribute: `f(x, y, depth)` for each
+    /// covered pixel centre, the depth the same bits, no barycentrics computed.
+    pub fn scan_depth(&self, rect: [u32; 4], mut f: impl FnMut(u32, u32, f32)) {
+        self.scan_batches::<false>(rect, |y, x, batch, n| {
+            for (j, &depth) in batch.depth[..n].iter().enumerate() {
+                f(x + j as u32, y, depth);
+            }
+        });
+    }
+
+    /// The covered pixels of each row, a batch at a time: `f(y, x, batch, n)` for the `n`
+    /// pixels from `x` on (barycentrics only where `BARY`).
+    #[inline(always)]
+    fn scan_batches<const BARY: bool>(&self, rect: [u32; 4], mut f: impl FnMut(u32, u32, &SpanBatch, usize)) {
         let x0 = self.bounds[0].max(rect[0]);
         let y0 = self.bounds[1].max(rect[1]);
         let x1 = self.bounds[2].min(rect[2]);
@@ -206,11 +228,8 @@ impl SetupTriangle {
                 let n = ((last - x + 1) as usize).min(SPAN_BATCH);
                 let e = [0, 1, 2].map(|i| e_first[i] + step[i] * (x - first));
                 debug_assert!((0..n as i64).all(|j| (0..3).all(|i| e[i] + step[i] * j + bias[i] >= 0)), "span pixel outside the triangle");
-                self.span_batch(&row, x, n, e, step, identity, &mut batch);
-                for j in 0..n {
-                    let bary = [batch.bary[0][j], batch.bary[1][j], batch.bary[2][j]];
-                    f(Fragment { x: (x + j as i64) as u32, y, depth: batch.depth[j], bary, front_facing: self.front_facing });
-                }
+                self.span_batch::<BARY>(&row, x, n, e, step, identity, &mut batch);
+                f(y, x as u32, &batch, n);
                 x += n as i64;
             }
         }
@@ -220,23 +239,23 @@ impl SetupTriangle {
     /// values `e` at `x`, changing by `step` per pixel), into `batch`. With AVX2 where the CPU
     /// has it: the same operations on every pixel, so the same bits, more pixels at a time.
     #[inline]
-    fn span_batch(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
+    fn span_batch<const BARY: bool>(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.span_batch_avx2(row, x, n, e, step, identity, batch) };
+            return unsafe { self.span_batch_avx2::<BARY>(row, x, n, e, step, identity, batch) };
         }
-        self.span_batch_portable(row, x, n, e, step, identity, batch)
+        self.span_batch_portable::<BARY>(row, x, n, e, step, identity, batch)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn span_batch_avx2(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
-        self.span_batch_portable(row, x, n, e, step, identity, batch)
+    fn span_batch_avx2<const BARY: bool>(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
+        self.span_batch_portable::<BARY>(row, x, n, e, step, identity, batch)
     }
 
     #[inline(always)]
-    fn span_batch_portable(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
+    fn span_batch_portable<const BARY: bool>(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
         let n = n.min(SPAN_BATCH);
         let mut l = [[0.0f32; SPAN_BATCH]; 3];
         match (row, &self.exact) {
@@ -263,12 +282,14 @@ impl SetupTriangle {
         for j in 0..n {
             let l = [l[0][j], l[1][j], l[2][j]];
             batch.depth[j] = l[0] * z[0] + l[1] * z[1] + l[2] * z[2];
-            let q = [l[0] * w[0], l[1] * w[1], l[2] * w[2]];
-            let norm = 1.0 / (q[0] + q[1] + q[2]);
-            let m = q.map(|v| v * norm);
-            // An unclipped triangle's vertices are its own: the weights are the barycentrics.
-            for k in 0..3 {
-                batch.bary[k][j] = if identity { m[k] + 0.0 } else { m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k] };
+            if BARY {
+                let q = [l[0] * w[0], l[1] * w[1], l[2] * w[2]];
+                let norm = 1.0 / (q[0] + q[1] + q[2]);
+                let m = q.map(|v| v * norm);
+                // An unclipped triangle's vertices are its own: the weights are the barycentrics.
+                for k in 0..3 {
+                    batch.bary[k][j] = if identity { m[k] + 0.0 } else { m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k] };
+                }
             }
         }
     }
@@ -535,6 +556,12 @@ mod tests {
                         assert!(f.bary[k].to_bits() == bary[k].to_bits() || f.bary[k].to_bits() == (m[k] + 0.0).to_bits(), "barycentric {k} at ({}, {}): {:?} against {bary:?}", f.x, f.y, f.bary);
                     }
                 });
+                // Depth alone: the same pixels, in the same order, with the same bits.
+                let mut full = Vec::new();
+                t.scan([0, 0, size.0, size.1], |f| full.push((f.x, f.y, f.depth.to_bits())));
+                let mut depth_only = Vec::new();
+                t.scan_depth([0, 0, size.0, size.1], |x, y, depth| depth_only.push((x, y, depth.to_bits())));
+                assert_eq!(depth_only, full);
             }
         }
         assert!(fragments > 10_000, "{fragments} fragments");

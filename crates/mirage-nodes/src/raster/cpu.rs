@@ -90,6 +90,13 @@ pub(crate) trait FragmentShader<const N: usize>: Sync {
         *texel = value;
     }
 
+    /// The texels every fragment of the object `hit` names shades to, where they do not depend
+    /// on the fragment (an unlit, untextured material): the draw then combines them without
+    /// interpolating or shading per fragment. They must be the bits `shade` would store.
+    fn uniform(&self, _hit: &Hit<'_>) -> Option<[Rgba; N]> {
+        None
+    }
+
     /// Whether the fragment takes part at all, before the depth test (depth peeling keeps only
     /// those behind the layer peeled before).
     #[inline(always)]
@@ -275,6 +282,26 @@ pub(crate) fn draw<const N: usize>(
                     for t in bin {
                         let (vs, hand) = &varyings[t.object];
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
+                        // Texels the same for every fragment: no attributes, no shading per
+                        // fragment (through a mirror every fragment's position decides its clip).
+                        if let Some(values) = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten() {
+                            t.setup.scan_depth(rect, |x, y, d| {
+                                let i = ((y - y0) * w + x) as usize;
+                                let f = Fragment { x, y, depth: d, bary: [0.0; 3], front_facing: t.setup.front_facing };
+                                if !(d < depth[i][0]) || !shader.accepts(&f) {
+                                    return;
+                                }
+                                if shader.writes_depth() {
+                                    depth[i][0] = d;
+                                }
+                                for (o, value) in values.iter().enumerate() {
+                                    if let Some(texel) = outs[o].get_mut(i) {
+                                        shader.combine(o, *value, texel);
+                                    }
+                                }
+                            });
+                            continue;
+                        }
                         t.setup.scan(rect, |f| {
                             let i = ((f.y - y0) * w + f.x) as usize;
                             if !(f.depth < depth[i][0]) || !shader.accepts(&f) {

@@ -243,7 +243,7 @@ impl FrameSetup {
 }
 
 /// The interpolated vertex attributes at one fragment (world space).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Varyings {
     pub position: Vec3,
     pub normal: Vec3,

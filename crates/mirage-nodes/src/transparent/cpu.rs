@@ -21,6 +21,8 @@ struct TransparentCpu {
     scratch: DrawScratch,
     /// The background's colour and depth widened to f32 RGBA, kept across runs.
     color: RgbaImage,
+    /// Whether the background is stored in the target's format (its values need no rounding).
+    color_in_format: bool,
     depth: Option<RgbaImage>,
     /// Per layer (peeling) or the accumulation and revealage (weighted): f32 buffers of the
     /// node's own, kept across runs.
@@ -37,7 +39,8 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
         Method::Weighted => vec![pair()],
         Method::Submission | Method::BackToFront | Method::Exact => Vec::new(),
     };
-    Ok(Box::new(TransparentCpu { settings, scratch: DrawScratch::default(), color: RgbaImage::filled(0, 0, [0.0; 4]), depth, buffers }))
+    let color_in_format = step.inputs[0].is_some_and(|r| plan.resources[r].format == settings.format);
+    Ok(Box::new(TransparentCpu { settings, scratch: DrawScratch::default(), color: RgbaImage::filled(0, 0, [0.0; 4]), color_in_format, depth, buffers }))
 }
 
 /// The G-buffer outputs a model's shading reads (depth, position, normal, albedo, material):
@@ -63,6 +66,7 @@ struct Fragments<'a> {
     shade: &'a ShadeSettings,
     eye_from_world: glam::Mat4,
     color: &'a RgbaImage,
+    color_in_format: bool,
     depth: Option<&'a RgbaImage>,
 }
 
@@ -75,17 +79,28 @@ impl Fragments<'_> {
         (self.shade.shade(g[0], g[1], g[2], g[6], g[7]), g[0][1])
     }
 
+    /// What every fragment of `hit`'s object shades to, where that does not depend on the
+    /// fragment: unlit, untextured, and no eye depth wanted (weighted OIT's weight). Computed by
+    /// `shaded` itself, so the bits are those of any of its fragments.
+    fn uniform(&self, hit: &Hit<'_>) -> Option<Rgba> {
+        let constant = !self.shade.model.lit() && hit.material.texture.is_none() && self.depth_channels == 0;
+        constant.then(|| self.shaded(&Fragment { x: 0, y: 0, depth: 0.5, bary: [1.0, 0.0, 0.0], front_facing: true }, &Varyings::default(), hit).0)
+    }
+
     /// The background's NDC depth at pixel index `i` (1, the far plane, without a depth input).
     #[inline(always)]
     fn background_depth(&self, i: usize) -> f32 {
         self.depth.map_or(1.0, |d| d.pixels()[i][0])
     }
 
-    /// Copies the background's depth of rows `y0..y0 + rows` into a band's depth buffer.
+    /// Copies the background's depth of rows `y0..y0 + rows` into a band's depth buffer (which
+    /// the draw has set to the far plane, all there is without a depth input).
     fn band_depth(&self, y0: u32, rows: u32, depth: &mut [Rgba]) {
+        let Some(background) = self.depth else { return };
         let w = self.color.width() as usize;
-        for (k, o) in depth.iter_mut().enumerate().take(rows as usize * w) {
-            o[0] = self.background_depth(y0 as usize * w + k);
+        let start = y0 as usize * w;
+        for (o, d) in depth.iter_mut().zip(&background.pixels()[start..start + rows as usize * w]) {
+            o[0] = d[0];
         }
     }
 }
@@ -109,7 +124,7 @@ impl CpuNode for TransparentCpu {
         };
         let live = shaded_outputs(s.shade.model);
         let depth_channels = if s.method == Method::Weighted { 0b0010 } else { 0 };
-        let fragments = Fragments { settings: s, over: s.blend.state.is_over(), live, depth_channels, shade, eye_from_world: frame.eye_from_world, color: &self.color, depth: self.depth.as_ref() };
+        let fragments = Fragments { settings: s, over: s.blend.state.is_over(), live, depth_channels, shade, eye_from_world: frame.eye_from_world, color: &self.color, color_in_format: self.color_in_format, depth: self.depth.as_ref() };
         // Positions for lighting (and the eye depth); uv for the albedo's texture.
         let lit = s.shade.model.lit() || depth_channels != 0;
         let needs = Needs { position: lit, normal: s.shade.model.lit(), tangent: false, bitangent: false, uv: true, extra: false };
@@ -190,6 +205,10 @@ impl FragmentShader<1> for BlendShader<'_> {
         store(0, self.0.shaded(f, v, hit).0);
     }
 
+    fn uniform(&self, hit: &Hit<'_>) -> Option<[Rgba; 1]> {
+        self.0.uniform(hit).map(|c| [c])
+    }
+
     #[inline(always)]
     fn combine(&self, _o: usize, value: Rgba, texel: &mut Rgba) {
         let (s, b) = (self.0.settings, &self.0.settings.blend);
@@ -203,9 +222,10 @@ impl FragmentShader<1> for BlendShader<'_> {
     fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [Rgba]) -> bool {
         let w = self.0.color.width() as usize;
         // The background as the target's format holds it.
-        let format = self.0.settings.format;
-        for (o, c) in outs[0].iter_mut().zip(&self.0.color.pixels()[y0 as usize * w..(y0 + rows) as usize * w]) {
-            *o = format.quantize_pixel(*c);
+        let band = &mut outs[0][..rows as usize * w];
+        band.copy_from_slice(&self.0.color.pixels()[y0 as usize * w..(y0 + rows) as usize * w]);
+        if !self.0.color_in_format {
+            self.0.settings.format.quantize(band);
         }
         self.0.band_depth(y0, rows, depth);
         true

@@ -91,7 +91,8 @@ impl PixelFormat {
         let rounded = match self.precision() {
             Precision::F32 => p,
             Precision::F16 => p.map(|c| half::f16::from_f32(c).to_f32()),
-            Precision::Unorm8 => p.map(|c| UNORM8[unorm8_code(c) as usize]),
+            // Divided rather than looked up (the table holds these quotients): four lanes at once.
+            Precision::Unorm8 => p.map(|c| f32::from(unorm8_code(c)) / 255.0),
         };
         widen(self.channels(), rounded)
     }
@@ -236,6 +237,10 @@ mod tests {
             for (q, p) in row.iter().zip(&pixels) {
                 let want = format.quantize_pixel(*p);
                 assert!(q.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())), "{format:?} {p:?}: {q:?} != {want:?}");
+                if format == PixelFormat::Rgba8Unorm {
+                    // The divided quotients are the table's, which widens stored 8-bit texels.
+                    assert!(want.iter().zip(p).all(|(a, &c)| a.to_bits() == unorm8(c).to_bits()), "{p:?}: {want:?}");
+                }
             }
         }
     }

@@ -62,15 +62,18 @@ impl CpuNode for RasterCpu {
         let job = &self.job;
         let frame = FrameSetup::new(job, pass.subframe);
         let live: [bool; 8] = std::array::from_fn(|i| pass.step.is_live(i));
+        let depth_channels = self.depth_channels;
+        // Depth reads the position only for eye z or distance; albedo reads uv only to sample
+        // a texture.
+        let textured = job.scene.materials.iter().any(|m| m.texture.is_some());
         let needs = Needs {
-            position: live[0] || live[1],
+            position: live[1] || (live[0] && depth_channels & 0b0110 != 0),
             normal: live[2],
             tangent: live[3],
             bitangent: live[4],
-            uv: live[5] || live[6],
+            uv: live[5] || (live[6] && textured),
             extra: false,
         };
-        let depth_channels = self.depth_channels;
         let shader = GBufferShader { eye_from_world: &frame.eye_from_world, live, depth_channels };
         draw(job, &frame, &live, needs, &background(frame.far), |_, _| glam::Vec4::ZERO, bands, &shader, &mut self.scratch);
         Ok(())

@@ -33,7 +33,7 @@ impl PixelKernel for ShadeKernel {
             }
         } else {
             for ((o, d), a) in out.iter_mut().zip(d).zip(a) {
-                *o = s.shade(*d, [0.0; 4], [0.0; 4], *a, [0.0; 4]);
+                *o = s.shade_unlit(*d, *a);
             }
         }
     }

@@ -179,21 +179,37 @@ impl ShadeSettings {
     /// shininess are divided by it, and a resolved normal is renormalised.
     #[inline]
     pub fn shade(&self, depth: [f32; 4], position: [f32; 4], normal: [f32; 4], albedo: [f32; 4], material: [f32; 4]) -> [f32; 4] {
+        if !self.lit() {
+            return self.shade_unlit(depth, albedo);
+        }
         let coverage = depth[3].clamp(0.0, 1.0);
         if coverage <= 0.0 {
             return self.background;
         }
-        let lit = if self.lit() {
-            let p = Vec3::new(position[0], position[1], position[2]) / coverage;
-            let n = Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero();
-            let v = (self.eye - p).normalize_or_zero();
-            let (e, s) = self.irradiance(p, n, v, material[3] / coverage);
-            let k = if self.model.specular() { [material[0], material[1], material[2]] } else { [0.0; 3] };
-            [albedo[0] * e.x + k[0] * s.x, albedo[1] * e.y + k[1] * s.y, albedo[2] * e.z + k[2] * s.z, albedo[3]]
-        } else {
-            albedo
-        };
+        let p = Vec3::new(position[0], position[1], position[2]) / coverage;
+        let n = Vec3::new(normal[0], normal[1], normal[2]).normalize_or_zero();
+        let v = (self.eye - p).normalize_or_zero();
+        let (e, s) = self.irradiance(p, n, v, material[3] / coverage);
+        let k = if self.model.specular() { [material[0], material[1], material[2]] } else { [0.0; 3] };
+        let lit = [albedo[0] * e.x + k[0] * s.x, albedo[1] * e.y + k[1] * s.y, albedo[2] * e.z + k[2] * s.z, albedo[3]];
+        self.over_background(lit, coverage)
+    }
+
+    /// [`shade`](Self::shade) for a model that does not light: the albedo, with the background
+    /// through where coverage is partial. Small, so that a row of it inlines.
+    #[inline(always)]
+    pub fn shade_unlit(&self, depth: [f32; 4], albedo: [f32; 4]) -> [f32; 4] {
+        let coverage = depth[3].clamp(0.0, 1.0);
+        if coverage <= 0.0 {
+            return self.background;
+        }
+        self.over_background(albedo, coverage)
+    }
+
+    /// A shaded colour of `coverage` with the background showing through the rest.
+    #[inline(always)]
+    fn over_background(&self, c: [f32; 4], coverage: f32) -> [f32; 4] {
         let k = 1.0 - coverage;
-        std::array::from_fn(|i| lit[i] + self.background[i] * k)
+        std::array::from_fn(|i| c[i] + self.background[i] * k)
     }
 }

@@ -158,6 +158,13 @@ pub(crate) struct Needs {
     pub extra: bool,
 }
 
+impl Needs {
+    /// Whether any attribute is read (else a fragment is its depth).
+    fn any(&self) -> bool {
+        self.position || self.normal || self.tangent || self.bitangent || self.uv || self.extra
+    }
+}
+
 /// Rasterises the job's objects into N outputs (those `live` says, cleared to `clear`), band by
 /// band, handing each band to `bands`: `extra` gives each vertex (of the scene object it is
 /// given the index of) four more values to interpolate,
@@ -285,9 +292,11 @@ pub(crate) fn draw<const N: usize>(
                     for t in bin {
                         let (vs, hand) = &varyings[t.object];
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
-                        // Texels the same for every fragment: no attributes, no shading per
-                        // fragment (through a mirror every fragment's position decides its clip).
-                        if let Some(values) = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten() {
+                        // Texels the same for every fragment (no shading per fragment), or a
+                        // shader that reads no attribute: depth alone, no barycentrics (through a
+                        // mirror every fragment's position decides its clip, so never).
+                        let uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
+                        if uniform.is_some() || !needs.any() {
                             t.setup.scan_depth(rect, |x, y, d| {
                                 let i = ((y - y0) * w + x) as usize;
                                 let f = Fragment { x, y, depth: d, bary: [0.0; 3], front_facing: t.setup.front_facing };
@@ -297,10 +306,14 @@ pub(crate) fn draw<const N: usize>(
                                 if shader.writes_depth() {
                                     depth[i][0] = d;
                                 }
-                                for (o, value) in values.iter().enumerate() {
+                                let mut store = |o: usize, value: Rgba| {
                                     if let Some(texel) = outs[o].get_mut(i) {
-                                        shader.combine(o, *value, texel);
+                                        shader.combine(o, value, texel);
                                     }
+                                };
+                                match &uniform {
+                                    Some(values) => values.iter().enumerate().for_each(|(o, v)| store(o, *v)),
+                                    None => shader.shade(&f, &Varyings::default(), &hit, store),
                                 }
                             });
                             continue;

@@ -216,6 +216,18 @@ fn an_icc_profile_is_read_for_its_primaries_and_tone_curves() {
     for n in 0..whole.len() {
         assert!(icc_color_space(&whole[..n]).is_err(), "truncated to {n} bytes");
     }
+    // Bytes overwritten anywhere (offsets, counts, curve types, parameters): an answer or an
+    // error, never a panic.
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    for _ in 0..20_000 {
+        let mut mutated = whole.clone();
+        for _ in 0..3 {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let at = (seed >> 33) as usize % mutated.len();
+            mutated[at] = [0x00, 0xff, 0x7f, 0x80, (seed >> 20) as u8][(seed >> 8) as usize % 5];
+        }
+        let _ = icc_color_space(&mutated);
+    }
 }
 
 #[test]

@@ -101,17 +101,7 @@ impl PixelFormat {
     pub fn quantize(self, pixels: &mut [Rgba]) {
         match self {
             PixelFormat::Rgba32Float => {}
-            // Whole slices through half's vectorised conversions: the same rounding as
-            // `quantize_pixel`, several channels at a time.
-            PixelFormat::Rgba16Float => {
-                use half::slice::HalfFloatSliceExt;
-                let mut halves = [half::f16::ZERO; 256];
-                for chunk in pixels.as_flattened_mut().chunks_mut(256) {
-                    let halves = &mut halves[..chunk.len()];
-                    halves.convert_from_f32_slice(chunk);
-                    halves.convert_to_f32_slice(chunk);
-                }
-            }
+            PixelFormat::Rgba16Float => round_to_f16(pixels.as_flattened_mut()),
             // Channel by channel over the slice, code / 255 divided rather than looked up (the
             // table holds those quotients): the whole loop vectorises.
             PixelFormat::Rgba8Unorm => {
@@ -167,6 +157,42 @@ pub static UNORM8: [f32; 256] = {
     }
     table
 };
+
+/// Rounds each value to the nearest f16 (ties to even, as `half::f16::from_f32`): eight at a
+/// time in registers with F16C where the CPU has it, else through half's slice conversions.
+fn round_to_f16(values: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("f16c") && std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has F16C and AVX, checked just above.
+        return unsafe { round_to_f16_f16c(values) };
+    }
+    round_to_f16_portable(values);
+}
+
+fn round_to_f16_portable(values: &mut [f32]) {
+    use half::slice::HalfFloatSliceExt;
+    let mut halves = [half::f16::ZERO; 256];
+    for chunk in values.chunks_mut(256) {
+        let halves = &mut halves[..chunk.len()];
+        halves.convert_from_f32_slice(chunk);
+        halves.convert_to_f32_slice(chunk);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "f16c,avx")]
+fn round_to_f16_f16c(values: &mut [f32]) {
+    use std::arch::x86_64::{_MM_FROUND_TO_NEAREST_INT, _mm256_cvtph_ps, _mm256_cvtps_ph, _mm256_loadu_ps, _mm256_storeu_ps};
+    let mut chunks = values.chunks_exact_mut(8);
+    for chunk in &mut chunks {
+        // SAFETY: the chunk holds eight f32s; unaligned loads and stores.
+        unsafe {
+            let rounded = _mm256_cvtph_ps(_mm256_cvtps_ph::<_MM_FROUND_TO_NEAREST_INT>(_mm256_loadu_ps(chunk.as_ptr())));
+            _mm256_storeu_ps(chunk.as_mut_ptr(), rounded);
+        }
+    }
+    round_to_f16_portable(chunks.into_remainder());
+}
 
 /// The value an 8-bit UNORM channel stores: clamped, rounded to the nearest 1/255, ties to
 /// even (the float-to-UNORM rule of D3D and of lavapipe: 0.3 · 255 = 76.5 stores 76).
@@ -225,7 +251,7 @@ mod tests {
     fn quantizing_a_row_is_quantizing_each_pixel() {
         // Every format's row path (vectorised where it has one) against the per-pixel rule,
         // over ties, edges, NaN and infinities.
-        let pixels: Vec<Rgba> = (0..20_000u32)
+        let pixels: Vec<Rgba> = (0..20_001u32)
             .map(|i| {
                 let c = i as f32 / 10_000.0 - 0.5;
                 [c, (i as f32 + 0.5) / 255.0, f32::from_bits(i.wrapping_mul(2_654_435_761)), [f32::NAN, f32::INFINITY, -1e30, 65520.0][i as usize % 4]]

@@ -91,8 +91,7 @@ impl PixelFormat {
         let rounded = match self.precision() {
             Precision::F32 => p,
             Precision::F16 => p.map(|c| half::f16::from_f32(c).to_f32()),
-            // Divided rather than looked up (the table holds these quotients): four lanes at once.
-            Precision::Unorm8 => p.map(|c| f32::from(unorm8_code(c)) / 255.0),
+            Precision::Unorm8 => p.map(unorm8),
         };
         widen(self.channels(), rounded)
     }
@@ -102,11 +101,10 @@ impl PixelFormat {
         match self {
             PixelFormat::Rgba32Float => {}
             PixelFormat::Rgba16Float => round_to_f16(pixels.as_flattened_mut()),
-            // Channel by channel over the slice, code / 255 divided rather than looked up (the
-            // table holds those quotients): the whole loop vectorises.
+            // Channel by channel over the slice: the whole loop vectorises.
             PixelFormat::Rgba8Unorm => {
                 for c in pixels.as_flattened_mut() {
-                    *c = f32::from(unorm8_code(*c)) / 255.0;
+                    *c = unorm8(*c);
                 }
             }
             _ => {
@@ -147,7 +145,8 @@ pub fn unorm8_codes_into(channels: &[f32], codes: &mut [u8]) {
     }
 }
 
-/// The value of each 8-bit code, `code / 255` in f32: a lookup, not a division per channel.
+/// The value of each 8-bit code, `code / 255` in f32: how stored 8-bit texels widen (a lookup
+/// from a byte), the quotients [`unorm8`] divides.
 pub static UNORM8: [f32; 256] = {
     let mut table = [0.0; 256];
     let mut code = 0;
@@ -196,9 +195,11 @@ fn round_to_f16_f16c(values: &mut [f32]) {
 
 /// The value an 8-bit UNORM channel stores: clamped, rounded to the nearest 1/255, ties to
 /// even (the float-to-UNORM rule of D3D and of lavapipe: 0.3 · 255 = 76.5 stores 76).
+/// The code divided by 255 rather than looked up in [`UNORM8`] (the same quotients): a
+/// division vectorises, a lookup does not.
 #[inline]
 pub fn unorm8(c: f32) -> f32 {
-    UNORM8[unorm8_code(c) as usize]
+    f32::from(unorm8_code(c)) / 255.0
 }
 
 #[cfg(test)]
@@ -263,11 +264,16 @@ mod tests {
             for (q, p) in row.iter().zip(&pixels) {
                 let want = format.quantize_pixel(*p);
                 assert!(q.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())), "{format:?} {p:?}: {q:?} != {want:?}");
-                if format == PixelFormat::Rgba8Unorm {
-                    // The divided quotients are the table's, which widens stored 8-bit texels.
-                    assert!(want.iter().zip(p).all(|(a, &c)| a.to_bits() == unorm8(c).to_bits()), "{p:?}: {want:?}");
-                }
             }
+        }
+    }
+
+    #[test]
+    fn a_stored_8_bit_value_rounds_to_itself_and_to_its_code() {
+        // Widened texels need no rounding again (a pass may copy an 8-bit input unrounded).
+        for code in 0..=255u8 {
+            let v = UNORM8[code as usize];
+            assert_eq!((unorm8_code(v), unorm8(v).to_bits()), (code, v.to_bits()), "code {code}");
         }
     }
 

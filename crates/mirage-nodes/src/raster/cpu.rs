@@ -296,25 +296,16 @@ pub(crate) fn draw<const N: usize>(
                         // shader that reads no attribute: depth alone, no barycentrics (through a
                         // mirror every fragment's position decides its clip, so never).
                         let uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
-                        if uniform.is_some() || !needs.any() {
-                            t.setup.scan_depth(rect, |x, y, d| {
-                                let i = ((y - y0) * w + x) as usize;
-                                let f = Fragment { x, y, depth: d, bary: [0.0; 3], front_facing: t.setup.front_facing };
-                                if !(d < depth[i][0]) || !shader.accepts(&f) {
-                                    return;
-                                }
-                                if shader.writes_depth() {
-                                    depth[i][0] = d;
-                                }
-                                let mut store = |o: usize, value: Rgba| {
-                                    if let Some(texel) = outs[o].get_mut(i) {
-                                        shader.combine(o, value, texel);
-                                    }
-                                };
-                                match &uniform {
-                                    Some(values) => values.iter().enumerate().for_each(|(o, v)| store(o, *v)),
-                                    None => shader.shade(&f, &Varyings::default(), &hit, store),
-                                }
+                        // Two calls, so that each closure stays small enough to inline.
+                        if let Some(values) = uniform {
+                            scan_depth_only(&t.setup, rect, y0, w, depth, outs, shader, |_, outs, i| {
+                                values.iter().enumerate().for_each(|(o, v)| combine_at(shader, outs, o, i, *v));
+                            });
+                            continue;
+                        }
+                        if !needs.any() {
+                            scan_depth_only(&t.setup, rect, y0, w, depth, outs, shader, |f, outs, i| {
+                                shader.shade(f, &Varyings::default(), &hit, |o, v| combine_at(shader, outs, o, i, v));
                             });
                             continue;
                         }
@@ -331,11 +322,7 @@ pub(crate) fn draw<const N: usize>(
                             if shader.writes_depth() {
                                 depth[i][0] = f.depth;
                             }
-                            shader.shade(&f, &v, &hit, |o, value| {
-                                if let Some(texel) = outs[o].get_mut(i) {
-                                    shader.combine(o, value, texel);
-                                }
-                            });
+                            shader.shade(&f, &v, &hit, |o, value| combine_at(shader, outs, o, i, value));
                         });
                     }
                 }
@@ -343,6 +330,43 @@ pub(crate) fn draw<const N: usize>(
                 bands.done(band, &mut done);
             });
         });
+}
+
+/// The covered pixels of `setup` by depth alone (no barycentrics): each that passes the depth
+/// test (and the shader's `accepts`) writes its depth if the shader does, then `fill(fragment,
+/// outs, index)` puts its texels into the band.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn scan_depth_only<const N: usize, S: FragmentShader<N>>(
+    setup: &SetupTriangle,
+    rect: [u32; 4],
+    y0: u32,
+    w: u32,
+    depth: &mut [Rgba],
+    outs: &mut [&mut [Rgba]],
+    shader: &S,
+    mut fill: impl FnMut(&Fragment, &mut [&mut [Rgba]], usize),
+) {
+    setup.scan_depth(rect, |x, y, d| {
+        let i = ((y - y0) * w + x) as usize;
+        let f = Fragment { x, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
+        if !(d < depth[i][0]) || !shader.accepts(&f) {
+            return;
+        }
+        if shader.writes_depth() {
+            depth[i][0] = d;
+        }
+        fill(&f, outs, i);
+    });
+}
+
+/// A shaded texel of output `o` combined into the band at pixel index `i` (a culled output has
+/// no band).
+#[inline(always)]
+fn combine_at<const N: usize>(shader: &impl FragmentShader<N>, outs: &mut [&mut [Rgba]], o: usize, i: usize, value: Rgba) {
+    if let Some(texel) = outs[o].get_mut(i) {
+        shader.combine(o, value, texel);
+    }
 }
 
 /// What a fragment of a triangle of `frame.objects[object]` knows of its object.

@@ -119,7 +119,10 @@ fn colorants<P: Primaries<f64> + 'static, W: WhitePoint<f64> + HasXyzMeta<XyzMet
     })
 }
 
-const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+/// A `static`, not a `const`: `transform` knows it by its address, and every use of a `const`
+/// is a value of its own, whose address may differ from use to use (it did in release builds,
+/// where the identity was then applied: 0 · ∞ made NaN of every channel beside an infinity).
+static IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// `m` applied to a pixel's colour (alpha as it is), in f64 and rounded once to f32.
 pub fn transform(m: &Mat3, p: Rgba) -> Rgba {

@@ -1,6 +1,7 @@
-//! Fused passes on the CPU: a chain of per-pixel steps runs a band of rows at a time, its
-//! intermediates in band buffers that stay in cache and are never stored as images; behind a
-//! step that writes rows (the raster) the chain runs on each band as the raster finishes it.
+//! Fused passes on the CPU: a chain of per-pixel steps runs a band of rows at a time, each row
+//! through the whole chain before the next, its intermediates in band buffers that stay in cache
+//! and are never stored as images; behind a step that writes rows (the raster) the chain runs on
+//! each band as the raster finishes it.
 //!
 //! The per-pixel kernel is the same function fused and unfused, and every intermediate is
 //! rounded to its declared format after each step as the unfused executor rounds whole images,
@@ -15,8 +16,11 @@ use rayon::prelude::*;
 use std::sync::Mutex;
 
 /// Rows per band of a fused pass: the unit of parallel work, and of the buffers that carry
-/// intermediates from one step to the next.
-pub const BAND_ROWS: u32 = 16;
+/// intermediates from one step to the next. Four rows: at 1920 wide a raster's band buffers
+/// (120 KiB each as f32 RGBA, its depth a quarter of that) stay in a core's L2 cache (512 KiB
+/// here); at 16 rows they did not, and callgrind's simulated L2 misses of the peer scenes were
+/// 1.7–2.9× as many.
+pub const BAND_ROWS: u32 = 4;
 
 /// The CPU kernel of a per-pixel node (its spec says [`Fusion::PerPixel`](mirage_graph::Fusion)).
 pub trait PixelKernel: Send + Sync {
@@ -87,13 +91,14 @@ pub fn run_per_pixel(kernel: &dyn PixelKernel, pass: &mut CpuPass<'_>) {
     bands.into_par_iter().enumerate().for_each(|(band, outs)| {
         let mut outs = outs.into_inner().unwrap_or_else(|e| e.into_inner());
         let rows = outs.iter().map(|o| o.len() / width).max().unwrap_or(0);
-        let lens: Vec<usize> = inputs.iter().map(|_| width).chain(outs.iter().map(|o| if o.is_empty() { 0 } else { width })).collect();
+        let lens = Held::collect(inputs.iter().map(|_| width).chain(outs.iter().map(|o| if o.is_empty() { 0 } else { width })));
         with_band_buffers(&lens, |buffers| {
             let (in_rows, out_rows) = buffers.split_at_mut(inputs.len());
             for row in 0..rows {
                 let y = band * BAND_ROWS as usize + row;
                 let rows_in = inputs.iter().zip(in_rows.iter_mut()).map(|(i, scratch)| i.map_or(&[][..], |i| i.pixels_from(y * width, width, scratch)));
-                with_inputs(rows_in, |ins| with_rows(out_rows.iter_mut().map(|o| &mut o[..]), |out_rows| kernel.row(y as u32, ins, out_rows, subframe)));
+                let ins = Held::collect(rows_in);
+                with_rows(out_rows.iter_mut().map(|o| &mut o[..]), |out_rows| kernel.row(y as u32, &ins, out_rows, subframe));
                 for (target, computed) in outs.iter_mut().zip(out_rows.iter()) {
                     if !target.is_empty() {
                         target.write(row * width, computed);
@@ -104,32 +109,54 @@ pub fn run_per_pixel(kernel: &dyn PixelKernel, pass: &mut CpuPass<'_>) {
     });
 }
 
-/// Calls `f` with the input rows `rows` gives, kept on the stack for up to eight of them.
-fn with_inputs<'b, R>(rows: impl ExactSizeIterator<Item = &'b [Rgba]>, f: impl FnOnce(&[&'b [Rgba]]) -> R) -> R {
-    let n = rows.len();
-    if n <= 8 {
-        let mut held: [&[Rgba]; 8] = [&[]; 8];
-        for (slot, row) in held.iter_mut().zip(rows) {
-            *slot = row;
+/// Up to this many values a band task keeps on the stack rather than in a `Vec`: a band allocates
+/// nothing for its lists of rows and buffer lengths (more only in unusually long chains).
+const HELD: usize = 16;
+
+/// Values kept on the stack for up to [`HELD`] of them, else in a `Vec`; derefs to a slice.
+pub enum Held<T> {
+    Stack([T; HELD], usize),
+    Heap(Vec<T>),
+}
+
+impl<T: Copy + Default> Held<T> {
+    pub fn collect(items: impl IntoIterator<Item = T>) -> Self {
+        let mut held = [T::default(); HELD];
+        let mut items = items.into_iter();
+        let mut n = 0;
+        while let Some(item) = items.next() {
+            if n == HELD {
+                return Held::Heap(held.into_iter().chain(std::iter::once(item)).chain(items).collect());
+            }
+            held[n] = item;
+            n += 1;
         }
-        f(&held[..n])
-    } else {
-        f(&rows.collect::<Vec<_>>())
+        Held::Stack(held, n)
     }
 }
 
-/// Calls `f` with the rows `rows` gives, kept on the stack for up to eight of them: a kernel
+impl<T> std::ops::Deref for Held<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        match self {
+            Held::Stack(held, n) => &held[..*n],
+            Held::Heap(all) => all,
+        }
+    }
+}
+
+/// Calls `f` with the rows `rows` gives, kept on the stack for up to [`HELD`] of them: a kernel
 /// call per row allocates nothing.
-fn with_rows<'b>(rows: impl ExactSizeIterator<Item = &'b mut [Rgba]>, f: impl FnOnce(&mut [&'b mut [Rgba]])) {
+fn with_rows<'b, R>(rows: impl ExactSizeIterator<Item = &'b mut [Rgba]>, f: impl FnOnce(&mut [&'b mut [Rgba]]) -> R) -> R {
     let n = rows.len();
-    if n <= 8 {
-        let mut held: [&mut [Rgba]; 8] = Default::default();
+    if n <= HELD {
+        let mut held: [&mut [Rgba]; HELD] = Default::default();
         for (slot, row) in held.iter_mut().zip(rows) {
             *slot = row;
         }
-        f(&mut held[..n]);
+        f(&mut held[..n])
     } else {
-        f(&mut rows.collect::<Vec<_>>());
+        f(&mut rows.collect::<Vec<_>>())
     }
 }
 
@@ -153,28 +180,29 @@ pub fn reserve_band_buffers(count: usize, len: usize) {
 
 /// Calls `f` with one buffer of each length in `lens` (contents unspecified), from the free
 /// list; they go back to it after. A buffer never shrinks, so it is zeroed only where it grows.
+/// The lists of buffers are on the stack for up to [`HELD`] of them: a band allocates nothing.
 pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [&mut [Rgba]]) -> R) -> R {
-    let mut buffers: Vec<Vec<Rgba>> = {
+    if lens.len() <= HELD {
+        let mut buffers: [Vec<Rgba>; HELD] = Default::default();
+        lend_buffers(lens, &mut buffers[..lens.len()], f)
+    } else {
+        lend_buffers(lens, &mut vec![Vec::new(); lens.len()], f)
+    }
+}
+
+fn lend_buffers<R>(lens: &[usize], buffers: &mut [Vec<Rgba>], f: impl FnOnce(&mut [&mut [Rgba]]) -> R) -> R {
+    {
         let mut free = free_buffers();
-        lens.iter()
-            .map(|&len| {
-                // An empty buffer (a culled output) takes nothing from the list.
-                if len == 0 {
-                    return Vec::new();
-                }
-                let mut b = free.pop().unwrap_or_default();
-                if b.len() < len {
-                    b.resize(len, [0.0; 4]);
-                }
-                b
-            })
-            .collect()
-    };
-    let result = {
-        let mut slices: Vec<&mut [Rgba]> = buffers.iter_mut().zip(lens).map(|(b, &len)| &mut b[..len]).collect();
-        f(&mut slices)
-    };
-    free_buffers().extend(buffers.into_iter().filter(|b| !b.is_empty()));
+        // An empty buffer (a culled output) takes nothing from the list.
+        for (b, &len) in buffers.iter_mut().zip(lens).filter(|(_, len)| **len > 0) {
+            *b = free.pop().unwrap_or_default();
+            if b.len() < len {
+                b.resize(len, [0.0; 4]);
+            }
+        }
+    }
+    let result = with_rows(buffers.iter_mut().zip(lens).map(|(b, &len)| &mut b[..len]), f);
+    free_buffers().extend(buffers.iter_mut().map(std::mem::take).filter(|b| !b.is_empty()));
     result
 }
 
@@ -226,58 +254,60 @@ impl CpuExecution {
                         let len = rows * width;
                         // No band targets when nothing leaves the pass as an image.
                         let mut targets = targets.get(band).map(|t| t.lock().unwrap_or_else(|e| e.into_inner()));
-                        let mut export = |to: Option<usize>, pixels: &[Rgba]| {
+                        let mut export = |to: Option<usize>, at: usize, pixels: &[Rgba]| {
                             if let (Some(i), Some(targets)) = (to, targets.as_mut()) {
-                                let n = targets[i].len();
-                                targets[i].write(0, &pixels[..n]);
+                                let n = targets[i].len().saturating_sub(at).min(pixels.len());
+                                targets[i].write(at, &pixels[..n]);
                             }
                         };
-                        if let Some(hs) = layout.head {
-                            for (port, out) in head_outputs.iter_mut().enumerate() {
-                                if plan.steps[hs].is_live(port) {
-                                    round(plan.steps[hs].formats[port], out);
-                                    export(layout.head_export[port], out);
-                                }
-                            }
-                        }
-                        let lens = vec![len; layout.buffer_formats.len() + layout.decoded.len()];
-                        with_band_buffers(&lens, |buffers| {
+                        let count = layout.buffer_formats.len() + layout.decoded.len();
+                        with_band_buffers(&Held::collect(std::iter::repeat_n(len, count)), |buffers| {
                             let (buffers, decoded) = buffers.split_at_mut(layout.buffer_formats.len());
                             for (&r, d) in layout.decoded.iter().zip(decoded.iter_mut()) {
                                 slot_of(r).read(y0 * width, d);
                             }
                             let decoded = &*decoded;
-                            for (k, &s) in layout.chain.iter().enumerate() {
-                                let (done, own) = buffers.split_at_mut(layout.first_buffer[k]);
-                                let own = &mut own[..layout.first_buffer[k + 1] - layout.first_buffer[k]];
-                                let band_input = |src: Source| -> &[Rgba] {
-                                    match src {
-                                        Source::Unconnected => &[],
-                                        Source::Head(port) => &head_outputs[port][..],
-                                        Source::Buffer(b) => &done[b][..],
-                                        Source::Image(r) => image_band(r, y0, len),
-                                        Source::Decoded(i) => &decoded[i][..],
+                            // Row by row through the whole chain: each intermediate row is read
+                            // while it is still in the L1 cache (a band of it is not).
+                            for row in 0..rows {
+                                let span = row * width..(row + 1) * width;
+                                if let Some(hs) = layout.head {
+                                    for (port, out) in head_outputs.iter_mut().enumerate() {
+                                        if plan.steps[hs].is_live(port) {
+                                            let out = &mut out[span.clone()];
+                                            round(plan.steps[hs].formats[port], out);
+                                            export(layout.head_export[port], span.start, out);
+                                        }
                                     }
-                                };
-                                let ins: Vec<&[Rgba]> = layout.sources[k].iter().map(|&src| band_input(src)).collect();
-                                let mut in_rows: Vec<&[Rgba]> = Vec::with_capacity(ins.len());
-                                for row in 0..rows {
-                                    let span = row * width..(row + 1) * width;
-                                    in_rows.clear();
-                                    in_rows.extend(ins.iter().map(|i| if i.is_empty() { *i } else { &i[span.clone()] }));
+                                }
+                                for (k, &s) in layout.chain.iter().enumerate() {
+                                    let (done, own) = buffers.split_at_mut(layout.first_buffer[k]);
+                                    let own = &mut own[..layout.first_buffer[k + 1] - layout.first_buffer[k]];
+                                    let in_rows = layout.sources[k].iter().map(|&src| {
+                                        let band: &[Rgba] = match src {
+                                            Source::Unconnected => &[],
+                                            Source::Head(port) => &head_outputs[port][..],
+                                            Source::Buffer(b) => &done[b][..],
+                                            Source::Image(r) => image_band(r, y0, len),
+                                            Source::Decoded(i) => &decoded[i][..],
+                                        };
+                                        band.get(span.clone()).unwrap_or_default()
+                                    });
                                     let mut own_rows = own.iter_mut();
                                     let out_rows = plan.steps[s].outputs.iter().map(|r| match r {
                                         Some(_) => own_rows.next().map_or(&mut [][..], |b| &mut b[span.clone()]),
                                         None => &mut [][..],
                                     });
-                                    with_rows(out_rows, |out_rows| kernels[k].row((y0 + row) as u32, &in_rows, out_rows, subframe));
-                                }
-                                for (i, b) in own.iter_mut().enumerate() {
-                                    let buffer = layout.first_buffer[k] + i;
-                                    if layout.buffer_read[buffer] {
-                                        round(layout.buffer_formats[buffer], b);
+                                    let ins = Held::collect(in_rows);
+                                    with_rows(out_rows, |out_rows| kernels[k].row((y0 + row) as u32, &ins, out_rows, subframe));
+                                    for (i, b) in own.iter_mut().enumerate() {
+                                        let buffer = layout.first_buffer[k] + i;
+                                        let b = &mut b[span.clone()];
+                                        if layout.buffer_read[buffer] {
+                                            round(layout.buffer_formats[buffer], b);
+                                        }
+                                        export(layout.buffer_export[buffer], span.start, b);
                                     }
-                                    export(layout.buffer_export[buffer], b);
                                 }
                             }
                             // The band, final, straight into the driver's buffer.

@@ -13,5 +13,5 @@ pub mod raster;
 
 pub use execution::{CpuBackend, CpuExecution};
 pub use kernel::par_rows;
-pub use fused::{BAND_ROWS, Bands, PixelKernel, run_per_pixel, store_bands, with_band_buffers};
+pub use fused::{BAND_ROWS, Bands, Held, PixelKernel, run_per_pixel, store_bands, with_band_buffers};
 pub use node::{BandAdder, CpuFactory, CpuNode, CpuNodes, CpuPass, PixelNode};

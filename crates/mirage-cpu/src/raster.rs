@@ -212,8 +212,9 @@ impl SetupTriangle {
             for i in 0..3 {
                 let (e, s) = (e0[i] + bias[i], step[i]);
                 match s.cmp(&0) {
-                    std::cmp::Ordering::Greater => first = first.max(x0 as i64 + (-e).div_euclid(s) + i64::from((-e).rem_euclid(s) != 0)),
-                    std::cmp::Ordering::Less => last = last.min(x0 as i64 + e.div_euclid(-s)),
+                    // ⌈−e / s⌉ = −⌊e / s⌋.
+                    std::cmp::Ordering::Greater => first = first.max(x0 as i64 - floor_div(e, s)),
+                    std::cmp::Ordering::Less => last = last.min(x0 as i64 + floor_div(e, -s)),
                     std::cmp::Ordering::Equal if e < 0 => last = first - 1,
                     std::cmp::Ordering::Equal => {}
                 }
@@ -398,6 +399,17 @@ impl SetupTriangle {
     }
 }
 
+/// ⌊a / b⌋ for b > 0, exactly (as `a.div_euclid(b)`), without a 64-bit integer division: those
+/// take tens of cycles, and every row of every triangle needs two or three. For |a|, b < 2^53
+/// the f64 quotient (correctly rounded; exact where the answer is an integer) truncated is the
+/// floor or one more, which one integer test corrects (`f64::floor` is a libm call on x86-64's
+/// baseline). Edge values stay below 2^48 (snapped coordinates within the guard band).
+#[inline]
+fn floor_div(a: i64, b: i64) -> i64 {
+    let q = (a as f64 / b as f64) as i64;
+    if q * b > a { q - 1 } else { q }
+}
+
 fn sub_f(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] - b[0], a[1] - b[1]]
 }
@@ -468,6 +480,28 @@ mod tests {
         }
         px.sort();
         px
+    }
+
+    #[test]
+    fn floor_div_is_div_euclid() {
+        // Exact multiples, one either side, and pseudo-random values up to the edge functions'
+        // 2^48, with divisors from 1 to the largest steps (multiples of 256).
+        let mut seed = 0x9e3779b97f4a7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for _ in 0..200_000 {
+            let b = (next() % (1 << 33)) as i64 + 1;
+            let b = if next() % 2 == 0 { b } else { b % 4096 + 1 };
+            let a = (next() % (1 << 48)) as i64 - (1 << 47);
+            let q = a / b;
+            for a in [a, q * b, q * b - 1, q * b + 1] {
+                assert_eq!(floor_div(a, b), a.div_euclid(b), "{a} / {b}");
+            }
+        }
     }
 
     fn ndc(x: f32, y: f32) -> Vec4 {

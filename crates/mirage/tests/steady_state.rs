@@ -106,8 +106,8 @@ fn check(backend: &Backend) {
         // fresh pages, and so page faults, every time.
         assert!(largest < 128 << 10, "{} {graph}: an allocation of {largest} bytes (an image is {image})", backend.name());
         // On the CPU little else either, 16 subframes included: per-task lists and closures
-        // (measured 13 KB for the fog graph, 161 KB for 16 subframes of accumulation). wgpu's
-        // per-submission bookkeeping is its own (measured 92 KB and 770 KB).
+        // (measured 9 KB for the fog graph, 64 KB for 16 subframes of accumulation). wgpu's
+        // per-submission bookkeeping is its own (measured 21 KB and 257 KB).
         if backend.name() == "cpu" {
             assert!(bytes < image / 2, "cpu {graph}: {bytes} bytes allocated in one run (an image is {image})");
         }

@@ -5,7 +5,7 @@
 use super::{FrameSetup, RasterJob, Varyings, background, tangent_vector, texel, transform_vertex};
 use mirage_core::Rgba;
 use mirage_cpu::raster::{Cull, Fragment, FrontFace, STANDARD_4X, SetupTriangle, setup};
-use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, store_bands, with_band_buffers};
+use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, Held, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Material;
 use rayon::prelude::*;
@@ -113,9 +113,9 @@ pub(crate) trait FragmentShader<const N: usize>: Sync {
     }
 
     /// Fills the band buffers of rows `y0..y0 + rows` (single-sampled) before its triangles are
-    /// drawn: the outputs and the depth buffer (channel 0). `false`: the draw's `clear` and the
-    /// far plane.
-    fn begin_band(&self, _y0: u32, _rows: u32, _outs: &mut [&mut [Rgba]], _depth: &mut [Rgba]) -> bool {
+    /// drawn: the outputs and the depth buffer (NDC depth per pixel). `false`: the draw's
+    /// `clear` and the far plane.
+    fn begin_band(&self, _y0: u32, _rows: u32, _outs: &mut [&mut [Rgba]], _depth: &mut [f32]) -> bool {
         false
     }
 }
@@ -133,6 +133,20 @@ impl FragmentShader<8> for GBufferShader<'_> {
     #[inline(always)]
     fn shade(&self, f: &Fragment, v: &Varyings, hit: &Hit<'_>, store: impl FnMut(usize, Rgba)) {
         texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, self.eye_from_world, &self.live, self.depth_channels, store)
+    }
+
+    /// Where only constants of the object are live: depth for its coverage alone (no depth
+    /// channel read), an untextured albedo, the material. Computed by `texel` itself, so the bits
+    /// are those of any of its fragments (the unread depth channels hold 0, not the fragment's).
+    fn uniform(&self, hit: &Hit<'_>) -> Option<[Rgba; 8]> {
+        let varying = self.live[1..=5].iter().any(|&l| l) || (self.live[0] && self.depth_channels & 0b0111 != 0) || (self.live[6] && hit.material.texture.is_some());
+        if varying {
+            return None;
+        }
+        let mut texels = [[0.0; 4]; 8];
+        let f = Fragment { x: 0, y: 0, depth: 0.0, bary: [1.0, 0.0, 0.0], front_facing: true };
+        self.shade(&f, &Varyings::default(), hit, |o, t| texels[o] = t);
+        Some(texels)
     }
 }
 
@@ -242,14 +256,14 @@ pub(crate) fn draw<const N: usize>(
             let rows = band_rows.min(h - y0);
             let pixels = (rows * w) as usize;
             let rect = [0, y0, w, y0 + rows];
-            // Band buffers: N outputs, then the depth buffer (one value per sample, in channel 0).
+            // Band buffers: N outputs, then the depth buffer: one f32 per sample, packed four to
+            // a band pixel (a quarter of the bytes the depth test reads and writes).
             let samples = job.samples as usize;
-            let mut lens: Vec<usize> = live.iter().map(|&l| if l { pixels } else { 0 }).collect();
-            lens.push(pixels * samples);
+            let lens = Held::collect(live.iter().map(|&l| if l { pixels } else { 0 }).chain([(pixels * samples).div_ceil(4)]));
             with_band_buffers(&lens, |buffers| {
                 let (outs, depth) = buffers.split_at_mut(N);
-                let depth = &mut depth[0];
-                depth.iter_mut().for_each(|d| d[0] = 1.0);
+                let depth = &mut depth[0].as_flattened_mut()[..pixels * samples];
+                depth.fill(1.0);
                 if samples == 4 {
                     // Four samples a pixel: depth and texels per sample, averaged at the end.
                     let mut texels: Vec<[Rgba; N]> = vec![*clear; pixels * 4];
@@ -264,8 +278,8 @@ pub(crate) fn draw<const N: usize>(
                             }
                             let mut value = None;
                             for s in 0..4 {
-                                if m.mask & (1 << s) != 0 && m.depth[s] < depth[i * 4 + s][0] {
-                                    depth[i * 4 + s][0] = m.depth[s];
+                                if m.mask & (1 << s) != 0 && m.depth[s] < depth[i * 4 + s] {
+                                    depth[i * 4 + s] = m.depth[s];
                                     let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
                                     // Shaded once per pixel and triangle, as MSAA does (depth aside).
                                     let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary, needs), f));
@@ -283,8 +297,7 @@ pub(crate) fn draw<const N: usize>(
                         }
                     }
                 } else {
-                    let mut band: Vec<&mut [Rgba]> = outs.iter_mut().map(|o| &mut o[..]).collect();
-                    if !shader.begin_band(y0, rows, &mut band, depth) {
+                    if !shader.begin_band(y0, rows, outs, depth) {
                         for (out, value) in outs.iter_mut().zip(clear) {
                             out.fill(*value);
                         }
@@ -311,7 +324,7 @@ pub(crate) fn draw<const N: usize>(
                         }
                         t.setup.scan(rect, |f| {
                             let i = ((f.y - y0) * w + f.x) as usize;
-                            if !(f.depth < depth[i][0]) || !shader.accepts(&f) {
+                            if !(f.depth < depth[i]) || !shader.accepts(&f) {
                                 return;
                             }
                             let v = interpolate(vs, t.vertices, f.bary, needs);
@@ -320,14 +333,13 @@ pub(crate) fn draw<const N: usize>(
                                 return;
                             }
                             if shader.writes_depth() {
-                                depth[i][0] = f.depth;
+                                depth[i] = f.depth;
                             }
                             shader.shade(&f, &v, &hit, |o, value| combine_at(shader, outs, o, i, value));
                         });
                     }
                 }
-                let mut done: Vec<&mut [Rgba]> = outs.iter_mut().map(|o| &mut o[..]).collect();
-                bands.done(band, &mut done);
+                bands.done(band, outs);
             });
         });
 }
@@ -342,7 +354,7 @@ fn scan_depth_only<const N: usize, S: FragmentShader<N>>(
     rect: [u32; 4],
     y0: u32,
     w: u32,
-    depth: &mut [Rgba],
+    depth: &mut [f32],
     outs: &mut [&mut [Rgba]],
     shader: &S,
     mut fill: impl FnMut(&Fragment, &mut [&mut [Rgba]], usize),
@@ -350,11 +362,11 @@ fn scan_depth_only<const N: usize, S: FragmentShader<N>>(
     setup.scan_depth(rect, |x, y, d| {
         let i = ((y - y0) * w + x) as usize;
         let f = Fragment { x, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
-        if !(d < depth[i][0]) || !shader.accepts(&f) {
+        if !(d < depth[i]) || !shader.accepts(&f) {
             return;
         }
         if shader.writes_depth() {
-            depth[i][0] = d;
+            depth[i] = d;
         }
         fill(&f, outs, i);
     });

@@ -209,7 +209,8 @@ impl ShadeSettings {
     /// A shaded colour of `coverage` with the background showing through the rest.
     #[inline(always)]
     fn over_background(&self, c: [f32; 4], coverage: f32) -> [f32; 4] {
+        // In one SIMD register (each lane c + background · k, as four scalar lines would be).
         let k = 1.0 - coverage;
-        std::array::from_fn(|i| c[i] + self.background[i] * k)
+        (glam::Vec4::from_array(c) + glam::Vec4::from_array(self.background) * k).to_array()
     }
 }

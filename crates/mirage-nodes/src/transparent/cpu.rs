@@ -95,12 +95,12 @@ impl Fragments<'_> {
 
     /// Copies the background's depth of rows `y0..y0 + rows` into a band's depth buffer (which
     /// the draw has set to the far plane, all there is without a depth input).
-    fn band_depth(&self, y0: u32, rows: u32, depth: &mut [Rgba]) {
+    fn band_depth(&self, y0: u32, rows: u32, depth: &mut [f32]) {
         let Some(background) = self.depth else { return };
         let w = self.color.width() as usize;
         let start = y0 as usize * w;
         for (o, d) in depth.iter_mut().zip(&background.pixels()[start..start + rows as usize * w]) {
-            o[0] = d[0];
+            *o = d[0];
         }
     }
 }
@@ -219,7 +219,7 @@ impl FragmentShader<1> for BlendShader<'_> {
         false
     }
 
-    fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [Rgba]) -> bool {
+    fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [f32]) -> bool {
         let w = self.0.color.width() as usize;
         // The background as the target's format holds it.
         let band = &mut outs[0][..rows as usize * w];
@@ -273,7 +273,7 @@ impl FragmentShader<1> for ListShader<'_> {
         false
     }
 
-    fn begin_band(&self, y0: u32, rows: u32, _outs: &mut [&mut [Rgba]], depth: &mut [Rgba]) -> bool {
+    fn begin_band(&self, y0: u32, rows: u32, _outs: &mut [&mut [Rgba]], depth: &mut [f32]) -> bool {
         self.fragments.band_depth(y0, rows, depth);
         true
     }
@@ -303,7 +303,7 @@ impl FragmentShader<2> for WeightedShader<'_> {
         false
     }
 
-    fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [Rgba]) -> bool {
+    fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [f32]) -> bool {
         outs[0].fill([0.0; 4]);
         outs[1].fill([1.0; 4]);
         self.0.band_depth(y0, rows, depth);

@@ -18,8 +18,8 @@ use std::sync::Mutex;
 /// Rows per band of a fused pass: the unit of parallel work, and of the buffers that carry
 /// intermediates from one step to the next. Four rows: at 1920 wide a raster's band buffers
 /// (120 KiB each as f32 RGBA, its depth a quarter of that) stay in a core's L2 cache (512 KiB
-/// here); at 16 rows they did not, and callgrind's simulated L2 misses of the peer scenes were
-/// 1.7–2.9× as many.
+/// here); at 16 rows they did not, and callgrind's simulated L2 misses were 1.9× as many for
+/// peer scene (a), 2.3× for (c).
 pub const BAND_ROWS: u32 = 4;
 
 /// The CPU kernel of a per-pixel node (its spec says [`Fusion::PerPixel`](mirage_graph::Fusion)).

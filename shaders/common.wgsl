@@ -120,22 +120,21 @@ const FORMAT_F16: u32 = 1u;
 const FORMAT_UNORM8: u32 = 2u;
 
 // half::f16::from_f32(x).to_f32(): round to the nearest f16, ties to even; beyond the largest
-// finite f16 (65504, with ties from 65520) to infinity.
+// finite f16 (65504, with ties from 65520) to infinity. Without branches or divisions (a SIMD
+// device such as lavapipe runs both sides of a branch): a normal f16 keeps 11 significant bits,
+// so adding half a unit of the 13 bits dropped (less one, plus the last bit kept: ties to even)
+// and clearing them rounds the f32; a subnormal f16 is a multiple of 2^-24 (scaling by powers of
+// two is exact). A NaN is kept as it is (its payload may lie in the bits the rounding clears).
 fn round_f16(x: f32) -> f32 {
     let a = abs(x);
-    var r = a;
-    if a >= 65520.0 {
-        r = bitcast<f32>(0x7f800000u);
-    } else if a < 6.103515625e-5 {
-        // Subnormal f16: multiples of 2^-24 (scaling by powers of two is exact).
-        r = round(a * 16777216.0) / 16777216.0;
-    } else {
-        // Normal f16: 11 significant bits, a quantum of 2^(e − 10) for a in [2^e, 2^(e+1)).
-        let e = (bitcast<u32>(a) >> 23u) & 0xffu;
-        let q = bitcast<f32>((e - 10u) << 23u);
-        r = round(a / q) * q;
-    }
-    return select(r, -r, x < 0.0);
+    let bits = bitcast<u32>(a);
+    let normal = bitcast<f32>((bits + 0xfffu + ((bits >> 13u) & 1u)) & 0xffffe000u);
+    let subnormal = round(a * 16777216.0) * 5.9604644775390625e-8;
+    var r = select(normal, subnormal, a < 6.103515625e-5);
+    r = select(r, bitcast<f32>(0x7f800000u), a >= 65520.0);
+    r = select(r, a, bits > 0x7f800000u);
+    // x's sign bit back (−0 stays −0).
+    return bitcast<f32>(bitcast<u32>(r) | (bitcast<u32>(x) & 0x80000000u));
 }
 
 // The 8-bit code of a channel: mirage_core::format::unorm8 (clamped to [0, 1], the nearest

@@ -400,12 +400,17 @@ impl SetupTriangle {
 }
 
 /// ⌊a / b⌋ for b > 0, exactly (as `a.div_euclid(b)`), without a 64-bit integer division: those
-/// take tens of cycles, and every row of every triangle needs two or three. For |a|, b < 2^53
-/// the f64 quotient (correctly rounded; exact where the answer is an integer) truncated is the
-/// floor or one more, which one integer test corrects (`f64::floor` is a libm call on x86-64's
-/// baseline). Edge values stay below 2^48 (snapped coordinates within the guard band).
+/// take tens of cycles, and every row of every triangle needs two or three. For |a|, b < 2^52 the
+/// f64 quotient (correctly rounded, so exact where the answer is an integer, and never past the
+/// integers either side of it) truncated is the floor or one more, which one integer test
+/// corrects (`f64::floor` is a libm call on x86-64's baseline). Edge values reach 2^52 only for
+/// triangles reaching far into the guard band of an image over 5,000 pixels wide: those divide.
 #[inline]
 fn floor_div(a: i64, b: i64) -> i64 {
+    const EXACT: u64 = 1 << 52;
+    if a.unsigned_abs() >= EXACT || b.unsigned_abs() >= EXACT {
+        return a.div_euclid(b);
+    }
     let q = (a as f64 / b as f64) as i64;
     if q * b > a { q - 1 } else { q }
 }
@@ -499,6 +504,12 @@ mod tests {
             let a = (next() % (1 << 48)) as i64 - (1 << 47);
             let q = a / b;
             for a in [a, q * b, q * b - 1, q * b + 1] {
+                assert_eq!(floor_div(a, b), a.div_euclid(b), "{a} / {b}");
+            }
+        }
+        // Either side of 2^52, where the f64 quotient stops being enough.
+        for a in [(1i64 << 52) - 1, 1 << 52, -(1 << 52) + 1, -(1 << 52), i64::MAX / 2, i64::MIN / 2] {
+            for b in [1, 3, 255 * 256, (1 << 33) + 1] {
                 assert_eq!(floor_div(a, b), a.div_euclid(b), "{a} / {b}");
             }
         }

@@ -113,7 +113,7 @@ pub fn run_per_pixel(kernel: &dyn PixelKernel, pass: &mut CpuPass<'_>) {
 /// nothing for its lists of rows and buffer lengths (more only in unusually long chains).
 const HELD: usize = 16;
 
-/// Values kept on the stack for up to [`HELD`] of them, else in a `Vec`; derefs to a slice.
+/// Values kept on the stack for up to 16 of them, else in a `Vec`; derefs to a slice.
 pub enum Held<T> {
     Stack([T; HELD], usize),
     Heap(Vec<T>),
@@ -180,7 +180,7 @@ pub fn reserve_band_buffers(count: usize, len: usize) {
 
 /// Calls `f` with one buffer of each length in `lens` (contents unspecified), from the free
 /// list; they go back to it after. A buffer never shrinks, so it is zeroed only where it grows.
-/// The lists of buffers are on the stack for up to [`HELD`] of them: a band allocates nothing.
+/// The lists of buffers are on the stack for up to 16 of them: a band allocates nothing.
 pub fn with_band_buffers<R>(lens: &[usize], f: impl FnOnce(&mut [&mut [Rgba]]) -> R) -> R {
     if lens.len() <= HELD {
         let mut buffers: [Vec<Rgba>; HELD] = Default::default();

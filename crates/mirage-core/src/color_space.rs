@@ -210,6 +210,19 @@ fn aces_to_rec709<P: Primaries<f64> + 'static>() -> Mat3 {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_identity_leaves_every_pixel_alone_infinities_and_nan_included() {
+        // Applied as a matrix, 0 · ∞ would make NaN of the other channels (it did, in release
+        // builds, while the identity was a `const` recognised by address).
+        let p = [f32::INFINITY, f32::NAN, -1e30, 0.5];
+        for space in [ColorSpace::Srgb, ColorSpace::LinearRec709] {
+            for m in [space.to_rec709(), space.from_rec709()] {
+                let got = transform(m, p);
+                assert!(got.iter().zip(&p).all(|(g, w)| g.to_bits() == w.to_bits()), "{space:?}: {got:?}");
+            }
+        }
+    }
+
     /// ACEScg ↔ linear Rec. 709 with Bradford adaptation as published: Rec. 709 → AP1 as the
     /// ACES documentation's `sRGB_2_AP1` (also in MaterialX's `mx_srgb_texture_to_acescg`),
     /// AP1 → Rec. 709 as OpenColorIO's ACES 1.2 configuration (`ACEScg` to `Linear - sRGB`).

@@ -302,13 +302,23 @@ pub(crate) fn draw<const N: usize>(
                             out.fill(*value);
                         }
                     }
+                    // The last object's uniform texels: an object's triangles come one after
+                    // another, and its texels are the same for all of them.
+                    let mut last_uniform: Option<(usize, Option<[Rgba; N]>)> = None;
                     for t in bin {
                         let (vs, hand) = &varyings[t.object];
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
                         // Texels the same for every fragment (no shading per fragment), or a
                         // shader that reads no attribute: depth alone, no barycentrics (through a
                         // mirror every fragment's position decides its clip, so never).
-                        let uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
+                        let uniform = match last_uniform {
+                            Some((object, uniform)) if object == t.object => uniform,
+                            _ => {
+                                let uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
+                                last_uniform = Some((t.object, uniform));
+                                uniform
+                            }
+                        };
                         // Two calls, so that each closure stays small enough to inline.
                         if let Some(values) = uniform {
                             scan_depth_only(&t.setup, rect, y0, w, depth, outs, shader, |_, outs, i| {

@@ -122,14 +122,22 @@ impl FullscreenPass {
 /// Colour attachments for `views`, each cleared to transparent and stored: for a pass that
 /// writes every pixel of its targets.
 pub fn cleared_attachments<'a>(views: &[&'a wgpu::TextureView]) -> Vec<Option<wgpu::RenderPassColorAttachment<'a>>> {
+    attachments_cleared_to(views, &[])
+}
+
+/// Colour attachments for `views`, each cleared to its value in `clear` (transparent past its
+/// end) and stored.
+pub fn attachments_cleared_to<'a>(views: &[&'a wgpu::TextureView], clear: &[wgpu::Color]) -> Vec<Option<wgpu::RenderPassColorAttachment<'a>>> {
     views
         .iter()
-        .map(|view| {
+        .enumerate()
+        .map(|(i, view)| {
+            let color = clear.get(i).copied().unwrap_or(wgpu::Color::TRANSPARENT);
             Some(wgpu::RenderPassColorAttachment {
                 view,
                 depth_slice: None,
                 resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(color), store: wgpu::StoreOp::Store },
             })
         })
         .collect()

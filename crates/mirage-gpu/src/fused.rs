@@ -17,7 +17,8 @@
 
 use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PassAccumulation, PixelParams, PixelShader};
 use crate::{GpuContext, Overrides, RenderPipelineDesc, texture_load_entry};
-use mirage_core::PixelFormat;
+use crate::readback::{MapResult, Readback};
+use mirage_core::{PixelFormat, StoredImage};
 use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
 use std::collections::HashSet;
 use std::fmt::Write;
@@ -126,9 +127,24 @@ pub(crate) struct GpuFused {
 }
 
 enum Kind {
-    Forward { pipelines: Vec<wgpu::RenderPipeline>, chain: wgpu::BindGroup, background: wgpu::RenderPipeline, background_chain: wgpu::BindGroup },
+    Forward { pipelines: Vec<wgpu::RenderPipeline>, chain: wgpu::BindGroup, background: Background },
     Fullscreen { pipeline: wgpu::RenderPipeline, chain: wgpu::BindGroup },
 }
+
+/// How a forward pass fills the pixels no object covers: with the chain of an empty G-buffer,
+/// drawn at each of them; or, where that chain never reads the pixel it is given (naga's
+/// analysis), by clearing the targets to its value. Its inputs (the head's empty texels, the
+/// steps' parameters) are fixed per execution, so that value is computed once, when the pass is
+/// made: drawn into one texel per target and read back.
+enum Background {
+    PerPixel { pipeline: wgpu::RenderPipeline, chain: wgpu::BindGroup },
+    /// The targets' clear values, in their order.
+    Uniform(Vec<wgpu::Color>),
+}
+
+/// A triangle over the whole target at the far plane: the background is drawn where the depth
+/// test finds nothing nearer.
+const FAR_TRIANGLE: &str = "@vertex\nfn vs_fused_far(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {\n    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));\n    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);\n}\n";
 
 /// A pass that takes its driver's subframes in: the buffer's states, and per state written the
 /// bind groups (uniform and the other state) of the pass's pipelines.
@@ -409,7 +425,7 @@ impl GpuFused {
                 let far = compose(plan, pass, &shaders, accumulation.as_ref(), head_ports, 0, &targets);
                 let empty: String = head.empty.iter().map(|e| format!(", {e}")).collect();
                 let source = format!(
-                    "{}\n{}\n@vertex\nfn vs_fused_far(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {{\n    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));\n    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);\n}}\n@fragment\nfn fs_fused_background(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position){empty});\n}}\n",
+                    "{}\n{}\n{FAR_TRIANGLE}@fragment\nfn fs_fused_background(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position){empty});\n}}\n",
                     crate::COMMON_WGSL, far.wgsl
                 );
                 let depth = wgpu::DepthStencilState {
@@ -417,23 +433,30 @@ impl GpuFused {
                     depth_compare: Some(wgpu::CompareFunction::Equal),
                     ..head.depth_stencil.clone()
                 };
-                let background = build(
-                    &source,
-                    &RenderPipelineDesc {
-                        vertex_entry: "vs_fused_far".into(),
-                        fragment_entry: "fs_fused_background".into(),
-                        vertex_buffers: Vec::new(),
-                        bind_groups: with_accumulation(vec![far.entries.clone()], &far),
-                        targets: formats.clone(),
-                        blends: Vec::new(),
-                        primitive: wgpu::PrimitiveState::default(),
-                        depth_stencil: Some(depth),
-                        overrides: far.overrides.clone(),
-                    },
-                )?;
-                let background_chain = bind(&far, &background.bind_group_layouts[0]);
-                let background_groups = background.bind_group_layouts.get(1).and_then(accumulation_groups);
-                let kind = Kind::Forward { pipelines: pipelines.into_iter().map(|p| p.pipeline).collect(), chain: chain_group, background: background.pipeline, background_chain };
+                let background_desc = |depth_stencil: Option<wgpu::DepthStencilState>| RenderPipelineDesc {
+                    vertex_entry: "vs_fused_far".into(),
+                    fragment_entry: "fs_fused_background".into(),
+                    vertex_buffers: Vec::new(),
+                    bind_groups: with_accumulation(vec![far.entries.clone()], &far),
+                    targets: formats.clone(),
+                    blends: Vec::new(),
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil,
+                    overrides: far.overrides.clone(),
+                };
+                // An accumulating chain reads the buffer's state at the pixel, so it is never uniform.
+                let (background, background_groups) = if crate::argument_use::reads_argument(&source, "fused_chain", 0) {
+                    let background = build(&source, &background_desc(Some(depth)))?;
+                    let chain = bind(&far, &background.bind_group_layouts[0]);
+                    let groups = background.bind_group_layouts.get(1).and_then(accumulation_groups);
+                    (Background::PerPixel { pipeline: background.pipeline, chain }, groups)
+                } else {
+                    let texel = build(&source, &background_desc(None))?;
+                    let chain = bind(&far, &texel.bind_group_layouts[0]);
+                    let target_formats: Vec<PixelFormat> = formats.iter().flatten().copied().collect();
+                    (Background::Uniform(uniform_background(gpu, first, &texel.pipeline, &chain, &target_formats)?), None)
+                };
+                let kind = Kind::Forward { pipelines: pipelines.into_iter().map(|p| p.pipeline).collect(), chain: chain_group, background };
                 (kind, groups, background_groups)
             }
             None => {
@@ -489,14 +512,17 @@ impl GpuFused {
             (Some(_), _) => return Err(NodeError::internal(&pass.step.node, "a fused pass that accumulates ran with no subframe taken in")),
         };
         match &self.kind {
-            Kind::Forward { pipelines, chain, background, background_chain } => {
+            Kind::Forward { pipelines, chain, background } => {
                 let mut groups = vec![chain];
-                let mut background_groups = vec![background_chain];
+                let (background, mut background_groups, clear) = match background {
+                    Background::PerPixel { pipeline, chain } => (Some(pipeline), vec![chain], Vec::new()),
+                    Background::Uniform(clear) => (None, Vec::new(), clear.clone()),
+                };
                 if let Some((a, w)) = state {
                     groups.push(&a.groups[w]);
                     background_groups.extend(a.background_groups.as_ref().map(|g| &g[w]));
                 }
-                node.draw_forward(pass, &ForwardDraw { pipelines, groups, background, background_groups, targets })
+                node.draw_forward(pass, &ForwardDraw { pipelines, groups, background, background_groups, clear, targets })
             }
             Kind::Fullscreen { pipeline, chain } => {
                 let mut groups = vec![chain];
@@ -506,4 +532,58 @@ impl GpuFused {
             }
         }
     }
+}
+
+/// The value of a uniform background at any pixel, for each target (`formats`): `pipeline` with
+/// `chain` drawn into one texel per target, read back as each format stores it (an 8-bit code is
+/// its exact value as a clear colour, f16 and f32 values widen exactly), so that clearing to it
+/// gives the bits drawing it would.
+fn uniform_background(gpu: &GpuContext, first: &str, pipeline: &wgpu::RenderPipeline, chain: &wgpu::BindGroup, formats: &[PixelFormat]) -> Result<Vec<wgpu::Color>, NodeError> {
+    let label = format!("{first} background texel");
+    let textures: Vec<wgpu::Texture> = formats
+        .iter()
+        .map(|&f| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(&label),
+                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: crate::texture_format(f),
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        })
+        .collect();
+    let views: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
+    let readbacks: Vec<Readback> = formats.iter().enumerate().map(|(i, &f)| Readback::new(&gpu.device, &label, i, f, (1, 1))).collect();
+    gpu.capture(first, || {
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(&label) });
+        crate::draw_fullscreen(&mut encoder, &label, pipeline, &[chain], &views.iter().collect::<Vec<_>>());
+        for (r, t) in readbacks.iter().zip(&textures) {
+            r.encode_copy(&mut encoder, t);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let (done, results) = std::sync::mpsc::channel::<MapResult>();
+        readbacks.iter().enumerate().for_each(|(i, r)| r.map(i, &done));
+        gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| NodeError::environment(first, format!("waiting for the GPU failed: {e}")))?;
+        let mapped: Vec<MapResult> = results.try_iter().collect();
+        let failed = mapped.iter().find_map(|m| m.2.as_ref().err().map(|e| e.to_string()));
+        let expected: usize = readbacks.iter().map(Readback::band_count).sum();
+        if failed.is_some() || mapped.len() != expected {
+            readbacks.iter().for_each(Readback::unmap);
+            return Err(NodeError::environment(first, format!("cannot read the background back: {}", failed.unwrap_or_else(|| "not mapped".into()))));
+        }
+        readbacks
+            .iter()
+            .map(|r| {
+                let mut texel = StoredImage::new(r.format(), 1, 1);
+                r.read_into(&mut texel).map_err(|e| NodeError::environment(first, e))?;
+                let mut value = [[0.0f32; 4]];
+                texel.read(0, &mut value);
+                let [red, g, b, a] = value[0].map(f64::from);
+                Ok(wgpu::Color { r: red, g, b, a })
+            })
+            .collect()
+    })
 }

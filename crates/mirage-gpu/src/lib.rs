@@ -7,6 +7,7 @@
 //! a frame is recorded into one command encoder and submitted once, except that each subframe
 //! of an accumulation is its own submission (nodes write their uniforms per encode).
 
+mod argument_use;
 mod backend;
 mod context;
 mod execution;
@@ -22,7 +23,7 @@ mod timing;
 pub use backend::GpuBackend;
 pub use context::{GpuContext, texture_format};
 pub use execution::GpuExecution;
-pub use fullscreen::{FullscreenPass, cleared_attachments, draw_fullscreen};
+pub use fullscreen::{FullscreenPass, attachments_cleared_to, cleared_attachments, draw_fullscreen};
 pub use node::{ForwardDraw, ForwardHead, GpuFactory, HeadVariant, GpuNode, GpuNodes, GpuPass, PassAccumulation, PixelParams, PixelShader, pixel_library};
 pub use pipeline::{CacheStats, CachedPipeline, Overrides, PipelineCache, RenderPipelineDesc, VertexBufferDesc, texture_load_entry};
 pub use shader::{COMMON_WGSL, format_code, pixel_pass_bindings, pixel_pass_entry, shader_source};

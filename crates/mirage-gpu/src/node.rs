@@ -191,9 +191,12 @@ pub struct ForwardDraw<'a> {
     pub pipelines: &'a [wgpu::RenderPipeline],
     pub groups: Vec<&'a wgpu::BindGroup>,
     /// After the objects: draws the chain's value where nothing was drawn (depth still at the
-    /// far plane), with `background_groups` from group 0 on.
-    pub background: &'a wgpu::RenderPipeline,
+    /// far plane), with `background_groups` from group 0 on. None: that value is the same at
+    /// every pixel, and the targets are cleared to it (`clear`) before the objects are drawn.
+    pub background: Option<&'a wgpu::RenderPipeline>,
     pub background_groups: Vec<&'a wgpu::BindGroup>,
+    /// The targets' clear values, in their order (transparent where this is empty).
+    pub clear: Vec<wgpu::Color>,
     /// The pass's targets, in its fragment outputs' order.
     pub targets: Vec<&'a wgpu::TextureView>,
 }

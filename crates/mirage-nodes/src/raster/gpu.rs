@@ -512,18 +512,21 @@ impl GpuNode for RasterGpu {
     fn draw_forward(&mut self, pass: &mut GpuPass<'_>, draw: &ForwardDraw<'_>) -> Result<(), NodeError> {
         let frame = FrameSetup::new(&self.job, pass.subframe);
         self.scene.write(&pass.gpu.queue, &frame);
-        // Every pixel is written: by the objects, or by the background where none is drawn.
-        let attachments = mirage_gpu::cleared_attachments(&draw.targets);
+        // Every pixel is written: by the objects, or by the background (its clear value, or
+        // drawn where no object is).
+        let attachments = mirage_gpu::attachments_cleared_to(&draw.targets, &draw.clear);
         let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
         for (i, group) in draw.groups.iter().enumerate() {
             rpass.set_bind_group(1 + i as u32, *group, &[]);
         }
         self.scene.draw(&mut rpass, &frame, &self.variants, draw.pipelines);
-        rpass.set_pipeline(draw.background);
-        for (i, group) in draw.background_groups.iter().enumerate() {
-            rpass.set_bind_group(i as u32, *group, &[]);
+        if let Some(background) = draw.background {
+            rpass.set_pipeline(background);
+            for (i, group) in draw.background_groups.iter().enumerate() {
+                rpass.set_bind_group(i as u32, *group, &[]);
+            }
+            rpass.draw(0..3, 0..1);
         }
-        rpass.draw(0..3, 0..1);
         Ok(())
     }
 

@@ -10,6 +10,7 @@
 use crate::execution::CpuExecution;
 use crate::node::CpuPass;
 use crate::pass_layout::{Source, kernel};
+use crate::runs::Segments;
 use mirage_core::{PixelFormat, Rgba, StoredImage, StoredRowsMut, SubframeContext};
 use mirage_graph::{NodeError, ResourceId};
 use rayon::prelude::*;
@@ -28,6 +29,14 @@ pub trait PixelKernel: Send + Sync {
     /// of input `i` (empty when it is not connected), `outputs[o]` that row of output `o` (empty
     /// when it is culled). It must write every pixel of every live output.
     fn row(&self, y: u32, inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], subframe: &SubframeContext);
+
+    /// Whether an output pixel may depend on where the pixel is (its x, or the row `y`), not
+    /// only on the same pixel of the inputs. `false` lets a fused pass behind a raster compute
+    /// a stretch of pixels with equal inputs once (runs.rs), calling `row` on part of a row; the
+    /// default assumes it may.
+    fn reads_position(&self) -> bool {
+        true
+    }
 }
 
 /// Where a node that writes rows (a raster) hands each band of its outputs once it is done.
@@ -248,6 +257,12 @@ impl CpuExecution {
             match (kernels, adders) {
                 (Err(e), _) | (_, Err(e)) => Err(e),
                 (Ok(kernels), Ok(adders)) => {
+                    // Stretches of equal head texels are computed once where every value the
+                    // chain reads comes from the head or the chain and no kernel reads where a
+                    // pixel is (an image read at the pixel would vary along them).
+                    let runs = layout.head.is_some()
+                        && kernels.iter().all(|k| !k.reads_position())
+                        && layout.sources.iter().flatten().all(|s| matches!(s, Source::Head(_) | Source::Buffer(_) | Source::Unconnected));
                     let band = |band: usize, head_outputs: &mut [&mut [Rgba]]| {
                         let y0 = band * BAND_ROWS as usize;
                         let rows = (BAND_ROWS as usize).min(h as usize - y0);
@@ -280,33 +295,48 @@ impl CpuExecution {
                                         }
                                     }
                                 }
+                                let segments = if runs {
+                                    let head_rows = Held::collect(head_outputs.iter().filter(|o| !o.is_empty()).map(|o| &o[span.clone()]));
+                                    Segments::of(&head_rows, width)
+                                } else {
+                                    Segments::whole(width)
+                                };
                                 for (k, &s) in layout.chain.iter().enumerate() {
                                     let (done, own) = buffers.split_at_mut(layout.first_buffer[k]);
                                     let own = &mut own[..layout.first_buffer[k + 1] - layout.first_buffer[k]];
-                                    let in_rows = layout.sources[k].iter().map(|&src| {
-                                        let band: &[Rgba] = match src {
-                                            Source::Unconnected => &[],
-                                            Source::Head(port) => &head_outputs[port][..],
-                                            Source::Buffer(b) => &done[b][..],
-                                            Source::Image(r) => image_band(r, y0, len),
-                                            Source::Decoded(i) => &decoded[i][..],
-                                        };
-                                        band.get(span.clone()).unwrap_or_default()
-                                    });
-                                    let mut own_rows = own.iter_mut();
-                                    let out_rows = plan.steps[s].outputs.iter().map(|r| match r {
-                                        Some(_) => own_rows.next().map_or(&mut [][..], |b| &mut b[span.clone()]),
-                                        None => &mut [][..],
-                                    });
-                                    let ins = Held::collect(in_rows);
-                                    with_rows(out_rows, |out_rows| kernels[k].row((y0 + row) as u32, &ins, out_rows, subframe));
-                                    for (i, b) in own.iter_mut().enumerate() {
-                                        let buffer = layout.first_buffer[k] + i;
-                                        let b = &mut b[span.clone()];
-                                        if layout.buffer_read[buffer] {
-                                            round(layout.buffer_formats[buffer], b);
+                                    for segment in segments.iter() {
+                                        let part = span.start + segment.start..span.start + segment.computed().end;
+                                        let in_rows = layout.sources[k].iter().map(|&src| {
+                                            let band: &[Rgba] = match src {
+                                                Source::Unconnected => &[],
+                                                Source::Head(port) => &head_outputs[port][..],
+                                                Source::Buffer(b) => &done[b][..],
+                                                Source::Image(r) => image_band(r, y0, len),
+                                                Source::Decoded(i) => &decoded[i][..],
+                                            };
+                                            band.get(part.clone()).unwrap_or_default()
+                                        });
+                                        let mut own_rows = own.iter_mut();
+                                        let out_rows = plan.steps[s].outputs.iter().map(|r| match r {
+                                            Some(_) => own_rows.next().map_or(&mut [][..], |b| &mut b[part.clone()]),
+                                            None => &mut [][..],
+                                        });
+                                        let ins = Held::collect(in_rows);
+                                        with_rows(out_rows, |out_rows| kernels[k].row((y0 + row) as u32, &ins, out_rows, subframe));
+                                        for (i, b) in own.iter_mut().enumerate() {
+                                            let buffer = layout.first_buffer[k] + i;
+                                            if layout.buffer_read[buffer] {
+                                                round(layout.buffer_formats[buffer], &mut b[part.clone()]);
+                                            }
+                                            // The stretch's first pixel, as the kernel computed it, for all of it.
+                                            if segment.uniform {
+                                                let first = b[part.start];
+                                                b[part.end..span.start + segment.end].fill(first);
+                                            }
                                         }
-                                        export(layout.buffer_export[buffer], span.start, b);
+                                    }
+                                    for (i, b) in own.iter().enumerate() {
+                                        export(layout.buffer_export[layout.first_buffer[k] + i], span.start, &b[span.clone()]);
                                     }
                                 }
                             }

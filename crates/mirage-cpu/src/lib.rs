@@ -9,6 +9,7 @@ mod fused;
 mod pass_layout;
 mod kernel;
 mod node;
+mod runs;
 pub mod raster;
 
 pub use execution::{CpuBackend, CpuExecution};

@@ -63,6 +63,11 @@ impl<P: NodeParams, const N: usize> PixelKernel for Kernel<P, N> {
             *out = (self.formula)(&self.params, std::array::from_fn(|i| inputs[i].get(x).copied().unwrap_or_default()));
         }
     }
+
+    /// The formula sees the pixel's inputs alone.
+    fn reads_position(&self) -> bool {
+        false
+    }
 }
 
 struct Pass {

@@ -17,4 +17,9 @@ impl PixelKernel for BlendKernel {
             *o = blend(*s, *d, state, *unorm);
         }
     }
+
+    /// Each pixel from the same pixel of the inputs alone.
+    fn reads_position(&self) -> bool {
+        false
+    }
 }

@@ -31,6 +31,11 @@ impl PixelKernel for FogKernel {
             mode @ FogMode::Exp2 { .. } => self.computed(mode, c, d, out),
         }
     }
+
+    /// Each pixel from the same pixel of the inputs alone.
+    fn reads_position(&self) -> bool {
+        false
+    }
 }
 
 impl FogKernel {

@@ -37,4 +37,9 @@ impl PixelKernel for ShadeKernel {
             }
         }
     }
+
+    /// Each pixel from the same pixel of the inputs alone.
+    fn reads_position(&self) -> bool {
+        false
+    }
 }

@@ -17,4 +17,9 @@ impl PixelKernel for TonemapKernel {
             *o = tonemap(unpremultiply(*s), self.0, self.1, true);
         }
     }
+
+    /// Each pixel from the same pixel of the inputs alone.
+    fn reads_position(&self) -> bool {
+        false
+    }
 }

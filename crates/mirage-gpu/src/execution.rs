@@ -21,13 +21,13 @@
 use crate::fused::{GpuFused, gpu_passes};
 use crate::node::{GpuNode, GpuNodes, GpuPass};
 use crate::pool::TexturePool;
-use crate::readback::{MapResult, Readback};
+use crate::readback::Readback;
 use crate::timing::{StepTimer, TimingMethod};
 use crate::GpuContext;
 use mirage_core::{RgbaImage, StoredImage, SubframeContext, reused_output, widened};
 use mirage_graph::{NodeError, NodeErrorKind, Plan, StepTime};
 use std::collections::VecDeque;
-use std::sync::{Arc, mpsc};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Subframe submissions left running before the executor waits for the oldest.
@@ -156,24 +156,7 @@ impl GpuExecution {
             for r in readbacks {
                 r.encode_copy(&mut encoder, &self.pool.slot(r.slot).texture);
             }
-            gpu.queue.submit([encoder.finish()]);
-            let (done, results) = mpsc::channel::<MapResult>();
-            for (i, r) in readbacks.iter().enumerate() {
-                r.map(i, &done);
-            }
-            gpu.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| NodeError::environment("-", format!("waiting for the GPU failed: {e}")))?;
-            let expected: usize = readbacks.iter().map(Readback::band_count).sum();
-            let mapped: Vec<MapResult> = results.try_iter().collect();
-            if let Some((i, _, Err(e))) = mapped.iter().find(|m| m.2.is_err()) {
-                readbacks.iter().for_each(Readback::unmap);
-                return Err(NodeError::environment("-", format!("cannot map output `{}`: {e}", readbacks[*i].name)));
-            }
-            if mapped.len() != expected {
-                readbacks.iter().for_each(Readback::unmap);
-                return Err(NodeError::internal("-", format!("{} of {expected} readback buffers were mapped", mapped.len())));
-            }
+            crate::readback::submit_and_map(gpu, "-", encoder, readbacks)?;
             // Every buffer is read (and so unmapped) even after one fails: a mapped buffer would
             // fail the next run's map.
             outputs.truncate(readbacks.len());

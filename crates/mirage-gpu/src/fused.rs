@@ -17,7 +17,7 @@
 
 use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PassAccumulation, PixelParams, PixelShader};
 use crate::{GpuContext, Overrides, RenderPipelineDesc, texture_load_entry};
-use crate::readback::{MapResult, Readback};
+use crate::readback::Readback;
 use mirage_core::{PixelFormat, StoredImage};
 use mirage_graph::{FusedPass, NodeError, Plan, ResourceId};
 use std::collections::HashSet;
@@ -563,17 +563,7 @@ fn uniform_background(gpu: &GpuContext, first: &str, pipeline: &wgpu::RenderPipe
         for (r, t) in readbacks.iter().zip(&textures) {
             r.encode_copy(&mut encoder, t);
         }
-        gpu.queue.submit([encoder.finish()]);
-        let (done, results) = std::sync::mpsc::channel::<MapResult>();
-        readbacks.iter().enumerate().for_each(|(i, r)| r.map(i, &done));
-        gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| NodeError::environment(first, format!("waiting for the GPU failed: {e}")))?;
-        let mapped: Vec<MapResult> = results.try_iter().collect();
-        let failed = mapped.iter().find_map(|m| m.2.as_ref().err().map(|e| e.to_string()));
-        let expected: usize = readbacks.iter().map(Readback::band_count).sum();
-        if failed.is_some() || mapped.len() != expected {
-            readbacks.iter().for_each(Readback::unmap);
-            return Err(NodeError::environment(first, format!("cannot read the background back: {}", failed.unwrap_or_else(|| "not mapped".into()))));
-        }
+        crate::readback::submit_and_map(gpu, first, encoder, &readbacks)?;
         readbacks
             .iter()
             .map(|r| {

@@ -2,7 +2,9 @@
 //! copy the texels into a `StoredImage` of the same format. Buffers are made once per execution
 //! and reused every run.
 
+use crate::GpuContext;
 use mirage_core::{PixelFormat, StoredImage};
+use mirage_graph::NodeError;
 use std::sync::mpsc;
 
 pub(crate) struct Readback {
@@ -23,7 +25,30 @@ struct Band {
 }
 
 /// A band's map result, sent from wgpu's callback: (readback, band, ok).
-pub(crate) type MapResult = (usize, usize, Result<(), wgpu::BufferAsyncError>);
+type MapResult = (usize, usize, Result<(), wgpu::BufferAsyncError>);
+
+/// Submits `encoder` (whose copies fill `readbacks`), maps every band of them and waits: then
+/// each is mapped, ready for [`Readback::read_into`], or the error says why and none is (a
+/// mapped buffer would fail the next map). `node` is blamed for a failure.
+pub(crate) fn submit_and_map(gpu: &GpuContext, node: &str, encoder: wgpu::CommandEncoder, readbacks: &[Readback]) -> Result<(), NodeError> {
+    gpu.queue.submit([encoder.finish()]);
+    let (done, results) = mpsc::channel::<MapResult>();
+    for (i, r) in readbacks.iter().enumerate() {
+        r.map(i, &done);
+    }
+    gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| NodeError::environment(node, format!("waiting for the GPU failed: {e}")))?;
+    let expected: usize = readbacks.iter().map(Readback::band_count).sum();
+    let mapped: Vec<MapResult> = results.try_iter().collect();
+    if let Some((i, _, Err(e))) = mapped.iter().find(|m| m.2.is_err()) {
+        readbacks.iter().for_each(Readback::unmap);
+        return Err(NodeError::environment(node, format!("cannot map output `{}`: {e}", readbacks[*i].name)));
+    }
+    if mapped.len() != expected {
+        readbacks.iter().for_each(Readback::unmap);
+        return Err(NodeError::internal(node, format!("{} of {expected} readback buffers were mapped", mapped.len())));
+    }
+    Ok(())
+}
 
 impl Readback {
     pub fn new(device: &wgpu::Device, name: &str, slot: usize, format: PixelFormat, size: (u32, u32)) -> Self {
@@ -68,7 +93,7 @@ impl Readback {
     }
 
     /// Asks for every band to be mapped; results arrive on `done` during the device poll.
-    pub fn map(&self, index: usize, done: &mpsc::Sender<MapResult>) {
+    fn map(&self, index: usize, done: &mpsc::Sender<MapResult>) {
         for (b, band) in self.bands.iter().enumerate() {
             let done = done.clone();
             band.buffer.map_async(wgpu::MapMode::Read, .., move |r| {
@@ -78,7 +103,7 @@ impl Readback {
         }
     }
 
-    pub fn band_count(&self) -> usize {
+    fn band_count(&self) -> usize {
         self.bands.len()
     }
 

@@ -270,10 +270,11 @@ pub(crate) fn draw<const N: usize>(
                     for t in bin {
                         let (vs, hand) = &varyings[t.object];
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
+                        let vs = t.vertices.map(|i| &vs[i]);
                         t.setup.scan_multisample(rect, &STANDARD_4X, |m| {
                             let i = ((m.y - y0) * w + m.x) as usize;
                             // Attributes at the pixel centre, so the clip is per pixel, as a discard is.
-                            if frame.mirror.is_some() && frame.clipped(interpolate(vs, t.vertices, m.bary, needs).position) {
+                            if frame.mirror.is_some() && frame.clipped(interpolate(vs, m.bary, needs).position) {
                                 return;
                             }
                             let mut value = None;
@@ -282,7 +283,7 @@ pub(crate) fn draw<const N: usize>(
                                     depth[i * 4 + s] = m.depth[s];
                                     let f = Fragment { x: m.x, y: m.y, depth: m.depth[s], bary: m.bary, front_facing: m.front_facing };
                                     // Shaded once per pixel and triangle, as MSAA does (depth aside).
-                                    let v = *value.get_or_insert_with(|| (interpolate(vs, t.vertices, m.bary, needs), f));
+                                    let v = *value.get_or_insert_with(|| (interpolate(vs, m.bary, needs), f));
                                     let texel = &mut texels[i * 4 + s];
                                     shader.shade(&Fragment { depth: m.depth[s], ..v.1 }, &v.0, &hit, |o, value| texel[o] = value);
                                 }
@@ -332,12 +333,14 @@ pub(crate) fn draw<const N: usize>(
                             });
                             continue;
                         }
+                        // The triangle's vertices, looked up once for all its fragments.
+                        let vs = t.vertices.map(|i| &vs[i]);
                         t.setup.scan(rect, |f| {
                             let i = ((f.y - y0) * w + f.x) as usize;
                             if !(f.depth < depth[i]) || !shader.accepts(&f) {
                                 return;
                             }
-                            let v = interpolate(vs, t.vertices, f.bary, needs);
+                            let v = interpolate(vs, f.bary, needs);
                             // A discarded fragment writes nothing, depth included.
                             if frame.clipped(v.position) {
                                 return;
@@ -398,10 +401,10 @@ fn hit_of<'a>(job: &'a RasterJob, frame: &FrameSetup, object: usize, handedness:
     Hit { object, handedness, material: &job.scene.materials[material_index], material_index }
 }
 
-/// A triangle's vertex attributes that `needs` names, blended by barycentric weights.
+/// A triangle's vertex attributes (of its vertices `[a, b, c]`) that `needs` names, blended by
+/// barycentric weights.
 #[inline(always)]
-fn interpolate(vs: &[Varyings], vertices: [usize; 3], bary: [f32; 3], needs: Needs) -> Varyings {
-    let [a, b, c] = vertices.map(|i| &vs[i]);
+fn interpolate([a, b, c]: [&Varyings; 3], bary: [f32; 3], needs: Needs) -> Varyings {
     let [l0, l1, l2] = bary;
     let mix3 = |on: bool, p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| if on { p * l0 + q * l1 + r * l2 } else { glam::Vec3::ZERO };
     Varyings {

@@ -14,7 +14,7 @@ use mirage_core::{ContextDims, PixelFormat};
 use petgraph::Direction;
 use petgraph::graph::NodeIndex;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::{BTreeSet, BinaryHeap, HashMap};
 
 pub fn compile(graph: &Graph) -> Result<Plan, Diagnostics> {
     let live = live_nodes(graph);
@@ -174,7 +174,10 @@ fn live_nodes(graph: &Graph) -> Vec<bool> {
     live
 }
 
-/// Kahn's algorithm over live nodes; among ready nodes the one declared first runs first.
+/// Kahn's algorithm over live nodes. Where the node just scheduled can start or continue a fused
+/// run (it writes rows or is per-pixel), a ready per-pixel node that reads it runs next, so that
+/// an unrelated node does not cut the chain (passes fuse runs of consecutive steps: `fuse`);
+/// otherwise, among ready nodes the one declared first runs first.
 fn schedule(graph: &Graph, live: &[bool]) -> Vec<NodeIndex> {
     let mut pending = vec![0usize; graph.dag.node_count()];
     for e in graph.dag.edge_indices() {
@@ -185,15 +188,20 @@ fn schedule(graph: &Graph, live: &[bool]) -> Vec<NodeIndex> {
             pending[to.index()] += 1;
         }
     }
-    let mut ready: BinaryHeap<Reverse<NodeIndex>> =
-        graph.dag.node_indices().filter(|n| live[n.index()] && pending[n.index()] == 0).map(Reverse).collect();
-    let mut order = Vec::with_capacity(live.iter().filter(|l| **l).count());
-    while let Some(Reverse(n)) = ready.pop() {
+    let mut ready: BTreeSet<NodeIndex> = graph.dag.node_indices().filter(|n| live[n.index()] && pending[n.index()] == 0).collect();
+    let mut order: Vec<NodeIndex> = Vec::with_capacity(live.iter().filter(|l| **l).count());
+    let continues = |last: NodeIndex, n: NodeIndex| {
+        matches!(graph.dag[last].spec.fusion, Fusion::PerPixel | Fusion::Rows)
+            && graph.dag[n].spec.fusion == Fusion::PerPixel
+            && graph.dag.neighbors_directed(n, Direction::Incoming).any(|p| p == last)
+    };
+    while let Some(n) = order.last().and_then(|&last| ready.iter().copied().find(|&n| continues(last, n))).or_else(|| ready.first().copied()) {
+        ready.remove(&n);
         order.push(n);
         for next in graph.dag.neighbors_directed(n, Direction::Outgoing) {
             pending[next.index()] -= 1;
             if pending[next.index()] == 0 && live[next.index()] {
-                ready.push(Reverse(next));
+                ready.insert(next);
             }
         }
     }

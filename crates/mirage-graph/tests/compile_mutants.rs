@@ -387,6 +387,18 @@ fn the_verifier_follows_the_subframe_loops() {
 }
 
 #[test]
+fn a_node_declared_between_two_steps_of_a_chain_does_not_cut_it() {
+    // Declared in the order a, p1, c, p2: run in it, `c` would split p1 → p2 into two runs of one.
+    let p = graph((4, 4), r#""a": Source, "p1": PMix(a: "a", b: "a"), "c": Source, "p2": PMix(a: "p1", b: "p1"), "out": Mix(a: "p2", b: "c")"#, r#""out": "out""#);
+    assert_eq!(names(&p, &p.top_steps), ["a", "p1", "p2", "c", "out"]);
+    let [pass] = &p.fused[..] else { panic!("one fused pass: {p}") };
+    assert_eq!(names(&p, &pass.steps), ["p1", "p2"]);
+    // Otherwise the declared order stands: a node that starts no run is not moved ahead of one declared before it.
+    let p = graph((4, 4), r#""a": Source, "b": Source, "p1": PMix(a: "a", b: "a"), "out": Mix(a: "p1", b: "b")"#, r#""out": "out""#);
+    assert_eq!(names(&p, &p.top_steps), ["a", "b", "p1", "out"]);
+}
+
+#[test]
 fn a_fused_pass_keeps_what_it_reads_and_writes_apart() {
     // Step by step, `a` is dead after p1, so p2 could take its slot; fused, p1 reads `a` band by
     // band while p2 writes, so they must not share one.

@@ -42,7 +42,7 @@ pub trait PixelKernel: Send + Sync {
 /// Where a node that writes rows (a raster) hands each band of its outputs once it is done.
 pub struct Bands<'a> {
     rows: u32,
-    sink: &'a (dyn Fn(usize, &mut [&mut [Rgba]]) + Sync),
+    sink: &'a (dyn Fn(usize, &mut [&mut [Rgba]], Option<&[[u32; 2]]>) + Sync),
 }
 
 impl<'a> Bands<'a> {
@@ -53,7 +53,14 @@ impl<'a> Bands<'a> {
     /// Band `band` of every declared output is final: `outputs[o]` holds its rows one after
     /// another (empty for a culled output). Each band is handed over exactly once.
     pub fn done(&self, band: usize, outputs: &mut [&mut [Rgba]]) {
-        (self.sink)(band, outputs)
+        (self.sink)(band, outputs, None)
+    }
+
+    /// [`done`](Self::done), saying which columns `[x0, x1)` of each row of the band were drawn:
+    /// outside them every output holds one texel in every pixel of the row (the band was cleared
+    /// to it), which a fused chain then need not compare pixel by pixel.
+    pub fn done_drawn(&self, band: usize, outputs: &mut [&mut [Rgba]], drawn: &[[u32; 2]]) {
+        (self.sink)(band, outputs, Some(drawn))
     }
 }
 
@@ -62,7 +69,7 @@ impl<'a> Bands<'a> {
 pub fn store_bands<R>(outputs: &mut [StoredImage], rows: u32, f: impl FnOnce(&Bands<'_>) -> R) -> R {
     let width = outputs.iter().map(|o| o.width()).max().unwrap_or(0) as usize;
     let bands = split_bands(outputs, width * rows as usize);
-    let sink = |band: usize, done: &mut [&mut [Rgba]]| {
+    let sink = |band: usize, done: &mut [&mut [Rgba]], _: Option<&[[u32; 2]]>| {
         if let Some(targets) = bands.get(band) {
             let mut targets = targets.lock().unwrap_or_else(|e| e.into_inner());
             for (target, done) in targets.iter_mut().zip(done.iter()) {
@@ -263,7 +270,7 @@ impl CpuExecution {
                     let runs = layout.head.is_some()
                         && kernels.iter().all(|k| !k.reads_position())
                         && layout.sources.iter().flatten().all(|s| matches!(s, Source::Head(_) | Source::Buffer(_) | Source::Unconnected));
-                    let band = |band: usize, head_outputs: &mut [&mut [Rgba]]| {
+                    let band = |band: usize, head_outputs: &mut [&mut [Rgba]], drawn: Option<&[[u32; 2]]>| {
                         let y0 = band * BAND_ROWS as usize;
                         let rows = (BAND_ROWS as usize).min(h as usize - y0);
                         let len = rows * width;
@@ -297,7 +304,8 @@ impl CpuExecution {
                                 }
                                 let segments = if runs {
                                     let head_rows = Held::collect(head_outputs.iter().filter(|o| !o.is_empty()).map(|o| &o[span.clone()]));
-                                    Segments::of(&head_rows, width)
+                                    let drawn = drawn.and_then(|d| d.get(row)).map(|&[x0, x1]| [x0 as usize, x1 as usize]);
+                                    Segments::of(&head_rows, width, drawn)
                                 } else {
                                     Segments::whole(width)
                                 };
@@ -364,7 +372,7 @@ impl CpuExecution {
                             self.pool.install(|| node.run_bands(&mut pass, &Bands { rows: BAND_ROWS, sink: &band }))
                         }
                         _ => {
-                            self.pool.install(|| (0..h.div_ceil(BAND_ROWS) as usize).into_par_iter().for_each(|b| band(b, &mut [])));
+                            self.pool.install(|| (0..h.div_ceil(BAND_ROWS) as usize).into_par_iter().for_each(|b| band(b, &mut [], None)));
                             Ok(())
                         }
                     }

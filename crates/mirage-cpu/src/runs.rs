@@ -42,26 +42,41 @@ impl Segments {
     }
 
     /// The segments of a row of `len` pixels whose values are `rows[i][x]`: stretches equal bit
-    /// for bit in every row are uniform, the rest varying. Found by comparing pixels
-    /// [`MIN_RUN`] apart, so that a varying row costs one comparison per `MIN_RUN` pixels: every
-    /// stretch of at least 2·`MIN_RUN` pixels is found (it holds two such pixels), some shorter
-    /// ones are not (and are computed pixel by pixel).
-    pub fn of(rows: &[&[Rgba]], len: usize) -> Self {
+    /// for bit in every row are uniform, the rest varying. With `drawn` (columns `[x0, x1)`), the
+    /// pixels outside it are known to be equal (a raster's band cleared there and drawn only
+    /// inside) and are not compared. Found by comparing pixels [`MIN_RUN`] apart, so that a
+    /// varying row costs one comparison per `MIN_RUN` pixels: every stretch of at least
+    /// 2·`MIN_RUN` pixels is found (it holds two such pixels), some shorter ones are not (and are
+    /// computed pixel by pixel).
+    pub fn of(rows: &[&[Rgba]], len: usize, drawn: Option<[usize; 2]>) -> Self {
         let mut s = Segments { items: [Segment::default(); MAX_SEGMENTS], len: 0 };
         if rows.iter().any(|r| r.len() < len) {
             s.push(Segment { start: 0, end: len, uniform: false });
             return s;
         }
-        let rows = Held::collect(rows.iter().map(|r| bytemuck::cast_slice::<Rgba, [u32; 4]>(&r[..len])));
+        let [from, to] = drawn.map_or([0, len], |[x0, x1]| [x0.min(len), x1.clamp(x0.min(len), len)]);
+        if from > 0 {
+            s.push(Segment { start: 0, end: from, uniform: true });
+        }
+        s.scan(rows, from, to);
+        if to < len {
+            s.push(Segment { start: to, end: len, uniform: true });
+        }
+        s
+    }
+
+    /// The segments of columns `from..to` of the rows (see [`of`](Self::of)).
+    fn scan(&mut self, rows: &[&[Rgba]], from: usize, to: usize) {
+        let rows = Held::collect(rows.iter().map(|r| bytemuck::cast_slice::<Rgba, [u32; 4]>(&r[..to])));
         let same = |a: usize, b: usize| rows.iter().all(|r| r[a] == r[b]);
         let stretch_end = |x: usize, limit: usize| rows.iter().fold(limit, |end, r| stretch_end(r, x, end));
-        let (mut x, mut varying) = (0, 0);
-        while x + MIN_RUN < len {
+        let (mut x, mut varying) = (from, from);
+        while x + MIN_RUN < to {
             if !same(x, x + MIN_RUN) {
                 x += MIN_RUN;
                 continue;
             }
-            let end = stretch_end(x, len);
+            let end = stretch_end(x, to);
             if end <= x + MIN_RUN {
                 // Something between the two differs.
                 x += MIN_RUN;
@@ -72,16 +87,15 @@ impl Segments {
                 start -= 1;
             }
             if varying < start {
-                s.push(Segment { start: varying, end: start, uniform: false });
+                self.push(Segment { start: varying, end: start, uniform: false });
             }
-            s.push(Segment { start, end, uniform: true });
+            self.push(Segment { start, end, uniform: true });
             varying = end;
             x = end;
         }
-        if varying < len {
-            s.push(Segment { start: varying, end: len, uniform: false });
+        if varying < to {
+            self.push(Segment { start: varying, end: to, uniform: false });
         }
-        s
     }
 
     /// Appends `segment`; past the capacity the last segment grows to its end, varying.
@@ -129,7 +143,11 @@ mod tests {
     use super::*;
 
     fn segments(rows: &[&[Rgba]], len: usize) -> Vec<(usize, usize, bool)> {
-        Segments::of(rows, len).iter().map(|s| (s.start, s.end, s.uniform)).collect()
+        Segments::of(rows, len, None).iter().map(|s| (s.start, s.end, s.uniform)).collect()
+    }
+
+    fn segments_drawn(rows: &[&[Rgba]], len: usize, drawn: [usize; 2]) -> Vec<(usize, usize, bool)> {
+        Segments::of(rows, len, Some(drawn)).iter().map(|s| (s.start, s.end, s.uniform)).collect()
     }
 
     #[test]
@@ -149,6 +167,17 @@ mod tests {
     }
 
     #[test]
+    fn columns_outside_the_drawn_ones_are_uniform_unseen() {
+        // Outside [10, 50) the values differ, but the caller vouches that they do not: only the
+        // drawn columns are compared.
+        let row: Vec<Rgba> = (0..60).map(|x| if (10..50).contains(&x) { [1.0; 4] } else { [x as f32; 4] }).collect();
+        assert_eq!(segments_drawn(&[&row], 60, [10, 50]), [(0, 10, true), (10, 50, true), (50, 60, true)]);
+        // Nothing drawn: one uniform stretch; drawn past the row: clamped to it.
+        assert_eq!(segments_drawn(&[&row], 60, [60, 0]), [(0, 60, true)]);
+        assert_eq!(segments_drawn(&[&row], 60, [0, 100]), segments(&[&row], 60));
+    }
+
+    #[test]
     fn bits_decide_not_values() {
         // −0 and +0 are equal values but different bits; a NaN equals itself bit for bit.
         let mut row: Vec<Rgba> = vec![[f32::NAN; 4]; 40];
@@ -161,7 +190,7 @@ mod tests {
     fn segments_cover_the_row_in_order_past_the_capacity() {
         // Alternating stretches of 2·MIN_RUN (each found): more than the capacity.
         let row: Vec<Rgba> = (0..MIN_RUN * 200).map(|x| [(x / (2 * MIN_RUN) % 2) as f32; 4]).collect();
-        let s: Vec<Segment> = Segments::of(&[&row], row.len()).iter().copied().collect();
+        let s: Vec<Segment> = Segments::of(&[&row], row.len(), None).iter().copied().collect();
         assert_eq!(s.len(), MAX_SEGMENTS);
         assert_eq!(s[0].start, 0);
         assert_eq!(s.last().map(|l| (l.end, l.uniform)), Some((row.len(), false)));

@@ -264,7 +264,9 @@ pub(crate) fn draw<const N: usize>(
                 let (outs, depth) = buffers.split_at_mut(N);
                 let depth = &mut depth[0].as_flattened_mut()[..pixels * samples];
                 depth.fill(1.0);
-                if samples == 4 {
+                // Per row of a band cleared to `clear`: the columns its triangles' boxes touch
+                // (outside them the row holds `clear`), for the fused chain behind the draw.
+                let drawn = if samples == 4 {
                     // Four samples a pixel: depth and texels per sample, averaged at the end.
                     let mut texels: Vec<[Rgba; N]> = vec![*clear; pixels * 4];
                     for t in bin {
@@ -297,16 +299,27 @@ pub(crate) fn draw<const N: usize>(
                             }
                         }
                     }
+                    None
                 } else {
-                    if !shader.begin_band(y0, rows, outs, depth) {
+                    let cleared = !shader.begin_band(y0, rows, outs, depth);
+                    if cleared {
                         for (out, value) in outs.iter_mut().zip(clear) {
                             out.fill(*value);
                         }
                     }
+                    let mut drawn = [[w, 0]; BAND_ROWS as usize];
+                    let track = cleared && rows <= BAND_ROWS;
                     // The last object's uniform texels: an object's triangles come one after
                     // another, and its texels are the same for all of them.
                     let mut last_uniform: Option<(usize, Option<[Rgba; N]>)> = None;
                     for t in bin {
+                        let [x0, ty0, x1, ty1] = t.setup.bounds;
+                        if track {
+                            // The bin holds the triangles whose boxes meet the band's rows.
+                            for d in &mut drawn[(ty0.max(y0) - y0) as usize..(ty1.min(y0 + rows) - y0) as usize] {
+                                *d = [d[0].min(x0), d[1].max(x1)];
+                            }
+                        }
                         let (vs, hand) = &varyings[t.object];
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
                         // Texels the same for every fragment (no shading per fragment), or a
@@ -351,8 +364,12 @@ pub(crate) fn draw<const N: usize>(
                             shader.shade(&f, &v, &hit, |o, value| combine_at(shader, outs, o, i, value));
                         });
                     }
+                    track.then_some(drawn)
+                };
+                match &drawn {
+                    Some(drawn) => bands.done_drawn(band, outs, drawn),
+                    None => bands.done(band, outs),
                 }
-                bands.done(band, outs);
             });
         });
 }

@@ -283,12 +283,25 @@ impl Places {
     /// Whether a read of `p`'s outputs at `place` sees the value `p` computed in the reader's own
     /// context: `p` runs in that place (earlier in the same loop), or in every place that
     /// encloses it (before the loop started, and not again inside it).
+    /// A loop nested in `place` that re-runs `p` leaves `p`'s slot holding one of its own
+    /// subframes' values, so a read at `place` sees `p` only where no such loop exists.
     fn sees(&self, p: usize, place: Place) -> bool {
-        self.runs_in[p].contains(&place)
-            || match place {
-                Place::Top => false,
-                Place::Region { driver } => !self.runs_in[driver].is_empty() && self.runs_in[driver].iter().all(|&q| self.sees(p, q)),
-            }
+        let rerun_inside = self.runs_in[p].iter().any(|&q| self.nested_in(q, place));
+        !rerun_inside
+            && (self.runs_in[p].contains(&place)
+                || match place {
+                    Place::Top => false,
+                    Place::Region { driver } => !self.runs_in[driver].is_empty() && self.runs_in[driver].iter().all(|&q| self.sees(p, q)),
+                })
+    }
+
+    /// Whether `inner` is a loop that runs within `outer`: its driver runs in `outer`, or in a
+    /// loop that does.
+    fn nested_in(&self, inner: Place, outer: Place) -> bool {
+        match inner {
+            Place::Top => false,
+            Place::Region { driver } => self.runs_in[driver].iter().any(|&q| q == outer || self.nested_in(q, outer)),
+        }
     }
 
     /// The top-level positions (step indices) in whose span step `s` runs: its own for a

@@ -232,3 +232,25 @@ fn reads_from_outside_a_region_are_rejected() {
     .unwrap();
     verify(&plan).unwrap();
 }
+
+#[test]
+fn a_read_after_a_nested_loop_that_re_runs_its_producer_is_rejected() {
+    // Found by `every_compiled_plan_verifies`: `n8` runs in each subframe of `n9` (offset) and
+    // reads `n1` (time), which runs once per subframe of `n11` (time) but also inside `n5`'s time
+    // loop, nested in `n9`'s and run before `n8`: its slot then holds `n5`'s last time, not
+    // `n11`'s. The compiler accepted it and its own verifier caught the stale read.
+    let text = r#"Graph(size: (4, 4), nodes: {
+  "n0": Source(), "n1": Timed(input: "n0"), "n3": Mix(a: "n1", b: "n1"), "n4": Shifted(input: "n3"),
+  "n5": AccT(input: "n4"), "n7": Mix(a: "n5", b: "n5"), "n8": Mix(a: "n7", b: "n1"), "n9": AccO(input: "n8"),
+  "n10": Source(), "n11": AccT(input: "n9"), "n12": Mix(a: "n10", b: "n11"),
+}, outputs: { "o0": "n12" })"#;
+    let reg = registry();
+    let mut sources = SourceMap::default();
+    let id = sources.add("nested.ron", text, None);
+    let doc = parse_document(id, Path::new("."), &reg, &Default::default(), &sources).expect("parses");
+    let graph = resolve(&doc, &reg, &Limits::default(), &mut sources).expect("resolves");
+    let Err(d) = compile(&graph) else { panic!("compiled a plan whose `n8` reads another subframe's `n1`") };
+    let message = d.render(&sources);
+    assert!(message.contains("node `n8`: reads `n1.out`, which `n5` re-runs for every subframe"), "{message}");
+    assert!(d.0.iter().all(|d| d.span.is_some()), "{message}");
+}

@@ -34,9 +34,13 @@ pub(crate) struct Segments {
 }
 
 impl Segments {
+    fn empty() -> Self {
+        Segments { items: [Segment::default(); MAX_SEGMENTS], len: 0 }
+    }
+
     /// One varying segment over a row of `len` pixels.
     pub fn whole(len: usize) -> Self {
-        let mut s = Segments { items: [Segment::default(); MAX_SEGMENTS], len: 0 };
+        let mut s = Self::empty();
         s.push(Segment { start: 0, end: len, uniform: false });
         s
     }
@@ -49,11 +53,10 @@ impl Segments {
     /// 2·`MIN_RUN` pixels is found (it holds two such pixels), some shorter ones are not (and are
     /// computed pixel by pixel).
     pub fn of(rows: &[&[Rgba]], len: usize, drawn: Option<[usize; 2]>) -> Self {
-        let mut s = Segments { items: [Segment::default(); MAX_SEGMENTS], len: 0 };
         if rows.iter().any(|r| r.len() < len) {
-            s.push(Segment { start: 0, end: len, uniform: false });
-            return s;
+            return Self::whole(len);
         }
+        let mut s = Self::empty();
         let [from, to] = drawn.map_or([0, len], |[x0, x1]| [x0.min(len), x1.clamp(x0.min(len), len)]);
         if from > 0 {
             s.push(Segment { start: 0, end: from, uniform: true });
@@ -69,14 +72,15 @@ impl Segments {
     fn scan(&mut self, rows: &[&[Rgba]], from: usize, to: usize) {
         let rows = Held::collect(rows.iter().map(|r| bytemuck::cast_slice::<Rgba, [u32; 4]>(&r[..to])));
         let same = |a: usize, b: usize| rows.iter().all(|r| r[a] == r[b]);
-        let stretch_end = |x: usize, limit: usize| rows.iter().fold(limit, |end, r| stretch_end(r, x, end));
+        // Where the stretch equal to pixel `x` ends in every row.
+        let common_end = |x: usize, limit: usize| rows.iter().fold(limit, |end, r| stretch_end(r, x, end));
         let (mut x, mut varying) = (from, from);
         while x + MIN_RUN < to {
             if !same(x, x + MIN_RUN) {
                 x += MIN_RUN;
                 continue;
             }
-            let end = stretch_end(x, to);
+            let end = common_end(x, to);
             if end <= x + MIN_RUN {
                 // Something between the two differs.
                 x += MIN_RUN;

@@ -515,8 +515,8 @@ impl GpuFused {
             Kind::Forward { pipelines, chain, background } => {
                 let mut groups = vec![chain];
                 let (background, mut background_groups, clear) = match background {
-                    Background::PerPixel { pipeline, chain } => (Some(pipeline), vec![chain], Vec::new()),
-                    Background::Uniform(clear) => (None, Vec::new(), clear.clone()),
+                    Background::PerPixel { pipeline, chain } => (Some(pipeline), vec![chain], &[][..]),
+                    Background::Uniform(clear) => (None, Vec::new(), &clear[..]),
                 };
                 if let Some((a, w)) = state {
                     groups.push(&a.groups[w]);

@@ -196,7 +196,7 @@ pub struct ForwardDraw<'a> {
     pub background: Option<&'a wgpu::RenderPipeline>,
     pub background_groups: Vec<&'a wgpu::BindGroup>,
     /// The targets' clear values, in their order (transparent where this is empty).
-    pub clear: Vec<wgpu::Color>,
+    pub clear: &'a [wgpu::Color],
     /// The pass's targets, in its fragment outputs' order.
     pub targets: Vec<&'a wgpu::TextureView>,
 }

@@ -514,7 +514,7 @@ impl GpuNode for RasterGpu {
         self.scene.write(&pass.gpu.queue, &frame);
         // Every pixel is written: by the objects, or by the background (its clear value, or
         // drawn where no object is).
-        let attachments = mirage_gpu::attachments_cleared_to(&draw.targets, &draw.clear);
+        let attachments = mirage_gpu::attachments_cleared_to(&draw.targets, draw.clear);
         let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
         for (i, group) in draw.groups.iter().enumerate() {
             rpass.set_bind_group(1 + i as u32, *group, &[]);

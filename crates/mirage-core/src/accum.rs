@@ -21,12 +21,39 @@ pub enum AccumOp {
 /// Applies a buffer-changing op (all but `Return`) to one accumulator pixel.
 #[inline]
 pub fn apply(op: AccumOp, acc: Rgba, c: Rgba) -> Rgba {
+    std::array::from_fn(|i| apply_channel(op, acc[i], c[i]))
+}
+
+/// Each op on one channel of the accumulator and of the colour.
+#[inline(always)]
+fn apply_channel(op: AccumOp, acc: f32, c: f32) -> f32 {
     match op {
-        AccumOp::Accum(v) => std::array::from_fn(|i| acc[i] + v * c[i]),
-        AccumOp::Load(v) => c.map(|x| v * x),
-        AccumOp::Mult(v) => acc.map(|x| v * x),
-        AccumOp::Add(v) => acc.map(|x| x + v),
+        AccumOp::Accum(v) => acc + v * c,
+        AccumOp::Load(v) => v * c,
+        AccumOp::Mult(v) => v * acc,
+        AccumOp::Add(v) => acc + v,
         AccumOp::Return(_) => acc,
+    }
+}
+
+/// [`apply`] to a row of accumulator pixels and their colours (as far as both go), the op
+/// decided once for the row rather than per pixel, so that each loop is plain arithmetic over
+/// the channels (it vectorises).
+pub fn apply_row(op: AccumOp, acc: &mut [Rgba], c: &[Rgba]) {
+    #[inline(always)]
+    fn each(acc: &mut [f32], c: &[f32], f: impl Fn(f32, f32) -> f32) {
+        for (a, c) in acc.iter_mut().zip(c) {
+            *a = f(*a, *c);
+        }
+    }
+    let n = acc.len().min(c.len());
+    let (acc, c) = (acc[..n].as_flattened_mut(), c[..n].as_flattened());
+    match op {
+        AccumOp::Accum(v) => each(acc, c, |a, c| apply_channel(AccumOp::Accum(v), a, c)),
+        AccumOp::Load(v) => each(acc, c, |a, c| apply_channel(AccumOp::Load(v), a, c)),
+        AccumOp::Mult(v) => each(acc, c, |a, c| apply_channel(AccumOp::Mult(v), a, c)),
+        AccumOp::Add(v) => each(acc, c, |a, c| apply_channel(AccumOp::Add(v), a, c)),
+        AccumOp::Return(_) => {}
     }
 }
 
@@ -64,6 +91,18 @@ mod tests {
         assert_eq!(apply(AccumOp::Mult(2.0), acc, c), [1.0, 2.0, 4.0, 2.0]);
         assert_eq!(apply(AccumOp::Add(1.0), acc, c), [1.5, 2.0, 3.0, 2.0]);
         assert_eq!(read(acc, 2.0), [1.0, 2.0, 4.0, 2.0]);
+    }
+
+    #[test]
+    fn a_row_is_each_pixel_applied() {
+        let acc: Vec<Rgba> = (0..37).map(|i| [i as f32 * 0.3, -1.5, 7.25, 1.0 / (i + 1) as f32]).collect();
+        let c: Vec<Rgba> = (0..37).map(|i| [0.1, i as f32, -2.0 * i as f32, 0.75]).collect();
+        for op in [AccumOp::Accum(0.0625), AccumOp::Load(0.5), AccumOp::Mult(3.0), AccumOp::Add(-0.25), AccumOp::Return(2.0)] {
+            let mut row = acc.clone();
+            apply_row(op, &mut row, &c);
+            let each: Vec<Rgba> = acc.iter().zip(&c).map(|(a, c)| apply(op, *a, *c)).collect();
+            assert_eq!(row, each, "{op:?}");
+        }
     }
 
     #[test]

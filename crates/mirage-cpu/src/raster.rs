@@ -170,14 +170,11 @@ impl SetupTriangle {
         });
     }
 
-    /// [`scan`](Self::scan) for a shader that reads no attribute: `f(x, y, depth)` for each
-    /// covered pixel centre, the depth the same bits, no barycentrics computed.
-    pub fn scan_depth(&self, rect: [u32; 4], mut f: impl FnMut(u32, u32, f32)) {
-        self.scan_batches::<false>(rect, |y, x, batch, n| {
-            for (j, &depth) in batch.depth[..n].iter().enumerate() {
-                f(x + j as u32, y, depth);
-            }
-        });
+    /// [`scan`](Self::scan) for a shader that reads no attribute, a stretch of a row at a time:
+    /// `f(x, y, depths)` for the covered pixel centres from `(x, y)` on (at most
+    /// [`SPAN_BATCH`] of them), the depths the same bits, no barycentrics computed.
+    pub fn scan_depth(&self, rect: [u32; 4], mut f: impl FnMut(u32, u32, &[f32])) {
+        self.scan_batches::<false>(rect, |y, x, batch, n| f(x, y, &batch.depth[..n]));
     }
 
     /// The covered pixels of each row, a batch at a time: `f(y, x, batch, n)` for the `n`
@@ -199,6 +196,8 @@ impl SetupTriangle {
         let bias = self.top_left.map(|tl| if tl { 0 } else { -1 });
         let step = edges.map(|(_, d)| -d[1] * ONE);
         let identity = self.bary == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        // Once per triangle: each batch writes its `n` pixels before `f` reads them.
+        let mut batch = SpanBatch::default();
         for y in y0..y1 {
             let py = ((y as i64) << SUBPIXEL_BITS) + ONE / 2;
             let px0 = ((x0 as i64) << SUBPIXEL_BITS) + ONE / 2;
@@ -223,7 +222,6 @@ impl SetupTriangle {
             let e_first = [0, 1, 2].map(|i| e0[i] + step[i] * (first - x0 as i64));
             // The span in batches: weights, depth and barycentrics of a batch in loops over
             // arrays, which vectorise, then the fragments one by one.
-            let mut batch = SpanBatch::default();
             let mut x = first;
             while x <= last {
                 let n = ((last - x + 1) as usize).min(SPAN_BATCH);
@@ -263,10 +261,13 @@ impl SetupTriangle {
             // `weights` at each pixel centre from the row's constant parts: the same operations
             // in the same order, so the same bits.
             (Some(row), Some((_, inv_area))) => {
+                // The pixel centres: x + ½ and the lane offsets are exact in f64, so their sum is
+                // (x + j) + ½ exactly, without a 64-bit integer conversion per lane (AVX2 has none).
+                let centre = x as f64 + 0.5;
                 for (i, l) in l.iter_mut().enumerate() {
                     let (across, dy, ax) = row.along[i];
-                    for (j, l) in l[..n].iter_mut().enumerate() {
-                        let px = (x + j as i64) as f64 + 0.5;
+                    for (l, lane) in l[..n].iter_mut().zip(LANE_OFFSETS) {
+                        let px = centre + lane;
                         *l = ((across - dy * (px - ax)) * inv_area) as f32;
                     }
                 }
@@ -297,7 +298,18 @@ impl SetupTriangle {
 }
 
 /// Pixels of a span computed together.
-const SPAN_BATCH: usize = 32;
+pub const SPAN_BATCH: usize = 32;
+
+/// 0, 1, 2, … : the offset of each pixel of a batch from its first.
+const LANE_OFFSETS: [f64; SPAN_BATCH] = {
+    let mut lanes = [0.0; SPAN_BATCH];
+    let mut j = 0;
+    while j < SPAN_BATCH {
+        lanes[j] = j as f64;
+        j += 1;
+    }
+    lanes
+};
 
 /// Depth and barycentrics of up to [`SPAN_BATCH`] pixels of a span.
 struct SpanBatch {
@@ -605,7 +617,7 @@ mod tests {
                 let mut full = Vec::new();
                 t.scan([0, 0, size.0, size.1], |f| full.push((f.x, f.y, f.depth.to_bits())));
                 let mut depth_only = Vec::new();
-                t.scan_depth([0, 0, size.0, size.1], |x, y, depth| depth_only.push((x, y, depth.to_bits())));
+                t.scan_depth([0, 0, size.0, size.1], |x, y, depths| depth_only.extend(depths.iter().enumerate().map(|(j, d)| (x + j as u32, y, d.to_bits()))));
                 assert_eq!(depth_only, full);
             }
         }

@@ -1,5 +1,5 @@
 use super::{AccumSettings, Buffer};
-use mirage_core::accum::{AccumOp, accum_kahan, apply};
+use mirage_core::accum::{AccumOp, accum_kahan, apply, apply_row};
 use mirage_core::{PixelFormat, Rgba, SubframeContext};
 use mirage_cpu::{BandAdder, CpuNode, CpuPass, par_rows, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
@@ -57,9 +57,7 @@ impl AccumulateCpu {
                                 a.iter_mut().for_each(|a| *a = apply(AccumOp::Mult(mult), *a, *a));
                                 format.quantize(a);
                             }
-                            for (a, c) in a.iter_mut().zip(c) {
-                                *a = apply(op, *a, *c);
-                            }
+                            apply_row(op, a, c);
                             format.quantize(a);
                         })
                     })

@@ -4,7 +4,7 @@
 
 use super::{FrameSetup, RasterJob, Varyings, background, tangent_vector, texel, transform_vertex};
 use mirage_core::Rgba;
-use mirage_cpu::raster::{Cull, Fragment, FrontFace, STANDARD_4X, SetupTriangle, setup};
+use mirage_cpu::raster::{Cull, Fragment, FrontFace, SPAN_BATCH, STANDARD_4X, SetupTriangle, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, Held, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Material;
@@ -335,9 +335,7 @@ pub(crate) fn draw<const N: usize>(
                         };
                         // Two calls, so that each closure stays small enough to inline.
                         if let Some(values) = uniform {
-                            scan_depth_only(&t.setup, rect, y0, w, depth, outs, shader, |_, outs, i| {
-                                values.iter().enumerate().for_each(|(o, v)| combine_at(shader, outs, o, i, *v));
-                            });
+                            scan_uniform(&t.setup, rect, y0, w, depth, outs, shader, &values);
                             continue;
                         }
                         if !needs.any() {
@@ -389,16 +387,71 @@ fn scan_depth_only<const N: usize, S: FragmentShader<N>>(
     shader: &S,
     mut fill: impl FnMut(&Fragment, &mut [&mut [Rgba]], usize),
 ) {
-    setup.scan_depth(rect, |x, y, d| {
-        let i = ((y - y0) * w + x) as usize;
-        let f = Fragment { x, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
-        if !(d < depth[i]) || !shader.accepts(&f) {
+    setup.scan_depth(rect, |x, y, depths| {
+        let start = ((y - y0) * w + x) as usize;
+        // The stretch's depth texels bounds-checked once, not per fragment.
+        let Some(stored) = depth.get_mut(start..start + depths.len()) else {
             return;
+        };
+        for (j, (&d, stored)) in depths.iter().zip(stored).enumerate() {
+            let f = Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
+            if !(d < *stored) || !shader.accepts(&f) {
+                continue;
+            }
+            if shader.writes_depth() {
+                *stored = d;
+            }
+            fill(&f, outs, start + j);
         }
-        if shader.writes_depth() {
-            depth[i] = d;
+    });
+}
+
+/// The covered pixels of `setup` for texels that are the same at every fragment (`values`,
+/// one per output), a stretch of a row at a time: the depth test of the stretch's fragments
+/// first, then each live output's texels combined where it passed (the fragments in the same
+/// order per output, so the same texels as one fragment at a time).
+#[allow(clippy::too_many_arguments)]
+fn scan_uniform<const N: usize, S: FragmentShader<N>>(
+    setup: &SetupTriangle,
+    rect: [u32; 4],
+    y0: u32,
+    w: u32,
+    depth: &mut [f32],
+    outs: &mut [&mut [Rgba]],
+    shader: &S,
+    values: &[Rgba; N],
+) {
+    // The live outputs, listed once for the triangle.
+    let mut live = [(0, [0.0; 4]); N];
+    let mut count = 0;
+    for (o, value) in values.iter().enumerate() {
+        if !outs[o].is_empty() {
+            live[count] = (o, *value);
+            count += 1;
         }
-        fill(&f, outs, i);
+    }
+    let live = &live[..count];
+    setup.scan_depth(rect, |x, y, depths| {
+        let start = ((y - y0) * w + x) as usize;
+        let n = depths.len();
+        let Some(stored) = depth.get_mut(start..start + n) else {
+            return;
+        };
+        let mut passed = [false; SPAN_BATCH];
+        for (j, ((&d, stored), passed)) in depths.iter().zip(stored).zip(&mut passed).enumerate() {
+            let f = Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
+            *passed = d < *stored && shader.accepts(&f);
+            if *passed && shader.writes_depth() {
+                *stored = d;
+            }
+        }
+        for &(o, value) in live {
+            if let Some(texels) = outs[o].get_mut(start..start + n) {
+                for (texel, _) in texels.iter_mut().zip(&passed).filter(|(_, p)| **p) {
+                    shader.combine(o, value, texel);
+                }
+            }
+        }
     });
 }
 

@@ -38,8 +38,24 @@ fn apply_channel(op: AccumOp, acc: f32, c: f32) -> f32 {
 
 /// [`apply`] to a row of accumulator pixels and their colours (as far as both go), the op
 /// decided once for the row rather than per pixel, so that each loop is plain arithmetic over
-/// the channels (it vectorises).
+/// the channels (it vectorises; with AVX where the CPU has it, eight channels at a time).
 pub fn apply_row(op: AccumOp, acc: &mut [Rgba], c: &[Rgba]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX, checked just above.
+        return unsafe { apply_row_avx(op, acc, c) };
+    }
+    apply_row_portable(op, acc, c)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn apply_row_avx(op: AccumOp, acc: &mut [Rgba], c: &[Rgba]) {
+    apply_row_portable(op, acc, c)
+}
+
+#[inline(always)]
+fn apply_row_portable(op: AccumOp, acc: &mut [Rgba], c: &[Rgba]) {
     #[inline(always)]
     fn each(acc: &mut [f32], c: &[f32], f: impl Fn(f32, f32) -> f32) {
         for (a, c) in acc.iter_mut().zip(c) {

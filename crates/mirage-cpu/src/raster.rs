@@ -256,6 +256,10 @@ impl SetupTriangle {
     #[inline(always)]
     fn span_batch_portable<const BARY: bool>(&self, row: &Option<RowWeights>, x: i64, n: usize, e: [i64; 3], step: [i64; 3], identity: bool, batch: &mut SpanBatch) {
         let n = n.min(SPAN_BATCH);
+        // Whole groups of lanes: loops of a fixed length vectorise with no scalar tail (short
+        // spans are common: a tessellated sphere's triangles cover tens of pixels a row). Lanes
+        // past `n` are computed and never read.
+        let lanes = n.div_ceil(LANE_GROUP) * LANE_GROUP;
         let mut l = [[0.0f32; SPAN_BATCH]; 3];
         match (row, &self.exact) {
             // `weights` at each pixel centre from the row's constant parts: the same operations
@@ -266,9 +270,11 @@ impl SetupTriangle {
                 let centre = x as f64 + 0.5;
                 for (i, l) in l.iter_mut().enumerate() {
                     let (across, dy, ax) = row.along[i];
-                    for (l, lane) in l[..n].iter_mut().zip(LANE_OFFSETS) {
-                        let px = centre + lane;
-                        *l = ((across - dy * (px - ax)) * inv_area) as f32;
+                    for (l, offsets) in l[..lanes].chunks_exact_mut(LANE_GROUP).zip(LANE_OFFSETS.chunks_exact(LANE_GROUP)) {
+                        for (l, lane) in l.iter_mut().zip(offsets) {
+                            let px = centre + lane;
+                            *l = ((across - dy * (px - ax)) * inv_area) as f32;
+                        }
                     }
                 }
             }
@@ -281,16 +287,18 @@ impl SetupTriangle {
             }
         }
         let (z, w) = (self.z, self.inv_w);
-        for j in 0..n {
-            let l = [l[0][j], l[1][j], l[2][j]];
-            batch.depth[j] = l[0] * z[0] + l[1] * z[1] + l[2] * z[2];
-            if BARY {
-                let q = [l[0] * w[0], l[1] * w[1], l[2] * w[2]];
-                let norm = 1.0 / (q[0] + q[1] + q[2]);
-                let m = q.map(|v| v * norm);
-                // An unclipped triangle's vertices are its own: the weights are the barycentrics.
-                for k in 0..3 {
-                    batch.bary[k][j] = if identity { m[k] + 0.0 } else { m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k] };
+        for group in (0..lanes).step_by(LANE_GROUP) {
+            for j in group..group + LANE_GROUP {
+                let l = [l[0][j], l[1][j], l[2][j]];
+                batch.depth[j] = l[0] * z[0] + l[1] * z[1] + l[2] * z[2];
+                if BARY {
+                    let q = [l[0] * w[0], l[1] * w[1], l[2] * w[2]];
+                    let norm = 1.0 / (q[0] + q[1] + q[2]);
+                    let m = q.map(|v| v * norm);
+                    // An unclipped triangle's vertices are its own: the weights are the barycentrics.
+                    for k in 0..3 {
+                        batch.bary[k][j] = if identity { m[k] + 0.0 } else { m[0] * self.bary[0][k] + m[1] * self.bary[1][k] + m[2] * self.bary[2][k] };
+                    }
                 }
             }
         }
@@ -299,6 +307,9 @@ impl SetupTriangle {
 
 /// Pixels of a span computed together.
 pub const SPAN_BATCH: usize = 32;
+
+/// Lanes computed together inside a batch: eight f32s, one AVX register.
+const LANE_GROUP: usize = 8;
 
 /// 0, 1, 2, … : the offset of each pixel of a batch from its first.
 const LANE_OFFSETS: [f64; SPAN_BATCH] = {

@@ -438,17 +438,24 @@ fn scan_uniform<const N: usize, S: FragmentShader<N>>(
             return;
         };
         let mut passed = [false; SPAN_BATCH];
+        let mut all = true;
         for (j, ((&d, stored), passed)) in depths.iter().zip(stored).zip(&mut passed).enumerate() {
             let f = Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
             *passed = d < *stored && shader.accepts(&f);
             if *passed && shader.writes_depth() {
                 *stored = d;
             }
+            all &= *passed;
         }
         for &(o, value) in live {
             if let Some(texels) = outs[o].get_mut(start..start + n) {
-                for (texel, _) in texels.iter_mut().zip(&passed).filter(|(_, p)| **p) {
-                    shader.combine(o, value, texel);
+                // Mostly every fragment passes (nothing drawn there yet): one plain loop.
+                if all {
+                    texels.iter_mut().for_each(|texel| shader.combine(o, value, texel));
+                } else {
+                    for (texel, _) in texels.iter_mut().zip(&passed).filter(|(_, p)| **p) {
+                        shader.combine(o, value, texel);
+                    }
                 }
             }
         }

@@ -144,11 +144,13 @@ impl CpuNode for AccumulateCpu {
         let storage = &self.storage;
         par_rows(&mut pass.outputs[0], |y, row| {
             let start = y as usize * w;
-            for (x, o) in row.iter_mut().enumerate() {
-                *o = match storage {
-                    Storage::Rounded { acc, .. } | Storage::Kahan { acc, .. } => acc[start + x],
-                    Storage::Float64(acc) => acc[start + x].map(|v| v as f32),
-                };
+            match storage {
+                Storage::Rounded { acc, .. } | Storage::Kahan { acc, .. } => row.copy_from_slice(&acc[start..start + row.len()]),
+                Storage::Float64(acc) => {
+                    for (o, a) in row.iter_mut().zip(&acc[start..]) {
+                        *o = a.map(|v| v as f32);
+                    }
+                }
             }
         });
         // out − sum: what the f32 output leaves out of the buffer's sum.

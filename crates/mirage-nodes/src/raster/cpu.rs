@@ -439,13 +439,13 @@ fn scan_uniform<const N: usize, S: FragmentShader<N>>(
         };
         let mut passed = [false; SPAN_BATCH];
         let mut all = true;
+        // Branch-free (a select, not a conditional store), so that it vectorises.
         for (j, ((&d, stored), passed)) in depths.iter().zip(stored).zip(&mut passed).enumerate() {
             let f = Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
-            *passed = d < *stored && shader.accepts(&f);
-            if *passed && shader.writes_depth() {
-                *stored = d;
-            }
-            all &= *passed;
+            let pass = d < *stored && shader.accepts(&f);
+            *stored = if pass && shader.writes_depth() { d } else { *stored };
+            *passed = pass;
+            all &= pass;
         }
         for &(o, value) in live {
             if let Some(texels) = outs[o].get_mut(start..start + n) {

@@ -8,6 +8,7 @@
 //! so fusing changes no bit of any result.
 
 use crate::execution::CpuExecution;
+use crate::kernel::fill_texels;
 use crate::node::CpuPass;
 use crate::pass_layout::{Source, kernel};
 use crate::runs::Segments;
@@ -339,7 +340,7 @@ impl CpuExecution {
                                             // The stretch's first pixel, as the kernel computed it, for all of it.
                                             if segment.uniform {
                                                 let first = b[part.start];
-                                                b[part.end..span.start + segment.end].fill(first);
+                                                fill_texels(&mut b[part.end..span.start + segment.end], first);
                                             }
                                         }
                                     }

@@ -13,6 +13,6 @@ mod runs;
 pub mod raster;
 
 pub use execution::{CpuBackend, CpuExecution};
-pub use kernel::par_rows;
+pub use kernel::{fill_texels, par_rows};
 pub use fused::{BAND_ROWS, Bands, Held, PixelKernel, run_per_pixel, store_bands, with_band_buffers};
 pub use node::{BandAdder, CpuFactory, CpuNode, CpuNodes, CpuPass, PixelNode};

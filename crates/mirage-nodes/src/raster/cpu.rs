@@ -5,7 +5,7 @@
 use super::{FrameSetup, RasterJob, Varyings, background, tangent_vector, texel, transform_vertex};
 use mirage_core::Rgba;
 use mirage_cpu::raster::{Cull, Fragment, FrontFace, SPAN_BATCH, STANDARD_4X, SetupTriangle, setup};
-use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, Held, store_bands, with_band_buffers};
+use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, Held, fill_texels, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Material;
 use rayon::prelude::*;
@@ -304,7 +304,7 @@ pub(crate) fn draw<const N: usize>(
                     let cleared = !shader.begin_band(y0, rows, outs, depth);
                     if cleared {
                         for (out, value) in outs.iter_mut().zip(clear) {
-                            out.fill(*value);
+                            fill_texels(out, *value);
                         }
                     }
                     let mut drawn = [[w, 0]; BAND_ROWS as usize];

@@ -177,6 +177,13 @@ impl SetupTriangle {
         self.scan_batches::<false>(rect, |y, x, batch, n| f(x, y, &batch.depth[..n]));
     }
 
+    /// [`scan`](Self::scan) a stretch of a row at a time: `f(x, y, batch, n)` for the `n` covered
+    /// pixel centres from `(x, y)` on (at most [`SPAN_BATCH`]), their depths and barycentrics
+    /// in lanes `..n` of `batch`.
+    pub fn scan_spans(&self, rect: [u32; 4], mut f: impl FnMut(u32, u32, &SpanBatch, usize)) {
+        self.scan_batches::<true>(rect, |y, x, batch, n| f(x, y, batch, n));
+    }
+
     /// The covered pixels of each row, a batch at a time: `f(y, x, batch, n)` for the `n`
     /// pixels from `x` on (barycentrics only where `BARY`).
     #[inline(always)]
@@ -322,10 +329,12 @@ const LANE_OFFSETS: [f64; SPAN_BATCH] = {
     lanes
 };
 
-/// Depth and barycentrics of up to [`SPAN_BATCH`] pixels of a span.
-struct SpanBatch {
-    depth: [f32; SPAN_BATCH],
-    bary: [[f32; SPAN_BATCH]; 3],
+/// Depth and barycentrics of up to [`SPAN_BATCH`] pixels of a span, a lane per pixel.
+pub struct SpanBatch {
+    /// NDC depth in [0, 1].
+    pub depth: [f32; SPAN_BATCH],
+    /// Perspective-correct barycentric weights of the original triangle's three vertices.
+    pub bary: [[f32; SPAN_BATCH]; 3],
 }
 
 impl Default for SpanBatch {

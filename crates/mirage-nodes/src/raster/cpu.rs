@@ -2,7 +2,7 @@
 //! rows, then scan the bands in parallel, each into band buffers of its own, and hand each
 //! finished band on (to be stored, or to the fused per-pixel chain that follows the raster).
 
-use super::{FrameSetup, RasterJob, Varyings, background, tangent_vector, texel, transform_vertex};
+use super::{FrameSetup, RasterJob, Varyings, background, depth_texel, tangent_vector, texel, transform_vertex};
 use mirage_core::Rgba;
 use mirage_cpu::raster::{Cull, Fragment, FrontFace, SPAN_BATCH, STANDARD_4X, SetupTriangle, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, Held, fill_texels, store_bands, with_band_buffers};
@@ -100,6 +100,12 @@ pub(crate) trait FragmentShader<const N: usize>: Sync {
         None
     }
 
+    /// The object `hit` names shaded a stretch of fragments at a time, where every live output
+    /// is a constant of the object or depth (see [`SpanShading`]). The same bits as `shade`.
+    fn span_shading(&self, _hit: &Hit<'_>) -> Option<SpanShading<N>> {
+        None
+    }
+
     /// Whether the fragment takes part at all, before the depth test (depth peeling keeps only
     /// those behind the layer peeled before).
     #[inline(always)]
@@ -148,6 +154,38 @@ impl FragmentShader<8> for GBufferShader<'_> {
         self.shade(&f, &Varyings::default(), hit, |o, t| texels[o] = t);
         Some(texels)
     }
+
+    /// Depth varying (an unlit, fogged scene's) and the other live outputs constants of the
+    /// object: the constants computed by `texel` itself, depth by its `depth_texel`.
+    fn span_shading(&self, hit: &Hit<'_>) -> Option<SpanShading<8>> {
+        let varying = self.live[1..=5].iter().any(|&l| l) || (self.live[6] && hit.material.texture.is_some());
+        if varying {
+            return None;
+        }
+        let mut constants = [None; 8];
+        let f = Fragment { x: 0, y: 0, depth: 0.0, bary: [1.0, 0.0, 0.0], front_facing: true };
+        self.shade(&f, &Varyings::default(), hit, |o, t| constants[o] = Some(t));
+        let depth = self.live[0].then(|| {
+            constants[0] = None;
+            DepthLanes { output: 0, eye_from_world: *self.eye_from_world, channels: self.depth_channels }
+        });
+        Some(SpanShading { constants, depth })
+    }
+}
+
+/// How a draw shades an object a stretch of fragments at a time: outputs whose texel is a
+/// constant of the object, and depth, computed in lanes.
+pub(crate) struct SpanShading<const N: usize> {
+    /// The texel of each live output that is the same at every fragment (None: culled, or depth).
+    pub constants: [Option<Rgba>; N],
+    pub depth: Option<DepthLanes>,
+}
+
+/// Depth's output computed in lanes by [`depth_texel`] from the interpolated world position.
+pub(crate) struct DepthLanes {
+    pub output: usize,
+    pub eye_from_world: glam::Mat4,
+    pub channels: u8,
 }
 
 /// Which object a fragment belongs to.
@@ -309,9 +347,9 @@ pub(crate) fn draw<const N: usize>(
                     }
                     let mut drawn = [[w, 0]; BAND_ROWS as usize];
                     let track = cleared && rows <= BAND_ROWS;
-                    // The last object's uniform texels: an object's triangles come one after
-                    // another, and its texels are the same for all of them.
-                    let mut last_uniform: Option<(usize, Option<[Rgba; N]>)> = None;
+                    // The last object's uniform texels or span shading: an object's triangles
+                    // come one after another, and these are the same for all of them.
+                    let (mut last_object, mut uniform, mut lanes) = (None, None, None);
                     for t in bin {
                         let [x0, ty0, x1, ty1] = t.setup.bounds;
                         if track {
@@ -325,17 +363,18 @@ pub(crate) fn draw<const N: usize>(
                         // Texels the same for every fragment (no shading per fragment), or a
                         // shader that reads no attribute: depth alone, no barycentrics (through a
                         // mirror every fragment's position decides its clip, so never).
-                        let uniform = match last_uniform {
-                            Some((object, uniform)) if object == t.object => uniform,
-                            _ => {
-                                let uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
-                                last_uniform = Some((t.object, uniform));
-                                uniform
-                            }
-                        };
-                        // Two calls, so that each closure stays small enough to inline.
-                        if let Some(values) = uniform {
-                            scan_uniform(&t.setup, rect, y0, w, depth, outs, shader, &values);
+                        if last_object != Some(t.object) {
+                            last_object = Some(t.object);
+                            uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
+                            lanes = if uniform.is_none() && frame.mirror.is_none() { shader.span_shading(&hit) } else { None };
+                        }
+                        // Separate calls, so that each closure stays small enough to inline.
+                        if let Some(values) = &uniform {
+                            scan_uniform(&t.setup, rect, y0, w, depth, outs, shader, values);
+                            continue;
+                        }
+                        if let Some(shading) = &lanes {
+                            scan_lanes(&t.setup, rect, y0, w, depth, outs, shader, shading, t.vertices.map(|i| vs[i].position));
                             continue;
                         }
                         if !needs.any() {
@@ -421,45 +460,112 @@ fn scan_uniform<const N: usize, S: FragmentShader<N>>(
     shader: &S,
     values: &[Rgba; N],
 ) {
-    // The live outputs, listed once for the triangle.
-    let mut live = [(0, [0.0; 4]); N];
-    let mut count = 0;
-    for (o, value) in values.iter().enumerate() {
-        if !outs[o].is_empty() {
-            live[count] = (o, *value);
-            count += 1;
-        }
-    }
-    let live = &live[..count];
+    let constants = Constants::live(outs, &values.map(Some));
     setup.scan_depth(rect, |x, y, depths| {
         let start = ((y - y0) * w + x) as usize;
-        let n = depths.len();
+        let Some(stored) = depth.get_mut(start..start + depths.len()) else {
+            return;
+        };
+        let (passed, all) = depth_test(shader, setup.front_facing, x, y, depths, stored);
+        for &(o, value) in constants.iter() {
+            combine_where(shader, outs, o, start, depths.len(), &passed, all, |_| value);
+        }
+    });
+}
+
+/// The covered pixels of `setup` shaded as `shading` says, a stretch of a row at a time: the
+/// depth test first, then depth's texels from the world position interpolated in lanes
+/// (`positions`: the triangle's vertices'), then the constants.
+#[allow(clippy::too_many_arguments)]
+fn scan_lanes<const N: usize, S: FragmentShader<N>>(
+    setup: &SetupTriangle,
+    rect: [u32; 4],
+    y0: u32,
+    w: u32,
+    depth: &mut [f32],
+    outs: &mut [&mut [Rgba]],
+    shader: &S,
+    shading: &SpanShading<N>,
+    positions: [glam::Vec3; 3],
+) {
+    let constants = Constants::live(outs, &shading.constants);
+    setup.scan_spans(rect, |x, y, batch, n| {
+        let start = ((y - y0) * w + x) as usize;
         let Some(stored) = depth.get_mut(start..start + n) else {
             return;
         };
-        let mut passed = [false; SPAN_BATCH];
-        let mut all = true;
-        // Branch-free (a select, not a conditional store), so that it vectorises.
-        for (j, ((&d, stored), passed)) in depths.iter().zip(stored).zip(&mut passed).enumerate() {
-            let f = Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
-            let pass = d < *stored && shader.accepts(&f);
-            *stored = if pass && shader.writes_depth() { d } else { *stored };
-            *passed = pass;
-            all &= pass;
-        }
-        for &(o, value) in live {
-            if let Some(texels) = outs[o].get_mut(start..start + n) {
-                // Mostly every fragment passes (nothing drawn there yet): one plain loop.
-                if all {
-                    texels.iter_mut().for_each(|texel| shader.combine(o, value, texel));
-                } else {
-                    for (texel, _) in texels.iter_mut().zip(&passed).filter(|(_, p)| **p) {
-                        shader.combine(o, value, texel);
-                    }
-                }
+        let (passed, all) = depth_test(shader, setup.front_facing, x, y, &batch.depth[..n], stored);
+        if let Some(d) = &shading.depth {
+            let mut texels = [[0.0; 4]; SPAN_BATCH];
+            for (j, texel) in texels[..n].iter_mut().enumerate() {
+                let bary = [batch.bary[0][j], batch.bary[1][j], batch.bary[2][j]];
+                *texel = depth_texel(batch.depth[j], blend3(positions, bary), &d.eye_from_world, d.channels);
             }
+            combine_where(shader, outs, d.output, start, n, &passed, all, |j| texels[j]);
+        }
+        for &(o, value) in constants.iter() {
+            combine_where(shader, outs, o, start, n, &passed, all, |_| value);
         }
     });
+}
+
+/// The outputs of `values` that have a band (the live ones) and their texels, listed once per
+/// triangle (the first `count` of the array).
+struct Constants<const N: usize> {
+    list: [(usize, Rgba); N],
+    count: usize,
+}
+
+impl<const N: usize> Constants<N> {
+    fn live(outs: &[&mut [Rgba]], values: &[Option<Rgba>; N]) -> Self {
+        let mut c = Constants { list: [(0, [0.0; 4]); N], count: 0 };
+        for (o, value) in values.iter().enumerate() {
+            if let Some(value) = value.filter(|_| !outs[o].is_empty()) {
+                c.list[c.count] = (o, value);
+                c.count += 1;
+            }
+        }
+        c
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &(usize, Rgba)> {
+        self.list[..self.count].iter()
+    }
+}
+
+/// The depth test of a stretch of fragments from `(x, y)` on against the depth buffer's texels
+/// `stored`, writing the depths that pass where the shader writes depth: which passed, and
+/// whether all did. Branch-free (a select, not a conditional store), so that it vectorises.
+#[inline(always)]
+fn depth_test<const N: usize>(shader: &impl FragmentShader<N>, front_facing: bool, x: u32, y: u32, depths: &[f32], stored: &mut [f32]) -> ([bool; SPAN_BATCH], bool) {
+    let mut passed = [false; SPAN_BATCH];
+    let mut all = true;
+    for (j, ((&d, stored), passed)) in depths.iter().zip(stored).zip(&mut passed).enumerate() {
+        let f = Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing };
+        let pass = d < *stored && shader.accepts(&f);
+        *stored = if pass && shader.writes_depth() { d } else { *stored };
+        *passed = pass;
+        all &= pass;
+    }
+    (passed, all)
+}
+
+/// `texel(j)` combined into output `o`'s texels `start..start + n` where fragment `j` passed
+/// (in order, as one fragment at a time would).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn combine_where<const N: usize>(shader: &impl FragmentShader<N>, outs: &mut [&mut [Rgba]], o: usize, start: usize, n: usize, passed: &[bool; SPAN_BATCH], all: bool, texel: impl Fn(usize) -> Rgba) {
+    let Some(texels) = outs[o].get_mut(start..start + n) else {
+        return;
+    };
+    // Mostly every fragment passes (nothing drawn there yet): one plain loop.
+    if all {
+        texels.iter_mut().enumerate().for_each(|(j, t)| shader.combine(o, texel(j), t));
+    } else {
+        for (j, (t, _)) in texels.iter_mut().zip(passed).enumerate().filter(|(_, (_, p))| **p) {
+            shader.combine(o, texel(j), t);
+        }
+    }
 }
 
 /// A shaded texel of output `o` combined into the band at pixel index `i` (a culled output has
@@ -478,12 +584,18 @@ fn hit_of<'a>(job: &'a RasterJob, frame: &FrameSetup, object: usize, handedness:
     Hit { object, handedness, material: &job.scene.materials[material_index], material_index }
 }
 
+/// Three vertices' values blended by barycentric weights.
+#[inline(always)]
+fn blend3([p, q, r]: [glam::Vec3; 3], [l0, l1, l2]: [f32; 3]) -> glam::Vec3 {
+    p * l0 + q * l1 + r * l2
+}
+
 /// A triangle's vertex attributes (of its vertices `[a, b, c]`) that `needs` names, blended by
 /// barycentric weights.
 #[inline(always)]
 fn interpolate([a, b, c]: [&Varyings; 3], bary: [f32; 3], needs: Needs) -> Varyings {
     let [l0, l1, l2] = bary;
-    let mix3 = |on: bool, p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| if on { p * l0 + q * l1 + r * l2 } else { glam::Vec3::ZERO };
+    let mix3 = |on: bool, p: glam::Vec3, q: glam::Vec3, r: glam::Vec3| if on { blend3([p, q, r], bary) } else { glam::Vec3::ZERO };
     Varyings {
         position: mix3(needs.position, a.position, b.position, c.position),
         normal: mix3(needs.normal, a.normal, b.normal, c.normal),

@@ -277,13 +277,7 @@ pub(crate) fn texel(
     // fogged scene pays for depth and albedo, not for normals, frames and texture coordinates.
     // Of depth, the eye-space point only when something reads eye z or distance (the rest 0).
     if live[0] {
-        let (z, distance) = if depth_channels & 0b0110 != 0 {
-            let eye = eye_from_world.transform_point3(v.position);
-            (-eye.z, if depth_channels & 0b0100 != 0 { eye.length() } else { 0.0 })
-        } else {
-            (0.0, 0.0)
-        };
-        store(0, [ndc_depth, z, distance, 1.0]);
+        store(0, depth_texel(ndc_depth, v.position, eye_from_world, depth_channels));
     }
     if live[1] {
         store(1, [v.position.x, v.position.y, v.position.z, 1.0]);
@@ -316,6 +310,27 @@ pub(crate) fn texel(
     }
 }
 
+/// Depth's texel at a fragment of world position `position`: NDC depth, eye z and the distance
+/// to the eye where `channels` reads them (else 0), coverage 1. The eye-space point on scalars,
+/// in the order of glam's `Mat4::transform_point3` and `Vec3::length` (the bits they give), so
+/// that a loop over a span's fragments vectorises.
+#[inline(always)]
+pub(crate) fn depth_texel(ndc_depth: f32, position: Vec3, eye_from_world: &Mat4, channels: u8) -> [f32; 4] {
+    if channels & 0b0110 == 0 {
+        return [ndc_depth, 0.0, 0.0, 1.0];
+    }
+    let m = eye_from_world;
+    let eye = |r: usize| m.w_axis[r] + (m.z_axis[r] * position.z + (m.y_axis[r] * position.y + m.x_axis[r] * position.x));
+    let z = eye(2);
+    let distance = if channels & 0b0100 != 0 {
+        let (x, y) = (eye(0), eye(1));
+        (x * x + y * y + z * z).sqrt()
+    } else {
+        0.0
+    };
+    [ndc_depth, -z, distance, 1.0]
+}
+
 /// What uncovered pixels hold.
 pub(crate) fn background(far: f32) -> [[f32; 4]; 8] {
     let mut t = [[0.0; 4]; 8];
@@ -341,4 +356,24 @@ pub(crate) fn transform_vertex(frame: &FrameSetup, o: &ObjectFrame, position: Ve
     let b = o.world.transform_vector3(dpdv);
     let clip = frame.clip_from_world * world.extend(1.0);
     (clip, Varyings { position: world, normal: n, tangent: t, bitangent: b, uv, extra: Vec4::ZERO })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn depth_texel_is_glams_eye_point_bit_for_bit() {
+        let eye_from_world = Mat4::look_at_rh(Vec3::new(0.3, 1.7, 2.9), Vec3::new(-0.4, -1.0, -3.0), Vec3::Y) * Mat4::from_scale(Vec3::splat(1.25));
+        let mut p = Vec3::new(0.1, -1.0, -0.5);
+        for i in 0..1000 {
+            // Points spread over a few units, with every bit of the mantissa in play.
+            p = Vec3::new((p.x * 1.618 + 0.37).fract() * 9.0 - 4.5, (p.y * 2.414 + 0.11).fract() * 3.0 - 1.0, (p.z * 1.732 + 0.53).fract() * -50.0);
+            let eye = eye_from_world.transform_point3(p);
+            let d = i as f32 / 1000.0;
+            assert_eq!(depth_texel(d, p, &eye_from_world, 0b0111).map(f32::to_bits), [d, -eye.z, eye.length(), 1.0].map(f32::to_bits), "{p}");
+            assert_eq!(depth_texel(d, p, &eye_from_world, 0b0011).map(f32::to_bits), [d, -eye.z, 0.0, 1.0].map(f32::to_bits), "{p}");
+            assert_eq!(depth_texel(d, p, &eye_from_world, 0b0001), [d, 0.0, 0.0, 1.0]);
+        }
+    }
 }

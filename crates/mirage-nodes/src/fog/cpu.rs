@@ -39,11 +39,19 @@ impl PixelKernel for FogKernel {
 }
 
 impl FogKernel {
-    /// Fogs a row by the factor `mode` gives.
+    /// Fogs a row by the factor `mode` gives. Neighbours often measure the same distance to the
+    /// bit (a floor's row is at one eye z, give or take rounding): the last distance's factor is
+    /// kept, and an equal one reuses it instead of calling `exp` again (the same bits).
     #[inline(always)]
     fn computed(&self, mode: FogMode, color: &[Rgba], depth: &[Rgba], out: &mut [Rgba]) {
+        let factor = |distance: f32| fog_factor(mode, distance);
+        let mut last = (u32::MAX, factor(f32::from_bits(u32::MAX)));
         for ((o, c), d) in out.iter_mut().zip(color).zip(depth) {
-            *o = self.0.pixel_in(mode, *c, *d, None);
+            let distance = self.0.distance(*d);
+            if distance.to_bits() != last.0 {
+                last = (distance.to_bits(), factor(distance));
+            }
+            *o = self.0.pixel_in(mode, *c, *d, Some(last.1));
         }
     }
 }

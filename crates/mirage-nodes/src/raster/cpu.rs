@@ -4,7 +4,7 @@
 
 use super::{FrameSetup, RasterJob, Varyings, background, depth_texel, tangent_vector, texel, transform_vertex};
 use mirage_core::Rgba;
-use mirage_cpu::raster::{Cull, Fragment, FrontFace, SPAN_BATCH, STANDARD_4X, SetupTriangle, setup};
+use mirage_cpu::raster::{Cull, Fragment, FrontFace, SPAN_BATCH, STANDARD_4X, SetupTriangle, SpanBatch, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, Held, fill_texels, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Material;
@@ -496,17 +496,34 @@ fn scan_lanes<const N: usize, S: FragmentShader<N>>(
         };
         let (passed, all) = depth_test(shader, setup.front_facing, x, y, &batch.depth[..n], stored);
         if let Some(d) = &shading.depth {
-            let mut texels = [[0.0; 4]; SPAN_BATCH];
-            for (j, texel) in texels[..n].iter_mut().enumerate() {
-                let bary = [batch.bary[0][j], batch.bary[1][j], batch.bary[2][j]];
-                *texel = depth_texel(batch.depth[j], blend3(positions, bary), &d.eye_from_world, d.channels);
-            }
+            // One loop per set of eye-space channels, each with its set known (no branch per lane).
+            let texels = match d.channels & 0b0110 {
+                0 => depth_lanes::<0>(batch, n, positions, &d.eye_from_world),
+                0b0010 => depth_lanes::<0b0010>(batch, n, positions, &d.eye_from_world),
+                _ => depth_lanes::<0b0110>(batch, n, positions, &d.eye_from_world),
+            };
             combine_where(shader, outs, d.output, start, n, &passed, all, |j| texels[j]);
         }
         for &(o, value) in constants.iter() {
             combine_where(shader, outs, o, start, n, &passed, all, |_| value);
         }
     });
+}
+
+/// Depth's texels of a batch's first `n` fragments (`depth_texel` with eye-space channels
+/// `CHANNELS`), computed in whole groups of eight lanes so that the loop vectorises (lanes past
+/// `n` are computed and never read).
+#[inline(always)]
+fn depth_lanes<const CHANNELS: u8>(batch: &SpanBatch, n: usize, positions: [glam::Vec3; 3], eye_from_world: &glam::Mat4) -> [Rgba; SPAN_BATCH] {
+    const GROUP: usize = 8;
+    let mut texels = [[0.0; 4]; SPAN_BATCH];
+    for group in (0..n.div_ceil(GROUP) * GROUP).step_by(GROUP) {
+        for j in group..group + GROUP {
+            let bary = [batch.bary[0][j], batch.bary[1][j], batch.bary[2][j]];
+            texels[j] = depth_texel(batch.depth[j], blend3(positions, bary), eye_from_world, CHANNELS);
+        }
+    }
+    texels
 }
 
 /// The outputs of `values` that have a band (the live ones) and their texels, listed once per

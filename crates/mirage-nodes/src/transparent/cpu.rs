@@ -20,7 +20,6 @@ struct TransparentCpu {
     settings: TransparentSettings,
     scratch: DrawScratch,
     /// The background's colour and depth widened to f32 RGBA, kept across runs.
-    color: RgbaImage,
     /// Whether the background is stored in the target's format (its values need no rounding).
     color_in_format: bool,
     depth: Option<RgbaImage>,
@@ -40,7 +39,7 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
         Method::Submission | Method::BackToFront | Method::Exact => Vec::new(),
     };
     let color_in_format = step.inputs[0].is_some_and(|r| plan.resources[r].format == settings.format);
-    Ok(Box::new(TransparentCpu { settings, scratch: DrawScratch::default(), color: RgbaImage::filled(0, 0, [0.0; 4]), color_in_format, depth, buffers }))
+    Ok(Box::new(TransparentCpu { settings, scratch: DrawScratch::default(), color_in_format, depth, buffers }))
 }
 
 /// The G-buffer outputs a model's shading reads (depth, position, normal, albedo, material):
@@ -65,7 +64,8 @@ struct Fragments<'a> {
     depth_channels: u8,
     shade: &'a ShadeSettings,
     eye_from_world: glam::Mat4,
-    color: &'a RgbaImage,
+    /// The background, as its resource stores it (read a band at a time).
+    color: &'a StoredImage,
     color_in_format: bool,
     depth: Option<&'a RgbaImage>,
 }
@@ -107,7 +107,7 @@ impl Fragments<'_> {
 
 impl CpuNode for TransparentCpu {
     fn run(&mut self, pass: &mut CpuPass<'_>) -> Result<(), NodeError> {
-        pass.input(0)?.read_into(&mut self.color);
+        let color = pass.input(0)?;
         if let Some(depth) = &mut self.depth {
             pass.input(1)?.read_into(depth);
         }
@@ -124,7 +124,7 @@ impl CpuNode for TransparentCpu {
         };
         let live = shaded_outputs(s.shade.model);
         let depth_channels = if s.method == Method::Weighted { 0b0010 } else { 0 };
-        let fragments = Fragments { settings: s, over: s.blend.state.is_over(), live, depth_channels, shade, eye_from_world: frame.eye_from_world, color: &self.color, color_in_format: self.color_in_format, depth: self.depth.as_ref() };
+        let fragments = Fragments { settings: s, over: s.blend.state.is_over(), live, depth_channels, shade, eye_from_world: frame.eye_from_world, color, color_in_format: self.color_in_format, depth: self.depth.as_ref() };
         // Positions for lighting (and the eye depth); uv for the albedo's texture.
         let lit = s.shade.model.lit() || depth_channels != 0;
         let needs = Needs { position: lit, normal: s.shade.model.lit(), tangent: false, bitangent: false, uv: true, extra: false };
@@ -148,7 +148,7 @@ impl CpuNode for TransparentCpu {
                     let w = row.len();
                     for (x, px) in row.iter_mut().enumerate() {
                         let i = y as usize * w + x;
-                        let mut c = format.quantize_pixel(fragments.color.pixels()[i]);
+                        let mut c = format.quantize_pixel(background_at(fragments.color, x, y));
                         for [colour, depth] in layers.iter().rev() {
                             if depth[i][0] < 1.0 {
                                 c = format.quantize_pixel(blend(colour[i], c, &blend_settings.state, blend_settings.unorm));
@@ -159,7 +159,7 @@ impl CpuNode for TransparentCpu {
                 });
             }
             Method::Exact => {
-                let (w, h) = (self.color.width() as usize, self.color.height() as usize);
+                let (w, h) = (color.width() as usize, color.height() as usize);
                 let shader = ListShader { fragments: &fragments, lists: (0..w * h).map(|_| Mutex::new(Vec::new())).collect() };
                 let mut unused = [StoredImage::new(PixelFormat::Rgba32Float, w as u32, h as u32)];
                 store_bands(&mut unused, BAND_ROWS, |bands| draw(job, &frame, &[true], needs, &[[0.0; 4]], none, bands, &shader, scratch));
@@ -171,7 +171,7 @@ impl CpuNode for TransparentCpu {
                         let mut list = lists[i].lock().unwrap_or_else(|e| e.into_inner());
                         // Farthest first; a stable sort keeps submission order among equal depths.
                         list.sort_by(|a, b| b.0.total_cmp(&a.0));
-                        let mut c = format.quantize_pixel(fragments.color.pixels()[i]);
+                        let mut c = format.quantize_pixel(background_at(fragments.color, x, y));
                         for &(_, fragment) in list.iter() {
                             c = format.quantize_pixel(blend(fragment, c, &b.state, b.unorm));
                         }
@@ -187,13 +187,18 @@ impl CpuNode for TransparentCpu {
                     let w = row.len();
                     for (x, px) in row.iter_mut().enumerate() {
                         let i = y as usize * w + x;
-                        *px = format.quantize_pixel(oit_resolve(accum[i], reveal[i][0], fragments.color.pixels()[i]));
+                        *px = format.quantize_pixel(oit_resolve(accum[i], reveal[i][0], background_at(fragments.color, x, y)));
                     }
                 });
             }
         }
         Ok(())
     }
+}
+
+/// The background's pixel (x, y) as the passes that resolve per pixel start from.
+fn background_at(color: &StoredImage, x: usize, y: u32) -> Rgba {
+    color.get(x as u32, y).unwrap_or_default()
 }
 
 /// Submission order: each fragment blended onto the texel and rounded to the target's format.
@@ -221,9 +226,9 @@ impl FragmentShader<1> for BlendShader<'_> {
 
     fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [f32]) -> bool {
         let w = self.0.color.width() as usize;
-        // The background as the target's format holds it.
+        // The background as the target's format holds it, decoded straight into the band.
         let band = &mut outs[0][..rows as usize * w];
-        band.copy_from_slice(&self.0.color.pixels()[y0 as usize * w..(y0 + rows) as usize * w]);
+        self.0.color.read(y0 as usize * w, band);
         if !self.0.color_in_format {
             self.0.settings.format.quantize(band);
         }

@@ -1,5 +1,7 @@
 //! `Image<P>`: a width × height grid of pixels, row 0 at the top.
 
+use crate::floor::floor;
+
 /// One linear-light RGBA pixel.
 pub type Rgba = [f32; 4];
 
@@ -59,8 +61,7 @@ impl RgbaImage {
     pub fn bilinear(&self, u: f32, v: f32) -> Rgba {
         let x = u * self.width as f32 - 0.5;
         let y = v * self.height as f32 - 0.5;
-        let x0 = x.floor();
-        let y0 = y.floor();
+        let (x0, y0) = (floor(x), floor(y));
         let (fx, fy) = (x - x0, y - y0);
         let clampx = |x: f32| (x.max(0.0) as u32).min(self.width - 1);
         let clampy = |y: f32| (y.max(0.0) as u32).min(self.height - 1);
@@ -106,7 +107,7 @@ impl RgbaImage {
         let (w, h) = (self.width as i64, self.height as i64);
         let x = u * self.width as f32 - 0.5;
         let y = v * self.height as f32 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
+        let (x0, y0) = (floor(x), floor(y));
         let (fx, fy) = (x - x0, y - y0);
         let wrap = |i: f32, n: i64| (i as i64).rem_euclid(n) as u32;
         let (xa, xb) = (wrap(x0, w), wrap(x0 + 1.0, w));

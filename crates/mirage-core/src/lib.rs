@@ -13,6 +13,7 @@ pub mod coverage;
 pub mod envmap;
 pub mod exr_input;
 pub mod exr_output;
+pub mod floor;
 pub mod fog;
 pub mod format;
 pub mod height;

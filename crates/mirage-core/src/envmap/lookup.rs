@@ -5,6 +5,7 @@
 //! at the image's edges. Mirrored by envmap.wgsl's `env_lookup`.
 
 use super::layout::{Layout, cube_dir, cube_face_st, latlong_uv, sphere_st};
+use crate::floor::floor;
 use crate::image::{Rgba, RgbaImage, lerp_texel};
 use glam::Vec3;
 
@@ -38,7 +39,7 @@ impl EnvImage {
             Layout::LatLong => {
                 let (u, v) = latlong_uv(d);
                 let (x, y) = (u * w as f32 - 0.5, v * h as f32 - 0.5);
-                let (x0, y0) = (x.floor(), y.floor());
+                let (x0, y0) = (floor(x), floor(y));
                 let col = |i: f32| (i as i64).rem_euclid(w as i64) as u32;
                 let row = |j: f32| (j.max(0.0) as u32).min(h - 1);
                 let texel = |i: f32, j: f32| self.texel(col(i), row(j));
@@ -48,7 +49,7 @@ impl EnvImage {
                 let n = w;
                 let (face, s, t) = cube_face_st(d);
                 let (x, y) = (s * n as f32 - 0.5, t * n as f32 - 0.5);
-                let (x0, y0) = (x.floor(), y.floor());
+                let (x0, y0) = (floor(x), floor(y));
                 let texel = |i: f32, j: f32| {
                     let (f, ci, cj) = cube_texel(n, face, i, j);
                     self.texel(ci, f * n + cj)

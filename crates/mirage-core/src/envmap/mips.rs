@@ -5,6 +5,7 @@
 //! envmap.wgsl's `env_lookup_level` and env_reflect.wgsl.
 
 use super::layout::Layout;
+use crate::floor::floor;
 use super::lookup::EnvImage;
 use crate::image::{Rgba, RgbaImage, lerp_texel};
 use glam::Vec3;
@@ -60,7 +61,7 @@ impl EnvMips {
     pub fn lookup(&self, d: Vec3, lod: f32) -> Rgba {
         let last = (self.levels.len() - 1) as f32;
         let lod = if lod.is_nan() { 0.0 } else { lod.clamp(0.0, last) };
-        let l0 = lod.floor();
+        let l0 = floor(lod);
         let t = lod - l0;
         let a = self.levels[l0 as usize].lookup(d);
         if t == 0.0 {

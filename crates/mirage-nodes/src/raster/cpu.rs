@@ -363,6 +363,7 @@ pub(crate) fn draw<const N: usize>(
                         // Texels the same for every fragment (no shading per fragment), or a
                         // shader that reads no attribute: depth alone, no barycentrics (through a
                         // mirror every fragment's position decides its clip, so never).
+                        let in_band = InBand { setup: &t.setup, rect, y0, w };
                         if last_object != Some(t.object) {
                             last_object = Some(t.object);
                             uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
@@ -370,15 +371,15 @@ pub(crate) fn draw<const N: usize>(
                         }
                         // Separate calls, so that each closure stays small enough to inline.
                         if let Some(values) = &uniform {
-                            scan_uniform(&t.setup, rect, y0, w, depth, outs, shader, values);
+                            scan_uniform(in_band, depth, outs, shader, values);
                             continue;
                         }
                         if let Some(shading) = &lanes {
-                            scan_lanes(&t.setup, rect, y0, w, depth, outs, shader, shading, t.vertices.map(|i| vs[i].position));
+                            scan_lanes(in_band, depth, outs, shader, shading, t.vertices.map(|i| vs[i].position));
                             continue;
                         }
                         if !needs.any() {
-                            scan_depth_only(&t.setup, rect, y0, w, depth, outs, shader, |f, outs, i| {
+                            scan_depth_only(in_band, depth, outs, shader, |f, outs, i| {
                                 shader.shade(f, &Varyings::default(), &hit, |o, v| combine_at(shader, outs, o, i, v));
                             });
                             continue;
@@ -411,77 +412,75 @@ pub(crate) fn draw<const N: usize>(
         });
 }
 
-/// The covered pixels of `setup` by depth alone (no barycentrics): each that passes the depth
-/// test (and the shader's `accepts`) writes its depth if the shader does, then `fill(fragment,
-/// outs, index)` puts its texels into the band.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn scan_depth_only<const N: usize, S: FragmentShader<N>>(
-    setup: &SetupTriangle,
+/// A triangle drawn into a band: the band's rectangle, first row and width.
+#[derive(Clone, Copy)]
+struct InBand<'t> {
+    setup: &'t SetupTriangle,
     rect: [u32; 4],
     y0: u32,
     w: u32,
+}
+
+impl InBand<'_> {
+    /// The band texel of pixel (x, y).
+    fn index(&self, x: u32, y: u32) -> usize {
+        ((y - self.y0) * self.w + x) as usize
+    }
+}
+
+/// The covered pixels of the triangle by depth alone (no barycentrics): each that passes the depth
+/// test (and the shader's `accepts`) writes its depth if the shader does, then `fill(fragment,
+/// outs, index)` puts its texels into the band.
+#[inline(always)]
+fn scan_depth_only<const N: usize, S: FragmentShader<N>>(
+    tri: InBand<'_>,
     depth: &mut [f32],
     outs: &mut [&mut [Rgba]],
     shader: &S,
     mut fill: impl FnMut(&Fragment, &mut [&mut [Rgba]], usize),
 ) {
-    setup.scan_depth(rect, |x, y, depths| {
-        let start = ((y - y0) * w + x) as usize;
+    tri.setup.scan_depth(tri.rect, |x, y, depths| {
+        let start = tri.index(x, y);
         // The stretch's depth texels bounds-checked once, not per fragment.
         let Some(stored) = depth.get_mut(start..start + depths.len()) else {
             return;
         };
-        for (j, (&d, stored)) in depths.iter().zip(stored).enumerate() {
-            let f = Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing: setup.front_facing };
-            if !(d < *stored) || !shader.accepts(&f) {
-                continue;
-            }
-            if shader.writes_depth() {
-                *stored = d;
-            }
-            fill(&f, outs, start + j);
+        let (passed, _) = depth_test(shader, tri.setup.front_facing, x, y, depths, stored);
+        for (j, &d) in depths.iter().enumerate().filter(|&(j, _)| passed[j]) {
+            fill(&Fragment { x: x + j as u32, y, depth: d, bary: [0.0; 3], front_facing: tri.setup.front_facing }, outs, start + j);
         }
     });
 }
 
-/// The covered pixels of `setup` for texels that are the same at every fragment (`values`,
+/// The covered pixels of the triangle for texels that are the same at every fragment (`values`,
 /// one per output), a stretch of a row at a time: the depth test of the stretch's fragments
 /// first, then each live output's texels combined where it passed (the fragments in the same
 /// order per output, so the same texels as one fragment at a time).
-#[allow(clippy::too_many_arguments)]
 fn scan_uniform<const N: usize, S: FragmentShader<N>>(
-    setup: &SetupTriangle,
-    rect: [u32; 4],
-    y0: u32,
-    w: u32,
+    tri: InBand<'_>,
     depth: &mut [f32],
     outs: &mut [&mut [Rgba]],
     shader: &S,
     values: &[Rgba; N],
 ) {
     let constants = Constants::live(outs, &values.map(Some));
-    setup.scan_depth(rect, |x, y, depths| {
-        let start = ((y - y0) * w + x) as usize;
+    tri.setup.scan_depth(tri.rect, |x, y, depths| {
+        let start = tri.index(x, y);
         let Some(stored) = depth.get_mut(start..start + depths.len()) else {
             return;
         };
-        let (passed, all) = depth_test(shader, setup.front_facing, x, y, depths, stored);
+        let (passed, all) = depth_test(shader, tri.setup.front_facing, x, y, depths, stored);
         for &(o, value) in constants.iter() {
             combine_where(shader, outs, o, start, depths.len(), &passed, all, |_| value);
         }
     });
 }
 
-/// The covered pixels of `setup` shaded as `shading` says, a stretch of a row at a time: the
+/// The covered pixels of the triangle shaded as `shading` says, a stretch of a row at a time: the
 /// depth test first, then depth's texels from the world position interpolated in lanes
 /// (`positions`: the triangle's vertices'), then the constants.
-#[allow(clippy::too_many_arguments)]
 fn scan_lanes<const N: usize, S: FragmentShader<N>>(
-    setup: &SetupTriangle,
-    rect: [u32; 4],
-    y0: u32,
-    w: u32,
+    tri: InBand<'_>,
     depth: &mut [f32],
     outs: &mut [&mut [Rgba]],
     shader: &S,
@@ -489,12 +488,12 @@ fn scan_lanes<const N: usize, S: FragmentShader<N>>(
     positions: [glam::Vec3; 3],
 ) {
     let constants = Constants::live(outs, &shading.constants);
-    setup.scan_spans(rect, |x, y, batch, n| {
-        let start = ((y - y0) * w + x) as usize;
+    tri.setup.scan_spans(tri.rect, |x, y, batch, n| {
+        let start = tri.index(x, y);
         let Some(stored) = depth.get_mut(start..start + n) else {
             return;
         };
-        let (passed, all) = depth_test(shader, setup.front_facing, x, y, &batch.depth[..n], stored);
+        let (passed, all) = depth_test(shader, tri.setup.front_facing, x, y, &batch.depth[..n], stored);
         if let Some(d) = &shading.depth {
             // One loop per set of eye-space channels, each with its set known (no branch per lane).
             let texels = match d.channels & 0b0110 {

@@ -360,9 +360,10 @@ pub(crate) fn draw<const N: usize>(
                         }
                         let (vs, hand) = &varyings[t.object];
                         let hit = hit_of(job, frame, t.object, hand[t.vertices[0]]);
-                        // Texels the same for every fragment (no shading per fragment), or a
-                        // shader that reads no attribute: depth alone, no barycentrics (through a
-                        // mirror every fragment's position decides its clip, so never).
+                        // Texels the same for every fragment (no shading per fragment), depth and
+                        // constants (shaded in lanes), or a shader that reads no attribute: depth
+                        // alone, no barycentrics (through a mirror every fragment's position
+                        // decides its clip, so neither of the first two).
                         let in_band = InBand { setup: &t.setup, rect, y0, w };
                         if last_object != Some(t.object) {
                             last_object = Some(t.object);

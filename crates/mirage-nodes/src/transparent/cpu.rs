@@ -19,9 +19,9 @@ use std::sync::Mutex;
 struct TransparentCpu {
     settings: TransparentSettings,
     scratch: DrawScratch,
-    /// The background's colour and depth widened to f32 RGBA, kept across runs.
     /// Whether the background is stored in the target's format (its values need no rounding).
     color_in_format: bool,
+    /// The background's depth widened to f32 RGBA, kept across runs.
     depth: Option<RgbaImage>,
     /// Per layer (peeling) or the accumulation and revealage (weighted): f32 buffers of the
     /// node's own, kept across runs.

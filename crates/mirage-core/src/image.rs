@@ -74,11 +74,17 @@ impl RgbaImage {
     fn blend4(&self, xs: [u32; 2], ys: [u32; 2], fx: f32, fy: f32) -> Rgba {
         let p = |x: u32, y: u32| self.data[(y * self.width + x) as usize];
         let (a, b, c, d) = (p(xs[0], ys[0]), p(xs[1], ys[0]), p(xs[0], ys[1]), p(xs[1], ys[1]));
-        std::array::from_fn(|i| {
-            let top = lerp_texel(a[i], b[i], fx);
-            let bottom = lerp_texel(c[i], d[i], fx);
-            lerp_texel(top, bottom, fy)
-        })
+        // `lerp_texel` on all four channels at once: one weight for the four, the same
+        // operations lane by lane.
+        let lerp4 = |a: Rgba, b: Rgba, t: f32| -> Rgba {
+            if t == 0.0 {
+                a
+            } else {
+                let a = glam::Vec4::from_array(a);
+                (a + (glam::Vec4::from_array(b) - a) * t).to_array()
+            }
+        };
+        lerp4(lerp4(a, b, fx), lerp4(c, d, fx), fy)
     }
 
     /// Bilinear resample to a new size (texel centres aligned).

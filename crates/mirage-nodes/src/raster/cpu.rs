@@ -93,15 +93,10 @@ pub(crate) trait FragmentShader<const N: usize>: Sync {
         *texel = value;
     }
 
-    /// The texels every fragment of the object `hit` names shades to, where they do not depend
-    /// on the fragment (an unlit, untextured material): the draw then combines them without
-    /// interpolating or shading per fragment. They must be the bits `shade` would store.
-    fn uniform(&self, _hit: &Hit<'_>) -> Option<[Rgba; N]> {
-        None
-    }
-
     /// The object `hit` names shaded a stretch of fragments at a time, where every live output
-    /// is a constant of the object or depth (see [`SpanShading`]). The same bits as `shade`.
+    /// is a constant of the object (an unlit, untextured material) or depth (see
+    /// [`SpanShading`]): no interpolation or shading per fragment. They must be the bits
+    /// `shade` would store.
     fn span_shading(&self, _hit: &Hit<'_>) -> Option<SpanShading<N>> {
         None
     }
@@ -141,22 +136,10 @@ impl FragmentShader<8> for GBufferShader<'_> {
         texel(v, f.depth, f.front_facing, hit.handedness, hit.material, hit.material_index, hit.object, self.eye_from_world, &self.live, self.depth_channels, store)
     }
 
-    /// Where only constants of the object are live: depth for its coverage alone (no depth
-    /// channel read), an untextured albedo, the material. Computed by `texel` itself, so the bits
-    /// are those of any of its fragments (the unread depth channels hold 0, not the fragment's).
-    fn uniform(&self, hit: &Hit<'_>) -> Option<[Rgba; 8]> {
-        let varying = self.live[1..=5].iter().any(|&l| l) || (self.live[0] && self.depth_channels & 0b0111 != 0) || (self.live[6] && hit.material.texture.is_some());
-        if varying {
-            return None;
-        }
-        let mut texels = [[0.0; 4]; 8];
-        let f = Fragment { x: 0, y: 0, depth: 0.0, bary: [1.0, 0.0, 0.0], front_facing: true };
-        self.shade(&f, &Varyings::default(), hit, |o, t| texels[o] = t);
-        Some(texels)
-    }
-
-    /// Depth varying (an unlit, fogged scene's) and the other live outputs constants of the
-    /// object: the constants computed by `texel` itself, depth by its `depth_texel`.
+    /// Where the live outputs are depth and constants of the object (an untextured albedo, the
+    /// material): the constants computed by `texel` itself, so the bits are those of any of its
+    /// fragments; depth in lanes by `texel`'s `depth_texel` where a depth channel is read, else
+    /// a constant too (coverage alone: the unread channels hold 0, not the fragment's).
     fn span_shading(&self, hit: &Hit<'_>) -> Option<SpanShading<8>> {
         let varying = self.live[1..=5].iter().any(|&l| l) || (self.live[6] && hit.material.texture.is_some());
         if varying {
@@ -165,7 +148,7 @@ impl FragmentShader<8> for GBufferShader<'_> {
         let mut constants = [None; 8];
         let f = Fragment { x: 0, y: 0, depth: 0.0, bary: [1.0, 0.0, 0.0], front_facing: true };
         self.shade(&f, &Varyings::default(), hit, |o, t| constants[o] = Some(t));
-        let depth = self.live[0].then(|| {
+        let depth = (self.live[0] && self.depth_channels & 0b0111 != 0).then(|| {
             constants[0] = None;
             DepthLanes { output: 0, eye_from_world: *self.eye_from_world, channels: self.depth_channels }
         });
@@ -174,7 +157,7 @@ impl FragmentShader<8> for GBufferShader<'_> {
 }
 
 /// How a draw shades an object a stretch of fragments at a time: outputs whose texel is a
-/// constant of the object, and depth, computed in lanes.
+/// constant of the object, and depth, computed in lanes (none: every texel a constant).
 pub(crate) struct SpanShading<const N: usize> {
     /// The texel of each live output that is the same at every fragment (None: culled, or depth).
     pub constants: [Option<Rgba>; N],
@@ -347,9 +330,9 @@ pub(crate) fn draw<const N: usize>(
                     }
                     let mut drawn = [[w, 0]; BAND_ROWS as usize];
                     let track = cleared && rows <= BAND_ROWS;
-                    // The last object's uniform texels or span shading: an object's triangles
-                    // come one after another, and these are the same for all of them.
-                    let (mut last_object, mut uniform, mut lanes) = (None, None, None);
+                    // The last object's span shading: an object's triangles come one after
+                    // another, and it is the same for all of them.
+                    let (mut last_object, mut lanes) = (None, None);
                     for t in bin {
                         let [x0, ty0, x1, ty1] = t.setup.bounds;
                         if track {
@@ -367,17 +350,19 @@ pub(crate) fn draw<const N: usize>(
                         let in_band = InBand { setup: &t.setup, rect, y0, w };
                         if last_object != Some(t.object) {
                             last_object = Some(t.object);
-                            uniform = frame.mirror.is_none().then(|| shader.uniform(&hit)).flatten();
-                            lanes = if uniform.is_none() && frame.mirror.is_none() { shader.span_shading(&hit) } else { None };
+                            lanes = frame.mirror.is_none().then(|| shader.span_shading(&hit)).flatten();
                         }
                         // Separate calls, so that each closure stays small enough to inline.
-                        if let Some(values) = &uniform {
-                            scan_uniform(in_band, depth, outs, shader, values);
-                            continue;
-                        }
-                        if let Some(shading) = &lanes {
-                            scan_lanes(in_band, depth, outs, shader, shading, t.vertices.map(|i| vs[i].position));
-                            continue;
+                        match &lanes {
+                            Some(SpanShading { constants, depth: None }) => {
+                                scan_uniform(in_band, depth, outs, shader, constants);
+                                continue;
+                            }
+                            Some(shading) => {
+                                scan_lanes(in_band, depth, outs, shader, shading, t.vertices.map(|i| vs[i].position));
+                                continue;
+                            }
+                            None => {}
                         }
                         if !needs.any() {
                             scan_depth_only(in_band, depth, outs, shader, |f, outs, i| {
@@ -454,7 +439,7 @@ fn scan_depth_only<const N: usize, S: FragmentShader<N>>(
 }
 
 /// The covered pixels of the triangle for texels that are the same at every fragment (`values`,
-/// one per output), a stretch of a row at a time: the depth test of the stretch's fragments
+/// one per live output), a stretch of a row at a time: the depth test of the stretch's fragments
 /// first, then each live output's texels combined where it passed (the fragments in the same
 /// order per output, so the same texels as one fragment at a time).
 fn scan_uniform<const N: usize, S: FragmentShader<N>>(
@@ -462,9 +447,9 @@ fn scan_uniform<const N: usize, S: FragmentShader<N>>(
     depth: &mut [f32],
     outs: &mut [&mut [Rgba]],
     shader: &S,
-    values: &[Rgba; N],
+    values: &[Option<Rgba>; N],
 ) {
-    let constants = Constants::live(outs, &values.map(Some));
+    let constants = Constants::live(outs, values);
     tri.setup.scan_depth(tri.rect, |x, y, depths| {
         let start = tri.index(x, y);
         let Some(stored) = depth.get_mut(start..start + depths.len()) else {

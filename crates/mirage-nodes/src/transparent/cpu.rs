@@ -6,7 +6,7 @@
 //! multiplies revealage, then resolves.
 
 use super::{Method, TransparentSettings};
-use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, draw};
+use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, SpanShading, draw};
 use crate::raster::{FrameSetup, Varyings, texel};
 use crate::shade::ShadeSettings;
 use mirage_core::blend::{blend, blend_over, oit_resolve, oit_weight};
@@ -210,8 +210,8 @@ impl FragmentShader<1> for BlendShader<'_> {
         store(0, self.0.shaded(f, v, hit).0);
     }
 
-    fn uniform(&self, hit: &Hit<'_>) -> Option<[Rgba; 1]> {
-        self.0.uniform(hit).map(|c| [c])
+    fn span_shading(&self, hit: &Hit<'_>) -> Option<SpanShading<1>> {
+        self.0.uniform(hit).map(|c| SpanShading { constants: [Some(c)], depth: None })
     }
 
     #[inline(always)]

@@ -224,6 +224,11 @@ impl GpuExecution {
                     }
                     self.submit(rec)?;
                 }
+                if let Some(written) = self.taking_in[s].filter(|_| in_pass && !subframes.is_empty()) {
+                    for f in self.fused.iter().filter(|f| f.accumulates() == Some(s)) {
+                        f.finish_taking_in(&mut rec.encoder, written);
+                    }
+                }
             }
             self.record_step(&[s], None, rec, ctx, |n, pass| n.encode(pass))?;
         }

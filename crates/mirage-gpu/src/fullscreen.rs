@@ -119,10 +119,14 @@ impl FullscreenPass {
     }
 }
 
-/// Colour attachments for `views`, each cleared to transparent and stored: for a pass that
-/// writes every pixel of its targets.
-pub fn cleared_attachments<'a>(views: &[&'a wgpu::TextureView]) -> Vec<Option<wgpu::RenderPassColorAttachment<'a>>> {
-    attachments_cleared_to(views, &[])
+/// Colour attachments for `views`, loaded and stored: for a pass that writes every pixel of its
+/// targets, so their old contents are only overwritten. (A clear would write every byte once
+/// more: on lavapipe it costs as much as the draw of a simple full-screen pass.)
+pub fn overwritten_attachments<'a>(views: &[&'a wgpu::TextureView]) -> Vec<Option<wgpu::RenderPassColorAttachment<'a>>> {
+    views
+        .iter()
+        .map(|view| Some(wgpu::RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store } }))
+        .collect()
 }
 
 /// Colour attachments for `views`, each cleared to its value in `clear` (transparent past its
@@ -148,7 +152,7 @@ pub fn attachments_cleared_to<'a>(views: &[&'a wgpu::TextureView], clear: &[wgpu
 pub fn draw_fullscreen(encoder: &mut wgpu::CommandEncoder, label: &str, pipeline: &wgpu::RenderPipeline, groups: &[&wgpu::BindGroup], targets: &[&wgpu::TextureView]) {
     let mut rpass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
-        color_attachments: &cleared_attachments(targets),
+        color_attachments: &overwritten_attachments(targets),
         depth_stencil_attachment: None,
         timestamp_writes: None,
         occlusion_query_set: None,

@@ -15,6 +15,7 @@
 //! the pixel, instead of the subframe. Otherwise it is fused up to the driver, whose
 //! accumulation reads the pass's result as a texture, as it does unfused.
 
+use crate::bounded::{BoundedAccumulation, TexelPass};
 use crate::node::{ForwardDraw, ForwardHead, GpuNode, GpuPass, PassAccumulation, PixelParams, PixelShader};
 use crate::{GpuContext, Overrides, RenderPipelineDesc, texture_load_entry};
 use crate::readback::Readback;
@@ -155,6 +156,8 @@ struct Accumulation {
     groups: [wgpu::BindGroup; 2],
     /// For a forward pass's background (group 1).
     background_groups: Option<[wgpu::BindGroup; 2]>,
+    /// Where the pass draws only what its objects can reach (bounded.rs).
+    bounded: Option<(BoundedAccumulation, TexelPass)>,
 }
 
 /// The WGSL of a chain and what its bind group holds.
@@ -171,9 +174,22 @@ struct Chain {
     accumulation_entries: Vec<wgpu::BindGroupLayoutEntry>,
 }
 
+/// Where an accumulating chain reads the buffer's current state at its pixel.
+#[derive(Clone, Copy, PartialEq)]
+enum StateRead {
+    /// The state texture.
+    Texture,
+    /// The state texture inside a rectangle, one texel's state outside it
+    /// ([`crate::bounded::BoundedAccumulation`]): bindings 2 and 3 of the accumulation's group.
+    Bounded,
+    /// Nowhere (a zero state): for asking whether the rest of the chain reads the pixel.
+    Nowhere,
+}
+
 /// The chain of `pass` (its steps after a head) as WGSL whose bindings are in `group`, and the
 /// accumulation that takes its driver's input in, with its bindings in `group + 1`.
-fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], accumulation: Option<&PassAccumulation>, head_ports: usize, group: u32, targets: &[ResourceId]) -> Chain {
+fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], accumulation: Option<(&PassAccumulation, StateRead)>, head_ports: usize, group: u32, targets: &[ResourceId]) -> Chain {
+    let (accumulation, state_read) = accumulation.unzip();
     let chain = &pass.steps[usize::from(pass.rows_head)..];
     // Each step's library under names of its own (`NAME_k`), so that two steps of one kind have
     // two uniforms and never share a declaration.
@@ -207,6 +223,10 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], accumulation:
             count: None,
         });
         accumulation_entries.push(texture_load_entry(1));
+        if state_read == Some(StateRead::Bounded) {
+            wgsl.push_str(&crate::bounded::state_at_wgsl(group + 1));
+            accumulation_entries.extend(crate::bounded::state_at_entries());
+        }
         renamed
     });
     let mut overrides = Overrides::new(shaders.iter().enumerate().flat_map(|(k, s)| s.overrides.iter().map(move |&(name, value)| (format!("{name}_{k}"), value))));
@@ -265,7 +285,12 @@ fn compose(plan: &Plan, pass: &FusedPass, shaders: &[PixelShader], accumulation:
     let mut outs: Vec<String> = targets.iter().map(|&r| value_of(Some(r), &mut String::new())).collect();
     if let (Some(function), Some(d)) = (&accumulation_function, pass.accumulates) {
         let input = value_of(plan.steps[d].inputs[0], &mut String::new());
-        outs.push(format!("{function}({input}, textureLoad(fused_accumulation_state, px, 0))"));
+        let state = match state_read {
+            Some(StateRead::Bounded) => "fused_state_at(px)",
+            Some(StateRead::Nowhere) => "vec4<f32>(0.0)",
+            _ => "textureLoad(fused_accumulation_state, px, 0)",
+        };
+        outs.push(format!("{function}({input}, {state})"));
     }
     for i in 0..images.len() {
         entries.push(texture_load_entry(binding + i as u32));
@@ -350,18 +375,21 @@ impl GpuFused {
             .map(|d| nodes[d].pass_accumulation().ok_or_else(|| NodeError::internal(&plan.steps[d].node, "no accumulation in a fused pass (gpu_passes checks)")))
             .transpose()?;
         formats.extend(accumulation.as_ref().map(|a| Some(a.format)));
-        // Per state written, the group of `layout` with the uniform and the other state.
-        let accumulation_groups = |layout: &wgpu::BindGroupLayout| -> Option<[wgpu::BindGroup; 2]> {
+        // Per state written, the group of `layout` with the uniform and the other state (and
+        // where the pass is bounded, its region and texel; `texel`: for its texel pipeline).
+        let accumulation_groups = |layout: &wgpu::BindGroupLayout, bounded: Option<&BoundedAccumulation>, texel: bool| -> Option<[wgpu::BindGroup; 2]> {
             let a = accumulation.as_ref()?;
             Some([0, 1].map(|written| {
-                gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(&format!("{first} fused accumulation")),
-                    layout,
-                    entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: a.uniforms.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&a.states[1 - written]) },
-                    ],
-                })
+                let state = match bounded {
+                    Some(b) if texel => b.texel_state(written),
+                    _ => &a.states[1 - written],
+                };
+                let mut entries = vec![
+                    wgpu::BindGroupEntry { binding: 0, resource: a.uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(state) },
+                ];
+                entries.extend(bounded.into_iter().flat_map(|b| b.entries(written, texel)));
+                gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&format!("{first} fused accumulation")), layout, entries: &entries })
             }))
         };
         let with_accumulation = |mut groups: Vec<Vec<wgpu::BindGroupLayoutEntry>>, chain: &Chain| {
@@ -388,7 +416,28 @@ impl GpuFused {
         };
         let kind = match head {
             Some(head) => {
-                let chain = compose(plan, pass, &shaders, accumulation.as_ref(), head_ports, 1, &targets);
+                // The background: the chain of an empty G-buffer where the depth is still 1.
+                let empty: String = head.empty.iter().map(|e| format!(", {e}")).collect();
+                let background_source = |far: &Chain| {
+                    format!(
+                        "{}\n{}\n{FAR_TRIANGLE}@fragment\nfn fs_fused_background(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position){empty});\n}}\n",
+                        crate::COMMON_WGSL, far.wgsl
+                    )
+                };
+                // Bounded (bounded.rs): it writes only the buffer, and its background is the same
+                // at every pixel but for the state it reads there.
+                let bounded = match &accumulation {
+                    Some(a) if targets.is_empty() => {
+                        let far = compose(plan, pass, &shaders, Some((a, StateRead::Nowhere)), head_ports, 0, &targets);
+                        (!crate::argument_use::reads_argument(&background_source(&far), "fused_chain", 0))
+                            .then(|| BoundedAccumulation::new(gpu, first, plan.size, a.format))
+                            .transpose()?
+                    }
+                    _ => None,
+                };
+                let state_read = if bounded.is_some() { StateRead::Bounded } else { StateRead::Texture };
+                let accumulation_read = accumulation.as_ref().map(|a| (a, state_read));
+                let chain = compose(plan, pass, &shaders, accumulation_read, head_ports, 1, &targets);
                 let fields: String = head.fields.iter().map(|f| format!(", g.{f}")).collect();
                 let source = format!(
                     "{}\n{}\n{}\n@fragment\nfn fs_fused_forward(in: {}, @builtin(front_facing) front_facing: bool) -> FusedOut {{\n    let g = {}(in, front_facing);\n    return fused_chain(pixel_of(in.{}){fields});\n}}\n",
@@ -419,15 +468,10 @@ impl GpuFused {
                 // Every variant has the same layouts (the head's group 0, the chain's group 1).
                 let layouts = &pipelines.first().ok_or_else(|| NodeError::internal(first, "a forward head with no pipelines"))?.bind_group_layouts;
                 let chain_group = bind(&chain, &layouts[1]);
-                let groups = layouts.get(2).and_then(accumulation_groups);
+                let groups = layouts.get(2).and_then(|l| accumulation_groups(l, bounded.as_ref(), false));
 
-                // The background: the chain of an empty G-buffer where the depth is still 1.
-                let far = compose(plan, pass, &shaders, accumulation.as_ref(), head_ports, 0, &targets);
-                let empty: String = head.empty.iter().map(|e| format!(", {e}")).collect();
-                let source = format!(
-                    "{}\n{}\n{FAR_TRIANGLE}@fragment\nfn fs_fused_background(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position){empty});\n}}\n",
-                    crate::COMMON_WGSL, far.wgsl
-                );
+                let far = compose(plan, pass, &shaders, accumulation_read, head_ports, 0, &targets);
+                let source = background_source(&far);
                 let depth = wgpu::DepthStencilState {
                     depth_write_enabled: Some(false),
                     depth_compare: Some(wgpu::CompareFunction::Equal),
@@ -445,22 +489,33 @@ impl GpuFused {
                     overrides: far.overrides.clone(),
                 };
                 // An accumulating chain reads the buffer's state at the pixel, so it is never uniform.
-                let (background, background_groups) = if crate::argument_use::reads_argument(&source, "fused_chain", 0) {
+                let (background, background_groups, bounded) = if crate::argument_use::reads_argument(&source, "fused_chain", 0) {
                     let background = build(&source, &background_desc(Some(depth)))?;
                     let chain = bind(&far, &background.bind_group_layouts[0]);
-                    let groups = background.bind_group_layouts.get(1).and_then(accumulation_groups);
-                    (Background::PerPixel { pipeline: background.pipeline, chain }, groups)
+                    let groups = background.bind_group_layouts.get(1).and_then(|l| accumulation_groups(l, bounded.as_ref(), false));
+                    // A bounded pass's texel: the same chain into one texel, with no depth test.
+                    let bounded = match bounded {
+                        Some(b) => {
+                            let texel = build(&source, &background_desc(None))?;
+                            let chain = bind(&far, &texel.bind_group_layouts[0]);
+                            let groups = texel.bind_group_layouts.get(1).and_then(|l| accumulation_groups(l, Some(&b), true));
+                            let groups = groups.ok_or_else(|| NodeError::internal(first, "a bounded pass's texel pipeline has no accumulation group"))?;
+                            Some((b, TexelPass { pipeline: texel.pipeline, chain, groups }))
+                        }
+                        None => None,
+                    };
+                    (Background::PerPixel { pipeline: background.pipeline, chain }, groups, bounded)
                 } else {
                     let texel = build(&source, &background_desc(None))?;
                     let chain = bind(&far, &texel.bind_group_layouts[0]);
                     let target_formats: Vec<PixelFormat> = formats.iter().flatten().copied().collect();
-                    (Background::Uniform(uniform_background(gpu, first, &texel.pipeline, &chain, &target_formats)?), None)
+                    (Background::Uniform(uniform_background(gpu, first, &texel.pipeline, &chain, &target_formats)?), None, None)
                 };
                 let kind = Kind::Forward { pipelines: pipelines.into_iter().map(|p| p.pipeline).collect(), chain: chain_group, background };
-                (kind, groups, background_groups)
+                (kind, groups, background_groups, bounded)
             }
             None => {
-                let chain = compose(plan, pass, &shaders, accumulation.as_ref(), 0, 0, &targets);
+                let chain = compose(plan, pass, &shaders, accumulation.as_ref().map(|a| (a, StateRead::Texture)), 0, 0, &targets);
                 let source = format!(
                     "{}\n{}\n@fragment\nfn fs_fused(@builtin(position) position: vec4<f32>) -> FusedOut {{\n    return fused_chain(pixel_of(position));\n}}\n",
                     crate::COMMON_WGSL, chain.wgsl
@@ -480,17 +535,27 @@ impl GpuFused {
                     },
                 )?;
                 let chain_group = bind(&chain, &pipeline.bind_group_layouts[0]);
-                let groups = pipeline.bind_group_layouts.get(1).and_then(accumulation_groups);
-                (Kind::Fullscreen { pipeline: pipeline.pipeline, chain: chain_group }, groups, None)
+                let groups = pipeline.bind_group_layouts.get(1).and_then(|l| accumulation_groups(l, None, false));
+                (Kind::Fullscreen { pipeline: pipeline.pipeline, chain: chain_group }, groups, None, None)
             }
         };
-        let (kind, groups, background_groups) = kind;
+        let (kind, groups, background_groups, bounded) = kind;
         let accumulation = match (driver, accumulation, groups) {
-            (Some(driver), Some(a), Some(groups)) => Some(Accumulation { driver, states: a.states, groups, background_groups }),
+            (Some(driver), Some(a), Some(groups)) => Some(Accumulation { driver, states: a.states, groups, background_groups, bounded }),
             (None, ..) => None,
             _ => return Err(NodeError::internal(first, "the fused pass's accumulation has no bind group layout")),
         };
         Ok(Self { steps: pass.steps.clone(), targets, kind, accumulation })
+    }
+
+    /// After the driver's last subframe, which wrote state `written`: where the pass is bounded,
+    /// the state outside its region.
+    pub fn finish_taking_in(&self, encoder: &mut wgpu::CommandEncoder, written: usize) {
+        if let Some(a) = &self.accumulation
+            && let Some((b, _)) = &a.bounded
+        {
+            b.fill_outside(encoder, written, &a.states[written]);
+        }
     }
 
     /// The driver this pass takes subframes in for, if it does.
@@ -522,7 +587,13 @@ impl GpuFused {
                     groups.push(&a.groups[w]);
                     background_groups.extend(a.background_groups.as_ref().map(|g| &g[w]));
                 }
-                node.draw_forward(pass, &ForwardDraw { pipelines, groups, background, background_groups, clear, targets })
+                let bounded = state.and_then(|(a, w)| a.bounded.as_ref().map(|b| (b, w)));
+                let background_within = bounded.map(|((b, _), _)| b.begin_subframe(&pass.gpu.queue, node.forward_bounds(pass.subframe)));
+                node.draw_forward(pass, &ForwardDraw { pipelines, groups, background, background_groups, background_within, clear, targets })?;
+                if let (Some(((b, texel), w)), Some(drawn)) = (bounded, background_within) {
+                    b.end_subframe(pass.encoder, texel, w, drawn);
+                }
+                Ok(())
             }
             Kind::Fullscreen { pipeline, chain } => {
                 let mut groups = vec![chain];

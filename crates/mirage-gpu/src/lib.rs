@@ -9,6 +9,7 @@
 
 mod argument_use;
 mod backend;
+mod bounded;
 mod context;
 mod execution;
 mod fullscreen;
@@ -21,9 +22,10 @@ mod shader;
 mod timing;
 
 pub use backend::GpuBackend;
+pub use bounded::PixelRect;
 pub use context::{GpuContext, texture_format};
 pub use execution::GpuExecution;
-pub use fullscreen::{FullscreenPass, attachments_cleared_to, cleared_attachments, draw_fullscreen};
+pub use fullscreen::{FullscreenPass, attachments_cleared_to, draw_fullscreen, overwritten_attachments};
 pub use node::{ForwardDraw, ForwardHead, GpuFactory, HeadVariant, GpuNode, GpuNodes, GpuPass, PassAccumulation, PixelParams, PixelShader, pixel_library};
 pub use pipeline::{CacheStats, CachedPipeline, Overrides, PipelineCache, RenderPipelineDesc, VertexBufferDesc, texture_load_entry};
 pub use shader::{COMMON_WGSL, format_code, pixel_pass_bindings, pixel_pass_entry, shader_source};

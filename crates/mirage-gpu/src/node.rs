@@ -89,6 +89,12 @@ pub trait GpuNode: Send {
         None
     }
 
+    /// The pixels this head's objects can cover in `subframe` (a rectangle holding every pixel
+    /// a fragment of theirs can land on); `None`: any pixel.
+    fn forward_bounds(&self, _subframe: &SubframeContext) -> Option<crate::PixelRect> {
+        None
+    }
+
     /// Draws this head's objects with a fused pass's pipelines into its targets (the frame's
     /// uniforms for `pass.subframe` written first), then the background.
     fn draw_forward(&mut self, pass: &mut GpuPass<'_>, _draw: &ForwardDraw<'_>) -> Result<(), NodeError> {
@@ -195,6 +201,9 @@ pub struct ForwardDraw<'a> {
     /// every pixel, and the targets are cleared to it (`clear`) before the objects are drawn.
     pub background: Option<&'a wgpu::RenderPipeline>,
     pub background_groups: Vec<&'a wgpu::BindGroup>,
+    /// Where the background is drawn: every pixel, or only those of a rectangle (where the
+    /// targets outside it are left as they are).
+    pub background_within: Option<crate::PixelRect>,
     /// The targets' clear values, in their order (transparent where this is empty).
     pub clear: &'a [wgpu::Color],
     /// The pass's targets, in its fragment outputs' order.

@@ -28,7 +28,7 @@
 use super::{FrameSetup, RasterJob, background, culls_back};
 use mirage_core::{PixelFormat, RgbaImage};
 use mirage_core::SubframeContext;
-use mirage_gpu::{CachedPipeline, ForwardDraw, ForwardHead, GpuContext, GpuNode, GpuPass, HeadVariant, Overrides, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
+use mirage_gpu::{CachedPipeline, ForwardDraw, ForwardHead, GpuContext, GpuNode, GpuPass, HeadVariant, Overrides, PixelRect, RenderPipelineDesc, VertexBufferDesc, shader_source, wgpu};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::{Material, Mesh};
 use std::collections::HashMap;
@@ -149,6 +149,9 @@ struct RasterGpu {
     depth: wgpu::TextureView,
     /// With `samples: 4`: the multisampled colour targets of the live outputs, resolved into them.
     multisampled: Vec<Option<wgpu::TextureView>>,
+    /// Each drawn object's [`hull_points`](super::hull_points) (in `job.objects`' order), for
+    /// [`GpuNode::forward_bounds`].
+    hulls: Vec<Vec<glam::Vec3>>,
 }
 
 /// Group 0 of every scene-drawing pipeline: the frame, the object's slot, its texture.
@@ -321,7 +324,8 @@ pub fn create(step: &Step, plan: &Plan, gpu: &GpuContext) -> Result<Box<dyn GpuN
         Vec::new()
     };
     let pipelines = pipelines.into_iter().map(|p| p.pipeline).collect();
-    Ok(Box::new(RasterGpu { job, label: node.to_owned(), variants, pipelines, scene, depth, multisampled }))
+    let hulls = job.objects.iter().map(|&i| super::hull_points(&job.scene.objects[i].mesh)).collect();
+    Ok(Box::new(RasterGpu { job, label: node.to_owned(), variants, pipelines, scene, depth, multisampled, hulls }))
 }
 
 impl SceneDraws {
@@ -509,21 +513,34 @@ impl GpuNode for RasterGpu {
         })
     }
 
+    fn forward_bounds(&self, subframe: &SubframeContext) -> Option<PixelRect> {
+        let [x0, y0, x1, y1] = FrameSetup::new(&self.job, subframe).pixel_bounds(&self.hulls, self.job.size)?;
+        Some(PixelRect { x0, y0, x1, y1 })
+    }
+
     fn draw_forward(&mut self, pass: &mut GpuPass<'_>, draw: &ForwardDraw<'_>) -> Result<(), NodeError> {
         let frame = FrameSetup::new(&self.job, pass.subframe);
         self.scene.write(&pass.gpu.queue, &frame);
         // Every pixel is written: by the objects, or by the background (its clear value, or
-        // drawn where no object is).
-        let attachments = mirage_gpu::attachments_cleared_to(&draw.targets, draw.clear);
+        // drawn where no object is, so that nothing needs clearing).
+        let attachments = match draw.background {
+            Some(_) => mirage_gpu::overwritten_attachments(&draw.targets),
+            None => mirage_gpu::attachments_cleared_to(&draw.targets, draw.clear),
+        };
         let mut rpass = scene_pass(pass.encoder, &self.label, &attachments, &self.depth);
         for (i, group) in draw.groups.iter().enumerate() {
             rpass.set_bind_group(1 + i as u32, *group, &[]);
         }
         self.scene.draw(&mut rpass, &frame, &self.variants, draw.pipelines);
-        if let Some(background) = draw.background {
+        if let Some(background) = draw.background
+            && !draw.background_within.is_some_and(|r| r.is_empty())
+        {
             rpass.set_pipeline(background);
             for (i, group) in draw.background_groups.iter().enumerate() {
                 rpass.set_bind_group(i as u32, *group, &[]);
+            }
+            if let Some(within) = &draw.background_within {
+                within.scissor(&mut rpass);
             }
             rpass.draw(0..3, 0..1);
         }

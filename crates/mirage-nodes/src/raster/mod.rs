@@ -186,6 +186,20 @@ pub(crate) struct ObjectFrame {
     pub cull_back: bool,
 }
 
+/// Points whose convex hull holds `mesh`, for [`FrameSetup::pixel_bounds`]: its vertices, as
+/// tight as a hull can be, up to [`HULL_VERTICES`] of them; beyond, the corners of its bounding
+/// box (projecting every vertex of a large mesh each subframe would cost the CPU what the
+/// bounds save the GPU).
+pub(crate) fn hull_points(mesh: &Mesh) -> Vec<Vec3> {
+    if mesh.positions.len() <= HULL_VERTICES {
+        return mesh.positions.clone();
+    }
+    let Some((a, b)) = mesh.bounds() else { return Vec::new() };
+    (0..8).map(|c| Vec3::new(if c & 1 == 0 { a.x } else { b.x }, if c & 2 == 0 { a.y } else { b.y }, if c & 4 == 0 { a.z } else { b.z })).collect()
+}
+
+pub(crate) const HULL_VERTICES: usize = 1 << 16;
+
 /// Whether scene object `object` is drawn with its back faces culled: unless its material is
 /// double-sided (the one rule for both backends and every pipeline variant).
 pub(crate) fn culls_back(scene: &Scene, object: usize) -> bool {
@@ -227,6 +241,34 @@ impl FrameSetup {
             objects,
             mirror: camera.mirror,
         }
+    }
+
+    /// The pixels of a `size` image a fragment of the objects can land on, as `[x0, y0, x1, y1)`
+    /// (y down), from points whose hull holds each object (`hulls`, in `objects`' order; see
+    /// [`hull_points`]): the hull of their projections, a pixel wider on every side than the
+    /// pixel centres it holds (points in front of the eye project into the hull of their images;
+    /// clipping only takes away). `None` where that cannot be said: a point at or behind the eye
+    /// plane, or not a finite number.
+    pub fn pixel_bounds(&self, hulls: &[Vec<Vec3>], (w, h): (u32, u32)) -> Option<[u32; 4]> {
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        for (o, points) in self.objects.iter().zip(hulls) {
+            let clip_from_local = self.clip_from_world * o.world;
+            for p in points {
+                let c = clip_from_local * p.extend(1.0);
+                if !(c.w > 0.0) || !c.is_finite() {
+                    return None;
+                }
+                // NDC y is up, pixel rows go down.
+                let pixel = Vec2::new((c.x / c.w + 1.0) * 0.5 * w as f32, (1.0 - c.y / c.w) * 0.5 * h as f32);
+                (lo, hi) = (lo.min(pixel), hi.max(pixel));
+            }
+        }
+        if lo.x > hi.x {
+            return Some([0; 4]);
+        }
+        let size = Vec2::new(w as f32, h as f32);
+        let (lo, hi) = ((lo.floor() - 1.0).clamp(Vec2::ZERO, size), (hi.ceil() + 1.0).clamp(Vec2::ZERO, size));
+        Some([lo.x as u32, lo.y as u32, hi.x as u32, hi.y as u32])
     }
 
     /// Whether a fragment at world position `p` is discarded: it lies behind the mirror
@@ -375,5 +417,65 @@ mod tests {
             assert_eq!(depth_texel(d, p, &eye_from_world, 0b0011).map(f32::to_bits), [d, -eye.z, 0.0, 1.0].map(f32::to_bits), "{p}");
             assert_eq!(depth_texel(d, p, &eye_from_world, 0b0001), [d, 0.0, 0.0, 1.0]);
         }
+    }
+
+    use glam::UVec2;
+
+    /// A frame of one object `world` seen by a 60° camera at the origin looking down −z.
+    fn frame_of(world: Mat4, size: (u32, u32), jitter: Vec2) -> FrameSetup {
+        let projection = Mat4::perspective_rh(60f32.to_radians(), size.0 as f32 / size.1 as f32, 0.1, 50.0);
+        let shift = Mat4::from_translation(Vec3::new(-2.0 * jitter.x / size.0 as f32, 2.0 * jitter.y / size.1 as f32, 0.0));
+        FrameSetup {
+            clip_from_world: shift * projection,
+            eye_from_world: Mat4::IDENTITY,
+            far: 50.0,
+            objects: vec![ObjectFrame { object: 0, world, normal: Mat3::IDENTITY, cull_back: true }],
+            mirror: None,
+        }
+    }
+
+    #[test]
+    fn pixel_bounds_hold_every_pixel_centre_a_triangle_covers_and_little_more() {
+        let size = (96, 64);
+        let meshes = [Mesh::sphere(1.0, 24, 12), Mesh::cube(1.5), Mesh::torus(1.0, 0.3, 20, 10)];
+        let places = [Vec3::new(0.0, 0.0, -4.0), Vec3::new(1.9, -0.7, -3.0), Vec3::new(-2.5, 1.2, -5.0), Vec3::new(0.3, 0.2, -1.6)];
+        for mesh in &meshes {
+            let hull = vec![hull_points(mesh)];
+            for (k, &at) in places.iter().enumerate() {
+                let world = Mat4::from_translation(at) * Mat4::from_rotation_y(0.7 * k as f32) * Mat4::from_rotation_x(0.4);
+                let frame = frame_of(world, size, Vec2::new(0.37, -0.41));
+                let [x0, y0, x1, y1] = frame.pixel_bounds(&hull, size).expect("in front of the eye");
+                // Independently: pixel centres inside a projected triangle, by edge functions.
+                let project = |p: Vec3| {
+                    let c = frame.clip_from_world * world * p.extend(1.0);
+                    Vec2::new((c.x / c.w + 1.0) * 0.5 * size.0 as f32, (1.0 - c.y / c.w) * 0.5 * size.1 as f32)
+                };
+                let (mut lo, mut hi) = (UVec2::MAX, UVec2::ZERO);
+                for t in mesh.triangles() {
+                    let [a, b, c] = t.map(|i| project(mesh.positions[i]));
+                    let edge = |p: Vec2, q: Vec2, x: Vec2| (q - p).perp_dot(x - p);
+                    for y in 0..size.1 {
+                        for x in 0..size.0 {
+                            let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                            let e = [edge(a, b, centre), edge(b, c, centre), edge(c, a, centre)];
+                            if e.iter().all(|&v| v >= 0.0) || e.iter().all(|&v| v <= 0.0) {
+                                assert!(x >= x0 && x < x1 && y >= y0 && y < y1, "pixel ({x}, {y}) outside [{x0}, {x1}) × [{y0}, {y1})");
+                                (lo, hi) = (lo.min(UVec2::new(x, y)), hi.max(UVec2::new(x, y)));
+                            }
+                        }
+                    }
+                }
+                // Tight: at most two pixels past the covered ones on each side (or the image's edge).
+                assert!(lo.x <= x0 + 2 && lo.y <= y0 + 2 && hi.x + 3 >= x1 && hi.y + 3 >= y1, "[{x0}, {x1}) × [{y0}, {y1}) around {lo}..={hi}");
+            }
+        }
+    }
+
+    #[test]
+    fn pixel_bounds_are_unknown_for_an_object_reaching_behind_the_eye() {
+        let frame = frame_of(Mat4::from_translation(Vec3::new(0.0, 0.0, -0.5)), (32, 32), Vec2::ZERO);
+        assert_eq!(frame.pixel_bounds(&[hull_points(&Mesh::sphere(1.0, 8, 4))], (32, 32)), None);
+        // Nothing to draw: no pixel.
+        assert_eq!(frame.pixel_bounds(&[Vec::new()], (32, 32)), Some([0; 4]));
     }
 }

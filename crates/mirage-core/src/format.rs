@@ -137,11 +137,76 @@ pub fn unorm8_code(c: f32) -> u8 {
 }
 
 /// [`unorm8_code`] of every channel of `channels` into `codes`, a whole slice at a time so
-/// that it vectorises: the same rounding.
-#[inline]
+/// that it vectorises (with AVX2 where the CPU has it: eight channels at a time): the same
+/// rounding.
 pub fn unorm8_codes_into(channels: &[f32], codes: &mut [u8]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { unorm8_codes_into_avx2(channels, codes) };
+    }
+    unorm8_codes_into_portable(channels, codes);
+}
+
+/// Thirty-two channels a step: [`unorm8_code`]'s operations lane by lane (`max_ps` and `min_ps`
+/// give their second operand for NaN, as `max` and `min` give the number), then the low byte of
+/// each lane packed in order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn unorm8_codes_into_avx2(channels: &[f32], codes: &mut [u8]) {
+    use std::arch::x86_64::*;
+    let n = channels.len().min(codes.len());
+    let (channels, codes) = (&channels[..n], &mut codes[..n]);
+    let mut ins = channels.chunks_exact(32);
+    let mut outs = codes.chunks_exact_mut(32);
+    let (zero, one, scale, shift, low) = (_mm256_set1_ps(0.0), _mm256_set1_ps(1.0), _mm256_set1_ps(255.0), _mm256_set1_ps(8_388_608.0), _mm256_set1_epi32(0xff));
+    // packus works within each 128-bit half: the bytes come out as dwords 0, 4, 1, 5, … of the
+    // order wanted.
+    let order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+    for (input, output) in (&mut ins).zip(&mut outs) {
+        // SAFETY: 32 f32s read and 32 bytes written, unaligned, within the chunks.
+        unsafe {
+            let code = |k: usize| {
+                let c = _mm256_min_ps(_mm256_max_ps(_mm256_loadu_ps(input.as_ptr().add(8 * k)), zero), one);
+                _mm256_and_si256(_mm256_castps_si256(_mm256_add_ps(_mm256_mul_ps(c, scale), shift)), low)
+            };
+            let words = (_mm256_packus_epi32(code(0), code(1)), _mm256_packus_epi32(code(2), code(3)));
+            let bytes = _mm256_permutevar8x32_epi32(_mm256_packus_epi16(words.0, words.1), order);
+            _mm256_storeu_si256(output.as_mut_ptr().cast(), bytes);
+        }
+    }
+    unorm8_codes_into_portable(ins.remainder(), outs.into_remainder());
+}
+
+#[inline(always)]
+fn unorm8_codes_into_portable(channels: &[f32], codes: &mut [u8]) {
     for (code, &c) in codes.iter_mut().zip(channels) {
         *code = unorm8_code(c);
+    }
+}
+
+/// The value of each code of `codes` into `values` (as far as both go): [`UNORM8`]'s, computed
+/// as its entries are (the code over 255, a correctly rounded division), so that it vectorises
+/// (with AVX2 where the CPU has it).
+pub fn unorm8_values_into(codes: &[u8], values: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { unorm8_values_into_avx2(codes, values) };
+    }
+    unorm8_values_into_portable(codes, values);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn unorm8_values_into_avx2(codes: &[u8], values: &mut [f32]) {
+    unorm8_values_into_portable(codes, values);
+}
+
+#[inline(always)]
+fn unorm8_values_into_portable(codes: &[u8], values: &mut [f32]) {
+    for (v, &code) in values.iter_mut().zip(codes) {
+        *v = f32::from(code) / 255.0;
     }
 }
 
@@ -205,6 +270,23 @@ pub fn unorm8(c: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn codes_and_values_of_whole_slices_are_those_of_one_channel_at_a_time() {
+        // Every code, at every offset of a slice (the vector body and its tails).
+        let codes: Vec<u8> = (0..=255u8).chain(0..=255).rev().collect();
+        for start in 0..9 {
+            let mut values = vec![f32::NAN; codes.len() - start];
+            unorm8_values_into(&codes[start..], &mut values);
+            assert!(values.iter().zip(&codes[start..]).all(|(v, &c)| v.to_bits() == UNORM8[c as usize].to_bits()));
+        }
+        let channels: Vec<f32> = (0..2000).map(|i| (i as f32 - 300.0) / 1300.0).chain([f32::NAN, -0.0, f32::INFINITY, f32::NEG_INFINITY, 0.5 / 255.0, 1.5 / 255.0]).collect();
+        for start in 0..9 {
+            let mut out = vec![7u8; channels.len() - start];
+            unorm8_codes_into(&channels[start..], &mut out);
+            assert!(out.iter().zip(&channels[start..]).all(|(&o, &c)| o == unorm8_code(c)));
+        }
+    }
 
     #[test]
     fn unorm8_rounds_to_nearest_and_clamps() {

@@ -4,7 +4,7 @@
 //! Kernels compute in f32 RGBA; writing a pixel rounds it to the format and reading it back
 //! widens it, so that `read(write(p)) == format.quantize_pixel(p)` bit for bit.
 
-use crate::format::{Precision, UNORM8, unorm8_code, unorm8_codes_into, widen};
+use crate::format::{Precision, UNORM8, unorm8_code, unorm8_codes_into, unorm8_values_into, widen};
 use crate::{PixelFormat, Rgba, RgbaImage};
 use half::f16;
 use half::slice::HalfFloatSliceExt;
@@ -118,6 +118,7 @@ impl StoredImage {
                     widen_from(c, v, out, f16::to_f32);
                 }
             }
+            Texels::U8(v) if c == 4 => unorm8_values_into(&v[range], out.as_flattened_mut()),
             Texels::U8(v) => widen_from(c, &v[range], out, |b| UNORM8[b as usize]),
         }
     }

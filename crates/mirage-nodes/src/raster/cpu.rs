@@ -93,6 +93,16 @@ pub(crate) trait FragmentShader<const N: usize>: Sync {
         *texel = value;
     }
 
+    /// `combine` of one `value` into each of a stretch of output `o`'s texels, in order (every
+    /// fragment of the stretch passed). A shader whose `combine` costs more than a comparison
+    /// reuses the result where a texel holds the bits of the one before ([`combine_runs`]).
+    #[inline(always)]
+    fn combine_constant(&self, o: usize, value: Rgba, texels: &mut [Rgba]) {
+        for t in texels {
+            self.combine(o, value, t);
+        }
+    }
+
     /// The object `hit` names shaded a stretch of fragments at a time, where every live output
     /// is a constant of the object (an unlit, untextured material) or depth (see
     /// [`SpanShading`]): no interpolation or shading per fragment. They must be the bits
@@ -457,7 +467,7 @@ fn scan_uniform<const N: usize, S: FragmentShader<N>>(
         };
         let (passed, all) = depth_test(shader, tri.setup.front_facing, x, y, depths, stored);
         for &(o, value) in constants.iter() {
-            combine_where(shader, outs, o, start, depths.len(), &passed, all, |_| value);
+            combine_constant_where(shader, outs, o, start, depths.len(), &passed, all, value);
         }
     });
 }
@@ -490,7 +500,7 @@ fn scan_lanes<const N: usize, S: FragmentShader<N>>(
             combine_where(shader, outs, d.output, start, n, &passed, all, |j| texels[j]);
         }
         for &(o, value) in constants.iter() {
-            combine_where(shader, outs, o, start, n, &passed, all, |_| value);
+            combine_constant_where(shader, outs, o, start, n, &passed, all, value);
         }
     });
 }
@@ -552,6 +562,37 @@ fn depth_test<const N: usize>(shader: &impl FragmentShader<N>, front_facing: boo
     (passed, all)
 }
 
+/// `combine` of `value` into each texel of `texels`, reusing the last result where a texel holds
+/// the same bits as the one before: the same texels, since `combine` is a function of the value
+/// and the texel's bits. A blend onto a flat background, or onto what flat panes made of it, is
+/// then a comparison per pixel.
+#[inline(always)]
+pub(crate) fn combine_runs(combine: impl Fn(&mut Rgba), texels: &mut [Rgba]) {
+    let bits = |t: &Rgba| t.map(f32::to_bits);
+    let mut last: Option<([u32; 4], Rgba)> = None;
+    for t in texels {
+        match last {
+            Some((input, result)) if input == bits(t) => *t = result,
+            _ => {
+                let input = bits(t);
+                combine(t);
+                last = Some((input, *t));
+            }
+        }
+    }
+}
+
+/// `value` combined into output `o`'s texels `start..start + n` where fragment `j` passed (in
+/// order, as one fragment at a time would).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn combine_constant_where<const N: usize>(shader: &impl FragmentShader<N>, outs: &mut [&mut [Rgba]], o: usize, start: usize, n: usize, passed: &[bool; SPAN_BATCH], all: bool, value: Rgba) {
+    match outs[o].get_mut(start..start + n) {
+        Some(texels) if all => shader.combine_constant(o, value, texels),
+        _ => combine_where(shader, outs, o, start, n, passed, all, |_| value),
+    }
+}
+
 /// `texel(j)` combined into output `o`'s texels `start..start + n` where fragment `j` passed
 /// (in order, as one fragment at a time would).
 #[allow(clippy::too_many_arguments)]
@@ -605,5 +646,29 @@ fn interpolate([a, b, c]: [&Varyings; 3], bary: [f32; 3], needs: Needs) -> Varyi
         bitangent: mix3(needs.bitangent, a.bitangent, b.bitangent, c.bitangent),
         uv: if needs.uv { a.uv * l0 + b.uv * l1 + c.uv * l2 } else { glam::Vec2::ZERO },
         extra: if needs.extra { a.extra * l0 + b.extra * l1 + c.extra * l2 } else { glam::Vec4::ZERO },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::combine_runs;
+    use mirage_core::Rgba;
+
+    #[test]
+    fn combining_runs_gives_the_texels_of_one_combine_at_a_time() {
+        // A combine that tells every input's bits apart (so -0 and NaN payloads count).
+        let combine = |t: &mut Rgba| *t = t.map(|c| f32::from_bits(c.to_bits().rotate_left(7) ^ 0x5a5a_5a5a));
+        let a = [0.25, 0.5, 0.75, 1.0];
+        let texels: Vec<Rgba> = [a, a, a, [0.0; 4], [-0.0, 0.0, 0.0, 0.0], [-0.0, 0.0, 0.0, 0.0], [f32::NAN; 4], [f32::from_bits(0x7fc0_0001); 4], a, a]
+            .into_iter()
+            .cycle()
+            .take(47)
+            .collect();
+        let mut one_at_a_time = texels.clone();
+        one_at_a_time.iter_mut().for_each(combine);
+        let mut runs = texels;
+        combine_runs(combine, &mut runs);
+        let bits = |v: &[Rgba]| v.iter().map(|t| t.map(f32::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&runs), bits(&one_at_a_time));
     }
 }

@@ -6,7 +6,7 @@
 //! multiplies revealage, then resolves.
 
 use super::{Method, TransparentSettings};
-use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, SpanShading, draw};
+use crate::raster::cpu::{DrawScratch, FragmentShader, Hit, Needs, SpanShading, combine_runs, draw};
 use crate::raster::{FrameSetup, Varyings, texel};
 use crate::shade::ShadeSettings;
 use mirage_core::blend::{blend, blend_over, oit_resolve, oit_weight};
@@ -218,6 +218,12 @@ impl FragmentShader<1> for BlendShader<'_> {
     fn combine(&self, _o: usize, value: Rgba, texel: &mut Rgba) {
         let (s, b) = (self.0.settings, &self.0.settings.blend);
         *texel = s.format.quantize_pixel(if self.0.over { blend_over(value, *texel, b.unorm) } else { blend(value, *texel, &b.state, b.unorm) });
+    }
+
+    /// A pane over what is flat (the background, or flat panes over it) blends each run once.
+    #[inline(always)]
+    fn combine_constant(&self, o: usize, value: Rgba, texels: &mut [Rgba]) {
+        combine_runs(|t| self.combine(o, value, t), texels);
     }
 
     fn writes_depth(&self) -> bool {

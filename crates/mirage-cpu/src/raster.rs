@@ -184,10 +184,37 @@ impl SetupTriangle {
         self.scan_batches::<true>(rect, |y, x, batch, n| f(x, y, batch, n));
     }
 
+    /// [`scan_depth`](Self::scan_depth) for a draw whose depth test passes every fragment nearer
+    /// than `bound`: `f(x, y, stretch)`, where a row's covered span nearer at both ends is one
+    /// [`Stretch::Nearer`] with no depths computed (depth is affine along a row, so the pixels
+    /// between are nearer too; the rounding of each is far below [`NEARER_MARGIN`]), and the
+    /// other rows come in batches of depths as `scan_depth` gives them.
+    pub fn scan_nearer(&self, rect: [u32; 4], bound: f32, mut f: impl FnMut(u32, u32, Stretch<'_>)) {
+        let mut ends = SpanBatch::default();
+        self.scan_rows::<false>(rect, |y, span, batch| {
+            let nearer = |x: i64, ends: &mut SpanBatch| {
+                self.span_batch::<false>(&span.row, x, 1, span.edges_at(x), span.step, span.identity, ends);
+                ends.depth[0] < bound - NEARER_MARGIN
+            };
+            if nearer(span.first, &mut ends) && nearer(span.last, &mut ends) {
+                f(span.first as u32, y, Stretch::Nearer((span.last - span.first + 1) as usize));
+            } else {
+                span.batches(self, batch, |x, batch, n| f(x, y, Stretch::Depths(&batch.depth[..n])));
+            }
+        });
+    }
+
     /// The covered pixels of each row, a batch at a time: `f(y, x, batch, n)` for the `n`
     /// pixels from `x` on (barycentrics only where `BARY`).
     #[inline(always)]
     fn scan_batches<const BARY: bool>(&self, rect: [u32; 4], mut f: impl FnMut(u32, u32, &SpanBatch, usize)) {
+        self.scan_rows::<BARY>(rect, |y, span, batch| span.batches(self, batch, |x, batch, n| f(y, x, batch, n)));
+    }
+
+    /// The covered span of each row that has one: `f(y, span, batch)`, with the triangle's one
+    /// batch buffer.
+    #[inline(always)]
+    fn scan_rows<const BARY: bool>(&self, rect: [u32; 4], mut f: impl FnMut(u32, RowSpan<BARY>, &mut SpanBatch)) {
         let x0 = self.bounds[0].max(rect[0]);
         let y0 = self.bounds[1].max(rect[1]);
         let x1 = self.bounds[2].min(rect[2]);
@@ -225,19 +252,12 @@ impl SetupTriangle {
                     std::cmp::Ordering::Equal => {}
                 }
             }
+            if first > last {
+                continue;
+            }
             let row = self.row_weights(y as f64 + 0.5);
             let e_first = [0, 1, 2].map(|i| e0[i] + step[i] * (first - x0 as i64));
-            // The span in batches: weights, depth and barycentrics of a batch in loops over
-            // arrays, which vectorise, then the fragments one by one.
-            let mut x = first;
-            while x <= last {
-                let n = ((last - x + 1) as usize).min(SPAN_BATCH);
-                let e = [0, 1, 2].map(|i| e_first[i] + step[i] * (x - first));
-                debug_assert!((0..n as i64).all(|j| (0..3).all(|i| e[i] + step[i] * j + bias[i] >= 0)), "span pixel outside the triangle");
-                self.span_batch::<BARY>(&row, x, n, e, step, identity, &mut batch);
-                f(y, x as u32, &batch, n);
-                x += n as i64;
-            }
+            f(y, RowSpan { first, last, e_first, step, bias, row, identity }, &mut batch);
         }
     }
 
@@ -311,6 +331,51 @@ impl SetupTriangle {
         }
     }
 }
+
+/// The covered pixels `first..=last` of one row of a triangle, and what their weights come from.
+struct RowSpan<const BARY: bool> {
+    first: i64,
+    last: i64,
+    /// Edge values at `first`, changing by `step` per pixel; the top-left rule's bias.
+    e_first: [i64; 3],
+    step: [i64; 3],
+    bias: [i64; 3],
+    row: Option<RowWeights>,
+    identity: bool,
+}
+
+impl<const BARY: bool> RowSpan<BARY> {
+    fn edges_at(&self, x: i64) -> [i64; 3] {
+        [0, 1, 2].map(|i| self.e_first[i] + self.step[i] * (x - self.first))
+    }
+
+    /// The span in batches: weights, depth and barycentrics of a batch in loops over arrays,
+    /// which vectorise, then `f(x, batch, n)` for its `n` pixels from `x` on.
+    #[inline(always)]
+    fn batches(&self, triangle: &SetupTriangle, batch: &mut SpanBatch, mut f: impl FnMut(u32, &SpanBatch, usize)) {
+        let mut x = self.first;
+        while x <= self.last {
+            let n = ((self.last - x + 1) as usize).min(SPAN_BATCH);
+            let e = self.edges_at(x);
+            debug_assert!((0..n as i64).all(|j| (0..3).all(|i| e[i] + self.step[i] * j + self.bias[i] >= 0)), "span pixel outside the triangle");
+            triangle.span_batch::<BARY>(&self.row, x, n, e, self.step, self.identity, batch);
+            f(x as u32, batch, n);
+            x += n as i64;
+        }
+    }
+}
+
+/// Covered pixels from a position on, as [`SetupTriangle::scan_nearer`] hands them over.
+pub enum Stretch<'a> {
+    /// This many, every one nearer than the bound.
+    Nearer(usize),
+    /// As many as there are depths, each pixel's.
+    Depths(&'a [f32]),
+}
+
+/// How much nearer than the bound both ends of a row must be for [`SetupTriangle::scan_nearer`]
+/// to take its pixels as nearer without their depths: many times the rounding of a depth.
+const NEARER_MARGIN: f32 = 1e-5;
 
 /// Pixels of a span computed together.
 pub const SPAN_BATCH: usize = 32;
@@ -692,5 +757,43 @@ mod tests {
         // Absurd magnitudes: no overflow, no panic, fragments inside the image.
         let absurd = [Vec4::new(-1e30, -1e30, 0.5, 1.0), Vec4::new(1e30, -1e30, 0.5, 1.0), Vec4::new(0.0, 3e38, 0.5, 1e-30)];
         assert!(covered(absurd, (8, 8), Cull::None).iter().all(|&(x, y)| x < 8 && y < 8));
+    }
+
+    #[test]
+    fn scan_nearer_hands_over_the_pixels_of_scan_depth_and_leaves_out_only_depths_nearer_than_the_bound() {
+        let size = (64, 48);
+        // Steep in depth (NDC 0.2 to 0.99 across the triangle), so some rows reach past the bound.
+        let clips = [
+            [Vec4::new(-0.9, -0.8, 0.2, 1.0), Vec4::new(0.95, -0.6, 0.99, 1.0), Vec4::new(0.1, 0.9, 0.6, 1.0)],
+            [Vec4::new(-1.2, -0.7, 0.5, 2.0), Vec4::new(1.5, -0.2, 1.9, 2.0), Vec4::new(-0.3, 1.4, 0.4, 1.0)],
+        ];
+        for clip in clips {
+            let mut tris = Vec::new();
+            setup(clip, size, FrontFace::Ccw, Cull::None, &mut tris);
+            assert!(!tris.is_empty());
+            for t in &tris {
+                let rect = [0, 0, size.0, size.1];
+                let mut every = std::collections::BTreeMap::new();
+                t.scan_depth(rect, |x, y, depths| every.extend(depths.iter().enumerate().map(|(j, d)| ((y, x + j as u32), d.to_bits()))));
+                for bound in [0.5, 0.8, 1.0] {
+                    let (mut seen, mut whole) = (std::collections::BTreeMap::new(), 0);
+                    t.scan_nearer(rect, bound, |x, y, stretch| match stretch {
+                        Stretch::Nearer(n) => {
+                            for j in 0..n as u32 {
+                                let d = f32::from_bits(every[&(y, x + j)]);
+                                assert!(d < bound, "({}, {y}) at depth {d} handed over as nearer than {bound}", x + j);
+                                seen.insert((y, x + j), every[&(y, x + j)]);
+                            }
+                            whole += 1;
+                        }
+                        Stretch::Depths(depths) => seen.extend(depths.iter().enumerate().map(|(j, d)| ((y, x + j as u32), d.to_bits()))),
+                    });
+                    assert_eq!(seen, every, "bound {bound}: the same pixels, and the same depths where computed");
+                    if bound == 1.0 {
+                        assert!(whole > 0, "some rows are wholly nearer than 1");
+                    }
+                }
+            }
+        }
     }
 }

@@ -4,7 +4,7 @@
 
 use super::{FrameSetup, RasterJob, Varyings, background, depth_texel, tangent_vector, texel, transform_vertex};
 use mirage_core::Rgba;
-use mirage_cpu::raster::{Cull, Fragment, FrontFace, SPAN_BATCH, STANDARD_4X, SetupTriangle, SpanBatch, setup};
+use mirage_cpu::raster::{Cull, Fragment, FrontFace, SPAN_BATCH, STANDARD_4X, SetupTriangle, SpanBatch, Stretch, setup};
 use mirage_cpu::{BAND_ROWS, Bands, CpuNode, CpuPass, Held, fill_texels, store_bands, with_band_buffers};
 use mirage_graph::{NodeError, Plan, Step};
 use mirage_scene::Material;
@@ -116,6 +116,13 @@ pub(crate) trait FragmentShader<const N: usize>: Sync {
     #[inline(always)]
     fn accepts(&self, _f: &Fragment) -> bool {
         true
+    }
+
+    /// A depth every fragment nearer than passes, in every band, whatever was drawn before
+    /// (nothing nearer in the bands' depth buffers, no depth written, every fragment accepted):
+    /// a stretch of such fragments needs no depths. `None` where that is not known.
+    fn passes_nearer_than(&self) -> Option<f32> {
+        None
     }
 
     /// Whether a fragment that passes the depth test writes its depth.
@@ -460,7 +467,8 @@ fn scan_uniform<const N: usize, S: FragmentShader<N>>(
     values: &[Option<Rgba>; N],
 ) {
     let constants = Constants::live(outs, values);
-    tri.setup.scan_depth(tri.rect, |x, y, depths| {
+    // A stretch of fragments depth-tested, the constants combined where they passed.
+    let mut tested = |x: u32, y: u32, depths: &[f32], outs: &mut [&mut [Rgba]]| {
         let start = tri.index(x, y);
         let Some(stored) = depth.get_mut(start..start + depths.len()) else {
             return;
@@ -469,7 +477,22 @@ fn scan_uniform<const N: usize, S: FragmentShader<N>>(
         for &(o, value) in constants.iter() {
             combine_constant_where(shader, outs, o, start, depths.len(), &passed, all, value);
         }
-    });
+    };
+    match shader.passes_nearer_than() {
+        Some(bound) => tri.setup.scan_nearer(tri.rect, bound, |x, y, stretch| match stretch {
+            // Every fragment passes: no depths, no test.
+            Stretch::Nearer(n) => {
+                let start = tri.index(x, y);
+                for &(o, value) in constants.iter() {
+                    if let Some(texels) = outs[o].get_mut(start..start + n) {
+                        shader.combine_constant(o, value, texels);
+                    }
+                }
+            }
+            Stretch::Depths(depths) => tested(x, y, depths, outs),
+        }),
+        None => tri.setup.scan_depth(tri.rect, |x, y, depths| tested(x, y, depths, outs)),
+    }
 }
 
 /// The covered pixels of the triangle shaded as `shading` says, a stretch of a row at a time: the

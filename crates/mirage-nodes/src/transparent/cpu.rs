@@ -230,6 +230,11 @@ impl FragmentShader<1> for BlendShader<'_> {
         false
     }
 
+    /// With no background depth, the bands' depth is the far plane's.
+    fn passes_nearer_than(&self) -> Option<f32> {
+        self.0.depth.is_none().then_some(1.0)
+    }
+
     fn begin_band(&self, y0: u32, rows: u32, outs: &mut [&mut [Rgba]], depth: &mut [f32]) -> bool {
         let w = self.0.color.width() as usize;
         // The background as the target's format holds it, decoded straight into the band.

@@ -17,6 +17,10 @@ pub fn create(step: &Step, plan: &Plan) -> Result<Box<dyn CpuNode>, NodeError> {
 impl PixelKernel for PatternKernel {
     fn row(&self, y: u32, _inputs: &[&[Rgba]], outputs: &mut [&mut [Rgba]], _: &SubframeContext) {
         let (w, h) = self.size;
+        // One colour everywhere: computed once (`eval` of a constant ignores the pixel).
+        if let Pattern::Constant { .. } = self.pattern {
+            return mirage_cpu::fill_texels(outputs[0], premultiply(self.pattern.eval(0, y, w, h)));
+        }
         for (x, px) in outputs[0].iter_mut().enumerate() {
             *px = premultiply(self.pattern.eval(x as u32, y, w, h));
         }

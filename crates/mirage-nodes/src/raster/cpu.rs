@@ -592,16 +592,21 @@ fn depth_test<const N: usize>(shader: &impl FragmentShader<N>, front_facing: boo
 #[inline(always)]
 pub(crate) fn combine_runs(combine: impl Fn(&mut Rgba), texels: &mut [Rgba]) {
     let bits = |t: &Rgba| t.map(f32::to_bits);
-    let mut last: Option<([u32; 4], Rgba)> = None;
-    for t in texels {
-        match last {
-            Some((input, result)) if input == bits(t) => *t = result,
-            _ => {
-                let input = bits(t);
-                combine(t);
-                last = Some((input, *t));
-            }
+    let mut i = 0;
+    while i < texels.len() {
+        let input = bits(&texels[i]);
+        combine(&mut texels[i]);
+        let result = texels[i];
+        // Where the run of texels equal to the input ends: four at a time, then one by one.
+        let mut end = i + 1;
+        while texels.get(end..end + 4).is_some_and(|four| four.iter().all(|t| bits(t) == input)) {
+            end += 4;
         }
+        while texels.get(end).is_some_and(|t| bits(t) == input) {
+            end += 1;
+        }
+        fill_texels(&mut texels[i + 1..end], result);
+        i = end;
     }
 }
 

@@ -136,9 +136,8 @@ pub fn unorm8_code(c: f32) -> u8 {
     (c * 255.0 + SHIFT).to_bits() as u8
 }
 
-/// [`unorm8_code`] of every channel of `channels` into `codes`, a whole slice at a time so
-/// that it vectorises (with AVX2 where the CPU has it: eight channels at a time): the same
-/// rounding.
+/// [`unorm8_code`] of every channel of `channels` into `codes` (as far as both go), a whole
+/// slice at a time (with AVX2 where the CPU has it): the same rounding.
 pub fn unorm8_codes_into(channels: &[f32], codes: &mut [u8]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {

@@ -187,7 +187,7 @@ impl SetupTriangle {
     /// [`scan_depth`](Self::scan_depth) for a draw whose depth test passes every fragment nearer
     /// than `bound`: `f(x, y, stretch)`, where a row's covered span nearer at both ends is one
     /// [`Stretch::Nearer`] with no depths computed (depth is affine along a row, so the pixels
-    /// between are nearer too; the rounding of each is far below [`NEARER_MARGIN`]), and the
+    /// between are nearer too; the rounding of each is far below the margin of 1e-5), and the
     /// other rows come in batches of depths as `scan_depth` gives them.
     pub fn scan_nearer(&self, rect: [u32; 4], bound: f32, mut f: impl FnMut(u32, u32, Stretch<'_>)) {
         let mut ends = SpanBatch::default();
